@@ -1,0 +1,19 @@
+"""mjfinger: a MuJoCo model of the human index finger after Brook et al. (1995).
+
+Data flow: trajectory -> inverse dynamics (joint moments) -> tendon forces
+(static optimisation) -> joint reactions -> replay, plots, video.
+"""
+
+__version__ = "0.1.0"
+
+JOINTS = ("mp_flex", "mp_add", "pip", "dip")
+"""Joint names, in qpos order; the paper's phi_1, theta, phi_2, phi_3."""
+
+TENDONS = ("TE", "ES", "RB", "UB", "FDS", "FDP", "EC", "EI", "RI", "UI", "LU")
+"""Tendon names, paper Table 1; also the MuJoCo tendon and actuator names."""
+
+MUSCLES = ("FDS", "FDP", "EC", "EI", "RI", "UI", "LU")
+"""The seven tendons driven by a muscle with a PCSA (enter the cost, eq. 17)."""
+
+BANDS = ("TE", "ES", "RB", "UB")
+"""Extensor-mechanism bands: tensions set by eq. (14), no muscle of their own."""

@@ -1,0 +1,139 @@
+"""The `mjfinger` command line. The one place user errors become `error:` lines.
+
+Every command exits 0 on success and 2 on bad arguments or files, printing a single
+line that starts with `error:` on stderr (``--debug`` shows the traceback instead).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Callable, Sequence
+
+import numpy as np
+
+from mjfinger import JOINTS, TENDONS, __version__
+from mjfinger.errors import UserError
+
+M_TO_MM = 1e3
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports bad arguments as one `error:` line (exit 2)."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        raise UserError(f"{self.prog}: {message}")
+
+
+def parse_posture(text: str, option: str = "--posture") -> np.ndarray:
+    """'MP_FLEX,MP_ADD,PIP,DIP' in degrees -> angles [rad], shape (4,)."""
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 4:
+        raise UserError(f"{option} {text!r}: expected 4 comma-separated angles in degrees (mp_flex,mp_add,pip,dip), got {len(parts)}")
+    values = []
+    for joint, part in zip(JOINTS, parts):
+        try:
+            v = float(part)
+        except ValueError:
+            raise UserError(f"{option} {text!r}: {joint} angle {part!r} is not a number (degrees)") from None
+        if not np.isfinite(v):
+            raise UserError(f"{option} {text!r}: {joint} angle {part!r} is not a finite number (degrees)")
+        values.append(v)
+    return np.radians(values)
+
+
+# ----------------------------------------------------------------------------
+# moment-arms
+# ----------------------------------------------------------------------------
+def _moment_arm_report(posture: np.ndarray, source: str) -> dict:
+    from mjfinger.excursion import ExcursionModel, check_posture
+    from mjfinger.params import load_defaults
+
+    params = load_defaults()
+    check_posture(posture, params, what="--posture")
+    excursion_model = ExcursionModel.from_params(params)
+    if source == "analytic":
+        E, W = excursion_model.evaluate(posture)
+    else:
+        from mjfinger.model import tendon_excursions_and_moment_arms
+
+        E, W = tendon_excursions_and_moment_arms(posture, source=source)
+    return {
+        "posture_deg": {j: float(np.degrees(a)) for j, a in zip(JOINTS, posture)},
+        "source": source,
+        "excursion_mm": {t: float(E[i] * M_TO_MM) for i, t in enumerate(TENDONS)},
+        "moment_arm_mm": {t: {j: float(W[i, k] * M_TO_MM) for k, j in enumerate(JOINTS)} for i, t in enumerate(TENDONS)},
+        "beta": {"RB": excursion_model.beta_RB, "UB": excursion_model.beta_UB},
+    }
+
+
+def cmd_moment_arms(args: argparse.Namespace) -> int:
+    report = _moment_arm_report(parse_posture(args.posture), args.source)
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    p = report["posture_deg"]
+    print(f"source: {report['source']}   posture (deg): " + ", ".join(f"{j} {p[j]:g}" for j in JOINTS))
+    print(f"{'tendon':<7}{'E [mm]':>9}" + "".join(f"{'W ' + j + ' [mm]':>16}" for j in JOINTS))
+    for t in TENDONS:
+        row = report["moment_arm_mm"][t]
+        print(f"{t:<7}{report['excursion_mm'][t]:9.3f}" + "".join(f"{row[j]:16.3f}" for j in JOINTS))
+    print("E > 0: shortening; W > 0: flexes/adducts that joint.  beta: " + ", ".join(f"{k} {v:g}" for k, v in report["beta"].items()))
+    return 0
+
+
+# ----------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="mjfinger", description="MuJoCo index finger after Brook et al. (1995).")
+    parser.add_argument("--version", action="version", version=f"mjfinger {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show Python tracebacks for errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    p = sub.add_parser("moment-arms", help="tendon excursions and moment arms at one posture")
+    p.add_argument("--posture", required=True, metavar="MP_FLEX,MP_ADD,PIP,DIP", help="joint angles in degrees")
+    p.add_argument("--source", choices=("analytic", "mujoco", "fixed"), default="analytic",
+                   help="analytic: eqs. (4a)-(4k); mujoco: the spatial tendons of models/index_finger.xml; fixed: constant moment arms")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_moment_arms)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
+    debug = "--debug" in argv
+    try:
+        args = build_parser().parse_args(argv)
+        func: Callable[[argparse.Namespace], int] = args.func
+        return int(func(args) or 0)
+    except UserError as exc:
+        if debug:
+            raise
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # e.g. `mjfinger ... | head`: not an error of ours
+        sys.stderr.close()
+        return 0
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """Let `--posture -10,0,20,20` work: argparse would read '-10,...' as an option."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        nxt = argv[i + 1] if i + 1 < len(argv) else ""
+        if argv[i] == "--posture" and len(nxt) > 1 and nxt[0] == "-" and (nxt[1].isdigit() or nxt[1] == "."):
+            out.append(f"--posture={nxt}")
+            i += 2
+            continue
+        out.append(argv[i])
+        i += 1
+    return out
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,16 @@
+"""User-error types. Every stage raises these; the CLI turns them into `error:` lines."""
+
+
+class UserError(Exception):
+    """Bad input from a user (file, option, value). The message is one sentence
+    that names the file/row/column/option at fault and what was expected."""
+
+    exit_code = 2
+
+
+class InputFileError(UserError):
+    """A file that cannot be read or parsed, or whose content is out of range."""
+
+
+class ParameterError(UserError):
+    """An unknown parameter key or a value of the wrong type or out of range."""

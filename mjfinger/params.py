@@ -1,0 +1,200 @@
+"""Constants with provenance: load mjfinger/data/parameters.toml, dotted keys, overrides.
+
+Every leaf of the parameters file is a table ``{value, unit, status, source[, range,
+choices]}``. Keys are dotted paths (``model.K_N_per_m``, ``model.pcsa_m2.FDS``,
+``excursion.FDP.pip_d``). Values are stored in the unit named (mm and degrees where
+a paper table is copied); :meth:`ParameterSet.si` converts to SI at the point of use.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+from mjfinger.errors import ParameterError
+
+STATUSES = ("paper", "public", "derived", "calibrated", "estimate")
+
+# Factor from the stored unit to SI. Units not listed are already SI or dimensionless.
+_TO_SI = {
+    "mm": 1e-3,
+    "mm/rad": 1e-3,
+    "mm/rad^2": 1e-3,
+    "deg": math.pi / 180.0,
+    "cm^2": 1e-4,
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class Param:
+    """One constant: value in `unit`, where it comes from and how sure we are."""
+
+    key: str
+    value: Any
+    unit: str
+    status: str
+    source: str
+    range: tuple[float, float] | None = None
+    choices: tuple[str, ...] | None = None
+
+    def si(self) -> Any:
+        """Value converted to SI (m, rad, m^2); lists element-wise."""
+        factor = _TO_SI.get(self.unit, 1.0)
+        if isinstance(self.value, bool) or isinstance(self.value, str):
+            return self.value
+        if isinstance(self.value, (list, tuple)):
+            return [v * factor for v in self.value]
+        return self.value * factor
+
+    def summary(self) -> dict[str, Any]:
+        """The summary.json entry: value, unit, source, status."""
+        out = {"value": self.value, "unit": self.unit, "source": self.source, "status": self.status}
+        if self.range is not None:
+            out["range"] = list(self.range)
+        return out
+
+
+def _is_leaf(node: Any) -> bool:
+    return isinstance(node, dict) and "value" in node and "unit" in node
+
+
+def _flatten(node: Mapping[str, Any], prefix: str, origin: str) -> Iterable[Param]:
+    for name, child in node.items():
+        key = f"{prefix}.{name}" if prefix else name
+        if _is_leaf(child):
+            status = child.get("status")
+            if status not in STATUSES:
+                raise ParameterError(f"{origin}: parameter '{key}' has status {status!r}; expected one of {', '.join(STATUSES)}")
+            if not child.get("source"):
+                raise ParameterError(f"{origin}: parameter '{key}' has no source")
+            rng = child.get("range")
+            choices = child.get("choices")
+            yield Param(
+                key=key,
+                value=child["value"],
+                unit=child["unit"],
+                status=status,
+                source=child["source"],
+                range=tuple(rng) if rng is not None else None,
+                choices=tuple(choices) if choices is not None else None,
+            )
+        elif isinstance(child, dict):
+            yield from _flatten(child, key, origin)
+        else:
+            raise ParameterError(f"{origin}: '{key}' is not a parameter table with value/unit/status/source")
+
+
+class ParameterSet:
+    """An immutable mapping of dotted key -> :class:`Param`."""
+
+    def __init__(self, params: Mapping[str, Param]):
+        self._params = dict(params)
+
+    def __contains__(self, key: str) -> bool:
+        return key in self._params
+
+    def __getitem__(self, key: str) -> Param:
+        try:
+            return self._params[key]
+        except KeyError:
+            raise ParameterError(self._unknown_message(key, "parameter")) from None
+
+    def keys(self) -> list[str]:
+        return list(self._params)
+
+    def value(self, key: str) -> Any:
+        """The value in its stored unit."""
+        return self[key].value
+
+    def si(self, key: str) -> Any:
+        """The value in SI units."""
+        return self[key].si()
+
+    def group(self, prefix: str) -> dict[str, Param]:
+        """All parameters under `prefix.` keyed by the rest of the key."""
+        n = len(prefix) + 1
+        return {k[n:]: p for k, p in self._params.items() if k.startswith(prefix + ".")}
+
+    def summary(self) -> dict[str, dict[str, Any]]:
+        return {k: p.summary() for k, p in sorted(self._params.items())}
+
+    def _unknown_message(self, key: str, what: str) -> str:
+        close = difflib.get_close_matches(key, self._params.keys(), n=3, cutoff=0.6)
+        hint = f"; did you mean {', '.join(close)}?" if close else "; see mjfinger/data/parameters.toml for the keys"
+        return f"unknown {what} '{key}'{hint}"
+
+    def with_overrides(self, overrides: Mapping[str, Any], *, origin: str = "--set") -> "ParameterSet":
+        """A copy with values replaced. Values may be strings (parsed as TOML values,
+        bare words as strings) or Python values; types must match the default's.
+
+        Overridden parameters keep the default's unit and get status 'estimate'
+        unless the default is a choice option, with the origin noted in `source`.
+        """
+        new = dict(self._params)
+        for key, raw in overrides.items():
+            if key not in new:
+                raise ParameterError(f"{origin}: " + self._unknown_message(key, "parameter key"))
+            old = new[key]
+            value = _coerce(raw, old, origin)
+            new[key] = dataclasses.replace(old, value=value, source=f"{origin} (default {old.value!r}: {old.source})")
+        return ParameterSet(new)
+
+
+def _parse_text(text: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text  # a bare word, e.g. --set model.moment_arm_source=fixed
+
+
+def _coerce(raw: Any, old: Param, origin: str) -> Any:
+    value = _parse_text(raw.strip()) if isinstance(raw, str) else raw
+    want = old.value
+    where = f"{origin}: {old.key}"
+    if old.choices is not None:
+        if value not in old.choices:
+            raise ParameterError(f"{where}={raw!r}: expected one of {', '.join(old.choices)}")
+        return value
+    if isinstance(want, bool):
+        if isinstance(value, str) and value.lower() in ("true", "false", "yes", "no", "on", "off", "1", "0"):
+            value = value.lower() in ("true", "yes", "on", "1")
+        if not isinstance(value, bool):
+            raise ParameterError(f"{where}={raw!r}: expected true or false")
+        return value
+    if isinstance(want, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ParameterError(f"{where}={raw!r}: expected a finite number in {old.unit}")
+        return float(value)
+    if isinstance(want, list):
+        if (
+            not isinstance(value, list)
+            or len(value) != len(want)
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+        ):
+            raise ParameterError(f"{where}={raw!r}: expected a list of {len(want)} finite numbers like {want}")
+        return [float(v) for v in value]
+    if isinstance(want, str):
+        if not isinstance(value, str):
+            raise ParameterError(f"{where}={raw!r}: expected a word")
+        return value
+    raise ParameterError(f"{where}: cannot override a value of type {type(want).__name__}")
+
+
+def load_defaults(path: str | Path | None = None) -> ParameterSet:
+    """Load the parameters file (the packaged one unless `path` is given)."""
+    if path is None:
+        text = resources.files("mjfinger.data").joinpath("parameters.toml").read_text()
+        origin = "mjfinger/data/parameters.toml"
+    else:
+        origin = str(path)
+        text = Path(path).read_text()
+    try:
+        tree = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{origin}: not valid TOML ({exc})") from None
+    return ParameterSet({p.key: p for p in _flatten(tree, "", origin)})

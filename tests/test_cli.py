@@ -1,0 +1,62 @@
+"""The command line: output format of INTERFACE.md and `error:` lines for bad input."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from mjfinger import JOINTS, TENDONS
+from mjfinger.cli import main
+
+
+def run_cli(*args):
+    """Run `python -m mjfinger` in a subprocess (what a user runs): (rc, stdout, stderr)."""
+    p = subprocess.run([sys.executable, "-m", "mjfinger", *args], capture_output=True, text=True, timeout=120)
+    return p.returncode, p.stdout, p.stderr
+
+
+def test_moment_arms_json_matches_interface_and_model():
+    rc, out, err = run_cli("moment-arms", "--posture", "45,0,50,20", "--source", "analytic", "--json")
+    assert rc == 0, err
+    report = json.loads(out)
+    assert report["source"] == "analytic"
+    assert report["posture_deg"] == {"mp_flex": 45.0, "mp_add": 0.0, "pip": 50.0, "dip": 20.0}
+    assert set(report["excursion_mm"]) == set(TENDONS)
+    assert all(set(report["moment_arm_mm"][t]) == set(JOINTS) for t in TENDONS)
+    assert set(report["beta"]) == {"RB", "UB"}
+    # values in mm: ES arm is -r_ES = -2.92 mm; LU at MP ~ -1.4 mm (MODEL-NOTES 3)
+    assert report["moment_arm_mm"]["ES"]["pip"] == pytest.approx(-2.92)
+    assert report["moment_arm_mm"]["LU"]["mp_flex"] == pytest.approx(-1.42, abs=0.01)
+    assert report["excursion_mm"]["ES"] == pytest.approx(-2.92 * np.radians(50))
+
+
+def test_moment_arms_negative_angle_and_table(capsys):
+    assert main(["moment-arms", "--posture", "-5,0,10,10"]) == 0
+    out = capsys.readouterr().out
+    assert "FDP" in out and "W mp_flex [mm]" in out
+
+
+@pytest.mark.parametrize("posture,fragment", [
+    ("45,0,50", "expected 4 comma-separated angles"),
+    ("45,0,abc,20", "pip angle 'abc' is not a number"),
+    ("45,0,nan,20", "pip angle 'nan' is not a finite number"),
+    ("45,0,inf,20", "pip angle 'inf' is not a finite number"),
+    ("120,0,50,20", "mp_flex = 120 deg is outside the range of motion"),
+    ("45,0,50,-30", "dip = -30 deg is outside the range of motion"),
+    ("", "expected 4 comma-separated angles"),
+])
+def test_moment_arms_bad_posture(posture, fragment):
+    rc, out, err = run_cli("moment-arms", "--posture", posture, "--json")
+    assert rc == 2
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:") and fragment in lines[0], err
+    assert "Traceback" not in err
+
+
+def test_missing_posture_and_unknown_source():
+    for args, fragment in [(("moment-arms",), "--posture"), (("moment-arms", "--posture", "1,0,1,1", "--source", "spline"), "invalid choice")]:
+        rc, _, err = run_cli(*args)
+        assert rc == 2 and err.startswith("error:") and fragment in err and "Traceback" not in err
