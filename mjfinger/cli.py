@@ -84,6 +84,43 @@ def cmd_moment_arms(args: argparse.Namespace) -> int:
 
 
 # ----------------------------------------------------------------------------
+# fit-tendons
+# ----------------------------------------------------------------------------
+def cmd_fit_tendons(args: argparse.Namespace) -> int:
+    from mjfinger import fit
+    from mjfinger.params import load_defaults
+
+    params = load_defaults()
+    if not args.check:
+        from mjfinger.routing import crossing_names, load_routing
+
+        only = None
+        if args.only:
+            only = [c.strip() for c in args.only.split(",") if c.strip()]
+            unknown = [c for c in only if c not in crossing_names()]
+            if unknown:
+                raise UserError(f"--only: unknown crossing {unknown[0]!r}; expected names like {', '.join(crossing_names()[:4])}")
+        fit.progress(f"fitting the tendon routing ({args.starts} starts per crossing, seed {args.seed}) ...")
+        routing = fit.fit_all(params, seed=args.seed, starts=args.starts, log=fit.progress, only=only,
+                              previous=load_routing() if only else None)
+        fit.write_models(params, routing)  # the report is computed on the written model
+        report = fit.fit_report(params, source="mujoco")
+        fit.write_models(params, routing, report)
+        fit.update_readme_table(report, fit.fit_report(params, source="fixed"))
+        for path in fit.MODEL_OUTPUTS:
+            fit.progress(f"wrote {path}")
+    report = fit.fit_report(params, source=args.source)
+    verdict = fit.verdict(report)
+    report["verdict"] = verdict
+    print(json.dumps(report, indent=1))
+    if args.source == "mujoco" and not verdict["pass"]:
+        print(f"error: fit-tendons --check: {', '.join(verdict['failing'])} worse than the documented tolerance "
+              "(models/README.md)", file=sys.stderr)
+        return 1
+    return 0
+
+
+# ----------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="mjfinger", description="MuJoCo index finger after Brook et al. (1995).")
     parser.add_argument("--version", action="version", version=f"mjfinger {__version__}")
@@ -97,6 +134,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="analytic: eqs. (4a)-(4k); mujoco: the spatial tendons of models/index_finger.xml; fixed: constant moment arms")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_moment_arms)
+
+    p = sub.add_parser("fit-tendons", help="fit the MJCF tendon routing to the excursion model (or --check it)")
+    p.add_argument("--check", action="store_true", help="only report the fit error per tendon and joint (JSON)")
+    p.add_argument("--source", choices=("mujoco", "fixed"), default="mujoco",
+                   help="with --check: which MJCF model to report on (default: the spatial tendons)")
+    p.add_argument("--starts", type=int, default=48, help="random starts per fitted crossing (default 48)")
+    p.add_argument("--seed", type=int, default=0, help="random seed of the multi-start fit (default 0)")
+    p.add_argument("--only", metavar="CROSSINGS", help="refit only these crossings (comma-separated, e.g. UI.mp_flex), keep the rest")
+    p.set_defaults(func=cmd_fit_tendons)
     return parser
 
 

@@ -1,0 +1,127 @@
+"""Loading the MJCF finger, name lookups, and MuJoCo's tendon lengths and moment arms.
+
+This is the one place where MuJoCo's sparse tendon Jacobian (`data.ten_J`) is
+densified. Conventions as in mjfinger.excursion: E = -(L(q) - L(0)) [m], positive =
+shortening; W = dE/dq = -dL/dq [m/rad], positive = flexes/adducts.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from mjfinger import JOINTS, TENDONS
+from mjfinger.errors import UserError
+from mjfinger.mjcf_builder import hand_quat
+from mjfinger.routing import MODELS_DIR
+
+MODEL_FILES = {
+    "mujoco": MODELS_DIR / "index_finger.xml",
+    "fixed": MODELS_DIR / "index_finger_fixed.xml",
+}
+
+
+def model_path(source: str) -> Path:
+    """The MJCF file of a moment-arm source ('mujoco' spatial tendons, 'fixed' coupling)."""
+    if source not in MODEL_FILES:
+        raise UserError(f"moment-arm source {source!r} has no MJCF model; expected one of {', '.join(MODEL_FILES)}")
+    path = MODEL_FILES[source]
+    if not path.exists():
+        raise UserError(f"{path}: model file missing; run `mjfinger fit-tendons` to generate it")
+    return path
+
+
+class Finger:
+    """A compiled finger model with everything looked up by name.
+
+    Attributes: model, data (mujoco), qadr/dofadr (qpos/dof address per joint, in
+    ``JOINTS`` order), tendon_ids, actuator_ids (in ``TENDONS`` order).
+    """
+
+    def __init__(self, model: mujoco.MjModel):
+        self.model = model
+        self.data = mujoco.MjData(model)
+        m = model
+        jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in JOINTS]
+        if min(jid) < 0:
+            raise UserError(f"model lacks one of the joints {JOINTS}")
+        self.qadr = np.array([m.jnt_qposadr[i] for i in jid])
+        self.dofadr = np.array([m.jnt_dofadr[i] for i in jid])
+        self.tendon_ids = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, t) for t in TENDONS])
+        self.actuator_ids = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, t) for t in TENDONS])
+        if self.tendon_ids.min() < 0 or self.actuator_ids.min() < 0:
+            raise UserError(f"model lacks one of the tendons/actuators {TENDONS}")
+        self._J = np.zeros((m.ntendon, m.nv))
+        self._L0 = self.tendon_lengths(np.zeros(4))
+
+    @classmethod
+    def load(cls, source: str = "mujoco", *, palm_elevation_deg: float | None = None,
+             gravity_mps2: float | None = None) -> "Finger":
+        """Load models/index_finger.xml ('mujoco') or its fixed-tendon variant ('fixed')."""
+        model = mujoco.MjModel.from_xml_path(str(model_path(source)))
+        return cls(configure(model, palm_elevation_deg=palm_elevation_deg, gravity_mps2=gravity_mps2))
+
+    # ------------------------------------------------------------------
+    def set_posture(self, q: np.ndarray) -> None:
+        """Set the four joint angles [rad] (other qpos untouched) and update kinematics and tendons."""
+        d = self.data
+        d.qpos[self.qadr] = q
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_comPos(self.model, d)
+        mujoco.mj_tendon(self.model, d)
+
+    def tendon_jacobian(self) -> np.ndarray:
+        """dL/dq [m/rad] of the eleven tendons at the current state, shape (11, 4).
+        The only place `data.ten_J` is densified."""
+        m, d = self.model, self.data
+        if m.ntendon:
+            mujoco.mju_sparse2dense(self._J, d.ten_J, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind)
+        return self._J[np.ix_(self.tendon_ids, self.dofadr)].copy()
+
+    def tendon_lengths(self, q: np.ndarray) -> np.ndarray:
+        """Tendon lengths L(q) [m], shape (11,)."""
+        self.set_posture(q)
+        return self.data.ten_length[self.tendon_ids].copy()
+
+    def excursions_and_moment_arms(self, q: np.ndarray, *, lu_origin: str = "fdp") -> tuple[np.ndarray, np.ndarray]:
+        """E [m] (T, 11) and W [m/rad] (T, 11, 4) from MuJoCo at postures q [rad] (T, 4).
+
+        The LU path in the MJCF is the lumbrical's own (eq. 4i without -E_FDP): with
+        ``lu_origin='fdp'`` (the paper's reading) FDP's excursion is subtracted here,
+        because the LU origin travels with the FDP tendon.
+        """
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        E = np.zeros((len(q), len(TENDONS)))
+        W = np.zeros((len(q), len(TENDONS), 4))
+        for i, qi in enumerate(q):
+            L = self.tendon_lengths(qi)
+            E[i] = -(L - self._L0)
+            W[i] = -self.tendon_jacobian()
+        if lu_origin == "fdp":
+            lu, fdp = TENDONS.index("LU"), TENDONS.index("FDP")
+            E[:, lu] -= E[:, fdp]
+            W[:, lu] -= W[:, fdp]
+        return E, W
+
+
+def configure(model: mujoco.MjModel, *, palm_elevation_deg: float | None = None,
+              gravity_mps2: float | None = None) -> mujoco.MjModel:
+    """Set the palm elevation (orientation of the fixed `hand` body) and gravity in place."""
+    if palm_elevation_deg is not None:
+        hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "hand")
+        model.body_quat[hid] = hand_quat(math.radians(palm_elevation_deg))
+    if gravity_mps2 is not None:
+        model.opt.gravity[:] = (0.0, 0.0, -gravity_mps2)
+    return model
+
+
+def tendon_excursions_and_moment_arms(q: np.ndarray, *, source: str = "mujoco", lu_origin: str = "fdp") -> tuple[np.ndarray, np.ndarray]:
+    """E [m] and W [m/rad] of the MJCF model (`source` 'mujoco' or 'fixed') at one posture
+    q [rad] (4,) -> (11,), (11, 4); or T postures (T, 4) -> (T, 11), (T, 11, 4)."""
+    finger = Finger.load(source)
+    q = np.asarray(q, dtype=float)
+    E, W = finger.excursions_and_moment_arms(q, lu_origin=lu_origin)
+    return (E[0], W[0]) if q.ndim == 1 else (E, W)
