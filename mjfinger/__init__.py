@@ -4,6 +4,15 @@ Data flow: trajectory -> inverse dynamics (joint moments) -> tendon forces
 (static optimisation) -> joint reactions -> replay, plots, video.
 """
 
+import os as _os
+
+# Off-screen rendering: MuJoCo picks its OpenGL backend when it is first imported, so
+# choose EGL (GPU, or Mesa's software EGL on a CPU machine) before anything imports it.
+# mjfinger.render falls back to OSMesa in a child process when EGL cannot start.
+_os.environ.setdefault("MUJOCO_GL", "egl")
+if _os.environ["MUJOCO_GL"] in ("egl", "osmesa"):
+    _os.environ.setdefault("PYOPENGL_PLATFORM", _os.environ["MUJOCO_GL"])
+
 __version__ = "0.1.0"
 
 JOINTS = ("mp_flex", "mp_add", "pip", "dip")

@@ -11,6 +11,8 @@ import json
 import sys
 from typing import Callable, Sequence
 
+from pathlib import Path
+
 import numpy as np
 
 from mjfinger import JOINTS, TENDONS, __version__
@@ -121,6 +123,68 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
 
 
 # ----------------------------------------------------------------------------
+# run / render
+# ----------------------------------------------------------------------------
+def parse_sets(items: list[str] | None) -> dict[str, str]:
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise UserError(f"--set {item!r}: expected KEY=VALUE, e.g. --set hand.palm_elevation_deg=40")
+        k, v = item.split("=", 1)
+        if not k.strip():
+            raise UserError(f"--set {item!r}: empty key")
+        out[k.strip()] = v
+    return out
+
+
+def _say(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from mjfinger.experiment import load_experiment, run_pipeline, write_results
+
+    exp = load_experiment(args.target, parse_sets(args.set))
+    for w in exp.trajectory.warnings:
+        _say(f"warning: {w}")
+    _say(f"mjfinger run {exp.name}: {len(exp.trajectory)} frames ({exp.trajectory.note})")
+    res = run_pipeline(exp, progress=_say)
+    summary = write_results(res, Path(args.out), force=args.force, video=not args.no_video, progress=_say)
+    solver = summary["solver"]
+    _say(f"wrote {args.out}: frames.csv, summary.json, model.xml, figures" + ("" if args.no_video else f"; {summary.get('video', '')}"))
+    _say(f"solver: {solver['frames']} frames, {solver['failed_frames']} failed, {solver['reserve_frames']} with reserves; "
+         f"torque residual {summary['residuals']['torque_max_Nm']:.2e} N m, constraint residual {summary['residuals']['constraint_max_N']:.2e} N")
+    if solver["failed_frames"]:
+        bad = [i for i, s in enumerate(res.status) if s not in ("ok", "reserve")]
+        _say(f"error: {solver['failed_frames']} frame(s) could not be solved (first: frame {bad[0]}, t = {res.kin.t[bad[0]]:.4f} s, "
+             f"status '{res.status[bad[0]]}'); see the status column of frames.csv, or rerun with --set solver.reserves=true")
+        return 3
+    return 0
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from mjfinger import render
+
+    run_dir = Path(args.dir)
+    for f in ("frames.csv", "model.xml"):
+        if not (run_dir / f).exists():
+            raise UserError(f"render: {run_dir / f} not found; expected a folder written by `mjfinger run`")
+    summary = None
+    if args.summary:
+        summary = json.loads(Path(args.summary).read_text())
+    elif (run_dir / "summary.json").exists():
+        summary = json.loads((run_dir / "summary.json").read_text())
+    else:
+        raise UserError(f"render: {run_dir / 'summary.json'} not found; expected a folder written by `mjfinger run`")
+    out = Path(args.out) if args.out else run_dir / "video.mp4"
+    msg = render.render_run(run_dir, out, summary=summary)
+    if not out.exists():
+        return 1
+    _say(msg)
+    return 0
+
+
+# ----------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="mjfinger", description="MuJoCo index finger after Brook et al. (1995).")
     parser.add_argument("--version", action="version", version=f"mjfinger {__version__}")
@@ -143,6 +207,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="random seed of the multi-start fit (default 0)")
     p.add_argument("--only", metavar="CROSSINGS", help="refit only these crossings (comma-separated, e.g. UI.mp_flex), keep the rest")
     p.set_defaults(func=cmd_fit_tendons)
+
+    p = sub.add_parser("run", help="inverse dynamics and tendon forces for an experiment or trajectory")
+    p.add_argument("target", help="pinch | pinch-strong | disc | FILE.toml | FILE.csv")
+    p.add_argument("--out", required=True, metavar="DIR", help="results folder")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (repeatable)")
+    p.add_argument("--no-video", action="store_true", help="skip video.mp4")
+    p.add_argument("--force", action="store_true", help="replace an existing results folder")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("render", help="off-screen video of a run")
+    p.add_argument("dir", help="results folder of `mjfinger run`")
+    p.add_argument("--out", metavar="FILE.mp4", help="video file (default DIR/video.mp4)")
+    p.add_argument("--summary", help=argparse.SUPPRESS)
+    p.set_defaults(func=cmd_render)
     return parser
 
 

@@ -1,0 +1,89 @@
+"""External loads on the fingertip: the spring-dashpot fixture and prescribed forces.
+
+The paper presses the fingertip against "a spring-dashpot system which represents
+fingertip compliance" (its Fig. 1). mjfinger computes that force explicitly,
+
+    f = max(0, k * p + b * dp/dt) * n,
+
+with p the penetration of the fingertip pad sphere into the fixture plane, n the
+plane normal (toward the finger), k [N/m] and b [N s/m] given directly. The force
+acts at the pad's lowest point along -n. It is applied the same way in inverse
+dynamics and in forward replay, so both see the same load law.
+
+Why not MuJoCo's contact solver with a negative solref? There, (-k, -b) set a
+reference *acceleration* of the constraint, and the contact force that results is
+scaled by the impedance and the contact's effective mass: it is not a force of k
+newtons per metre of penetration. The paper's model is a force-level spring-dashpot,
+so it is computed here from the pad and fixture geometry of the MJCF model.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class PlateFixture:
+    """A flat fixture (pinch plate / thumb pulp): surface point [m] and unit normal
+    toward the finger (world frame); stiffness [N/m], damping [N s/m]."""
+
+    point: np.ndarray
+    normal: np.ndarray
+    stiffness: float
+    damping: float
+
+    def scaled(self, s: float) -> "PlateFixture":
+        """The same fixture with stiffness and damping times s (load.force_scale):
+        the same motion then produces s times the force."""
+        return dataclasses.replace(self, stiffness=self.stiffness * s, damping=self.damping * s)
+
+
+class FingertipLoad:
+    """Evaluates the external fingertip force and its generalized force for a finger.
+
+    fixture: a PlateFixture or None; prescribed: (T, 3) world-frame force [N] at the
+    `fingertip` site, or None. At most one of the two.
+    """
+
+    def __init__(self, finger, *, fixture: PlateFixture | None = None, prescribed: np.ndarray | None = None):
+        if fixture is not None and prescribed is not None:
+            raise ValueError("give either a fixture or a prescribed force, not both")
+        self.finger, self.fixture, self.prescribed = finger, fixture, prescribed
+        m = finger.model
+        self.pad_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "fingertip_pad")
+        self.tip_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "fingertip")
+        self.distal_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "distal")
+        self.pad_radius = float(m.geom_size[self.pad_geom][0])
+        self._jacp = np.zeros((3, m.nv))
+        self._jacr = np.zeros((3, m.nv))
+
+    @property
+    def active(self) -> bool:
+        return self.fixture is not None or self.prescribed is not None
+
+    def evaluate(self, frame: int) -> tuple[np.ndarray, np.ndarray, float]:
+        """Force [N] (3,), its point of application [m] (3,) and the penetration [m]
+        at the finger's current state (kinematics must be up to date; qvel set)."""
+        d = self.finger.data
+        if self.prescribed is not None:
+            return self.prescribed[frame].copy(), d.site_xpos[self.tip_site].copy(), 0.0
+        if self.fixture is None:
+            return np.zeros(3), d.site_xpos[self.tip_site].copy(), 0.0
+        fx = self.fixture
+        c = d.geom_xpos[self.pad_geom]
+        pen = self.pad_radius - float(fx.normal @ (c - fx.point))
+        point = c - self.pad_radius * fx.normal
+        if pen <= 0:
+            return np.zeros(3), point, pen
+        mujoco.mj_jac(self.finger.model, d, self._jacp, self._jacr, c, self.distal_body)
+        pen_rate = -float(fx.normal @ (self._jacp @ d.qvel))
+        mag = max(0.0, fx.stiffness * pen + fx.damping * pen_rate)
+        return mag * fx.normal, point, pen
+
+    def generalized(self, force: np.ndarray, point: np.ndarray) -> np.ndarray:
+        """J^T f [N m] (nv,) for a force at a point of the distal phalanx."""
+        mujoco.mj_jac(self.finger.model, self.finger.data, self._jacp, self._jacr, point, self.distal_body)
+        return self._jacp.T @ force

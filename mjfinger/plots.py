@@ -1,0 +1,148 @@
+"""Figures of a run: pure functions of frames.csv. One colour per tendon everywhere.
+
+inputs.png (paper Fig. 3), excursions.png (Fig. 5), tendon_forces.png (Figs. 6, 9, 10),
+alphas.png (Fig. 7), joint_forces.png (Fig. 8); phases shaded when they can be told
+from the data (free motion, motion with external force, force without motion).
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from mjfinger import JOINTS, TENDONS  # noqa: E402
+from mjfinger.mjcf_builder import TENDON_RGBA  # noqa: E402
+
+PHASE_COLOURS = {"free motion": "#e8f0fa", "motion with force": "#fdf0dc", "force without motion": "#e9f6e9",
+                 "rest": "#f4f4f4", "motion": "#e8f0fa"}
+
+
+def read_frames(path: Path) -> dict[str, np.ndarray]:
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, data = rows[0], rows[1:]
+    out = {}
+    for i, h in enumerate(header):
+        col = [r[i] for r in data]
+        try:
+            out[h] = np.array([float(v) for v in col])
+        except ValueError:
+            out[h] = np.array(col)
+    return out
+
+
+def phases(fr: dict[str, np.ndarray], *, force_tol: float = 1e-3, speed_tol_deg_s: float = 1.0) -> list[tuple[str, float, float]]:
+    """Contiguous phases from the data: moving or not, loaded or not."""
+    t = fr["t_s"]
+    q = np.stack([fr[f"{j}_deg"] for j in JOINTS], axis=1)
+    speed = np.max(np.abs(np.gradient(q, t, axis=0)), axis=1)
+    loaded = np.sqrt(fr["tip_fx_N"] ** 2 + fr["tip_fy_N"] ** 2 + fr["tip_fz_N"] ** 2) > force_tol
+    moving = speed > speed_tol_deg_s
+    label = np.where(moving & ~loaded, "free motion", np.where(moving & loaded, "motion with force",
+                                                               np.where(loaded, "force without motion", "rest")))
+    out, start = [], 0
+    for i in range(1, len(t) + 1):
+        if i == len(t) or label[i] != label[start]:
+            out.append((str(label[start]), float(t[start]), float(t[i - 1])))
+            start = i
+    return out
+
+
+def _shade(ax, ph, legend=False):
+    seen = set()
+    for name, a, b in ph:
+        ax.axvspan(a, b, color=PHASE_COLOURS.get(name, "#f4f4f4"), zorder=0,
+                   label=name if legend and name not in seen else None)
+        seen.add(name)
+
+
+def _colour(t):
+    return TENDON_RGBA[t]
+
+
+def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "") -> list[Path]:
+    fr = read_frames(Path(frames_csv))
+    t = fr["t_s"]
+    ph = phases(fr)
+    out_dir = Path(out_dir)
+    paths = []
+
+    def save(fig, name):
+        fig.tight_layout()
+        p = out_dir / name
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        paths.append(p)
+
+    # inputs (Fig. 3)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    _shade(a1, ph, legend=True)
+    for j, ls in zip(JOINTS, ["-", ":", "--", "-."]):
+        a1.plot(t, fr[f"{j}_deg"], ls, color="k", label=j)
+    a1.set_ylabel("joint angle [deg]")
+    a1.legend(fontsize=8, ncol=3)
+    a1.set_title(f"{title}: inputs" if title else "inputs")
+    _shade(a2, ph)
+    fmag = np.sqrt(fr["tip_fx_N"] ** 2 + fr["tip_fy_N"] ** 2 + fr["tip_fz_N"] ** 2)
+    a2.plot(t, fmag, color="k", label="|F| tip")
+    for c, ls in zip(("tip_fx_N", "tip_fy_N", "tip_fz_N"), (":", "-.", "--")):
+        a2.plot(t, fr[c], ls, color="0.4", lw=1, label=c.replace("_N", ""))
+    a2.set_ylabel("fingertip force [N]")
+    a2.set_xlabel("time [s]")
+    a2.legend(fontsize=8, ncol=4)
+    save(fig, "inputs.png")
+
+    # excursions (Fig. 5)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    _shade(ax, ph)
+    for tn in TENDONS:
+        ax.plot(t, fr[f"E_{tn}_mm"], color=_colour(tn), label=tn)
+    ax.set_ylabel("excursion [mm] (+ = shortening)")
+    ax.set_xlabel("time [s]")
+    ax.legend(fontsize=8, ncol=6)
+    ax.set_title(f"{title}: tendon excursions")
+    save(fig, "excursions.png")
+
+    # tendon forces (Figs. 6, 9, 10)
+    fig, axes = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True)
+    groups = [("extrinsic muscles", ("FDS", "FDP", "EC", "EI")), ("intrinsics and bands", ("RI", "UI", "LU", "ES", "TE", "RB", "UB"))]
+    for ax, (name, ts) in zip(axes, groups):
+        _shade(ax, ph)
+        for tn in ts:
+            ax.plot(t, fr[f"F_{tn}_N"], color=_colour(tn), label=tn, ls="--" if tn == "UB" else "-")
+        ax.set_ylabel("tension [N]")
+        ax.set_title(name, fontsize=9)
+        ax.legend(fontsize=8, ncol=4)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(f"{title}: tendon forces" if title else "tendon forces")
+    save(fig, "tendon_forces.png")
+
+    # alphas (Fig. 7)
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    _shade(ax, ph)
+    for a, c in zip(("LU", "UI", "LE"), (_colour("LU"), _colour("UI"), _colour("EC"))):
+        ax.plot(t, fr[f"alpha_{a}"], color=c, label=f"alpha_{a}")
+    ax.set_ylabel("alpha [-]")
+    ax.set_xlabel("time [s]")
+    ax.set_ylim(-0.05, 1.05)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{title}: alpha coefficients (eq. 14)")
+    save(fig, "alphas.png")
+
+    # joint forces (Fig. 8)
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    _shade(ax, ph)
+    for r, ls in zip(("MP", "PIP", "DIP"), ("-", "--", ":")):
+        ax.plot(t, fr[f"reaction_{r}_N"], ls, color="k", label=r)
+    ax.set_ylabel("joint reaction force [N]")
+    ax.set_xlabel("time [s]")
+    ax.legend(fontsize=8)
+    ax.set_title(f"{title}: joint forces")
+    save(fig, "joint_forces.png")
+    return paths

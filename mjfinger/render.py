@@ -1,0 +1,148 @@
+"""Off-screen video of a run: the finger, the fixture, tendons coloured by force.
+
+One `mujoco.Renderer` is reused for every frame, shadows and reflections are off
+(they dominate the cost of software rendering). The time and the phase are written
+on each frame. The OpenGL backend is MuJoCo's `MUJOCO_GL` (mjfinger sets EGL by
+default, which runs on a GPU or on Mesa's software EGL); when EGL cannot start,
+rendering is retried once in a child process with OSMesa, and when neither works the
+run goes on without a video and says so.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from mjfinger import JOINTS, TENDONS
+
+VIDEO_FPS = 60
+WIDTH, HEIGHT = 640, 480
+GREY = np.array([0.75, 0.75, 0.75, 0.35])
+HOT = np.array([0.85, 0.05, 0.05, 1.0])
+
+
+class NoGLError(RuntimeError):
+    """No OpenGL context could be created."""
+
+
+def tendon_colours(F: np.ndarray, F_ref: float) -> np.ndarray:
+    """RGBA per tendon (11, 4): from translucent grey (0 N) to opaque red (>= F_ref)."""
+    s = np.clip(np.asarray(F, dtype=float) / max(F_ref, 1e-9), 0.0, 1.0)[:, None]
+    s = np.where(np.isfinite(s), s, 0.0)
+    return (1 - s) * GREY + s * HOT
+
+
+def scene_model(model_xml: str, summary: dict) -> mujoco.MjModel:
+    """The run's model plus what a viewer needs: light, floor-free backdrop, camera, fixture."""
+    spec = mujoco.MjSpec.from_string(model_xml)
+    spec.visual.quality.shadowsize = 0
+    spec.visual.global_.offwidth, spec.visual.global_.offheight = WIDTH, HEIGHT
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.65, 0.65, 0.65]
+    wb = spec.worldbody
+    wb.add_light(pos=[0.05, -0.3, 0.3], dir=[-0.1, 0.7, -0.7], castshadow=False, diffuse=[0.4, 0.4, 0.4])
+    wb.add_camera(name="video", pos=[0.035, -0.21, -0.005], xyaxes=[1, 0, 0, 0, 0, 1], fovy=36)
+    fx = summary.get("fixture")
+    if fx is not None:
+        p, n = np.array(fx["point_m"]), np.array(fx["normal"])
+        wb.add_geom(name="fixture_plate", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.02, 0.015, 0.002],
+                    pos=(p - 0.002 * n).tolist(), rgba=[0.55, 0.7, 0.9, 0.8], contype=0, conaffinity=0)
+    model = spec.compile()
+    return model
+
+
+def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.ndarray, phase_of: list[str]) -> np.ndarray:
+    """Frames (N, H, W, 3) uint8 at VIDEO_FPS from the recorded motion q [rad] (T, 4)."""
+    from PIL import Image, ImageDraw
+
+    d = mujoco.MjData(model)
+    qadr = [model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in JOINTS]
+    tid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, tn) for tn in TENDONS]
+    times = np.arange(t[0], t[-1] + 1e-9, 1.0 / VIDEO_FPS)
+    idx = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
+    F_ref = float(np.nanmax(F)) if np.any(np.isfinite(F)) else 1.0
+    opt = mujoco.MjvOption()
+    opt.flags[mujoco.mjtVisFlag.mjVIS_TENDON] = True
+    for g in range(6):
+        opt.geomgroup[g] = 1 if g in (0, 1, 2) else 0
+    frames = np.zeros((len(times), HEIGHT, WIDTH, 3), dtype=np.uint8)
+    try:
+        renderer = mujoco.Renderer(model, height=HEIGHT, width=WIDTH)
+    except Exception as exc:  # EGL/OSMesa missing or failing
+        raise NoGLError(str(exc)) from exc
+    try:
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        for i, k in enumerate(idx):
+            d.qpos[qadr] = q[k]
+            mujoco.mj_kinematics(model, d)
+            mujoco.mj_comPos(model, d)
+            mujoco.mj_tendon(model, d)
+            model.tendon_rgba[tid] = tendon_colours(F[k], F_ref)
+            renderer.update_scene(d, camera="video", scene_option=opt)
+            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+            img = Image.fromarray(renderer.render())
+            draw = ImageDraw.Draw(img)
+            draw.text((10, 8), f"t = {t[k] * 1e3:6.1f} ms   {phase_of[k]}", fill=(20, 20, 20))
+            draw.text((10, HEIGHT - 20), f"tendon colour: grey 0 N -> red {F_ref:.2f} N", fill=(60, 60, 60))
+            frames[i] = np.asarray(img)
+    finally:
+        renderer.close()
+    return frames
+
+
+def write_video(frames: np.ndarray, path: Path) -> None:
+    import imageio_ffmpeg
+    import mediapy
+
+    mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
+    mediapy.write_video(str(path), frames, fps=VIDEO_FPS)
+
+
+def _render_here(run_dir: Path, out: Path, summary: dict) -> None:
+    from mjfinger.plots import phases, read_frames
+
+    fr = read_frames(run_dir / "frames.csv")
+    t = fr["t_s"]
+    q = np.radians(np.stack([fr[f"{j}_deg"] for j in JOINTS], axis=1))
+    F = np.stack([fr[f"F_{tn}_N"] for tn in TENDONS], axis=1)
+    label = np.empty(len(t), dtype=object)
+    for name, a, b in phases(fr):
+        label[(t >= a) & (t <= b)] = name
+    model = scene_model((run_dir / "model.xml").read_text(), summary)
+    write_video(render_frames(model, t, q, F, list(label)), out)
+
+
+def render_run(run_dir: Path, out: Path, *, summary: dict | None = None) -> str:
+    """Write `out` (mp4) for the run in run_dir; returns a one-line report. Never raises
+    for a missing GL backend: the report says the video was skipped and why."""
+    run_dir, out = Path(run_dir), Path(out)
+    if summary is None:
+        summary = json.loads((run_dir / "summary.json").read_text())
+    backend = os.environ.get("MUJOCO_GL", "")
+    try:
+        _render_here(run_dir, out, summary)
+        return f"video.mp4 written ({backend or 'default GL'})"
+    except NoGLError as exc:
+        first = f"{backend or 'default GL'} unavailable ({str(exc).splitlines()[0][:120]})"
+    if backend != "osmesa" and os.environ.get("MJFINGER_NO_GL_FALLBACK") != "1":
+        env = dict(os.environ, MUJOCO_GL="osmesa", PYOPENGL_PLATFORM="osmesa", MJFINGER_NO_GL_FALLBACK="1")
+        summary_file = run_dir / ".render-summary.json"
+        summary_file.write_text(json.dumps(summary))
+        try:
+            p = subprocess.run([sys.executable, "-m", "mjfinger", "render", str(run_dir), "--out", str(out),
+                                "--summary", str(summary_file)], env=env, capture_output=True, text=True, timeout=600)
+        finally:
+            summary_file.unlink(missing_ok=True)
+        if p.returncode == 0 and out.exists():
+            return f"video.mp4 written (osmesa; {first})"
+        first += f"; osmesa: {(p.stderr.strip().splitlines() or ['failed'])[-1][:160]}"
+    msg = f"warning: no video: {first}. Install EGL or OSMesa (bash install.sh) or pass --no-video"
+    print(msg, file=sys.stderr)
+    return msg

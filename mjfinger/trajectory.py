@@ -1,0 +1,220 @@
+"""Trajectories: reading and checking CSV files, derivatives, built-in motions.
+
+Kinematics in, SI inside: t [s], q [rad] (T, 4) in ``JOINTS`` order, and an optional
+prescribed fingertip force [N] (T, 3) in the world frame.
+
+Derivatives are the ones MuJoCo's semi-implicit Euler integrator reproduces: with
+a uniform frame interval h,
+
+    v_k = (q_k - q_{k-1}) / h,     a_k = (q_{k+1} - 2 q_k + q_{k-1}) / h^2,
+
+so that one Euler step from (q_k, v_k) with acceleration a_k (v_{k+1} = v_k + h a_k,
+q_{k+1} = q_k + h v_{k+1}) lands exactly on q_{k+1}. Inverse dynamics at
+(q_k, v_k, a_k) and a forward replay with timestep h then agree frame by frame
+(mjfinger.replay). The ends use linear extrapolation (q_{-1} = 2 q_0 - q_1,
+q_T = 2 q_{T-1} - q_{T-2}), i.e. zero acceleration in the first and last frame.
+Non-uniform time stamps are resampled onto a uniform grid (cubic spline, frame
+interval = the median input interval unless given) and the run says so.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from mjfinger import JOINTS
+from mjfinger.errors import InputFileError
+
+ANGLE_COLUMNS = tuple(f"{j}_deg" for j in JOINTS)
+FORCE_COLUMNS = ("tip_fx_N", "tip_fy_N", "tip_fz_N")
+
+
+@dataclasses.dataclass(frozen=True)
+class Trajectory:
+    """t [s] (T,), q [rad] (T, 4), tip_force [N] (T, 3) world frame or None,
+    phases: list of (name, t_start, t_end) [s] for plots; note: how it was made;
+    warnings: things the user should know (printed by the CLI)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    tip_force: np.ndarray | None = None
+    phases: tuple[tuple[str, float, float], ...] = ()
+    note: str = ""
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def dt(self) -> float:
+        return float(self.t[1] - self.t[0])
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+@dataclasses.dataclass(frozen=True)
+class Kinematics:
+    """q [rad], v [rad/s], a [rad/s^2], each (T, 4); h: frame interval [s]."""
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    h: float
+
+
+def euler_consistent_derivatives(traj: Trajectory) -> Kinematics:
+    """Velocities and accelerations that MuJoCo's Euler integrator reproduces (module doc)."""
+    q = traj.q
+    if len(q) < 3:
+        raise InputFileError(f"{traj.note or 'trajectory'}: needs at least 3 frames, got {len(q)}")
+    h = traj.dt
+    if not np.allclose(np.diff(traj.t), h, rtol=1e-6, atol=1e-12):
+        raise ValueError("euler_consistent_derivatives needs uniform time stamps (resample first)")
+    qe = np.vstack([2 * q[0] - q[1], q, 2 * q[-1] - q[-2]])
+    v = (qe[1:-1] - qe[:-2]) / h
+    a = (qe[2:] - 2 * qe[1:-1] + qe[:-2]) / (h * h)
+    return Kinematics(traj.t.copy(), q.copy(), v, a, h)
+
+
+def resample_uniform(t: np.ndarray, values: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Cubic-spline resampling of values (T, k) onto t0, t0 + dt, ... <= t_end."""
+    n = int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1
+    tu = t[0] + dt * np.arange(n)
+    return tu, CubicSpline(t, values, axis=0)(tu)
+
+
+def _num(text: str, path: str, row: int, col: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise InputFileError(f"{path}: row {row}, column '{col}': {text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise InputFileError(f"{path}: row {row}, column '{col}': {text!r} is not a finite number")
+    return v
+
+
+def read_csv(path: str | Path, *, rom_rad: dict[str, tuple[float, float]], dt: float | None = None) -> Trajectory:
+    """Read and check a trajectory file (../shared/INTERFACE.md). Row numbers in
+    messages are line numbers of the file (the header is line 1 unless comments precede it).
+
+    rom_rad: range of motion per joint [rad]; every angle must lie inside it.
+    dt: frame interval for resampling non-uniform files [s] (default: median interval).
+    """
+    path = str(path)
+    try:
+        with open(path, newline="") as f:
+            lines = f.read().splitlines()
+    except FileNotFoundError:
+        raise InputFileError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputFileError(f"{path}: cannot be read as text ({exc.__class__.__name__})") from None
+    numbered = [(i + 1, line) for i, line in enumerate(lines) if line.strip() and not line.lstrip().startswith("#")]
+    if not numbered:
+        raise InputFileError(f"{path}: empty file; expected a header row with t_s and {', '.join(ANGLE_COLUMNS)}")
+    header_line, header_text = numbered[0]
+    header = [h.strip() for h in next(csv.reader([header_text]))]
+    missing = [c for c in ("t_s",) + ANGLE_COLUMNS if c not in header]
+    if missing:
+        hint = ""
+        if any(h.replace("_rad", "_deg") in ANGLE_COLUMNS for h in header):
+            hint = " (angles must be in degrees, columns named <joint>_deg)"
+        elif "t_ms" in header:
+            hint = " (time must be in seconds, column t_s)"
+        raise InputFileError(f"{path}: line {header_line}: missing column '{missing[0]}'; required: t_s, {', '.join(ANGLE_COLUMNS)}{hint}")
+    dup = {h for h in header if header.count(h) > 1}
+    if dup:
+        raise InputFileError(f"{path}: line {header_line}: column '{sorted(dup)[0]}' appears twice")
+    force_present = [c for c in FORCE_COLUMNS if c in header]
+    if force_present and len(force_present) != 3:
+        absent = [c for c in FORCE_COLUMNS if c not in header]
+        raise InputFileError(f"{path}: line {header_line}: has {force_present[0]} but not {absent[0]}; give all of {', '.join(FORCE_COLUMNS)} or none")
+    col = {h: i for i, h in enumerate(header)}
+    rows = []
+    for lineno, text in numbered[1:]:
+        cells = [c.strip() for c in next(csv.reader([text]))]
+        if len(cells) != len(header):
+            raise InputFileError(f"{path}: line {lineno}: {len(cells)} values, expected {len(header)} (one per header column)")
+        rows.append((lineno, cells))
+    if len(rows) < 3:
+        raise InputFileError(f"{path}: {len(rows)} data rows; need at least 3 frames")
+    t = np.array([_num(c[col["t_s"]], path, ln, "t_s") for ln, c in rows])
+    q_deg = np.array([[_num(c[col[a]], path, ln, a) for a in ANGLE_COLUMNS] for ln, c in rows])
+    force = np.array([[_num(c[col[a]], path, ln, a) for a in FORCE_COLUMNS] for ln, c in rows]) if force_present else None
+    dts = np.diff(t)
+    bad = np.nonzero(dts <= 0)[0]
+    if len(bad):
+        i = bad[0]
+        raise InputFileError(f"{path}: line {rows[i + 1][0]}: t_s = {t[i + 1]:g} s is not after the previous {t[i]:g} s; time must increase strictly")
+    if t[-1] - t[0] > 120 and np.median(dts) >= 0.5:
+        raise InputFileError(f"{path}: column 't_s' spans {t[-1] - t[0]:g} s with a median step of {np.median(dts):g} s; "
+                             "it looks like milliseconds - give seconds")
+    for k, joint in enumerate(JOINTS):
+        lo, hi = (math.degrees(v) for v in rom_rad[joint])
+        out = np.nonzero((q_deg[:, k] < lo - 1e-9) | (q_deg[:, k] > hi + 1e-9))[0]
+        if len(out):
+            i = out[0]
+            raise InputFileError(f"{path}: line {rows[i][0]}, column '{ANGLE_COLUMNS[k]}': {q_deg[i, k]:g} deg is outside the range of motion [{lo:g}, {hi:g}] deg")
+    warnings = []
+    span = np.max(np.abs(q_deg))
+    if span < math.pi and 0 < np.ptp(q_deg) < 2.0:
+        warnings.append(f"{path}: all angles lie within +-{span:.3g} deg and move less than 2 deg; "
+                        "if they are radians, convert them to degrees")
+    note = f"{path}: {len(t)} frames"
+    q = np.radians(q_deg)
+    if not np.allclose(dts, dts[0], rtol=1e-6, atol=1e-9):
+        h = float(dt if dt is not None else np.median(dts))
+        values = np.hstack([q, force]) if force is not None else q
+        t, values = resample_uniform(t, values, h)
+        q = values[:, :4]
+        force = values[:, 4:] if force is not None else None
+        note += f", non-uniform time stamps resampled to a uniform {h * 1e3:g} ms grid (cubic spline, {len(t)} frames)"
+    return Trajectory(t=t, q=q, tip_force=force, note=note, warnings=tuple(warnings))
+
+
+def minimum_jerk(t: np.ndarray, t0: float, t1: float, x0: float, x1: float) -> np.ndarray:
+    """Minimum-jerk transition from x0 at t0 to x1 at t1 (single-peaked velocity)."""
+    s = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
+    return x0 + (x1 - x0) * (10 * s**3 - 15 * s**4 + 6 * s**5)
+
+
+# ----------------------------------------------------------------------------
+# Built-in motions (the paper's experiments; every number is a parameter)
+# ----------------------------------------------------------------------------
+def _ramp_posture(t: np.ndarray, q0: np.ndarray, q1: np.ndarray, t0: float, t1: float) -> np.ndarray:
+    return np.stack([minimum_jerk(t, t0, t1, a, b) for a, b in zip(q0, q1)], axis=1)
+
+
+def pinch_trajectory(p) -> Trajectory:
+    """Rapid pinch after Cole & Abbs (1986) as the paper used it: from ~20 deg at every
+    joint, MP and PIP flex with single-peaked (minimum-jerk) velocity profiles while
+    the DIP is held, then the posture is held. The load comes from the fixture.
+    p: ParameterSet with the trajectory.* keys of experiments/pinch.toml."""
+    dt = p.si("trajectory.dt_s")
+    T_end = p.si("trajectory.duration_s")
+    t0, t1 = p.si("trajectory.move_start_s"), p.si("trajectory.move_end_s")
+    q0 = np.array([p.si("trajectory.start_deg.mp_flex"), p.si("trajectory.mp_add_deg"),
+                   p.si("trajectory.start_deg.pip"), p.si("trajectory.dip_deg")])
+    q1 = np.array([p.si("trajectory.end_deg.mp_flex"), p.si("trajectory.mp_add_deg"),
+                   p.si("trajectory.end_deg.pip"), p.si("trajectory.dip_deg")])
+    t = dt * np.arange(int(round(T_end / dt)) + 1)
+    return Trajectory(t=t, q=_ramp_posture(t, q0, q1, t0, t1), note="built-in rapid pinch (minimum-jerk MP and PIP flexion, DIP held)")
+
+
+def disc_trajectory(p) -> Trajectory:
+    """Hypothetical disc rotation: MP ab/adduction through the disc's rotation while MP
+    flexes slightly and PIP/DIP extend slightly (minimum jerk). The load is prescribed
+    in the distal phalanx's frame, so it rotates with the finger (mjfinger.experiment)."""
+    dt = p.si("trajectory.dt_s")
+    T_end = p.si("trajectory.duration_s")
+    t0, t1 = p.si("trajectory.move_start_s"), p.si("trajectory.move_end_s")
+    q0 = np.array([p.si(f"trajectory.start_deg.{j}") for j in JOINTS])
+    q1 = np.array([p.si(f"trajectory.end_deg.{j}") for j in JOINTS])
+    t = dt * np.arange(int(round(T_end / dt)) + 1)
+    return Trajectory(t=t, q=_ramp_posture(t, q0, q1, t0, t1), note="built-in disc rotation (minimum-jerk)")
+
+
+GENERATORS = {"pinch": pinch_trajectory, "disc": disc_trajectory}
