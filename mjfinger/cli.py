@@ -142,8 +142,9 @@ def _say(msg: str) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from mjfinger.experiment import load_experiment, run_pipeline, write_results
+    from mjfinger.experiment import check_out_dir, load_experiment, run_pipeline, write_results
 
+    check_out_dir(Path(args.out), args.force)
     exp = load_experiment(args.target, parse_sets(args.set))
     for w in exp.trajectory.warnings:
         _say(f"warning: {w}")

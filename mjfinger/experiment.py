@@ -174,7 +174,22 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
     disable_limits(model)
     model.opt.timestep = h
     model.opt.integrator = int(mujoco.mjtIntegrator.mjINT_EULER)
-    return Finger(model)
+    finger = Finger(model)
+    # the exact model simulated, saved now: mj_saveLastXML copies the compiled values
+    # (palm elevation, timestep, flags) back into the last XML parsed, which must be this one
+    finger.model_xml = saved_xml(model)
+    return finger
+
+
+def saved_xml(model: mujoco.MjModel) -> str:
+    fd, name = tempfile.mkstemp(suffix=".xml")
+    os.close(fd)
+    path = Path(name)
+    try:
+        mujoco.mj_saveLastXML(str(path), model)
+        return path.read_text()
+    finally:
+        path.unlink(missing_ok=True)
 
 
 def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[FingertipLoad, PlateFixture | None]:
@@ -320,13 +335,7 @@ def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = No
         cons_res = float(np.max(np.abs(cons)))
     residuals = {"torque_max_Nm": torque_res, "torque_max_relative": torque_res / max(float(np.max(np.abs(inv.tau))), 1e-12),
                  "constraint_max_N": cons_res}
-    xml_path = Path(tempfile.mkstemp(suffix=".xml")[1])
-    try:
-        mujoco.mj_saveLastXML(str(xml_path), finger.model)
-        model_xml = xml_path.read_text()
-    finally:
-        xml_path.unlink(missing_ok=True)
-    return RunResult(exp, kin, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, model_xml, fixture)
+    return RunResult(exp, kin, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, finger.model_xml, fixture)
 
 
 # ----------------------------------------------------------------------------
@@ -387,13 +396,19 @@ def summary_dict(res: RunResult) -> dict:
     }
 
 
-def prepare_out_dir(out: Path, force: bool) -> Path:
-    """A fresh temporary folder beside `out` (moved into place by finish_out_dir)."""
+def check_out_dir(out: Path, force: bool) -> None:
+    """Fail early (before any work) when the results folder cannot be used."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a folder")
     if out.exists() and any(out.iterdir()) and not force:
         raise UserError(f"--out {out}: folder exists and is not empty; choose another or pass --force to replace it")
+
+
+def prepare_out_dir(out: Path, force: bool) -> Path:
+    """A fresh temporary folder beside `out` (moved into place by finish_out_dir)."""
+    out = Path(out)
+    check_out_dir(out, force)
     out.parent.mkdir(parents=True, exist_ok=True)
     return Path(tempfile.mkdtemp(prefix=f".{out.name}.incomplete-", dir=out.parent))
 

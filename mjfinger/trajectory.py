@@ -91,9 +91,9 @@ def _num(text: str, path: str, row: int, col: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise InputFileError(f"{path}: row {row}, column '{col}': {text!r} is not a number") from None
+        raise InputFileError(f"{path}: line {row}, column '{col}': {text!r} is not a number") from None
     if not math.isfinite(v):
-        raise InputFileError(f"{path}: row {row}, column '{col}': {text!r} is not a finite number")
+        raise InputFileError(f"{path}: line {row}, column '{col}': {text!r} is not a finite number")
     return v
 
 
@@ -120,7 +120,7 @@ def read_csv(path: str | Path, *, rom_rad: dict[str, tuple[float, float]], dt: f
     missing = [c for c in ("t_s",) + ANGLE_COLUMNS if c not in header]
     if missing:
         hint = ""
-        if any(h.replace("_rad", "_deg") in ANGLE_COLUMNS for h in header):
+        if any(h.endswith("_rad") and h.replace("_rad", "_deg") in ANGLE_COLUMNS for h in header):
             hint = " (angles must be in degrees, columns named <joint>_deg)"
         elif "t_ms" in header:
             hint = " (time must be in seconds, column t_s)"

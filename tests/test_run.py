@@ -1,0 +1,125 @@
+"""`mjfinger run` end to end: files of INTERFACE.md, residuals, and bad input."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from mjfinger import JOINTS, TENDONS
+from mjfinger.experiment import frame_columns, load_experiment, run_pipeline
+from mjfinger.tendon_qp import ALPHAS
+
+REQUIRED = (["t_s"] + [f"{j}_deg" for j in JOINTS] + [f"tau_{j}_Nm" for j in JOINTS] + [f"F_{t}_N" for t in TENDONS]
+            + [f"alpha_{a}" for a in ALPHAS] + ["reaction_MP_N", "reaction_PIP_N", "reaction_DIP_N",
+                                               "tip_fx_N", "tip_fy_N", "tip_fz_N", "reserve_max_Nm", "status"])
+INTERFACE_KEYS = ["hand.palm_elevation_deg", "hand.gravity_mps2", "load.force_scale", "model.moment_arm_source",
+                  "model.K_N_per_m", "model.chi_RB", "model.chi_UB", "model.beta_RB", "model.beta_UB", "solver.reserves"]
+
+
+def cli(*args, cwd=None):
+    p = subprocess.run([sys.executable, "-m", "mjfinger", *args], capture_output=True, text=True, timeout=600, cwd=cwd)
+    return p.returncode, p.stdout, p.stderr
+
+
+@pytest.fixture(scope="module")
+def pinch_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "pinch"
+    rc, _, err = cli("run", "pinch", "--out", str(out), "--no-video")
+    assert rc == 0, err
+    return out
+
+
+def read(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    return rows
+
+
+def test_pinch_files_and_columns(pinch_run):
+    rows = read(pinch_run / "frames.csv")
+    assert set(REQUIRED) <= set(rows[0])
+    assert all(r["status"] == "ok" for r in rows)
+    s = json.loads((pinch_run / "summary.json").read_text())
+    for k in ("experiment", "parameters", "residuals", "solver", "mujoco_version", "mjfinger_version"):
+        assert k in s
+    for k in INTERFACE_KEYS + [f"model.pcsa_m2.{m}" for m in ("FDS", "LU")] + ["model.alpha_bounds.LE", "model.alpha_prior.UI"]:
+        assert {"value", "unit", "source"} <= set(s["parameters"][k]), k
+    assert s["solver"]["failed_frames"] == 0 and s["solver"]["frames"] == len(rows)
+    for png in ("inputs", "excursions", "tendon_forces", "alphas", "joint_forces"):
+        assert (pinch_run / f"{png}.png").stat().st_size > 10_000
+    import mujoco
+
+    mujoco.MjModel.from_xml_path(str(pinch_run / "model.xml"))
+
+
+def test_pinch_residuals_and_signs(pinch_run):
+    rows = read(pinch_run / "frames.csv")
+    F = np.array([[float(r[f"F_{t}_N"]) for t in TENDONS] for r in rows])
+    tau = np.array([[float(r[f"tau_{j}_Nm"]) for j in JOINTS] for r in rows])
+    s = json.loads((pinch_run / "summary.json").read_text())
+    assert s["residuals"]["torque_max_Nm"] <= 1e-6 * np.max(np.abs(tau))
+    assert s["residuals"]["constraint_max_N"] < 1e-6
+    assert np.all(F >= -1e-8)
+    fz = np.array([float(r["tip_fz_N"]) for r in rows])
+    assert fz[-1] == pytest.approx(1.0, abs=0.01)  # static pinch force ~1 N, vertical
+    assert np.max(np.abs([float(r["tip_fx_N"]) for r in rows])) == 0.0
+
+
+def test_rerun_is_byte_identical(pinch_run, tmp_path):
+    out = tmp_path / "again"
+    rc, _, err = cli("run", "pinch", "--out", str(out), "--no-video")
+    assert rc == 0, err
+    assert (out / "frames.csv").read_bytes() == (pinch_run / "frames.csv").read_bytes()
+
+
+def test_existing_folder_needs_force(pinch_run):
+    rc, _, err = cli("run", "pinch", "--out", str(pinch_run), "--no-video")
+    assert rc == 2 and err.startswith("error:") and "--force" in err
+
+
+def test_set_changes_parameter_and_is_recorded(tmp_path):
+    exp = load_experiment("pinch", {"hand.palm_elevation_deg": "40", "model.moment_arm_source": "analytic"})
+    assert exp.params.value("hand.palm_elevation_deg") == 40.0
+    assert "--set" in exp.params["hand.palm_elevation_deg"].source
+
+
+@pytest.mark.parametrize("source", ["analytic", "fixed"])
+def test_other_moment_arm_sources_solve(source):
+    exp = load_experiment("pinch", {"model.moment_arm_source": source, "trajectory.duration_s": "0.25"})
+    res = run_pipeline(exp)
+    assert all(s == "ok" for s in res.status)
+    assert res.residuals["torque_max_relative"] < 1e-6
+
+
+HEADER = "t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg"
+
+
+@pytest.mark.parametrize("content,args,fragment", [
+    ("t_s,mp_flex_deg,mp_add_deg,pip_deg\n0,20,0,20\n0.01,20,0,20\n0.02,20,0,20\n", [], "missing column 'dip_deg'"),
+    (HEADER + "\n0,20,0,20,20\n0.01,nan,0,20,20\n0.02,20,0,20,20\n", [], "line 3"),
+    (HEADER + "\n0,20,0,20,20\n0.01,twenty,0,20,20\n0.02,20,0,20,20\n", [], "'twenty' is not a number"),
+    (HEADER + "\n0,20,0,20,20\n0.02,20,0,20,20\n0.01,20,0,20,20\n", [], "time must increase"),
+    ("", [], "empty file"),
+    (HEADER + "\n0,20,0,20,20\n0.01,20,0,20,130\n0.02,20,0,20,20\n", [], "outside the range of motion"),
+    (HEADER + "\n0,20,0,20,20\n0.01,20,0,20,20\n0.02,20,0,20,20\n", ["--set", "model.K=3"], "unknown parameter key 'model.K'"),
+    (HEADER + "\n0,20,0,20,20\n0.01,20,0,20,20\n0.02,20,0,20,20\n", ["--set", "model.K_N_per_m"], "expected KEY=VALUE"),
+    (HEADER + "\n0,20,0,20,20\n0.01,20,0,20,20\n0.02,20,0,20,20\n", ["--set", "solver.reserves=perhaps"], "expected true or false"),
+])
+def test_bad_trajectory_input_exits_2_without_results(tmp_path, content, args, fragment):
+    f = tmp_path / "t.csv"
+    f.write_text(content)
+    out = tmp_path / "out"
+    rc, _, err = cli("run", str(f), "--out", str(out), "--no-video", *args)
+    assert rc == 2, err
+    assert err.startswith("error:") and fragment in err and "Traceback" not in err, err
+    assert len(err.strip().splitlines()) == 1
+    assert not (out / "frames.csv").exists()
+    assert not list(tmp_path.glob(".out.incomplete-*"))
+
+
+def test_unknown_target():
+    rc, _, err = cli("run", "pinchh", "--out", "/tmp/never", "--no-video")
+    assert rc == 2 and "not a built-in experiment" in err

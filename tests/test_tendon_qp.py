@@ -1,0 +1,108 @@
+"""The tendon-force QP against the paper's nonlinear formulation (SLSQP) and its own constraints."""
+
+import numpy as np
+import pytest
+
+from mjfinger import MUSCLES, TENDONS
+from mjfinger.excursion import ExcursionModel, range_of_motion
+from mjfinger.experiment import band_epsilons
+from mjfinger.params import load_defaults
+from mjfinger.tendon_qp import ALPHAS, ExtensorMechanism, PaperSLSQP, TendonForceQP
+
+PARAMS = load_defaults()
+EM = ExcursionModel.from_params(PARAMS)
+T = {t: i for i, t in enumerate(TENDONS)}
+
+
+def random_feasible_frames(n, seed):
+    """Postures, moment arms and joint moments that some admissible (F, alpha) produce:
+    muscle forces and alphas drawn at random, bands from eq. (14), tau = W^T F."""
+    rng = np.random.default_rng(seed)
+    rom = range_of_motion(PARAMS)
+    mech = ExtensorMechanism.from_params(PARAMS)
+    lo = np.array([rom[j][0] for j in rom])
+    hi = np.array([rom[j][1] for j in rom])
+    out = []
+    while len(out) < n:
+        q = lo + (hi - lo) * rng.random(4)
+        E, W = EM.evaluate(q)
+        eps = band_epsilons(E[None], "literal")[0]
+        F = np.zeros(len(TENDONS))
+        for m in MUSCLES:
+            F[T[m]] = rng.exponential(2.0) * (rng.random() < 0.7)
+        a = {k: rng.uniform(*mech.alpha_bounds[k]) for k in ALPHAS}
+        F_LE = F[T["EC"]] + F[T["EI"]]
+        F[T["RB"]] = a["LU"] * F[T["LU"]] + a["LE"] * F_LE - mech.K * eps[0]
+        F[T["UB"]] = a["UI"] * F[T["UI"]] + a["LE"] * F_LE - mech.K * eps[1]
+        F[T["ES"]] = (1 - a["LU"]) * F[T["LU"]] + (1 - 2 * a["LE"]) * F_LE + (1 - a["UI"]) * F[T["UI"]] + mech.K * (eps[0] + eps[1])
+        F[T["TE"]] = mech.chi_RB * F[T["RB"]] + mech.chi_UB * F[T["UB"]]
+        if np.all(F >= 0):
+            out.append((q, W, W.T @ F, eps))
+    return mech, out
+
+
+def test_qp_satisfies_equations_14_15_and_bounds():
+    mech, frames = random_feasible_frames(60, seed=0)
+    qp = TendonForceQP(mech)
+    for q, W, tau, eps in frames:
+        s = qp.solve(W, tau, *eps)
+        assert s.status == "ok"
+        # tau = W^T F to 1e-6 of the largest moment (polished active-set solution)
+        assert np.max(np.abs(W.T @ s.F - tau)) <= 1e-6 * np.max(np.abs(tau))
+        assert np.max(np.abs(mech.constraint_residuals(s.F, s.alpha, *eps))) < 1e-6
+        assert np.all(s.F >= -1e-9)
+        for k in ALPHAS:
+            lo, hi = mech.alpha_bounds[k]
+            assert lo - 1e-7 <= s.alpha[k] <= hi + 1e-7
+
+
+def test_qp_is_never_worse_than_the_papers_slsqp():
+    """The QP's optimum is global; SLSQP on the bilinear problem finds a local one."""
+    mech, frames = random_feasible_frames(40, seed=1)
+    qp, slsqp = TendonForceQP(mech), PaperSLSQP(mech)
+    compared = 0
+    for q, W, tau, eps in frames:
+        a = qp.solve(W, tau, *eps)
+        b = slsqp.solve(W, tau, *eps)
+        if b.status != "ok":
+            continue
+        compared += 1
+        assert np.max(np.abs(W.T @ b.F - tau)) < 1e-6
+        assert np.max(np.abs(mech.constraint_residuals(b.F, b.alpha, *eps))) < 1e-6
+        assert a.cost <= b.cost * (1 + 1e-6) + 1e-12
+    assert compared >= 30
+
+
+def test_silent_muscle_reports_prior_alpha():
+    mech, frames = random_feasible_frames(1, seed=2)
+    q, W, _, eps = frames[0]
+    # pure extension moment at the DIP only: no intrinsic needed
+    tau = np.array([0.0, 0.0, 0.0, -0.002])
+    s = TendonForceQP(mech).solve(W, tau, 0.0, 0.0)
+    assert s.status == "ok"
+    if s.F[T["UI"]] < 1e-6:
+        assert s.alpha["UI"] == pytest.approx(mech.alpha_prior["UI"])
+
+
+def test_stress_limit_makes_a_load_infeasible_and_reserves_recover_it():
+    mech, frames = random_feasible_frames(1, seed=3)
+    q, W, tau, eps = frames[0]
+    # 1 N/cm^2 caps FDP at 4.8 N; eps = 0 so that elasticity asks nothing of the caps
+    # (reserves relax the moment equations, not eq. 14)
+    capped = ExtensorMechanism(**{**mech.__dict__, "max_stress": 1e4})
+    big = 50 * tau
+    s = TendonForceQP(capped).solve(W, big, 0.0, 0.0)
+    assert s.status == "infeasible"
+    r = TendonForceQP(capped, reserves=True).solve(W, big, 0.0, 0.0)
+    assert r.status == "reserve" and np.max(np.abs(r.reserve)) > 0
+    assert np.max(np.abs(W.T @ r.F + r.reserve - big)) < 1e-6 * np.max(np.abs(big))
+
+
+def test_lu_fdp_tension_option():
+    mech, frames = random_feasible_frames(20, seed=4)
+    m2 = ExtensorMechanism(**{**mech.__dict__, "lu_fdp_tension": True})
+    qp = TendonForceQP(m2)
+    for q, W, tau, eps in frames:
+        s = qp.solve(W, tau, *eps)
+        if s.status == "ok":
+            assert s.F[T["FDP"]] >= s.F[T["LU"]] - 1e-7

@@ -1,0 +1,98 @@
+"""Trajectory files and derivatives."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mjfinger.errors import InputFileError
+from mjfinger.excursion import range_of_motion
+from mjfinger.params import load_defaults
+from mjfinger.trajectory import Trajectory, euler_consistent_derivatives, minimum_jerk, read_csv
+
+ROM = range_of_motion(load_defaults())
+HEADER = "t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg"
+
+
+def write(tmp_path, text, name="traj.csv"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def good_rows(n=20, dt=0.01):
+    return "\n".join(f"{i * dt:.4f},{20 + i},0,{20 + 2 * i},20" for i in range(n))
+
+
+def test_reads_degrees_and_seconds(tmp_path):
+    p = write(tmp_path, "# a comment\n" + HEADER + "\n" + good_rows())
+    tr = read_csv(p, rom_rad=ROM)
+    assert len(tr) == 20 and tr.dt == pytest.approx(0.01)
+    assert tr.q[3, 0] == pytest.approx(math.radians(23))
+    assert tr.tip_force is None
+
+
+def test_non_uniform_time_is_resampled_and_said(tmp_path):
+    t = np.round(np.cumsum(np.r_[0, np.random.default_rng(0).uniform(0.004, 0.012, 40)]), 6)
+    rows = "\n".join(f"{ti:.6f},{20 + 30 * ti},0,{20 + 40 * ti},20" for ti in t)
+    tr = read_csv(write(tmp_path, HEADER + "\n" + rows), rom_rad=ROM)
+    assert np.allclose(np.diff(tr.t), tr.dt)
+    assert "resampled" in tr.note
+    # linear input stays linear under the cubic spline
+    np.testing.assert_allclose(np.degrees(tr.q[:, 0]), 20 + 30 * tr.t, atol=1e-9)
+
+
+@pytest.mark.parametrize("text,fragment", [
+    ("", "empty file"),
+    ("t_s,mp_flex_deg,mp_add_deg,pip_deg\n0,1,0,1\n", "missing column 'dip_deg'"),
+    ("t_s,mp_flex_rad,mp_add_deg,pip_deg,dip_deg\n0,1,0,1,1\n", "angles must be in degrees"),
+    ("t_ms,mp_flex_deg,mp_add_deg,pip_deg,dip_deg\n0,1,0,1,1\n", "time must be in seconds"),
+    (HEADER + "\n0,20,0,20,20\n0.01,abc,0,20,20\n0.02,20,0,20,20\n", "line 3, column 'mp_flex_deg': 'abc' is not a number"),
+    (HEADER + "\n0,20,0,20,20\n0.01,nan,0,20,20\n0.02,20,0,20,20\n", "line 3, column 'mp_flex_deg': 'nan' is not a finite number"),
+    (HEADER + "\n0,20,0,20,20\n0.02,20,0,20,20\n0.01,20,0,20,20\n", "line 4: t_s = 0.01 s is not after the previous 0.02 s"),
+    (HEADER + "\n0,20,0,20,20\n0.01,20,0,20,20\n0.01,20,0,20,20\n", "is not after the previous"),
+    (HEADER + "\n0,20,0,20,20\n0.01,20,0,150,20\n0.02,20,0,20,20\n", "line 3, column 'pip_deg': 150 deg is outside the range of motion [0, 100]"),
+    (HEADER + "\n0,20,0,20,20\n0.01,20,0,20\n", "line 3: 4 values, expected 5"),
+    (HEADER + "\n0,20,0,20,20\n", "need at least 3 frames"),
+    (HEADER + ",tip_fx_N\n0,20,0,20,20,1\n", "give all of tip_fx_N, tip_fy_N, tip_fz_N or none"),
+    (HEADER + "\n" + "\n".join(f"{i},20,0,20,20" for i in range(0, 3000, 10)), "looks like milliseconds"),
+])
+def test_bad_files_name_the_line_and_column(tmp_path, text, fragment):
+    with pytest.raises(InputFileError, match=None) as exc:
+        read_csv(write(tmp_path, text), rom_rad=ROM)
+    assert fragment in str(exc.value), str(exc.value)
+    assert "traj.csv" in str(exc.value)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(InputFileError, match="no such file"):
+        read_csv(tmp_path / "nope.csv", rom_rad=ROM)
+
+
+def test_radian_values_get_a_warning(tmp_path):
+    rows = "\n".join(f"{i * 0.01:.2f},{0.3 + 0.01 * i},0,{0.4 + 0.01 * i},0.35" for i in range(10))
+    tr = read_csv(write(tmp_path, HEADER + "\n" + rows), rom_rad=ROM)
+    assert tr.warnings and "radians" in tr.warnings[0]
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(3, 60), st.floats(1e-4, 1e-2), st.integers(0, 10_000))
+def test_euler_step_reproduces_the_next_frame(n, h, seed):
+    """One semi-implicit Euler step from (q_k, v_k) with a_k lands on q_{k+1}."""
+    rng = np.random.default_rng(seed)
+    q = np.cumsum(rng.normal(0, 0.01, (n, 4)), axis=0)
+    kin = euler_consistent_derivatives(Trajectory(t=h * np.arange(n), q=q))
+    v_next = kin.v[:-1] + h * kin.a[:-1]
+    np.testing.assert_allclose(kin.q[:-1] + h * v_next, kin.q[1:], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(v_next, kin.v[1:], rtol=0, atol=1e-8 / h)
+
+
+def test_minimum_jerk_is_single_peaked():
+    t = np.linspace(0, 1, 1001)
+    x = minimum_jerk(t, 0.2, 0.8, 0.0, 1.0)
+    v = np.gradient(x, t)
+    peak = np.argmax(v)
+    assert np.all(np.diff(v[: peak + 1]) >= -1e-12) and np.all(np.diff(v[peak:]) <= 1e-12)
+    assert x[0] == 0 and x[-1] == 1
