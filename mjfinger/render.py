@@ -21,7 +21,8 @@ import numpy as np
 
 from mjfinger import JOINTS, TENDONS
 
-VIDEO_FPS = 60
+VIDEO_FPS = 30
+MIN_FRAMES = 150
 WIDTH, HEIGHT = 640, 480
 GREY = np.array([0.75, 0.75, 0.75, 0.35])
 HOT = np.array([0.85, 0.05, 0.05, 1.0])
@@ -42,12 +43,19 @@ def scene_model(model_xml: str, summary: dict) -> mujoco.MjModel:
     """The run's model plus what a viewer needs: light, floor-free backdrop, camera, fixture."""
     spec = mujoco.MjSpec.from_string(model_xml)
     spec.visual.quality.shadowsize = 0
+    # tendon segments are drawn as capsules: coarse tessellation and light MSAA keep a
+    # software-rendered frame at ~10-15 ms instead of ~90 ms
+    spec.visual.quality.numslices, spec.visual.quality.numstacks = 12, 6
+    spec.visual.quality.offsamples = 2
+    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+                     rgb1=[1.0, 1.0, 1.0], rgb2=[0.82, 0.87, 0.93], width=64, height=64)
     spec.visual.global_.offwidth, spec.visual.global_.offheight = WIDTH, HEIGHT
     spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
     spec.visual.headlight.diffuse = [0.65, 0.65, 0.65]
     wb = spec.worldbody
     wb.add_light(pos=[0.05, -0.3, 0.3], dir=[-0.1, 0.7, -0.7], castshadow=False, diffuse=[0.4, 0.4, 0.4])
-    wb.add_camera(name="video", pos=[0.035, -0.21, -0.005], xyaxes=[1, 0, 0, 0, 0, 1], fovy=36)
+    # looks along +y at the sagittal plane (camera -z = world +y, camera y = world z)
+    wb.add_camera(name="video", pos=[0.04, -0.24, -0.01], quat=[0.70710678, 0.70710678, 0.0, 0.0], fovy=34)
     fx = summary.get("fixture")
     if fx is not None:
         p, n = np.array(fx["point_m"]), np.array(fx["normal"])
@@ -64,14 +72,18 @@ def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.nda
     d = mujoco.MjData(model)
     qadr = [model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in JOINTS]
     tid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, tn) for tn in TENDONS]
-    times = np.arange(t[0], t[-1] + 1e-9, 1.0 / VIDEO_FPS)
+    # at least MIN_FRAMES frames: short trials play in slow motion (factor on screen)
+    duration = float(t[-1] - t[0])
+    n_frames = max(int(round(duration * VIDEO_FPS)) + 1, MIN_FRAMES)
+    times = np.linspace(t[0], t[-1], n_frames)
+    slow = (n_frames / VIDEO_FPS) / max(duration, 1e-9)
     idx = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
     F_ref = float(np.nanmax(F)) if np.any(np.isfinite(F)) else 1.0
     opt = mujoco.MjvOption()
     opt.flags[mujoco.mjtVisFlag.mjVIS_TENDON] = True
     for g in range(6):
         opt.geomgroup[g] = 1 if g in (0, 1, 2) else 0
-    frames = np.zeros((len(times), HEIGHT, WIDTH, 3), dtype=np.uint8)
+    frames = np.zeros((n_frames, HEIGHT, WIDTH, 3), dtype=np.uint8)
     try:
         renderer = mujoco.Renderer(model, height=HEIGHT, width=WIDTH)
     except Exception as exc:  # EGL/OSMesa missing or failing
@@ -84,12 +96,14 @@ def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.nda
             mujoco.mj_kinematics(model, d)
             mujoco.mj_comPos(model, d)
             mujoco.mj_tendon(model, d)
+            mujoco.mj_camlight(model, d)  # camera frames (else the camera sits at the origin)
             model.tendon_rgba[tid] = tendon_colours(F[k], F_ref)
             renderer.update_scene(d, camera="video", scene_option=opt)
             renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
             img = Image.fromarray(renderer.render())
             draw = ImageDraw.Draw(img)
-            draw.text((10, 8), f"t = {t[k] * 1e3:6.1f} ms   {phase_of[k]}", fill=(20, 20, 20))
+            speed = f"   (slow motion x{slow:.0f})" if slow > 1.5 else ""
+            draw.text((10, 8), f"t = {t[k] * 1e3:6.1f} ms   {phase_of[k]}{speed}", fill=(20, 20, 20))
             draw.text((10, HEIGHT - 20), f"tendon colour: grey 0 N -> red {F_ref:.2f} N", fill=(60, 60, 60))
             frames[i] = np.asarray(img)
     finally:
