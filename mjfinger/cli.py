@@ -185,6 +185,32 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_replay(args: argparse.Namespace) -> int:
+    from mjfinger.replay import replay, write_replay
+
+    hz = 0.0
+    if args.feedback is not None:
+        try:
+            hz = float(args.feedback)
+        except ValueError:
+            raise UserError(f"--feedback {args.feedback!r}: expected a bandwidth in Hz, e.g. 80") from None
+        if not (0 < hz < 1e4):
+            raise UserError(f"--feedback {args.feedback!r}: expected a bandwidth in Hz between 0 and 10000")
+    res = replay(Path(args.dir), feedback_hz=hz)
+    write_replay(res, Path(args.dir))
+    mt = res.metrics
+    print(f"replay ({mt['mode']}, {mt['actuation']}): joint angle error RMS {mt['rms_deg']:.3g} deg, max {mt['max_deg']:.3g} deg; "
+          f"tip force error RMS {mt['tip_force_rms_N']:.3g} N, max {mt['tip_force_max_N']:.3g} N"
+          + (f"; feedback max {mt['feedback_max_Nm']:.3g} N m ({100 * mt['feedback_max_relative']:.2g}% of the MP moment)" if hz else ""))
+    g = mt["open_loop_stability"]
+    print(f"open-loop stability: growth rate up to {g['max_growth_rate_per_s']:.3g} /s (at t = {g['t_of_max_s']:.3g} s), "
+          f"unstable in {100 * g['unstable_fraction']:.0f}% of the trial; a round-off error can grow by 10^{g['log10_amplification']:.1f}"
+          + ("; open-loop replay cannot track this trial - use --feedback HZ (e.g. 60) and check the reported feedback size"
+             if not hz and g["log10_amplification"] > 12 else ""))
+    print(f"wrote {Path(args.dir) / 'replay.csv'}, replay.png; summary.json['replay']")
+    return 0
+
+
 # ----------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="mjfinger", description="MuJoCo index finger after Brook et al. (1995).")
@@ -216,6 +242,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-video", action="store_true", help="skip video.mp4")
     p.add_argument("--force", action="store_true", help="replace an existing results folder")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("replay", help="forward simulation driven by a run's tendon forces (open loop)")
+    p.add_argument("dir", help="results folder of `mjfinger run`")
+    p.add_argument("--feedback", metavar="HZ", help="add a critically damped tracking loop of this bandwidth (its size is reported); default open loop")
+    p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("render", help="off-screen video of a run")
     p.add_argument("dir", help="results folder of `mjfinger run`")

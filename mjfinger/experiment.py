@@ -163,6 +163,7 @@ class RunResult:
     seconds: dict[str, float]
     model_xml: str
     fixture: PlateFixture | None
+    model_mjb: bytes = b""
 
 
 def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco") -> Finger:
@@ -179,6 +180,17 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
     # (palm elevation, timestep, flags) back into the last XML parsed, which must be this one
     finger.model_xml = saved_xml(model)
     return finger
+
+
+def model_binary(model: mujoco.MjModel) -> bytes:
+    fd, name = tempfile.mkstemp(suffix=".mjb")
+    os.close(fd)
+    path = Path(name)
+    try:
+        mujoco.mj_saveModel(model, str(path), None)
+        return path.read_bytes()
+    finally:
+        path.unlink(missing_ok=True)
 
 
 def saved_xml(model: mujoco.MjModel) -> str:
@@ -260,26 +272,38 @@ def network_moment_arms(W_own: np.ndarray, lu_origin: str) -> np.ndarray:
     return W
 
 
-def moment_arms_for(params: ParameterSet, finger: Finger, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Excursions [m] (T, 11) and moment arms [m/rad] (T, 11, 4) used by the solve."""
+def moment_arm_function(params: ParameterSet, finger: Finger | None = None) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """q [rad] (T, 4) -> (E [m] (T, 11), W [m/rad] (T, 11, 4)) of the source and reading
+    in params: model.moment_arm_source, model.lu_origin, model.force_transmission.
+    `finger` is the spatial model to use for the 'mujoco' source (loaded if None)."""
     source = params.value("model.moment_arm_source")
     lu_origin = params.value("model.lu_origin")
+    network = params.value("model.force_transmission") == "network"
     if source == "analytic":
         em_own = ExcursionModel.from_params(params.with_overrides({"model.lu_origin": "fixed"}, origin="analysis"))
-        E, W_own = em_own.evaluate(q)
+        own = em_own.evaluate
     else:
-        f = finger if source == "mujoco" else Finger.load("fixed")
-        E, W_own = f.excursions_and_moment_arms(q, lu_origin="fixed")
-    E = E.copy()
-    if lu_origin == "fdp":
-        E[:, T["LU"]] -= E[:, T["FDP"]]
-    if params.value("model.force_transmission") == "network":
-        W = network_moment_arms(W_own, lu_origin)
-    else:
+        f = finger if (source == "mujoco" and finger is not None) else Finger.load(source)
+        own = lambda q: f.excursions_and_moment_arms(q, lu_origin="fixed")
+
+    def fn(q):
+        E, W_own = own(np.atleast_2d(q))
+        E = E.copy()
+        if lu_origin == "fdp":
+            E[:, T["LU"]] -= E[:, T["FDP"]]
+        if network:
+            return E, network_moment_arms(W_own, lu_origin)
         W = W_own.copy()
         if lu_origin == "fdp":
             W[:, T["LU"]] -= W[:, T["FDP"]]
-    return E, W
+        return E, W
+
+    return fn
+
+
+def moment_arms_for(params: ParameterSet, finger: Finger, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Excursions [m] (T, 11) and moment arms [m/rad] (T, 11, 4) used by the solve."""
+    return moment_arm_function(params, finger)(q)
 
 
 def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = None) -> RunResult:
@@ -335,7 +359,8 @@ def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = No
         cons_res = float(np.max(np.abs(cons)))
     residuals = {"torque_max_Nm": torque_res, "torque_max_relative": torque_res / max(float(np.max(np.abs(inv.tau))), 1e-12),
                  "constraint_max_N": cons_res}
-    return RunResult(exp, kin, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, finger.model_xml, fixture)
+    return RunResult(exp, kin, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, finger.model_xml,
+                     fixture, model_binary(finger.model))
 
 
 # ----------------------------------------------------------------------------
@@ -351,10 +376,12 @@ def frame_columns() -> list[str]:
 
 
 def _fmt(x: float) -> str:
+    """Shortest text that reads back as the same double: the replay integrates these
+    numbers open loop through unstable phases, where 9 digits would seed the drift."""
+    x = float(x)
     if not np.isfinite(x):
         return "nan"
-    s = f"{x:.9g}"
-    return "0" if s in ("-0", "0") else s
+    return "0" if x == 0.0 else repr(x)
 
 
 def write_frames_csv(res: RunResult, path: Path) -> None:
@@ -430,6 +457,7 @@ def write_results(res: RunResult, out: Path, *, force: bool = False, video: bool
         write_frames_csv(res, tmp / "frames.csv")
         summary = summary_dict(res)
         (tmp / "model.xml").write_text(res.model_xml)
+        (tmp / "model.mjb").write_bytes(res.model_mjb)  # the same model, every double exact (replay)
         t0 = time.perf_counter()
         plots.write_run_figures(tmp / "frames.csv", tmp, title=res.experiment.name)
         summary["solver"]["stage_seconds"]["figures"] = round(time.perf_counter() - t0, 4)

@@ -1,0 +1,241 @@
+"""Forward replay: drive the model with the computed tendon forces, open loop.
+
+The run's own model (DIR/model.xml: palm elevation, gravity, Euler integrator with
+timestep = frame interval) starts from the trajectory's first state and is stepped
+with the tendon forces of DIR/frames.csv:
+
+- moment_arm_source = mujoco: through the tendon actuators (a control of F newtons
+  is a pull of F newtons). The lumbrical origin rides on FDP (eq. 4i, lu_origin =
+  fdp), so the FDP actuator pulls F_FDP - F_LU: the FDP tendon distal to the LU
+  origin, which is the part the MJCF routes, carries that force.
+- analytic / fixed: as the equivalent joint moments W(q)^T F, with W evaluated at the
+  replayed posture each step (analytic eqs. 4a-4k, or the constant fixed arms).
+
+The load is re-evaluated from the replayed state each step: the spring-dashpot
+fixture from the current penetration, a prescribed force from its frame. Because the
+inverse dynamics used Euler-consistent derivatives (mjfinger.trajectory), an exact
+solve replays exactly; what remains is the solver residual and the 9 significant
+digits of frames.csv, integrated open loop.
+
+Open loop, the finger held by fixed tendon forces is unstable (the flexors' moment
+arms grow with flexion: a negative stiffness), with growth rates of order 200/s
+(`open_loop_growth` measures them): round-off alone is amplified by ~10^28 over a
+pinch, so no open-loop replay can track it. An optional feedback mode adds a
+critically damped tracking loop (see `replay`); its size is reported (RMS and max,
+N m, and relative to the joint moments) - never hidden.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from mjfinger import JOINTS, TENDONS
+from mjfinger.contact import FingertipLoad, PlateFixture
+from mjfinger.errors import UserError
+from mjfinger.model import Finger
+from mjfinger.plots import read_frames
+
+T = {t: i for i, t in enumerate(TENDONS)}
+
+
+@dataclasses.dataclass
+class ReplayResult:
+    t: np.ndarray
+    q: np.ndarray  # replayed [rad] (T, 4)
+    q_ref: np.ndarray  # prescribed [rad] (T, 4)
+    tip_force: np.ndarray  # replayed [N] (T, 3)
+    tip_force_ref: np.ndarray  # from the inverse run [N] (T, 3)
+    feedback: np.ndarray  # feedback joint moments [N m] (T, 4) (zeros open loop)
+    metrics: dict
+
+
+def _source_arms(summary: dict):
+    params = summary["parameters"]
+    source = params["model.moment_arm_source"]["value"]
+    lu_origin = params["model.lu_origin"]["value"]
+    return source, lu_origin
+
+
+def replay(run_dir: Path, *, feedback_hz: float = 0.0) -> ReplayResult:
+    """Replay a run. feedback_hz > 0 adds the feedback u = M(q) (w^2 e + 2 w de/dt),
+    w = 2 pi feedback_hz, e = q_ref - q: a critically damped tracking loop of that
+    bandwidth whatever the inertia of each joint (joint-space PD gains would need
+    re-tuning per joint: the distal phalanx is ~50 times lighter than the chain)."""
+    run_dir = Path(run_dir)
+    for f in ("frames.csv", "summary.json", "model.xml"):
+        if not (run_dir / f).exists():
+            raise UserError(f"replay: {run_dir / f} not found; expected a folder written by `mjfinger run`")
+    summary = json.loads((run_dir / "summary.json").read_text())
+    fr = read_frames(run_dir / "frames.csv")
+    if np.any(fr["status"] != "ok"):
+        bad = int(np.argmax(fr["status"] != "ok"))
+        raise UserError(f"replay: {run_dir / 'frames.csv'} line {bad + 2}: frame status '{fr['status'][bad]}'; "
+                        "only fully solved runs can be replayed")
+    t = fr["t_s"]
+    q_ref = np.radians(np.stack([fr[f"{j}_deg"] for j in JOINTS], axis=1))
+    F = np.stack([fr[f"F_{tn}_N"] for tn in TENDONS], axis=1)
+    tip_ref = np.stack([fr[c] for c in ("tip_fx_N", "tip_fy_N", "tip_fz_N")], axis=1)
+    # model.mjb holds the simulated model with every double exact; model.xml (what people
+    # read and reload) rounds to ~7 digits, enough to seed the drift of unstable phases
+    mjb = run_dir / "model.mjb"
+    model = mujoco.MjModel.from_binary_path(str(mjb)) if mjb.exists() else mujoco.MjModel.from_xml_path(str(run_dir / "model.xml"))
+    finger = Finger(model)
+    m, d = finger.model, finger.data
+    h = m.opt.timestep
+    if not np.allclose(np.diff(t), h, rtol=1e-6, atol=1e-12):
+        raise UserError(f"replay: frame interval of frames.csv differs from the model timestep {h:g} s")
+    source, lu_origin = _source_arms(summary)
+    fx = summary.get("fixture")
+    if fx is not None:
+        load = FingertipLoad(finger, fixture=PlateFixture(np.array(fx["point_m"]), np.array(fx["normal"]),
+                                                          fx["stiffness_N_per_m"], fx["damping_Ns_per_m"]))
+    elif np.any(tip_ref):
+        load = FingertipLoad(finger, prescribed=tip_ref)
+    else:
+        load = FingertipLoad(finger)
+    network = summary["parameters"].get("model.force_transmission", {}).get("value", "paper") == "network"
+    use_actuators = source == "mujoco" and not network
+    arms = None
+    if not use_actuators:
+        # the run's own moment-arm source and reading, evaluated at the replayed posture
+        from mjfinger.experiment import moment_arm_function
+        from mjfinger.params import load_defaults
+
+        defaults = load_defaults()
+        p = defaults.with_overrides({k: v["value"] for k, v in summary["parameters"].items()
+                                     if k.startswith("model.") and k in defaults}, origin="replay")
+        fn = moment_arm_function(p, finger)
+        arms = lambda q: fn(q[None])[1][0]
+    ctrl = F.copy()
+    if use_actuators and lu_origin == "fdp":
+        ctrl[:, T["FDP"]] -= ctrl[:, T["LU"]]
+
+    n = len(t)
+    v_ref = np.vstack([(q_ref[1] - q_ref[0]) / h, np.diff(q_ref, axis=0) / h])
+
+    def step(k: int, q: np.ndarray, v: np.ndarray, *, feedback: bool = True):
+        """One Euler step of frame k from (q, v): returns (q', v', tip force, feedback)."""
+        d.qpos[finger.qadr], d.qvel[finger.dofadr] = q, v
+        mujoco.mj_fwdPosition(m, d)
+        mujoco.mj_fwdVelocity(m, d)
+        f, p, _ = load.evaluate(k)
+        qfrc = np.zeros(m.nv)
+        if np.any(f):
+            qfrc += load.generalized(f, p)
+        if use_actuators:
+            d.ctrl[finger.actuator_ids] = ctrl[k]
+        else:
+            d.ctrl[:] = 0.0
+            qfrc[finger.dofadr] += arms(q).T @ F[k]
+        u = np.zeros(4)
+        if feedback and feedback_hz > 0:
+            w = 2 * np.pi * feedback_hz
+            mujoco.mj_fullM(m, d, M_full)
+            u = M_full[np.ix_(finger.dofadr, finger.dofadr)] @ (w * w * (q_ref[k] - q) + 2 * w * (v_ref[k] - v))
+            qfrc[finger.dofadr] += u
+        d.qfrc_applied[:] = qfrc
+        mujoco.mj_step(m, d)
+        return d.qpos[finger.qadr].copy(), d.qvel[finger.dofadr].copy(), f, u
+
+    M_full = np.zeros((m.nv, m.nv))
+    mujoco.mj_resetData(m, d)
+    q, v = q_ref[0].copy(), v_ref[0].copy()
+    q_out, tip_out, fb = np.zeros((n, 4)), np.zeros((n, 3)), np.zeros((n, 4))
+    for k in range(n):
+        q_out[k] = q
+        q, v, tip_out[k], fb[k] = step(k, q, v)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            raise UserError(f"replay: the simulation diverged at frame {k} (t = {t[k]:.4f} s)")
+    growth = open_loop_growth(step, q_ref, v_ref, h)
+    err = np.degrees(q_out - q_ref)
+    ferr = np.linalg.norm(tip_out - tip_ref, axis=1)
+    tau_scale = max(float(np.max(np.abs(fr["tau_mp_flex_Nm"]))), 1e-12)
+    metrics = {
+        "mode": "open loop" if not feedback_hz else f"feedback u = M (w^2 e + 2 w de/dt), w = 2 pi {feedback_hz:g} Hz",
+        "rms_deg": float(np.sqrt(np.mean(err**2))), "max_deg": float(np.max(np.abs(err))),
+        "per_joint_max_deg": {j: float(np.max(np.abs(err[:, i]))) for i, j in enumerate(JOINTS)},
+        "tip_force_rms_N": float(np.sqrt(np.mean(ferr**2))), "tip_force_max_N": float(np.max(ferr)),
+        "feedback_rms_Nm": float(np.sqrt(np.mean(fb**2))), "feedback_max_Nm": float(np.max(np.abs(fb))),
+        "feedback_max_relative": float(np.max(np.abs(fb)) / tau_scale),
+        "actuation": "tendon actuators" if use_actuators else "equivalent joint moments W(q)^T F",
+        "open_loop_stability": growth,
+    }
+    return ReplayResult(t, q_out, q_ref, tip_out, tip_ref, fb, metrics)
+
+
+def open_loop_growth(step, q_ref: np.ndarray, v_ref: np.ndarray, h: float, *, every: int = 10) -> dict:
+    """How fast errors grow when the finger is driven by fixed tendon forces.
+
+    Linearises the Euler step about the prescribed state (central differences, load
+    re-evaluated, feedback off) every `every` frames; log|lambda|/h of the largest
+    eigenvalue of the 8x8 step Jacobian is the local growth rate [1/s]. Its integral
+    over the trial is the natural log of the worst-case amplification of any
+    perturbation (round-off included) in open loop."""
+    n = len(q_ref)
+    rates, times = [], []
+    eps = 1e-7
+    for k in range(0, n - 1, every):
+        x0 = np.concatenate([q_ref[k], v_ref[k]])
+        A = np.zeros((8, 8))
+        for i in range(8):
+            dx = np.zeros(8)
+            dx[i] = eps * (1.0 if i < 4 else 1.0 / h)
+            qp, vp, _, _ = step(k, (x0 + dx)[:4], (x0 + dx)[4:], feedback=False)
+            qm, vm, _, _ = step(k, (x0 - dx)[:4], (x0 - dx)[4:], feedback=False)
+            A[:, i] = (np.concatenate([qp, vp]) - np.concatenate([qm, vm])) / (2 * dx[i])
+        rho = float(np.max(np.abs(np.linalg.eigvals(A))))
+        rates.append(np.log(max(rho, 1e-300)) / h)
+        times.append(k * h)
+    rates = np.array(rates)
+    log_amp = float(np.sum(np.clip(rates, 0, None)) * every * h)
+    return {
+        "max_growth_rate_per_s": float(rates.max()), "t_of_max_s": float(times[int(np.argmax(rates))]),
+        "unstable_fraction": float(np.mean(rates > 0)),
+        "log10_amplification": log_amp / np.log(10.0),
+        "note": "largest eigenvalue of the linearised Euler step with the tendon forces held; "
+                "10^log10_amplification is how much a round-off error can grow over the trial open loop",
+    }
+
+
+def write_replay(res: ReplayResult, run_dir: Path) -> None:
+    """replay.csv, replay.png, and the "replay" entry of summary.json (written atomically)."""
+    import os
+    import tempfile
+
+    import matplotlib.pyplot as plt
+
+    run_dir = Path(run_dir)
+    with open(run_dir / "replay.csv.tmp", "w") as f:
+        f.write("t_s," + ",".join(f"{j}_deg" for j in JOINTS) + ",tip_fx_N,tip_fy_N,tip_fz_N\n")
+        for k in range(len(res.t)):
+            vals = [res.t[k], *np.degrees(res.q[k]), *res.tip_force[k]]
+            f.write(",".join(f"{v:.9g}" for v in vals) + "\n")
+    os.replace(run_dir / "replay.csv.tmp", run_dir / "replay.csv")
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    for i, (j, ls) in enumerate(zip(JOINTS, ["-", ":", "--", "-."])):
+        a1.plot(res.t, np.degrees(res.q_ref[:, i]), ls, color="0.6", lw=3, label=f"{j} prescribed")
+        a1.plot(res.t, np.degrees(res.q[:, i]), ls, color="k", lw=1, label=f"{j} replayed")
+    a1.set_ylabel("joint angle [deg]")
+    a1.legend(fontsize=7, ncol=2)
+    mt = res.metrics
+    a1.set_title(f"replay ({mt['mode']}): angle error RMS {mt['rms_deg']:.2g} deg, max {mt['max_deg']:.2g} deg")
+    a2.plot(res.t, np.linalg.norm(res.tip_force_ref, axis=1), color="0.6", lw=3, label="|F| inverse run")
+    a2.plot(res.t, np.linalg.norm(res.tip_force, axis=1), color="k", lw=1, label="|F| replayed")
+    a2.set_ylabel("fingertip force [N]")
+    a2.set_xlabel("time [s]")
+    a2.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(run_dir / "replay.png", dpi=110)
+    plt.close(fig)
+    s_path = run_dir / "summary.json"
+    summary = json.loads(s_path.read_text())
+    summary["replay"] = res.metrics
+    fd, tmp = tempfile.mkstemp(dir=run_dir, suffix=".json")
+    with os.fdopen(fd, "w") as f:
+        f.write(json.dumps(summary, indent=1) + "\n")
+    os.replace(tmp, s_path)

@@ -1,0 +1,70 @@
+"""Forward replay of computed tendon forces reproduces the motion."""
+
+import json
+
+import numpy as np
+import pytest
+
+from mjfinger.experiment import load_experiment, run_pipeline, write_results
+from mjfinger.replay import replay, write_replay
+
+FEEDBACK_HZ = 60.0  # above the ~35 Hz open-loop growth rate; suppresses round-off growth only (checked below)
+
+
+@pytest.fixture(scope="module")
+def pinch_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("replay") / "pinch"
+    write_results(run_pipeline(load_experiment("pinch")), out, video=False)
+    return out
+
+
+def test_pinch_replays_with_negligible_feedback(pinch_dir):
+    r = replay(pinch_dir, feedback_hz=FEEDBACK_HZ)
+    m = r.metrics
+    assert m["rms_deg"] < 0.1 and m["max_deg"] < 0.5
+    assert m["tip_force_max_N"] < 0.01
+    # the forces do the work: feedback stays below a millionth of the joint moments
+    assert m["feedback_max_relative"] < 1e-6
+    write_replay(r, pinch_dir)
+    s = json.loads((pinch_dir / "summary.json").read_text())
+    assert s["replay"]["rms_deg"] == m["rms_deg"]
+    assert (pinch_dir / "replay.csv").exists() and (pinch_dir / "replay.png").exists()
+
+
+def test_open_loop_tracks_until_the_instability_amplifies_round_off(pinch_dir):
+    """Open loop, errors grow at the rate the linearised dynamics predicts: the replay
+    is exact at first, and the trial is unstable enough (amplification > 1e12) that
+    no open-loop replay of it can stay within 0.1 deg."""
+    r = replay(pinch_dir)
+    g = r.metrics["open_loop_stability"]
+    assert g["max_growth_rate_per_s"] > 0 and g["log10_amplification"] > 12
+    early = r.t < 0.03
+    assert np.max(np.abs(np.degrees(r.q - r.q_ref)[early])) < 1e-6
+
+
+def test_random_smooth_trajectory_replays(tmp_path):
+    rng = np.random.default_rng(11)
+    t = np.arange(0, 0.5, 0.001)
+    base = np.array([40.0, 0.0, 45.0, 30.0])
+    amp = np.array([15.0, 8.0, 20.0, 15.0])
+    freq = rng.uniform(0.8, 2.5, 4)
+    phase = rng.uniform(0, 2 * np.pi, 4)
+    q = base + amp * np.sin(2 * np.pi * freq * t[:, None] + phase)
+    csv = tmp_path / "smooth.csv"
+    lines = ["t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg"] + [",".join(f"{v:.10g}" for v in [ti, *qi]) for ti, qi in zip(t, q)]
+    csv.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "run"
+    res = run_pipeline(load_experiment(str(csv)))
+    assert all(s == "ok" for s in res.status)
+    write_results(res, out, video=False)
+    r = replay(out, feedback_hz=FEEDBACK_HZ)
+    assert r.metrics["rms_deg"] < 0.1 and r.metrics["max_deg"] < 0.5
+    assert r.metrics["feedback_max_relative"] < 1e-6
+
+
+def test_analytic_source_replays_through_joint_moments(tmp_path):
+    out = tmp_path / "an"
+    write_results(run_pipeline(load_experiment("pinch", {"model.moment_arm_source": "analytic"})), out, video=False)
+    r = replay(out, feedback_hz=FEEDBACK_HZ)
+    assert r.metrics["actuation"].startswith("equivalent joint moments")
+    assert r.metrics["rms_deg"] < 0.1 and r.metrics["max_deg"] < 0.5
