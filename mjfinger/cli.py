@@ -211,6 +211,15 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_batch(args: argparse.Namespace) -> int:
+    from mjfinger.batch import run_batch
+
+    counts = run_batch(args.sweep, Path(args.out), jobs=args.jobs)
+    _say(f"batch: {counts['cases']} cases, {counts['ok']} ok, {counts['failed']} failed ({counts['ran']} run now); "
+         f"see {Path(args.out) / 'cases.csv'}")
+    return 0 if counts["failed"] == 0 else 4
+
+
 # ----------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="mjfinger", description="MuJoCo index finger after Brook et al. (1995).")
@@ -247,6 +256,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("dir", help="results folder of `mjfinger run`")
     p.add_argument("--feedback", metavar="HZ", help="add a critically damped tracking loop of this bandwidth (its size is reported); default open loop")
     p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser("batch", help="many runs over a grid or random samples of parameters, in parallel, resumable")
+    p.add_argument("sweep", help="SWEEP.toml, or a built-in sweep: force-scale, palm-elevation, uncertainty")
+    p.add_argument("--out", required=True, metavar="DIR", help="batch folder (rerun with the same DIR to resume)")
+    p.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
+    p.set_defaults(func=cmd_batch)
 
     p = sub.add_parser("render", help="off-screen video of a run")
     p.add_argument("dir", help="results folder of `mjfinger run`")

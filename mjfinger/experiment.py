@@ -220,9 +220,17 @@ def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[F
         probe = FingertipLoad(finger)
         finger.set_posture(traj.q[-1])
         c = finger.data.geom_xpos[probe.pad_geom].copy()
-        normal = np.array([0.0, 0.0, 1.0])
-        z_plate = c[2] - probe.pad_radius + target / k
-        fixture = PlateFixture(point=np.array([c[0], c[1], z_plate]), normal=normal, stiffness=k, damping=b).scaled(scale)
+        direction = params.value("load.direction") if "load.direction" in params else "vertical"
+        if direction == "vertical":
+            normal = np.array([0.0, 0.0, 1.0])
+        elif direction == "pad_normal":  # plate square to the pulp: force along the distal dorsal axis
+            dist = mujoco.mj_name2id(finger.model, mujoco.mjtObj.mjOBJ_BODY, "distal")
+            normal = finger.data.xmat[dist].reshape(3, 3)[:, 2].copy()
+        else:
+            raise InputFileError(f"load.direction = {direction!r}; expected vertical or pad_normal")
+        # surface point: the pad's lowest point at the final posture, moved into the pad by target/k
+        point = c - (probe.pad_radius - target / k) * normal
+        fixture = PlateFixture(point=point, normal=normal, stiffness=k, damping=b).scaled(scale)
         return FingertipLoad(finger, fixture=fixture), fixture
     if kind == "finger_frame":
         # force fixed in the distal phalanx frame: normal pushes the pad dorsally (+z),

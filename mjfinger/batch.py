@@ -1,0 +1,259 @@
+"""Batch runs: grids and seeded random samples over any `--set` keys, in parallel, resumable.
+
+Sweep file (TOML):
+
+    [sweep]
+    target = "pinch"            # what every case runs (built-in, .toml or .csv)
+    mode = "grid"               # grid | random | uncertainty
+    samples = 24                # random / uncertainty: number of cases
+    seed = 0                    # random / uncertainty
+    video = false
+
+    [grid]                      # grid: the Cartesian product of these lists
+    "load.force_scale" = [1, 2, 3, 4, 5, 6]
+
+    [random]                    # random: uniform in [low, high] per key
+    "model.K_N_per_m" = [0.0, 5000.0]
+
+    [set]                       # fixed overrides for every case
+    "solver.reserves" = true
+
+`uncertainty` samples every parameter of the target whose status is `estimate` or
+`calibrated` and which has a numeric `range`, uniformly within it.
+
+Each case is a complete run folder DIR/caseNNNN (written atomically by
+mjfinger.experiment); a case whose folder holds summary.json is done and skipped on
+a rerun, anything else (interrupted, failed) is run again. DIR/cases.csv has one
+row per case: case, each swept key, status, peak_F_<tendon>_N, the findings of the
+target's experiment (1 holds / 0 fails) and the error of a failed case.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import csv
+import itertools
+import json
+import math
+import multiprocessing
+import os
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from mjfinger import TENDONS
+from mjfinger.errors import InputFileError, UserError
+
+EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
+BUILTIN_SWEEPS = {"force-scale": "sweep_force_scale.toml", "palm-elevation": "sweep_palm_elevation.toml",
+                  "uncertainty": "sweep_uncertainty.toml"}
+
+
+def _fmt_value(v) -> str:
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return str(v)
+
+
+def plan_cases(sweep: dict, origin: str) -> tuple[list[str], list[dict[str, str]]]:
+    """(swept keys, one {key: value-text} per case) from a parsed sweep file."""
+    from mjfinger.experiment import load_experiment
+
+    meta = sweep.get("sweep", {})
+    mode = meta.get("mode", "grid")
+    target = meta.get("target")
+    if not isinstance(target, str):
+        raise InputFileError(f"{origin}: [sweep] target is missing; expected a built-in experiment, .toml or .csv")
+    fixed = {k: _fmt_value(v) for k, v in sweep.get("set", {}).items()}
+    if mode == "grid":
+        grid = sweep.get("grid", {})
+        if not grid:
+            raise InputFileError(f"{origin}: mode = 'grid' needs a [grid] table of key = [values]")
+        for k, v in grid.items():
+            if not isinstance(v, list) or not v:
+                raise InputFileError(f"{origin}: [grid] {k} must be a non-empty list of values")
+        keys = list(grid)
+        cases = [dict(zip(keys, map(_fmt_value, combo))) for combo in itertools.product(*grid.values())]
+    elif mode in ("random", "uncertainty"):
+        n = meta.get("samples")
+        if not isinstance(n, int) or n < 1:
+            raise InputFileError(f"{origin}: [sweep] samples must be a positive integer for mode = '{mode}'")
+        seed = meta.get("seed", 0)
+        if not isinstance(seed, int):
+            raise InputFileError(f"{origin}: [sweep] seed must be an integer")
+        if mode == "random":
+            ranges = sweep.get("random", {})
+            if not ranges:
+                raise InputFileError(f"{origin}: mode = 'random' needs a [random] table of key = [low, high]")
+        else:
+            params = load_experiment(target, fixed).params
+            ranges = {k: list(params[k].range) for k in params.keys()
+                      if params[k].status in ("estimate", "calibrated") and params[k].range is not None
+                      and isinstance(params[k].value, float) and not k.startswith("solver.")}
+        for k, r in ranges.items():
+            if not (isinstance(r, list) and len(r) == 2 and all(isinstance(x, (int, float)) for x in r) and r[0] <= r[1]):
+                raise InputFileError(f"{origin}: range of {k} must be [low, high] numbers with low <= high, got {r!r}")
+        keys = sorted(ranges)
+        rng = np.random.default_rng(seed)
+        u = rng.random((n, len(keys)))
+        cases = [{k: repr(float(ranges[k][0] + (ranges[k][1] - ranges[k][0]) * u[i, j])) for j, k in enumerate(keys)}
+                 for i in range(n)]
+    else:
+        raise InputFileError(f"{origin}: [sweep] mode = {mode!r}; expected grid, random or uncertainty")
+    for c in cases:
+        for k, v in fixed.items():
+            c.setdefault(k, v)
+    return keys, cases
+
+
+def run_case(target: str, overrides: dict[str, str], out: str, video: bool) -> dict:
+    """One case in a worker process: run, write, evaluate findings. Never raises."""
+    from mjfinger.errors import UserError as _UE
+    from mjfinger.experiment import load_experiment, run_pipeline, write_results
+    from mjfinger.findings import FINDINGS, frames_of
+
+    t0 = time.perf_counter()
+    try:
+        exp = load_experiment(target, overrides)
+        res = run_pipeline(exp)
+        summary = write_results(res, Path(out), force=True, video=video)
+        fr = frames_of(res)
+        base = exp.name
+        findings = {f.key: int(f.check(fr)[1]) for f in FINDINGS if f.experiment == base}
+        (Path(out) / "findings.json").write_text(json.dumps(findings) + "\n")
+        failed = summary["solver"]["failed_frames"]
+        return {"status": "ok" if not failed else f"{failed} failed frames", "peaks": summary["peak_forces_N"],
+                "findings": findings, "seconds": time.perf_counter() - t0, "error": ""}
+    except _UE as exc:
+        return {"status": "error", "error": str(exc), "peaks": {}, "findings": {}, "seconds": time.perf_counter() - t0}
+    except Exception as exc:  # a numerical or internal failure: record it, keep the batch going
+        return {"status": "error", "error": f"{type(exc).__name__}: {exc}", "peaks": {}, "findings": {},
+                "seconds": time.perf_counter() - t0}
+
+
+def _done(case_dir: Path) -> dict | None:
+    """The record of a finished case, or None if it must be (re)run."""
+    s = case_dir / "summary.json"
+    if not s.exists():
+        return None
+    try:
+        summary = json.loads(s.read_text())
+        findings = json.loads((case_dir / "findings.json").read_text()) if (case_dir / "findings.json").exists() else {}
+    except (json.JSONDecodeError, OSError):
+        return None
+    failed = summary["solver"]["failed_frames"]
+    return {"status": "ok" if not failed else f"{failed} failed frames", "peaks": summary["peak_forces_N"],
+            "findings": findings, "seconds": 0.0, "error": ""}
+
+
+class Progress:
+    """A one-line progress bar with ETA on stderr (a line per case when not a terminal)."""
+
+    def __init__(self, total: int, done: int):
+        self.total, self.done, self.failed = total, done, 0
+        self.start = time.perf_counter()
+        self.new = 0
+        self.tty = sys.stderr.isatty()
+
+    def update(self, ok: bool, label: str):
+        self.done += 1
+        self.new += 1
+        self.failed += 0 if ok else 1
+        el = time.perf_counter() - self.start
+        rate = el / self.new
+        eta = rate * (self.total - self.done)
+        width = 30
+        fill = int(width * self.done / max(self.total, 1))
+        line = (f"[{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total} cases, {self.failed} failed, "
+                f"elapsed {el:5.0f} s, ETA {eta:5.0f} s  {label}")
+        print(("\r" + line) if self.tty else line, end="" if self.tty else "\n", file=sys.stderr, flush=True)
+
+    def close(self):
+        if self.tty:
+            print(file=sys.stderr)
+
+
+def run_batch(sweep_path: str, out: Path, *, jobs: int = 1) -> dict:
+    """Run (or resume) a sweep; returns counts. Writes DIR/cases.csv and DIR/batch.json."""
+    path = Path(EXPERIMENTS_DIR / BUILTIN_SWEEPS[sweep_path]) if sweep_path in BUILTIN_SWEEPS else Path(sweep_path)
+    try:
+        sweep = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputFileError(f"{path}: no such sweep file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputFileError(f"{path}: not valid TOML ({exc})") from None
+    for sec in sweep:
+        if sec not in ("sweep", "grid", "random", "set"):
+            raise InputFileError(f"{path}: unknown section [{sec}]; expected sweep, grid, random, set")
+    if jobs < 1:
+        raise UserError(f"--jobs {jobs}: expected a positive number of processes")
+    meta = sweep.get("sweep", {})
+    target = meta.get("target")
+    if isinstance(target, str) and target.endswith((".toml", ".csv")) and not Path(target).is_absolute():
+        target = str((path.parent / target).resolve()) if (path.parent / target).exists() else target
+        meta["target"] = target
+    keys, cases = plan_cases(sweep, str(path))
+    # validate every case's keys up front (fast), so a typo fails the batch, not 24 cases
+    from mjfinger.experiment import load_experiment
+
+    load_experiment(target, cases[0])
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    plan = {"sweep": str(path), "target": target, "keys": keys, "cases": cases, "seed": meta.get("seed", 0),
+            "mode": meta.get("mode", "grid")}
+    plan_file = out / "batch.json"
+    if plan_file.exists():
+        old = json.loads(plan_file.read_text())
+        if old.get("cases") != cases or old.get("target") != target:
+            raise UserError(f"--out {out}: holds a different sweep (batch.json); choose another folder to start a new one")
+    plan_file.write_text(json.dumps(plan, indent=1) + "\n")
+    video = bool(meta.get("video", False))
+    records: dict[int, dict] = {}
+    todo = []
+    for i, c in enumerate(cases):
+        rec = _done(out / f"case{i:04d}")
+        if rec is None:
+            todo.append(i)
+        else:
+            records[i] = rec
+    print(f"batch: {len(cases)} cases ({len(records)} already done, {len(todo)} to run) with {jobs} process(es)",
+          file=sys.stderr, flush=True)
+    bar = Progress(len(cases), len(records))
+    write_cases_csv(out, keys, cases, records)
+    if todo:
+        ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+            futures = {pool.submit(run_case, target, cases[i], str(out / f"case{i:04d}"), video): i for i in todo}
+            for fut in cf.as_completed(futures):
+                i = futures[fut]
+                records[i] = fut.result()
+                bar.update(records[i]["status"] == "ok", f"case{i:04d} {records[i]['status']}")
+                write_cases_csv(out, keys, cases, records)
+    bar.close()
+    n_ok = sum(r["status"] == "ok" for r in records.values())
+    return {"cases": len(cases), "ok": n_ok, "failed": len(cases) - n_ok, "ran": len(todo)}
+
+
+def write_cases_csv(out: Path, keys: list[str], cases: list[dict], records: dict[int, dict]) -> None:
+    """DIR/cases.csv (rewritten atomically): a row per case, 'pending' until it has run."""
+    finding_keys = sorted({k for r in records.values() for k in r.get("findings", {})})
+    cols = ["case"] + keys + ["status"] + [f"peak_F_{t}_N" for t in TENDONS] + [f"finding_{k}" for k in finding_keys] + ["error"]
+    tmp = out / "cases.csv.tmp"
+    with open(tmp, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols)
+        for i, c in enumerate(cases):
+            r = records.get(i)
+            row = [f"case{i:04d}"] + [c.get(k, "") for k in keys]
+            if r is None:
+                row += ["pending"] + [""] * (len(TENDONS) + len(finding_keys)) + [""]
+            else:
+                row += [r["status"]] + [repr(float(r["peaks"][t])) if t in r["peaks"] else "" for t in TENDONS]
+                row += [str(r["findings"].get(k, "")) for k in finding_keys] + [r["error"]]
+            w.writerow(row)
+    os.replace(tmp, out / "cases.csv")
