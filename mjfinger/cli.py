@@ -220,6 +220,14 @@ def cmd_batch(args: argparse.Namespace) -> int:
     return 0 if counts["failed"] == 0 else 4
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    from mjfinger.bench import main_text, run_bench
+
+    r = run_bench(log=_say)
+    print(json.dumps(r, indent=1) if args.json else main_text(r))
+    return 0
+
+
 # ----------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="mjfinger", description="MuJoCo index finger after Brook et al. (1995).")
@@ -262,6 +270,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="DIR", help="batch folder (rerun with the same DIR to resume)")
     p.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
     p.set_defaults(func=cmd_batch)
+
+    p = sub.add_parser("bench", help="time inverse dynamics, OSQP, the paper's SLSQP and replay on the same frames")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("render", help="off-screen video of a run")
     p.add_argument("dir", help="results folder of `mjfinger run`")

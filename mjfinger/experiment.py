@@ -217,6 +217,10 @@ def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[F
         # pulp by target/k: the static force is then the target (before force_scale)
         k, b = params.si("load.stiffness_N_per_m"), params.si("load.damping_Ns_per_m")
         target = params.si("load.target_force_N")
+        if not k > 0:
+            raise UserError(f"load.stiffness_N_per_m = {k:g}: expected a positive pulp stiffness in N/m")
+        if b < 0 or target < 0:
+            raise UserError("load.damping_Ns_per_m and load.target_force_N must be >= 0")
         probe = FingertipLoad(finger)
         finger.set_posture(traj.q[-1])
         c = finger.data.geom_xpos[probe.pad_geom].copy()

@@ -1,0 +1,15 @@
+"""Run `mjfinger bench` and save its JSON as benchmarks/results-<date>.json."""
+
+import datetime
+import json
+import sys
+from pathlib import Path
+
+from mjfinger.bench import main_text, run_bench
+
+if __name__ == "__main__":
+    r = run_bench(log=lambda s: print(s, file=sys.stderr))
+    print(main_text(r))
+    out = Path(__file__).parent / f"results-{datetime.date.today().isoformat()}.json"
+    out.write_text(json.dumps(r, indent=1) + "\n")
+    print(f"wrote {out}")

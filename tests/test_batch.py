@@ -1,0 +1,74 @@
+"""Batch planner and resume logic (no timings)."""
+
+import csv
+
+import pytest
+
+from mjfinger.batch import plan_cases, run_batch
+from mjfinger.errors import InputFileError
+
+
+def test_grid_is_the_cartesian_product():
+    keys, cases = plan_cases({"sweep": {"target": "pinch", "mode": "grid"},
+                              "grid": {"load.force_scale": [1, 6], "hand.palm_elevation_deg": [40.0, 50.0, 60.0]},
+                              "set": {"solver.reserves": True}}, "s.toml")
+    assert keys == ["load.force_scale", "hand.palm_elevation_deg"]
+    assert len(cases) == 6 and cases[0]["solver.reserves"] == "true"
+    assert {(c["load.force_scale"], c["hand.palm_elevation_deg"]) for c in cases} == {
+        (a, b) for a in ("1", "6") for b in ("40.0", "50.0", "60.0")}
+
+
+def test_random_is_seeded_and_in_range():
+    sweep = {"sweep": {"target": "pinch", "mode": "random", "samples": 10, "seed": 3},
+             "random": {"model.K_N_per_m": [0.0, 5000.0], "model.beta_RB": [0.5, 1.0]}}
+    k1, c1 = plan_cases(sweep, "s")
+    k2, c2 = plan_cases(sweep, "s")
+    assert c1 == c2 and len(c1) == 10
+    assert all(0 <= float(c["model.K_N_per_m"]) <= 5000 and 0.5 <= float(c["model.beta_RB"]) <= 1 for c in c1)
+    sweep["sweep"]["seed"] = 4
+    assert plan_cases(sweep, "s")[1] != c1
+
+
+def test_uncertainty_covers_every_estimate_with_a_range():
+    keys, cases = plan_cases({"sweep": {"target": "pinch", "mode": "uncertainty", "samples": 2}}, "s")
+    assert "model.K_N_per_m" in keys and "model.beta_RB" in keys and "load.stiffness_N_per_m" in keys
+    assert "model.chi_RB" not in keys  # a paper value is not swept
+    assert "hand.palm_elevation_deg" not in keys
+
+
+@pytest.mark.parametrize("sweep,fragment", [
+    ({"sweep": {"mode": "grid"}, "grid": {"load.force_scale": [1]}}, "target is missing"),
+    ({"sweep": {"target": "pinch", "mode": "grid"}}, "needs a [grid] table"),
+    ({"sweep": {"target": "pinch", "mode": "grid"}, "grid": {"load.force_scale": 3}}, "non-empty list"),
+    ({"sweep": {"target": "pinch", "mode": "random", "samples": 0}, "random": {"model.K_N_per_m": [0, 1]}}, "positive integer"),
+    ({"sweep": {"target": "pinch", "mode": "random", "samples": 2}, "random": {"model.K_N_per_m": [5, 1]}}, "low <= high"),
+    ({"sweep": {"target": "pinch", "mode": "spiral"}}, "expected grid, random or uncertainty"),
+])
+def test_bad_sweeps(sweep, fragment):
+    with pytest.raises(InputFileError, match=None) as e:
+        plan_cases(sweep, "s.toml")
+    assert fragment in str(e.value) and "s.toml" in str(e.value)
+
+
+def test_resume_runs_only_what_is_missing_and_records_failures(tmp_path):
+    sweep = tmp_path / "sweep.toml"
+    # 3 cases: two good ones and one whose pulp stiffness is zero (division by zero in the
+    # plate placement -> recorded as a failed case; the others go on)
+    sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "grid"\n[grid]\n"load.stiffness_N_per_m" = [800.0, 1600.0, 0.0]\n'
+                     '[set]\n"trajectory.duration_s" = 0.12\n"trajectory.move_end_s" = 0.1\n')
+    out = tmp_path / "batch"
+    c1 = run_batch(str(sweep), out, jobs=2)
+    assert c1 == {"cases": 3, "ok": 2, "failed": 1, "ran": 3}
+    rows = list(csv.DictReader(open(out / "cases.csv")))
+    assert [r["status"] for r in rows] == ["ok", "ok", "error"]
+    assert rows[2]["error"] and float(rows[0]["peak_F_FDP_N"]) > 0
+    assert "finding_fds_silent" in rows[0]
+    # an interrupted case: its folder lost summary.json
+    (out / "case0001" / "summary.json").unlink()
+    c2 = run_batch(str(sweep), out, jobs=1)
+    assert c2["ran"] == 2  # the broken case and the failed one, not case0000
+    assert (out / "case0001" / "summary.json").exists()
+    # a different sweep into the same folder is refused
+    sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "grid"\n[grid]\n"load.force_scale" = [1.0]\n')
+    with pytest.raises(Exception, match="different sweep"):
+        run_batch(str(sweep), out)
