@@ -91,10 +91,15 @@ def plan_cases(sweep: dict, origin: str) -> tuple[list[str], list[dict[str, str]
             if not ranges:
                 raise InputFileError(f"{origin}: mode = 'random' needs a [random] table of key = [low, high]")
         else:
+            from mjfinger.experiment import ineffective_reason
+
             params = load_experiment(target, fixed).params
+            source = params.value("model.moment_arm_source")
+            # every unsourced number that acts in this run (not those compiled into the MJCF)
             ranges = {k: list(params[k].range) for k in params.keys()
                       if params[k].status in ("estimate", "calibrated") and params[k].range is not None
-                      and isinstance(params[k].value, float) and not k.startswith("solver.")}
+                      and isinstance(params[k].value, float) and not k.startswith("solver.")
+                      and ineffective_reason(k, source) is None}
         for k, r in ranges.items():
             if not (isinstance(r, list) and len(r) == 2 and all(isinstance(x, (int, float)) for x in r) and r[0] <= r[1]):
                 raise InputFileError(f"{origin}: range of {k} must be [low, high] numbers with low <= high, got {r!r}")

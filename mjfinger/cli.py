@@ -301,6 +301,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `mjfinger ... | head`: not an error of ours
         sys.stderr.close()
         return 0
+    except Exception as exc:  # a bug or an unforeseen numerical failure: say so, briefly
+        if debug:
+            raise
+        print(f"error: internal error ({type(exc).__name__}: {exc}); rerun with `mjfinger --debug ...` for the traceback "
+              "and report it", file=sys.stderr)
+        return 1
 
 
 def _join_negative_values(argv: list[str]) -> list[str]:

@@ -111,6 +111,33 @@ def _apply_entries(defaults: ParameterSet, entries: dict[str, Any], origin: str)
     return out.with_overrides(plain, origin=origin) if plain else out
 
 
+# Parameters that are compiled into models/index_finger.xml by `mjfinger fit-tendons`:
+# changing them at run time would silently do nothing, so it is refused.
+BAKED_PREFIXES = ("segment.", "range_deg.")
+# Parameters that act only through the analytic excursion model (the MJCF routing is
+# fitted to their defaults): refused unless model.moment_arm_source = analytic.
+ANALYTIC_ONLY_PREFIXES = ("excursion.", "model.beta_RB", "model.beta_UB", "model.hood_excursion")
+
+
+def ineffective_reason(key: str, moment_arm_source: str) -> str | None:
+    """Why overriding `key` would have no effect for this source (None if it acts)."""
+    if key.startswith(BAKED_PREFIXES):
+        return ("is compiled into models/index_finger.xml; change mjfinger/data/parameters.toml and run "
+                "`mjfinger fit-tendons` to rebuild the model")
+    if key.startswith(ANALYTIC_ONLY_PREFIXES) and moment_arm_source != "analytic":
+        return (f"acts only through the analytic excursion model, but model.moment_arm_source = {moment_arm_source} "
+                "(whose routing is fitted to the defaults); add --set model.moment_arm_source=analytic")
+    return None
+
+
+def _check_effective(params: ParameterSet, keys, origin: str) -> None:
+    source = params.value("model.moment_arm_source")
+    for key in keys:
+        why = ineffective_reason(key, source)
+        if why:
+            raise UserError(f"{origin}: {key} {why}")
+
+
 def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Experiment:
     """TARGET: a built-in name, an experiment file (.toml) or a trajectory file (.csv)."""
     defaults = load_defaults()
@@ -118,8 +145,11 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
     if target in BUILTIN or target.endswith(".toml"):
         path = (EXPERIMENTS_DIR / BUILTIN[target]) if target in BUILTIN else Path(target)
         origin = str(path)
-        params = _apply_entries(defaults, _experiment_entries(path.resolve()), origin)
+        entries = _experiment_entries(path.resolve())
+        params = _apply_entries(defaults, entries, origin)
         params = params.with_overrides(overrides)
+        _check_effective(params, [k for k in entries if k in defaults], origin)
+        _check_effective(params, overrides, "--set")
         kind = params.value("trajectory.kind") if "trajectory.kind" in params else None
         if kind in GENERATORS:
             traj = GENERATORS[kind](params)
@@ -133,6 +163,7 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
         name = params.value("experiment.name") if "experiment.name" in params else path.stem
     elif target.endswith(".csv"):
         params = defaults.with_overrides(overrides)
+        _check_effective(params, overrides, "--set")
         traj = read_csv(target, rom_rad=range_of_motion(params))
         origin, name = target, Path(target).stem
     else:
@@ -327,6 +358,10 @@ def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = No
     load, fixture = make_load(params, finger, traj)
     inv = inverse_dynamics(finger, kin, load)
     seconds["inverse_dynamics"] = time.perf_counter() - t0
+    bad = np.nonzero(~np.all(np.isfinite(inv.tau), axis=1))[0]
+    if len(bad):
+        raise UserError(f"{exp.origin}: inverse dynamics gave a non-finite joint moment at frame {bad[0]} "
+                        f"(t = {kin.t[bad[0]]:.4f} s); check the trajectory for jumps")
 
     t1 = time.perf_counter()
     E, W = moment_arms_for(params, finger, kin.q)

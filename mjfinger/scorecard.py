@@ -37,10 +37,14 @@ EXPERIMENTS = ("pinch", "pinch-strong", "disc")
 
 SWEEPS = {
     "model.K_N_per_m": ["0", "250", "4000"],
-    "model.beta_RB,model.beta_UB": ["0.5", "1.0"],
     "load.stiffness_N_per_m": ["300", "3000"],
     "trajectory.end_deg.pip": ["40", "60"],
+    "trajectory.mp_add_deg": ["-10"],
+    # beta acts through the analytic excursion model only (the MJCF is fitted to 0.8):
+    # swept with analytic moment arms, compared with the analytic run at the default
+    "model.beta_RB,model.beta_UB": ["0.5", "1.0"],
 }
+SWEEP_BASE = {"model.beta_RB,model.beta_UB": {"model.moment_arm_source": "analytic"}}
 
 
 def evaluate(overrides: dict[str, str], experiments=EXPERIMENTS) -> dict[str, tuple[str, bool]]:
@@ -110,13 +114,16 @@ def build(quick: bool = False, log=lambda s: print(s, file=sys.stderr, flush=Tru
                   "a cell lists the findings whose verdict differs from the default run.", "",
                   "| parameter | value | verdicts that change |", "|---|---|---|"]
         for keys, values in SWEEPS.items():
+            base_ov = SWEEP_BASE.get(keys, {})
+            base = results["literal"] if not base_ov else evaluate(base_ov)
             for val in values:
-                ov = {k: val for k in keys.split(",")}
+                ov = {**base_ov, **{k: val for k in keys.split(",")}}
                 log(f"scorecard: sweep {keys} = {val} ...")
                 r = evaluate(ov)
                 changed = [f"{f.key} -> {_mark(r[f.key][1])} ({r[f.key][0]})" for f in FINDINGS
-                           if r[f.key][1] != results["literal"][f.key][1]]
-                lines.append(f"| {keys} | {val} | " + ("; ".join(changed) if changed else "none") + " |")
+                           if r[f.key][1] != base[f.key][1]]
+                label = keys + (" (analytic moment arms)" if base_ov else "")
+                lines.append(f"| {label} | {val} | " + ("; ".join(changed) if changed else "none") + " |")
     lines += ["", f"Generated in {time.perf_counter() - t0:.0f} s.", ""]
     return "\n".join(lines)
 

@@ -31,9 +31,15 @@ def test_random_is_seeded_and_in_range():
 
 def test_uncertainty_covers_every_estimate_with_a_range():
     keys, cases = plan_cases({"sweep": {"target": "pinch", "mode": "uncertainty", "samples": 2}}, "s")
-    assert "model.K_N_per_m" in keys and "model.beta_RB" in keys and "load.stiffness_N_per_m" in keys
+    assert "model.K_N_per_m" in keys and "load.stiffness_N_per_m" in keys
     assert "model.chi_RB" not in keys  # a paper value is not swept
     assert "hand.palm_elevation_deg" not in keys
+    # compiled into the MJCF (would be a silent no-op): not swept
+    assert "segment.metacarpal.length" not in keys and "model.beta_RB" not in keys
+    # with the analytic excursion model, beta acts and is swept
+    keys, _ = plan_cases({"sweep": {"target": "pinch", "mode": "uncertainty", "samples": 2},
+                          "set": {"model.moment_arm_source": "analytic"}}, "s")
+    assert "model.beta_RB" in keys
 
 
 @pytest.mark.parametrize("sweep,fragment", [
