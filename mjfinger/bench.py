@@ -2,10 +2,12 @@
 
 Frames: the built-in pinch (801 frames at 2 kHz). Measured on one process:
 - inverse dynamics: mj_inverse per frame plus the tendon moment arms (dense ten_J);
-- tendon forces with OSQP (the shipped solver, warm-started, eps 1e-9 + polish);
+- tendon forces as `mjfinger run` solves them (mjfinger.tendon_qp.TrajectoryQP: OSQP on
+  the first frame of each 40-frame block, batched active-set KKT solves for the rest),
+  and with OSQP on every frame (warm-started, eps 1e-9 + polish) for comparison;
 - the same problem the paper's way (alphas as unknowns, bilinear constraints) with
   SLSQP, on every 8th frame (it is slow), reported per frame;
-- the pipeline (inverse dynamics + moment arms + OSQP) end to end;
+- the pipeline (inverse dynamics + moment arms + tendon forces) end to end;
 - replay (forward simulation with the tendon forces, tracking loop on), as a real-time factor.
 The optimum is compared: the largest relative cost difference OSQP - SLSQP on the
 SLSQP frames (negative = OSQP better; the QP optimum is global).
@@ -20,9 +22,10 @@ import time
 import mujoco
 import numpy as np
 
-from mjfinger.experiment import band_epsilons, build_analysis_finger, load_experiment, make_load, moment_arm_function
+from mjfinger.experiment import band_epsilons, build_analysis_finger, load_experiment, make_load
 from mjfinger.inverse import inverse_dynamics
-from mjfinger.tendon_qp import ExtensorMechanism, PaperSLSQP, TendonForceQP
+from mjfinger.experiment import compose_moment_arms
+from mjfinger.tendon_qp import ExtensorMechanism, PaperSLSQP, TendonForceQP, TrajectoryQP
 from mjfinger.trajectory import euler_consistent_derivatives
 
 
@@ -43,12 +46,16 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
     n = len(kin.t)
     finger = build_analysis_finger(params, kin.h)
     load, _ = make_load(params, finger, exp.trajectory)
-    arms = moment_arm_function(params, finger)
     mech = ExtensorMechanism.from_params(params)
 
     log("bench: inverse dynamics ...")
-    t_id, inv = _best_of(lambda: inverse_dynamics(finger, kin, load))
-    t_w, (E, W) = _best_of(lambda: arms(kin.q))
+    reading = dict(lu_origin=params.value("model.lu_origin"), network=params.value("model.force_transmission") == "network")
+
+    def id_and_arms():
+        inv = inverse_dynamics(finger, kin, load)  # mj_inverse; tendon lengths and Jacobians captured
+        return inv, compose_moment_arms(-(inv.ten_length - finger._L0), -inv.ten_jacobian, **reading)
+
+    t_id, (inv, (E, W)) = _best_of(id_and_arms)
     eps = band_epsilons(E, params.value("model.epsilon_reading"))
 
     log("bench: OSQP ...")
@@ -57,7 +64,8 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
         qp = TendonForceQP(mech)
         return [qp.solve(W[k], inv.tau[k], eps[k, 0], eps[k, 1]) for k in range(n)]
 
-    t_qp, sols = _best_of(osqp_all)
+    t_qp_each, sols = _best_of(osqp_all)
+    t_qp, (F_tr, _, st_tr, info) = _best_of(lambda: TrajectoryQP(mech).solve(W, inv.tau, eps))
 
     log("bench: SLSQP (the paper's formulation) ...")
     sl = PaperSLSQP(mech)
@@ -65,16 +73,16 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
     t0 = time.perf_counter()
     sl_sols = [sl.solve(W[k], inv.tau[k], eps[k, 0], eps[k, 1]) for k in idx]
     t_sl = (time.perf_counter() - t0) / len(idx) * n
-    rel = [(sols[k].cost - s.cost) / max(s.cost, 1e-12) for k, s in zip(idx, sl_sols) if s.status == "ok"]
+    cost_tr = mech.muscle_cost(F_tr)
+    rel = [(cost_tr[k] - s.cost) / max(s.cost, 1e-12) for k, s in zip(idx, sl_sols) if s.status == "ok"]
+    rel_osqp = float(np.max(np.abs(cost_tr - np.array([s.cost for s in sols])) / np.maximum([s.cost for s in sols], 1e-12)))
 
     log("bench: pipeline ...")
 
     def pipeline():
-        inv2 = inverse_dynamics(finger, kin, load)
-        E2, W2 = arms(kin.q)
+        inv2, (E2, W2) = id_and_arms()
         e2 = band_epsilons(E2, params.value("model.epsilon_reading"))
-        qp = TendonForceQP(mech)
-        return [qp.solve(W2[k], inv2.tau[k], e2[k, 0], e2[k, 1]) for k in range(n)]
+        return TrajectoryQP(mech).solve(W2, inv2.tau, e2)
 
     t_pipe, _ = _best_of(pipeline, repeat=2)
 
@@ -94,8 +102,10 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
     duration = float(kin.t[-1] - kin.t[0])
     return {
         "frames": n,
-        "id_frames_per_s": n / (t_id + t_w),
+        "id_frames_per_s": n / t_id,
         "so_osqp_frames_per_s": n / t_qp,
+        "so_osqp_every_frame_frames_per_s": n / t_qp_each,
+        "so_osqp_frames_solved_by_osqp": info["osqp_frames"],
         "so_slsqp_frames_per_s": n / t_sl,
         "pipeline_frames_per_s": n / t_pipe,
         "replay_realtime_factor": duration / t_rep,
@@ -103,7 +113,8 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
         "slsqp_frames": len(idx),
         "slsqp_failed": int(sum(s.status != "ok" for s in sl_sols)),
         "cost_osqp_minus_slsqp_relative_max": float(max(rel)) if rel else None,
-        "osqp_failed": int(sum(s.status not in ("ok",) for s in sols)),
+        "osqp_failed": int(sum(s.status not in ("ok",) for s in sols)) + int(sum(s != "ok" for s in st_tr)),
+        "cost_batched_vs_osqp_every_frame_relative_max": rel_osqp,
         "targets": {"pipeline_frames_per_s": 20000, "ratio_osqp_vs_slsqp": 30},
         "machine": {"python": sys.version.split()[0], "mujoco": mujoco.__version__, "cores_used": 1},
         "note": "replay_realtime_factor = simulated seconds per wall-clock second, including the stability analysis",
@@ -113,7 +124,9 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
 def main_text(r: dict) -> str:
     lines = [f"mjfinger bench on {r['frames']} pinch frames (one process)"]
     lines.append(f"  inverse dynamics + moment arms  {r['id_frames_per_s']:10.0f} frames/s")
-    lines.append(f"  tendon forces, OSQP             {r['so_osqp_frames_per_s']:10.0f} frames/s")
+    lines.append(f"  tendon forces, OSQP-seeded      {r['so_osqp_frames_per_s']:10.0f} frames/s   "
+                 f"(OSQP on {r['so_osqp_frames_solved_by_osqp']} block starts, batched active set for the rest)")
+    lines.append(f"  tendon forces, OSQP every frame {r['so_osqp_every_frame_frames_per_s']:10.0f} frames/s")
     lines.append(f"  tendon forces, paper's SLSQP    {r['so_slsqp_frames_per_s']:10.0f} frames/s   "
                  f"(OSQP is {r['ratio_osqp_vs_slsqp']:.1f}x faster; target 30x)")
     lines.append(f"  pipeline (ID + OSQP)            {r['pipeline_frames_per_s']:10.0f} frames/s   (target 20000)")

@@ -83,6 +83,21 @@ class FingertipLoad:
         mag = max(0.0, fx.stiffness * pen + fx.damping * pen_rate)
         return mag * fx.normal, point, pen
 
+    def plate_forces(self, pad_centre: np.ndarray, pad_jac: np.ndarray, qvel: np.ndarray):
+        """The fixture law for many frames at once: pad centres [m] (T, 3), translational
+        Jacobians of the pad centre (T, 3, nv), qvel (T, nv) -> force [N] (T, 3), point
+        [m] (T, 3), penetration [m] (T,), generalized force J^T f [N m] (T, nv). The
+        same law as `evaluate` (the force acts at the pad's lowest point; the moment of
+        the offset along the normal is zero, so J at the centre gives J^T f)."""
+        fx = self.fixture
+        pen = self.pad_radius - (pad_centre - fx.point) @ fx.normal
+        point = pad_centre - self.pad_radius * fx.normal
+        rate = -np.einsum("tij,tj,i->t", pad_jac, qvel, fx.normal)
+        mag = np.where(pen > 0, np.maximum(0.0, fx.stiffness * pen + fx.damping * rate), 0.0)
+        force = mag[:, None] * fx.normal
+        # J^T f at the contact point = J^T f at the centre (offset parallel to f, no moment)
+        return force, point, pen, np.einsum("tij,ti->tj", pad_jac, force)
+
     def generalized(self, force: np.ndarray, point: np.ndarray) -> np.ndarray:
         """J^T f [N m] (nv,) for a force at a point of the distal phalanx."""
         mujoco.mj_jac(self.finger.model, self.finger.data, self._jacp, self._jacr, point, self.distal_body)

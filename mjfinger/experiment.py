@@ -32,7 +32,7 @@ from mjfinger.inverse import InverseResult, disable_limits, inverse_dynamics
 from mjfinger.model import Finger, configure, model_path
 from mjfinger.params import Param, ParameterSet, STATUSES, load_defaults
 from mjfinger.reactions import REACTION_NAMES, ReactionSolver
-from mjfinger.tendon_qp import ALPHAS, ExtensorMechanism, TendonForceQP
+from mjfinger.tendon_qp import ALPHAS, ExtensorMechanism, TendonForceQP, TrajectoryQP
 from mjfinger.trajectory import GENERATORS, Kinematics, Trajectory, euler_consistent_derivatives, read_csv
 
 EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
@@ -195,6 +195,7 @@ class RunResult:
     model_xml: str
     fixture: PlateFixture | None
     model_mjb: bytes = b""
+    solver_info: dict = dataclasses.field(default_factory=dict)
 
 
 def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco") -> Finger:
@@ -330,18 +331,23 @@ def moment_arm_function(params: ParameterSet, finger: Finger | None = None) -> C
         own = lambda q: f.excursions_and_moment_arms(q, lu_origin="fixed")
 
     def fn(q):
-        E, W_own = own(np.atleast_2d(q))
-        E = E.copy()
-        if lu_origin == "fdp":
-            E[:, T["LU"]] -= E[:, T["FDP"]]
-        if network:
-            return E, network_moment_arms(W_own, lu_origin)
-        W = W_own.copy()
-        if lu_origin == "fdp":
-            W[:, T["LU"]] -= W[:, T["FDP"]]
-        return E, W
+        return compose_moment_arms(*own(np.atleast_2d(q)), lu_origin=lu_origin, network=network)
 
     return fn
+
+
+def compose_moment_arms(E_own: np.ndarray, W_own: np.ndarray, *, lu_origin: str, network: bool) -> tuple[np.ndarray, np.ndarray]:
+    """From the tendons' own paths (LU without -E_FDP) to the excursions and moment arms
+    of the reading: the LU origin on FDP (eq. 4i) and the network transmission."""
+    E = E_own.copy()
+    if lu_origin == "fdp":
+        E[:, T["LU"]] -= E[:, T["FDP"]]
+    if network:
+        return E, network_moment_arms(W_own, lu_origin)
+    W = W_own.copy()
+    if lu_origin == "fdp":
+        W[:, T["LU"]] -= W[:, T["FDP"]]
+    return E, W
 
 
 def moment_arms_for(params: ParameterSet, finger: Finger, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -364,22 +370,33 @@ def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = No
                         f"(t = {kin.t[bad[0]]:.4f} s); check the trajectory for jumps")
 
     t1 = time.perf_counter()
-    E, W = moment_arms_for(params, finger, kin.q)
+    if params.value("model.moment_arm_source") == "mujoco":
+        # the spatial tendons at the very states of the inverse dynamics (captured there)
+        E, W = compose_moment_arms(-(inv.ten_length - finger._L0), -inv.ten_jacobian,
+                                   lu_origin=params.value("model.lu_origin"),
+                                   network=params.value("model.force_transmission") == "network")
+    else:
+        E, W = moment_arms_for(params, finger, kin.q)
     eps = band_epsilons(E, params.value("model.epsilon_reading"))
     mech = ExtensorMechanism.from_params(params)
-    qp = TendonForceQP(mech, reserves=bool(params.value("solver.reserves")))
     n = len(kin.t)
-    F = np.zeros((n, len(TENDONS)))
-    alpha = np.zeros((n, 3))
     reserve = np.zeros((n, 4))
-    status = []
-    for k in range(n):
-        sol = qp.solve(W[k], inv.tau[k], eps[k, 0], eps[k, 1])
-        F[k], reserve[k] = sol.F, sol.reserve
-        alpha[k] = [sol.alpha[a] for a in ALPHAS]
-        status.append(sol.status)
-        if progress and (k + 1) % 2000 == 0:
-            progress(f"  tendon forces: frame {k + 1}/{n}")
+    if params.value("solver.reserves"):
+        # reserve moments change the moment rows: per-frame OSQP
+        qp = TendonForceQP(mech, reserves=True)
+        F = np.zeros((n, len(TENDONS)))
+        alpha = np.zeros((n, 3))
+        status = []
+        for k in range(n):
+            sol = qp.solve(W[k], inv.tau[k], eps[k, 0], eps[k, 1])
+            F[k], reserve[k] = sol.F, sol.reserve
+            alpha[k] = [sol.alpha[a] for a in ALPHAS]
+            status.append(sol.status)
+            if progress and (k + 1) % 2000 == 0:
+                progress(f"  tendon forces: frame {k + 1}/{n}")
+        solver_info = {"osqp_frames": n, "rounds": 0}
+    else:
+        F, alpha, status, solver_info = TrajectoryQP(mech).solve(W, inv.tau, eps)
     seconds["tendon_forces"] = time.perf_counter() - t1
 
     t2 = time.perf_counter()
@@ -407,7 +424,7 @@ def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = No
     residuals = {"torque_max_Nm": torque_res, "torque_max_relative": torque_res / max(float(np.max(np.abs(inv.tau))), 1e-12),
                  "constraint_max_N": cons_res}
     return RunResult(exp, kin, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, finger.model_xml,
-                     fixture, model_binary(finger.model))
+                     fixture, model_binary(finger.model), solver_info)
 
 
 # ----------------------------------------------------------------------------
@@ -457,6 +474,10 @@ def summary_dict(res: RunResult) -> dict:
         "parameters": exp.params.summary(),
         "residuals": res.residuals,
         "solver": {"name": "osqp", "formulation": "convex QP in (F, P = alpha F), eqs. (14)-(17)",
+                   "method": ("OSQP on every frame (reserves on)" if exp.params.value("solver.reserves") else
+                              "OSQP on the first frame of each 40-frame block, batched active-set KKT solves for the rest "
+                              "(mjfinger.tendon_qp.TrajectoryQP; same optimum)"),
+                   "osqp_frames": res.solver_info.get("osqp_frames"),
                    "frames": n, "failed_frames": failed, "status_counts": counts,
                    "reserve_frames": counts.get("reserve", 0), "seconds": round(sum(res.seconds.values()), 3),
                    "stage_seconds": {k: round(v, 4) for k, v in res.seconds.items()}},

@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from mjfinger.contact import FingertipLoad
+from mjfinger.model import dense_tendon_jacobians
 from mjfinger.trajectory import Kinematics
 
 
@@ -35,28 +36,62 @@ class InverseResult:
     tip_force: np.ndarray
     tip_point: np.ndarray
     penetration: np.ndarray
+    ten_length: np.ndarray | None = None  # MuJoCo tendon lengths [m] (T, 11), TENDONS order
+    ten_jacobian: np.ndarray | None = None  # dL/dq [m/rad] (T, 11, 4), JOINTS order
 
 
 def inverse_dynamics(finger, kin: Kinematics, load: FingertipLoad) -> InverseResult:
-    """Joint moments over all frames (see module doc). finger: mjfinger.model.Finger."""
+    """Joint moments over all frames (see module doc). finger: mjfinger.model.Finger.
+
+    The tendon lengths and Jacobians MuJoCo computes inside mj_inverse are kept too
+    (they are the moment arms of the 'mujoco' source at the same postures). The loop
+    does only what must be per frame: whole-array copies in MuJoCo's own DOF order;
+    the sparse tendon Jacobian is densified for all frames at once afterwards."""
     m, d = finger.model, finger.data
     n = len(kin.t)
-    tau = np.zeros((n, 4))
-    passive = np.zeros((n, 4))
+    if not (m.nq == m.nv == 4):
+        raise ValueError("inverse_dynamics expects the 4-DOF finger model")
+    # MuJoCo's qpos/dof order (mp_add first) from our JOINTS order, once for all frames
+    inv_perm = np.argsort(finger.dofadr)
+    q = np.ascontiguousarray(kin.q[:, inv_perm])
+    v = np.ascontiguousarray(kin.v[:, inv_perm])
+    a = np.ascontiguousarray(kin.a[:, inv_perm])
+    qfrc = np.zeros((n, m.nv))
+    passive = np.zeros((n, m.nv))
+    lengths = np.zeros((n, m.ntendon))
+    jdata = np.zeros((n, len(d.ten_J)))
     tip_f = np.zeros((n, 3))
     tip_p = np.zeros((n, 3))
     pen = np.zeros(n)
-    dof = finger.dofadr
+    plate = load.fixture is not None
+    prescribed = load.prescribed is not None
+    pad_c = np.zeros((n, 3))
+    pad_J = np.zeros((n, 3, m.nv))
+    jacr = np.zeros((3, m.nv))
     for k in range(n):
-        d.qpos[finger.qadr] = kin.q[k]
-        d.qvel[dof] = kin.v[k]
-        d.qacc[dof] = kin.a[k]
+        d.qpos[:] = q[k]
+        d.qvel[:] = v[k]
+        d.qacc[:] = a[k]
         mujoco.mj_inverse(m, d)
-        f, p, pk = load.evaluate(k)
-        tau[k] = d.qfrc_inverse[dof] - (load.generalized(f, p)[dof] if np.any(f) else 0.0)
-        passive[k] = d.qfrc_passive[dof]
-        tip_f[k], tip_p[k], pen[k] = f, p, pk
-    return InverseResult(tau, passive, tip_f, tip_p, pen)
+        qfrc[k] = d.qfrc_inverse
+        passive[k] = d.qfrc_passive
+        lengths[k] = d.ten_length
+        jdata[k] = d.ten_J
+        if plate:  # the spring-dashpot needs the pad centre and its Jacobian; the law is applied below
+            pad_c[k] = d.geom_xpos[load.pad_geom]
+            mujoco.mj_jac(m, d, pad_J[k], jacr, pad_c[k], load.distal_body)
+        elif prescribed:
+            f, p, pk = load.evaluate(k)
+            qfrc[k] -= load.generalized(f, p)
+            tip_f[k], tip_p[k] = f, p
+        else:
+            tip_p[k] = d.site_xpos[load.tip_site]
+    if plate:
+        tip_f, tip_p, pen, gen = load.plate_forces(pad_c, pad_J, v)
+        qfrc -= gen
+    dof = finger.dofadr
+    J = dense_tendon_jacobians(m, jdata)[:, finger.tendon_ids][:, :, dof]
+    return InverseResult(qfrc[:, dof], passive[:, dof], tip_f, tip_p, pen, lengths[:, finger.tendon_ids], J)
 
 
 def disable_limits(model: mujoco.MjModel) -> mujoco.MjModel:

@@ -54,7 +54,6 @@ class Finger:
         self.actuator_ids = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, t) for t in TENDONS])
         if self.tendon_ids.min() < 0 or self.actuator_ids.min() < 0:
             raise UserError(f"model lacks one of the tendons/actuators {TENDONS}")
-        self._J = np.zeros((m.ntendon, m.nv))
         self._L0 = self.tendon_lengths(np.zeros(4))
 
     @classmethod
@@ -74,12 +73,9 @@ class Finger:
         mujoco.mj_tendon(self.model, d)
 
     def tendon_jacobian(self) -> np.ndarray:
-        """dL/dq [m/rad] of the eleven tendons at the current state, shape (11, 4).
-        The only place `data.ten_J` is densified."""
-        m, d = self.model, self.data
-        if m.ntendon:
-            mujoco.mju_sparse2dense(self._J, d.ten_J, m.ten_J_rownnz, m.ten_J_rowadr, m.ten_J_colind)
-        return self._J[np.ix_(self.tendon_ids, self.dofadr)].copy()
+        """dL/dq [m/rad] of the eleven tendons at the current state, shape (11, 4)."""
+        J = dense_tendon_jacobians(self.model, self.data.ten_J[None])[0]
+        return J[np.ix_(self.tendon_ids, self.dofadr)]
 
     def tendon_lengths(self, q: np.ndarray) -> np.ndarray:
         """Tendon lengths L(q) [m], shape (11,)."""
@@ -105,6 +101,20 @@ class Finger:
             E[:, lu] -= E[:, fdp]
             W[:, lu] -= W[:, fdp]
         return E, W
+
+
+def dense_tendon_jacobians(m: mujoco.MjModel, ten_J: np.ndarray) -> np.ndarray:
+    """Sparse `data.ten_J` values of T states, shape (T, nnz), to dense dL/dq, shape
+    (T, ntendon, nv). The one place MuJoCo 4's sparse tendon Jacobian is densified; its
+    pattern (ten_J_rownnz/rowadr/colind) is a property of the model, the same in every
+    state, so many frames are densified in one vectorised scatter."""
+    if not hasattr(m, "ten_J_rownnz"):  # MuJoCo 3: data.ten_J is already dense
+        return np.asarray(ten_J).reshape(len(ten_J), m.ntendon, m.nv)
+    rows = np.repeat(np.arange(m.ntendon), m.ten_J_rownnz)
+    idx = np.concatenate([np.arange(a, a + c) for a, c in zip(m.ten_J_rowadr, m.ten_J_rownnz)]) if m.ntendon else np.zeros(0, int)
+    J = np.zeros((len(ten_J), m.ntendon, m.nv))
+    J[:, rows, m.ten_J_colind[idx]] = np.asarray(ten_J)[:, idx]
+    return J
 
 
 def configure(model: mujoco.MjModel, *, palm_elevation_deg: float | None = None,

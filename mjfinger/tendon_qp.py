@@ -279,3 +279,136 @@ class PaperSLSQP:
         ok = res.success and np.max(np.abs(eq(res.x))) < 1e-6
         return FrameSolution(F.copy(), {k: float(v) for k, v in al.items()}, np.zeros(4), float(mech.muscle_cost(F)),
                              "ok" if ok else "failed", int(res.nit))
+
+
+class TrajectoryQP:
+    """The same QP for every frame of a trajectory at once, exact, without Python per frame.
+
+    Consecutive frames of a motion share their active constraints almost always. The
+    frames are cut into blocks of BLOCK frames; the first frame of each block is solved
+    by OSQP (TendonForceQP), and then, step by step, frame j of every block starts
+    from the active set of frame j-1 of its block: one batched KKT solve
+    (numpy.linalg.solve over all blocks) gives each frame's equality-constrained optimum
+    for that active set, which is optimal if no inactive constraint is violated and no
+    active one has a negative multiplier (the KKT conditions of a convex QP). A frame
+    that fails the test has its active set changed (add the most violated constraint,
+    else drop the most negative multiplier) and is solved again; after MAX_ROUNDS it
+    falls back to OSQP. The KKT matrix carries a 1e-12 regularisation so degenerate
+    active sets (a silent muscle with both alpha bounds) stay solvable.
+    Only for problems without reserves (their moment rows differ); run_pipeline uses
+    TendonForceQP per frame when reserves are on.
+    """
+
+    BLOCK = 40
+    MAX_ROUNDS = 30
+    TOL = 1e-10
+    DELTA = 1e-14
+
+    def __init__(self, mech: ExtensorMechanism):
+        self.mech = mech
+        self.osqp = TendonForceQP(mech)
+        A = self.osqp._A.toarray()
+        l, u = self.osqp._l, self.osqp._u
+        Pm = self.osqp._P.toarray()
+        self.H = 0.5 * (Pm + Pm.T)  # OSQP holds the upper triangle of 2 * Hessian / 2 ... full P here
+        self.H[np.diag_indices_from(self.H)] = np.diag(Pm)
+        self.n = A.shape[1]
+        self.C14 = A[4:8]
+        G, h = [], []
+        for r in range(8, A.shape[0]):
+            if np.isfinite(u[r]):
+                G.append(A[r]); h.append(u[r])
+            if np.isfinite(l[r]):
+                G.append(-A[r]); h.append(-l[r])
+        self.G, self.h = np.array(G), np.array(h)
+        self.m = len(self.h)
+        n, m = self.n, self.m
+        N = n + 8 + m
+        base = np.zeros((N, N))
+        base[:n, :n] = self.H + self.DELTA * np.eye(n)
+        base[:n, n + 4:n + 8] = self.C14.T
+        base[n + 4:n + 8, :n] = self.C14
+        base[n:n + 8, n:n + 8] = -self.DELTA * np.eye(8)
+        self._base = base
+        self.N = N
+
+    def _x_of(self, s: FrameSolution) -> np.ndarray:
+        P = [s.alpha[a] * (s.F[T["EC"]] + s.F[T["EI"]] if a == "LE" else s.F[T[a]]) for a in ALPHAS]
+        return np.concatenate([s.F, P])
+
+    def solve(self, W: np.ndarray, tau: np.ndarray, eps: np.ndarray):
+        """W (T, 11, 4) [m/rad], tau (T, 4) [N m], eps (T, 2) [m] -> F (T, 11) [N],
+        alpha (T, 3), status (list of T words), counts {'osqp_frames', 'rounds'}."""
+        T_ = len(W)
+        n, m, N = self.n, self.m, self.N
+        K = self.mech.K
+        x = np.zeros((T_, n))
+        status = ["ok"] * T_
+        starts = np.arange(0, T_, self.BLOCK)
+        osqp_frames = 0
+        active_prev = np.zeros((len(starts), m), bool)
+        for b, k in enumerate(starts):
+            s = self.osqp.solve(W[k], tau[k], eps[k, 0], eps[k, 1])
+            osqp_frames += 1
+            status[k] = s.status
+            x[k] = self._x_of(s) if np.all(np.isfinite(s.F)) else np.nan
+            active_prev[b] = (self.G @ x[k] >= self.h - 1e-9) if np.all(np.isfinite(x[k])) else False
+        rhs_eq = np.zeros((T_, 8))
+        rhs_eq[:, :4] = tau
+        rhs_eq[:, 5] = -K * eps[:, 0]
+        rhs_eq[:, 6] = -K * eps[:, 1]
+        rhs_eq[:, 7] = K * (eps[:, 0] + eps[:, 1])
+        total_rounds = 0
+        for j in range(1, self.BLOCK):
+            frames = starts + j
+            keep = frames < T_
+            frames, act = frames[keep], active_prev[keep].copy()
+            blocks = np.nonzero(keep)[0]
+            todo = np.arange(len(frames))
+            for _ in range(self.MAX_ROUNDS):
+                if not len(todo):
+                    break
+                total_rounds += 1
+                fr = frames[todo]
+                a = act[todo]
+                Kk = np.broadcast_to(self._base, (len(fr), N, N)).copy()
+                Wt = np.transpose(W[fr], (0, 2, 1))  # (B, 4, 11)
+                Kk[:, n:n + 4, :N_F] = Wt
+                Kk[:, :N_F, n:n + 4] = np.transpose(Wt, (0, 2, 1))
+                Kk[:, n + 8:, :n] = self.G[None] * a[:, :, None]
+                Kk[:, :n, n + 8:] = self.G.T[None] * a[:, None, :]
+                d = np.where(a, -self.DELTA, 1.0)
+                ii = np.arange(m)
+                Kk[:, n + 8 + ii, n + 8 + ii] = d
+                rhs = np.zeros((len(fr), N))
+                rhs[:, n:n + 8] = rhs_eq[fr]
+                rhs[:, n + 8:] = np.where(a, self.h[None], 0.0)
+                sol = np.linalg.solve(Kk, rhs[..., None])[..., 0]
+                xs, zs = sol[:, :n], sol[:, n + 8:]
+                viol = xs @ self.G.T - self.h
+                add = np.where(~a & (viol > self.TOL), viol, 0.0)
+                drop = np.where(a & (zs < -self.TOL), -zs, 0.0)
+                ok = (add.max(axis=1) == 0) & (drop.max(axis=1) == 0)
+                x[fr[ok]] = xs[ok]
+                rows = np.nonzero(~ok)[0]
+                adding = add[rows].max(axis=1) > 0
+                a[rows[adding], np.argmax(add[rows[adding]], axis=1)] = True
+                dr = rows[~adding]
+                a[dr, np.argmax(drop[dr], axis=1)] = False
+                act[todo] = a
+                todo = todo[~ok]
+            for t_ in todo:  # not converged: OSQP
+                k = frames[t_]
+                s = self.osqp.solve(W[k], tau[k], eps[k, 0], eps[k, 1])
+                osqp_frames += 1
+                status[k] = s.status
+                x[k] = self._x_of(s) if np.all(np.isfinite(s.F)) else np.nan
+                act[t_] = (self.G @ x[k] >= self.h - 1e-9) if np.all(np.isfinite(x[k])) else act[t_]
+            active_prev[blocks] = act
+        F = x[:, :N_F]
+        alpha = np.zeros((T_, 3))
+        for j, a in enumerate(ALPHAS):
+            Fa = F[:, T["EC"]] + F[:, T["EI"]] if a == "LE" else F[:, T[a]]
+            safe = np.where(Fa > ZERO_FORCE_N, Fa, 1.0)
+            alpha[:, j] = np.where(Fa > ZERO_FORCE_N, x[:, I_P[a]] / safe, self.mech.alpha_prior[a])
+        return F.copy(), alpha, status, {"osqp_frames": osqp_frames, "rounds": total_rounds}

@@ -106,3 +106,34 @@ def test_lu_fdp_tension_option():
         s = qp.solve(W, tau, *eps)
         if s.status == "ok":
             assert s.F[T["FDP"]] >= s.F[T["LU"]] - 1e-7
+
+
+@pytest.mark.parametrize("experiment", ["pinch", "disc"])
+def test_trajectory_qp_equals_osqp_on_every_frame(experiment):
+    """The batched active-set solver reaches the same optimum as OSQP frame by frame."""
+    from mjfinger.experiment import build_analysis_finger, compose_moment_arms, load_experiment, make_load
+    from mjfinger.inverse import inverse_dynamics
+    from mjfinger.tendon_qp import TrajectoryQP
+    from mjfinger.trajectory import euler_consistent_derivatives
+
+    exp = load_experiment(experiment, {"trajectory.duration_s": "0.3"} if experiment == "pinch" else {})
+    kin = euler_consistent_derivatives(exp.trajectory)
+    f = build_analysis_finger(exp.params, kin.h)
+    load, _ = make_load(exp.params, f, exp.trajectory)
+    inv = inverse_dynamics(f, kin, load)
+    E, W = compose_moment_arms(-(inv.ten_length - f._L0), -inv.ten_jacobian, lu_origin="fdp", network=False)
+    eps = band_epsilons(E, "literal")
+    mech = ExtensorMechanism.from_params(exp.params)
+    qp = TendonForceQP(mech)
+    ref = [qp.solve(W[k], inv.tau[k], *eps[k]) for k in range(len(W))]
+    F, alpha, status, info = TrajectoryQP(mech).solve(W, inv.tau, eps)
+    assert status == ["ok"] * len(W)
+    assert info["osqp_frames"] < len(W) / 10  # the batched path did the work
+    cost = mech.muscle_cost(F)
+    cost_ref = np.array([r.cost for r in ref])
+    np.testing.assert_allclose(cost, cost_ref, rtol=1e-6, atol=1e-12)
+    tau_max = np.max(np.abs(inv.tau))
+    assert np.max(np.abs(np.einsum("tij,ti->tj", W, F) - inv.tau)) <= 1e-6 * tau_max
+    for k in range(0, len(W), 7):
+        assert np.max(np.abs(mech.constraint_residuals(F[k], dict(zip(ALPHAS, alpha[k])), *eps[k]))) < 1e-6
+    assert F.min() > -1e-8
