@@ -67,6 +67,37 @@ def evaluate(overrides: dict[str, str], experiments=EXPERIMENTS) -> dict[str, tu
     return out
 
 
+def source_comparison(log) -> list[str]:
+    """How much the tendon forces of the pinch change with the moment-arm source: the
+    paper's posture-dependent arms (analytic), the MJCF spatial tendons (mujoco) and
+    constant moment arms (fixed) - the paper's central claim is that the variation matters."""
+    import numpy as np
+
+    from mjfinger import TENDONS
+    from mjfinger.findings import phase_masks
+
+    out = {}
+    for src in ("analytic", "mujoco", "fixed"):
+        log(f"scorecard: moment-arm source {src} ...")
+        fr = frames_of(run_pipeline(load_experiment("pinch", {"model.moment_arm_source": src})))
+        m = phase_masks(fr)
+        out[src] = {t: (float(np.max(fr[f"F_{t}_N"])), float(np.mean(fr[f"F_{t}_N"][m["static"]]))) for t in TENDONS}
+    lines = ["", "## Moment-arm source: how much the forces change (pinch, literal reading)", "",
+             "Peak force over the trial and mean force in the static pinch [N]; `mujoco` and `fixed` relative to `analytic`",
+             "(eqs. 4a-4k, the paper's posture-dependent moment arms). The fixed tendons use the least-squares constant",
+             "moment arms over the range of motion.", "",
+             "| tendon | analytic peak | mujoco peak | fixed peak | analytic static | mujoco static | fixed static |",
+             "|---|---|---|---|---|---|---|"]
+    for t in TENDONS:
+        a, mj, fx = out["analytic"][t], out["mujoco"][t], out["fixed"][t]
+        lines.append(f"| {t} | {a[0]:.2f} | {mj[0]:.2f} | {fx[0]:.2f} | {a[1]:.2f} | {mj[1]:.2f} | {fx[1]:.2f} |")
+    def dev(src, k):
+        return max(abs(out[src][t][k] - out["analytic"][t][k]) for t in TENDONS)
+    lines += ["", f"Largest change against the analytic arms: spatial tendons {dev('mujoco', 0):.2f} N (peak), "
+              f"{dev('mujoco', 1):.2f} N (static); constant arms {dev('fixed', 0):.2f} N (peak), {dev('fixed', 1):.2f} N (static)."]
+    return lines
+
+
 def _mark(ok: bool) -> str:
     return "holds" if ok else "fails"
 
@@ -124,6 +155,8 @@ def build(quick: bool = False, log=lambda s: print(s, file=sys.stderr, flush=Tru
                            if r[f.key][1] != base[f.key][1]]
                 label = keys + (" (analytic moment arms)" if base_ov else "")
                 lines.append(f"| {label} | {val} | " + ("; ".join(changed) if changed else "none") + " |")
+    if not quick:
+        lines += source_comparison(log)
     lines += ["", f"Generated in {time.perf_counter() - t0:.0f} s.", ""]
     return "\n".join(lines)
 

@@ -70,10 +70,13 @@ def test_resume_runs_only_what_is_missing_and_records_failures(tmp_path):
     assert rows[2]["error"] and float(rows[0]["peak_F_FDP_N"]) > 0
     assert "finding_fds_silent" in rows[0]
     # an interrupted case: its folder lost summary.json
+    first = (out / "case0001" / "frames.csv").read_bytes()
     (out / "case0001" / "summary.json").unlink()
     c2 = run_batch(str(sweep), out, jobs=1)
     assert c2["ran"] == 2  # the broken case and the failed one, not case0000
     assert (out / "case0001" / "summary.json").exists()
+    # determinism across --jobs: the case rerun in a single process is byte-identical
+    assert (out / "case0001" / "frames.csv").read_bytes() == first
     # a different sweep into the same folder is refused
     sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "grid"\n[grid]\n"load.force_scale" = [1.0]\n')
     with pytest.raises(Exception, match="different sweep"):

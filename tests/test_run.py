@@ -125,3 +125,21 @@ def test_bad_trajectory_input_exits_2_without_results(tmp_path, content, args, f
 def test_unknown_target():
     rc, _, err = cli("run", "pinchh", "--out", "/tmp/never", "--no-video")
     assert rc == 2 and "not a built-in experiment" in err
+
+
+def test_infeasible_load_is_reported_and_reserves_say_how_far(tmp_path):
+    """A stress cap of 0.2 N/cm^2 cannot hold the pinch: frames are marked, counted,
+    and the command fails; with reserves the run completes and says how much was missing."""
+    out = tmp_path / "capped"
+    sets = ["--set", "solver.max_stress_Pa=2000", "--set", "model.K_N_per_m=0", "--set", "trajectory.duration_s=0.25"]
+    rc, _, err = cli("run", "pinch", "--out", str(out), "--no-video", *sets)
+    assert rc == 3 and "could not be solved" in err and "solver.reserves=true" in err
+    rows = read(out / "frames.csv")
+    assert any(r["status"] == "infeasible" for r in rows)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["solver"]["failed_frames"] == sum(r["status"] != "ok" for r in rows) > 0
+    out2 = tmp_path / "reserves"
+    rc, _, err = cli("run", "pinch", "--out", str(out2), "--no-video", *sets, "--set", "solver.reserves=true")
+    assert rc == 0, err
+    rows = read(out2 / "frames.csv")
+    assert any(r["status"] == "reserve" and float(r["reserve_max_Nm"]) > 0 for r in rows)

@@ -1,0 +1,66 @@
+"""Property-based tests: malformed files and random loads never escape as crashes."""
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from mjfinger.errors import InputFileError
+from mjfinger.excursion import ExcursionModel, range_of_motion
+from mjfinger.experiment import band_epsilons
+from mjfinger.params import load_defaults
+from mjfinger.tendon_qp import ExtensorMechanism, TendonForceQP
+from mjfinger.trajectory import read_csv
+
+PARAMS = load_defaults()
+ROM = range_of_motion(PARAMS)
+HEADER = "t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg"
+cell = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.text(max_size=6),
+                 st.integers(-500, 500).map(str), st.just(""))
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(rows=st.lists(st.lists(cell, min_size=0, max_size=7), min_size=0, max_size=8),
+       header=st.sampled_from([HEADER, HEADER + ",tip_fx_N", "t_s,pip_deg", "", HEADER.replace("t_s", "t_ms")]))
+def test_reader_either_reads_or_names_the_problem(tmp_path_factory, rows, header):
+    p = tmp_path_factory.mktemp("csv") / "t.csv"
+    p.write_text(header + "\n" + "\n".join(",".join(r) for r in rows))
+    try:
+        tr = read_csv(p, rom_rad=ROM)
+    except InputFileError as exc:
+        assert str(exc).startswith(str(p))
+        return
+    assert np.all(np.isfinite(tr.q)) and np.all(np.diff(tr.t) > 0) and len(tr) >= 3
+
+
+@settings(max_examples=100, deadline=None)
+@given(u=st.lists(st.floats(0, 1), min_size=4, max_size=4),
+       tau=st.lists(st.floats(-0.2, 0.2), min_size=4, max_size=4),
+       K=st.floats(0, 5000))
+def test_solver_answers_any_moment_demand(u, tau, K):
+    """Any posture, moment demand and elasticity: the QP either solves (and then
+    satisfies eqs. 15 and 14) or reports the frame infeasible (or failed, when OSQP can
+    neither converge nor certify infeasibility near the boundary) - it never crashes or
+    returns an unmarked wrong answer. Infeasible demands exist at the edge of the range
+    of motion (e.g. a pure DIP flexion moment at MP 90 deg); with reserves on, an
+    answer with the reserve moment needed comes back."""
+    lo = np.array([ROM[j][0] for j in ROM])
+    hi = np.array([ROM[j][1] for j in ROM])
+    q = lo + (hi - lo) * np.array(u)
+    p = PARAMS.with_overrides({"model.K_N_per_m": K})
+    E, W = ExcursionModel.from_params(p).evaluate(q)
+    eps = band_epsilons(E[None], "literal")[0]
+    mech = ExtensorMechanism.from_params(p)
+    s = TendonForceQP(mech).solve(W, np.array(tau), *eps)
+    assert s.status in ("ok", "infeasible", "failed")
+    if s.status == "failed":  # OSQP neither converged nor certified infeasibility: marked, no numbers
+        assert np.all(np.isnan(s.F))
+        return
+    if s.status == "infeasible":
+        r = TendonForceQP(mech, reserves=True).solve(W, np.array(tau), *eps)
+        if K == 0:  # eq. (14) is then satisfiable by zero forces: the reserves always answer
+            assert r.status in ("reserve", "ok")
+            assert np.max(np.abs(W.T @ r.F + r.reserve - np.array(tau))) <= 1e-6 * max(np.max(np.abs(tau)), 1e-3)
+        return
+    assert np.max(np.abs(W.T @ s.F - np.array(tau))) <= 1e-6 * max(np.max(np.abs(tau)), 1e-3)
+    assert np.max(np.abs(mech.constraint_residuals(s.F, s.alpha, *eps))) < 1e-6
+    assert s.F.min() > -1e-7
