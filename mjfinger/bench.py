@@ -53,7 +53,7 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
 
     def id_and_arms():
         inv = inverse_dynamics(finger, kin, load)  # mj_inverse; tendon lengths and Jacobians captured
-        return inv, compose_moment_arms(-(inv.ten_length - finger._L0), -inv.ten_jacobian, **reading)
+        return inv, compose_moment_arms(-(inv.ten_length - finger.L0), -inv.ten_jacobian, **reading)
 
     t_id, (inv, (E, W)) = _best_of(id_and_arms)
     eps = band_epsilons(E, params.value("model.epsilon_reading"))

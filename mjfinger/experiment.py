@@ -372,7 +372,7 @@ def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = No
     t1 = time.perf_counter()
     if params.value("model.moment_arm_source") == "mujoco":
         # the spatial tendons at the very states of the inverse dynamics (captured there)
-        E, W = compose_moment_arms(-(inv.ten_length - finger._L0), -inv.ten_jacobian,
+        E, W = compose_moment_arms(-(inv.ten_length - finger.L0), -inv.ten_jacobian,
                                    lu_origin=params.value("model.lu_origin"),
                                    network=params.value("model.force_transmission") == "network")
     else:

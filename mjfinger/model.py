@@ -38,7 +38,8 @@ class Finger:
     """A compiled finger model with everything looked up by name.
 
     Attributes: model, data (mujoco), qadr/dofadr (qpos/dof address per joint, in
-    ``JOINTS`` order), tendon_ids, actuator_ids (in ``TENDONS`` order).
+    ``JOINTS`` order), tendon_ids, actuator_ids (in ``TENDONS`` order), L0: tendon
+    lengths of the straight finger [m] (11,), the reference of every excursion.
     """
 
     def __init__(self, model: mujoco.MjModel):
@@ -54,7 +55,7 @@ class Finger:
         self.actuator_ids = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, t) for t in TENDONS])
         if self.tendon_ids.min() < 0 or self.actuator_ids.min() < 0:
             raise UserError(f"model lacks one of the tendons/actuators {TENDONS}")
-        self._L0 = self.tendon_lengths(np.zeros(4))
+        self.L0 = self.tendon_lengths(np.zeros(4))
 
     @classmethod
     def load(cls, source: str = "mujoco", *, palm_elevation_deg: float | None = None,
@@ -94,7 +95,7 @@ class Finger:
         W = np.zeros((len(q), len(TENDONS), 4))
         for i, qi in enumerate(q):
             L = self.tendon_lengths(qi)
-            E[i] = -(L - self._L0)
+            E[i] = -(L - self.L0)
             W[i] = -self.tendon_jacobian()
         if lu_origin == "fdp":
             lu, fdp = TENDONS.index("LU"), TENDONS.index("FDP")

@@ -121,7 +121,7 @@ def test_trajectory_qp_equals_osqp_on_every_frame(experiment):
     f = build_analysis_finger(exp.params, kin.h)
     load, _ = make_load(exp.params, f, exp.trajectory)
     inv = inverse_dynamics(f, kin, load)
-    E, W = compose_moment_arms(-(inv.ten_length - f._L0), -inv.ten_jacobian, lu_origin="fdp", network=False)
+    E, W = compose_moment_arms(-(inv.ten_length - f.L0), -inv.ten_jacobian, lu_origin="fdp", network=False)
     eps = band_epsilons(E, "literal")
     mech = ExtensorMechanism.from_params(exp.params)
     qp = TendonForceQP(mech)
