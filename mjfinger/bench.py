@@ -129,7 +129,7 @@ def main_text(r: dict) -> str:
     lines.append(f"  tendon forces, OSQP every frame {r['so_osqp_every_frame_frames_per_s']:10.0f} frames/s")
     lines.append(f"  tendon forces, paper's SLSQP    {r['so_slsqp_frames_per_s']:10.0f} frames/s   "
                  f"(OSQP is {r['ratio_osqp_vs_slsqp']:.1f}x faster; target 30x)")
-    lines.append(f"  pipeline (ID + OSQP)            {r['pipeline_frames_per_s']:10.0f} frames/s   (target 20000)")
+    lines.append(f"  pipeline (ID + tendon forces)   {r['pipeline_frames_per_s']:10.0f} frames/s   (target 20000)")
     lines.append(f"  replay                          {r['replay_realtime_factor']:10.2f} x real time")
     lines.append(f"  optimum: max (J_osqp - J_slsqp)/J_slsqp = {r['cost_osqp_minus_slsqp_relative_max']:.2e} "
                  f"over {r['slsqp_frames']} frames ({r['slsqp_failed']} SLSQP failures)")
