@@ -143,3 +143,10 @@ def test_fixed_variant_has_constant_moment_arms():
     np.testing.assert_allclose(W1, W2, atol=1e-15)
     # the constant arm is the least-squares average of the paper's: ES exactly -r_ES
     assert W1[0, TENDONS.index("ES"), JOINTS.index("pip")] == pytest.approx(-2.92e-3, rel=1e-9)
+
+
+def test_scene_includes_the_finger_and_names_its_cameras():
+    m = mujoco.MjModel.from_xml_path(str(MODELS_DIR / "scene.xml"))
+    for cam in ("side", "oblique", "top"):
+        assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, cam) >= 0
+    assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, "FDP") >= 0
