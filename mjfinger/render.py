@@ -39,30 +39,47 @@ def tendon_colours(F: np.ndarray, F_ref: float) -> np.ndarray:
     return (1 - s) * GREY + s * HOT
 
 
+def fixture_model(summary: dict):
+    """The experiment's fixture as its own MJCF model (dm_control.mjcf), or None: a plate
+    whose top face is the spring-dashpot surface (its normal the plate's local +z)."""
+    from dm_control import mjcf
+
+    fx = summary.get("fixture")
+    if fx is None:
+        return None
+    plate = mjcf.RootElement(model="fixture")
+    plate.worldbody.add("geom", name="plate", type="box", size=[0.02, 0.015, 0.002], pos=[0, 0, -0.002],
+                        rgba=[0.55, 0.7, 0.9, 0.8], contype=0, conaffinity=0)
+    return plate
+
+
 def scene_model(model_xml: str, summary: dict) -> mujoco.MjModel:
-    """The run's model plus what a viewer needs: light, floor-free backdrop, camera, fixture."""
-    spec = mujoco.MjSpec.from_string(model_xml)
-    spec.visual.quality.shadowsize = 0
+    """The run's model plus what a viewer needs - sky, light, camera - and the fixture
+    attached where the run placed it (built with dm_control's mjcf)."""
+    from dm_control import mjcf
+
+    scene = mjcf.from_xml_string(model_xml)
+    vis = scene.visual
+    vis.quality.shadowsize = 0
     # tendon segments are drawn as capsules: coarse tessellation and light MSAA keep a
     # software-rendered frame at ~10-15 ms instead of ~90 ms
-    spec.visual.quality.numslices, spec.visual.quality.numstacks = 12, 6
-    spec.visual.quality.offsamples = 2
-    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
-                     rgb1=[1.0, 1.0, 1.0], rgb2=[0.82, 0.87, 0.93], width=64, height=64)
-    spec.visual.global_.offwidth, spec.visual.global_.offheight = WIDTH, HEIGHT
-    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
-    spec.visual.headlight.diffuse = [0.65, 0.65, 0.65]
-    wb = spec.worldbody
-    wb.add_light(pos=[0.05, -0.3, 0.3], dir=[-0.1, 0.7, -0.7], castshadow=False, diffuse=[0.4, 0.4, 0.4])
+    vis.quality.numslices, vis.quality.numstacks, vis.quality.offsamples = 12, 6, 2
+    vis.get_children("global").offwidth, vis.get_children("global").offheight = WIDTH, HEIGHT
+    vis.headlight.ambient, vis.headlight.diffuse = [0.35, 0.35, 0.35], [0.65, 0.65, 0.65]
+    scene.asset.add("texture", name="sky", type="skybox", builtin="gradient", rgb1=[1.0, 1.0, 1.0],
+                    rgb2=[0.82, 0.87, 0.93], width=64, height=64)
+    scene.worldbody.add("light", pos=[0.05, -0.3, 0.3], dir=[-0.1, 0.7, -0.7], castshadow=False, diffuse=[0.4, 0.4, 0.4])
     # looks along +y at the sagittal plane (camera -z = world +y, camera y = world z)
-    wb.add_camera(name="video", pos=[0.04, -0.24, -0.01], quat=[0.70710678, 0.70710678, 0.0, 0.0], fovy=34)
-    fx = summary.get("fixture")
-    if fx is not None:
-        p, n = np.array(fx["point_m"]), np.array(fx["normal"])
-        wb.add_geom(name="fixture_plate", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.02, 0.015, 0.002],
-                    pos=(p - 0.002 * n).tolist(), rgba=[0.55, 0.7, 0.9, 0.8], contype=0, conaffinity=0)
-    model = spec.compile()
-    return model
+    scene.worldbody.add("camera", name="video", pos=[0.04, -0.24, -0.01], quat=[0.70710678, 0.70710678, 0.0, 0.0], fovy=34)
+    plate = fixture_model(summary)
+    if plate is not None:
+        fx = summary["fixture"]
+        n = np.array(fx["normal"], dtype=float)
+        quat = np.zeros(4)
+        mujoco.mju_quatZ2Vec(quat, n)  # plate +z along the fixture normal
+        frame = scene.attach(plate)
+        frame.pos, frame.quat = list(fx["point_m"]), list(quat)
+    return mujoco.MjModel.from_xml_string(scene.to_xml_string(), scene.get_assets())
 
 
 def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.ndarray, phase_of: list[str]) -> np.ndarray:
