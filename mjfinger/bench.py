@@ -3,7 +3,7 @@
 Frames: the built-in pinch (801 frames at 2 kHz). Measured on one process:
 - inverse dynamics: mj_inverse per frame plus the tendon moment arms (dense ten_J);
 - tendon forces as `mjfinger run` solves them (mjfinger.tendon_qp.TrajectoryQP: OSQP on
-  the first frame of each 40-frame block, batched active-set KKT solves for the rest),
+  the first frame, batched active-set KKT solves of the reduced problem for the rest),
   and with OSQP on every frame (warm-started, eps 1e-9 + polish) for comparison;
 - the same problem the paper's way (alphas as unknowns, bilinear constraints) with
   SLSQP, on every 8th frame (it is slow), reported per frame;
@@ -124,8 +124,8 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
 def main_text(r: dict) -> str:
     lines = [f"mjfinger bench on {r['frames']} pinch frames (one process)"]
     lines.append(f"  inverse dynamics + moment arms  {r['id_frames_per_s']:10.0f} frames/s")
-    lines.append(f"  tendon forces, OSQP-seeded      {r['so_osqp_frames_per_s']:10.0f} frames/s   "
-                 f"(OSQP on {r['so_osqp_frames_solved_by_osqp']} block starts, batched active set for the rest)")
+    lines.append(f"  tendon forces, as run solves    {r['so_osqp_frames_per_s']:10.0f} frames/s   "
+                 f"(OSQP on {r['so_osqp_frames_solved_by_osqp']} frame(s), batched active set for the rest)")
     lines.append(f"  tendon forces, OSQP every frame {r['so_osqp_every_frame_frames_per_s']:10.0f} frames/s")
     lines.append(f"  tendon forces, paper's SLSQP    {r['so_slsqp_frames_per_s']:10.0f} frames/s   "
                  f"(OSQP is {r['ratio_osqp_vs_slsqp']:.1f}x faster; target 30x)")

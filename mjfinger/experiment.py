@@ -205,6 +205,8 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
     model = mujoco.MjModel.from_xml_path(str(model_path(source)))
     configure(model, palm_elevation_deg=params.value("hand.palm_elevation_deg"), gravity_mps2=params.si("hand.gravity_mps2"))
     disable_limits(model)
+    # no MuJoCo contacts or constraints take part (the load is an explicit force)
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
     model.opt.timestep = h
     model.opt.integrator = int(mujoco.mjtIntegrator.mjINT_EULER)
     finger = Finger(model)
@@ -475,8 +477,8 @@ def summary_dict(res: RunResult) -> dict:
         "residuals": res.residuals,
         "solver": {"name": "osqp", "formulation": "convex QP in (F, P = alpha F), eqs. (14)-(17)",
                    "method": ("OSQP on every frame (reserves on)" if exp.params.value("solver.reserves") else
-                              "OSQP on the first frame of each 40-frame block, batched active-set KKT solves for the rest "
-                              "(mjfinger.tendon_qp.TrajectoryQP; same optimum)"),
+                              "OSQP on the first frame, batched active-set KKT solves of the reduced problem for the rest "
+                              "(mjfinger.tendon_qp.TrajectoryQP; same optimum, OSQP fallback)"),
                    "osqp_frames": res.solver_info.get("osqp_frames"),
                    "frames": n, "failed_frames": failed, "status_counts": counts,
                    "reserve_frames": counts.get("reserve", 0), "seconds": round(sum(res.seconds.values()), 3),

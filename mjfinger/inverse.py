@@ -68,18 +68,26 @@ def inverse_dynamics(finger, kin: Kinematics, load: FingertipLoad) -> InverseRes
     pad_c = np.zeros((n, 3))
     pad_J = np.zeros((n, 3, m.nv))
     jacr = np.zeros((3, m.nv))
+    # views into mjData bound once: attribute access builds a new array view each time
+    d_qpos, d_qvel, d_qacc = d.qpos, d.qvel, d.qacc
+    d_qfrc, d_passive, d_len, d_J = d.qfrc_inverse, d.qfrc_passive, d.ten_length, d.ten_J
+    d_pad = d.geom_xpos[load.pad_geom]
+    has_passive = bool(np.any(m.dof_damping) or np.any(m.jnt_stiffness) or np.any(m.tendon_stiffness)
+                       or np.any(m.tendon_damping) or np.any(m.dof_frictionloss))
+    mj_inverse, mj_jac, body = mujoco.mj_inverse, mujoco.mj_jac, load.distal_body
     for k in range(n):
-        d.qpos[:] = q[k]
-        d.qvel[:] = v[k]
-        d.qacc[:] = a[k]
-        mujoco.mj_inverse(m, d)
-        qfrc[k] = d.qfrc_inverse
-        passive[k] = d.qfrc_passive
-        lengths[k] = d.ten_length
-        jdata[k] = d.ten_J
+        d_qpos[:] = q[k]
+        d_qvel[:] = v[k]
+        d_qacc[:] = a[k]
+        mj_inverse(m, d)
+        qfrc[k] = d_qfrc
+        if has_passive:
+            passive[k] = d_passive
+        lengths[k] = d_len
+        jdata[k] = d_J
         if plate:  # the spring-dashpot needs the pad centre and its Jacobian; the law is applied below
-            pad_c[k] = d.geom_xpos[load.pad_geom]
-            mujoco.mj_jac(m, d, pad_J[k], jacr, pad_c[k], load.distal_body)
+            pad_c[k] = d_pad
+            mj_jac(m, d, pad_J[k], jacr, d_pad, body)
         elif prescribed:
             f, p, pk = load.evaluate(k)
             qfrc[k] -= load.generalized(f, p)

@@ -284,23 +284,31 @@ class PaperSLSQP:
 class TrajectoryQP:
     """The same QP for every frame of a trajectory at once, exact, without Python per frame.
 
+    Reduced form: eq. (14) fixes the four bands given the seven muscle forces and the
+    three shares P, so x = Z w + X0 eps with w = (F_FDS ... F_LU, P_LU, P_UI, P_LE), and
+    the frame's problem is min 1/2 w^T Hw w subject to the four moment equations
+    At w = c and 17 inequalities Gz w <= hz (forces >= 0, alpha bounds); Hw is constant.
+    For a guess of the active inequalities, the optimum solves the KKT system
+    [[Hw, At^T, Ga^T], [At, 0, 0], [Ga, 0, 0]] (31 x 31 with inactive rows replaced by
+    z_i = 0); all frames of a step are solved with one batched numpy.linalg.solve.
+
     Consecutive frames of a motion share their active constraints almost always. The
-    frames are cut into blocks of BLOCK frames; the first frame of each block is solved
-    by OSQP (TendonForceQP), and then, step by step, frame j of every block starts
-    from the active set of frame j-1 of its block: one batched KKT solve
-    (numpy.linalg.solve over all blocks) gives each frame's equality-constrained optimum
-    for that active set, which is optimal if no inactive constraint is violated and no
-    active one has a negative multiplier (the KKT conditions of a convex QP). A frame
-    that fails the test has its active set changed (add the most violated constraint,
-    else drop the most negative multiplier) and is solved again; after MAX_ROUNDS it
-    falls back to OSQP. The KKT matrix carries a 1e-12 regularisation so degenerate
-    active sets (a silent muscle with both alpha bounds) stay solvable.
-    Only for problems without reserves (their moment rows differ); run_pipeline uses
-    TendonForceQP per frame when reserves are on.
+    frames are cut into blocks of BLOCK frames. Frame 0 is solved by OSQP
+    (TendonForceQP); the first frames of all blocks start from its active set, and
+    then frame j of every block starts from the final active set of frame j-1 of its
+    block. A frame whose solution violates an inactive constraint or has a negative
+    multiplier on an active one (the KKT conditions of this convex QP fail) has its
+    active set changed - add the most violated constraint, else drop the most negative
+    multiplier (the block starts' first MULTI_ROUNDS rounds change all of them at once)
+    - and is solved again; after MAX_ROUNDS it falls back to OSQP. A 1e-14
+    regularisation keeps degenerate active sets (a silent muscle with both alpha
+    bounds) solvable. Only for problems without reserves (their moment rows differ):
+    run_pipeline uses TendonForceQP per frame when reserves are on.
     """
 
-    BLOCK = 40
-    MAX_ROUNDS = 30
+    BLOCK = 20
+    MAX_ROUNDS = 40
+    MULTI_ROUNDS = 4
     TOL = 1e-10
     DELTA = 1e-14
 
@@ -310,101 +318,136 @@ class TrajectoryQP:
         A = self.osqp._A.toarray()
         l, u = self.osqp._l, self.osqp._u
         Pm = self.osqp._P.toarray()
-        self.H = 0.5 * (Pm + Pm.T)  # OSQP holds the upper triangle of 2 * Hessian / 2 ... full P here
-        self.H[np.diag_indices_from(self.H)] = np.diag(Pm)
-        self.n = A.shape[1]
-        self.C14 = A[4:8]
+        H = np.triu(Pm) + np.triu(Pm, 1).T  # OSQP keeps the upper triangle
+        n = A.shape[1]
+        if n != N_F + 3:
+            raise ValueError("TrajectoryQP: no reserves")
         G, h = [], []
         for r in range(8, A.shape[0]):
             if np.isfinite(u[r]):
                 G.append(A[r]); h.append(u[r])
             if np.isfinite(l[r]):
                 G.append(-A[r]); h.append(-l[r])
-        self.G, self.h = np.array(G), np.array(h)
-        self.m = len(self.h)
-        n, m = self.n, self.m
-        N = n + 8 + m
+        G, h = np.array(G), np.array(h)
+        c = mech
+        names = list(MUSCLES) + ["P_LU", "P_UI", "P_LE"]
+        wi = {k: j for j, k in enumerate(names)}
+        Z = np.zeros((n, 10))
+        for j, k in enumerate(MUSCLES):
+            Z[T[k], j] = 1.0
+        for a_ in ("LU", "UI", "LE"):
+            Z[I_P[a_], wi[f"P_{a_}"]] = 1.0
+        Z[T["RB"], [wi["P_LU"], wi["P_LE"]]] = 1.0
+        Z[T["UB"], [wi["P_UI"], wi["P_LE"]]] = 1.0
+        for k_, v_ in {"LU": 1, "EC": 1, "EI": 1, "UI": 1, "P_LU": -1, "P_LE": -2, "P_UI": -1}.items():
+            Z[T["ES"], wi[k_]] = v_
+        Z[T["TE"]] = c.chi_RB * Z[T["RB"]] + c.chi_UB * Z[T["UB"]]
+        X0 = np.zeros((n, 2))
+        X0[T["RB"]] = [-c.K, 0.0]
+        X0[T["UB"]] = [0.0, -c.K]
+        X0[T["ES"]] = [c.K, c.K]
+        X0[T["TE"]] = c.chi_RB * X0[T["RB"]] + c.chi_UB * X0[T["UB"]]
+        # x = Z w + X0 eps satisfies eq. (14) for every w: check against the OSQP rows
+        assert np.allclose(A[4:8] @ Z, 0.0) and np.allclose(A[4:8] @ X0, [[0, 0], [-c.K, 0], [0, -c.K], [c.K, c.K]])
+        self.Z, self.X0, self.G, self.h = Z, X0, G, h
+        self.Gz = G @ Z
+        self.m = m = len(h)
+        self.N = N = 10 + 4 + m
         base = np.zeros((N, N))
-        base[:n, :n] = self.H + self.DELTA * np.eye(n)
-        base[:n, n + 4:n + 8] = self.C14.T
-        base[n + 4:n + 8, :n] = self.C14
-        base[n:n + 8, n:n + 8] = -self.DELTA * np.eye(8)
+        base[:10, :10] = Z.T @ H @ Z + self.DELTA * np.eye(10)
+        base[10:14, 10:14] = -self.DELTA * np.eye(4)
+        base[:10, 14:] = self.Gz.T
+        base[14:, :10] = self.Gz
         self._base = base
-        self.N = N
 
     def _x_of(self, s: FrameSolution) -> np.ndarray:
         P = [s.alpha[a] * (s.F[T["EC"]] + s.F[T["EI"]] if a == "LE" else s.F[T[a]]) for a in ALPHAS]
         return np.concatenate([s.F, P])
 
+    def _round(self, At, ct, hz, act):
+        """Solve B frames for their active sets: At (B, 4, 10), ct (B, 4), hz (B, m),
+        act (B, m) -> w (B, 10), inequality multipliers z (B, m)."""
+        B, m, N = len(At), self.m, self.N
+        K = np.repeat(self._base[None], B, axis=0)
+        K[:, 10:14, :10] = At
+        K[:, :10, 10:14] = np.transpose(At, (0, 2, 1))
+        fa = act.astype(float)
+        K[:, :10, 14:] *= fa[:, None, :]
+        K[:, 14:, :10] *= fa[:, :, None]
+        ii = np.arange(14, N)
+        K[:, ii, ii] = np.where(act, -self.DELTA, 1.0)
+        rhs = np.zeros((B, N))
+        rhs[:, 10:14] = ct
+        rhs[:, 14:] = hz * fa
+        sol = np.linalg.solve(K, rhs[..., None])[..., 0]
+        return sol[:, :10], sol[:, 14:]
+
     def solve(self, W: np.ndarray, tau: np.ndarray, eps: np.ndarray):
         """W (T, 11, 4) [m/rad], tau (T, 4) [N m], eps (T, 2) [m] -> F (T, 11) [N],
         alpha (T, 3), status (list of T words), counts {'osqp_frames', 'rounds'}."""
         T_ = len(W)
-        n, m, N = self.n, self.m, self.N
-        K = self.mech.K
-        x = np.zeros((T_, n))
+        n, m = N_F + 3, self.m
+        Wt = np.zeros((T_, 4, n))
+        Wt[:, :, :N_F] = np.transpose(W, (0, 2, 1))
+        At = Wt @ self.Z  # (T, 4, 10)
+        x0 = eps @ self.X0.T  # (T, n): the bands' elastic part
+        ct = tau - np.einsum("tij,tj->ti", Wt, x0)
+        hz = self.h[None] - x0 @ self.G.T
+        w = np.full((T_, 10), np.nan)
         status = ["ok"] * T_
-        starts = np.arange(0, T_, self.BLOCK)
         osqp_frames = 0
-        active_prev = np.zeros((len(starts), m), bool)
-        for b, k in enumerate(starts):
+        osqp_x = {}
+
+        def osqp_frame(k):
+            nonlocal osqp_frames
             s = self.osqp.solve(W[k], tau[k], eps[k, 0], eps[k, 1])
             osqp_frames += 1
             status[k] = s.status
-            x[k] = self._x_of(s) if np.all(np.isfinite(s.F)) else np.nan
-            active_prev[b] = (self.G @ x[k] >= self.h - 1e-9) if np.all(np.isfinite(x[k])) else False
-        rhs_eq = np.zeros((T_, 8))
-        rhs_eq[:, :4] = tau
-        rhs_eq[:, 5] = -K * eps[:, 0]
-        rhs_eq[:, 6] = -K * eps[:, 1]
-        rhs_eq[:, 7] = K * (eps[:, 0] + eps[:, 1])
+            x = self._x_of(s) if np.all(np.isfinite(s.F)) else np.full(n, np.nan)
+            osqp_x[k] = x
+            return (self.G @ x >= self.h - 1e-9) if np.all(np.isfinite(x)) else np.zeros(m, bool)
+
+        act0 = osqp_frame(0)
+        starts = np.arange(0, T_, self.BLOCK)
+        active_prev = np.tile(act0, (len(starts), 1))
         total_rounds = 0
-        for j in range(1, self.BLOCK):
+        for j in range(self.BLOCK):
             frames = starts + j
-            keep = frames < T_
+            keep = (frames < T_) & (frames != 0)
             frames, act = frames[keep], active_prev[keep].copy()
             blocks = np.nonzero(keep)[0]
             todo = np.arange(len(frames))
-            for _ in range(self.MAX_ROUNDS):
+            for rnd in range(self.MAX_ROUNDS):
                 if not len(todo):
                     break
                 total_rounds += 1
+                # block starts begin far from their optimum: the first rounds change every
+                # violated constraint at once (primal-dual active set), later ones one at a time
+                multi = j == 0 and rnd < self.MULTI_ROUNDS
                 fr = frames[todo]
                 a = act[todo]
-                Kk = np.broadcast_to(self._base, (len(fr), N, N)).copy()
-                Wt = np.transpose(W[fr], (0, 2, 1))  # (B, 4, 11)
-                Kk[:, n:n + 4, :N_F] = Wt
-                Kk[:, :N_F, n:n + 4] = np.transpose(Wt, (0, 2, 1))
-                Kk[:, n + 8:, :n] = self.G[None] * a[:, :, None]
-                Kk[:, :n, n + 8:] = self.G.T[None] * a[:, None, :]
-                d = np.where(a, -self.DELTA, 1.0)
-                ii = np.arange(m)
-                Kk[:, n + 8 + ii, n + 8 + ii] = d
-                rhs = np.zeros((len(fr), N))
-                rhs[:, n:n + 8] = rhs_eq[fr]
-                rhs[:, n + 8:] = np.where(a, self.h[None], 0.0)
-                sol = np.linalg.solve(Kk, rhs[..., None])[..., 0]
-                xs, zs = sol[:, :n], sol[:, n + 8:]
-                viol = xs @ self.G.T - self.h
+                ws, zs = self._round(At[fr], ct[fr], hz[fr], a)
+                viol = np.einsum("bi,mi->bm", ws, self.Gz) - hz[fr]
                 add = np.where(~a & (viol > self.TOL), viol, 0.0)
                 drop = np.where(a & (zs < -self.TOL), -zs, 0.0)
                 ok = (add.max(axis=1) == 0) & (drop.max(axis=1) == 0)
-                x[fr[ok]] = xs[ok]
-                rows = np.nonzero(~ok)[0]
-                adding = add[rows].max(axis=1) > 0
-                a[rows[adding], np.argmax(add[rows[adding]], axis=1)] = True
-                dr = rows[~adding]
-                a[dr, np.argmax(drop[dr], axis=1)] = False
+                w[fr[ok]] = ws[ok]
+                if multi:
+                    a = a ^ ((add > 0) | (drop > 0))
+                else:
+                    rows = np.nonzero(~ok)[0]
+                    adding = add[rows].max(axis=1) > 0
+                    a[rows[adding], np.argmax(add[rows[adding]], axis=1)] = True
+                    dr = rows[~adding]
+                    a[dr, np.argmax(drop[dr], axis=1)] = False
                 act[todo] = a
                 todo = todo[~ok]
             for t_ in todo:  # not converged: OSQP
-                k = frames[t_]
-                s = self.osqp.solve(W[k], tau[k], eps[k, 0], eps[k, 1])
-                osqp_frames += 1
-                status[k] = s.status
-                x[k] = self._x_of(s) if np.all(np.isfinite(s.F)) else np.nan
-                act[t_] = (self.G @ x[k] >= self.h - 1e-9) if np.all(np.isfinite(x[k])) else act[t_]
+                act[t_] = osqp_frame(frames[t_])
             active_prev[blocks] = act
+        x = w @ self.Z.T + x0
+        for k, xk in osqp_x.items():
+            x[k] = xk
         F = x[:, :N_F]
         alpha = np.zeros((T_, 3))
         for j, a in enumerate(ALPHAS):
