@@ -34,7 +34,6 @@ import concurrent.futures as cf
 import csv
 import itertools
 import json
-import math
 import multiprocessing
 import os
 import sys

@@ -15,7 +15,6 @@ SLSQP frames (negative = OSQP better; the QP optimum is global).
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 

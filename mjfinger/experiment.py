@@ -11,10 +11,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import os
 import shutil
-import sys
 import tempfile
 import time
 import tomllib
@@ -31,7 +29,7 @@ from mjfinger.excursion import ExcursionModel, range_of_motion
 from mjfinger.inverse import InverseResult, disable_limits, inverse_dynamics
 from mjfinger.model import Finger, configure, model_path
 from mjfinger.params import Param, ParameterSet, STATUSES, load_defaults
-from mjfinger.reactions import REACTION_NAMES, ReactionSolver
+from mjfinger.reactions import ReactionSolver
 from mjfinger.tendon_qp import ALPHAS, ExtensorMechanism, TendonForceQP, TrajectoryQP
 from mjfinger.trajectory import GENERATORS, Kinematics, Trajectory, euler_consistent_derivatives, read_csv
 

@@ -34,7 +34,7 @@ from scipy.optimize import least_squares
 from mjfinger import JOINTS, TENDONS
 from mjfinger.excursion import ExcursionModel, range_of_motion
 from mjfinger.params import ParameterSet
-from mjfinger.routing import AXIAL, JOINT_AXES, Crossing, Wrap, crossing_joint, crossing_names, plane_to_body
+from mjfinger.routing import AXIAL, JOINT_AXES, Crossing, Wrap, crossing_names, plane_to_body
 
 # Fit and check tolerances (mm), issue #3.
 W_RMS_TOL_MM, W_MAX_TOL_MM, E_RMS_TOL_MM = 0.5, 1.0, 0.3

@@ -367,7 +367,7 @@ class TrajectoryQP:
     def _round(self, At, ct, hz, act):
         """Solve B frames for their active sets: At (B, 4, 10), ct (B, 4), hz (B, m),
         act (B, m) -> w (B, 10), inequality multipliers z (B, m)."""
-        B, m, N = len(At), self.m, self.N
+        B, N = len(At), self.N
         K = np.repeat(self._base[None], B, axis=0)
         K[:, 10:14, :10] = At
         K[:, :10, 10:14] = np.transpose(At, (0, 2, 1))

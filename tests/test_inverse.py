@@ -4,13 +4,12 @@ import math
 
 import mujoco
 import numpy as np
-import pytest
 
 from mjfinger.contact import FingertipLoad
 from mjfinger.experiment import build_analysis_finger
 from mjfinger.inverse import inverse_dynamics
 from mjfinger.params import load_defaults
-from mjfinger.trajectory import Kinematics, Trajectory, euler_consistent_derivatives
+from mjfinger.trajectory import Trajectory, euler_consistent_derivatives
 
 PARAMS = load_defaults()
 SEG = ("proximal", "middle", "distal")

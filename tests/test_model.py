@@ -1,7 +1,6 @@
 """The MJCF finger: compiles, simulates cleanly, is fully named, and its tendons
 reproduce the excursion model within the documented tolerances."""
 
-import json
 import math
 
 import mujoco
@@ -11,7 +10,7 @@ import pytest
 from mjfinger import JOINTS, TENDONS
 from mjfinger.excursion import ExcursionModel, range_of_motion
 from mjfinger.fit import E_RMS_TOL_MM, HOOD_PAIRS, HOOD_TOL, W_MAX_TOL_MM, W_RMS_TOL_MM, fit_report, verdict
-from mjfinger.model import MODEL_FILES, Finger
+from mjfinger.model import Finger
 from mjfinger.params import load_defaults
 from mjfinger.routing import MODELS_DIR, load_routing
 

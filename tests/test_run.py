@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from mjfinger import JOINTS, TENDONS
-from mjfinger.experiment import frame_columns, load_experiment, run_pipeline
+from mjfinger.experiment import load_experiment, run_pipeline
 from mjfinger.tendon_qp import ALPHAS
 
 REQUIRED = (["t_s"] + [f"{j}_deg" for j in JOINTS] + [f"tau_{j}_Nm" for j in JOINTS] + [f"F_{t}_N" for t in TENDONS]
