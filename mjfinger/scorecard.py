@@ -11,6 +11,7 @@ findings depend on. Nothing in the output is written by hand.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import time
 from pathlib import Path
@@ -18,6 +19,8 @@ from pathlib import Path
 from mjfinger import __version__
 from mjfinger.experiment import load_experiment, run_pipeline
 from mjfinger.findings import FINDINGS, frames_of
+
+NEG_ZERO = re.compile(r"-(0\.0+)(?!\d)")
 
 READINGS = {
     "literal": ({}, "eqs. (4), (13b), (14), (15) as printed; MJCF spatial tendons"),
@@ -63,7 +66,8 @@ def evaluate(overrides: dict[str, str], experiments=EXPERIMENTS) -> dict[str, tu
         fr = frames_of(res)
         for f in FINDINGS:
             if f.experiment == name:
-                out[f.key] = f.check(fr)
+                value, ok = f.check(fr)
+                out[f.key] = (NEG_ZERO.sub(r"\1", value), ok)  # "-0.00" from round-off reads as 0.00
     return out
 
 
