@@ -94,7 +94,7 @@ def source_comparison(log) -> list[str]:
              "|---|---|---|---|---|---|---|"]
     for t in TENDONS:
         a, mj, fx = out["analytic"][t], out["mujoco"][t], out["fixed"][t]
-        lines.append(f"| {t} | {a[0]:.2f} | {mj[0]:.2f} | {fx[0]:.2f} | {a[1]:.2f} | {mj[1]:.2f} | {fx[1]:.2f} |")
+        lines.append(NEG_ZERO.sub(r"\1", f"| {t} | {a[0]:.2f} | {mj[0]:.2f} | {fx[0]:.2f} | {a[1]:.2f} | {mj[1]:.2f} | {fx[1]:.2f} |"))
     def dev(src, k):
         return max(abs(out[src][t][k] - out["analytic"][t][k]) for t in TENDONS)
     lines += ["", f"Largest change against the analytic arms: spatial tendons {dev('mujoco', 0):.2f} N (peak), "
