@@ -124,64 +124,86 @@ class FrameSolution:
     iterations: int = 0
 
 
+@dataclasses.dataclass(frozen=True)
+class QPMatrices:
+    """The frame QP in OSQP's form, min 1/2 x^T P x s.t. l <= A x <= u, x = (F (11),
+    P_LU, P_UI, P_LE[, reserves (4)]). H: cost Hessian of x^T H x (n, n), dense;
+    A (rows, n) dense with rows 0-3 the moment equations (W^T, a placeholder of ones
+    here), 4-7 eq. (14a-d), 8-13 the alpha bounds, then the force bounds (and
+    F_FDP >= F_LU when imposed); l, u (rows,) with the per-frame entries (0-3, 5-7)
+    zero."""
+
+    H: np.ndarray
+    A: np.ndarray
+    l: np.ndarray
+    u: np.ndarray
+
+
+def qp_matrices(mech: ExtensorMechanism, *, reserves: bool = False) -> QPMatrices:
+    """The constant parts of the frame QP (see QPMatrices)."""
+    n = N_F + 3 + (4 if reserves else 0)
+    # --- cost
+    H = np.zeros((n, n))
+    for m in MUSCLES:
+        H[T[m], T[m]] = (PCSA_REF_M2 / mech.pcsa[m]) ** 2
+    for a, muscles in {"LU": ["LU"], "UI": ["UI"], "LE": ["EC", "EI"]}.items():
+        v = np.zeros(n)  # tie-break pull: (P_a - prior * F_a)^2
+        v[I_P[a]] = 1.0
+        for mu in muscles:
+            v[T[mu]] = -mech.alpha_prior[a]
+        H += ALPHA_PULL * np.outer(v, v)
+    if reserves:
+        H[N_F + 3 :, N_F + 3 :] += RESERVE_WEIGHT * np.eye(4)
+    # --- constraints: rows 0-3 torque, 4-7 eq. (14a-d), 8-13 alpha bounds, then F bounds
+    rows = []
+    A_torque = np.zeros((4, n))
+    A_torque[:, :N_F] = 1.0  # placeholder pattern: every W entry is a stored value
+    if reserves:
+        A_torque[:, N_F + 3 :] = np.eye(4)
+    rows.append(A_torque)
+    c = mech
+    A14 = np.zeros((4, n))
+    A14[0, [T["TE"], T["RB"], T["UB"]]] = [1.0, -c.chi_RB, -c.chi_UB]
+    A14[1, [T["RB"], I_P["LU"], I_P["LE"]]] = [1.0, -1.0, -1.0]
+    A14[2, [T["UB"], I_P["UI"], I_P["LE"]]] = [1.0, -1.0, -1.0]
+    A14[3, [T["ES"], T["LU"], T["EC"], T["EI"], T["UI"], I_P["LU"], I_P["LE"], I_P["UI"]]] = [1, -1, -1, -1, -1, 1, 2, 1]
+    rows.append(A14)
+    Aal = np.zeros((6, n))
+    lo_al, hi_al = [], []
+    for k, (a, muscles) in enumerate({"LU": ["LU"], "UI": ["UI"], "LE": ["EC", "EI"]}.items()):
+        lo, hi = c.alpha_bounds[a]
+        Aal[2 * k, I_P[a]] = 1.0
+        Aal[2 * k + 1, I_P[a]] = 1.0
+        for mu in muscles:
+            Aal[2 * k, T[mu]] = -lo
+            Aal[2 * k + 1, T[mu]] = -hi
+        lo_al += [0.0, -np.inf]
+        hi_al += [np.inf, 0.0]
+    rows.append(Aal)
+    AF = np.zeros((N_F, n))
+    AF[:, :N_F] = np.eye(N_F)
+    rows.append(AF)
+    lo_extra, hi_extra = [], []
+    if c.lu_fdp_tension:
+        Afl = np.zeros((1, n))
+        Afl[0, [T["FDP"], T["LU"]]] = [1.0, -1.0]
+        rows.append(Afl)
+        lo_extra, hi_extra = [0.0], [np.inf]
+    l = np.concatenate([np.zeros(4), np.zeros(4), lo_al, np.zeros(N_F), lo_extra])
+    u = np.concatenate([np.zeros(4), np.zeros(4), hi_al, c.upper_forces(), hi_extra])
+    return QPMatrices(H, np.vstack(rows), l, u)
+
+
 class TendonForceQP:
     """The convex QP in (F, P[, reserves]) with OSQP: set up once, updated per frame,
     warm-started from the previous frame."""
 
     def __init__(self, mech: ExtensorMechanism, *, reserves: bool = False, eps: float = 1e-9, max_iter: int = 50000):
         self.mech, self.reserves = mech, reserves
-        self.n = N_F + 3 + (4 if reserves else 0)
-        n = self.n
-        # --- cost: x^T H x with P = 2H for OSQP's 0.5 x^T P x
-        H = np.zeros((n, n))
-        for m in MUSCLES:
-            H[T[m], T[m]] = (PCSA_REF_M2 / mech.pcsa[m]) ** 2
-        for a, muscles in {"LU": ["LU"], "UI": ["UI"], "LE": ["EC", "EI"]}.items():
-            v = np.zeros(n)  # tie-break pull: (P_a - prior * F_a)^2
-            v[I_P[a]] = 1.0
-            for mu in muscles:
-                v[T[mu]] = -mech.alpha_prior[a]
-            H += ALPHA_PULL * np.outer(v, v)
-        if reserves:
-            H[N_F + 3 :, N_F + 3 :] += RESERVE_WEIGHT * np.eye(4)
-        self._P = sp.csc_matrix(np.triu(2 * H))
-        # --- constraints: rows 0-3 torque, 4-7 eq. (14a-d), 8-13 alpha bounds, then F bounds
-        rows = []
-        A_torque = np.zeros((4, n))
-        A_torque[:, :N_F] = 1.0  # placeholder pattern: every W entry is a stored value
-        if reserves:
-            A_torque[:, N_F + 3 :] = np.eye(4)
-        rows.append(A_torque)
-        c = mech
-        A14 = np.zeros((4, n))
-        A14[0, [T["TE"], T["RB"], T["UB"]]] = [1.0, -c.chi_RB, -c.chi_UB]
-        A14[1, [T["RB"], I_P["LU"], I_P["LE"]]] = [1.0, -1.0, -1.0]
-        A14[2, [T["UB"], I_P["UI"], I_P["LE"]]] = [1.0, -1.0, -1.0]
-        A14[3, [T["ES"], T["LU"], T["EC"], T["EI"], T["UI"], I_P["LU"], I_P["LE"], I_P["UI"]]] = [1, -1, -1, -1, -1, 1, 2, 1]
-        rows.append(A14)
-        Aal = np.zeros((6, n))
-        lo_al, hi_al = [], []
-        for k, (a, muscles) in enumerate({"LU": ["LU"], "UI": ["UI"], "LE": ["EC", "EI"]}.items()):
-            lo, hi = c.alpha_bounds[a]
-            Aal[2 * k, I_P[a]] = 1.0
-            Aal[2 * k + 1, I_P[a]] = 1.0
-            for mu in muscles:
-                Aal[2 * k, T[mu]] = -lo
-                Aal[2 * k + 1, T[mu]] = -hi
-            lo_al += [0.0, -np.inf]
-            hi_al += [np.inf, 0.0]
-        rows.append(Aal)
-        AF = np.zeros((N_F, n))
-        AF[:, :N_F] = np.eye(N_F)
-        rows.append(AF)
-        lo_extra, hi_extra = [], []
-        if c.lu_fdp_tension:
-            Afl = np.zeros((1, n))
-            Afl[0, [T["FDP"], T["LU"]]] = [1.0, -1.0]
-            rows.append(Afl)
-            lo_extra, hi_extra = [0.0], [np.inf]
-        A = np.vstack(rows)
-        self._A = sp.csc_matrix(A)
+        qm = qp_matrices(mech, reserves=reserves)
+        self.n = n = qm.A.shape[1]
+        self._P = sp.csc_matrix(np.triu(2 * qm.H))  # OSQP's 0.5 x^T P x, upper triangle
+        self._A = sp.csc_matrix(qm.A)
         # positions of the torque block's W entries inside A.data (CSC order), for updates
         self._w_idx = np.zeros((4, N_F), dtype=np.int64)
         for col in range(N_F):
@@ -190,8 +212,7 @@ class TendonForceQP:
                 r = self._A.indices[pos]
                 if r < 4:
                     self._w_idx[r, col] = pos
-        self._l = np.concatenate([np.zeros(4), np.zeros(4), lo_al, np.zeros(N_F), lo_extra])
-        self._u = np.concatenate([np.zeros(4), np.zeros(4), hi_al, c.upper_forces(), hi_extra])
+        self._l, self._u = qm.l.copy(), qm.u.copy()
         self._Ax = self._A.data.copy()
         self._solver = osqp.OSQP()
         self._solver.setup(self._P, np.zeros(n), self._A, self._l, self._u, eps_abs=eps, eps_rel=eps,
@@ -287,46 +308,52 @@ class TrajectoryQP:
     Reduced form: eq. (14) fixes the four bands given the seven muscle forces and the
     three shares P, so x = Z w + X0 eps with w = (F_FDS ... F_LU, P_LU, P_UI, P_LE), and
     the frame's problem is min 1/2 w^T Hw w subject to the four moment equations
-    At w = c and 17 inequalities Gz w <= hz (forces >= 0, alpha bounds); Hw is constant.
-    For a guess of the active inequalities, the optimum solves the KKT system
-    [[Hw, At^T, Ga^T], [At, 0, 0], [Ga, 0, 0]] (31 x 31 with inactive rows replaced by
-    z_i = 0); all frames of a step are solved with one batched numpy.linalg.solve.
+    At w = c (At = W^T Z changes with the frame) and m inequalities Gz w <= hz (forces
+    >= 0, alpha bounds; Hw and Gz are constant, hz moves with eps).
 
-    Consecutive frames of a motion share their active constraints almost always. The
-    frames are cut into blocks of BLOCK frames. Frame 0 is solved by OSQP
-    (TendonForceQP); the first frames of all blocks start from its active set, and
-    then frame j of every block starts from the final active set of frame j-1 of its
-    block. A frame whose solution violates an inactive constraint or has a negative
-    multiplier on an active one (the KKT conditions of this convex QP fail) has its
-    active set changed - add the most violated constraint, else drop the most negative
-    multiplier (the block starts' first MULTI_ROUNDS rounds change all of them at once)
-    - and is solved again; after MAX_ROUNDS it falls back to OSQP. A 1e-14
-    regularisation keeps degenerate active sets (a silent muscle with both alpha
-    bounds) solvable. Only for problems without reserves (their moment rows differ):
-    run_pipeline uses TendonForceQP per frame when reserves are on.
+    For a guess of the active inequalities A, the KKT system splits into a constant
+    part and a 4 x 4 one. The inverse of the constant block [[Hw, Ga^T], [Ga, -d I]]
+    is [[P, Q], [Q^T, -C^-1]] (P the inverse reduced Hessian, d = 1e-14 keeps
+    degenerate active sets solvable); it is computed once per distinct active set
+    and cached. Per frame: lambda = (At P At^T + d I)^-1 (At Q ha - c),
+    w = Q ha - P At^T lambda, z = -C^-1 ha - Q^T At^T lambda - a batched 4 x 4 solve
+    and a few batched products for all frames that share a round.
+
+    A motion has few distinct active sets (the pinch: 7 over 801 frames). First every
+    SAMPLE-th frame (and the last) is solved from an empty active set; then every
+    frame starts from the set of the sample before it, and, if that fails the KKT
+    conditions, from the sample after it. A frame whose solution violates an inactive
+    constraint or has a negative multiplier on an active one (or misses the moment
+    equations) has its set changed - the first MULTI_ROUNDS times every violated
+    condition at once (primal-dual active set), then one at a time (add the most
+    violated, else drop the most negative multiplier) - and is solved again; after
+    MAX_ROUNDS it is solved by OSQP (TendonForceQP, built only then). KKT conditions
+    hold to TOL [N] in forces and multipliers. Only for problems without reserves
+    (their moment rows differ): run_pipeline uses TendonForceQP per frame then.
     """
 
-    BLOCK = 20
+    SAMPLE = 16
     MAX_ROUNDS = 40
     MULTI_ROUNDS = 4
+    MULTI_ROUNDS_REST = 1
     TOL = 1e-10
+    TOL_MOMENT = 1e-9  # [N m] moment-equation residual of an accepted frame
     DELTA = 1e-14
 
     def __init__(self, mech: ExtensorMechanism):
         self.mech = mech
-        self.osqp = TendonForceQP(mech)
-        A = self.osqp._A.toarray()
-        l, u = self.osqp._l, self.osqp._u
-        Pm = self.osqp._P.toarray()
-        H = np.triu(Pm) + np.triu(Pm, 1).T  # OSQP keeps the upper triangle
+        self._osqp = None
+        qm = qp_matrices(mech)
+        A, l, u, H = qm.A, qm.l, qm.u, qm.H
         n = A.shape[1]
-        if n != N_F + 3:
-            raise ValueError("TrajectoryQP: no reserves")
+        # F_LU >= 0 and F_UI >= 0 follow from lo F <= P <= hi F when lo < hi: leaving
+        # them out keeps a silent muscle's active set non-degenerate
+        implied = {14 + T[a] for a in ("LU", "UI") if mech.alpha_bounds[a][0] < mech.alpha_bounds[a][1]}
         G, h = [], []
         for r in range(8, A.shape[0]):
             if np.isfinite(u[r]):
                 G.append(A[r]); h.append(u[r])
-            if np.isfinite(l[r]):
+            if np.isfinite(l[r]) and r not in implied:
                 G.append(-A[r]); h.append(-l[r])
         G, h = np.array(G), np.array(h)
         c = mech
@@ -352,106 +379,160 @@ class TrajectoryQP:
         self.Z, self.X0, self.G, self.h = Z, X0, G, h
         self.Gz = G @ Z
         self.m = m = len(h)
-        self.N = N = 10 + 4 + m
-        base = np.zeros((N, N))
-        base[:10, :10] = Z.T @ H @ Z + self.DELTA * np.eye(10)
-        base[10:14, 10:14] = -self.DELTA * np.eye(4)
-        base[:10, 14:] = self.Gz.T
-        base[14:, :10] = self.Gz
+        base = np.zeros((10 + m, 10 + m))
+        base[:10, :10] = Z.T @ (2 * H) @ Z  # 1/2 w^T Hw w = x^T H x
+        base[:10, 10:] = self.Gz.T
+        base[10:, :10] = self.Gz
         self._base = base
+        self._bits = 1 << np.arange(m, dtype=np.int64)
+        self._GX0 = G @ X0  # hz = h - GX0 eps
+        self._set_index: dict[int, int] = {}
+        # per cached active set: rows of the constant block's inverse that give w,
+        # [P | Q] (10, 10 + m), and its response to ha = h - GX0 eps on the active rows
+        self._PQ = np.zeros((64, 10, 10 + m))
+        self._U0c = np.zeros((64, 10 + m))
+        self._U0e = np.zeros((64, 10 + m, 2))
 
-    def _x_of(self, s: FrameSolution) -> np.ndarray:
-        P = [s.alpha[a] * (s.F[T["EC"]] + s.F[T["EI"]] if a == "LE" else s.F[T[a]]) for a in ALPHAS]
-        return np.concatenate([s.F, P])
+    # --- active sets -------------------------------------------------------------
+    def _sets(self, act: np.ndarray) -> np.ndarray:
+        """Cache index of each row's active set, act (B, m) bool -> (B,) int;
+        new sets are factorised together."""
+        keys = (act @ self._bits).tolist()
+        index = self._set_index
+        ids = [index.get(k, -1) for k in keys]
+        if -1 in ids:
+            new_keys, first = [], []
+            for j, (k, i) in enumerate(zip(keys, ids)):
+                if i < 0 and k not in new_keys:
+                    new_keys.append(k)
+                    first.append(j)
+            a = act[first]
+            new = first
+            m = self.m
+            Kc = np.repeat(self._base[None], len(new), axis=0)
+            fa = a.astype(float)
+            Kc[:, :10, 10:] *= fa[:, None, :]
+            Kc[:, 10:, :10] *= fa[:, :, None]
+            ii = np.arange(10, 10 + m)
+            Kc[:, ii, ii] = np.where(a, -self.DELTA, 1.0)  # inactive: z_i = 0
+            Kinv = np.linalg.inv(Kc)
+            start = len(index)
+            while start + len(new) > len(self._PQ):  # grow the cache
+                self._PQ = np.concatenate([self._PQ, np.zeros_like(self._PQ)])
+                self._U0c = np.concatenate([self._U0c, np.zeros_like(self._U0c)])
+                self._U0e = np.concatenate([self._U0e, np.zeros_like(self._U0e)])
+            sl = slice(start, start + len(new))
+            self._PQ[sl] = Kinv[:, :10, :]
+            KA = Kinv[:, :, 10:] * fa[:, None, :]
+            self._U0c[sl] = KA @ self.h
+            self._U0e[sl] = -KA @ self._GX0
+            for j, k in enumerate(new_keys):
+                index[k] = start + j
+            ids = [index[k] for k in keys]
+        return np.array(ids)
 
-    def _round(self, At, ct, hz, act):
+    def _round(self, At, ct, hz, eps, act):
         """Solve B frames for their active sets: At (B, 4, 10), ct (B, 4), hz (B, m),
-        act (B, m) -> w (B, 10), inequality multipliers z (B, m)."""
-        B, N = len(At), self.N
-        K = np.repeat(self._base[None], B, axis=0)
-        K[:, 10:14, :10] = At
-        K[:, :10, 10:14] = np.transpose(At, (0, 2, 1))
-        fa = act.astype(float)
-        K[:, :10, 14:] *= fa[:, None, :]
-        K[:, 14:, :10] *= fa[:, :, None]
-        ii = np.arange(14, N)
-        K[:, ii, ii] = np.where(act, -self.DELTA, 1.0)
-        rhs = np.zeros((B, N))
-        rhs[:, 10:14] = ct
-        rhs[:, 14:] = hz * fa
-        sol = np.linalg.solve(K, rhs[..., None])[..., 0]
-        return sol[:, :10], sol[:, 14:]
+        eps (B, 2), act (B, m) -> w (B, 10), ok (B,) whether the KKT conditions hold,
+        add (B, m) / drop (B, m): the violations (0 where none)."""
+        g = self._sets(act)
+        APQ = At @ self._PQ[g]  # (B, 4, 10 + m): At [P | Q]
+        M = APQ[:, :, :10] @ np.transpose(At, (0, 2, 1))
+        M[:, [0, 1, 2, 3], [0, 1, 2, 3]] += self.DELTA
+        U0e = self._U0e[g]
+        u0 = self._U0c[g] + U0e[:, :, 0] * eps[:, :1] + U0e[:, :, 1] * eps[:, 1:]  # (Q ha, -C^-1 ha)
+        lam = np.linalg.solve(M, (np.einsum("bij,bj->bi", At, u0[:, :10]) - ct)[..., None])[..., 0]
+        u = u0 - np.einsum("bij,bi->bj", APQ, lam)
+        w, z = u[:, :10], u[:, 10:]
+        viol = w @ self.Gz.T - hz
+        add = np.where(act, 0.0, viol)
+        add[add <= self.TOL] = 0.0
+        drop = np.where(act, -z, 0.0)
+        drop[drop <= self.TOL] = 0.0
+        moment_ok = np.abs(np.einsum("bij,bj->bi", At, w) - ct).max(axis=1) <= self.TOL_MOMENT
+        ok = moment_ok & ~(add.any(axis=1) | drop.any(axis=1))
+        return w, ok, add, drop
+
+    def _iterate(self, frames, act, At, ct, hz, eps, w_out, *, multi_rounds, alt=None):
+        """Active-set iterations for `frames` from guesses act (len(frames), m), writing
+        converged w into w_out; the first multi_rounds changes of a frame flip every
+        violated condition; alt: a second guess per frame, tried after the first round.
+        Returns (final sets, frames not converged, rounds)."""
+        act = act.copy()
+        todo = np.arange(len(frames))
+        changes = np.zeros(len(frames), dtype=np.int64)
+        rounds = 0
+        while len(todo) and rounds < self.MAX_ROUNDS:
+            rounds += 1
+            fr = frames[todo]
+            a = act[todo]
+            ws, ok, add, drop = self._round(At[fr], ct[fr], hz[fr], eps[fr], a)
+            w_out[fr[ok]] = ws[ok]
+            bad = np.nonzero(~ok)[0]
+            tb = todo[bad]
+            if not len(bad):
+                todo = tb
+                break
+            new, add, drop = a[bad], add[bad], drop[bad]
+            multi = changes[tb] < multi_rounds
+            new[multi] ^= (add[multi] > 0) | (drop[multi] > 0)
+            single = np.nonzero(~multi)[0]
+            if len(single):
+                adding = add[single].max(axis=1) > 0
+                new[single[adding], np.argmax(add[single[adding]], axis=1)] = True
+                dr = single[~adding]
+                has_drop = drop[dr].max(axis=1) > 0
+                new[dr[has_drop], np.argmax(drop[dr[has_drop]], axis=1)] = False
+                new[dr[~has_drop]] = False  # only the moment equations failed: start afresh
+            changes[tb] += 1
+            if rounds == 1 and alt is not None:
+                use_alt = np.any(alt[tb] != a[bad], axis=1)
+                new[use_alt] = alt[tb[use_alt]]
+                changes[tb[use_alt]] -= 1
+            act[tb] = new
+            todo = tb
+        return act, frames[todo], rounds
+
+    def _osqp_frame(self, W, tau, eps, k):
+        """Frame k by OSQP: (x (n,) or NaN, status word)."""
+        if self._osqp is None:
+            self._osqp = TendonForceQP(self.mech)
+        s = self._osqp.solve(W[k], tau[k], eps[k, 0], eps[k, 1])
+        if not np.all(np.isfinite(s.F)):
+            return np.full(N_F + 3, np.nan), s.status
+        P = [s.alpha[a] * (s.F[T["EC"]] + s.F[T["EI"]] if a == "LE" else s.F[T[a]]) for a in ALPHAS]
+        return np.concatenate([s.F, P]), s.status
 
     def solve(self, W: np.ndarray, tau: np.ndarray, eps: np.ndarray):
         """W (T, 11, 4) [m/rad], tau (T, 4) [N m], eps (T, 2) [m] -> F (T, 11) [N],
-        alpha (T, 3), status (list of T words), counts {'osqp_frames', 'rounds'}."""
+        alpha (T, 3), status (list of T words), counts {'osqp_frames', 'rounds',
+        'active_sets'}."""
         T_ = len(W)
         n, m = N_F + 3, self.m
-        Wt = np.zeros((T_, 4, n))
-        Wt[:, :, :N_F] = np.transpose(W, (0, 2, 1))
-        At = Wt @ self.Z  # (T, 4, 10)
+        At = np.einsum("tji,jk->tik", W, self.Z[:N_F])  # (T, 4, 10): W^T Z
         x0 = eps @ self.X0.T  # (T, n): the bands' elastic part
-        ct = tau - np.einsum("tij,tj->ti", Wt, x0)
+        ct = tau - np.einsum("tji,tj->ti", W, x0[:, :N_F])
         hz = self.h[None] - x0 @ self.G.T
         w = np.full((T_, 10), np.nan)
+        # 1. the samples, from an empty active set
+        samples = np.unique(np.append(np.arange(0, T_, self.SAMPLE), T_ - 1))
+        act_s, left_s, rounds = self._iterate(samples, np.zeros((len(samples), m), bool), At, ct, hz, eps, w,
+                                              multi_rounds=self.MULTI_ROUNDS)
+        # 2. the rest, from the sample before (then the one after)
+        rest = np.setdiff1d(np.arange(T_), samples)
+        before = np.searchsorted(samples, rest) - 1
+        _, left_r, r2 = self._iterate(rest, act_s[before], At, ct, hz, eps, w, multi_rounds=self.MULTI_ROUNDS_REST,
+                                      alt=act_s[before + 1])
         status = ["ok"] * T_
-        osqp_frames = 0
-        osqp_x = {}
-
-        def osqp_frame(k):
-            nonlocal osqp_frames
-            s = self.osqp.solve(W[k], tau[k], eps[k, 0], eps[k, 1])
-            osqp_frames += 1
-            status[k] = s.status
-            x = self._x_of(s) if np.all(np.isfinite(s.F)) else np.full(n, np.nan)
-            osqp_x[k] = x
-            return (self.G @ x >= self.h - 1e-9) if np.all(np.isfinite(x)) else np.zeros(m, bool)
-
-        act0 = osqp_frame(0)
-        starts = np.arange(0, T_, self.BLOCK)
-        active_prev = np.tile(act0, (len(starts), 1))
-        total_rounds = 0
-        for j in range(self.BLOCK):
-            frames = starts + j
-            keep = (frames < T_) & (frames != 0)
-            frames, act = frames[keep], active_prev[keep].copy()
-            blocks = np.nonzero(keep)[0]
-            todo = np.arange(len(frames))
-            for rnd in range(self.MAX_ROUNDS):
-                if not len(todo):
-                    break
-                total_rounds += 1
-                # block starts begin far from their optimum: the first rounds change every
-                # violated constraint at once (primal-dual active set), later ones one at a time
-                multi = j == 0 and rnd < self.MULTI_ROUNDS
-                fr = frames[todo]
-                a = act[todo]
-                ws, zs = self._round(At[fr], ct[fr], hz[fr], a)
-                viol = np.einsum("bi,mi->bm", ws, self.Gz) - hz[fr]
-                add = np.where(~a & (viol > self.TOL), viol, 0.0)
-                drop = np.where(a & (zs < -self.TOL), -zs, 0.0)
-                ok = (add.max(axis=1) == 0) & (drop.max(axis=1) == 0)
-                w[fr[ok]] = ws[ok]
-                if multi:
-                    a = a ^ ((add > 0) | (drop > 0))
-                else:
-                    rows = np.nonzero(~ok)[0]
-                    adding = add[rows].max(axis=1) > 0
-                    a[rows[adding], np.argmax(add[rows[adding]], axis=1)] = True
-                    dr = rows[~adding]
-                    a[dr, np.argmax(drop[dr], axis=1)] = False
-                act[todo] = a
-                todo = todo[~ok]
-            for t_ in todo:  # not converged: OSQP
-                act[t_] = osqp_frame(frames[t_])
-            active_prev[blocks] = act
         x = w @ self.Z.T + x0
-        for k, xk in osqp_x.items():
-            x[k] = xk
+        left = np.concatenate([left_s, left_r])
+        for k in left.tolist():  # not converged: OSQP
+            x[k], status[k] = self._osqp_frame(W, tau, eps, k)
         F = x[:, :N_F]
         alpha = np.zeros((T_, 3))
         for j, a in enumerate(ALPHAS):
             Fa = F[:, T["EC"]] + F[:, T["EI"]] if a == "LE" else F[:, T[a]]
             safe = np.where(Fa > ZERO_FORCE_N, Fa, 1.0)
             alpha[:, j] = np.where(Fa > ZERO_FORCE_N, x[:, I_P[a]] / safe, self.mech.alpha_prior[a])
-        return F.copy(), alpha, status, {"osqp_frames": osqp_frames, "rounds": total_rounds}
+        return F.copy(), alpha, status, {"osqp_frames": len(left), "rounds": rounds + r2,
+                                         "active_sets": len(self._set_index)}
