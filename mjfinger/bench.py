@@ -2,15 +2,17 @@
 
 Frames: the built-in pinch (801 frames at 2 kHz). Measured on one process:
 - inverse dynamics: mj_inverse per frame plus the tendon moment arms (dense ten_J);
-- tendon forces as `mjfinger run` solves them (mjfinger.tendon_qp.TrajectoryQP: OSQP on
-  the first frame, batched active-set KKT solves of the reduced problem for the rest),
-  and with OSQP on every frame (warm-started, eps 1e-9 + polish) for comparison;
+- tendon forces as `mjfinger run` solves them (mjfinger.tendon_qp.TrajectoryQP: batched
+  active-set solves of the reduced convex QP, one factorisation per distinct active
+  set, OSQP for any frame it does not certify), and with OSQP on every frame
+  (warm-started, eps 1e-9 + polish) for comparison;
 - the same problem the paper's way (alphas as unknowns, bilinear constraints) with
   SLSQP, on every 8th frame (it is slow), reported per frame;
 - the pipeline (inverse dynamics + moment arms + tendon forces) end to end;
 - replay (forward simulation with the tendon forces, tracking loop on), as a real-time factor.
-The optimum is compared: the largest relative cost difference OSQP - SLSQP on the
-SLSQP frames (negative = OSQP better; the QP optimum is global).
+The optimum is compared: the largest relative cost difference QP - SLSQP on the
+SLSQP frames (negative = the QP better; its optimum is global), and the batched solver
+against OSQP on every frame.
 """
 
 from __future__ import annotations
@@ -124,10 +126,10 @@ def main_text(r: dict) -> str:
     lines = [f"mjfinger bench on {r['frames']} pinch frames (one process)"]
     lines.append(f"  inverse dynamics + moment arms  {r['id_frames_per_s']:10.0f} frames/s")
     lines.append(f"  tendon forces, as run solves    {r['so_osqp_frames_per_s']:10.0f} frames/s   "
-                 f"(OSQP on {r['so_osqp_frames_solved_by_osqp']} frame(s), batched active set for the rest)")
+                 f"(batched active set; {r['so_osqp_frames_solved_by_osqp']} frame(s) left to OSQP)")
     lines.append(f"  tendon forces, OSQP every frame {r['so_osqp_every_frame_frames_per_s']:10.0f} frames/s")
     lines.append(f"  tendon forces, paper's SLSQP    {r['so_slsqp_frames_per_s']:10.0f} frames/s   "
-                 f"(OSQP is {r['ratio_osqp_vs_slsqp']:.1f}x faster; target 30x)")
+                 f"(the convex QP as run is {r['ratio_osqp_vs_slsqp']:.1f}x faster; target 30x)")
     lines.append(f"  pipeline (ID + tendon forces)   {r['pipeline_frames_per_s']:10.0f} frames/s   (target 20000)")
     lines.append(f"  replay                          {r['replay_realtime_factor']:10.2f} x real time")
     lines.append(f"  optimum: max (J_osqp - J_slsqp)/J_slsqp = {r['cost_osqp_minus_slsqp_relative_max']:.2e} "

@@ -336,6 +336,7 @@ class TrajectoryQP:
     MAX_ROUNDS = 40
     MULTI_ROUNDS = 4
     MULTI_ROUNDS_REST = 1
+    SAMPLE_ROUNDS = 8
     TOL = 1e-10
     TOL_MOMENT = 1e-9  # [N m] moment-equation residual of an accepted frame
     DELTA = 1e-14
@@ -390,8 +391,8 @@ class TrajectoryQP:
         # per cached active set: rows of the constant block's inverse that give w,
         # [P | Q] (10, 10 + m), and its response to ha = h - GX0 eps on the active rows
         self._PQ = np.zeros((64, 10, 10 + m))
-        self._U0c = np.zeros((64, 10 + m))
-        self._U0e = np.zeros((64, 10 + m, 2))
+        self._U0 = np.zeros((64, 10 + m, 3))  # u0 = U0 (1, eps_RB, eps_UB)
+        self._delta4 = self.DELTA * np.eye(4)
 
     # --- active sets -------------------------------------------------------------
     def _sets(self, act: np.ndarray) -> np.ndarray:
@@ -419,41 +420,39 @@ class TrajectoryQP:
             start = len(index)
             while start + len(new) > len(self._PQ):  # grow the cache
                 self._PQ = np.concatenate([self._PQ, np.zeros_like(self._PQ)])
-                self._U0c = np.concatenate([self._U0c, np.zeros_like(self._U0c)])
-                self._U0e = np.concatenate([self._U0e, np.zeros_like(self._U0e)])
+                self._U0 = np.concatenate([self._U0, np.zeros_like(self._U0)])
             sl = slice(start, start + len(new))
             self._PQ[sl] = Kinv[:, :10, :]
             KA = Kinv[:, :, 10:] * fa[:, None, :]
-            self._U0c[sl] = KA @ self.h
-            self._U0e[sl] = -KA @ self._GX0
+            self._U0[sl, :, 0] = KA @ self.h
+            self._U0[sl, :, 1:] = -KA @ self._GX0
             for j, k in enumerate(new_keys):
                 index[k] = start + j
             ids = [index[k] for k in keys]
         return np.array(ids)
 
-    def _round(self, At, ct, hz, eps, act):
+    def _round(self, At, ct, hz, e1, act):
         """Solve B frames for their active sets: At (B, 4, 10), ct (B, 4), hz (B, m),
-        eps (B, 2), act (B, m) -> w (B, 10), ok (B,) whether the KKT conditions hold,
+        e1 (B, 3, 1) = (1, eps_RB, eps_UB), act (B, m) -> w (B, 10), ok (B,) whether the KKT conditions hold,
         add (B, m) / drop (B, m): the violations (0 where none)."""
         g = self._sets(act)
         APQ = At @ self._PQ[g]  # (B, 4, 10 + m): At [P | Q]
         M = APQ[:, :, :10] @ np.transpose(At, (0, 2, 1))
-        M[:, [0, 1, 2, 3], [0, 1, 2, 3]] += self.DELTA
-        U0e = self._U0e[g]
-        u0 = self._U0c[g] + U0e[:, :, 0] * eps[:, :1] + U0e[:, :, 1] * eps[:, 1:]  # (Q ha, -C^-1 ha)
-        lam = np.linalg.solve(M, (np.einsum("bij,bj->bi", At, u0[:, :10]) - ct)[..., None])[..., 0]
-        u = u0 - np.einsum("bij,bi->bj", APQ, lam)
+        M += self._delta4
+        u0 = (self._U0[g] @ e1)[..., 0]  # (Q ha, -C^-1 ha)
+        lam = np.linalg.solve(M, At @ u0[:, :10, None] - ct[..., None])[..., 0]
+        u = u0 - (lam[:, None, :] @ APQ)[:, 0]
         w, z = u[:, :10], u[:, 10:]
         viol = w @ self.Gz.T - hz
         add = np.where(act, 0.0, viol)
         add[add <= self.TOL] = 0.0
         drop = np.where(act, -z, 0.0)
         drop[drop <= self.TOL] = 0.0
-        moment_ok = np.abs(np.einsum("bij,bj->bi", At, w) - ct).max(axis=1) <= self.TOL_MOMENT
+        moment_ok = np.abs((At @ w[..., None])[..., 0] - ct).max(axis=1) <= self.TOL_MOMENT
         ok = moment_ok & ~(add.any(axis=1) | drop.any(axis=1))
         return w, ok, add, drop
 
-    def _iterate(self, frames, act, At, ct, hz, eps, w_out, *, multi_rounds, alt=None):
+    def _iterate(self, frames, act, At, ct, hz, e1, w_out, *, multi_rounds, max_rounds, alt=None):
         """Active-set iterations for `frames` from guesses act (len(frames), m), writing
         converged w into w_out; the first multi_rounds changes of a frame flip every
         violated condition; alt: a second guess per frame, tried after the first round.
@@ -462,11 +461,11 @@ class TrajectoryQP:
         todo = np.arange(len(frames))
         changes = np.zeros(len(frames), dtype=np.int64)
         rounds = 0
-        while len(todo) and rounds < self.MAX_ROUNDS:
+        while len(todo) and rounds < max_rounds:
             rounds += 1
             fr = frames[todo]
             a = act[todo]
-            ws, ok, add, drop = self._round(At[fr], ct[fr], hz[fr], eps[fr], a)
+            ws, ok, add, drop = self._round(At[fr], ct[fr], hz[fr], e1[fr], a)
             w_out[fr[ok]] = ws[ok]
             bad = np.nonzero(~ok)[0]
             tb = todo[bad]
@@ -513,19 +512,27 @@ class TrajectoryQP:
         x0 = eps @ self.X0.T  # (T, n): the bands' elastic part
         ct = tau - np.einsum("tji,tj->ti", W, x0[:, :N_F])
         hz = self.h[None] - x0 @ self.G.T
+        e1 = np.concatenate([np.ones((T_, 1)), eps], axis=1)[..., None]
         w = np.full((T_, 10), np.nan)
-        # 1. the samples, from an empty active set
+        # 1. the samples, from an empty active set, for at most SAMPLE_ROUNDS rounds
         samples = np.unique(np.append(np.arange(0, T_, self.SAMPLE), T_ - 1))
-        act_s, left_s, rounds = self._iterate(samples, np.zeros((len(samples), m), bool), At, ct, hz, eps, w,
-                                              multi_rounds=self.MULTI_ROUNDS)
-        # 2. the rest, from the sample before (then the one after)
-        rest = np.setdiff1d(np.arange(T_), samples)
-        before = np.searchsorted(samples, rest) - 1
-        _, left_r, r2 = self._iterate(rest, act_s[before], At, ct, hz, eps, w, multi_rounds=self.MULTI_ROUNDS_REST,
-                                      alt=act_s[before + 1])
+        act_s, left_s, rounds = self._iterate(samples, np.zeros((len(samples), m), bool), At, ct, hz, e1, w,
+                                              multi_rounds=self.MULTI_ROUNDS, max_rounds=self.SAMPLE_ROUNDS)
+        # 2. every other frame (slow samples too), from the converged sample before it,
+        # then from the one after it
+        conv = ~np.isin(samples, left_s)
+        seeds, seed_sets = samples[conv], act_s[conv]
+        rest = np.setdiff1d(np.arange(T_), seeds)
+        if len(seeds):
+            after = np.minimum(np.searchsorted(seeds, rest), len(seeds) - 1)
+            before = np.maximum(after - 1, 0)
+            guess, alt = seed_sets[before], seed_sets[after]
+        else:  # nothing converged quickly: every frame from an empty set
+            guess, alt = np.zeros((len(rest), m), bool), None
+        _, left, r2 = self._iterate(rest, guess, At, ct, hz, e1, w, multi_rounds=self.MULTI_ROUNDS_REST,
+                                    max_rounds=self.MAX_ROUNDS, alt=alt)
         status = ["ok"] * T_
         x = w @ self.Z.T + x0
-        left = np.concatenate([left_s, left_r])
         for k in left.tolist():  # not converged: OSQP
             x[k], status[k] = self._osqp_frame(W, tau, eps, k)
         F = x[:, :N_F]

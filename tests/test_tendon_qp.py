@@ -137,3 +137,34 @@ def test_trajectory_qp_equals_osqp_on_every_frame(experiment):
     for k in range(0, len(W), 7):
         assert np.max(np.abs(mech.constraint_residuals(F[k], dict(zip(ALPHAS, alpha[k])), *eps[k]))) < 1e-6
     assert F.min() > -1e-8
+
+
+@pytest.mark.parametrize("variant", ["paper", "stress_cap", "lu_fdp_tension"])
+def test_trajectory_qp_on_unrelated_frames_and_infeasible_ones(variant):
+    """No continuity to exploit: random postures and loads in random order, a third of
+    them pushed out of reach (50x the moments, and a cap on muscle stress where set).
+    Every frame the batched active-set solver accepts must be OSQP's optimum; every
+    frame OSQP cannot solve must come back marked, never as 'ok'."""
+    from mjfinger.tendon_qp import TrajectoryQP
+
+    mech, frames = random_feasible_frames(120, seed=11)
+    if variant == "stress_cap":
+        mech = ExtensorMechanism(**{**mech.__dict__, "max_stress": 3e4})
+    elif variant == "lu_fdp_tension":
+        mech = ExtensorMechanism(**{**mech.__dict__, "lu_fdp_tension": True})
+    W = np.array([f[1] for f in frames])
+    tau = np.array([f[2] for f in frames])
+    eps = np.array([f[3] for f in frames])
+    tau[::3] *= 50.0
+    qp = TendonForceQP(mech)
+    ref = [qp.solve(W[k], tau[k], *eps[k]) for k in range(len(W))]
+    F, alpha, status, info = TrajectoryQP(mech).solve(W, tau, eps)
+    n_ok = 0
+    for k, r in enumerate(ref):
+        if r.status == "ok":
+            assert status[k] == "ok", k
+            assert mech.muscle_cost(F[k]) == pytest.approx(r.cost, rel=1e-6, abs=1e-10), k
+            n_ok += 1
+        else:
+            assert status[k] != "ok" and np.all(np.isnan(F[k])), (k, r.status, status[k])
+    assert n_ok >= len(W) // 2
