@@ -118,15 +118,16 @@ def plan_cases(sweep: dict, origin: str) -> tuple[list[str], list[dict[str, str]
 def run_case(target: str, overrides: dict[str, str], out: str, video: bool) -> dict:
     """One case in a worker process: run, write, evaluate findings. Never raises."""
     from mjfinger.errors import UserError as _UE
-    from mjfinger.experiment import load_experiment, run_pipeline, write_results
-    from mjfinger.findings import FINDINGS, frames_of
+    from mjfinger.experiment import iter_pipeline, load_experiment, write_results
+    from mjfinger.findings import FINDINGS
+    from mjfinger.plots import read_frames
 
     t0 = time.perf_counter()
     try:
         exp = load_experiment(target, overrides)
-        res = run_pipeline(exp)
-        summary = write_results(res, Path(out), force=True, video=video)
-        fr = frames_of(res)
+        summary = write_results(iter_pipeline(exp), Path(out), force=True, video=video)  # streamed
+        fr = read_frames(Path(out) / "frames.csv")  # the findings read what was written
+        fr["K_N_per_m"] = float(exp.params.si("model.K_N_per_m"))
         base = exp.name
         findings = {f.key: int(f.check(fr)[1]) for f in FINDINGS if f.experiment == base}
         (Path(out) / "findings.json").write_text(json.dumps(findings) + "\n")

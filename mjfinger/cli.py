@@ -142,23 +142,24 @@ def _say(msg: str) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from mjfinger.experiment import check_out_dir, load_experiment, run_pipeline, write_results
+    from mjfinger.experiment import check_out_dir, iter_pipeline, load_experiment, write_results
 
     check_out_dir(Path(args.out), args.force)
     exp = load_experiment(args.target, parse_sets(args.set))
     for w in exp.trajectory.warnings:
         _say(f"warning: {w}")
     _say(f"mjfinger run {exp.name}: {len(exp.trajectory)} frames ({exp.trajectory.note})")
-    res = run_pipeline(exp, progress=_say)
-    summary = write_results(res, Path(args.out), force=args.force, video=not args.no_video, progress=_say)
+    # chunks of frames are solved and written as they come: memory does not grow with the run
+    summary = write_results(iter_pipeline(exp, progress=_say), Path(args.out), force=args.force,
+                            video=not args.no_video, progress=_say)
     solver = summary["solver"]
     _say(f"wrote {args.out}: frames.csv, summary.json, model.xml, figures" + ("" if args.no_video else f"; {summary.get('video', '')}"))
     _say(f"solver: {solver['frames']} frames, {solver['failed_frames']} failed, {solver['reserve_frames']} with reserves; "
          f"torque residual {summary['residuals']['torque_max_Nm']:.2e} N m, constraint residual {summary['residuals']['constraint_max_N']:.2e} N")
     if solver["failed_frames"]:
-        bad = [i for i, s in enumerate(res.status) if s not in ("ok", "reserve")]
-        _say(f"error: {solver['failed_frames']} frame(s) could not be solved (first: frame {bad[0]}, t = {res.kin.t[bad[0]]:.4f} s, "
-             f"status '{res.status[bad[0]]}'); see the status column of frames.csv, or rerun with --set solver.reserves=true")
+        bad = solver["first_failed_frame"]
+        _say(f"error: {solver['failed_frames']} frame(s) could not be solved (first: frame {bad['frame']}, t = {bad['t_s']:.4f} s, "
+             f"status '{bad['status']}'); see the status column of frames.csv, or rerun with --set solver.reserves=true")
         return 3
     return 0
 

@@ -17,7 +17,7 @@ import tempfile
 import time
 import tomllib
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterable, Iterator
 
 import mujoco
 import numpy as np
@@ -194,6 +194,7 @@ class RunResult:
     fixture: PlateFixture | None
     model_mjb: bytes = b""
     solver_info: dict = dataclasses.field(default_factory=dict)
+    first_frame: int = 0  # index of kin.t[0] in the run (iter_pipeline's chunks)
 
 
 def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco") -> Finger:
@@ -355,76 +356,137 @@ def moment_arms_for(params: ParameterSet, finger: Finger, q: np.ndarray) -> tupl
     return moment_arm_function(params, finger)(q)
 
 
-def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = None) -> RunResult:
+CHUNK_FRAMES = 4096  # frames per pass through the pipeline: memory is one chunk, not the run
+
+
+def _slice_kin(kin: Kinematics, a: int, b: int) -> Kinematics:
+    return Kinematics(kin.t[a:b], kin.q[a:b], kin.v[a:b], kin.a[a:b], kin.h)
+
+
+def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
+                  progress: Callable[[str], None] | None = None) -> Iterator[RunResult]:
+    """The pipeline in consecutive chunks of at most `chunk_frames` frames, each a
+    RunResult over its frames (`first_frame` says where it starts; residuals, seconds
+    and solver_info are the chunk's). Memory is the trajectory plus one chunk, whatever
+    the number of frames; write_results streams the chunks to disk."""
+    if chunk_frames < 1:
+        raise ValueError("chunk_frames must be >= 1")
     params, traj = exp.params, exp.trajectory
-    seconds = {}
     t0 = time.perf_counter()
     kin = euler_consistent_derivatives(traj)
     finger = build_analysis_finger(params, kin.h, "mujoco")
     load, fixture = make_load(params, finger, traj)
-    inv = inverse_dynamics(finger, kin, load)
-    seconds["inverse_dynamics"] = time.perf_counter() - t0
-    bad = np.nonzero(~np.all(np.isfinite(inv.tau), axis=1))[0]
-    if len(bad):
-        raise UserError(f"{exp.origin}: inverse dynamics gave a non-finite joint moment at frame {bad[0]} "
-                        f"(t = {kin.t[bad[0]]:.4f} s); check the trajectory for jumps")
-
-    t1 = time.perf_counter()
-    if params.value("model.moment_arm_source") == "mujoco":
-        # the spatial tendons at the very states of the inverse dynamics (captured there)
-        E, W = compose_moment_arms(-(inv.ten_length - finger.L0), -inv.ten_jacobian,
-                                   lu_origin=params.value("model.lu_origin"),
-                                   network=params.value("model.force_transmission") == "network")
-    else:
-        E, W = moment_arms_for(params, finger, kin.q)
-    eps = band_epsilons(E, params.value("model.epsilon_reading"))
     mech = ExtensorMechanism.from_params(params)
-    n = len(kin.t)
-    reserve = np.zeros((n, 4))
-    if params.value("solver.reserves"):
-        # reserve moments change the moment rows: per-frame OSQP
-        qp = TendonForceQP(mech, reserves=True)
-        F = np.zeros((n, len(TENDONS)))
-        alpha = np.zeros((n, 3))
-        status = []
-        for k in range(n):
-            sol = qp.solve(W[k], inv.tau[k], eps[k, 0], eps[k, 1])
-            F[k], reserve[k] = sol.F, sol.reserve
-            alpha[k] = [sol.alpha[a] for a in ALPHAS]
-            status.append(sol.status)
-            if progress and (k + 1) % 2000 == 0:
-                progress(f"  tendon forces: frame {k + 1}/{n}")
-        solver_info = {"osqp_frames": n, "rounds": 0}
-    else:
-        F, alpha, status, solver_info = TrajectoryQP(mech).solve(W, inv.tau, eps)
-    seconds["tendon_forces"] = time.perf_counter() - t1
-
-    t2 = time.perf_counter()
+    reserves = bool(params.value("solver.reserves"))
+    # set up once for the run: the active-set solver keeps its factorisations across chunks
+    qp = TendonForceQP(mech, reserves=True) if reserves else TrajectoryQP(mech)
     rs = ReactionSolver(finger)
-    reactions = np.zeros((n, 3))
     lu_origin = params.value("model.lu_origin")
-    m, d = finger.model, finger.data
-    for k in range(n):
-        if not np.all(np.isfinite(F[k])):
-            reactions[k] = np.nan
-            continue
-        d.qpos[finger.qadr], d.qvel[finger.dofadr], d.qacc[finger.dofadr] = kin.q[k], kin.v[k], kin.a[k]
-        mujoco.mj_inverse(m, d)
-        R = rs.reactions(F[k], inv.tip_force[k], lu_origin=lu_origin)
-        reactions[k] = [np.linalg.norm(R[name]) for name in ("MP", "PIP", "DIP")]
-    seconds["reactions"] = time.perf_counter() - t2
+    reading = params.value("model.epsilon_reading")
+    xml, mjb = finger.model_xml, model_binary(finger.model)
+    setup_s = time.perf_counter() - t0
+    n = len(kin.t)
+    eps_first = None
+    for a in range(0, n, chunk_frames):
+        b = min(a + chunk_frames, n)
+        seconds = {"setup": setup_s} if a == 0 else {}
+        t0 = time.perf_counter()
+        kc = _slice_kin(kin, a, b)
+        inv = inverse_dynamics(finger, kc, load, first_frame=a)
+        seconds["inverse_dynamics"] = time.perf_counter() - t0
+        bad = np.nonzero(~np.all(np.isfinite(inv.tau), axis=1))[0]
+        if len(bad):
+            raise UserError(f"{exp.origin}: inverse dynamics gave a non-finite joint moment at frame {a + bad[0]} "
+                            f"(t = {kc.t[bad[0]]:.4f} s); check the trajectory for jumps")
 
-    ok = np.array([s in ("ok", "reserve") for s in status])
-    torque_res, cons_res = 0.0, 0.0
-    if ok.any():
-        r = np.einsum("tij,ti->tj", W[ok], F[ok]) + reserve[ok] - inv.tau[ok]
-        torque_res = float(np.max(np.abs(r)))
-        cons = [mech.constraint_residuals(F[k], dict(zip(ALPHAS, alpha[k])), eps[k, 0], eps[k, 1]) for k in np.nonzero(ok)[0]]
-        cons_res = float(np.max(np.abs(cons)))
-    residuals = {"torque_max_Nm": torque_res, "torque_max_relative": torque_res / max(float(np.max(np.abs(inv.tau))), 1e-12),
-                 "constraint_max_N": cons_res}
-    return RunResult(exp, kin, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, finger.model_xml,
-                     fixture, model_binary(finger.model), solver_info)
+        t1 = time.perf_counter()
+        if params.value("model.moment_arm_source") == "mujoco":
+            # the spatial tendons at the very states of the inverse dynamics (captured there)
+            E, W = compose_moment_arms(-(inv.ten_length - finger.L0), -inv.ten_jacobian, lu_origin=lu_origin,
+                                       network=params.value("model.force_transmission") == "network")
+        else:
+            E, W = moment_arms_for(params, finger, kc.q)
+        eps_literal = band_epsilons(E, "literal")
+        if eps_first is None:
+            eps_first = eps_literal[0].copy()
+        # band_epsilons' readings, with 'initial' taken from the run's first frame
+        eps = eps_literal - eps_first if reading == "initial" else -eps_literal if reading == "flipped" else eps_literal
+        m_ = b - a
+        reserve = np.zeros((m_, 4))
+        if reserves:
+            # reserve moments change the moment rows: per-frame OSQP
+            F = np.zeros((m_, len(TENDONS)))
+            alpha = np.zeros((m_, 3))
+            status = []
+            for k in range(m_):
+                sol = qp.solve(W[k], inv.tau[k], eps[k, 0], eps[k, 1])
+                F[k], reserve[k] = sol.F, sol.reserve
+                alpha[k] = [sol.alpha[x] for x in ALPHAS]
+                status.append(sol.status)
+            solver_info = {"osqp_frames": m_, "rounds": 0}
+        else:
+            F, alpha, status, solver_info = qp.solve(W, inv.tau, eps)
+        seconds["tendon_forces"] = time.perf_counter() - t1
+
+        t2 = time.perf_counter()
+        reactions = np.zeros((m_, 3))
+        m, d = finger.model, finger.data
+        for k in range(m_):
+            if not np.all(np.isfinite(F[k])):
+                reactions[k] = np.nan
+                continue
+            d.qpos[finger.qadr], d.qvel[finger.dofadr], d.qacc[finger.dofadr] = kc.q[k], kc.v[k], kc.a[k]
+            mujoco.mj_inverse(m, d)
+            R = rs.reactions(F[k], inv.tip_force[k], lu_origin=lu_origin)
+            reactions[k] = [np.linalg.norm(R[name]) for name in ("MP", "PIP", "DIP")]
+        seconds["reactions"] = time.perf_counter() - t2
+
+        ok = np.array([s in ("ok", "reserve") for s in status])
+        torque_res, cons_res = 0.0, 0.0
+        if ok.any():
+            r = np.einsum("tij,ti->tj", W[ok], F[ok]) + reserve[ok] - inv.tau[ok]
+            torque_res = float(np.max(np.abs(r)))
+            cons = [mech.constraint_residuals(F[k], dict(zip(ALPHAS, alpha[k])), eps[k, 0], eps[k, 1]) for k in np.nonzero(ok)[0]]
+            cons_res = float(np.max(np.abs(cons)))
+        residuals = {"torque_max_Nm": torque_res, "tau_max_Nm": float(np.max(np.abs(inv.tau))),
+                     "constraint_max_N": cons_res}
+        if progress and n > chunk_frames:
+            progress(f"  frames {b}/{n}")
+        yield RunResult(exp, kc, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, xml,
+                        fixture, mjb, solver_info, first_frame=a)
+
+
+def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = None,
+                 chunk_frames: int = CHUNK_FRAMES) -> RunResult:
+    """The whole run in memory (iter_pipeline's chunks joined): for analyses of a
+    run's arrays. `mjfinger run` streams the chunks to disk instead."""
+    return join_chunks(list(iter_pipeline(exp, chunk_frames=chunk_frames, progress=progress)))
+
+
+def join_chunks(chunks: list[RunResult]) -> RunResult:
+    """One RunResult from consecutive chunks of iter_pipeline."""
+    c0 = chunks[0]
+    if len(chunks) == 1:
+        res = c0
+    else:
+        cat = lambda get: np.concatenate([get(c) for c in chunks])
+        kin = Kinematics(cat(lambda c: c.kin.t), cat(lambda c: c.kin.q), cat(lambda c: c.kin.v), cat(lambda c: c.kin.a), c0.kin.h)
+        fields = {f.name: cat(lambda c, f=f: getattr(c.inverse, f.name)) for f in dataclasses.fields(InverseResult)}
+        seconds: dict[str, float] = {}
+        info: dict[str, int] = {}
+        for c in chunks:
+            for k, v in c.seconds.items():
+                seconds[k] = seconds.get(k, 0.0) + v
+            for k, v in c.solver_info.items():
+                info[k] = info.get(k, 0) + v if k != "active_sets" else v
+        res = RunResult(c0.experiment, kin, InverseResult(**fields), cat(lambda c: c.E), cat(lambda c: c.W),
+                        cat(lambda c: c.F), cat(lambda c: c.alpha), cat(lambda c: c.reserve),
+                        [s for c in chunks for s in c.status], cat(lambda c: c.reactions), cat(lambda c: c.eps),
+                        {k: max(c.residuals[k] for c in chunks) for k in c0.residuals}, seconds, c0.model_xml,
+                        c0.fixture, c0.model_mjb, info)
+    res.residuals = dict(res.residuals)
+    res.residuals["torque_max_relative"] = res.residuals["torque_max_Nm"] / max(res.residuals["tau_max_Nm"], 1e-12)
+    return res
 
 
 # ----------------------------------------------------------------------------
@@ -448,44 +510,95 @@ def _fmt(x: float) -> str:
     return "0" if x == 0.0 else repr(x)
 
 
-def write_frames_csv(res: RunResult, path: Path) -> None:
+def write_frame_rows(res: RunResult, f) -> None:
+    """Append the frames of a run (or of one chunk of it) to an open frames.csv."""
     k = res.kin
+    deg = np.degrees(k.q)
+    res_max = np.max(np.abs(res.reserve), axis=1)
+    res_max[~np.all(np.isfinite(res.reserve), axis=1)] = np.nan
+    for i in range(len(k.t)):
+        row = [k.t[i], *deg[i], *res.inverse.tau[i], *res.F[i], *res.alpha[i], *res.reactions[i],
+               *res.inverse.tip_force[i], res_max[i]]
+        tail = [*(res.E[i] * 1e3), *(res.eps[i] * 1e3), max(res.inverse.penetration[i], 0.0) * 1e3]
+        f.write(",".join(_fmt(v) for v in row) + "," + res.status[i] + "," + ",".join(_fmt(v) for v in tail) + "\n")
+
+
+def write_frames_csv(res: RunResult, path: Path) -> None:
     with open(path, "w", newline="") as f:
         f.write(",".join(frame_columns()) + "\n")
-        for i in range(len(k.t)):
-            row = [k.t[i], *np.degrees(k.q[i]), *res.inverse.tau[i], *res.F[i], *res.alpha[i], *res.reactions[i],
-                   *res.inverse.tip_force[i], float(np.max(np.abs(res.reserve[i]))) if np.all(np.isfinite(res.reserve[i])) else np.nan]
-            tail = [*(res.E[i] * 1e3), *(res.eps[i] * 1e3), max(res.inverse.penetration[i], 0.0) * 1e3]
-            f.write(",".join(_fmt(v) for v in row) + "," + res.status[i] + "," + ",".join(_fmt(v) for v in tail) + "\n")
+        write_frame_rows(res, f)
 
 
-def summary_dict(res: RunResult) -> dict:
-    exp = res.experiment
-    n = len(res.status)
-    failed = sum(s not in ("ok", "reserve") for s in res.status)
-    counts: dict[str, int] = {}
-    for s in res.status:
-        counts[s] = counts.get(s, 0) + 1
+class RunTotals:
+    """What summary.json says of a run, gathered chunk by chunk (memory flat in frames)."""
+
+    def __init__(self):
+        self.frames = 0
+        self.counts: dict[str, int] = {}
+        self.seconds: dict[str, float] = {}
+        self.osqp_frames = 0
+        self.torque_max, self.tau_max, self.constraint_max = 0.0, 0.0, 0.0
+        self.passive_max = 0.0
+        self.peak = np.full(len(TENDONS), np.nan)
+        self.h = None
+        self.first_failed: dict | None = None  # {frame, t_s, status} of the first unsolved frame
+
+    def add(self, res: RunResult) -> None:
+        if self.first_failed is None:
+            bad = [i for i, s_ in enumerate(res.status) if s_ not in ("ok", "reserve")]
+            if bad:
+                self.first_failed = {"frame": res.first_frame + bad[0], "t_s": float(res.kin.t[bad[0]]),
+                                     "status": res.status[bad[0]]}
+        self.frames += len(res.status)
+        for s_ in res.status:
+            self.counts[s_] = self.counts.get(s_, 0) + 1
+        for k, v in res.seconds.items():
+            self.seconds[k] = self.seconds.get(k, 0.0) + v
+        self.osqp_frames += int(res.solver_info.get("osqp_frames") or 0)
+        r = res.residuals
+        self.torque_max = max(self.torque_max, r["torque_max_Nm"])
+        self.tau_max = max(self.tau_max, r.get("tau_max_Nm", 0.0))
+        self.constraint_max = max(self.constraint_max, r["constraint_max_N"])
+        self.passive_max = max(self.passive_max, float(np.max(np.abs(res.inverse.passive))))
+        if np.any(np.isfinite(res.F)):
+            self.peak = np.fmax(self.peak, np.nanmax(res.F, axis=0))
+        self.h = res.kin.h
+
+
+def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixture: PlateFixture | None = None) -> dict:
+    """summary.json of a joined run, or of the totals of a streamed one (then give the
+    experiment and the fixture)."""
+    if isinstance(res, RunResult):
+        exp, fixture = res.experiment, res.fixture
+        tot = RunTotals()
+        tot.add(res)
+    else:
+        tot = res
+    n = tot.frames
+    counts = tot.counts
+    failed = sum(v for k, v in counts.items() if k not in ("ok", "reserve"))
+    residuals = {"torque_max_Nm": tot.torque_max, "torque_max_relative": tot.torque_max / max(tot.tau_max, 1e-12),
+                 "constraint_max_N": tot.constraint_max}
     return {
         "experiment": exp.name,
         "origin": exp.origin,
-        "trajectory": {"frames": n, "dt_s": res.kin.h, "note": exp.trajectory.note,
+        "trajectory": {"frames": n, "dt_s": tot.h, "note": exp.trajectory.note,
                        "derivatives": "Euler-consistent finite differences (mjfinger.trajectory)"},
         "parameters": exp.params.summary(),
-        "residuals": res.residuals,
+        "residuals": residuals,
         "solver": {"name": "osqp", "formulation": "convex QP in (F, P = alpha F), eqs. (14)-(17)",
                    "method": ("OSQP on every frame (reserves on)" if exp.params.value("solver.reserves") else
-                              "OSQP on the first frame, batched active-set KKT solves of the reduced problem for the rest "
-                              "(mjfinger.tendon_qp.TrajectoryQP; same optimum, OSQP fallback)"),
-                   "osqp_frames": res.solver_info.get("osqp_frames"),
-                   "frames": n, "failed_frames": failed, "status_counts": counts,
-                   "reserve_frames": counts.get("reserve", 0), "seconds": round(sum(res.seconds.values()), 3),
-                   "stage_seconds": {k: round(v, 4) for k, v in res.seconds.items()}},
-        "fixture": None if res.fixture is None else {"type": "plate", "point_m": res.fixture.point.tolist(),
-                                                     "normal": res.fixture.normal.tolist(),
-                                                     "stiffness_N_per_m": res.fixture.stiffness, "damping_Ns_per_m": res.fixture.damping},
-        "passive_moments_max_Nm": float(np.max(np.abs(res.inverse.passive))),
-        "peak_forces_N": {t: float(np.nanmax(res.F[:, i])) for i, t in enumerate(TENDONS)},
+                              "batched active-set solves of the reduced QP, one factorisation per distinct active set "
+                              "(mjfinger.tendon_qp.TrajectoryQP; KKT-certified, same optimum as OSQP, OSQP fallback)"),
+                   "osqp_frames": tot.osqp_frames,
+                   "frames": n, "failed_frames": failed, "first_failed_frame": tot.first_failed, "status_counts": counts,
+                   "reserve_frames": counts.get("reserve", 0), "seconds": round(sum(tot.seconds.values()), 3),
+                   "stage_seconds": {k: round(v, 4) for k, v in tot.seconds.items()}},
+        "fixture": None if fixture is None else {"type": "plate", "point_m": fixture.point.tolist(),
+                                                 "normal": fixture.normal.tolist(),
+                                                 "stiffness_N_per_m": fixture.stiffness, "damping_Ns_per_m": fixture.damping},
+        "passive_moments_max_Nm": tot.passive_max,
+        "peak_forces_N": {t: float(tot.peak[i]) for i, t in enumerate(TENDONS)},
         "mujoco_version": mujoco.__version__,
         "mjfinger_version": __version__,
     }
@@ -515,19 +628,31 @@ def finish_out_dir(tmp: Path, out: Path) -> None:
     os.replace(tmp, out)
 
 
-def write_results(res: RunResult, out: Path, *, force: bool = False, video: bool = True,
+def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: bool = False, video: bool = True,
                   progress: Callable[[str], None] | None = None) -> dict:
-    """Write the results folder atomically; returns the summary."""
+    """Write the results folder atomically; returns the summary. `res` is a run or the
+    chunks of one (iter_pipeline): chunks are written as they come, so memory stays
+    one chunk. Nothing appears at `out` unless everything was written."""
     from mjfinger import plots
 
     tmp = prepare_out_dir(out, force)
     try:
-        write_frames_csv(res, tmp / "frames.csv")
-        summary = summary_dict(res)
-        (tmp / "model.xml").write_text(res.model_xml)
-        (tmp / "model.mjb").write_bytes(res.model_mjb)  # the same model, every double exact (replay)
+        chunks = [res] if isinstance(res, RunResult) else res
+        tot, first = RunTotals(), None
+        with open(tmp / "frames.csv", "w", newline="") as f:
+            f.write(",".join(frame_columns()) + "\n")
+            for chunk in chunks:
+                if first is None:
+                    first = chunk
+                    (tmp / "model.xml").write_text(chunk.model_xml)
+                    (tmp / "model.mjb").write_bytes(chunk.model_mjb)  # the same model, every double exact (replay)
+                write_frame_rows(chunk, f)
+                tot.add(chunk)
+        if first is None:
+            raise ValueError("write_results: no frames")
+        summary = summary_dict(tot, first.experiment, first.fixture)
         t0 = time.perf_counter()
-        plots.write_run_figures(tmp / "frames.csv", tmp, title=res.experiment.name)
+        plots.write_run_figures(tmp / "frames.csv", tmp, title=first.experiment.name)
         summary["solver"]["stage_seconds"]["figures"] = round(time.perf_counter() - t0, 4)
         if video:
             from mjfinger import render

@@ -40,8 +40,9 @@ class InverseResult:
     ten_jacobian: np.ndarray | None = None  # dL/dq [m/rad] (T, 11, 4), JOINTS order
 
 
-def inverse_dynamics(finger, kin: Kinematics, load: FingertipLoad) -> InverseResult:
-    """Joint moments over all frames (see module doc). finger: mjfinger.model.Finger.
+def inverse_dynamics(finger, kin: Kinematics, load: FingertipLoad, *, first_frame: int = 0) -> InverseResult:
+    """Joint moments over all frames (see module doc). finger: mjfinger.model.Finger;
+    first_frame: index of kin's first frame in the load's prescribed forces (chunks).
 
     The tendon lengths and Jacobians MuJoCo computes inside mj_inverse are kept too
     (they are the moment arms of the 'mujoco' source at the same postures). The loop
@@ -89,7 +90,7 @@ def inverse_dynamics(finger, kin: Kinematics, load: FingertipLoad) -> InverseRes
             pad_c[k] = d_pad
             mj_jac(m, d, pad_J[k], jacr, d_pad, body)
         elif prescribed:
-            f, p, pk = load.evaluate(k)
+            f, p, pk = load.evaluate(first_frame + k)
             qfrc[k] -= load.generalized(f, p)
             tip_f[k], tip_p[k] = f, p
         else:

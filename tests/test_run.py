@@ -143,3 +143,65 @@ def test_infeasible_load_is_reported_and_reserves_say_how_far(tmp_path):
     assert rc == 0, err
     rows = read(out2 / "frames.csv")
     assert any(r["status"] == "reserve" and float(r["reserve_max_Nm"]) > 0 for r in rows)
+
+
+CHUNK_CASES = {
+    "plate": ("pinch", {"trajectory.duration_s": "0.3"}),
+    "initial_eps_reserves": ("pinch", {"trajectory.duration_s": "0.3", "model.epsilon_reading": "initial",
+                                       "solver.reserves": "true"}),
+    "finger_frame_force": ("disc", {}),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CHUNK_CASES))
+def test_chunked_pipeline_equals_one_pass(case):
+    """Streaming in chunks of 97 frames (not a divisor of anything) changes nothing: the
+    inverse dynamics are the same numbers, the forces the same optimum, eps 'initial'
+    still counts from the run's first frame, prescribed forces stay on their frames."""
+    from mjfinger.experiment import iter_pipeline, join_chunks
+
+    target, sets = CHUNK_CASES[case]
+    exp = load_experiment(target, sets)
+    whole = run_pipeline(exp, chunk_frames=10**6)
+    chunks = list(iter_pipeline(exp, chunk_frames=97))
+    assert len(chunks) == -(-len(whole.status) // 97) > 1
+    assert [c.first_frame for c in chunks] == list(range(0, len(whole.status), 97))
+    parts = join_chunks(chunks)
+    for name in ("tau", "tip_force", "ten_length"):
+        np.testing.assert_array_equal(getattr(parts.inverse, name), getattr(whole.inverse, name), err_msg=name)
+    np.testing.assert_array_equal(parts.eps, whole.eps)
+    assert parts.status == whole.status
+    scale = np.nanmax(np.abs(whole.F))
+    np.testing.assert_allclose(parts.F, whole.F, rtol=0, atol=1e-7 * scale)
+    np.testing.assert_allclose(parts.reactions, whole.reactions, rtol=0, atol=1e-6 * np.nanmax(whole.reactions))
+
+
+def test_streamed_run_writes_what_the_joined_run_writes(tmp_path):
+    """write_results from chunks (as `mjfinger run` does) and from the run joined in
+    memory: the same frames.csv, byte for byte, and the same summary numbers."""
+    from mjfinger.experiment import iter_pipeline, write_results
+
+    exp = load_experiment("pinch", {"trajectory.duration_s": "0.3"})
+    s1 = write_results(iter_pipeline(exp, chunk_frames=64), tmp_path / "streamed", video=False)
+    s2 = write_results(run_pipeline(exp, chunk_frames=64), tmp_path / "joined", video=False)
+    assert (tmp_path / "streamed" / "frames.csv").read_bytes() == (tmp_path / "joined" / "frames.csv").read_bytes()
+    for key in ("residuals", "peak_forces_N", "passive_moments_max_Nm", "trajectory"):
+        assert s1[key] == s2[key], key
+    assert s1["solver"]["status_counts"] == s2["solver"]["status_counts"]
+
+
+def test_failure_mid_stream_leaves_no_results(tmp_path):
+    """A chunk that fails after others were written: nothing appears at --out."""
+    from mjfinger.experiment import iter_pipeline, write_results
+
+    exp = load_experiment("pinch", {"trajectory.duration_s": "0.3"})
+
+    def broken():
+        it = iter_pipeline(exp, chunk_frames=64)
+        yield next(it)
+        raise RuntimeError("disk gone")
+
+    with pytest.raises(RuntimeError):
+        write_results(broken(), tmp_path / "out", video=False)
+    assert not (tmp_path / "out").exists()
+    assert list(tmp_path.iterdir()) == []
