@@ -429,16 +429,8 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
         seconds["tendon_forces"] = time.perf_counter() - t1
 
         t2 = time.perf_counter()
-        reactions = np.zeros((m_, 3))
-        m, d = finger.model, finger.data
-        for k in range(m_):
-            if not np.all(np.isfinite(F[k])):
-                reactions[k] = np.nan
-                continue
-            d.qpos[finger.qadr], d.qvel[finger.dofadr], d.qacc[finger.dofadr] = kc.q[k], kc.v[k], kc.a[k]
-            mujoco.mj_inverse(m, d)
-            R = rs.reactions(F[k], inv.tip_force[k], lu_origin=lu_origin)
-            reactions[k] = [np.linalg.norm(R[name]) for name in ("MP", "PIP", "DIP")]
+        R = rs.reactions_over_frames(kc.q, kc.v, kc.a, F, inv.tip_force, lu_origin=lu_origin)  # DIP, PIP, MP
+        reactions = np.linalg.norm(R[:, ::-1], axis=2)  # MP, PIP, DIP magnitudes
         seconds["reactions"] = time.perf_counter() - t2
 
         ok = np.array([s in ("ok", "reserve") for s in status])
