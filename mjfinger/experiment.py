@@ -502,17 +502,20 @@ def _fmt(x: float) -> str:
     return "0" if x == 0.0 else repr(x)
 
 
+def _fmt_row(values: list[float]) -> str:
+    """_fmt of each value, joined by commas (the per-row fast path of frames.csv)."""
+    return ",".join("0" if v == 0.0 else repr(v) if v - v == 0.0 else "nan" for v in values)
+
+
 def write_frame_rows(res: RunResult, f) -> None:
     """Append the frames of a run (or of one chunk of it) to an open frames.csv."""
     k = res.kin
-    deg = np.degrees(k.q)
     res_max = np.max(np.abs(res.reserve), axis=1)
     res_max[~np.all(np.isfinite(res.reserve), axis=1)] = np.nan
-    for i in range(len(k.t)):
-        row = [k.t[i], *deg[i], *res.inverse.tau[i], *res.F[i], *res.alpha[i], *res.reactions[i],
-               *res.inverse.tip_force[i], res_max[i]]
-        tail = [*(res.E[i] * 1e3), *(res.eps[i] * 1e3), max(res.inverse.penetration[i], 0.0) * 1e3]
-        f.write(",".join(_fmt(v) for v in row) + "," + res.status[i] + "," + ",".join(_fmt(v) for v in tail) + "\n")
+    head = np.column_stack([k.t, np.degrees(k.q), res.inverse.tau, res.F, res.alpha, res.reactions,
+                            res.inverse.tip_force, res_max]).tolist()
+    tail = np.column_stack([res.E * 1e3, res.eps * 1e3, np.maximum(res.inverse.penetration, 0.0) * 1e3]).tolist()
+    f.writelines(f"{_fmt_row(h)},{st},{_fmt_row(t)}\n" for h, st, t in zip(head, res.status, tail))
 
 
 def write_frames_csv(res: RunResult, path: Path) -> None:
@@ -630,7 +633,7 @@ def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: boo
     tmp = prepare_out_dir(out, force)
     try:
         chunks = [res] if isinstance(res, RunResult) else res
-        tot, first = RunTotals(), None
+        tot, first, csv_s = RunTotals(), None, 0.0
         with open(tmp / "frames.csv", "w", newline="") as f:
             f.write(",".join(frame_columns()) + "\n")
             for chunk in chunks:
@@ -638,11 +641,14 @@ def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: boo
                     first = chunk
                     (tmp / "model.xml").write_text(chunk.model_xml)
                     (tmp / "model.mjb").write_bytes(chunk.model_mjb)  # the same model, every double exact (replay)
+                t0 = time.perf_counter()
                 write_frame_rows(chunk, f)
+                csv_s += time.perf_counter() - t0
                 tot.add(chunk)
         if first is None:
             raise ValueError("write_results: no frames")
         summary = summary_dict(tot, first.experiment, first.fixture)
+        summary["solver"]["stage_seconds"]["frames_csv"] = round(csv_s, 4)
         t0 = time.perf_counter()
         plots.write_run_figures(tmp / "frames.csv", tmp, title=first.experiment.name)
         summary["solver"]["stage_seconds"]["figures"] = round(time.perf_counter() - t0, 4)
