@@ -9,6 +9,7 @@ Frames: the built-in pinch (801 frames at 2 kHz). Measured on one process:
 - the same problem the paper's way (alphas as unknowns, bilinear constraints) with
   SLSQP, on every 8th frame (it is slow), reported per frame;
 - the pipeline (inverse dynamics + moment arms + tendon forces) end to end;
+- joint reactions along the tendon paths (the third stage of `mjfinger run`);
 - replay (forward simulation with the tendon forces, tracking loop on), as a real-time factor.
 The optimum is compared: the largest relative cost difference QP - SLSQP on the
 SLSQP frames (negative = the QP better; its optimum is global), and the batched solver
@@ -87,6 +88,13 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
 
     t_pipe, _ = _best_of(pipeline, repeat=2)
 
+    log("bench: joint reactions ...")
+    from mjfinger.reactions import ReactionSolver
+
+    rs = ReactionSolver(finger)
+    t_react, _ = _best_of(lambda: rs.reactions_over_frames(kin.q, kin.v, kin.a, F_tr, inv.tip_force,
+                                                           lu_origin=params.value("model.lu_origin")), repeat=2)
+
     log("bench: replay ...")
     import tempfile
     from pathlib import Path
@@ -109,6 +117,7 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
         "so_osqp_frames_solved_by_osqp": info["osqp_frames"],
         "so_slsqp_frames_per_s": n / t_sl,
         "pipeline_frames_per_s": n / t_pipe,
+        "reactions_frames_per_s": n / t_react,
         "replay_realtime_factor": duration / t_rep,
         "ratio_osqp_vs_slsqp": t_sl / t_qp,
         "slsqp_frames": len(idx),
@@ -131,6 +140,7 @@ def main_text(r: dict) -> str:
     lines.append(f"  tendon forces, paper's SLSQP    {r['so_slsqp_frames_per_s']:10.0f} frames/s   "
                  f"(the convex QP as run is {r['ratio_osqp_vs_slsqp']:.1f}x faster; target 30x)")
     lines.append(f"  pipeline (ID + tendon forces)   {r['pipeline_frames_per_s']:10.0f} frames/s   (target 20000)")
+    lines.append(f"  joint reactions                 {r['reactions_frames_per_s']:10.0f} frames/s")
     lines.append(f"  replay                          {r['replay_realtime_factor']:10.2f} x real time")
     lines.append(f"  optimum: max (J_osqp - J_slsqp)/J_slsqp = {r['cost_osqp_minus_slsqp_relative_max']:.2e} "
                  f"over {r['slsqp_frames']} frames ({r['slsqp_failed']} SLSQP failures)")
