@@ -31,6 +31,8 @@ REACTION_NAMES = ("DIP", "PIP", "MP")
 class ReactionSolver:
     """Computes joint reactions on a spatial-tendon Finger (mjfinger.model.Finger)."""
 
+    GEOMETRY_BATCH = 512  # frames whose path geometry is processed together
+
     def __init__(self, finger):
         self.finger = finger
         m = finger.model
@@ -52,7 +54,6 @@ class ReactionSolver:
         for b, g in self.group_of.items():
             self._group_index[b] = SEGMENTS.index(g)
         self._order = np.asarray(finger.tendon_ids)  # TENDONS order -> model tendon id
-        self._onehot = np.eye(len(SEGMENTS) + 1)
         self._acc_bodies = [self.body[s] for s in SEGMENTS] + [self.link]
         self._acc_mass = np.array([m.body_mass[b] for b in self._acc_bodies])
 
@@ -100,8 +101,12 @@ class ReactionSolver:
                                      np.minimum(tendon[:, :-1], num.shape[1]), axis=1)
         scale = np.where(live, t_piece / np.where(live, L, 1.0), 0.0)
         pull = e * scale[..., None]  # (B, P-1, 3)
-        onehot = self._onehot[group]  # (B, P, 4)
-        net = np.transpose(onehot[:, :-1] - onehot[:, 1:], (0, 2, 1)) @ pull  # (B, 4, 3)
+        G = len(SEGMENTS) + 1
+        first = (group[:, :-1] + G * np.arange(B)[:, None]).ravel()  # (frame, group) of each piece's ends
+        second = (group[:, 1:] + G * np.arange(B)[:, None]).ravel()
+        pull = pull.reshape(-1, 3)
+        net = np.stack([np.bincount(first, pull[:, c], minlength=B * G) - np.bincount(second, pull[:, c], minlength=B * G)
+                        for c in range(3)], axis=1).reshape(B, G, 3)
         return net[:, : len(SEGMENTS)]
 
     def path_point_forces(self, F: np.ndarray, *, lu_origin: str = "fdp") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -200,7 +205,10 @@ class ReactionSolver:
             obj[k], pts[k], num[k] = d_obj, d_pts, d_num
         good = np.all(np.isfinite(F), axis=1)
         tension = self._tensions(np.where(good[:, None], F, 0.0), lu_origin)
-        net = self._net_forces(obj, pts, num, tension)
+        net = np.zeros((n, 3, 3))
+        for s in range(0, n, self.GEOMETRY_BATCH):  # bounded temporaries whatever the chunk
+            e = slice(s, s + self.GEOMETRY_BATCH)
+            net[e] = self._net_forces(obj[e], pts[e], num[e], tension[e])
         R = self._chain(self._inertial(acc), net, tip_force)
         R[~good] = np.nan
         return R

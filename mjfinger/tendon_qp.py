@@ -320,16 +320,20 @@ class TrajectoryQP:
     and a few batched products for all frames that share a round.
 
     A motion has few distinct active sets (the pinch: 7 over 801 frames). First every
-    SAMPLE-th frame (and the last) is solved from an empty active set; then every
-    frame starts from the set of the sample before it, and, if that fails the KKT
-    conditions, from the sample after it. A frame whose solution violates an inactive
-    constraint or has a negative multiplier on an active one (or misses the moment
-    equations) has its set changed - the first MULTI_ROUNDS times every violated
-    condition at once (primal-dual active set), then one at a time (add the most
-    violated, else drop the most negative multiplier) - and is solved again; after
-    MAX_ROUNDS it is solved by OSQP (TendonForceQP, built only then). KKT conditions
-    hold to TOL [N] in forces and multipliers. Only for problems without reserves
-    (their moment rows differ): run_pipeline uses TendonForceQP per frame then.
+    SAMPLE-th frame (and the last) is solved from an empty active set, for at most
+    SAMPLE_ROUNDS rounds; then every other frame (and any slow sample) starts from the
+    set of the converged sample before it, and, if that fails the KKT conditions, from
+    the one after it. A frame whose solution violates an inactive constraint or has a
+    negative multiplier on an active one (or misses the moment equations) has its set
+    changed - its first MULTI_ROUNDS changes (MULTI_ROUNDS_REST in the second pass)
+    flip every violated condition at once (primal-dual active set), later ones one at a
+    time (add the most violated, else drop the most negative multiplier) - and is
+    solved again; after MAX_ROUNDS it is solved by OSQP (TendonForceQP, built only
+    then). An accepted frame meets the KKT conditions to TOL [N] in forces and
+    multipliers and TOL_MOMENT in the moment equations, so these counts change the time
+    taken, never the answer; they were chosen by timing the built-in experiments. The
+    cache outlives a call: iter_pipeline's chunks reuse it. Only for problems without
+    reserves (their moment rows differ): iter_pipeline uses TendonForceQP per frame then.
     """
 
     SAMPLE = 16
