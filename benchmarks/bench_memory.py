@@ -3,7 +3,9 @@ writes) and, as the baseline in the same run, joined in memory first (run_pipeli
 
 Each measurement is a fresh Python process (peak resident set size, ru_maxrss), the
 built-in pinch held for longer and longer (2 kHz, video off). Prints a table and the
-growth per 10,000 frames of each mode; saves the JSON beside this file.
+growth per 10,000 frames of each mode between the two longest runs (figures read at
+most mjfinger.plots.PLOT_MAX_POINTS frames, so below 20,000 frames they grow too, up
+to a fixed cap); saves the JSON beside this file.
 
     python benchmarks/bench_memory.py [--durations 2,10,40]
 """
@@ -57,9 +59,9 @@ def main() -> None:
     slopes = {}
     for mode in ("streamed", "in memory"):
         rs = [r for r in rows if r["mode"] == mode]
-        a, b = rs[0], rs[-1]
+        a, b = rs[-2], rs[-1]  # the two longest: past the figures' fixed cap of points
         slopes[mode] = (b["peak_MB"] - a["peak_MB"]) / max(b["frames"] - a["frames"], 1) * 1e4
-        print(f"growth, {mode}: {slopes[mode]:.2f} MB per 10,000 frames")
+        print(f"growth, {mode}: {slopes[mode]:.2f} MB per 10,000 frames ({a['frames']} to {b['frames']} frames)")
     ratio = slopes["in memory"] / slopes["streamed"] if slopes["streamed"] > 0 else float("inf")
     print(f"streaming grows {ratio:.1f}x less than the in-memory baseline")
     out = Path(__file__).parent / f"memory-{datetime.date.today().isoformat()}.json"
