@@ -73,6 +73,7 @@ def inverse_dynamics(finger, kin: Kinematics, load: FingertipLoad, *, first_fram
     d_qpos, d_qvel, d_qacc = d.qpos, d.qvel, d.qacc
     d_qfrc, d_passive, d_len, d_J = d.qfrc_inverse, d.qfrc_passive, d.ten_length, d.ten_J
     d_pad = d.geom_xpos[load.pad_geom]
+    d_tip = d.site_xpos[load.tip_site]
     has_passive = bool(np.any(m.dof_damping) or np.any(m.jnt_stiffness) or np.any(m.tendon_stiffness)
                        or np.any(m.tendon_damping) or np.any(m.dof_frictionloss))
     mj_inverse, mj_jac, body = mujoco.mj_inverse, mujoco.mj_jac, load.distal_body
@@ -89,15 +90,17 @@ def inverse_dynamics(finger, kin: Kinematics, load: FingertipLoad, *, first_fram
         if plate:  # the spring-dashpot needs the pad centre and its Jacobian; the law is applied below
             pad_c[k] = d_pad
             mj_jac(m, d, pad_J[k], jacr, d_pad, body)
-        elif prescribed:
-            f, p, pk = load.evaluate(first_frame + k)
-            qfrc[k] -= load.generalized(f, p)
-            tip_f[k], tip_p[k] = f, p
+        elif prescribed:  # the force's point and its Jacobian; J^T f below
+            tip_p[k] = d_tip
+            mj_jac(m, d, pad_J[k], jacr, d_tip, body)
         else:
-            tip_p[k] = d.site_xpos[load.tip_site]
+            tip_p[k] = d_tip
     if plate:
         tip_f, tip_p, pen, gen = load.plate_forces(pad_c, pad_J, v)
         qfrc -= gen
+    elif prescribed:
+        tip_f = np.array(load.prescribed[first_frame : first_frame + n], dtype=float)
+        qfrc -= np.einsum("tij,ti->tj", pad_J, tip_f)
     dof = finger.dofadr
     J = dense_tendon_jacobians(m, jdata)[:, finger.tendon_ids][:, :, dof]
     return InverseResult(qfrc[:, dof], passive[:, dof], tip_f, tip_p, pen, lengths[:, finger.tendon_ids], J)
