@@ -344,6 +344,7 @@ class TrajectoryQP:
     TOL = 1e-10
     TOL_MOMENT = 1e-9  # [N m] moment-equation residual of an accepted frame
     DELTA = 1e-14
+    MAX_CACHED_SETS = 4096  # ~2.6 kB each; the cache is emptied between calls beyond this
 
     def __init__(self, mech: ExtensorMechanism):
         self.mech = mech
@@ -512,6 +513,8 @@ class TrajectoryQP:
         'active_sets'}."""
         T_ = len(W)
         n, m = N_F + 3, self.m
+        if len(self._set_index) > self.MAX_CACHED_SETS:  # a long, restless run: start the cache afresh
+            self._set_index.clear()
         At = np.einsum("tji,jk->tik", W, self.Z[:N_F])  # (T, 4, 10): W^T Z
         x0 = eps @ self.X0.T  # (T, n): the bands' elastic part
         ct = tau - np.einsum("tji,tj->ti", W, x0[:, :N_F])

@@ -168,3 +168,28 @@ def test_trajectory_qp_on_unrelated_frames_and_infeasible_ones(variant):
         else:
             assert status[k] != "ok" and np.all(np.isnan(F[k])), (k, r.status, status[k])
     assert n_ok >= len(W) // 2
+
+
+def test_trajectory_qp_reused_across_chunks_with_a_bounded_cache():
+    """One solver for consecutive chunks (as iter_pipeline uses it), its cache of
+    active-set factorisations kept, or emptied between calls when over its bound:
+    the same optimum as OSQP either way."""
+    from mjfinger.tendon_qp import TrajectoryQP
+
+    mech, frames = random_feasible_frames(60, seed=5)
+    W = np.array([f[1] for f in frames])
+    tau = np.array([f[2] for f in frames])
+    eps = np.array([f[3] for f in frames])
+    qp = TendonForceQP(mech)
+    ref = np.array([qp.solve(W[k], tau[k], *eps[k]).cost for k in range(len(W))])
+    for bound in (10**6, 0):
+        solver = TrajectoryQP(mech)
+        solver.MAX_CACHED_SETS = bound
+        costs = []
+        for a in range(0, len(W), 20):
+            F, _, status, _ = solver.solve(W[a : a + 20], tau[a : a + 20], eps[a : a + 20])
+            assert status == ["ok"] * len(F)
+            costs.append(mech.muscle_cost(F))
+        np.testing.assert_allclose(np.concatenate(costs), ref, rtol=1e-6, atol=1e-10)
+        if bound == 0:
+            assert len(solver._set_index) < 3 * 20 * solver.MAX_ROUNDS  # only the last call's sets
