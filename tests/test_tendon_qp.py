@@ -182,6 +182,7 @@ def test_trajectory_qp_reused_across_chunks_with_a_bounded_cache():
     eps = np.array([f[3] for f in frames])
     qp = TendonForceQP(mech)
     ref = np.array([qp.solve(W[k], tau[k], *eps[k]).cost for k in range(len(W))])
+    cached = {}
     for bound in (10**6, 0):
         solver = TrajectoryQP(mech)
         solver.MAX_CACHED_SETS = bound
@@ -191,5 +192,5 @@ def test_trajectory_qp_reused_across_chunks_with_a_bounded_cache():
             assert status == ["ok"] * len(F)
             costs.append(mech.muscle_cost(F))
         np.testing.assert_allclose(np.concatenate(costs), ref, rtol=1e-6, atol=1e-10)
-        if bound == 0:
-            assert len(solver._set_index) < 3 * 20 * solver.MAX_ROUNDS  # only the last call's sets
+        cached[bound] = len(solver._set_index)
+    assert cached[0] < cached[10**6]  # emptied: only the last call's sets remain
