@@ -407,9 +407,10 @@ class TrajectoryQP:
         index = self._set_index
         ids = [index.get(k, -1) for k in keys]
         if -1 in ids:
-            new_keys, first = [], []
+            new_keys, first, seen = [], [], set()
             for j, (k, i) in enumerate(zip(keys, ids)):
-                if i < 0 and k not in new_keys:
+                if i < 0 and k not in seen:
+                    seen.add(k)
                     new_keys.append(k)
                     first.append(j)
             a = act[first]
@@ -512,7 +513,7 @@ class TrajectoryQP:
         alpha (T, 3), status (list of T words), counts {'osqp_frames', 'rounds',
         'active_sets'}."""
         T_ = len(W)
-        n, m = N_F + 3, self.m
+        m = self.m
         if len(self._set_index) > self.MAX_CACHED_SETS:  # a long, restless run: start the cache afresh
             self._set_index.clear()
         At = np.einsum("tji,jk->tik", W, self.Z[:N_F])  # (T, 4, 10): W^T Z
