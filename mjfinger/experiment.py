@@ -359,22 +359,17 @@ def moment_arms_for(params: ParameterSet, finger: Finger, q: np.ndarray) -> tupl
 CHUNK_FRAMES = 4096  # frames per pass through the pipeline: memory is one chunk, not the run
 
 
-def _slice_kin(kin: Kinematics, a: int, b: int) -> Kinematics:
-    return Kinematics(kin.t[a:b], kin.q[a:b], kin.v[a:b], kin.a[a:b], kin.h)
-
-
 def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
                   progress: Callable[[str], None] | None = None) -> Iterator[RunResult]:
     """The pipeline in consecutive chunks of at most `chunk_frames` frames, each a
     RunResult over its frames (`first_frame` says where it starts; residuals, seconds
-    and solver_info are the chunk's). Memory is the trajectory plus one chunk, whatever
-    the number of frames; write_results streams the chunks to disk."""
+    and solver_info are the chunk's). Memory is the trajectory (t, q) plus one chunk,
+    whatever the number of frames; write_results streams the chunks to disk."""
     if chunk_frames < 1:
         raise ValueError("chunk_frames must be >= 1")
     params, traj = exp.params, exp.trajectory
     t0 = time.perf_counter()
-    kin = euler_consistent_derivatives(traj)
-    finger = build_analysis_finger(params, kin.h, "mujoco")
+    finger = build_analysis_finger(params, traj.dt, "mujoco")
     load, fixture = make_load(params, finger, traj)
     mech = ExtensorMechanism.from_params(params)
     reserves = bool(params.value("solver.reserves"))
@@ -385,13 +380,13 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
     reading = params.value("model.epsilon_reading")
     xml, mjb = finger.model_xml, model_binary(finger.model)
     setup_s = time.perf_counter() - t0
-    n = len(kin.t)
+    n = len(traj)
     eps_first = None
     for a in range(0, n, chunk_frames):
         b = min(a + chunk_frames, n)
         seconds = {"setup": setup_s} if a == 0 else {}
         t0 = time.perf_counter()
-        kc = _slice_kin(kin, a, b)
+        kc = euler_consistent_derivatives(traj, a, b)  # the same numbers as for the whole run
         inv = inverse_dynamics(finger, kc, load, first_frame=a)
         seconds["inverse_dynamics"] = time.perf_counter() - t0
         bad = np.nonzero(~np.all(np.isfinite(inv.tau), axis=1))[0]

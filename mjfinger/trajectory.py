@@ -66,18 +66,27 @@ class Kinematics:
     h: float
 
 
-def euler_consistent_derivatives(traj: Trajectory) -> Kinematics:
-    """Velocities and accelerations that MuJoCo's Euler integrator reproduces (module doc)."""
+def euler_consistent_derivatives(traj: Trajectory, start: int = 0, stop: int | None = None) -> Kinematics:
+    """Velocities and accelerations that MuJoCo's Euler integrator reproduces (module
+    doc), for frames start..stop-1 (default all): the same numbers for a chunk as for
+    the whole trajectory, so a run can be processed chunk by chunk."""
     q = traj.q
-    if len(q) < 3:
-        raise InputFileError(f"{traj.note or 'trajectory'}: needs at least 3 frames, got {len(q)}")
+    n = len(q)
+    if n < 3:
+        raise InputFileError(f"{traj.note or 'trajectory'}: needs at least 3 frames, got {n}")
+    stop = n if stop is None else stop
+    if not 0 <= start < stop <= n:
+        raise ValueError(f"frames {start}..{stop} outside 0..{n}")
     h = traj.dt
-    if not np.allclose(np.diff(traj.t), h, rtol=1e-6, atol=1e-12):
+    if not np.allclose(np.diff(traj.t[max(start - 1, 0) : stop + 1]), h, rtol=1e-6, atol=1e-12):
         raise ValueError("euler_consistent_derivatives needs uniform time stamps (resample first)")
-    qe = np.vstack([2 * q[0] - q[1], q, 2 * q[-1] - q[-2]])
+    # the frames and one neighbour each side; past the ends, the linear extrapolation
+    before = 2 * q[0] - q[1] if start == 0 else q[start - 1]
+    after = 2 * q[-1] - q[-2] if stop == n else q[stop]
+    qe = np.vstack([before, q[start:stop], after])
     v = (qe[1:-1] - qe[:-2]) / h
     a = (qe[2:] - 2 * qe[1:-1] + qe[:-2]) / (h * h)
-    return Kinematics(traj.t.copy(), q.copy(), v, a, h)
+    return Kinematics(traj.t[start:stop].copy(), q[start:stop].copy(), v, a, h)
 
 
 def resample_uniform(t: np.ndarray, values: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:

@@ -96,3 +96,21 @@ def test_minimum_jerk_is_single_peaked():
     peak = np.argmax(v)
     assert np.all(np.diff(v[: peak + 1]) >= -1e-12) and np.all(np.diff(v[peak:]) <= 1e-12)
     assert x[0] == 0 and x[-1] == 1
+
+
+def test_derivatives_of_a_chunk_are_those_of_the_whole():
+    """Chunk by chunk (as iter_pipeline takes them) the derivatives are bit for bit
+    those of the whole trajectory, ends included."""
+    from mjfinger.trajectory import Trajectory, euler_consistent_derivatives
+
+    rng = np.random.default_rng(2)
+    t = 0.0005 * np.arange(50)
+    q = np.cumsum(rng.normal(0, 0.01, (50, 4)), axis=0)
+    traj = Trajectory(t=t, q=q)
+    whole = euler_consistent_derivatives(traj)
+    for a, b in [(0, 7), (7, 31), (31, 50), (0, 50), (49, 50)]:
+        part = euler_consistent_derivatives(traj, a, b)
+        for name in ("t", "q", "v", "a"):
+            np.testing.assert_array_equal(getattr(part, name), getattr(whole, name)[a:b], err_msg=f"{name} {a}:{b}")
+    with pytest.raises(ValueError):
+        euler_consistent_derivatives(traj, 10, 10)
