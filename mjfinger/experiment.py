@@ -373,8 +373,9 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
     load, fixture = make_load(params, finger, traj)
     mech = ExtensorMechanism.from_params(params)
     reserves = bool(params.value("solver.reserves"))
+    per_frame = reserves or params.value("solver.method") == "osqp"
     # set up once for the run: the active-set solver keeps its factorisations across chunks
-    qp = TendonForceQP(mech, reserves=True) if reserves else TrajectoryQP(mech)
+    qp = TendonForceQP(mech, reserves=reserves) if per_frame else TrajectoryQP(mech)
     rs = ReactionSolver(finger)
     lu_origin = params.value("model.lu_origin")
     reading = params.value("model.epsilon_reading")
@@ -408,8 +409,8 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
         eps = eps_literal - eps_first if reading == "initial" else -eps_literal if reading == "flipped" else eps_literal
         m_ = b - a
         reserve = np.zeros((m_, 4))
-        if reserves:
-            # reserve moments change the moment rows: per-frame OSQP
+        if per_frame:
+            # OSQP frame by frame (reserve moments change the moment rows; or asked for)
             F = np.zeros((m_, len(TENDONS)))
             alpha = np.zeros((m_, 3))
             status = []
@@ -578,6 +579,7 @@ def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixt
         "residuals": residuals,
         "solver": {"name": "osqp", "formulation": "convex QP in (F, P = alpha F), eqs. (14)-(17)",
                    "method": ("OSQP on every frame (reserves on)" if exp.params.value("solver.reserves") else
+                              "OSQP on every frame (solver.method = osqp)" if exp.params.value("solver.method") == "osqp" else
                               "batched active-set solves of the reduced QP, one factorisation per distinct active set "
                               "(mjfinger.tendon_qp.TrajectoryQP; KKT-certified, same optimum as OSQP, OSQP fallback)"),
                    "osqp_frames": tot.osqp_frames,

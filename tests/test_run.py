@@ -205,3 +205,17 @@ def test_failure_mid_stream_leaves_no_results(tmp_path):
         write_results(broken(), tmp_path / "out", video=False)
     assert not (tmp_path / "out").exists()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_solver_method_osqp_gives_the_same_forces():
+    """solver.method = osqp (OSQP on every frame) against the default batched
+    active-set solver: the same tendon forces, and summary.json says which ran."""
+    from mjfinger.experiment import summary_dict
+
+    sets = {"trajectory.duration_s": "0.3"}
+    fast = run_pipeline(load_experiment("pinch", sets))
+    slow = run_pipeline(load_experiment("pinch", {**sets, "solver.method": "osqp"}))
+    assert slow.status == fast.status == ["ok"] * len(fast.status)
+    np.testing.assert_allclose(slow.F, fast.F, rtol=0, atol=1e-5 * np.max(fast.F))
+    assert "OSQP on every frame" in summary_dict(slow)["solver"]["method"]
+    assert "active-set" in summary_dict(fast)["solver"]["method"]
