@@ -196,10 +196,19 @@ def qp_matrices(mech: ExtensorMechanism, *, reserves: bool = False) -> QPMatrice
 
 class TendonForceQP:
     """The convex QP in (F, P[, reserves]) with OSQP: set up once, updated per frame,
-    warm-started from the previous frame."""
+    warm-started from the previous frame.
 
-    def __init__(self, mech: ExtensorMechanism, *, reserves: bool = False, eps: float = 1e-9, max_iter: int = 50000):
+    Near the edge of feasibility OSQP can stop at max_iter or at 'solved inaccurate'
+    (a slightly infeasible point). Without reserves such a frame is then handed to the
+    active-set solver (TrajectoryQP, no fallback): if it certifies the optimum by the
+    KKT conditions that answer is returned as 'ok', else OSQP's marked status stays
+    (certify=False turns this off)."""
+
+    def __init__(self, mech: ExtensorMechanism, *, reserves: bool = False, eps: float = 1e-9, max_iter: int = 50000,
+                 certify: bool = True):
         self.mech, self.reserves = mech, reserves
+        self.certify = certify and not reserves
+        self._certifier = None
         qm = qp_matrices(mech, reserves=reserves)
         self.n = n = qm.A.shape[1]
         self._P = sp.csc_matrix(np.triu(2 * qm.H))  # OSQP's 0.5 x^T P x, upper triangle
@@ -234,7 +243,15 @@ class TendonForceQP:
         x = res.x
         if status_val not in (1, 2) or x is None or not np.all(np.isfinite(x)):  # solved / solved inaccurate
             word = "infeasible" if "infeasible" in res.info.status else "failed"
+            if word == "failed" and self.certify:
+                exact = self._certified(W, tau, eps_RB, eps_UB, res.info.iter)
+                if exact is not None:
+                    return exact
             return FrameSolution(np.full(N_F, np.nan), {a: np.nan for a in ALPHAS}, np.full(4, np.nan), np.nan, word, res.info.iter)
+        if status_val == 2 and self.certify:
+            exact = self._certified(W, tau, eps_RB, eps_UB, res.info.iter)
+            if exact is not None:
+                return exact
         F = x[:N_F].copy()
         alpha = {}
         for a, muscles in {"LU": ["LU"], "UI": ["UI"], "LE": ["EC", "EI"]}.items():
@@ -245,6 +262,17 @@ class TendonForceQP:
         if self.reserves and np.max(np.abs(reserve)) > 1e-6:
             status = "reserve"
         return FrameSolution(F, alpha, reserve, float(self.mech.muscle_cost(F)), status, res.info.iter)
+
+    def _certified(self, W, tau, eps_RB, eps_UB, iterations) -> FrameSolution | None:
+        """The frame by the active-set solver, if it certifies the optimum; else None."""
+        if self._certifier is None:
+            self._certifier = TrajectoryQP(self.mech)
+        F, alpha, status, _ = self._certifier.solve(W[None], np.asarray(tau, dtype=float)[None],
+                                                    np.array([[eps_RB, eps_UB]]), fallback=False)
+        if status[0] != "ok":
+            return None
+        return FrameSolution(F[0], dict(zip(ALPHAS, alpha[0].tolist())), np.zeros(4),
+                             float(self.mech.muscle_cost(F[0])), "ok", iterations)
 
 
 class PaperSLSQP:
@@ -501,17 +529,18 @@ class TrajectoryQP:
     def _osqp_frame(self, W, tau, eps, k):
         """Frame k by OSQP: (x (n,) or NaN, status word)."""
         if self._osqp is None:
-            self._osqp = TendonForceQP(self.mech)
+            self._osqp = TendonForceQP(self.mech, certify=False)  # this solver has already tried
         s = self._osqp.solve(W[k], tau[k], eps[k, 0], eps[k, 1])
         if not np.all(np.isfinite(s.F)):
             return np.full(N_F + 3, np.nan), s.status
         P = [s.alpha[a] * (s.F[T["EC"]] + s.F[T["EI"]] if a == "LE" else s.F[T[a]]) for a in ALPHAS]
         return np.concatenate([s.F, P]), s.status
 
-    def solve(self, W: np.ndarray, tau: np.ndarray, eps: np.ndarray):
+    def solve(self, W: np.ndarray, tau: np.ndarray, eps: np.ndarray, *, fallback: bool = True):
         """W (T, 11, 4) [m/rad], tau (T, 4) [N m], eps (T, 2) [m] -> F (T, 11) [N],
         alpha (T, 3), status (list of T words), counts {'osqp_frames', 'rounds',
-        'active_sets'}."""
+        'active_sets'}. fallback=False: frames not certified come back 'failed' (NaN)
+        instead of going to OSQP."""
         T_ = len(W)
         m = self.m
         if len(self._set_index) > self.MAX_CACHED_SETS:  # a long, restless run: start the cache afresh
@@ -542,12 +571,15 @@ class TrajectoryQP:
         status = ["ok"] * T_
         x = w @ self.Z.T + x0
         for k in left.tolist():  # not converged: OSQP
-            x[k], status[k] = self._osqp_frame(W, tau, eps, k)
+            if fallback:
+                x[k], status[k] = self._osqp_frame(W, tau, eps, k)
+            else:
+                x[k], status[k] = np.nan, "failed"
         F = x[:, :N_F]
         alpha = np.zeros((T_, 3))
         for j, a in enumerate(ALPHAS):
             Fa = F[:, T["EC"]] + F[:, T["EI"]] if a == "LE" else F[:, T[a]]
             safe = np.where(Fa > ZERO_FORCE_N, Fa, 1.0)
             alpha[:, j] = np.where(Fa > ZERO_FORCE_N, x[:, I_P[a]] / safe, self.mech.alpha_prior[a])
-        return F.copy(), alpha, status, {"osqp_frames": len(left), "rounds": rounds + r2,
+        return F.copy(), alpha, status, {"osqp_frames": len(left) if fallback else 0, "rounds": rounds + r2,
                                          "active_sets": len(self._set_index)}

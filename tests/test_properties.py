@@ -1,14 +1,14 @@
 """Property-based tests: malformed files and random loads never escape as crashes."""
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from mjfinger.errors import InputFileError
 from mjfinger.excursion import ExcursionModel, range_of_motion
 from mjfinger.experiment import band_epsilons
 from mjfinger.params import load_defaults
-from mjfinger.tendon_qp import ExtensorMechanism, TendonForceQP
+from mjfinger.tendon_qp import ExtensorMechanism, TendonForceQP, TrajectoryQP
 from mjfinger.trajectory import read_csv
 
 PARAMS = load_defaults()
@@ -36,6 +36,8 @@ def test_reader_either_reads_or_names_the_problem(tmp_path_factory, rows, header
 @given(u=st.lists(st.floats(0, 1), min_size=4, max_size=4),
        tau=st.lists(st.floats(-0.2, 0.2), min_size=4, max_size=4),
        K=st.floats(0, 5000))
+# OSQP stopped 'solved inaccurate' after 50,000 iterations here; the active-set solver certifies it
+@example(u=[0.0, 0.0, 0.5, 0.0], tau=[0.0, 0.0, 0.0, -0.125], K=0.00047394545278911515)
 def test_solver_answers_any_moment_demand(u, tau, K):
     """Any posture, moment demand and elasticity: the QP either solves (and then
     satisfies eqs. 15 and 14) or reports the frame infeasible (or failed, when OSQP can
@@ -51,9 +53,13 @@ def test_solver_answers_any_moment_demand(u, tau, K):
     eps = band_epsilons(E[None], "literal")[0]
     mech = ExtensorMechanism.from_params(p)
     s = TendonForceQP(mech).solve(W, np.array(tau), *eps)
-    assert s.status in ("ok", "infeasible", "failed")
+    assert s.status in ("ok", "infeasible", "failed", "inaccurate")
     if s.status == "failed":  # OSQP neither converged nor certified infeasibility: marked, no numbers
         assert np.all(np.isnan(s.F))
+        return
+    if s.status == "inaccurate":  # OSQP's slightly infeasible point, not certified by the active set: marked
+        F, _, st_, _ = TrajectoryQP(mech).solve(W[None], np.array(tau)[None], eps[None], fallback=False)
+        assert st_ == ["failed"]
         return
     if s.status == "infeasible":
         r = TendonForceQP(mech, reserves=True).solve(W, np.array(tau), *eps)
