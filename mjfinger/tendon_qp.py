@@ -241,15 +241,16 @@ class TendonForceQP:
         res = self._solver.solve(raise_error=False)
         status_val = res.info.status_val
         x = res.x
-        if status_val not in (1, 2) or x is None or not np.all(np.isfinite(x)):  # solved / solved inaccurate
+        finite = x is not None and np.all(np.isfinite(x))
+        if status_val not in (1, 2) or not finite:  # solved / solved inaccurate
             word = "infeasible" if "infeasible" in res.info.status else "failed"
             if word == "failed" and self.certify:
-                exact = self._certified(W, tau, eps_RB, eps_UB, res.info.iter)
+                exact = self._certified(W, tau, eps_RB, eps_UB, res.info.iter, x if finite else None)
                 if exact is not None:
                     return exact
             return FrameSolution(np.full(N_F, np.nan), {a: np.nan for a in ALPHAS}, np.full(4, np.nan), np.nan, word, res.info.iter)
         if status_val == 2 and self.certify:
-            exact = self._certified(W, tau, eps_RB, eps_UB, res.info.iter)
+            exact = self._certified(W, tau, eps_RB, eps_UB, res.info.iter, x)
             if exact is not None:
                 return exact
         F = x[:N_F].copy()
@@ -263,12 +264,17 @@ class TendonForceQP:
             status = "reserve"
         return FrameSolution(F, alpha, reserve, float(self.mech.muscle_cost(F)), status, res.info.iter)
 
-    def _certified(self, W, tau, eps_RB, eps_UB, iterations) -> FrameSolution | None:
-        """The frame by the active-set solver, if it certifies the optimum; else None."""
+    def _certified(self, W, tau, eps_RB, eps_UB, iterations, x_approx) -> FrameSolution | None:
+        """The frame by the active-set solver, if it certifies the optimum; else None.
+        It starts from the empty set and, failing that, from the constraints active at
+        OSQP's approximate point x_approx (when there is one)."""
         if self._certifier is None:
             self._certifier = TrajectoryQP(self.mech)
-        F, alpha, status, _ = self._certifier.solve(W[None], np.asarray(tau, dtype=float)[None],
-                                                    np.array([[eps_RB, eps_UB]]), fallback=False)
+        args = (W[None], np.asarray(tau, dtype=float)[None], np.array([[eps_RB, eps_UB]]))
+        F, alpha, status, _ = self._certifier.solve(*args, fallback=False)
+        if status[0] != "ok" and x_approx is not None:
+            guess = self._certifier.active_set_of(x_approx[: N_F + 3])[None]
+            F, alpha, status, _ = self._certifier.solve(*args, fallback=False, initial_active=guess)
         if status[0] != "ok":
             return None
         return FrameSolution(F[0], dict(zip(ALPHAS, alpha[0].tolist())), np.zeros(4),
@@ -357,8 +363,9 @@ class TrajectoryQP:
     flip every violated condition at once (primal-dual active set), later ones one at a
     time (add the most violated, else drop the most negative multiplier) - and is
     solved again; after MAX_ROUNDS it is solved by OSQP (TendonForceQP, built only
-    then). An accepted frame meets the KKT conditions to TOL [N] in forces and
-    multipliers and TOL_MOMENT in the moment equations, so these counts change the time
+    then). An accepted frame meets the KKT conditions to TOL in forces and multipliers
+    and TOL_MOMENT in the moment equations (both relative to its largest force, at
+    least 1 N), so these counts change the time
     taken, never the answer; they were chosen by timing the built-in experiments. The
     cache outlives a call: iter_pipeline's chunks reuse it. Only for problems without
     reserves (their moment rows differ): iter_pipeline uses TendonForceQP per frame then.
@@ -369,8 +376,8 @@ class TrajectoryQP:
     MULTI_ROUNDS = 4
     MULTI_ROUNDS_REST = 1
     SAMPLE_ROUNDS = 8
-    TOL = 1e-10
-    TOL_MOMENT = 1e-9  # [N m] moment-equation residual of an accepted frame
+    TOL = 1e-10  # [N] per N of the frame's largest force (at least 1 N)
+    TOL_MOMENT = 1e-9  # [N m] moment-equation residual of an accepted frame, per N likewise
     DELTA = 1e-14
     MAX_CACHED_SETS = 4096  # ~2.6 kB each; the cache is emptied between calls beyond this
 
@@ -477,12 +484,15 @@ class TrajectoryQP:
         lam = np.linalg.solve(M, At @ u0[:, :10, None] - ct[..., None])[..., 0]
         u = u0 - (lam[:, None, :] @ APQ)[:, 0]
         w, z = u[:, :10], u[:, 10:]
+        # tolerances relative to the frame's force scale (at least 1 N): a demand met by
+        # 300 N tensions cannot be checked to 1e-10 N in double precision
+        scale = np.maximum(1.0, np.abs(w).max(axis=1))[:, None]
         viol = w @ self.Gz.T - hz
         add = np.where(act, 0.0, viol)
-        add[add <= self.TOL] = 0.0
+        add[add <= self.TOL * scale] = 0.0
         drop = np.where(act, -z, 0.0)
-        drop[drop <= self.TOL] = 0.0
-        moment_ok = np.abs((At @ w[..., None])[..., 0] - ct).max(axis=1) <= self.TOL_MOMENT
+        drop[drop <= self.TOL * scale] = 0.0
+        moment_ok = np.abs((At @ w[..., None])[..., 0] - ct).max(axis=1) <= self.TOL_MOMENT * scale[:, 0]
         ok = moment_ok & ~(add.any(axis=1) | drop.any(axis=1))
         return w, ok, add, drop
 
@@ -536,11 +546,18 @@ class TrajectoryQP:
         P = [s.alpha[a] * (s.F[T["EC"]] + s.F[T["EI"]] if a == "LE" else s.F[T[a]]) for a in ALPHAS]
         return np.concatenate([s.F, P]), s.status
 
-    def solve(self, W: np.ndarray, tau: np.ndarray, eps: np.ndarray, *, fallback: bool = True):
+    def active_set_of(self, x: np.ndarray, tol: float = 1e-7) -> np.ndarray:
+        """The inequalities active at x = (F (11), P_LU, P_UI, P_LE) [N], within tol
+        [N]: (m,) bool, a starting guess from an approximate solution."""
+        return self.G @ x >= self.h - tol
+
+    def solve(self, W: np.ndarray, tau: np.ndarray, eps: np.ndarray, *, fallback: bool = True,
+              initial_active: np.ndarray | None = None):
         """W (T, 11, 4) [m/rad], tau (T, 4) [N m], eps (T, 2) [m] -> F (T, 11) [N],
         alpha (T, 3), status (list of T words), counts {'osqp_frames', 'rounds',
         'active_sets'}. fallback=False: frames not certified come back 'failed' (NaN)
-        instead of going to OSQP."""
+        instead of going to OSQP. initial_active (T, m) bool: where to start the
+        samples instead of the empty set (e.g. active_set_of an approximate answer)."""
         T_ = len(W)
         m = self.m
         if len(self._set_index) > self.MAX_CACHED_SETS:  # a long, restless run: start the cache afresh
@@ -553,7 +570,8 @@ class TrajectoryQP:
         w = np.full((T_, 10), np.nan)
         # 1. the samples, from an empty active set, for at most SAMPLE_ROUNDS rounds
         samples = np.unique(np.append(np.arange(0, T_, self.SAMPLE), T_ - 1))
-        act_s, left_s, rounds = self._iterate(samples, np.zeros((len(samples), m), bool), At, ct, hz, e1, w,
+        start = np.zeros((len(samples), m), bool) if initial_active is None else np.asarray(initial_active, bool)[samples]
+        act_s, left_s, rounds = self._iterate(samples, start, At, ct, hz, e1, w,
                                               multi_rounds=self.MULTI_ROUNDS, max_rounds=self.SAMPLE_ROUNDS)
         # 2. every other frame (slow samples too), from the converged sample before it,
         # then from the one after it

@@ -38,6 +38,12 @@ def test_reader_either_reads_or_names_the_problem(tmp_path_factory, rows, header
        K=st.floats(0, 5000))
 # OSQP stopped 'solved inaccurate' after 50,000 iterations here; the active-set solver certifies it
 @example(u=[0.0, 0.0, 0.5, 0.0], tau=[0.0, 0.0, 0.0, -0.125], K=0.00047394545278911515)
+# feasible demands met by ~300 N tensions: OSQP inaccurate / out of iterations, SLSQP fails;
+# the active set certifies them once its tolerances scale with the forces
+@example(u=[0.9065575108285355, 0.6736451694162736, 1.0, 0.31637673536031197],
+         tau=[0.0, 0.07267313192855424, -0.01551351097976203, 0.1239299192394202], K=0.001)
+@example(u=[0.32627300195487186, 0.221024981679528, 1.0, 0.26510313981994216],
+         tau=[0.09726982696239245, 0.0, 0.0938559169911819, 0.1460441491909063], K=0.001)
 def test_solver_answers_any_moment_demand(u, tau, K):
     """Any posture, moment demand and elasticity: the QP either solves (and then
     satisfies eqs. 15 and 14) or reports the frame infeasible (or failed, when OSQP can

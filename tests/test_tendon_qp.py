@@ -194,3 +194,39 @@ def test_trajectory_qp_reused_across_chunks_with_a_bounded_cache():
         np.testing.assert_allclose(np.concatenate(costs), ref, rtol=1e-6, atol=1e-10)
         cached[bound] = len(solver._set_index)
     assert cached[0] < cached[10**6]  # emptied: only the last call's sets remain
+
+
+EDGE_FRAMES = [  # (posture as a fraction of the range, tau [N m], K [N/m]): found exploring
+    ([0.9065575108285355, 0.6736451694162736, 1.0, 0.31637673536031197],
+     [0.0, 0.07267313192855424, -0.01551351097976203, 0.1239299192394202], 0.001),
+    ([0.32627300195487186, 0.221024981679528, 1.0, 0.26510313981994216],
+     [0.09726982696239245, 0.0, 0.0938559169911819, 0.1460441491909063], 0.001),
+]
+
+
+@pytest.mark.parametrize("frame", range(len(EDGE_FRAMES)))
+def test_feasible_edge_frames_with_huge_forces_are_solved(frame):
+    """Demands at the edge of the range of motion that only ~100-300 N tensions meet:
+    OSQP stops 'inaccurate' or out of iterations and SLSQP fails, but the problem is
+    feasible. The answer must come back 'ok', meet eqs. (14)-(15) relative to its forces,
+    and cost no more than OSQP's approximate point."""
+    u, tau, K = EDGE_FRAMES[frame]
+    rom = range_of_motion(PARAMS)
+    lo = np.array([rom[j][0] for j in rom])
+    hi = np.array([rom[j][1] for j in rom])
+    p = PARAMS.with_overrides({"model.K_N_per_m": K})
+    E, W = ExcursionModel.from_params(p).evaluate(lo + (hi - lo) * np.array(u))
+    eps = band_epsilons(E[None], "literal")[0]
+    mech = ExtensorMechanism.from_params(p)
+    tau = np.array(tau)
+    raw = TendonForceQP(mech, certify=False).solve(W, tau, *eps)
+    assert raw.status in ("inaccurate", "failed")  # what OSQP alone gives
+    s = TendonForceQP(mech).solve(W, tau, *eps)
+    assert s.status == "ok"
+    scale = np.max(s.F)
+    assert scale > 50.0
+    assert np.max(np.abs(W.T @ s.F - tau)) <= 1e-9 * scale
+    assert np.max(np.abs(mech.constraint_residuals(s.F, s.alpha, *eps))) <= 1e-9 * scale
+    assert s.F.min() >= -1e-9 * scale
+    if raw.status == "inaccurate":
+        assert s.cost <= raw.cost * (1 + 1e-9)
