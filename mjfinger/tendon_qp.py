@@ -457,7 +457,10 @@ class TrajectoryQP:
             Kc[:, 10:, :10] *= fa[:, :, None]
             ii = np.arange(10, 10 + m)
             Kc[:, ii, ii] = np.where(a, -self.DELTA, 1.0)  # inactive: z_i = 0
-            Kinv = np.linalg.inv(Kc)
+            try:
+                Kinv = np.linalg.inv(Kc)
+            except np.linalg.LinAlgError:  # an exactly singular set (never seen): least squares
+                Kinv = np.linalg.pinv(Kc)
             start = len(index)
             while start + len(new) > len(self._PQ):  # grow the cache
                 self._PQ = np.concatenate([self._PQ, np.zeros_like(self._PQ)])
@@ -474,14 +477,18 @@ class TrajectoryQP:
 
     def _round(self, At, ct, hz, e1, act):
         """Solve B frames for their active sets: At (B, 4, 10), ct (B, 4), hz (B, m),
-        e1 (B, 3, 1) = (1, eps_RB, eps_UB), act (B, m) -> w (B, 10), ok (B,) whether the KKT conditions hold,
-        add (B, m) / drop (B, m): the violations (0 where none)."""
+        e1 (B, 3, 1) = (1, eps_RB, eps_UB), act (B, m) -> w (B, 10), ok (B,) whether
+        the KKT conditions hold, add (B, m) / drop (B, m): the violations (0 where none)."""
         g = self._sets(act)
         APQ = At @ self._PQ[g]  # (B, 4, 10 + m): At [P | Q]
         M = APQ[:, :, :10] @ np.transpose(At, (0, 2, 1))
         M += self._delta4
         u0 = (self._U0[g] @ e1)[..., 0]  # (Q ha, -C^-1 ha)
-        lam = np.linalg.solve(M, At @ u0[:, :10, None] - ct[..., None])[..., 0]
+        rhs = At @ u0[:, :10, None] - ct[..., None]
+        try:
+            lam = np.linalg.solve(M, rhs)[..., 0]
+        except np.linalg.LinAlgError:  # an exactly singular frame: least squares, then the KKT check decides
+            lam = (np.linalg.pinv(M) @ rhs)[..., 0]
         u = u0 - (lam[:, None, :] @ APQ)[:, 0]
         w, z = u[:, :10], u[:, 10:]
         # tolerances relative to the frame's force scale (at least 1 N): a demand met by

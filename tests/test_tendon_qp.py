@@ -230,3 +230,17 @@ def test_feasible_edge_frames_with_huge_forces_are_solved(frame):
     assert s.F.min() >= -1e-9 * scale
     if raw.status == "inaccurate":
         assert s.cost <= raw.cost * (1 + 1e-9)
+
+
+def test_degenerate_frames_do_not_crash_the_batched_solver():
+    """No moment arms at all (W = 0): a zero demand is met by zero forces, a non-zero
+    one is reported infeasible (by the OSQP fallback) - no singular-matrix error."""
+    from mjfinger.tendon_qp import TrajectoryQP
+
+    mech = ExtensorMechanism.from_params(PARAMS)
+    W = np.zeros((3, len(TENDONS), 4))
+    tau = np.array([[0.0, 0.0, 0.0, 0.0], [0.1, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]])
+    F, alpha, status, _ = TrajectoryQP(mech).solve(W, tau, np.zeros((3, 2)))
+    assert status == ["ok", "infeasible", "ok"]
+    np.testing.assert_allclose(F[[0, 2]], 0.0, atol=1e-12)
+    assert np.all(np.isnan(F[1]))
