@@ -373,9 +373,9 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
     load, fixture = make_load(params, finger, traj)
     mech = ExtensorMechanism.from_params(params)
     reserves = bool(params.value("solver.reserves"))
-    per_frame = reserves or params.value("solver.method") == "osqp"
+    per_frame = params.value("solver.method") == "osqp"
     # set up once for the run: the active-set solver keeps its factorisations across chunks
-    qp = TendonForceQP(mech, reserves=reserves) if per_frame else TrajectoryQP(mech)
+    qp = TendonForceQP(mech, reserves=reserves) if per_frame else TrajectoryQP(mech, reserves=reserves)
     rs = ReactionSolver(finger)
     lu_origin = params.value("model.lu_origin")
     reading = params.value("model.epsilon_reading")
@@ -409,8 +409,7 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
         eps = eps_literal - eps_first if reading == "initial" else -eps_literal if reading == "flipped" else eps_literal
         m_ = b - a
         reserve = np.zeros((m_, 4))
-        if per_frame:
-            # OSQP frame by frame (reserve moments change the moment rows; or asked for)
+        if per_frame:  # OSQP frame by frame, as asked
             F = np.zeros((m_, len(TENDONS)))
             alpha = np.zeros((m_, 3))
             status = []
@@ -422,6 +421,8 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
             solver_info = {"osqp_frames": m_, "rounds": 0}
         else:
             F, alpha, status, solver_info = qp.solve(W, inv.tau, eps)
+            if reserves:
+                reserve = solver_info.pop("reserve")
         seconds["tendon_forces"] = time.perf_counter() - t1
 
         t2 = time.perf_counter()
@@ -578,10 +579,10 @@ def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixt
         "parameters": exp.params.summary(),
         "residuals": residuals,
         "solver": {"name": "osqp", "formulation": "convex QP in (F, P = alpha F), eqs. (14)-(17)",
-                   "method": ("OSQP on every frame (reserves on)" if exp.params.value("solver.reserves") else
-                              "OSQP on every frame (solver.method = osqp)" if exp.params.value("solver.method") == "osqp" else
+                   "method": ("OSQP on every frame (solver.method = osqp)" if exp.params.value("solver.method") == "osqp" else
                               "batched active-set solves of the reduced QP, one factorisation per distinct active set "
-                              "(mjfinger.tendon_qp.TrajectoryQP; KKT-certified, same optimum as OSQP, OSQP fallback)"),
+                              "(mjfinger.tendon_qp.TrajectoryQP; KKT-certified, same optimum as OSQP, OSQP fallback)")
+                             + (", reserve moments on" if exp.params.value("solver.reserves") else ""),
                    "osqp_frames": tot.osqp_frames,
                    "frames": n, "failed_frames": failed, "first_failed_frame": tot.first_failed, "status_counts": counts,
                    "reserve_frames": counts.get("reserve", 0), "seconds": round(sum(tot.seconds.values()), 3),

@@ -367,8 +367,8 @@ class TrajectoryQP:
     and TOL_MOMENT in the moment equations (both relative to its largest force, at
     least 1 N), so these counts change the time
     taken, never the answer; they were chosen by timing the built-in experiments. The
-    cache outlives a call: iter_pipeline's chunks reuse it. Only for problems without
-    reserves (their moment rows differ): iter_pipeline uses TendonForceQP per frame then.
+    cache outlives a call: iter_pipeline's chunks reuse it. With reserves=True the
+    four reserve moments join w (their cost in Hw, an identity in At; no inequality).
     """
 
     SAMPLE = 16
@@ -381,10 +381,10 @@ class TrajectoryQP:
     DELTA = 1e-14
     MAX_CACHED_SETS = 4096  # ~2.6 kB each; the cache is emptied between calls beyond this
 
-    def __init__(self, mech: ExtensorMechanism):
-        self.mech = mech
+    def __init__(self, mech: ExtensorMechanism, *, reserves: bool = False):
+        self.mech, self.reserves = mech, reserves
         self._osqp = None
-        qm = qp_matrices(mech)
+        qm = qp_matrices(mech, reserves=reserves)
         A, l, u, H = qm.A, qm.l, qm.u, qm.H
         n = A.shape[1]
         # F_LU >= 0 and F_UI >= 0 follow from lo F <= P <= hi F when lo < hi: leaving
@@ -400,7 +400,10 @@ class TrajectoryQP:
         c = mech
         names = list(MUSCLES) + ["P_LU", "P_UI", "P_LE"]
         wi = {k: j for j, k in enumerate(names)}
-        Z = np.zeros((n, 10))
+        self.nw = nw = 10 + (4 if reserves else 0)  # unknowns: muscles, P, reserves
+        Z = np.zeros((n, nw))
+        if reserves:
+            Z[N_F + 3 :, 10:] = np.eye(4)
         for j, k in enumerate(MUSCLES):
             Z[T[k], j] = 1.0
         for a_ in ("LU", "UI", "LE"):
@@ -419,19 +422,20 @@ class TrajectoryQP:
         assert np.allclose(A[4:8] @ Z, 0.0) and np.allclose(A[4:8] @ X0, [[0, 0], [-c.K, 0], [0, -c.K], [c.K, c.K]])
         self.Z, self.X0, self.G, self.h = Z, X0, G, h
         self.Gz = G @ Z
+        self._At_reserve = A[:4, N_F:] @ Z[N_F:]  # the reserves' identity in the moment rows (else 0)
         self.m = m = len(h)
-        base = np.zeros((10 + m, 10 + m))
-        base[:10, :10] = Z.T @ (2 * H) @ Z  # 1/2 w^T Hw w = x^T H x
-        base[:10, 10:] = self.Gz.T
-        base[10:, :10] = self.Gz
+        base = np.zeros((nw + m, nw + m))
+        base[:nw, :nw] = Z.T @ (2 * H) @ Z  # 1/2 w^T Hw w = x^T H x
+        base[:nw, nw:] = self.Gz.T
+        base[nw:, :nw] = self.Gz
         self._base = base
         self._bits = 1 << np.arange(m, dtype=np.int64)
         self._GX0 = G @ X0  # hz = h - GX0 eps
         self._set_index: dict[int, int] = {}
         # per cached active set: rows of the constant block's inverse that give w,
-        # [P | Q] (10, 10 + m), and its response to ha = h - GX0 eps on the active rows
-        self._PQ = np.zeros((64, 10, 10 + m))
-        self._U0 = np.zeros((64, 10 + m, 3))  # u0 = U0 (1, eps_RB, eps_UB)
+        # [P | Q] (nw, nw + m), and its response to ha = h - GX0 eps on the active rows
+        self._PQ = np.zeros((64, nw, nw + m))
+        self._U0 = np.zeros((64, nw + m, 3))  # u0 = U0 (1, eps_RB, eps_UB)
         self._delta4 = self.DELTA * np.eye(4)
 
     # --- active sets -------------------------------------------------------------
@@ -450,12 +454,12 @@ class TrajectoryQP:
                     first.append(j)
             a = act[first]
             new = first
-            m = self.m
+            m, nw = self.m, self.nw
             Kc = np.repeat(self._base[None], len(new), axis=0)
             fa = a.astype(float)
-            Kc[:, :10, 10:] *= fa[:, None, :]
-            Kc[:, 10:, :10] *= fa[:, :, None]
-            ii = np.arange(10, 10 + m)
+            Kc[:, :nw, nw:] *= fa[:, None, :]
+            Kc[:, nw:, :nw] *= fa[:, :, None]
+            ii = np.arange(nw, nw + m)
             Kc[:, ii, ii] = np.where(a, -self.DELTA, 1.0)  # inactive: z_i = 0
             try:
                 Kinv = np.linalg.inv(Kc)
@@ -466,8 +470,8 @@ class TrajectoryQP:
                 self._PQ = np.concatenate([self._PQ, np.zeros_like(self._PQ)])
                 self._U0 = np.concatenate([self._U0, np.zeros_like(self._U0)])
             sl = slice(start, start + len(new))
-            self._PQ[sl] = Kinv[:, :10, :]
-            KA = Kinv[:, :, 10:] * fa[:, None, :]
+            self._PQ[sl] = Kinv[:, :nw, :]
+            KA = Kinv[:, :, nw:] * fa[:, None, :]
             self._U0[sl, :, 0] = KA @ self.h
             self._U0[sl, :, 1:] = -KA @ self._GX0
             for j, k in enumerate(new_keys):
@@ -476,21 +480,22 @@ class TrajectoryQP:
         return np.array(ids)
 
     def _round(self, At, ct, hz, e1, act):
-        """Solve B frames for their active sets: At (B, 4, 10), ct (B, 4), hz (B, m),
-        e1 (B, 3, 1) = (1, eps_RB, eps_UB), act (B, m) -> w (B, 10), ok (B,) whether
+        """Solve B frames for their active sets: At (B, 4, nw), ct (B, 4), hz (B, m),
+        e1 (B, 3, 1) = (1, eps_RB, eps_UB), act (B, m) -> w (B, nw), ok (B,) whether
         the KKT conditions hold, add (B, m) / drop (B, m): the violations (0 where none)."""
+        nw = self.nw
         g = self._sets(act)
-        APQ = At @ self._PQ[g]  # (B, 4, 10 + m): At [P | Q]
-        M = APQ[:, :, :10] @ np.transpose(At, (0, 2, 1))
+        APQ = At @ self._PQ[g]  # (B, 4, nw + m): At [P | Q]
+        M = APQ[:, :, :nw] @ np.transpose(At, (0, 2, 1))
         M += self._delta4
         u0 = (self._U0[g] @ e1)[..., 0]  # (Q ha, -C^-1 ha)
-        rhs = At @ u0[:, :10, None] - ct[..., None]
+        rhs = At @ u0[:, :nw, None] - ct[..., None]
         try:
             lam = np.linalg.solve(M, rhs)[..., 0]
         except np.linalg.LinAlgError:  # an exactly singular frame: least squares, then the KKT check decides
             lam = (np.linalg.pinv(M) @ rhs)[..., 0]
         u = u0 - (lam[:, None, :] @ APQ)[:, 0]
-        w, z = u[:, :10], u[:, 10:]
+        w, z = u[:, :nw], u[:, nw:]
         # tolerances relative to the frame's force scale (at least 1 N): a demand met by
         # 300 N tensions cannot be checked to 1e-10 N in double precision
         scale = np.maximum(1.0, np.abs(w).max(axis=1))[:, None]
@@ -545,36 +550,39 @@ class TrajectoryQP:
 
     def _osqp_frame(self, W, tau, eps, k):
         """Frame k by OSQP: (x (n,) or NaN, status word)."""
-        if self._osqp is None:
-            self._osqp = TendonForceQP(self.mech, certify=False)  # this solver has already tried
+        if self._osqp is None:  # this solver has already tried: no certification round trip
+            self._osqp = TendonForceQP(self.mech, reserves=self.reserves, certify=False)
         s = self._osqp.solve(W[k], tau[k], eps[k, 0], eps[k, 1])
+        n = self.Z.shape[0]
         if not np.all(np.isfinite(s.F)):
-            return np.full(N_F + 3, np.nan), s.status
+            return np.full(n, np.nan), s.status
         P = [s.alpha[a] * (s.F[T["EC"]] + s.F[T["EI"]] if a == "LE" else s.F[T[a]]) for a in ALPHAS]
-        return np.concatenate([s.F, P]), s.status
+        return np.concatenate([s.F, P, s.reserve] if self.reserves else [s.F, P]), s.status
 
     def active_set_of(self, x: np.ndarray, tol: float = 1e-7) -> np.ndarray:
-        """The inequalities active at x = (F (11), P_LU, P_UI, P_LE) [N], within tol
-        [N]: (m,) bool, a starting guess from an approximate solution."""
+        """The inequalities active at x = (F (11), P_LU, P_UI, P_LE[, reserves]) [N],
+        within tol [N]: (m,) bool, a starting guess from an approximate solution."""
         return self.G @ x >= self.h - tol
 
     def solve(self, W: np.ndarray, tau: np.ndarray, eps: np.ndarray, *, fallback: bool = True,
               initial_active: np.ndarray | None = None):
         """W (T, 11, 4) [m/rad], tau (T, 4) [N m], eps (T, 2) [m] -> F (T, 11) [N],
-        alpha (T, 3), status (list of T words), counts {'osqp_frames', 'rounds',
-        'active_sets'}. fallback=False: frames not certified come back 'failed' (NaN)
-        instead of going to OSQP. initial_active (T, m) bool: where to start the
-        samples instead of the empty set (e.g. active_set_of an approximate answer)."""
+        alpha (T, 3), status (list of T words), info: counts {'osqp_frames', 'rounds',
+        'active_sets'} and, built with reserves, 'reserve' [N m] (T, 4) (status
+        'reserve' where one exceeds 1e-6 N m). fallback=False: frames not certified
+        come back 'failed' (NaN) instead of going to OSQP. initial_active (T, m) bool:
+        where to start the samples instead of the empty set (e.g. active_set_of an
+        approximate answer)."""
         T_ = len(W)
         m = self.m
         if len(self._set_index) > self.MAX_CACHED_SETS:  # a long, restless run: start the cache afresh
             self._set_index.clear()
-        At = np.einsum("tji,jk->tik", W, self.Z[:N_F])  # (T, 4, 10): W^T Z
+        At = np.einsum("tji,jk->tik", W, self.Z[:N_F]) + self._At_reserve  # (T, 4, nw): W^T Z (+ reserves)
         x0 = eps @ self.X0.T  # (T, n): the bands' elastic part
         ct = tau - np.einsum("tji,tj->ti", W, x0[:, :N_F])
         hz = self.h[None] - x0 @ self.G.T
         e1 = np.concatenate([np.ones((T_, 1)), eps], axis=1)[..., None]
-        w = np.full((T_, 10), np.nan)
+        w = np.full((T_, self.nw), np.nan)
         # 1. the samples, from an empty active set, for at most SAMPLE_ROUNDS rounds
         samples = np.unique(np.append(np.arange(0, T_, self.SAMPLE), T_ - 1))
         start = np.zeros((len(samples), m), bool) if initial_active is None else np.asarray(initial_active, bool)[samples]
@@ -606,5 +614,12 @@ class TrajectoryQP:
             Fa = F[:, T["EC"]] + F[:, T["EI"]] if a == "LE" else F[:, T[a]]
             safe = np.where(Fa > ZERO_FORCE_N, Fa, 1.0)
             alpha[:, j] = np.where(Fa > ZERO_FORCE_N, x[:, I_P[a]] / safe, self.mech.alpha_prior[a])
-        return F.copy(), alpha, status, {"osqp_frames": len(left) if fallback else 0, "rounds": rounds + r2,
-                                         "active_sets": len(self._set_index)}
+        info = {"osqp_frames": len(left) if fallback else 0, "rounds": rounds + r2, "active_sets": len(self._set_index)}
+        if self.reserves:
+            reserve = x[:, N_F + 3 :].copy()
+            batched = np.ones(T_, bool)
+            batched[left] = False
+            for k in np.nonzero(batched & (np.abs(reserve).max(axis=1) > 1e-6))[0].tolist():
+                status[k] = "reserve"
+            info["reserve"] = reserve
+        return F.copy(), alpha, status, info

@@ -244,3 +244,29 @@ def test_degenerate_frames_do_not_crash_the_batched_solver():
     assert status == ["ok", "infeasible", "ok"]
     np.testing.assert_allclose(F[[0, 2]], 0.0, atol=1e-12)
     assert np.all(np.isnan(F[1]))
+
+
+@pytest.mark.parametrize("cap", [None, 3e4])
+def test_trajectory_qp_with_reserves_equals_osqp(cap):
+    """Reserves in the batched solver: the same optimum as OSQP with reserves, frame by
+    frame, on random frames a third of which are out of reach (50x the moments and,
+    with the cap, a stress limit); statuses 'reserve' where a reserve is needed."""
+    from mjfinger.tendon_qp import RESERVE_WEIGHT, TrajectoryQP
+
+    mech, frames = random_feasible_frames(90, seed=12)
+    mech = ExtensorMechanism(**{**mech.__dict__, "max_stress": cap})
+    W = np.array([f[1] for f in frames])
+    tau = np.array([f[2] for f in frames])
+    eps = np.array([f[3] for f in frames])
+    tau[::3] *= 50.0
+    qp = TendonForceQP(mech, reserves=True)
+    ref = [qp.solve(W[k], tau[k], *eps[k]) for k in range(len(W))]
+    F, alpha, status, info = TrajectoryQP(mech, reserves=True).solve(W, tau, eps)
+    R = info["reserve"]
+    total = mech.muscle_cost(F) + RESERVE_WEIGHT * np.sum(R**2, axis=1)
+    total_ref = np.array([mech.muscle_cost(r.F) + RESERVE_WEIGHT * np.sum(r.reserve**2) for r in ref])
+    np.testing.assert_allclose(total, total_ref, rtol=1e-6, atol=1e-10)
+    assert status == [r.status for r in ref]
+    np.testing.assert_allclose(np.einsum("tij,ti->tj", W, F) + R, tau, rtol=0, atol=1e-8)
+    if cap is not None:
+        assert "reserve" in status
