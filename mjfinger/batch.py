@@ -7,7 +7,8 @@ Sweep file (TOML):
     mode = "grid"               # grid | random | uncertainty
     samples = 24                # random / uncertainty: number of cases
     seed = 0                    # random / uncertainty
-    video = false
+    video = false               # a video per case (default false)
+    figures = true              # the figures per case (default true; ~1.3 s a case)
 
     [grid]                      # grid: the Cartesian product of these lists
     "load.force_scale" = [1, 2, 3, 4, 5, 6]
@@ -59,11 +60,19 @@ def _fmt_value(v) -> str:
     return str(v)
 
 
+SWEEP_KEYS = ("target", "mode", "samples", "seed", "video", "figures")
+
+
 def plan_cases(sweep: dict, origin: str) -> tuple[list[str], list[dict[str, str]]]:
     """(swept keys, one {key: value-text} per case) from a parsed sweep file."""
     from mjfinger.experiment import load_experiment
 
     meta = sweep.get("sweep", {})
+    for k, v in meta.items():
+        if k not in SWEEP_KEYS:
+            raise InputFileError(f"{origin}: [sweep] {k} is not a sweep setting; expected one of {', '.join(SWEEP_KEYS)}")
+        if k in ("video", "figures") and not isinstance(v, bool):
+            raise InputFileError(f"{origin}: [sweep] {k} = {v!r}; expected true or false")
     mode = meta.get("mode", "grid")
     target = meta.get("target")
     if not isinstance(target, str):
@@ -115,7 +124,7 @@ def plan_cases(sweep: dict, origin: str) -> tuple[list[str], list[dict[str, str]
     return keys, cases
 
 
-def run_case(target: str, overrides: dict[str, str], out: str, video: bool) -> dict:
+def run_case(target: str, overrides: dict[str, str], out: str, video: bool, figures: bool = True) -> dict:
     """One case in a worker process: run, write, evaluate findings. Never raises."""
     from mjfinger.errors import UserError as _UE
     from mjfinger.experiment import iter_pipeline, load_experiment, write_results
@@ -125,7 +134,7 @@ def run_case(target: str, overrides: dict[str, str], out: str, video: bool) -> d
     t0 = time.perf_counter()
     try:
         exp = load_experiment(target, overrides)
-        summary = write_results(iter_pipeline(exp), Path(out), force=True, video=video)  # streamed
+        summary = write_results(iter_pipeline(exp), Path(out), force=True, video=video, figures=figures)  # streamed
         fr = read_frames(Path(out) / "frames.csv")  # the findings read what was written
         fr["K_N_per_m"] = float(exp.params.si("model.K_N_per_m"))
         base = exp.name
@@ -218,6 +227,7 @@ def run_batch(sweep_path: str, out: Path, *, jobs: int = 1) -> dict:
             raise UserError(f"--out {out}: holds a different sweep (batch.json); choose another folder to start a new one")
     plan_file.write_text(json.dumps(plan, indent=1) + "\n")
     video = bool(meta.get("video", False))
+    figures = bool(meta.get("figures", True))
     records: dict[int, dict] = {}
     todo = []
     for i, c in enumerate(cases):
@@ -233,7 +243,7 @@ def run_batch(sweep_path: str, out: Path, *, jobs: int = 1) -> dict:
     if todo:
         ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
         with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            futures = {pool.submit(run_case, target, cases[i], str(out / f"case{i:04d}"), video): i for i in todo}
+            futures = {pool.submit(run_case, target, cases[i], str(out / f"case{i:04d}"), video, figures): i for i in todo}
             for fut in cf.as_completed(futures):
                 i = futures[fut]
                 records[i] = fut.result()

@@ -622,10 +622,11 @@ def finish_out_dir(tmp: Path, out: Path) -> None:
 
 
 def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: bool = False, video: bool = True,
-                  progress: Callable[[str], None] | None = None) -> dict:
+                  figures: bool = True, progress: Callable[[str], None] | None = None) -> dict:
     """Write the results folder atomically; returns the summary. `res` is a run or the
     chunks of one (iter_pipeline): chunks are written as they come, so memory stays
-    one chunk. Nothing appears at `out` unless everything was written."""
+    one chunk. Nothing appears at `out` unless everything was written. figures=False
+    and video=False leave out the PNGs and the video (batches)."""
     from mjfinger import plots
 
     tmp = prepare_out_dir(out, force)
@@ -647,9 +648,10 @@ def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: boo
             raise ValueError("write_results: no frames")
         summary = summary_dict(tot, first.experiment, first.fixture)
         summary["solver"]["stage_seconds"]["frames_csv"] = round(csv_s, 4)
-        t0 = time.perf_counter()
-        plots.write_run_figures(tmp / "frames.csv", tmp, title=first.experiment.name)
-        summary["solver"]["stage_seconds"]["figures"] = round(time.perf_counter() - t0, 4)
+        if figures:
+            t0 = time.perf_counter()
+            plots.write_run_figures(tmp / "frames.csv", tmp, title=first.experiment.name)
+            summary["solver"]["stage_seconds"]["figures"] = round(time.perf_counter() - t0, 4)
         if video:
             from mjfinger import render
 

@@ -49,6 +49,8 @@ def test_uncertainty_covers_every_estimate_with_a_range():
     ({"sweep": {"target": "pinch", "mode": "random", "samples": 0}, "random": {"model.K_N_per_m": [0, 1]}}, "positive integer"),
     ({"sweep": {"target": "pinch", "mode": "random", "samples": 2}, "random": {"model.K_N_per_m": [5, 1]}}, "low <= high"),
     ({"sweep": {"target": "pinch", "mode": "spiral"}}, "expected grid, random or uncertainty"),
+    ({"sweep": {"target": "pinch", "vidoe": True}, "grid": {"load.force_scale": [1]}}, "vidoe is not a sweep setting"),
+    ({"sweep": {"target": "pinch", "figures": "no"}, "grid": {"load.force_scale": [1]}}, "expected true or false"),
 ])
 def test_bad_sweeps(sweep, fragment):
     with pytest.raises(InputFileError, match=None) as e:
@@ -60,7 +62,8 @@ def test_resume_runs_only_what_is_missing_and_records_failures(tmp_path):
     sweep = tmp_path / "sweep.toml"
     # 3 cases: two good ones and one whose pulp stiffness is zero (division by zero in the
     # plate placement -> recorded as a failed case; the others go on)
-    sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "grid"\n[grid]\n"load.stiffness_N_per_m" = [800.0, 1600.0, 0.0]\n'
+    sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "grid"\nfigures = false\n'
+                     '[grid]\n"load.stiffness_N_per_m" = [800.0, 1600.0, 0.0]\n'
                      '[set]\n"trajectory.duration_s" = 0.12\n"trajectory.move_end_s" = 0.1\n')
     out = tmp_path / "batch"
     c1 = run_batch(str(sweep), out, jobs=2)
@@ -69,6 +72,7 @@ def test_resume_runs_only_what_is_missing_and_records_failures(tmp_path):
     assert [r["status"] for r in rows] == ["ok", "ok", "error"]
     assert rows[2]["error"] and float(rows[0]["peak_F_FDP_N"]) > 0
     assert "finding_fds_silent" in rows[0]
+    assert not list((out / "case0000").glob("*.png")) and (out / "case0000" / "frames.csv").exists()  # figures = false
     # an interrupted case: its folder lost summary.json
     first = (out / "case0001" / "frames.csv").read_bytes()
     (out / "case0001" / "summary.json").unlink()
