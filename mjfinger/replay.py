@@ -87,6 +87,9 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0) -> ReplayResult:
     finger = Finger(model)
     m, d = finger.model, finger.data
     h = m.opt.timestep
+    if m.opt.integrator != int(mujoco.mjtIntegrator.mjINT_EULER):
+        raise UserError(f"replay: the model in {run_dir} does not use the Euler integrator; frames.csv holds "
+                        "Euler-consistent velocities for it (rerun `mjfinger run`)")
     if not np.allclose(np.diff(t), h, rtol=1e-6, atol=1e-12):
         raise UserError(f"replay: frame interval of frames.csv differs from the model timestep {h:g} s")
     source, lu_origin = _source_arms(summary)
@@ -118,14 +121,19 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0) -> ReplayResult:
     n = len(t)
     v_ref = np.vstack([(q_ref[1] - q_ref[0]) / h, np.diff(q_ref, axis=0) / h])
 
+    dof_block = np.ix_(finger.dofadr, finger.dofadr)
+    omega = 2 * np.pi * feedback_hz
+
     def step(k: int, q: np.ndarray, v: np.ndarray, *, feedback: bool = True):
-        """One Euler step of frame k from (q, v): returns (q', v', tip force, feedback)."""
+        """One Euler step of frame k from (q, v): returns (q', v', tip force, feedback).
+        mj_step1 evaluates the state (kinematics, mass matrix, velocities), the load
+        and the controls are set from it, mj_step2 integrates: the same numbers as
+        mj_step with the kinematics computed once."""
         d.qpos[finger.qadr], d.qvel[finger.dofadr] = q, v
-        mujoco.mj_fwdPosition(m, d)
-        mujoco.mj_fwdVelocity(m, d)
+        mujoco.mj_step1(m, d)
         f, p, _ = load.evaluate(k)
         qfrc = np.zeros(m.nv)
-        if np.any(f):
+        if f.any():
             qfrc += load.generalized(f, p)
         if use_actuators:
             d.ctrl[finger.actuator_ids] = ctrl[k]
@@ -134,12 +142,11 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0) -> ReplayResult:
             qfrc[finger.dofadr] += arms(q).T @ F[k]
         u = np.zeros(4)
         if feedback and feedback_hz > 0:
-            w = 2 * np.pi * feedback_hz
             mujoco.mj_fullM(m, d, M_full)
-            u = M_full[np.ix_(finger.dofadr, finger.dofadr)] @ (w * w * (q_ref[k] - q) + 2 * w * (v_ref[k] - v))
+            u = M_full[dof_block] @ (omega * omega * (q_ref[k] - q) + 2 * omega * (v_ref[k] - v))
             qfrc[finger.dofadr] += u
         d.qfrc_applied[:] = qfrc
-        mujoco.mj_step(m, d)
+        mujoco.mj_step2(m, d)
         return d.qpos[finger.qadr].copy(), d.qvel[finger.dofadr].copy(), f, u
 
     M_full = np.zeros((m.nv, m.nv))
