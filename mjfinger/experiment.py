@@ -375,7 +375,12 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
     reserves = bool(params.value("solver.reserves"))
     per_frame = params.value("solver.method") == "osqp"
     # set up once for the run: the active-set solver keeps its factorisations across chunks
-    qp = TendonForceQP(mech, reserves=reserves) if per_frame else TrajectoryQP(mech, reserves=reserves)
+    # reserves only where the muscles cannot: every frame is solved without them first
+    # (the paper's problem), the frames that fail again with them
+    qp = TendonForceQP(mech) if per_frame else TrajectoryQP(mech)
+    qp_reserve = None
+    if reserves:
+        qp_reserve = TendonForceQP(mech, reserves=True) if per_frame else TrajectoryQP(mech, reserves=True)
     rs = ReactionSolver(finger)
     lu_origin = params.value("model.lu_origin")
     reading = params.value("model.epsilon_reading")
@@ -415,14 +420,21 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
             status = []
             for k in range(m_):
                 sol = qp.solve(W[k], inv.tau[k], eps[k, 0], eps[k, 1])
+                if sol.status != "ok" and qp_reserve is not None:
+                    sol = qp_reserve.solve(W[k], inv.tau[k], eps[k, 0], eps[k, 1])
                 F[k], reserve[k] = sol.F, sol.reserve
                 alpha[k] = [sol.alpha[x] for x in ALPHAS]
                 status.append(sol.status)
             solver_info = {"osqp_frames": m_, "rounds": 0}
         else:
             F, alpha, status, solver_info = qp.solve(W, inv.tau, eps)
-            if reserves:
-                reserve = solver_info.pop("reserve")
+            redo = np.array([k for k, s_ in enumerate(status) if s_ != "ok"], dtype=int)
+            if qp_reserve is not None and len(redo):
+                Fr, ar, sr, info_r = qp_reserve.solve(W[redo], inv.tau[redo], eps[redo])
+                F[redo], alpha[redo], reserve[redo] = Fr, ar, info_r["reserve"]
+                for j, k in enumerate(redo.tolist()):
+                    status[k] = sr[j]
+                solver_info["osqp_frames"] += info_r["osqp_frames"]
         seconds["tendon_forces"] = time.perf_counter() - t1
 
         t2 = time.perf_counter()
@@ -582,7 +594,8 @@ def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixt
                    "method": ("OSQP on every frame (solver.method = osqp)" if exp.params.value("solver.method") == "osqp" else
                               "batched active-set solves of the reduced QP, one factorisation per distinct active set "
                               "(mjfinger.tendon_qp.TrajectoryQP; KKT-certified, same optimum as OSQP, OSQP fallback)")
-                             + (", reserve moments on" if exp.params.value("solver.reserves") else ""),
+                             + ("; reserve moments where the muscles alone cannot meet the joint moments"
+                                if exp.params.value("solver.reserves") else ""),
                    "osqp_frames": tot.osqp_frames,
                    "frames": n, "failed_frames": failed, "first_failed_frame": tot.first_failed, "status_counts": counts,
                    "reserve_frames": counts.get("reserve", 0), "seconds": round(sum(tot.seconds.values()), 3),

@@ -219,3 +219,25 @@ def test_solver_method_osqp_gives_the_same_forces():
     np.testing.assert_allclose(slow.F, fast.F, rtol=0, atol=1e-5 * np.max(fast.F))
     assert "OSQP on every frame" in summary_dict(slow)["solver"]["method"]
     assert "active-set" in summary_dict(fast)["solver"]["method"]
+
+
+@pytest.mark.parametrize("method", ["active_set", "osqp"])
+def test_reserves_only_where_the_muscles_cannot(method):
+    """With reserves on, a frame the muscles can hold keeps the reserve-free answer
+    (status ok, zero reserve, the same forces); a frame they cannot gets status
+    'reserve' and the reserve that closes the moment equations."""
+    free = run_pipeline(load_experiment("pinch", {"trajectory.duration_s": "0.25"}))
+    on = run_pipeline(load_experiment("pinch", {"trajectory.duration_s": "0.25", "solver.reserves": "true",
+                                                "solver.method": method}))
+    assert on.status == ["ok"] * len(on.status)
+    assert np.max(np.abs(on.reserve)) == 0.0
+    np.testing.assert_allclose(on.F, free.F, rtol=0, atol=1e-5 * np.max(free.F))
+    capped = run_pipeline(load_experiment("pinch", {"trajectory.duration_s": "0.25", "solver.reserves": "true",
+                                                    "solver.method": method, "solver.max_stress_Pa": "2000",
+                                                    "model.K_N_per_m": "0"}))
+    st = np.array(capped.status)
+    assert set(st) == {"ok", "reserve"} and (st == "reserve").sum() > 0
+    assert np.all(np.abs(capped.reserve[st == "ok"]) == 0.0)
+    assert np.all(np.abs(capped.reserve[st == "reserve"]).max(axis=1) > 1e-6)
+    r = np.einsum("tij,ti->tj", capped.W, capped.F) + capped.reserve - capped.inverse.tau
+    assert np.max(np.abs(r)) < 1e-6 * np.max(np.abs(capped.inverse.tau))
