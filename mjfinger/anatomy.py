@@ -12,6 +12,18 @@ tangent points - over a grid of postures spanning the range of motion and measur
   inside a bone capsule.
 `mjfinger fit-tendons --check` prints it beside the fit error (issue 15's numbers: UI
 13.7 mm off the bones, FDS 3.8 mm inside a bone with the MP abducted).
+
+Targets (`targets` of the report), what an anatomical route must meet:
+- inside a bone: at most BONE_TOLERANCE_MM for every path point of a fitted crossing.
+  The exact Landsmeer I crossings (TE and the bands at the DIP, ES at the PIP, EC/EI at
+  the MP) are reported apart (`inside_bone_landsmeer1_mm`): their tendon wraps a
+  trochlea of Table 2's radius r on the joint axis (1.5-2.9 mm beyond the MP), under the
+  bone radii, so its sites cannot clear the bone and keep E = -r phi.
+- outside the envelope: at most ENVELOPE_TOLERANCE_MM beyond what Table 2 demands. A
+  tendon whose moment arm is W runs |W| from the joint axis; a path parallel to the bone
+  then lies |W| - R beyond an envelope of radius R. The demand of a crossing is the
+  largest |W| of its target over its range of motion less the larger envelope radius
+  beside the joint (UI at the MP: 21.6 mm at -10 deg, 9.6 mm beyond the 12 mm envelope).
 """
 
 from __future__ import annotations
@@ -24,6 +36,15 @@ import numpy as np
 from mjfinger import JOINTS, TENDONS
 
 SEGMENT_BODIES = {"metacarpal": "hand", "proximal": "proximal", "middle": "middle", "distal": "distal"}
+# The anatomical fit keeps 0.5 mm of clearance at its sweep angles (one joint at a time);
+# between them and in the grid's combinations a point may come that much closer.
+BONE_TOLERANCE_MM = 0.5
+# The envelope is a capsule of one radius per segment (an estimate); a point may pass its
+# demanded line by this much where the route turns.
+ENVELOPE_TOLERANCE_MM = 0.5
+# the segments on either side of each joint, whose envelopes a crossing may use
+_JOINT_SEGMENTS = {"mp_flex": ("metacarpal", "proximal"), "mp_add": ("metacarpal", "proximal"),
+                   "pip": ("proximal", "middle"), "dip": ("middle", "distal")}
 
 
 def capsule_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, r: float) -> np.ndarray:
@@ -63,47 +84,133 @@ def _envelopes(model: mujoco.MjModel, data: mujoco.MjData, radii: dict[str, floa
     return out
 
 
+def envelope_demands_mm(params) -> dict[tuple[str, str], float]:
+    """Per (tendon, joint) - the two MP hinges one joint "mp" (_joint_group), the hood's
+    crossings as EC's - how far [mm] beyond the soft-tissue envelope Table 2's moment arm
+    puts a path parallel to the bone (module doc): the largest |W| over the joint's
+    single-joint sweep (eqs. 4a-4k, LU on its own path as routed) minus the larger envelope
+    radius beside the joint; 0 where the arm fits inside."""
+    from mjfinger.excursion import ExcursionModel, range_of_motion
+
+    em = ExcursionModel.from_params(params.with_overrides({"model.lu_origin": "fixed"}, origin="anatomy"))
+    rom = range_of_motion(params)
+    out: dict[tuple[str, str], float] = {}
+    for k, joint in enumerate(JOINTS):
+        q = np.zeros((181, 4))
+        q[:, k] = np.linspace(*rom[joint], 181)
+        W = em.moment_arms(q)[:, :, k]
+        R = max(params.si(f"anatomy.envelope_radius_mm.{s}") for s in _JOINT_SEGMENTS[joint])
+        group = "mp" if joint.startswith("mp") else joint
+        for i, t in enumerate(TENDONS):
+            v = max(0.0, float(np.max(np.abs(W[:, i]))) - R) * 1e3
+            out[(t, group)] = max(v, out.get((t, group), 0.0))
+    for group in ("mp", "pip", "dip"):
+        out[("hood", group)] = out[("EC", group)]
+    return out
+
+
+def _tendon_elements(model: mujoco.MjModel, tid: int) -> list[tuple[bool, int, str]]:
+    """Tendon tid's wrap elements in path order: (is a site, object id, crossing), the
+    crossing read from the element's name ("<crossing>-<part>", e.g. "RB.dip-P")."""
+    out = []
+    for w in range(model.tendon_adr[tid], model.tendon_adr[tid] + model.tendon_num[tid]):
+        site = model.wrap_type[w] == mujoco.mjtWrap.mjWRAP_SITE
+        obj = mujoco.mjtObj.mjOBJ_SITE if site else mujoco.mjtObj.mjOBJ_GEOM
+        out.append((bool(site), int(model.wrap_objid[w]), mujoco.mj_id2name(model, obj, model.wrap_objid[w]).split("-")[0]))
+    return out
+
+
+def _path_crossings(elements: list[tuple[bool, int, str]], objs: np.ndarray) -> list[str]:
+    """The crossing of each current path point of a tendon: each site is one point, each
+    wrap geom in use two tangent points (objs: MuJoCo's wrap_obj of the path, -1 = site)."""
+    names, k = [], 0
+    for site, obj, crossing in elements:
+        if site:
+            names.append(crossing)
+            k += 1
+        elif k < len(objs) and objs[k] == obj:  # the wrap is active: its two tangent points
+            names += [crossing, crossing]
+            k += 2
+    assert k == len(objs), "path points and wrap elements disagree"
+    return names
+
+
+def _joint_group(crossing: str) -> tuple[str, str]:
+    """(owner, joint) of a crossing name, both MP hinges one joint "mp": a tendon's two MP
+    crossings share the palmar or dorsal level its MP flexion arm sets."""
+    owner, joint = crossing.split(".")
+    return owner, "mp" if joint.startswith("mp") else joint
+
+
 def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
     """The route measures of the module doc, per tendon: the worst value over a grid of
-    `points` angles per joint spanning range_deg, and the posture [deg] where it occurs."""
+    `points` angles per joint spanning range_deg, and the posture [deg] where it occurs;
+    and the targets of the module doc with their verdict."""
+    from mjfinger.fit import LANDSMEER1
     from mjfinger.model import Finger
 
     finger = Finger(model)
     m, d = finger.model, finger.data
     radii = {s: float(params.si(f"anatomy.envelope_radius_mm.{s}")) for s in SEGMENT_BODIES}
+    by_group = envelope_demands_mm(params)
+    elements = {ti: _tendon_elements(m, finger.tendon_ids[ti]) for ti in range(len(TENDONS))}
+    wrap_obj = d.wrap_obj.ravel()
+    layout: dict = {}
     grids = [np.linspace(*params.si(f"range_deg.{j}"), points) for j in JOINTS]
-    worst = {t: {"off_bone_mm": (0.0, None), "beyond_envelope_mm": (0.0, None), "inside_bone_mm": (0.0, None)}
-             for t in TENDONS}
+    keys = ("off_bone_mm", "beyond_envelope_mm", "inside_bone_mm", "beyond_table2_demand_mm",
+            "inside_bone_landsmeer1_mm")
+    worst = {t: {k: (0.0, None) for k in keys} for t in TENDONS}
     X = None
     for q in itertools.product(*grids):
         q = np.array(q)
         finger.set_posture(q)
         bones, env = _bone_capsules(m, d), _envelopes(m, d, radii)
-        X = d.wrap_xpos.reshape(-1, 3)
+        X = d.wrap_xpos.reshape(-1, 3)[: int(d.ten_wrapadr[-1] + d.ten_wrapnum[-1])]
+        bone_all = np.min([capsule_distance(X, *bones[s]) for s in bones], axis=0)  # every path point at once
+        env_all = np.min([capsule_distance(X, *env[s]) for s in env], axis=0)
         for ti, t in enumerate(TENDONS):
             tid = finger.tendon_ids[ti]
             adr, num = d.ten_wrapadr[tid], d.ten_wrapnum[tid]
-            P = X[adr : adr + num]
-            sd_bone = np.array([capsule_distance(P, *bones[s]) for s in bones])  # (4, N)
-            sd_env = np.array([capsule_distance(P, *env[s]) for s in env])
-            off = float(np.max(np.min(sd_bone, axis=0)))
+            sd_bone, sd_env = bone_all[adr : adr + num], env_all[adr : adr + num]  # (N,)
+            off = float(np.max(sd_bone))
             # the origin is where the tendon enters the model (at the wrist edge for the
-            # extrinsics), the insertion on its bone: the envelope is asked of the path between
-            beyond = float(np.max(np.maximum(np.min(sd_env[:, 1:-1], axis=0), 0.0))) if num > 2 else 0.0
-            inner = np.min(sd_bone[:, 1:-1], axis=0) if num > 2 else np.zeros(1)
-            inside = float(max(0.0, -np.min(inner)))
-            for key, v in (("off_bone_mm", off), ("beyond_envelope_mm", beyond), ("inside_bone_mm", inside)):
-                if v * 1e3 > worst[t][key][0]:
-                    worst[t][key] = (v * 1e3, np.degrees(q).round(1).tolist())
+            # extrinsics), the insertion on its bone: the envelope and the bone are asked of
+            # the path between
+            inner = slice(1, num - 1)
+            objs = wrap_obj[adr : adr + num]
+            wraps_in_use = (ti, objs.tobytes())  # decides which crossing each path point belongs to
+            if wraps_in_use not in layout:
+                crossing = _path_crossings(elements[ti], objs)[inner]
+                layout[wraps_in_use] = (np.array([c in LANDSMEER1 for c in crossing], dtype=bool),
+                               np.array([by_group.get(_joint_group(c), 0.0) for c in crossing]))
+            exact, demand_pts = layout[wraps_in_use]
+            beyond_pts = np.maximum(sd_env[inner], 0.0)
+            depth_pts = np.maximum(-sd_bone[inner], 0.0)
+            over = beyond_pts * 1e3 - demand_pts
+            vals = {"off_bone_mm": off * 1e3,
+                    "beyond_envelope_mm": float(np.max(beyond_pts, initial=0.0)) * 1e3,
+                    "inside_bone_mm": float(np.max(depth_pts[~exact], initial=0.0)) * 1e3,
+                    "beyond_table2_demand_mm": float(np.max(over, initial=0.0)),
+                    "inside_bone_landsmeer1_mm": float(np.max(depth_pts[exact], initial=0.0)) * 1e3}
+            for key, v in vals.items():
+                if v > worst[t][key][0]:
+                    worst[t][key] = (v, np.degrees(q).round(1).tolist())
     per = {t: {k: round(v, 3) for k, (v, _) in w.items()} | {f"{k}_posture_deg": p for k, (_, p) in w.items()}
            for t, w in worst.items()}
+    top = {k: max(((w[k][0], t) for t, w in worst.items()), key=lambda x: x[0]) for k in keys}
+    bone_ok = top["inside_bone_mm"][0] <= BONE_TOLERANCE_MM
+    env_ok = top["beyond_table2_demand_mm"][0] <= ENVELOPE_TOLERANCE_MM
     return {
         "postures": int(np.prod([len(g) for g in grids])),
         "envelope_radius_mm": {s: r * 1e3 for s, r in radii.items()},
         "per_tendon": per,
-        "worst": {k: max(((w[k][0], t) for t, w in worst.items()), key=lambda x: x[0]) for k in
-                  ("off_bone_mm", "beyond_envelope_mm", "inside_bone_mm")},
+        "worst": top,
+        "table2_envelope_demand_mm": {f"{o}.{j}": round(v, 3) for (o, j), v in by_group.items() if v > 0 and o != "hood"},
+        "targets": {"inside_bone_mm": BONE_TOLERANCE_MM, "beyond_table2_demand_mm": ENVELOPE_TOLERANCE_MM,
+                    "inside_bone_within": bone_ok, "envelope_within": env_ok, "pass": bool(bone_ok and env_ok)},
         "note": "path points = MuJoCo's sites and wrap tangent points of each tendon; bones = the model's bone capsules; "
                 "envelope = a capsule per segment about its axis, radius anatomy.envelope_radius_mm (estimates); "
-                "inside_bone excludes each path's origin and insertion",
+                "every measure but off_bone excludes each path's origin and insertion; inside_bone excludes the exact "
+                "Landsmeer I crossings (their own key); beyond_table2_demand = beyond the envelope less what Table 2's "
+                "arm demands of the point's crossing (table2_envelope_demand_mm)",
     }

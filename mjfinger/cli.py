@@ -126,21 +126,28 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
     verdict = fit.verdict(report)
     report["verdict"] = verdict
     if args.source == "mujoco":
-        # where the routes run: off the bones, outside the finger, inside a bone (issue 15);
-        # reported here, a fit target only with --anatomical (not how the committed model was fitted)
+        # where the routes run: off the bones, outside the finger, inside a bone (issue 15),
+        # with the targets of mjfinger.anatomy
         from mjfinger.anatomy import anatomy_report
         from mjfinger.model import load_model
 
         report["anatomy"] = anatomy_report(load_model("mujoco"), params)
     print(json.dumps(report, indent=1))
+    failing = list(verdict["failing"]) if args.source == "mujoco" else []
     if "anatomy" in report:
-        w = report["anatomy"]["worst"]
+        a = report["anatomy"]
+        w, tg = a["worst"], a["targets"]
         _say(f"routes: up to {w['off_bone_mm'][0]:.1f} mm off the bones ({w['off_bone_mm'][1]}), "
-             f"{w['beyond_envelope_mm'][0]:.1f} mm outside the soft-tissue envelope ({w['beyond_envelope_mm'][1]}), "
-             f"{w['inside_bone_mm'][0]:.1f} mm inside a bone ({w['inside_bone_mm'][1]}) over "
-             f"{report['anatomy']['postures']} postures")
-    if args.source == "mujoco" and not verdict["pass"]:
-        print(f"error: fit-tendons --check: {', '.join(verdict['failing'])} worse than the documented tolerance "
+             f"{w['beyond_envelope_mm'][0]:.1f} mm outside the soft-tissue envelope ({w['beyond_envelope_mm'][1]}; "
+             f"{w['beyond_table2_demand_mm'][0]:.2f} mm beyond what Table 2's arms demand, target "
+             f"<= {tg['beyond_table2_demand_mm']}), {w['inside_bone_mm'][0]:.2f} mm inside a bone "
+             f"({w['inside_bone_mm'][1]}; target <= {tg['inside_bone_mm']}; the exact Landsmeer I crossings "
+             f"{w['inside_bone_landsmeer1_mm'][0]:.1f} mm, Table 2's trochlea radii under the bones') over "
+             f"{a['postures']} postures")
+        # reported, not yet part of the exit status: the committed routes were fitted to
+        # the excursions alone (models/README.md, "Where the routes run")
+    if failing:
+        print(f"error: fit-tendons --check: {', '.join(failing)} worse than the documented tolerance "
               "(models/README.md)", file=sys.stderr)
         return EXIT_NOT_OBTAINED
     return 0

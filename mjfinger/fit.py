@@ -197,6 +197,28 @@ class CrossingEvaluator:
                 clearance = min(clearance, float(np.min(np.linalg.norm(planar, axis=1))) - wrap.radius)
         return E, W, clearance
 
+    def forced_wrap_miss(self) -> float:
+        """After `evaluate` with a wrap: how far [m] the straight segment P-D misses the
+        cylinder at the sweep angles where MuJoCo wraps anyway (its side site lies beyond
+        the cylinder from the segment); 0 where no wrap is forced. OpenSim's
+        quadrant-restricted cylinder wraps only a segment that meets it
+        (mjfinger.opensim_export), so there the two paths differ."""
+        d, n = self.data, self.n
+        axis = np.array(JOINT_AXES[self.joint])
+        flat = lambda x: x - np.outer(x @ axis, axis) if x.ndim == 2 else x - (x @ axis) * axis
+        worst = 0.0
+        p = flat(d.site_xpos[self.P])
+        for i in range(1, n + 1):
+            if d.ten_wrapnum[i] != 4:
+                continue
+            k = i if len(self.cyl) > 1 else 0
+            q, c = flat(d.site_xpos[self.D[i]]), flat(d.geom_xpos[self.cyl[k]])
+            u = (q - p) / max(np.linalg.norm(q - p), 1e-12)
+            t = np.clip((c - p) @ u, 0.0, np.linalg.norm(q - p))
+            miss = float(np.linalg.norm(p + t * u - c)) - float(self.model.geom_size[self.cyl[k], 0])
+            worst = max(worst, miss)
+        return worst
+
     def tangent_points(self) -> tuple[np.ndarray, np.ndarray]:
         """After `evaluate`: the wrap tangent points of the sweep angles in the proximal
         body's frame (joint centre at the origin) (K, 3), and the same points in the
@@ -232,7 +254,10 @@ class JointAnatomy:
     body coordinates (x along the bone): bone = (x0, x1, radius) [m], envelope radius [m].
     The two MP hinges sit in separate bodies, so the mp_link side of an MP crossing also
     meets a bone that turns with the other MP hinge: `*_moving` are that bone's capsules
-    (end point, end point, radius) over the other hinge's range of motion."""
+    (end point, end point, radius) over the other hinge's range of motion.
+    `*_envelope_caps`: the envelope capsule of each side, one per pose of the other MP
+    hinge (one capsule where nothing else moves): the soft tissue is their union, as in
+    mjfinger.anatomy's check."""
 
     prox_bone: tuple[float, float, float]
     dist_bone: tuple[float, float, float]
@@ -240,6 +265,8 @@ class JointAnatomy:
     dist_envelope: float
     prox_moving: tuple = ()
     dist_moving: tuple = ()
+    prox_envelope_caps: tuple = ()
+    dist_envelope_caps: tuple = ()
 
 
 def joint_anatomy(params: ParameterSet) -> dict[str, JointAnatomy]:
@@ -262,12 +289,38 @@ def joint_anatomy(params: ParameterSet) -> dict[str, JointAnatomy]:
                    for a in np.linspace(*params.si("range_deg.mp_flex"), 7))
     adducted = tuple(ends(meta, np.array([math.cos(a), math.sin(a), 0.0]))
                      for a in np.linspace(*params.si("range_deg.mp_add"), 7))
+    o = np.zeros(3)
+    cap = lambda direction, length, R: (o, direction * length, R)  # a segment's envelope from its joint
+    x = np.array([1.0, 0.0, 0.0])
+    meta_env = cap(-x, L["metacarpal"], env["metacarpal"])
+    prox_env = cap(x, L["proximal"], env["proximal"])
+    flexed_env = tuple(cap(np.array([math.cos(a), 0.0, -math.sin(a)]), L["proximal"], env["proximal"])
+                       for a in np.linspace(*params.si("range_deg.mp_flex"), 7))
+    adducted_env = tuple(cap(-np.array([math.cos(a), math.sin(a), 0.0]), L["metacarpal"], env["metacarpal"])
+                         for a in np.linspace(*params.si("range_deg.mp_add"), 7))
     return {
-        "mp_add": JointAnatomy(meta, prox, env["metacarpal"], env["proximal"], dist_moving=flexed),
-        "mp_flex": JointAnatomy(meta, prox, env["metacarpal"], env["proximal"], prox_moving=adducted),
-        "pip": JointAnatomy(back(prox, L["proximal"]), mid, env["proximal"], env["middle"]),
-        "dip": JointAnatomy(back(mid, L["middle"]), dist, env["middle"], env["distal"]),
+        "mp_add": JointAnatomy(meta, prox, env["metacarpal"], env["proximal"], dist_moving=flexed,
+                               prox_envelope_caps=(meta_env,), dist_envelope_caps=flexed_env),
+        "mp_flex": JointAnatomy(meta, prox, env["metacarpal"], env["proximal"], prox_moving=adducted,
+                                prox_envelope_caps=adducted_env, dist_envelope_caps=(prox_env,)),
+        "pip": JointAnatomy(back(prox, L["proximal"]), mid, env["proximal"], env["middle"],
+                            prox_envelope_caps=(cap(-x, L["proximal"], env["proximal"]),),
+                            dist_envelope_caps=(cap(x, L["middle"], env["middle"]),)),
+        "dip": JointAnatomy(back(mid, L["middle"]), dist, env["middle"], env["distal"],
+                            prox_envelope_caps=(cap(-x, L["middle"], env["middle"]),),
+                            dist_envelope_caps=(cap(x, L["distal"], env["distal"]),)),
     }
+
+
+def _envelope_excess(tp: np.ndarray, td: np.ndarray, anatomy: JointAnatomy) -> float:
+    """How far [m] the worst of points tp (proximal frame) / td (the same points in the
+    distal frame at their angle) lies outside the union of the two sides' envelope
+    capsules, at the worst pose of the other MP hinge."""
+    from mjfinger.anatomy import capsule_distance
+
+    P, D = anatomy.prox_envelope_caps, anatomy.dist_envelope_caps
+    poses = [(a, b) for a in P for b in D] if min(len(P), len(D)) == 1 else list(zip(P, D))
+    return float(max(np.max(np.minimum(capsule_distance(tp, *a), capsule_distance(td, *b))) for a, b in poses))
 
 
 def _capsule_depth(points: np.ndarray, capsule) -> np.ndarray:
@@ -289,11 +342,6 @@ def _depth(points: np.ndarray, bone, moving) -> float:
     if not len(points):
         return 0.0
     return float(max([np.max(_bone_depth(points, bone))] + [np.max(_capsule_depth(points, c)) for c in moving]))
-
-
-def _beyond(points: np.ndarray, radius: float) -> np.ndarray:
-    """How far [m] (N,) points lie outside a capsule of `radius` about the x axis."""
-    return np.linalg.norm(points[:, 1:], axis=1) - radius
 
 
 def _side_point(center, radius, psi):
@@ -366,9 +414,10 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
 
     def anatomy_penalties(P, D, ev) -> list[float]:
         """Bone depth of the sites and of the tangent points, envelope excess of the
-        tangent points (the sites' is in their bounds) [1e-5 m units]."""
+        tangent points (the sites' is in their bounds), and the miss of a wrap MuJoCo
+        forces (CrossingEvaluator.forced_wrap_miss) [1e-5 m units]."""
         if not use_anatomy:
-            return [0.0, 0.0, 0.0]
+            return [0.0, 0.0, 0.0, 0.0]
         p_site, d_site = body_pt(P)[None], body_pt(D)[None]
         site_depth = max(_depth(p_site, anatomy.prox_bone, anatomy.prox_moving),
                          _depth(d_site, anatomy.dist_bone, anatomy.dist_moving))
@@ -379,10 +428,9 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
             tp, td = tp + shift, td + shift  # the plane evaluator has no axial offset
             tan_depth = max(_depth(tp, anatomy.prox_bone, anatomy.prox_moving),
                             _depth(td, anatomy.dist_bone, anatomy.dist_moving))
-            # a tangent point proximal of the joint is in the proximal segment's envelope, else the distal's
-            out = np.where(tp[:, 0] < 0, _beyond(tp, anatomy.prox_envelope), _beyond(td, anatomy.dist_envelope))
-            tan_out = float(np.max(out))
-        return [max(0.0, site_depth) / 1e-5, max(0.0, tan_depth) / 1e-5, max(0.0, tan_out) / 1e-5]
+            tan_out = _envelope_excess(tp, td, anatomy)
+        forced = ev.forced_wrap_miss() if ev.wrap_body is not None else 0.0  # a wrap OpenSim would not make
+        return [max(0.0, site_depth) / 1e-5, max(0.0, tan_depth) / 1e-5, max(0.0, tan_out) / 1e-5, forced / 1e-5]
 
     def residuals(x, wrap_body, psi):
         P, D, wrap = unpack(x, wrap_body, psi)

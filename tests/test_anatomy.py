@@ -2,6 +2,7 @@
 and the report on the model as fitted (the defects issue 15 measured are visible)."""
 
 import numpy as np
+import pytest
 
 from mjfinger import TENDONS
 from mjfinger.anatomy import anatomy_report, capsule_distance
@@ -27,6 +28,41 @@ def test_report_shows_the_routes_off_the_bones_and_through_them():
     assert r["worst"]["inside_bone_mm"][0] > 2.0
     for t, v in r["per_tendon"].items():
         assert v["off_bone_mm"] >= 0 and v["beyond_envelope_mm"] >= 0 and v["inside_bone_mm"] >= 0, t
+        # beyond what Table 2 demands is never more than beyond the envelope itself
+        assert v["beyond_table2_demand_mm"] <= v["beyond_envelope_mm"] + 1e-9, t
+    assert not r["targets"]["pass"]  # the committed routes were fitted to the excursions alone
+
+
+def test_table2_demand_of_ui_at_the_mp_is_its_largest_arm_less_the_envelope():
+    """UI's MP arm is the quadratic b + 2 h phi (eq. 3, Table 2); over MP -10..90 deg its
+    largest |W| is at -10 deg: b - 2 h (10 deg) = 21.6 mm, 9.6 mm beyond the 12 mm envelope."""
+    import math
+
+    from mjfinger.anatomy import envelope_demands_mm
+
+    p = load_defaults()
+    b, h = p.si("excursion.UI.mp_b"), p.si("excursion.UI.mp_h")
+    lo, hi = p.si("range_deg.mp_flex")
+    W = [abs(b + 2 * h * x) for x in (lo, hi)]
+    R = max(p.si("anatomy.envelope_radius_mm.metacarpal"), p.si("anatomy.envelope_radius_mm.proximal"))
+    expected = (max(W) - R) * 1e3
+    assert math.isclose(envelope_demands_mm(p)[("UI", "mp")], expected, rel_tol=1e-3)  # the 181-point sweep hits both ends
+    assert expected == pytest.approx(9.6, abs=0.1)
+
+
+def test_forced_wrap_miss_is_the_gap_between_the_straight_path_and_the_cylinder():
+    """A straight path 3 mm above a 2 mm cylinder's axis misses it by 1 mm. With the side
+    site above the path MuJoCo does not wrap (miss 0); with the side site below the
+    cylinder it forces the wrap, and the measure is the 1 mm gap."""
+    from mjfinger import fit
+    from mjfinger.routing import Wrap
+
+    ev = fit.CrossingEvaluator("pip", np.array([0.0]), "proximal")
+    P, D = (-0.010, 0.003), (0.010, 0.003)
+    ev.evaluate(P, D, Wrap("proximal", (0.0, 0.0), 0.002, (0.0, 0.006)))
+    assert ev.forced_wrap_miss() == 0.0
+    ev.evaluate(P, D, Wrap("proximal", (0.0, 0.0), 0.002, (0.0, -0.004)))
+    assert ev.forced_wrap_miss() == pytest.approx(0.001, abs=1e-9)
 
 
 def test_the_anatomical_fit_keeps_a_crossing_out_of_the_bone_and_on_target():
