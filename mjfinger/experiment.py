@@ -170,8 +170,11 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
     else:
         raise UserError(f"run: target {target!r} is not a built-in experiment ({', '.join(BUILTIN)}), a .toml experiment file, "
                         "a .csv trajectory or an OpenSim .mot/.sto motion")
+    from mjfinger import measured_arms
     from mjfinger.excursion import check_posture
 
+    explicit = set(overrides) | (set(entries) if target in BUILTIN or target.endswith(".toml") else set())
+    params = measured_arms.apply(params, explicit)  # model.moment_arm_data = measured: measured d as overrides
     check_posture(traj.q, params, what=origin)
     return Experiment(name=name, params=params, trajectory=traj, origin=origin, inputs=tuple(inputs))
 

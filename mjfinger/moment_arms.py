@@ -129,6 +129,40 @@ def _myo_mean(myo: dict | None, t: str, j: str) -> str:
     return "-" if np.all(np.abs(v) < 1e-6) else f"{v.mean():.2f} ({v.min():.2f}..{v.max():.2f})"
 
 
+def _measured_option_section() -> list[str]:
+    """`model.moment_arm_data = measured` (mjfinger.measured_arms): the d it sets and the
+    mean arm over range_deg that results, measured on the excursion model itself."""
+    from mjfinger import measured_arms
+    from mjfinger.excursion import ExcursionModel
+    from mjfinger.params import load_defaults
+
+    base = load_defaults().with_overrides({"model.moment_arm_source": "analytic"}, origin="moment_arms")
+    meas = measured_arms.apply(base.with_overrides({"model.moment_arm_data": "measured"}, origin="moment_arms"))
+    L = ["", "## The `measured` option", "",
+         "`--set model.moment_arm_data=measured --set model.moment_arm_source=analytic` (mjfinger/measured_arms.py) "
+         "replaces Table 2's Landsmeer III d wherever a measurement exists (the flexors, Ketchum et al. 1978), keeping "
+         "its y (the shape), so that the mean arm over the joint's range of motion (range_deg: MP -10..90, PIP 0..100, "
+         "DIP 0..90 deg) is the measured one. Every other tendon and joint keeps Table 2: no reachable measurement "
+         "covers the intrinsics or the extensors, so UI's 18.8 mm MP arm stays (MyoHand, a model, is not used as "
+         "data). The MJCF routes are fitted to Table 2, so the option needs the analytic source. Means below from "
+         "the excursion model itself, (E(hi) - E(lo)) / (hi - lo):", "",
+         "| tendon | joint | Table 2 d | measured d | mean arm, Table 2 | mean arm, measured | Ketchum 1978 |",
+         "|---|---|---|---|---|---|---|"]
+    for (t, j), (W, _) in sorted(measured_arms.measured_values().items()):
+        key = f"excursion.{t}.{measured_arms.JOINT_PREFIX[j]}_d"
+        lo, hi = base.si(f"range_deg.{j}")
+        k = JOINTS.index(j)
+        means = []
+        for params in (base, meas):
+            q = np.zeros((2, 4))
+            q[:, k] = (lo, hi)
+            E, _ = ExcursionModel.from_params(params).evaluate(q)
+            means.append((E[1, T[t]] - E[0, T[t]]) / (hi - lo) * 1e3)
+        L.append(f"| {t} | {j} | {base.value(key):.2f} | {meas.value(key):.2f} | {means[0]:.2f} | {means[1]:.2f} | "
+                 f"{W * 1e3:.1f} |")
+    return L
+
+
 def build(*, figure: Path | None = None) -> str:
     t0 = time.perf_counter()
     sw, sw_fixed, pub = sweeps("fdp"), sweeps("fixed"), published()
@@ -158,6 +192,7 @@ def build(*, figure: Path | None = None) -> str:
     L += ["", "## Sources", ""]
     for e in pub.values():
         L.append(f"- {e['source']} - read: {e['text']}; {e['uncertainty']}.")
+    L += _measured_option_section()
     trends = _trends(sw, pub["myohand"]) if "myohand" in pub else []
     if trends:
         L += ["", "## Trend over flexion, Table 2 against MyoHand", "",

@@ -199,12 +199,13 @@ class ParameterSet:
         hint = f"; did you mean {', '.join(close)}?" if close else "; see mjfinger/data/parameters.toml for the keys"
         return f"unknown {what} '{key}'{hint}"
 
-    def with_overrides(self, overrides: Mapping[str, Any], *, origin: str = "--set") -> ParameterSet:
+    def with_overrides(self, overrides: Mapping[str, Any], *, origin: str = "--set",
+                       status: str | None = None) -> ParameterSet:
         """A copy with values replaced. Values may be strings (parsed as TOML values,
         bare words as strings) or Python values; types must match the default's.
 
-        Overridden parameters keep the default's unit and get status 'estimate'
-        unless the default is a choice option, with the origin noted in `source`.
+        Overridden parameters keep the default's unit, with the origin noted in
+        `source`; `status` (e.g. "derived") replaces theirs when given.
         """
         new = dict(self._params)
         for key, raw in overrides.items():
@@ -212,7 +213,8 @@ class ParameterSet:
                 raise ParameterError(f"{origin}: " + self._unknown_message(key, "parameter key"))
             old = new[key]
             value = _coerce(raw, old, origin)
-            new[key] = dataclasses.replace(old, value=value, source=f"{origin} (default {old.value!r}: {old.source})")
+            new[key] = dataclasses.replace(old, value=value, source=f"{origin} (default {old.value!r}: {old.source})",
+                                           status=status or old.status)
             self._check_param(new[key], origin)  # in order: the first bad override is the one reported
         return ParameterSet(new, self._domains)
 

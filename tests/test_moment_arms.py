@@ -33,3 +33,48 @@ def test_report_flags_the_implausible_arms_with_numbers():
     assert set(published()["ketchum1978"]["FDP"]) == {"mp_flex", "pip", "dip"}
     assert "| FDP | dip |" in text
     assert "Against MyoHand" in text and "Trend over flexion" in text
+
+
+def test_measured_option_puts_the_mean_arm_on_the_measurement():
+    """model.moment_arm_data = measured: for every measured flexor/joint the mean arm over
+    range_deg, (E(hi) - E(lo)) / (hi - lo) from the excursion model itself, is the measured
+    value (1e-12 m: the derivation is exact); every other coefficient keeps Table 2; the
+    replaced ones are marked derived."""
+    from mjfinger import JOINTS, TENDON_INDEX, measured_arms
+    from mjfinger.excursion import ExcursionModel
+    from mjfinger.params import load_defaults
+
+    base = load_defaults().with_overrides({"model.moment_arm_source": "analytic"})
+    meas = measured_arms.apply(base.with_overrides({"model.moment_arm_data": "measured"}))
+    changed = set()
+    for (t, j), (W, _) in measured_arms.measured_values().items():
+        lo, hi = base.si(f"range_deg.{j}")
+        q = np.zeros((2, 4))
+        q[:, JOINTS.index(j)] = (lo, hi)
+        E, _ = ExcursionModel.from_params(meas).evaluate(q)
+        assert abs((E[1, TENDON_INDEX[t]] - E[0, TENDON_INDEX[t]]) / (hi - lo) - W) < 1e-12, (t, j)
+        key = f"excursion.{t}.{measured_arms.JOINT_PREFIX[j]}_d"
+        assert meas[key].status == "derived" and "Ketchum" in meas[key].source
+        changed.add(key)
+    assert len(changed) == 5  # FDS at MP and PIP, FDP at MP, PIP and DIP
+    for key in base.keys():
+        if key not in changed and key != "model.moment_arm_data":
+            assert meas[key].value == base[key].value, key
+
+
+def test_measured_option_runs_and_replays_and_refuses_the_mjcf(tmp_path):
+    """End to end through the CLI: a run under the analytic source records the measured d
+    in summary.json and replays; under the MJCF routes (fitted to Table 2) it exits 2."""
+    import json
+
+    from mjfinger.cli import main
+
+    out = tmp_path / "m"
+    sets = ["--set", "model.moment_arm_data=measured", "--set", "model.moment_arm_source=analytic",
+            "--set", "trajectory.duration_s=0.2", "--set", "trajectory.move_end_s=0.15"]
+    assert main(["run", "pinch", "--out", str(out), "--no-video", *sets]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["parameters"]["excursion.FDP.dip_d"]["value"] > 5.0  # Table 2's 2.97 mm moved to the 6.5 mm mean
+    assert main(["replay", str(out), "--feedback", "60"]) == 0
+    assert "replay" in json.loads((out / "summary.json").read_text())
+    assert main(["run", "pinch", "--out", str(tmp_path / "x"), "--no-video", "--set", "model.moment_arm_data=measured"]) == 2
