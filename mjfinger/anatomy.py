@@ -14,7 +14,9 @@ tangent points - over a grid of postures spanning the range of motion and measur
 13.7 mm off the bones, FDS 3.8 mm inside a bone with the MP abducted).
 
 Targets (`targets` of the report), what an anatomical route must meet:
-- inside a bone: at most BONE_TOLERANCE_MM for every path point of a fitted crossing.
+- inside a bone: at most BONE_TOLERANCE_MM for every path point of a fitted crossing,
+  and for four interior points of every straight segment between two such points (a
+  segment can pass through a bone whose ends are clear of it).
   The exact Landsmeer I crossings (TE and the bands at the DIP, ES at the PIP, EC/EI at
   the MP) are reported apart (`inside_bone_landsmeer1_mm`): their tendon wraps a
   trochlea of Table 2's radius r on the joint axis (1.5-2.9 mm beyond the MP), under the
@@ -43,6 +45,7 @@ BONE_TOLERANCE_MM = 0.5
 # demanded line by this much where the route turns.
 ENVELOPE_TOLERANCE_MM = 0.5
 # the segments on either side of each joint, whose envelopes a crossing may use
+_SEGMENT_T = np.arange(1, 5) / 5  # interior points of each straight path segment that the bone check samples
 _JOINT_SEGMENTS = {"mp_flex": ("metacarpal", "proximal"), "mp_add": ("metacarpal", "proximal"),
                    "pip": ("proximal", "middle"), "dip": ("middle", "distal")}
 
@@ -180,16 +183,29 @@ def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
             objs = wrap_obj[adr : adr + num]
             wraps_in_use = (ti, objs.tobytes())  # decides which crossing each path point belongs to
             if wraps_in_use not in layout:
-                crossing = _path_crossings(elements[ti], objs)[inner]
-                layout[wraps_in_use] = (np.array([c in LANDSMEER1 for c in crossing], dtype=bool),
-                               np.array([by_group.get(_joint_group(c), 0.0) for c in crossing]))
-            exact, demand_pts = layout[wraps_in_use]
+                crossing = _path_crossings(elements[ti], objs)
+                exempt = [k in (0, num - 1) or c in LANDSMEER1 for k, c in enumerate(crossing)]
+                # straight segments between two checked points (a wrap's two tangent points
+                # are joined by an arc on the cylinder, not a segment)
+                segments = [(k, k + 1) for k in range(num - 1) if not (exempt[k] or exempt[k + 1])
+                            and not (objs[k] >= 0 and objs[k + 1] == objs[k])]
+                layout[wraps_in_use] = (np.array([c in LANDSMEER1 for c in crossing[inner]], dtype=bool),
+                                        np.array([by_group.get(_joint_group(c), 0.0) for c in crossing[inner]]),
+                                        np.array(segments, dtype=int).reshape(-1, 2))
+            exact, demand_pts, segments = layout[wraps_in_use]
             beyond_pts = np.maximum(sd_env[inner], 0.0)
             depth_pts = np.maximum(-sd_bone[inner], 0.0)
+            fitted_depth = depth_pts[~exact]
+            if len(segments):
+                P = X[adr : adr + num]
+                a, b = P[segments[:, 0]], P[segments[:, 1]]
+                samples = (a[:, None] + _SEGMENT_T[None, :, None] * (b - a)[:, None]).reshape(-1, 3)
+                seg_depth = -np.min([capsule_distance(samples, *bones[s]) for s in bones], axis=0)
+                fitted_depth = np.concatenate([fitted_depth, np.maximum(seg_depth, 0.0)])
             over = beyond_pts * 1e3 - demand_pts
             vals = {"off_bone_mm": off * 1e3,
                     "beyond_envelope_mm": float(np.max(beyond_pts, initial=0.0)) * 1e3,
-                    "inside_bone_mm": float(np.max(depth_pts[~exact], initial=0.0)) * 1e3,
+                    "inside_bone_mm": float(np.max(fitted_depth, initial=0.0)) * 1e3,
                     "beyond_table2_demand_mm": float(np.max(over, initial=0.0)),
                     "inside_bone_landsmeer1_mm": float(np.max(depth_pts[exact], initial=0.0)) * 1e3}
             for key, v in vals.items():

@@ -219,18 +219,28 @@ class CrossingEvaluator:
             worst = max(worst, miss)
         return worst
 
-    def tangent_points(self) -> tuple[np.ndarray, np.ndarray]:
+    def tangent_points(self, samples: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """After `evaluate`: the wrap tangent points of the sweep angles in the proximal
         body's frame (joint centre at the origin) (K, 3), and the same points in the
-        distal body's frame at their angle (K, 3); empty where the path does not wrap."""
+        distal body's frame at their angle (K, 3); empty where the path does not wrap.
+        samples > 0 adds that many evenly spaced interior points of each straight segment
+        of the path (site to tangent point, tangent point to site, or site to site), so
+        that a segment through a bone is seen, not only its ends."""
         d, n = self.data, self.n
         X = d.wrap_xpos.reshape(-1, 3)
         prox, dist = [], []
         axis = np.array(JOINT_AXES[self.joint])
+        t = np.arange(1, samples + 1) / (samples + 1)
         for i in range(1, n + 1):  # the sweep copies (not the finite-difference ones)
-            if d.ten_wrapnum[i] != 4:
+            path = X[d.ten_wrapadr[i] : d.ten_wrapadr[i] + d.ten_wrapnum[i]]
+            wraps = d.ten_wrapnum[i] == 4
+            pts = [path[1:3]] if wraps else []
+            if samples:
+                ends = [(path[0], path[1]), (path[2], path[3])] if wraps else [(path[0], path[-1])]
+                pts += [a + t[:, None] * (b - a) for a, b in ends]
+            if not pts:
                 continue
-            pts = X[d.ten_wrapadr[i] + 1 : d.ten_wrapadr[i] + 3]
+            pts = np.vstack(pts)
             R = np.zeros(9)
             q = np.zeros(4)
             mujoco.mju_axisAngle2Quat(q, axis, -self.all_angles[i])
@@ -242,6 +252,7 @@ class CrossingEvaluator:
         return np.vstack(prox), np.vstack(dist)
 
 
+SEGMENT_SAMPLES = 4  # interior points per straight path segment the anatomical fit keeps out of the bones
 BONE_CLEARANCE_M = 0.5e-3  # path points (other than a tendon's ends) at least this far outside a bone
 # Crossings whose Table-2 target cannot be met inside the envelope: UI's MP arm is 18.8 mm
 # at 0 deg (models/README.md); they keep the wide boxes of ENVELOPE.
@@ -400,6 +411,13 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
         for i, R in ((1, anatomy.prox_envelope), (3, anatomy.dist_envelope)):  # v of P, of D
             vmax = math.sqrt(max(R * R - axial * axial, 1e-8))
             lo_b[i], hi_b[i] = max(lo_b[i], -vmax), min(hi_b[i], vmax)
+            # a flexor's sites palmar of the bone axis, an extensor's dorsal (v = dorsal in a
+            # flexion plane): a route may not start or end on the far side of the bone and
+            # reach its side by wrapping (which OpenSim wraps the other way, models/README.md)
+            if joint != "mp_add" and np.all(W_t > 0):
+                hi_b[i] = min(hi_b[i], 0.0)
+            elif joint != "mp_add" and np.all(W_t < 0):
+                lo_b[i] = max(lo_b[i], 0.0)
     best: tuple[float, Crossing] | None = None
     evaluators = {b: CrossingEvaluator(joint, angles, b) for b in (None, "proximal", "distal")}
     sigma_e, sigma_w = 0.05e-3, 0.1e-3
@@ -413,15 +431,16 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
         return P, D, wrap
 
     def anatomy_penalties(P, D, ev) -> list[float]:
-        """Bone depth of the sites and of the tangent points, envelope excess of the
-        tangent points (the sites' is in their bounds), and the miss of a wrap MuJoCo
-        forces (CrossingEvaluator.forced_wrap_miss) [1e-5 m units]."""
+        """Bone depth of the sites, and of the tangent points and the straight segments'
+        interior points; envelope excess of those points (the sites' is in their bounds);
+        and the miss of a wrap MuJoCo forces (CrossingEvaluator.forced_wrap_miss)
+        [1e-5 m units]."""
         if not use_anatomy:
             return [0.0, 0.0, 0.0, 0.0]
         p_site, d_site = body_pt(P)[None], body_pt(D)[None]
         site_depth = max(_depth(p_site, anatomy.prox_bone, anatomy.prox_moving),
                          _depth(d_site, anatomy.dist_bone, anatomy.dist_moving))
-        tp, td = ev.tangent_points()
+        tp, td = ev.tangent_points(samples=SEGMENT_SAMPLES)
         tan_depth = tan_out = 0.0
         if len(tp):
             shift = np.array([0.0, axial, 0.0]) if joint != "mp_add" else np.array([0.0, 0.0, axial])

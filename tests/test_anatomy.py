@@ -85,3 +85,18 @@ def test_the_anatomical_fit_keeps_a_crossing_out_of_the_bone_and_on_target():
     # the penalty is soft (scaled by 1e-5 m): the 0.5 mm clearance is met to ~20 um, the bone by far
     assert depth(res.crossing) <= 2e-5
     assert res.w_rms_mm <= fit.W_RMS_TOL_MM and res.w_max_mm <= fit.W_MAX_TOL_MM
+
+
+def test_segment_samples_are_evenly_spaced_on_the_straight_path():
+    """A straight PIP crossing at 0 deg from (-10, 3) to (10, 3) mm (plane u, v): four
+    interior samples at u = -6, -2, 2, 6 mm, v = 3 mm (body x, z), in both frames alike
+    at 0 deg; without samples a straight path has no interior points."""
+    from mjfinger import fit
+
+    ev = fit.CrossingEvaluator("pip", np.array([0.0]), None)
+    ev.evaluate((-0.010, 0.003), (0.010, 0.003))
+    assert ev.tangent_points()[0].shape == (0, 3)
+    prox, dist = ev.tangent_points(samples=4)
+    expected = np.array([[u, 0.0, 0.003] for u in (-0.006, -0.002, 0.002, 0.006)])
+    np.testing.assert_allclose(prox, expected, atol=1e-12)
+    np.testing.assert_allclose(dist, expected, atol=1e-12)
