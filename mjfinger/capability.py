@@ -54,7 +54,7 @@ class CapabilityProblem:
     """The linear programmes of one posture. q: joint angles [rad] (4,)."""
 
     def __init__(self, params: ParameterSet, q: np.ndarray, *, source: str | None = None):
-        from mjfinger.model import Finger, configure, load_model
+        from mjfinger.model import Finger, configure, load_model, spatial_model
         from mjfinger.pipeline import apply_body_parameters, palm_elevation_from_horizontal
 
         self.params = params
@@ -65,7 +65,7 @@ class CapabilityProblem:
         self.source = source
         from mjfinger.scaling import scale_to_subject
 
-        model = load_model("mujoco")  # the fingertip site and the spatial tendons
+        model = load_model(spatial_model(params))  # the fingertip site and the spatial tendons
         scale_to_subject(model, params)
         configure(model, palm_elevation_deg=palm_elevation_from_horizontal(params), gravity_mps2=0.0)
         apply_body_parameters(model, params)

@@ -101,8 +101,16 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
     from mjfinger.params import load_defaults
 
     params = load_defaults()
+    measured = args.moment_arm_data == "measured"
+    if measured:
+        from mjfinger import measured_arms
+
+        if args.source == "fixed":
+            raise UserError("--moment-arm-data measured: the fixed-tendon model has no measured variant; drop --source fixed")
+        params = measured_arms.apply(params.with_overrides({"model.moment_arm_data": "measured"}, origin="fit-tendons"))
+    spatial = "mujoco_measured" if measured else "mujoco"
     if not args.check:
-        from mjfinger.routing import ROUTING_FILE, crossing_names, load_routing
+        from mjfinger.routing import ROUTING_FILE, ROUTING_MEASURED_FILE, crossing_names, load_routing
 
         only = None
         if args.only:
@@ -110,19 +118,23 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
             unknown = [c for c in only if c not in crossing_names()]
             if unknown:
                 raise UserError(f"--only: unknown crossing {unknown[0]!r}; expected names like {', '.join(crossing_names()[:4])}")
+        elif measured:
+            only = measured_arms.crossings()  # the crossings whose target the measurements change
         fit.progress(f"fitting the tendon routing ({args.starts} starts per crossing, seed {args.seed}) ...")
         # the routing as it stands: kept for the crossings not --only, and with --anatomical the
-        # first start of every crossing
-        previous = load_routing() if (only or args.anatomical) and ROUTING_FILE.exists() else None
+        # first start of every crossing (the measured routes start from the Table 2 routes)
+        routing_file = ROUTING_MEASURED_FILE if measured and ROUTING_MEASURED_FILE.exists() else ROUTING_FILE
+        previous = load_routing(routing_file) if (only or args.anatomical) and routing_file.exists() else None
         routing = fit.fit_all(params, seed=args.seed, starts=args.starts, log=fit.progress, only=only,
                               previous=previous, anatomical=args.anatomical)
-        fit.write_models(params, routing)  # the report is computed on the written model
-        report = fit.fit_report(params, source="mujoco")
-        fit.write_models(params, routing, report)
-        fit.update_readme_table(report, fit.fit_report(params, source="fixed"))
-        for path in fit.MODEL_OUTPUTS:
+        fit.write_models(params, routing, measured=measured)  # the report is computed on the written model
+        report = fit.fit_report(params, source=spatial)
+        fit.write_models(params, routing, report, measured=measured)
+        if not measured:
+            fit.update_readme_table(report, fit.fit_report(params, source="fixed"))
+        for path in (fit.MEASURED_OUTPUTS if measured else fit.MODEL_OUTPUTS):
             fit.progress(f"wrote {path}")
-    report = fit.fit_report(params, source=args.source)
+    report = fit.fit_report(params, source=spatial if args.source == "mujoco" else args.source)
     verdict = fit.verdict(report)
     report["verdict"] = verdict
     if args.source == "mujoco":
@@ -131,7 +143,7 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
         from mjfinger.anatomy import anatomy_report
         from mjfinger.model import load_model
 
-        report["anatomy"] = anatomy_report(load_model("mujoco"), params)
+        report["anatomy"] = anatomy_report(load_model(spatial), params)
     print(json.dumps(report, indent=1))
     failing = list(verdict["failing"]) if args.source == "mujoco" else []
     if "anatomy" in report:
@@ -296,8 +308,14 @@ def cmd_capability(args: argparse.Namespace) -> int:
         from mjfinger.outdir import check_out_dir
 
         out = check_out_dir(args.out, args.force)  # before any work
-    params = load_defaults().with_overrides(parse_sets(args.set))
+    from mjfinger import measured_arms
+
+    sets = parse_sets(args.set)
+    params = load_defaults().with_overrides(sets)
     params.check_all("--set")
+    if args.source:
+        params = params.with_overrides({"model.moment_arm_source": args.source}, origin="--source")
+    params = measured_arms.apply(params, set(sets))  # model.moment_arm_data = measured
     check_posture(posture, params, what="--posture")
     problem = capability.CapabilityProblem(params, posture, source=args.source)
     rep = capability.report(problem, direction=direction)
@@ -383,6 +401,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "crossing warm-started from the current routing; the committed model was fitted without it")
     p.add_argument("--seed", type=int, default=0, help="random seed of the multi-start fit (default 0)")
     p.add_argument("--only", metavar="CROSSINGS", help="refit only these crossings (comma-separated, e.g. UI.mp_flex), keep the rest")
+    p.add_argument("--moment-arm-data", choices=("table2", "measured"), default="table2",
+                   help="fit (or check) the routes against Table 2 (models/index_finger.xml) or against "
+                        "model.moment_arm_data = measured (models/index_finger_measured.xml: the measured "
+                        "flexor crossings refitted, the rest kept)")
     p.set_defaults(func=cmd_fit_tendons)
 
     p = sub.add_parser("run", help="inverse dynamics and tendon forces for an experiment or trajectory")

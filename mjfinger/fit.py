@@ -639,20 +639,36 @@ def _model_outputs():
     return [ROUTING_FILE, MODEL_FILES["mujoco"], MODEL_FILES["fixed"], FINGERPRINT_FILE]
 
 
+def _measured_outputs():
+    from mjfinger.model import FINGERPRINT_FILE, MODEL_FILES
+    from mjfinger.routing import ROUTING_MEASURED_FILE
+
+    return [ROUTING_MEASURED_FILE, MODEL_FILES["mujoco_measured"], FINGERPRINT_FILE]
+
+
 MODEL_OUTPUTS = _model_outputs()
+MEASURED_OUTPUTS = _measured_outputs()
 
 
 
-def write_models(params: ParameterSet, routing: dict[str, Crossing], report: dict | None = None) -> list[str]:
-    """Write models/routing.json, models/index_finger.xml and models/index_finger_fixed.xml."""
+def write_models(params: ParameterSet, routing: dict[str, Crossing], report: dict | None = None, *,
+                 measured: bool = False) -> list[str]:
+    """Write models/routing.json, models/index_finger.xml and models/index_finger_fixed.xml;
+    measured: models/routing_measured.json and models/index_finger_measured.xml (the routes
+    fitted to model.moment_arm_data = measured; no fixed variant)."""
     from mjfinger.mjcf_builder import build_finger_xml
     from mjfinger.model import MODEL_FILES
-    from mjfinger.routing import save_routing
+    from mjfinger.routing import ROUTING_MEASURED_FILE, save_routing
 
-    save_routing(routing, report or {})  # report: the fit error of the previous write (see cmd_fit_tendons)
-    MODEL_FILES["mujoco"].write_text(build_finger_xml(params, routing, tendon_kind="spatial"))
-    MODEL_FILES["fixed"].write_text(build_finger_xml(params, routing, tendon_kind="fixed",
-                                                     fixed_coef=fixed_coefficients(params), model_name="index_finger_fixed"))
+    if measured:
+        save_routing(routing, report or {}, ROUTING_MEASURED_FILE)
+        MODEL_FILES["mujoco_measured"].write_text(build_finger_xml(params, routing, tendon_kind="spatial",
+                                                                   model_name="index_finger_measured"))
+    else:
+        save_routing(routing, report or {})  # report: the fit error of the previous write (see cmd_fit_tendons)
+        MODEL_FILES["mujoco"].write_text(build_finger_xml(params, routing, tendon_kind="spatial"))
+        MODEL_FILES["fixed"].write_text(build_finger_xml(params, routing, tendon_kind="fixed",
+                                                         fixed_coef=fixed_coefficients(params), model_name="index_finger_fixed"))
     from mjfinger.model import FINGERPRINT_FILE, write_fingerprint
 
     write_fingerprint()  # the engine these routes were fitted under

@@ -12,7 +12,9 @@ whose mean moment arm over [lo, hi] is (E(hi) - E(lo)) / (hi - lo) = d + 2 y (g(
 g(lo/2)) / (hi - lo), with g(u) = 1 - u cot u. Keeping Table 2's y (the shape: how the
 arm grows with flexion) and solving for d puts the mean on the measured value. Every
 other coefficient stays Table 2's. The new d are parameter overrides, so summary.json
-records their values and where they came from.
+records their values and where they came from. Under the MJCF source a run uses the
+routes refitted to them (models/index_finger_measured.xml, `mjfinger fit-tendons
+--moment-arm-data measured`); the fixed-tendon model has no measured variant.
 """
 
 from __future__ import annotations
@@ -57,10 +59,10 @@ def apply(params: ParameterSet, explicit: set[str] | frozenset[str] = frozenset(
     by hand as well is ambiguous: a UserError)."""
     if params.value("model.moment_arm_data") == "table2":
         return params
-    if params.value("model.moment_arm_source") != "analytic":
-        raise UserError("model.moment_arm_data=measured: needs --set model.moment_arm_source=analytic "
-                        f"(got {params.value('model.moment_arm_source')!r}; the MJCF routes are fitted to Table 2, "
-                        "models/README.md)")
+    if params.value("model.moment_arm_source") == "fixed":
+        raise UserError("model.moment_arm_data=measured: the fixed-tendon model is fitted to Table 2; use "
+                        "--set model.moment_arm_source=mujoco (the routes refitted to the measured arms, "
+                        "models/index_finger_measured.xml) or analytic")
     overrides = {}
     measured = measured_values()
     for (tendon, joint), (W, _) in measured.items():
@@ -74,3 +76,9 @@ def apply(params: ParameterSet, explicit: set[str] | frozenset[str] = frozenset(
     return params.with_overrides(overrides, origin="model.moment_arm_data=measured: d for the measured mean arm "
                                                    f"({'; '.join(sorted({s for _, s in measured.values()}))})",
                                 status="derived")
+
+
+def crossings() -> list[str]:
+    """The routing crossings whose target the measured values change (refitted for
+    models/index_finger_measured.xml)."""
+    return sorted(f"{t}.{j}" for t, j in measured_values())

@@ -21,7 +21,16 @@ from mjfinger.routing import MODELS_DIR
 MODEL_FILES = {
     "mujoco": MODELS_DIR / "index_finger.xml",
     "fixed": MODELS_DIR / "index_finger_fixed.xml",
+    # the spatial routes refitted to model.moment_arm_data = measured (mjfinger.measured_arms)
+    "mujoco_measured": MODELS_DIR / "index_finger_measured.xml",
 }
+
+
+def spatial_model(params) -> str:
+    """The MODEL_FILES key of the spatial model a run uses: the routes fitted to Table 2,
+    or with model.moment_arm_data = measured those fitted to the measured moment arms."""
+    measured = "model.moment_arm_data" in params and params.value("model.moment_arm_data") == "measured"
+    return "mujoco_measured" if measured else "mujoco"
 
 
 FINGERPRINT_FILE = MODELS_DIR / "fingerprint.json"
@@ -51,7 +60,8 @@ def write_fingerprint() -> None:
            "mujoco_version": mujoco.__version__, "postures_deg": [list(q) for q in FINGERPRINT_POSTURES_DEG],
            "tendons": list(TENDONS), "tolerance_m": FINGERPRINT_TOL_M, "lengths_m": {}}
     for source, path in MODEL_FILES.items():
-        out["lengths_m"][source] = tendon_length_fingerprint(mujoco.MjModel.from_xml_path(str(path))).tolist()
+        if path.exists():  # the measured routes exist once `fit-tendons --moment-arm-data measured` has run
+            out["lengths_m"][source] = tendon_length_fingerprint(mujoco.MjModel.from_xml_path(str(path))).tolist()
     text = json.dumps(out, indent=1)
     # one posture per line: readable diffs after a refit
     FINGERPRINT_FILE.write_text(_one_row_per_line(text) + "\n")

@@ -139,13 +139,15 @@ def _measured_option_section() -> list[str]:
     base = load_defaults().with_overrides({"model.moment_arm_source": "analytic"}, origin="moment_arms")
     meas = measured_arms.apply(base.with_overrides({"model.moment_arm_data": "measured"}, origin="moment_arms"))
     L = ["", "## The `measured` option", "",
-         "`--set model.moment_arm_data=measured --set model.moment_arm_source=analytic` (mjfinger/measured_arms.py) "
+         "`--set model.moment_arm_data=measured` (mjfinger/measured_arms.py) "
          "replaces Table 2's Landsmeer III d wherever a measurement exists (the flexors, Ketchum et al. 1978), keeping "
          "its y (the shape), so that the mean arm over the joint's range of motion (range_deg: MP -10..90, PIP 0..100, "
          "DIP 0..90 deg) is the measured one. Every other tendon and joint keeps Table 2: no reachable measurement "
          "covers the intrinsics or the extensors, so UI's 18.8 mm MP arm stays (MyoHand, a model, is not used as "
-         "data). The MJCF routes are fitted to Table 2, so the option needs the analytic source. Means below from "
-         "the excursion model itself, (E(hi) - E(lo)) / (hi - lo):", "",
+         "data). Under the MJCF source a run uses the routes refitted to these targets (models/index_finger_measured.xml, "
+         "`mjfinger fit-tendons --moment-arm-data measured`, the five crossings refitted, every pair within tolerance); "
+         "the fixed source has no measured variant. Means below from the excursion model itself, "
+         "(E(hi) - E(lo)) / (hi - lo):", "",
          "| tendon | joint | Table 2 d | measured d | mean arm, Table 2 | mean arm, measured | Ketchum 1978 |",
          "|---|---|---|---|---|---|---|"]
     for (t, j), (W, _) in sorted(measured_arms.measured_values().items()):

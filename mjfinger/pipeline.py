@@ -20,7 +20,7 @@ from mjfinger.contact import FingertipLoad, PlateFixture, set_load_elements, wit
 from mjfinger.errors import InputFileError, UserError
 from mjfinger.experiment import Experiment
 from mjfinger.inverse import InverseResult, disable_limits, inverse_dynamics
-from mjfinger.model import Finger, check_engine, configure, model_path
+from mjfinger.model import Finger, check_engine, configure, model_path, spatial_model
 from mjfinger.muscles import MUSCLE_COLUMNS, MuscleArchitecture, with_muscles
 from mjfinger.params import ParameterSet
 from mjfinger.reactions import ReactionSolver
@@ -61,14 +61,15 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
     """The finger as simulated: palm elevation and gravity from params, joint limits off,
     Euler integrator with timestep = frame interval h (so replay reproduces the
     Euler-consistent derivatives of mjfinger.trajectory)."""
-    xml = model_path(source).read_text()
+    key = spatial_model(params) if source == "mujoco" else source  # the measured routes where asked for
+    xml = model_path(key).read_text()
     check_scalable(params)  # before any compile: a size the source cannot take is an input error
 
     def compiled(text: str) -> mujoco.MjModel:
         # the load as MuJoCo elements (inert until the run's load is known: install_load);
         # a subject's size scales the compiled model (mjfinger.scaling), no refit
         model = mujoco.MjModel.from_xml_string(with_load_elements(text))
-        check_engine(model, source)
+        check_engine(model, key)
         scale_to_subject(model, params)
         return model
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from mjfinger import JOINTS, TENDON_INDEX
 from mjfinger.excursion import ExcursionModel
-from mjfinger.model import Finger
+from mjfinger.model import Finger, spatial_model
 from mjfinger.params import ParameterSet
 
 T = TENDON_INDEX
@@ -72,7 +72,8 @@ def moment_arm_function(params: ParameterSet, finger: Finger | None = None) -> C
         s = hand_scale(params)  # Table 2's moment arms scale with the subject's hand (mjfinger.scaling)
         own = em_own.evaluate if s == 1.0 else (lambda q: tuple(x * s for x in em_own.evaluate(q)))
     else:
-        f = finger if (source == "mujoco" and finger is not None) else Finger.load(source)
+        f = finger if (source == "mujoco" and finger is not None) else \
+            Finger.load(spatial_model(params) if source == "mujoco" else source)
         own = lambda q: f.excursions_and_moment_arms(q, lu_origin="fixed")
 
     def fn(q):

@@ -28,6 +28,7 @@ from mjfinger import TENDONS
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 ROUTING_FILE = MODELS_DIR / "routing.json"
+ROUTING_MEASURED_FILE = MODELS_DIR / "routing_measured.json"  # fitted to model.moment_arm_data = measured
 
 # joint -> (body proximal to it, body distal to it)
 JOINT_BODIES = {

@@ -52,8 +52,10 @@ READINGS: dict[str, tuple[dict[str, str], str]] = {
     "lu_fixed": ({**ANALYTIC, "model.lu_origin": "fixed"}, "no -E_FDP term in eq. (4i): the LU origin fixed to the hand"),
     "lu_tension": ({**ANALYTIC, "model.lu_fdp_tension": "true"}, "F_FDP >= F_LU imposed, under which eq. (4i) is physical"),
     "network": ({**ANALYTIC, "model.force_transmission": "network"}, "each element acts only at the joints it crosses"),
-    "measured_arms": ({**ANALYTIC, "model.moment_arm_data": "measured"},
-                      "FDS/FDP moment arms on the measured means (Ketchum et al. 1978) where measured, Table 2 elsewhere"),
+    "measured_analytic": ({**ANALYTIC, "model.moment_arm_data": "measured"},
+                          "FDS/FDP moment arms on the measured means (Ketchum et al. 1978) where measured, Table 2 elsewhere"),
+    "measured_mujoco": ({"model.moment_arm_data": "measured"},
+                        "the same with the MJCF routes refitted to them (models/index_finger_measured.xml)"),
 }
 EXPERIMENTS = ("pinch", "pinch-strong", "disc", "force-sweep")
 FORCE_STEPS = tuple(float(x) for x in np.arange(1.0, 6.01, 0.5))  # the six-fold pinch reached in 0.5x steps

@@ -284,7 +284,7 @@ class SinglePull:
     of the posture (bands that would push carry 0); a flexor pull acts alone."""
 
     def __init__(self, source: str, setup: dict, *, stiffness_scale: float = 1.0):
-        from mjfinger.model import Finger
+        from mjfinger.model import Finger, spatial_model
         from mjfinger.readings import moment_arm_function
         from mjfinger.tendon_qp import ExtensorMechanism
 
@@ -295,7 +295,7 @@ class SinglePull:
             ov[f"model.joint.rest_deg.{j}"] = setup[f"rest_deg.{j}"]
         self.params = _params(source).with_overrides(ov, origin="experiments/validation/single_pulls.toml")
         self.mech = ExtensorMechanism.from_params(self.params)
-        self.arms = moment_arm_function(self.params, Finger.load("mujoco") if source == "mujoco" else None)
+        self.arms = moment_arm_function(self.params, Finger.load(spatial_model(self.params)) if source == "mujoco" else None)
         self.rest = np.array([self.params.si(f"model.joint.rest_deg.{j}") for j in JOINTS])
         self.K = np.array([self.params.si(f"model.joint.stiffness_Nm_per_rad.{j}") for j in JOINTS])
         self.setup = setup

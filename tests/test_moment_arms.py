@@ -62,9 +62,10 @@ def test_measured_option_puts_the_mean_arm_on_the_measurement():
             assert meas[key].value == base[key].value, key
 
 
-def test_measured_option_runs_and_replays_and_refuses_the_mjcf(tmp_path):
+def test_measured_option_runs_and_replays_under_both_sources(tmp_path):
     """End to end through the CLI: a run under the analytic source records the measured d
-    in summary.json and replays; under the MJCF routes (fitted to Table 2) it exits 2."""
+    in summary.json and replays; under the MJCF source the run's model is the measured
+    routes'; the fixed-tendon model (fitted to Table 2) exits 2."""
     import json
 
     from mjfinger.cli import main
@@ -77,4 +78,30 @@ def test_measured_option_runs_and_replays_and_refuses_the_mjcf(tmp_path):
     assert s["parameters"]["excursion.FDP.dip_d"]["value"] > 5.0  # Table 2's 2.97 mm moved to the 6.5 mm mean
     assert main(["replay", str(out), "--feedback", "60"]) == 0
     assert "replay" in json.loads((out / "summary.json").read_text())
-    assert main(["run", "pinch", "--out", str(tmp_path / "x"), "--no-video", "--set", "model.moment_arm_data=measured"]) == 2
+    mj = tmp_path / "mj"
+    assert main(["run", "pinch", "--out", str(mj), "--no-video", *sets[:2], *sets[4:]]) == 0
+    assert 'model="index_finger_measured"' in (mj / "model.xml").read_text()
+    assert main(["replay", str(mj), "--feedback", "60"]) == 0
+    assert main(["run", "pinch", "--out", str(tmp_path / "x"), "--no-video", "--set", "model.moment_arm_data=measured",
+                 "--set", "model.moment_arm_source=fixed"]) == 2
+
+
+def test_measured_routes_match_the_measured_excursions():
+    """models/index_finger_measured.xml against the measured analytic model: the refitted
+    flexor pairs within the fit tolerance (moment arm RMS <= 0.5 mm, max <= 1 mm), and its
+    FDP DIP arm at DIP 40 deg within 1 mm of the measured model's (6.5 mm mean, not
+    Table 2's 4.1)."""
+    from mjfinger import fit, measured_arms
+    from mjfinger.excursion import ExcursionModel
+    from mjfinger.model import Finger
+    from mjfinger.params import load_defaults
+
+    p = measured_arms.apply(load_defaults().with_overrides({"model.moment_arm_data": "measured"}))
+    rep = fit.fit_report(p, source="mujoco_measured")
+    for pair in ("FDS.mp_flex", "FDS.pip", "FDP.mp_flex", "FDP.pip", "FDP.dip"):
+        assert rep["pairs"][pair]["W_rms_mm"] <= fit.W_RMS_TOL_MM and rep["pairs"][pair]["W_max_mm"] <= fit.W_MAX_TOL_MM
+    q = np.radians([[0.0, 0.0, 0.0, 40.0]])
+    _, W_mj = Finger.load("mujoco_measured").excursions_and_moment_arms(q, lu_origin="fixed")
+    W_an = ExcursionModel.from_params(p).moment_arms(q)
+    from mjfinger import TENDON_INDEX
+    assert abs(W_mj[0, TENDON_INDEX["FDP"], 3] - W_an[0, TENDON_INDEX["FDP"], 3]) < 1e-3
