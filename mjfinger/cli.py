@@ -110,7 +110,7 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
         params = measured_arms.apply(params.with_overrides({"model.moment_arm_data": "measured"}, origin="fit-tendons"))
     spatial = "mujoco_measured" if measured else "mujoco"
     if not args.check:
-        from mjfinger.routing import ROUTING_FILE, ROUTING_MEASURED_FILE, crossing_names, load_routing
+        from mjfinger.routing import ROUTING_FILE, crossing_names, load_routing
 
         only = None
         if args.only:
@@ -122,9 +122,9 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
             only = measured_arms.crossings()  # the crossings whose target the measurements change
         fit.progress(f"fitting the tendon routing ({args.starts} starts per crossing, seed {args.seed}) ...")
         # the routing as it stands: kept for the crossings not --only, and with --anatomical the
-        # first start of every crossing (the measured routes start from the Table 2 routes)
-        routing_file = ROUTING_MEASURED_FILE if measured and ROUTING_MEASURED_FILE.exists() else ROUTING_FILE
-        previous = load_routing(routing_file) if (only or args.anatomical) and routing_file.exists() else None
+        # first start of every crossing; the measured routes are always the Table 2 routes with
+        # the measured crossings refitted, so a Table 2 refit is followed by a measured one
+        previous = load_routing(ROUTING_FILE) if (only or args.anatomical) and ROUTING_FILE.exists() else None
         routing = fit.fit_all(params, seed=args.seed, starts=args.starts, log=fit.progress, only=only,
                               previous=previous, anatomical=args.anatomical)
         fit.write_models(params, routing, measured=measured)  # the report is computed on the written model
