@@ -23,9 +23,10 @@ Targets (`targets` of the report), what an anatomical route must meet:
   bone radii, so its sites cannot clear the bone and keep E = -r phi.
 - outside the envelope: at most ENVELOPE_TOLERANCE_MM beyond what Table 2 demands. A
   tendon whose moment arm is W runs |W| from the joint axis; a path parallel to the bone
-  then lies |W| - R beyond an envelope of radius R. The demand of a crossing is the
-  largest |W| of its target over its range of motion less the larger envelope radius
-  beside the joint (UI at the MP: 21.6 mm at -10 deg, 9.6 mm beyond the 12 mm envelope).
+  then lies |W| - R beyond an envelope of radius R. The demand of a tendon at a joint
+  (both MP hinges one joint) is its largest |W| over the joint's sweep less the larger
+  envelope radius beside the joint (UI at the MP: 21.6 mm at -10 deg, 9.6 mm beyond the
+  12 mm envelope).
 """
 
 from __future__ import annotations
@@ -45,7 +46,6 @@ BONE_TOLERANCE_MM = 0.5
 # demanded line by this much where the route turns.
 ENVELOPE_TOLERANCE_MM = 0.5
 # the segments on either side of each joint, whose envelopes a crossing may use
-_SEGMENT_T = np.arange(1, 5) / 5  # interior points of each straight path segment that the bone check samples
 _JOINT_SEGMENTS = {"mp_flex": ("metacarpal", "proximal"), "mp_add": ("metacarpal", "proximal"),
                    "pip": ("proximal", "middle"), "dip": ("middle", "distal")}
 
@@ -103,7 +103,7 @@ def envelope_demands_mm(params) -> dict[tuple[str, str], float]:
         q[:, k] = np.linspace(*rom[joint], 181)
         W = em.moment_arms(q)[:, :, k]
         R = max(params.si(f"anatomy.envelope_radius_mm.{s}") for s in _JOINT_SEGMENTS[joint])
-        group = "mp" if joint.startswith("mp") else joint
+        group = _joint_of_group(joint)
         for i, t in enumerate(TENDONS):
             v = max(0.0, float(np.max(np.abs(W[:, i]))) - R) * 1e3
             out[(t, group)] = max(v, out.get((t, group), 0.0))
@@ -138,19 +138,26 @@ def _path_crossings(elements: list[tuple[bool, int, str]], objs: np.ndarray) -> 
     return names
 
 
+def _joint_of_group(joint: str) -> str:
+    """Both MP hinges are one joint "mp": a tendon's two MP crossings share the palmar or
+    dorsal level its MP flexion arm sets."""
+    return "mp" if joint.startswith("mp") else joint
+
+
 def _joint_group(crossing: str) -> tuple[str, str]:
-    """(owner, joint) of a crossing name, both MP hinges one joint "mp": a tendon's two MP
-    crossings share the palmar or dorsal level its MP flexion arm sets."""
+    """(owner, joint group) of a crossing name, e.g. "FDS.mp_add" -> ("FDS", "mp")."""
     owner, joint = crossing.split(".")
-    return owner, "mp" if joint.startswith("mp") else joint
+    return owner, _joint_of_group(joint)
 
 
 def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
     """The route measures of the module doc, per tendon: the worst value over a grid of
     `points` angles per joint spanning range_deg, and the posture [deg] where it occurs;
     and the targets of the module doc with their verdict."""
-    from mjfinger.fit import LANDSMEER1
+    from mjfinger.fit import LANDSMEER1, SEGMENT_SAMPLES
     from mjfinger.model import Finger
+
+    seg_t = np.arange(1, SEGMENT_SAMPLES + 1) / (SEGMENT_SAMPLES + 1)  # as the fit samples a segment
 
     finger = Finger(model)
     m, d = finger.model, finger.data
@@ -163,7 +170,6 @@ def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
     keys = ("off_bone_mm", "beyond_envelope_mm", "inside_bone_mm", "beyond_table2_demand_mm",
             "inside_bone_landsmeer1_mm")
     worst = {t: {k: (0.0, None) for k in keys} for t in TENDONS}
-    X = None
     for q in itertools.product(*grids):
         q = np.array(q)
         finger.set_posture(q)
@@ -184,12 +190,14 @@ def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
             wraps_in_use = (ti, objs.tobytes())  # decides which crossing each path point belongs to
             if wraps_in_use not in layout:
                 crossing = _path_crossings(elements[ti], objs)
-                exempt = [k in (0, num - 1) or c in LANDSMEER1 for k, c in enumerate(crossing)]
+                landsmeer1 = np.array([c in LANDSMEER1 for c in crossing], dtype=bool)
+                exempt = landsmeer1.copy()
+                exempt[[0, -1]] = True  # origin and insertion
                 # straight segments between two checked points (a wrap's two tangent points
                 # are joined by an arc on the cylinder, not a segment)
                 segments = [(k, k + 1) for k in range(num - 1) if not (exempt[k] or exempt[k + 1])
                             and not (objs[k] >= 0 and objs[k + 1] == objs[k])]
-                layout[wraps_in_use] = (np.array([c in LANDSMEER1 for c in crossing[inner]], dtype=bool),
+                layout[wraps_in_use] = (landsmeer1[inner],
                                         np.array([by_group.get(_joint_group(c), 0.0) for c in crossing[inner]]),
                                         np.array(segments, dtype=int).reshape(-1, 2))
             exact, demand_pts, segments = layout[wraps_in_use]
@@ -199,7 +207,7 @@ def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
             if len(segments):
                 P = X[adr : adr + num]
                 a, b = P[segments[:, 0]], P[segments[:, 1]]
-                samples = (a[:, None] + _SEGMENT_T[None, :, None] * (b - a)[:, None]).reshape(-1, 3)
+                samples = (a[:, None] + seg_t[None, :, None] * (b - a)[:, None]).reshape(-1, 3)
                 seg_depth = -np.min([capsule_distance(samples, *bones[s]) for s in bones], axis=0)
                 fitted_depth = np.concatenate([fitted_depth, np.maximum(seg_depth, 0.0)])
             over = beyond_pts * 1e3 - demand_pts

@@ -135,6 +135,7 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
     """TARGET: a built-in name, an experiment file (.toml) or a trajectory file (.csv)."""
     defaults = load_defaults()
     overrides = overrides or {}
+    entries: dict = {}  # the experiment file's settings (none for a trajectory file)
     if target in BUILTIN or target.endswith(".toml"):
         path = (EXPERIMENTS_DIR / BUILTIN[target]) if target in BUILTIN else Path(target)
         origin = str(path)
@@ -173,8 +174,7 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
     from mjfinger import measured_arms
     from mjfinger.excursion import check_posture
 
-    explicit = set(overrides) | (set(entries) if target in BUILTIN or target.endswith(".toml") else set())
-    params = measured_arms.apply(params, explicit)  # model.moment_arm_data = measured: measured d as overrides
+    params = measured_arms.apply(params, set(overrides) | set(entries))  # model.moment_arm_data = measured: measured d as overrides
     check_posture(traj.q, params, what=origin)
     return Experiment(name=name, params=params, trajectory=traj, origin=origin, inputs=tuple(inputs))
 

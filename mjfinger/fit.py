@@ -23,6 +23,7 @@ moved, from the straight finger. Two cases are special:
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import sys
 from collections.abc import Callable
@@ -205,7 +206,7 @@ class CrossingEvaluator:
         (mjfinger.opensim_export), so there the two paths differ."""
         d, n = self.data, self.n
         axis = np.array(JOINT_AXES[self.joint])
-        flat = lambda x: x - np.outer(x @ axis, axis) if x.ndim == 2 else x - (x @ axis) * axis
+        flat = lambda x: x - (x @ axis) * axis  # onto the plane square to the joint axis
         worst = 0.0
         p = flat(d.site_xpos[self.P])
         for i in range(1, n + 1):
@@ -329,8 +330,7 @@ def _envelope_excess(tp: np.ndarray, td: np.ndarray, anatomy: JointAnatomy) -> f
     capsules, at the worst pose of the other MP hinge."""
     from mjfinger.anatomy import capsule_distance
 
-    P, D = anatomy.prox_envelope_caps, anatomy.dist_envelope_caps
-    poses = [(a, b) for a in P for b in D] if min(len(P), len(D)) == 1 else list(zip(P, D))
+    poses = itertools.product(anatomy.prox_envelope_caps, anatomy.dist_envelope_caps)  # one side moves, at most
     return float(max(np.max(np.minimum(capsule_distance(tp, *a), capsule_distance(td, *b))) for a, b in poses))
 
 

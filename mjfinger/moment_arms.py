@@ -134,7 +134,6 @@ def _measured_option_section() -> list[str]:
     mean arm over range_deg that results, measured on the excursion model itself."""
     from mjfinger import measured_arms
     from mjfinger.excursion import ExcursionModel
-    from mjfinger.params import load_defaults
 
     base = load_defaults().with_overrides({"model.moment_arm_source": "analytic"}, origin="moment_arms")
     meas = measured_arms.apply(base.with_overrides({"model.moment_arm_data": "measured"}, origin="moment_arms"))
