@@ -177,6 +177,10 @@ def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
         X = d.wrap_xpos.reshape(-1, 3)[: int(d.ten_wrapadr[-1] + d.ten_wrapnum[-1])]
         bone_all = np.min([capsule_distance(X, *bones[s]) for s in bones], axis=0)  # every path point at once
         env_all = np.min([capsule_distance(X, *env[s]) for s in env], axis=0)
+        # the deepest of seg_t's points on the segment from each path point to the next
+        # (pairs across two tendons' paths are computed and never used)
+        samples = (X[:-1, None] + seg_t[None, :, None] * (X[1:] - X[:-1])[:, None]).reshape(-1, 3)
+        seg_depth = (-np.min([capsule_distance(samples, *bones[s]) for s in bones], axis=0)).reshape(-1, len(seg_t)).max(axis=1)
         for ti, t in enumerate(TENDONS):
             tid = finger.tendon_ids[ti]
             adr, num = d.ten_wrapadr[tid], d.ten_wrapnum[tid]
@@ -195,21 +199,15 @@ def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
                 exempt[[0, -1]] = True  # origin and insertion
                 # straight segments between two checked points (a wrap's two tangent points
                 # are joined by an arc on the cylinder, not a segment)
-                segments = [(k, k + 1) for k in range(num - 1) if not (exempt[k] or exempt[k + 1])
-                            and not (objs[k] >= 0 and objs[k + 1] == objs[k])]
+                segments = [k for k in range(num - 1) if not (exempt[k] or exempt[k + 1])
+                            and not (objs[k] >= 0 and objs[k + 1] == objs[k])]  # by their first point
                 layout[wraps_in_use] = (landsmeer1[inner],
                                         np.array([by_group.get(_joint_group(c), 0.0) for c in crossing[inner]]),
-                                        np.array(segments, dtype=int).reshape(-1, 2))
+                                        np.array(segments, dtype=int))
             exact, demand_pts, segments = layout[wraps_in_use]
             beyond_pts = np.maximum(sd_env[inner], 0.0)
             depth_pts = np.maximum(-sd_bone[inner], 0.0)
-            fitted_depth = depth_pts[~exact]
-            if len(segments):
-                P = X[adr : adr + num]
-                a, b = P[segments[:, 0]], P[segments[:, 1]]
-                samples = (a[:, None] + seg_t[None, :, None] * (b - a)[:, None]).reshape(-1, 3)
-                seg_depth = -np.min([capsule_distance(samples, *bones[s]) for s in bones], axis=0)
-                fitted_depth = np.concatenate([fitted_depth, np.maximum(seg_depth, 0.0)])
+            fitted_depth = np.concatenate([depth_pts[~exact], np.maximum(seg_depth[adr + segments], 0.0)])
             over = beyond_pts * 1e3 - demand_pts
             vals = {"off_bone_mm": off * 1e3,
                     "beyond_envelope_mm": float(np.max(beyond_pts, initial=0.0)) * 1e3,
