@@ -27,6 +27,17 @@ Targets (`targets` of the report), what an anatomical route must meet:
   (both MP hinges one joint) is its largest |W| over the joint's sweep less the larger
   envelope radius beside the joint (UI at the MP: 21.6 mm at -10 deg, 9.6 mm beyond the
   12 mm envelope).
+- inside a bone: at most BONE_TOLERANCE_MM beyond what Table 2 demands, for every path
+  point but the origin and the insertion and for four interior points of every straight
+  segment between two such points. A path parallel to the bone |W| from the joint axis
+  lies R - |W| inside a bone of radius R: the bone demand of a crossing is the larger bone
+  radius beside its joint less the crossing's smallest |W| over the sweep (for the MP
+  ab/adduction crossing the proximal phalanx, which lies along the ab/adduction axis at
+  MP 90 deg). Table 2's small arms - the extensors' trochleae (1.5-2.9 mm), the hood,
+  FDS at the PIP (4.1 mm at 0 deg), FDP at the DIP (3.0 mm), the flexors' MP
+  ab/adduction arms (0.1-1.6 mm, the same at every MP flexion) - are under the model's
+  round bone radii (3.4-5.5 mm, estimates; a real phalanx is flatter dorsopalmarly).
+  A segment between two crossings takes the larger of their demands.
 """
 
 from __future__ import annotations
@@ -45,6 +56,9 @@ BONE_TOLERANCE_MM = 0.5
 # The envelope is a capsule of one radius per segment (an estimate); a point may pass its
 # demanded line by this much where the route turns.
 ENVELOPE_TOLERANCE_MM = 0.5
+# A path runs distally along the finger; in the straight finger a wrap's tangent point may
+# sit this far behind the site before it where the route turns around a condyle.
+BACKTRACK_TOLERANCE_MM = 0.5
 # the segments on either side of each joint, whose envelopes a crossing may use
 _JOINT_SEGMENTS = {"mp_flex": ("metacarpal", "proximal"), "mp_add": ("metacarpal", "proximal"),
                    "pip": ("proximal", "middle"), "dip": ("middle", "distal")}
@@ -112,6 +126,28 @@ def envelope_demands_mm(params) -> dict[tuple[str, str], float]:
     return out
 
 
+def bone_demands_mm(params) -> dict[str, float]:
+    """Per crossing (mjfinger.routing names, e.g. "FDS.pip", "hood.dip"): how deep [mm]
+    inside a bone Table 2's moment arm puts a path parallel to the bone (module doc): the
+    larger bone radius beside the joint (mjcf_builder.BONE_RADII; the MP ab/adduction
+    crossing: the proximal phalanx) less the crossing's smallest |W| over its fit target's
+    sweep (mjfinger.fit.crossing_targets: LU on its own path, the hood's additive arm);
+    0 where the arm clears the bone."""
+    from mjfinger.excursion import range_of_motion
+    from mjfinger.fit import crossing_targets
+    from mjfinger.mjcf_builder import BONE_RADII
+
+    beside = {"mp_flex": ("metacarpal", "proximal"), "mp_add": ("proximal",),
+              "pip": ("proximal", "middle"), "dip": ("middle", "distal")}
+    rom = range_of_motion(params)
+    out = {}
+    for name, target in crossing_targets(params).items():
+        W = target.moment_arm(np.linspace(*rom[target.joint], 181))
+        R = max(BONE_RADII[s] for s in beside[target.joint])
+        out[name] = max(0.0, R - float(np.min(np.abs(W)))) * 1e3
+    return out
+
+
 def _tendon_elements(model: mujoco.MjModel, tid: int) -> list[tuple[bool, int, str]]:
     """Tendon tid's wrap elements in path order: (is a site, object id, crossing), the
     crossing read from the element's name ("<crossing>-<part>", e.g. "RB.dip-P")."""
@@ -150,6 +186,34 @@ def _joint_group(crossing: str) -> tuple[str, str]:
     return owner, _joint_of_group(joint)
 
 
+def _retreat(x: np.ndarray) -> float:
+    """How far [same unit] a sequence of positions x (N,) steps back from the furthest
+    point reached before (0 for a sequence that never decreases)."""
+    return float(np.max(np.maximum.accumulate(x) - x)) if len(x) else 0.0
+
+
+def backtrack_mm(finger, elements: dict) -> dict[str, tuple[float, float]]:
+    """Per tendon, in the straight finger (every joint at 0, all bones on one line): how far
+    [mm] its path runs back toward the wrist along the finger, (elsewhere, at the join of
+    its two MP crossings). The join lies in the link between the two MP hinges, where the
+    two-hinge decomposition puts the ab/adduction crossing's end near the joint plane and
+    the flexion crossing's start proximal of it (mjfinger.fit._join_bounds)."""
+    m, d = finger.model, finger.data
+    finger.set_posture(np.zeros(4))
+    hand = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "hand")
+    out = {}
+    for ti, t in enumerate(TENDONS):
+        tid = finger.tendon_ids[ti]
+        adr, num = d.ten_wrapadr[tid], d.ten_wrapnum[tid]
+        x = ((d.wrap_xpos.reshape(-1, 3)[adr : adr + num] - d.xpos[hand]) @ d.xmat[hand].reshape(3, 3))[:, 0]
+        crossing = _path_crossings(elements[ti], d.wrap_obj.ravel()[adr : adr + num])
+        cut = next((k + 1 for k in range(num - 1) if crossing[k].endswith(".mp_add")
+                    and crossing[k + 1].endswith(".mp_flex")), num)
+        join = max(0.0, float(x[cut - 1] - x[cut])) if cut < num else 0.0
+        out[t] = (max(_retreat(x[:cut]), _retreat(x[cut:])) * 1e3, join * 1e3)
+    return out
+
+
 def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
     """The route measures of the module doc, per tendon: the worst value over a grid of
     `points` angles per joint spanning range_deg, and the posture [deg] where it occurs;
@@ -167,8 +231,9 @@ def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
     wrap_obj = d.wrap_obj.ravel()
     layout: dict = {}
     grids = [np.linspace(*params.si(f"range_deg.{j}"), points) for j in JOINTS]
+    bone_by_crossing = bone_demands_mm(params)
     keys = ("off_bone_mm", "beyond_envelope_mm", "inside_bone_mm", "beyond_table2_demand_mm",
-            "inside_bone_landsmeer1_mm")
+            "inside_bone_landsmeer1_mm", "inside_bone_beyond_table2_demand_mm")
     worst = {t: {k: (0.0, None) for k in keys} for t in TENDONS}
     for q in itertools.product(*grids):
         q = np.array(q)
@@ -197,42 +262,63 @@ def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
                 landsmeer1 = np.array([c in LANDSMEER1 for c in crossing], dtype=bool)
                 exempt = landsmeer1.copy()
                 exempt[[0, -1]] = True  # origin and insertion
-                # straight segments between two checked points (a wrap's two tangent points
-                # are joined by an arc on the cylinder, not a segment)
-                segments = [k for k in range(num - 1) if not (exempt[k] or exempt[k + 1])
-                            and not (objs[k] >= 0 and objs[k + 1] == objs[k])]  # by their first point
+                # straight segments between two points neither origin nor insertion (a wrap's
+                # two tangent points are joined by an arc on the cylinder, not a segment),
+                # by their first point; those of the fitted crossings
+                straight = [k for k in range(num - 1) if not (k == 0 or k + 1 == num - 1)
+                            and not (objs[k] >= 0 and objs[k + 1] == objs[k])]
+                segments = [k for k in straight if not (landsmeer1[k] or landsmeer1[k + 1])]
+                bone_dem = np.array([bone_by_crossing.get(c, 0.0) for c in crossing])
                 layout[wraps_in_use] = (landsmeer1[inner],
                                         np.array([by_group.get(_joint_group(c), 0.0) for c in crossing[inner]]),
-                                        np.array(segments, dtype=int))
-            exact, demand_pts, segments = layout[wraps_in_use]
+                                        np.array(segments, dtype=int), np.array(straight, dtype=int),
+                                        bone_dem[inner],
+                                        np.maximum(bone_dem[straight], bone_dem[[k + 1 for k in straight]]))
+            exact, demand_pts, segments, straight, bone_dem_pts, bone_dem_segs = layout[wraps_in_use]
             beyond_pts = np.maximum(sd_env[inner], 0.0)
             depth_pts = np.maximum(-sd_bone[inner], 0.0)
             fitted_depth = np.concatenate([depth_pts[~exact], np.maximum(seg_depth[adr + segments], 0.0)])
             over = beyond_pts * 1e3 - demand_pts
+            # every point and segment (the Landsmeer I crossings included) against its crossing's demand
+            bone_over = np.concatenate([depth_pts * 1e3 - bone_dem_pts, seg_depth[adr + straight] * 1e3 - bone_dem_segs])
             vals = {"off_bone_mm": off * 1e3,
                     "beyond_envelope_mm": float(np.max(beyond_pts, initial=0.0)) * 1e3,
                     "inside_bone_mm": float(np.max(fitted_depth, initial=0.0)) * 1e3,
                     "beyond_table2_demand_mm": float(np.max(over, initial=0.0)),
-                    "inside_bone_landsmeer1_mm": float(np.max(depth_pts[exact], initial=0.0)) * 1e3}
+                    "inside_bone_landsmeer1_mm": float(np.max(depth_pts[exact], initial=0.0)) * 1e3,
+                    "inside_bone_beyond_table2_demand_mm": float(np.max(bone_over, initial=0.0))}
             for key, v in vals.items():
                 if v > worst[t][key][0]:
                     worst[t][key] = (v, np.degrees(q).round(1).tolist())
     per = {t: {k: round(v, 3) for k, (v, _) in w.items()} | {f"{k}_posture_deg": p for k, (_, p) in w.items()}
            for t, w in worst.items()}
     top = {k: max(((w[k][0], t) for t, w in worst.items()), key=lambda x: x[0]) for k in keys}
-    bone_ok = top["inside_bone_mm"][0] <= BONE_TOLERANCE_MM
+    back = backtrack_mm(finger, elements)
+    for t, (b, j) in back.items():
+        per[t] |= {"backtrack_mm": round(b, 3), "backtrack_mp_join_mm": round(j, 3)}
+    for k, i in (("backtrack_mm", 0), ("backtrack_mp_join_mm", 1)):
+        top[k] = max(((v[i], t) for t, v in back.items()), key=lambda x: x[0])
+    bone_ok = top["inside_bone_beyond_table2_demand_mm"][0] <= BONE_TOLERANCE_MM
     env_ok = top["beyond_table2_demand_mm"][0] <= ENVELOPE_TOLERANCE_MM
+    order_ok = top["backtrack_mm"][0] <= BACKTRACK_TOLERANCE_MM
     return {
         "postures": int(np.prod([len(g) for g in grids])),
         "envelope_radius_mm": {s: r * 1e3 for s, r in radii.items()},
         "per_tendon": per,
         "worst": top,
         "table2_envelope_demand_mm": {f"{o}.{j}": round(v, 3) for (o, j), v in by_group.items() if v > 0 and o != "hood"},
-        "targets": {"inside_bone_mm": BONE_TOLERANCE_MM, "beyond_table2_demand_mm": ENVELOPE_TOLERANCE_MM,
-                    "inside_bone_within": bone_ok, "envelope_within": env_ok, "pass": bool(bone_ok and env_ok)},
+        "table2_bone_demand_mm": {c: round(v, 3) for c, v in bone_by_crossing.items() if v > 0},
+        "targets": {"inside_bone_beyond_table2_demand_mm": BONE_TOLERANCE_MM,
+                    "beyond_table2_demand_mm": ENVELOPE_TOLERANCE_MM,
+                    "backtrack_mm": BACKTRACK_TOLERANCE_MM,
+                    "inside_bone_within": bone_ok, "envelope_within": env_ok, "order_within": order_ok,
+                    "pass": bool(bone_ok and env_ok and order_ok)},
         "note": "path points = MuJoCo's sites and wrap tangent points of each tendon; bones = the model's bone capsules; "
                 "envelope = a capsule per segment about its axis, radius anatomy.envelope_radius_mm (estimates); "
                 "every measure but off_bone excludes each path's origin and insertion; inside_bone excludes the exact "
                 "Landsmeer I crossings (their own key); beyond_table2_demand = beyond the envelope less what Table 2's "
-                "arm demands of the point's crossing (table2_envelope_demand_mm)",
+                "arm demands of the point's crossing (table2_envelope_demand_mm); inside_bone_beyond_table2_demand = inside "
+                "a bone less the depth Table 2's arm demands of the point's crossing (table2_bone_demand_mm), every path "
+                "point and segment but the origin and the insertion; backtrack = how far a path runs back toward the wrist "
+                "in the straight finger, the join of its two MP crossings apart (backtrack_mp_join)",
     }

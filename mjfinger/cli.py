@@ -153,14 +153,19 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
              f"{w['beyond_envelope_mm'][0]:.1f} mm outside the soft-tissue envelope ({w['beyond_envelope_mm'][1]}; "
              f"{w['beyond_table2_demand_mm'][0]:.2f} mm beyond what Table 2's arms demand, target "
              f"<= {tg['beyond_table2_demand_mm']}), {w['inside_bone_mm'][0]:.2f} mm inside a bone "
-             f"({w['inside_bone_mm'][1]}; target <= {tg['inside_bone_mm']}; the exact Landsmeer I crossings "
-             f"{w['inside_bone_landsmeer1_mm'][0]:.1f} mm, Table 2's trochlea radii under the bones') over "
-             f"{a['postures']} postures")
-        # reported, not yet part of the exit status: the committed routes were fitted to
-        # the excursions alone (models/README.md, "Where the routes run")
+             f"({w['inside_bone_mm'][1]}; {w['inside_bone_beyond_table2_demand_mm'][0]:.2f} mm beyond what "
+             f"Table 2's arms demand ({w['inside_bone_beyond_table2_demand_mm'][1]}), target "
+             f"<= {tg['inside_bone_beyond_table2_demand_mm']}) over {a['postures']} postures")
     if failing:
         print(f"error: fit-tendons --check: {', '.join(failing)} worse than the documented tolerance "
               "(models/README.md)", file=sys.stderr)
+        return EXIT_NOT_OBTAINED
+    if "anatomy" in report and not report["anatomy"]["targets"]["pass"]:
+        tg = report["anatomy"]["targets"]
+        missed = [k for k, ok in (("inside_bone_beyond_table2_demand_mm", tg["inside_bone_within"]),
+                                  ("beyond_table2_demand_mm", tg["envelope_within"])) if not ok]
+        print(f"error: fit-tendons --check: the routes miss the anatomy target ({', '.join(missed)} > "
+              f"{tg[missed[0]]} mm; models/README.md, 'Where the routes run')", file=sys.stderr)
         return EXIT_NOT_OBTAINED
     return 0
 

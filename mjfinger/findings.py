@@ -382,6 +382,18 @@ def _mp_pip_similar(fr):
                    (_cond("largest |MP - PIP| / larger over the phases", worst, "<=", 0.25),))
 
 
+def _mp_pip_mechanism(fr):
+    mp, pip = _phase_means(fr, "MP"), _phase_means(fr, "PIP")
+    p = max(mp, key=lambda k: abs(mp[k] - pip[k]) / max(mp[k], pip[k], 1e-9))  # the phase that fails
+    m = phase_masks(fr)[p]
+    force = {t: _mean(_f(fr, t), m) for t in ("FDP", "FDS", "ES", "RI", "UI", "EC", "EI")}
+    return (f"in the {p.replace('_', ' ')} phase the MP reaction ({mp[p]:.2f} N) is {100 * (1 - mp[p] / pip[p]):.0f}% under "
+            f"the PIP's ({pip[p]:.2f} N): the PIP is pressed by FDP ({force['FDP']:.2f} N), FDS ({force['FDS']:.2f} N) and ES "
+            f"({force['ES']:.2f} N) along the middle phalanx, while at the MP the same tendons pull along paths that turn "
+            f"around it and the MP-only crossers carry little (RI {force['RI']:.2f}, UI {force['UI']:.2f}, EC+EI "
+            f"{force['EC'] + force['EI']:.2f} N); the balance depends on where the routes run (models/README.md)")
+
+
 def _dip_smallest(fr):
     mp, pip, dip = (_phase_means(fr, r) for r in ("MP", "PIP", "DIP"))
     gap = min((min(mp[p], pip[p]) - dip[p]) / max(min(mp[p], pip[p]), 1e-9) for p in mp)
@@ -546,7 +558,7 @@ FINDINGS = [
             "sd of alpha_LE <= 0.05 over the frames where EC+EI carry force", "'more or less constant'", _alpha_le_steady),
     Finding("mp_pip_similar", "pinch", Q["joints"], "MP and PIP joint forces almost equal in all phases",
             "|MP - PIP| <= 25% of the larger, phase by phase (free, loaded motion, static)",
-            "'almost equivalent during all phases': every phase, by its mean", _mp_pip_similar),
+            "'almost equivalent during all phases': every phase, by its mean", _mp_pip_similar, _mp_pip_mechanism),
     Finding("dip_smallest", "pinch", Q["joints"], "DIP joint force smallest", "DIP mean >= 5% below min(MP, PIP) in every phase",
             "'larger than that at the DIP' with a margin beyond round-off", _dip_smallest, _dip_mechanism),
     Finding("joint_forces_6_9n", "pinch", Q["joints_mag"], "MP and PIP 6-9 N in the static pinch",

@@ -35,7 +35,7 @@ from scipy.optimize import least_squares
 from mjfinger import JOINTS, TENDON_INDEX, TENDONS
 from mjfinger.excursion import ExcursionModel, range_of_motion
 from mjfinger.params import ParameterSet
-from mjfinger.routing import AXIAL, JOINT_AXES, Crossing, Wrap, crossing_joint, crossing_names, plane_to_body
+from mjfinger.routing import AXIAL, JOINT_AXES, PATHS, Crossing, Wrap, crossing_joint, crossing_names, plane_to_body
 
 # Fit and check tolerances (mm), issue #3.
 W_RMS_TOL_MM, W_MAX_TOL_MM, E_RMS_TOL_MM = 0.5, 1.0, 0.3
@@ -64,11 +64,16 @@ HARD_CROSSINGS = {"UI.mp_flex", "LU.mp_flex", "hood.pip", "hood.dip"}
 
 @dataclasses.dataclass(frozen=True)
 class Target:
-    """Excursion E(phi) [m] and moment arm W(phi) [m/rad] of one crossing."""
+    """Excursion E(phi) [m] and moment arm W(phi) [m/rad] of one crossing (angles phi
+    [rad] (n,) -> (n,), (n,)); `arm`: W alone, where it is cheaper than with E."""
 
     name: str
     joint: str
     fn: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+    arm: Callable[[np.ndarray], np.ndarray] | None = None
+
+    def moment_arm(self, phi: np.ndarray) -> np.ndarray:
+        return self.arm(phi) if self.arm is not None else self.fn(phi)[1]
 
 
 def crossing_targets(params: ParameterSet, *, n_avg: int = 181) -> dict[str, Target]:
@@ -108,13 +113,13 @@ def crossing_targets(params: ParameterSet, *, n_avg: int = 181) -> dict[str, Tar
             E = 0.5 * phi * (mean_arm(nodes.ravel()).reshape(nodes.shape) @ w)
             return E, mean_arm(phi)
 
-        return fn
+        return fn, mean_arm
 
     out = {}
     for name in crossing_names():
         owner, joint = name.split(".")
-        fn = hood(joint) if owner == "hood" else sweep(owner, joint)
-        out[name] = Target(name, joint, fn)
+        fn, arm = hood(joint) if owner == "hood" else (sweep(owner, joint), None)
+        out[name] = Target(name, joint, fn, arm)
     return out
 
 
@@ -219,6 +224,14 @@ class CrossingEvaluator:
             miss = float(np.linalg.norm(p + t * u - c)) - float(self.model.geom_size[self.cyl[k], 0])
             worst = max(worst, miss)
         return worst
+
+    def backtrack(self) -> float:
+        """After `evaluate`: how far [m] the path at 0 deg (the straight finger) steps back
+        along the bone (-x) from the furthest point it has reached; 0 for a path that runs
+        distally throughout."""
+        d = self.data
+        x = d.wrap_xpos.reshape(-1, 3)[d.ten_wrapadr[0] : d.ten_wrapadr[0] + d.ten_wrapnum[0], 0]
+        return float(np.max(np.maximum.accumulate(x) - x))
 
     def tangent_points(self, samples: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """After `evaluate`: the wrap tangent points of the sweep angles in the proximal
@@ -393,11 +406,19 @@ def landsmeer1_crossing(name: str, radius: float, axial: float) -> Crossing:
 
 def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, starts: int = 40,
                  log: Callable[[str], None] = lambda s: None, anatomy: JointAnatomy | None = None,
-                 previous: Crossing | None = None) -> FitResult:
+                 previous: Crossing | None = None, bone_demand: float = 0.0,
+                 u_bounds: tuple[float, float] = (-math.inf, math.inf)) -> FitResult:
     """Least-squares routing of one crossing against its target, multi-start (the first
     start from `previous` when given). With `anatomy`, the sites stay inside the
     soft-tissue envelope (their bounds) and every path point outside the bones and
-    inside the envelope (penalties), except for the ENVELOPE_EXEMPT crossings."""
+    inside the envelope (penalties), except for the ENVELOPE_EXEMPT crossings. A crossing
+    whose Table 2 arm clears the bones keeps BONE_CLEARANCE_M off them; one whose arm does
+    not (bone_demand [m] > 0, mjfinger.anatomy.bone_demands_mm) may lie as deep in a bone
+    as that arm puts a path parallel to it, no deeper (as a site may reach the envelope's
+    surface, no further). With anatomy the path also runs distally: its points in the
+    straight finger keep their order along the bone (a penalty on any step back), and
+    u_bounds [m] - (lowest u of P, highest u of D), from the neighbouring crossings of
+    its tendons (`_join_bounds`) - keep the joins from running back."""
     joint = target.joint
     angles = fit_angles(joint, rom)
     E_t, W_t = target.fn(angles)
@@ -407,6 +428,8 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
     axial = AXIAL[name]
     body_pt = lambda uv: plane_to_body(joint, tuple(uv), axial, np.zeros(3))
     use_anatomy = anatomy is not None and name not in ENVELOPE_EXEMPT
+    # _depth counts the clearance in: a depth of (clearance + demand) is the demand itself
+    allowed_depth = bone_demand + BONE_CLEARANCE_M if bone_demand > 0 else 0.0
     if use_anatomy:
         for i, R in ((1, anatomy.prox_envelope), (3, anatomy.dist_envelope)):  # v of P, of D
             vmax = math.sqrt(max(R * R - axial * axial, 1e-8))
@@ -418,6 +441,8 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
                 hi_b[i] = min(hi_b[i], 0.0)
             elif joint != "mp_add" and np.all(W_t < 0):
                 lo_b[i] = max(lo_b[i], 0.0)
+        lo_b[0] = min(max(lo_b[0], u_bounds[0]), hi_b[0] - 1e-4)  # a join within reach of the box
+        hi_b[2] = max(min(hi_b[2], u_bounds[1]), lo_b[2] + 1e-4)
     best: tuple[float, Crossing] | None = None
     evaluators = {b: CrossingEvaluator(joint, angles, b) for b in (None, "proximal", "distal")}
     sigma_e, sigma_w = 0.05e-3, 0.1e-3
@@ -436,7 +461,7 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
         and the miss of a wrap MuJoCo forces (CrossingEvaluator.forced_wrap_miss)
         [1e-5 m units]."""
         if not use_anatomy:
-            return [0.0, 0.0, 0.0, 0.0]
+            return [0.0] * 5
         p_site, d_site = body_pt(P)[None], body_pt(D)[None]
         site_depth = max(_depth(p_site, anatomy.prox_bone, anatomy.prox_moving),
                          _depth(d_site, anatomy.dist_bone, anatomy.dist_moving))
@@ -449,7 +474,8 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
                             _depth(td, anatomy.dist_bone, anatomy.dist_moving))
             tan_out = _envelope_excess(tp, td, anatomy)
         forced = ev.forced_wrap_miss() if ev.wrap_body is not None else 0.0  # a wrap OpenSim would not make
-        return [max(0.0, site_depth) / 1e-5, max(0.0, tan_depth) / 1e-5, max(0.0, tan_out) / 1e-5, forced / 1e-5]
+        return [max(0.0, site_depth - allowed_depth) / 1e-5, max(0.0, tan_depth - allowed_depth) / 1e-5,
+                max(0.0, tan_out) / 1e-5, forced / 1e-5, ev.backtrack() / 1e-5]
 
     def residuals(x, wrap_body, psi):
         P, D, wrap = unpack(x, wrap_body, psi)
@@ -525,7 +551,12 @@ def fit_all(params: ParameterSet, *, seed: int = 0, starts: int = 40, log: Calla
     r["RB.dip"] = em.beta_RB * params.si("excursion.TE.dip_r")
     r["UB.dip"] = em.beta_UB * params.si("excursion.TE.dip_r")
     anatomy = joint_anatomy(params) if anatomical else None
+    if anatomical:
+        from mjfinger.anatomy import bone_demands_mm
+
+        bone_demand = {c: v * 1e-3 for c, v in bone_demands_mm(params).items()}
     routing: dict[str, Crossing] = {}
+    lengths = {j: params.si(f"segment.{s}.length") for j, s in (("pip", "proximal"), ("dip", "middle"))}
     for name in crossing_names():
         if only is not None and name not in only and previous is not None and name in previous:
             routing[name] = previous[name]
@@ -538,8 +569,41 @@ def fit_all(params: ParameterSet, *, seed: int = 0, starts: int = 40, log: Calla
             warm = (previous or {}).get(name) if anatomical else None  # the routing as it stands: the first start
             routing[name] = fit_crossing(name, targets[name], rom, rng=rng, starts=n, log=log,
                                          anatomy=anatomy[crossing_joint(name)] if anatomy else None,
-                                         previous=warm).crossing
+                                         previous=warm, bone_demand=bone_demand[name] if anatomy else 0.0,
+                                         u_bounds=_join_bounds(name, routing, lengths) if anatomy else
+                                         (-math.inf, math.inf)).crossing
     return routing
+
+
+def _join_bounds(name: str, final: dict[str, Crossing], lengths: dict[str, float]) -> tuple[float, float]:
+    """(lowest u of P, highest u of D) [m] for crossing `name` such that, in the straight
+    finger, no tendon path through it steps back along the bone where it joins its
+    neighbours: P no more proximal than the previous crossing's D, D no more distal than
+    the next crossing's P. A neighbour already in `final` (fitted, or kept) gives its site;
+    one not yet fitted gives its envelope box's end (ENVELOPE), so that it can still join.
+    lengths: segment length [m] before each flexion joint beyond the MP (the u offset
+    between the two joints' centres in the shared body).
+    The join of the two MP crossings (in the MP link) is left free: Table 2's nearly
+    constant ab/adduction arm puts the ab/adduction crossing's end near the joint plane
+    (an end s proximal of it gives an arm slope of at least s per radian), while the
+    flexion crossing starts >= 2 mm proximal (ENVELOPE; 9.5 mm for EC's Landsmeer I
+    trochlea of 8.3 mm) - the two-hinge decomposition's own step back (models/README.md)."""
+    offset = lambda joint: lengths.get(joint, 0.0)  # the joint centre's x in its proximal body
+    lo, hi = -math.inf, math.inf
+    joint = crossing_joint(name)
+    for path in PATHS.values():
+        if name not in path:
+            continue
+        i = path.index(name)
+        if i > 0 and joint != "mp_flex":
+            prev = path[i - 1]
+            d_u = final[prev].D[0] if prev in final else ENVELOPE[crossing_joint(prev)]["D"][0][0]
+            lo = max(lo, d_u - offset(joint))
+        if i + 1 < len(path) and joint != "mp_add":
+            nxt = path[i + 1]
+            p_u = final[nxt].P[0] if nxt in final else ENVELOPE[crossing_joint(nxt)]["P"][0][1]
+            hi = min(hi, p_u + offset(crossing_joint(nxt)))
+    return lo, hi
 
 
 def progress(msg: str) -> None:
@@ -565,6 +629,38 @@ def check_grids(params: ParameterSet, *, sweep_step_deg: float = 0.25, grid_n: i
     return sweeps, grid
 
 
+def _errors(dw: np.ndarray, de: np.ndarray) -> dict:
+    """RMS / max of moment-arm errors dw [m/rad] and excursion errors de [m], in mm, and
+    whether they are within the general tolerance."""
+    dw, de = dw * 1e3, de * 1e3
+    e = {"W_rms_mm": float(np.sqrt(np.mean(dw**2))), "W_max_mm": float(np.max(np.abs(dw))),
+         "E_rms_mm": float(np.sqrt(np.mean(de**2))), "E_max_mm": float(np.max(np.abs(de)))}
+    e["within_tolerance"] = bool(e["W_rms_mm"] <= W_RMS_TOL_MM and e["W_max_mm"] <= W_MAX_TOL_MM
+                                 and e["E_rms_mm"] <= E_RMS_TOL_MM)
+    return e
+
+
+def _hood_additive(params: ParameterSet, sweeps: dict, grid: np.ndarray) -> dict:
+    """The additive reading the hood crossings are fitted to (crossing_targets' hood
+    targets), at the check's postures: per joint (pip, dip), E [m] and W [m/rad] on that
+    joint's sweep (T,), and W on the grid (G,). E is the arm integrated from 0 by the
+    trapezoid rule on the sweep's own 0.25 deg steps (error ~1e-8 m against the 0.3 mm
+    tolerance; the targets' own quadrature is too slow for a 2 s check)."""
+    targets = crossing_targets(params)
+    out = {}
+    for j in ("pip", "dip"):
+        k = JOINTS.index(j)
+        arm = targets[f"hood.{j}"].moment_arm
+        phi = sweeps[j][:, k]
+        mesh = np.union1d(phi, [0.0])  # from the straight finger, where E = 0
+        Wm = arm(mesh)
+        E_mesh = np.concatenate([[0.0], np.cumsum(0.5 * (Wm[1:] + Wm[:-1]) * np.diff(mesh))])
+        E_mesh -= E_mesh[np.searchsorted(mesh, 0.0)]
+        values, where = np.unique(grid[:, k], return_inverse=True)
+        out[j] = (np.interp(phi, mesh, E_mesh), np.interp(phi, mesh, Wm), arm(values)[where])
+    return out
+
+
 def fit_report(params: ParameterSet, source: str = "mujoco") -> dict:
     """Per tendon and joint: RMS/max excursion error (single-joint sweeps) and RMS/max
     moment-arm error (sweeps and the 4-D grid together), in mm, MJCF vs eqs. (4a)-(4k).
@@ -575,6 +671,7 @@ def fit_report(params: ParameterSet, source: str = "mujoco") -> dict:
     em = ExcursionModel.from_params(params)
     finger = Finger.load(source)
     sweeps, grid = check_grids(params)
+    hood = _hood_additive(params, sweeps, grid)
     E_grid_mj, W_grid_mj = finger.excursions_and_moment_arms(grid, lu_origin=lu_origin)
     W_grid_an = em.moment_arms(grid)
     report: dict = {"source": source, "units": "mm (moment arms mm/rad)",
@@ -589,11 +686,15 @@ def fit_report(params: ParameterSet, source: str = "mujoco") -> dict:
             w_mj = np.concatenate([W_mj[:, i, k], W_grid_mj[:, i, k]])
             if np.all(w_an == 0) and np.all(np.abs(w_mj) < 1e-9):
                 continue
-            dw, de = (w_mj - w_an) * 1e3, (E_mj[:, i] - E_an[:, i]) * 1e3
-            entry = {"W_rms_mm": float(np.sqrt(np.mean(dw**2))), "W_max_mm": float(np.max(np.abs(dw))),
-                     "E_rms_mm": float(np.sqrt(np.mean(de**2))), "E_max_mm": float(np.max(np.abs(de)))}
-            entry["within_tolerance"] = bool(entry["W_rms_mm"] <= W_RMS_TOL_MM and entry["W_max_mm"] <= W_MAX_TOL_MM
-                                             and entry["E_rms_mm"] <= E_RMS_TOL_MM)
+            entry = _errors(w_mj - w_an, E_mj[:, i] - E_an[:, i])
+            if f"{t}.{j}" in HOOD_PAIRS:
+                # held to the general tolerance against the additive reading its path is
+                # fitted to; that reading's own error against eqs. (4j)-(4k) is reported beside
+                E_add, W_add, W_add_grid = hood[j]
+                w_add = np.concatenate([W_add, W_add_grid])
+                entry["vs_additive"] = _errors(w_mj - w_add, E_mj[:, i] - E_add)
+                entry["additive_reading"] = _errors(w_add - w_an, E_add - E_an[:, i])
+                entry["within_tolerance"] = entry["vs_additive"]["within_tolerance"]
             report["pairs"][f"{t}.{j}"] = entry
     report["all_within_tolerance"] = all(e["within_tolerance"] for e in report["pairs"].values())
     return report
@@ -601,20 +702,20 @@ def fit_report(params: ParameterSet, source: str = "mujoco") -> dict:
 
 # Tendon-joint pairs that no additive path can reproduce: the min of eqs. (4j)-(4k)
 # couples PIP and DIP, and its DIP arm jumps between 0 and -r_TE = -1.88 mm, so no
-# smooth path gets the max error below ~0.94 mm. They are held to the best a path
-# achieves (models/README.md) instead of the general tolerance.
+# smooth path gets the max error below ~0.94 mm. Their paths are fitted to the additive
+# reading (crossing_targets) and held to the general tolerance against it (`vs_additive`
+# of their entry); their error against the min is reported, beside that reading's own
+# (`additive_reading`: what a path that met it exactly would show).
 HOOD_PAIRS = {"EC.pip", "EC.dip", "EI.pip", "EI.dip"}
-HOOD_TOL = {"W_rms_mm": 0.5, "W_max_mm": 2.0, "E_rms_mm": 0.5}
 
 
 def verdict(report: dict) -> dict:
-    """Pass/fail of a fit report: general tolerance, or HOOD_TOL for the hood pairs."""
-    failing = []
-    for pair, e in report["pairs"].items():
-        tol = HOOD_TOL if pair in HOOD_PAIRS else {"W_rms_mm": W_RMS_TOL_MM, "W_max_mm": W_MAX_TOL_MM, "E_rms_mm": E_RMS_TOL_MM}
-        if any(e[k] > tol[k] for k in tol):
-            failing.append(pair)
-    return {"pass": not failing, "failing": failing, "hood_pairs": sorted(HOOD_PAIRS), "hood_tolerance": HOOD_TOL}
+    """Pass/fail of a fit report: every pair within the general tolerance (the hood pairs
+    against the additive reading)."""
+    failing = [pair for pair, e in report["pairs"].items() if not e["within_tolerance"]]
+    return {"pass": not failing, "failing": failing, "hood_pairs": sorted(HOOD_PAIRS),
+            "hood_tolerance": "the general tolerance against the additive reading (vs_additive); "
+                              "additive_reading = that reading against eqs. (4j)-(4k)"}
 
 
 def fixed_coefficients(params: ParameterSet, *, grid_n: int = 9) -> dict[str, dict[str, float]]:
@@ -650,7 +751,6 @@ MODEL_OUTPUTS = _model_outputs()
 MEASURED_OUTPUTS = _measured_outputs()
 
 
-
 def write_models(params: ParameterSet, routing: dict[str, Crossing], report: dict | None = None, *,
                  measured: bool = False) -> list[str]:
     """Write models/routing.json, models/index_finger.xml and models/index_finger_fixed.xml;
@@ -681,7 +781,11 @@ def report_markdown(spatial: dict, fixed: dict | None = None) -> str:
     sep = "|---|---|---|---|---|---|" + ("---|---|" if fixed else "")
     rows = [head, sep]
     for pair, e in spatial["pairs"].items():
-        ok = "yes" if e["within_tolerance"] else ("hood tol." if pair in HOOD_PAIRS else "NO")
+        ok = "yes" if e["within_tolerance"] else "NO"
+        if pair in HOOD_PAIRS:  # held against the additive reading (HOOD_PAIRS)
+            v, f = e["vs_additive"], e["additive_reading"]
+            ok = (f"{ok}, vs additive: W rms {v['W_rms_mm']:.3f} / max {v['W_max_mm']:.3f}, E rms {v['E_rms_mm']:.3f} "
+                  f"(the additive reading itself: W rms {f['W_rms_mm']:.3f} / max {f['W_max_mm']:.3f}, E rms {f['E_rms_mm']:.3f})")
         row = f"| {pair} | {e['W_rms_mm']:.3f} | {e['W_max_mm']:.3f} | {e['E_rms_mm']:.3f} | {e['E_max_mm']:.3f} | {ok} |"
         if fixed:
             f = fixed["pairs"].get(pair)

@@ -19,18 +19,44 @@ def test_capsule_distance_is_the_distance_to_the_surface():
     np.testing.assert_allclose(capsule_distance(p, a, b, r), [-0.004, 0.003, 0.006, 0.001], atol=1e-15)
 
 
-def test_report_shows_the_routes_off_the_bones_and_through_them():
-    """On the model as fitted: UI runs well off the bones (~14 mm, the issue's 13.7 on its
-    grid) and FDS passes through a bone with the MP abducted (~3.8 mm)."""
-    r = anatomy_report(load_model("mujoco"), load_defaults(), points=3)
+def test_report_on_the_committed_routes_meets_the_targets():
+    """On the committed (anatomically fitted) model, on the check's own 625 postures: the
+    targets hold; UI still runs well off the bones (~14 mm: Table 2's 18.8 mm MP arm, its
+    demand) and the flexors lie inside the flexed proximal phalanx by about what Table 2's
+    flexion-independent MP ab/adduction arm demands (~4 mm); every measure is >= 0, and
+    the excess over a demand is never more than the measure itself."""
+    r = anatomy_report(load_model("mujoco"), load_defaults())
     assert set(r["per_tendon"]) == set(TENDONS)
+    assert r["targets"]["pass"], r["worst"]
     assert r["per_tendon"]["UI"]["off_bone_mm"] > 10.0
     assert r["worst"]["inside_bone_mm"][0] > 2.0
     for t, v in r["per_tendon"].items():
         assert v["off_bone_mm"] >= 0 and v["beyond_envelope_mm"] >= 0 and v["inside_bone_mm"] >= 0, t
-        # beyond what Table 2 demands is never more than beyond the envelope itself
         assert v["beyond_table2_demand_mm"] <= v["beyond_envelope_mm"] + 1e-9, t
-    assert not r["targets"]["pass"]  # the committed routes were fitted to the excursions alone
+        assert v["backtrack_mm"] >= 0 and v["backtrack_mp_join_mm"] >= 0, t
+
+
+def test_report_sees_a_route_through_a_bone():
+    """The routing as the excursions alone fitted it (2026-12-16, the FDS MP flexion
+    crossing of the test below put back in the committed model): its distal site 4.3 mm
+    inside the proximal phalanx shows in inside_bone_beyond_table2_demand (FDS's MP flexion
+    arm, 9.1-14.2 mm, clears the bones: no demand), and the targets fail."""
+    import mujoco
+
+    from mjfinger.mjcf_builder import build_finger_xml
+    from mjfinger.routing import AXIAL, Crossing, Wrap, load_routing
+
+    p = load_defaults()
+    routing = load_routing()
+    name = "FDS.mp_flex"
+    routing[name] = Crossing(name, P=(-0.009734094748298375, -0.011250207105585372),
+                             D=(0.015464090728014931, 0.00012460886452509218), axial=AXIAL[name],
+                             wrap=Wrap("distal", (0.0031187121086290693, 0.0025745873038349565), 0.011586286147963889,
+                                       (0.012738734194353264, -0.007019282945680312)))
+    model = mujoco.MjModel.from_xml_string(build_finger_xml(p, routing, tendon_kind="spatial"))
+    r = anatomy_report(model, p, points=3)
+    assert r["per_tendon"]["FDS"]["inside_bone_beyond_table2_demand_mm"] > 3.0
+    assert not r["targets"]["pass"]
 
 
 def test_table2_demand_of_ui_at_the_mp_is_its_largest_arm_less_the_envelope():
@@ -66,18 +92,21 @@ def test_forced_wrap_miss_is_the_gap_between_the_straight_path_and_the_cylinder(
 
 
 def test_the_anatomical_fit_keeps_a_crossing_out_of_the_bone_and_on_target():
-    """FDS's MP flexion crossing: fitted as committed its distal site lies 4.3 mm inside
-    the proximal phalanx (bone radius + 0.5 mm clearance); the anatomical fit puts it
-    outside the bone, and still meets the excursion tolerance (moment arm RMS <= 0.5 mm,
-    max <= 1 mm)."""
+    """FDS's MP flexion crossing as the excursions alone fitted it (the routing before
+    the anatomical refit, 2026-12-16): its distal site lies 4.3 mm inside the proximal
+    phalanx (bone radius + 0.5 mm clearance); the anatomical fit puts it outside the bone,
+    and still meets the excursion tolerance (moment arm RMS <= 0.5 mm, max <= 1 mm)."""
     from mjfinger import fit
     from mjfinger.excursion import range_of_motion
-    from mjfinger.routing import AXIAL, load_routing, plane_to_body
+    from mjfinger.routing import AXIAL, Crossing, Wrap, plane_to_body
 
     p = load_defaults()
     name, an = "FDS.mp_flex", fit.joint_anatomy(p)["mp_flex"]
     rom = range_of_motion(p)
-    before = load_routing()[name]
+    before = Crossing(name, P=(-0.009734094748298375, -0.011250207105585372),
+                      D=(0.015464090728014931, 0.00012460886452509218), axial=AXIAL[name],
+                      wrap=Wrap("distal", (0.0031187121086290693, 0.0025745873038349565), 0.011586286147963889,
+                                (0.012738734194353264, -0.007019282945680312)))
     res = fit.fit_crossing(name, fit.crossing_targets(p)[name], rom, rng=np.random.default_rng(0), starts=4,
                            anatomy=an, previous=before)
     depth = lambda c: fit._bone_depth(plane_to_body("mp_flex", c.D, AXIAL[name], np.zeros(3))[None], an.dist_bone)[0]
@@ -100,3 +129,22 @@ def test_segment_samples_are_evenly_spaced_on_the_straight_path():
     expected = np.array([[u, 0.0, 0.003] for u in (-0.006, -0.002, 0.002, 0.006)])
     np.testing.assert_allclose(prox, expected, atol=1e-12)
     np.testing.assert_allclose(dist, expected, atol=1e-12)
+
+
+def test_table2_bone_demand_of_fds_at_the_pip_is_the_bone_radius_less_its_d():
+    """Landsmeer III (eq. 2) has W = d at 0 deg and W grows with flexion (y > 0), so FDS's
+    smallest PIP arm is Table 2's d = 4.13 mm; a path parallel to the bones that far from
+    the axis lies 4.8 - 4.13 = 0.67 mm inside the proximal phalanx (radius 4.8 mm, the
+    larger beside the PIP). Likewise FDP at the DIP: 4.0 - 2.97 mm. An arm that clears the
+    bones (FDS at the MP, d = 9.56 mm against 5.5) demands nothing."""
+    from mjfinger.anatomy import bone_demands_mm
+    from mjfinger.mjcf_builder import BONE_RADII
+
+    p = load_defaults()
+    dem = bone_demands_mm(p)
+    r_pip = max(BONE_RADII["proximal"], BONE_RADII["middle"])
+    r_dip = max(BONE_RADII["middle"], BONE_RADII["distal"])
+    assert dem["FDS.pip"] == pytest.approx((r_pip - p.si("excursion.FDS.pip_d")) * 1e3, abs=1e-6)
+    assert dem["FDP.dip"] == pytest.approx((r_dip - p.si("excursion.FDP.dip_d")) * 1e3, abs=1e-6)
+    assert dem["FDS.pip"] == pytest.approx(0.67, abs=0.01)
+    assert dem["FDS.mp_flex"] == 0.0

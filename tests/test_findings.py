@@ -120,6 +120,8 @@ MECHANISMS = {
     "rb_equals_ub": "Table 2 gives RB and UB different PIP coefficients, so K (eps_RB - eps_UB) separates them",
     "alpha_ui_free": "UI is recruited in free motion with alpha_UI at its bound 0 (eq. 17 indifferent to the share)",
     "alpha_le": "alpha_LE at its bound 0: all long-extensor force goes to ES; nothing pulls it to 0.15",
+    "mp_pip_similar": "free motion: MP 31% under PIP with the anatomical routes (it held by 4% with the routes fitted "
+                      "to the excursions alone): the balance depends on where the routes run",
     "dip_smallest": "the DIP crossers (FDP, TE) press the DIP as hard as the PIP is pressed under load",
     "strong_fds_first": "FDS and the intrinsics are recruited together from the first load step",
     "disc_ec_large": "the reconstructed disc load needs flexion at PIP/DIP, met by FDP: nothing calls on EC",

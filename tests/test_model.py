@@ -9,7 +9,7 @@ import pytest
 
 from mjfinger import JOINTS, TENDONS
 from mjfinger.excursion import ExcursionModel, range_of_motion
-from mjfinger.fit import E_RMS_TOL_MM, HOOD_PAIRS, HOOD_TOL, W_MAX_TOL_MM, W_RMS_TOL_MM, fit_report, verdict
+from mjfinger.fit import E_RMS_TOL_MM, HOOD_PAIRS, W_MAX_TOL_MM, W_RMS_TOL_MM, fit_report, verdict
 from mjfinger.model import Finger
 from mjfinger.params import load_defaults
 from mjfinger.routing import MODELS_DIR, load_routing
@@ -109,13 +109,11 @@ def report():
 
 def test_fit_targets_hold(report):
     """The numbers `mjfinger fit-tendons --check` prints, against the issue's targets."""
+    tol = {"W_rms_mm": W_RMS_TOL_MM, "W_max_mm": W_MAX_TOL_MM, "E_rms_mm": E_RMS_TOL_MM}
     for pair, e in report["pairs"].items():
-        if pair in HOOD_PAIRS:
-            tol = HOOD_TOL
-        else:
-            tol = {"W_rms_mm": W_RMS_TOL_MM, "W_max_mm": W_MAX_TOL_MM, "E_rms_mm": E_RMS_TOL_MM}
+        held = e["vs_additive"] if pair in HOOD_PAIRS else e  # the hood: against the reading it is fitted to
         for k, v in tol.items():
-            assert e[k] <= v, (pair, k, e[k])
+            assert held[k] <= v, (pair, k, held[k])
     assert verdict(report)["pass"]
     # every tendon-joint pair the paper's model has is in the report
     W = ExcursionModel.from_params(PARAMS).moment_arms(np.radians([[30, 5, 40, 30]]))[0]
@@ -186,3 +184,30 @@ def test_engine_that_moves_a_tendon_is_refused(tmp_path, monkeypatch, capsys):
     assert code == 2
     assert "error:" in err and "UI" in err and "38.000 mm" in err
     assert not (tmp_path / "out").exists()
+
+
+def test_hood_check_integrates_the_additive_reading(report):
+    """The check's additive hood reading (trapezoid on the 0.25 deg sweep) against the
+    same integral on a 10x finer mesh (converged: 5x finer again moves it < 0.5 um) at
+    five PIP and DIP angles: within 5 um (the excursion tolerance is 0.3 mm). The fit
+    target's 24-node Gauss-Legendre rule is within 50 um of it (the mean arm of the min has
+    kinks, which Gauss-Legendre integrates poorly: measured 30 um at PIP 100 deg). Its own
+    error against the min of eqs. (4j)-(4k) has the DIP arm's max at about the 1.88 mm jump
+    where the min switches branch."""
+    from mjfinger.fit import _hood_additive, check_grids, crossing_targets
+
+    sweeps, grid = check_grids(PARAMS)
+    hood = _hood_additive(PARAMS, sweeps, grid)
+    targets = crossing_targets(PARAMS)
+    for j in ("pip", "dip"):
+        k = JOINTS.index(j)
+        phi = sweeps[j][:, k]
+        idx = np.linspace(0, len(phi) - 1, 5).astype(int)
+        fine = np.linspace(0.0, phi[-1], 10 * (len(phi) - 1) + 1)  # the sweeps start at 0 deg
+        W = targets[f"hood.{j}"].moment_arm(fine)
+        E_fine = np.concatenate([[0.0], np.cumsum(0.5 * (W[1:] + W[:-1]) * np.diff(fine))])
+        np.testing.assert_allclose(hood[j][0][idx], np.interp(phi[idx], fine, E_fine), atol=5e-6)
+        E_gl, W_ref = targets[f"hood.{j}"].fn(phi[idx])
+        np.testing.assert_allclose(hood[j][0][idx], E_gl, atol=5e-5)
+        np.testing.assert_allclose(hood[j][1][idx], W_ref, atol=1e-15)
+    assert report["pairs"]["EC.dip"]["additive_reading"]["W_max_mm"] > 0.9

@@ -36,12 +36,28 @@ def test_pinch_replays_with_negligible_feedback(pinch_dir):
 def test_open_loop_tracks_until_the_instability_amplifies_round_off(pinch_dir):
     """Open loop, errors grow at the rate the linearised dynamics predicts: the replay
     is exact at first, and the trial is unstable enough (amplification > 1e12) that
-    no open-loop replay of it can stay within 0.1 deg."""
+    no open-loop replay of it can stay within 0.1 deg.
+    'Exact at first': in the 50 ms of rest the only error source is the solve's torque
+    residual (summary residuals.torque_max_Nm, ~3e-11 N m), which accelerates the
+    lightest joint (smallest diagonal of the mass matrix, the DIP's ~6e-7 kg m^2) by at
+    most tau / M; over t that is 1/2 (tau / M) t^2 (~1.5e-6 deg at 30 ms). Bound: 10x that,
+    for the growth (rate ~100/s, x e^3 over 30 ms) on top of it."""
+    import mujoco
+
+    from mjfinger.model import Finger
+
     r = replay(pinch_dir)
     g = r.metrics["open_loop_stability"]
     assert g["max_growth_rate_per_s"] > 0 and g["log10_amplification"] > 12
     early = r.t < 0.03
-    assert np.max(np.abs(np.degrees(r.q - r.q_ref)[early])) < 1e-6
+    tau_res = json.loads((pinch_dir / "summary.json").read_text())["residuals"]["torque_max_Nm"]
+    f = Finger.load("mujoco")
+    f.set_posture(r.q_ref[0])
+    mujoco.mj_forward(f.model, f.data)  # the mass matrix of that posture
+    M = np.zeros((f.model.nv, f.model.nv))
+    mujoco.mj_fullM(f.model, f.data, M)
+    bound = 10 * 0.5 * tau_res / float(np.min(np.diag(M)[f.dofadr])) * 0.03**2
+    assert np.max(np.abs(r.q - r.q_ref)[early]) < bound
 
 
 def test_random_smooth_trajectory_replays(tmp_path):
@@ -78,9 +94,15 @@ def test_rollout_engine_steps_as_the_python_engine(pinch_dir):
     the two load laws differ - the plate actuator also pushes just before contact, within
     (b/k) |dpen/dt| of the plate. Before it they agree to 1e-12 rad (the same MuJoCo
     operations); on the prescribed motion the laws differ by under 0.2 N (b = 1 N s/m times
-    an approach speed of ~0.1 m/s) in at most 3 frames."""
-    py = replay(pinch_dir, engine="python", stability=False)
-    ro = replay(pinch_dir, engine="rollout", stability=False)
+    an approach speed of ~0.1 m/s) in at most 3 frames. The trial is cut at the end of the
+    movement (0.2 s): open loop the 0.4 s pinch flails (errors of ~200 deg from 0.15 s on,
+    both engines), and the Python engine stops where MuJoCo resets a state of bad
+    accelerations (0.216 s)."""
+    short = pinch_dir.parent / "pinch_short"
+    if not short.exists():
+        write_results(run_pipeline(load_experiment("pinch", {"trajectory.duration_s": "0.2"})), short, video=False)
+    py = replay(short, engine="python", stability=False)
+    ro = replay(short, engine="rollout", stability=False)
     assert "rollout" in ro.metrics["engine"] and "python" in py.metrics["engine"]
     differ = np.nonzero(np.abs(py.tip_force - ro.tip_force).max(axis=1) > 1e-9)[0]
     k = int(differ[0]) if len(differ) else len(py.t)
@@ -89,7 +111,7 @@ def test_rollout_engine_steps_as_the_python_engine(pinch_dir):
     law = ro.metrics["load_law"]
     assert law["difference_on_reference_max_N"] < 0.2 and law["frames_differing_on_reference"] <= 3
     with pytest.raises(Exception, match="rollout"):
-        replay(pinch_dir, engine="rollout", feedback_hz=60.0)
+        replay(short, engine="rollout", feedback_hz=60.0)
 
 
 def test_rollout_applies_a_prescribed_force_as_the_python_engine_does(tmp_path):
