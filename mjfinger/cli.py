@@ -120,13 +120,18 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
                 raise UserError(f"--only: unknown crossing {unknown[0]!r}; expected names like {', '.join(crossing_names()[:4])}")
         elif measured:
             only = measured_arms.crossings()  # the crossings whose target the measurements change
-        fit.progress(f"fitting the tendon routing ({args.starts} starts per crossing, seed {args.seed}) ...")
+        if args.anatomical and args.excursions_only:
+            raise UserError("fit-tendons: --anatomical and --excursions-only exclude each other; the anatomy is the default")
+        anatomical = not args.excursions_only
+        starts = args.starts if args.starts is not None else (10 if anatomical else 48)
+        fit.progress(f"fitting the tendon routing ({starts} starts per crossing, seed {args.seed}"
+                     f"{', anatomical' if anatomical else ', excursions only'}) ...")
         # the routing as it stands: kept for the crossings not --only, and with --anatomical the
         # first start of every crossing; the measured routes are always the Table 2 routes with
         # the measured crossings refitted, so a Table 2 refit is followed by a measured one
-        previous = load_routing(ROUTING_FILE) if (only or args.anatomical) and ROUTING_FILE.exists() else None
-        routing = fit.fit_all(params, seed=args.seed, starts=args.starts, log=fit.progress, only=only,
-                              previous=previous, anatomical=args.anatomical)
+        previous = load_routing(ROUTING_FILE) if (only or anatomical) and ROUTING_FILE.exists() else None
+        routing = fit.fit_all(params, seed=args.seed, starts=starts, log=fit.progress, only=only,
+                              previous=previous, anatomical=anatomical)
         fit.write_models(params, routing, measured=measured)  # the report is computed on the written model
         report = fit.fit_report(params, source=spatial)
         fit.write_models(params, routing, report, measured=measured)
@@ -399,11 +404,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--check", action="store_true", help="only report the fit error per tendon and joint (JSON)")
     p.add_argument("--source", choices=("mujoco", "fixed"), default="mujoco",
                    help="with --check: which MJCF model to report on (default: the spatial tendons)")
-    p.add_argument("--starts", type=int, default=48, help="random starts per fitted crossing (default 48; the hard "
-                   "crossings get 4x); with --anatomical, 10 suffice after the first start from the current routing")
+    p.add_argument("--starts", type=int, default=None, help="random starts per fitted crossing (default 10 after the "
+                   "first start from the current routing, 48 with --excursions-only; the hard crossings get 4x)")
     p.add_argument("--anatomical", action="store_true",
-                   help="fit inside the soft-tissue envelope and outside the bones (mjfinger.fit.joint_anatomy), each "
-                        "crossing warm-started from the current routing; the committed model was fitted without it")
+                   help="the default: fit inside the soft-tissue envelope, outside the bones (beyond what Table 2 "
+                        "demands) and running distally (mjfinger.fit.joint_anatomy, models/README.md), each crossing "
+                        "warm-started from the current routing, as the committed model was")
+    p.add_argument("--excursions-only", action="store_true",
+                   help="fit to the excursions alone, without the anatomy (the routes before 2026-12-16; "
+                        "`--check` then fails the anatomy targets)")
     p.add_argument("--seed", type=int, default=0, help="random seed of the multi-start fit (default 0)")
     p.add_argument("--only", metavar="CROSSINGS", help="refit only these crossings (comma-separated, e.g. UI.mp_flex), keep the rest")
     p.add_argument("--moment-arm-data", choices=("table2", "measured"), default="table2",

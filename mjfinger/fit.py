@@ -541,7 +541,7 @@ def fit_all(params: ParameterSet, *, seed: int = 0, starts: int = 40, log: Calla
     """Fit every crossing (or only those named, keeping `previous` for the rest);
     returns the routing (name -> Crossing). anatomical: keep the routes inside the
     soft-tissue envelope and outside the bones (`joint_anatomy`), each crossing's first
-    start from `previous` (the committed models were fitted without it)."""
+    start from `previous` (`mjfinger fit-tendons` does, as the committed models were)."""
     rng = np.random.default_rng(seed)
     rom = range_of_motion(params)
     targets = crossing_targets(params)

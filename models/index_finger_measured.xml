@@ -39,107 +39,107 @@
               <site class="route" name="TE.dip-D" pos="0.004 0 0.001128" />
               <site class="route" name="RB.dip-D" pos="0.004 0.0025 0.0009024" />
               <site class="route" name="UB.dip-D" pos="0.004 -0.0025 0.0009024" />
-              <site class="route" name="FDP.dip-D" pos="0.007859092 0 7.583446e-05" />
-              <site class="route" name="hood.dip-D" pos="0.003998875 0.0012 0.00475418" />
-              <geom class="wrap" name="hood.dip-wrap" pos="-0.003641099 0.0012 0.001863809" size="0.001250824 0.003" zaxis="0 1 0" />
-              <site class="route" name="hood.dip-side" pos="-0.006025319 0.0012 0.004073639" />
+              <site class="route" name="FDP.dip-D" pos="0.006595169 0 -0.003898834" />
+              <site class="route" name="hood.dip-D" pos="0.002094597 0.0012 0.0001720644" />
+              <geom class="wrap" name="hood.dip-wrap" pos="-0.0007724933 0.0012 -0.000249497" size="0.001383173 0.003" zaxis="0 1 0" />
+              <site class="route" name="hood.dip-side" pos="0.000538728 0.0012 0.002869246" />
             </body>
             <site class="route" name="TE.dip-P" pos="0.0207 0 0.001128" />
             <geom class="wrap" name="TE.dip-wrap" pos="0.0247 0 0" size="0.00188 0.003" zaxis="0 1 0" />
             <site class="route" name="TE.dip-side" pos="0.0247 0 0.00388" />
             <site class="route" name="ES.pip-D" pos="0.004597488 0 0.001752" />
-            <site class="route" name="RB.pip-D" pos="0.002215522 0.0035 0.001624237" />
+            <site class="route" name="RB.pip-D" pos="0.002199045 0.0035 0.001625368" />
             <site class="route" name="RB.dip-P" pos="0.0207 0.0025 0.0009024" />
             <geom class="wrap" name="RB.dip-wrap" pos="0.0247 0.0025 0" size="0.001504 0.003" zaxis="0 1 0" />
             <site class="route" name="RB.dip-side" pos="0.0247 0.0025 0.003504" />
-            <site class="route" name="UB.pip-D" pos="0.009954128 -0.0035 -0.004965546" />
-            <geom class="wrap" name="UB.pip-wrap" pos="-0.001021063 -0.0035 -0.0005988864" size="0.002696014 0.003" zaxis="0 1 0" />
-            <site class="route" name="UB.pip-side" pos="-0.002249725 -0.0035 0.003933545" />
+            <site class="route" name="UB.pip-D" pos="0.00249517 -0.0035 0.001027943" />
+            <geom class="wrap" name="UB.pip-wrap" pos="-0.0008229012 -0.0035 -0.0007994525" size="0.002694429 0.003" zaxis="0 1 0" />
+            <site class="route" name="UB.pip-side" pos="-0.001825377 -0.0035 0.003786691" />
             <site class="route" name="UB.dip-P" pos="0.0207 -0.0025 0.0009024" />
             <geom class="wrap" name="UB.dip-wrap" pos="0.0247 -0.0025 0" size="0.001504 0.003" zaxis="0 1 0" />
             <site class="route" name="UB.dip-side" pos="0.0247 -0.0025 0.003504" />
-            <site class="route" name="FDS.pip-D" pos="0.01124786 0.001 -0.004426616" />
-            <geom class="wrap" name="FDS.pip-wrap" pos="0.00335522 0.001 0.001272885" size="0.008735718 0.003" zaxis="0 1 0" />
-            <site class="route" name="FDS.pip-side" pos="0.007186026 0.001 -0.008756102" />
-            <site class="route" name="FDP.pip-D" pos="0.01287807 -0.001 -0.00272763" />
-            <site class="route" name="FDP.dip-P" pos="0.01762966 0 -0.006341352" />
-            <geom class="wrap" name="FDP.dip-wrap" pos="0.02246296 0 0.0003027924" size="0.007216181 0.003" zaxis="0 1 0" />
-            <site class="route" name="FDP.dip-side" pos="0.01409993 0 -0.003569898" />
-            <site class="route" name="hood.pip-D" pos="0.002 0.0012 0.01" />
-            <site class="route" name="hood.dip-P" pos="0.02269709 0.0012 0.0002657448" />
+            <site class="route" name="FDS.pip-D" pos="0.0094699 0.001 -0.004379328" />
+            <geom class="wrap" name="FDS.pip-wrap" pos="0.002892436 0.001 0.0001263415" size="0.006749326 0.003" zaxis="0 1 0" />
+            <site class="route" name="FDS.pip-side" pos="0.004760819 0.001 -0.008421164" />
+            <site class="route" name="FDP.pip-D" pos="0.01181223 -0.001 -0.00438544" />
+            <geom class="wrap" name="FDP.pip-wrap" pos="0.003627769 -0.001 -6.552875e-05" size="0.008104289 0.003" zaxis="0 1 0" />
+            <site class="route" name="FDP.pip-side" pos="0.002293899 -0.001 -0.01008139" />
+            <site class="route" name="FDP.dip-P" pos="0.0182718 0 -0.00449885" />
+            <geom class="wrap" name="FDP.dip-wrap" pos="0.02292596 0 -0.001162133" size="0.004727419 0.003" zaxis="0 1 0" />
+            <site class="route" name="FDP.dip-side" pos="0.02447178 0 -0.007709545" />
+            <site class="route" name="hood.pip-D" pos="0.002 0.0012 0.00125591" />
+            <geom class="wrap" name="hood.pip-wrap" pos="-0.001379005 0.0012 0.001391575" size="0.001510277 0.003" zaxis="0 1 0" />
+            <site class="route" name="hood.pip-side" pos="-0.001936752 0.0012 0.004857258" />
+            <site class="route" name="hood.dip-P" pos="0.02190605 0.0012 0.001905479" />
           </body>
           <site class="route" name="ES.pip-P" pos="0.03900251 0 0.001752" />
           <geom class="wrap" name="ES.pip-wrap" pos="0.0436 0 0" size="0.00292 0.003" zaxis="0 1 0" />
           <site class="route" name="ES.pip-side" pos="0.0436 0 0.00492" />
-          <site class="route" name="RB.pip-P" pos="0.04159877 0.0035 0.004194909" />
-          <geom class="wrap" name="RB.pip-wrap" pos="0.0422252 0.0035 0.001123344" size="0.002134794 0.003" zaxis="0 1 0" />
-          <site class="route" name="RB.pip-side" pos="0.04143531 0.0035 0.005181988" />
-          <site class="route" name="UB.pip-P" pos="0.0236 -0.0035 0.01" />
-          <site class="route" name="FDS.mp_flex-D" pos="0.01311063 0.001 -0.008284773" />
-          <geom class="wrap" name="FDS.mp_flex-wrap" pos="0.003880392 0.001 9.7958e-05" size="0.01146894 0.003" zaxis="0 1 0" />
-          <site class="route" name="FDS.mp_flex-side" pos="-0.005365169 0.001 -0.009696527" />
-          <site class="route" name="FDS.pip-P" pos="0.03275874 0.001 -0.002189788" />
-          <site class="route" name="FDP.mp_flex-D" pos="0.01205397 -0.001 -0.006251424" />
-          <site class="route" name="FDP.pip-P" pos="0.03156624 -0.001 -0.005596356" />
-          <geom class="wrap" name="FDP.pip-wrap" pos="0.03996237 -0.001 0.0005689064" size="0.009416961 0.003" zaxis="0 1 0" />
-          <site class="route" name="FDP.pip-side" pos="0.0443856 -0.001 -0.009956396" />
+          <site class="route" name="RB.pip-P" pos="0.04159884 0.0035 0.004218959" />
+          <geom class="wrap" name="RB.pip-wrap" pos="0.04219709 0.0035 0.00111358" size="0.002162482 0.003" zaxis="0 1 0" />
+          <site class="route" name="RB.pip-side" pos="0.04140191 0.0035 0.005199402" />
+          <site class="route" name="UB.pip-P" pos="0.03100386 -0.0035 0.003991184" />
+          <site class="route" name="FDS.mp_flex-D" pos="0.01365413 0.001 -0.006275458" />
+          <geom class="wrap" name="FDS.mp_flex-wrap" pos="0.003015255 0.001 -0.0004891275" size="0.01015421 0.003" zaxis="0 1 0" />
+          <site class="route" name="FDS.mp_flex-side" pos="0.001410774 0.001 -0.01253697" />
+          <site class="route" name="FDS.pip-P" pos="0.03451676 0.001 -0.005196707" />
+          <site class="route" name="FDP.mp_flex-D" pos="0.01258692 -0.001 -0.005204179" />
+          <geom class="wrap" name="FDP.mp_flex-wrap" pos="0.004001687 -0.001 0.0005944717" size="0.009360241 0.003" zaxis="0 1 0" />
+          <site class="route" name="FDP.mp_flex-side" pos="-0.0003085212 -0.001 -0.009916341" />
+          <site class="route" name="FDP.pip-P" pos="0.03161099 -0.001 -0.005202754" />
           <site class="route" name="EC.mp_flex-D" pos="0.009016075 0.0008 0.00498" />
-          <site class="route" name="hood.pip-P" pos="0.0416 0.0012 0.001255895" />
-          <geom class="wrap" name="hood.pip-wrap" pos="0.04497912 0.0012 0.001334208" size="0.001571449 0.003" zaxis="0 1 0" />
-          <site class="route" name="hood.pip-side" pos="0.04338708 0.0012 0.004531185" />
+          <site class="route" name="hood.pip-P" pos="0.0416 0.0012 0.009927737" />
           <site class="route" name="EI.mp_flex-D" pos="0.009437539 -0.0012 0.005292" />
-          <site class="route" name="RI.mp_flex-D" pos="0.025 0.007 0.015" />
+          <site class="route" name="RI.mp_flex-D" pos="0.025 0.007 -0.007141428" />
           <site class="route" name="UI.mp_flex-D" pos="0.02199286 -0.007 -0.015" />
-          <site class="route" name="LU.mp_flex-D" pos="0.01563008 0.005 -0.003672665" />
+          <site class="route" name="LU.mp_flex-D" pos="0.01711977 0.005 -0.001740994" />
         </body>
-        <site class="route" name="FDS.mp_add-D" pos="0.003152208 -0.001501206 -0.009" />
-        <site class="route" name="FDS.mp_flex-P" pos="-0.01423686 0.001 -0.00575922" />
-        <site class="route" name="FDP.mp_add-D" pos="0.002455073 -0.001157499 -0.008" />
-        <site class="route" name="FDP.mp_flex-P" pos="-0.01319023 -0.001 -0.004494598" />
-        <geom class="wrap" name="FDP.mp_flex-wrap" pos="-0.003936229 -0.001 0.001190031" size="0.009860959 0.003" zaxis="0 1 0" />
-        <site class="route" name="FDP.mp_flex-side" pos="0.006787943 -0.001 -0.003876967" />
-        <site class="route" name="EC.mp_add-D" pos="0.002284264 0.001935268 0.009" />
+        <site class="route" name="FDS.mp_add-D" pos="0.002427917 0.0005801624 -0.009" />
+        <site class="route" name="FDS.mp_flex-P" pos="-0.01287024 0.001 -0.00867267" />
+        <site class="route" name="FDP.mp_add-D" pos="0.001890344 -0.001074664 -0.008" />
+        <site class="route" name="FDP.mp_flex-P" pos="-0.0121865 -0.001 -0.00598458" />
+        <site class="route" name="EC.mp_add-D" pos="0.002645799 0.001395208 0.009" />
         <site class="route" name="EC.mp_flex-P" pos="-0.009016075 0.0008 0.00498" />
         <geom class="wrap" name="EC.mp_flex-wrap" pos="0 0.0008 0" size="0.0083 0.003" zaxis="0 1 0" />
         <site class="route" name="EC.mp_flex-side" pos="0 0.0008 0.0103" />
-        <site class="route" name="EI.mp_add-D" pos="0.003039423 -0.001585325 0.0095" />
+        <site class="route" name="EI.mp_add-D" pos="0.003132096 -0.001396057 0.0095" />
         <site class="route" name="EI.mp_flex-P" pos="-0.009437539 -0.0012 0.005292" />
         <geom class="wrap" name="EI.mp_flex-wrap" pos="0 -0.0012 0" size="0.00882 0.003" zaxis="0 1 0" />
         <site class="route" name="EI.mp_flex-side" pos="0 -0.0012 0.01082" />
-        <site class="route" name="RI.mp_add-D" pos="0.002068559 -0.01369291 -0.002" />
-        <geom class="wrap" name="RI.mp_add-wrap" pos="-0.001016531 0.0003090538 -0.002" size="0.005629837 0.003" zaxis="0 0 -1" />
-        <site class="route" name="RI.mp_add-side" pos="0.001599875 0.007476259 -0.002" />
-        <site class="route" name="RI.mp_flex-P" pos="-0.0071857 0.007 0.008691272" />
-        <geom class="wrap" name="RI.mp_flex-wrap" pos="0.002595071 0.007 -4.530085e-05" size="0.003830715 0.003" zaxis="0 1 0" />
-        <site class="route" name="RI.mp_flex-side" pos="0.003395683 0.007 -0.005820788" />
-        <site class="route" name="UI.mp_add-D" pos="0.005096677 -0.004440325 -0.003" />
+        <site class="route" name="RI.mp_add-D" pos="0.0003669932 0.005538278 -0.002" />
+        <geom class="wrap" name="RI.mp_add-wrap" pos="-0.001660993 0.004286039 -0.002" size="0.001383553 0.003" zaxis="0 0 -1" />
+        <site class="route" name="RI.mp_add-side" pos="-0.001827856 0.007665475 -0.002" />
+        <site class="route" name="RI.mp_flex-P" pos="-0.002109496 0.007 -0.002927483" />
+        <geom class="wrap" name="RI.mp_flex-wrap" pos="0.001486102 0.007 -0.003121855" size="0.002602683 0.003" zaxis="0 1 0" />
+        <site class="route" name="RI.mp_flex-side" pos="0.003780329 0.007 -0.007111994" />
+        <site class="route" name="UI.mp_add-D" pos="0.009602592 -0.005173531 -0.003" />
+        <geom class="wrap" name="UI.mp_add-wrap" pos="8.229949e-05 7.926612e-05 -0.003" size="0.005856287 0.003" zaxis="0 0 -1" />
+        <site class="route" name="UI.mp_add-side" pos="0.002794484 -0.007294017 -0.003" />
         <site class="route" name="UI.mp_flex-P" pos="-0.002 -0.007 -0.01077607" />
-        <geom class="wrap" name="UI.mp_flex-wrap" pos="0.009086916 -0.007 -0.006462155" size="0.01091857 0.003" zaxis="0 1 0" />
+        <geom class="wrap" name="UI.mp_flex-wrap" pos="0.009086916 -0.007 -0.006462153" size="0.01091857 0.003" zaxis="0 1 0" />
         <site class="route" name="UI.mp_flex-side" pos="0.01193133 -0.007 -0.01906369" />
-        <site class="route" name="LU.mp_add-D" pos="0.004949125 0.005713281 -0.006" />
-        <geom class="wrap" name="LU.mp_add-wrap" pos="0.0003724574 0.0001743696 -0.006" size="0.004967111 0.003" zaxis="0 0 -1" />
-        <site class="route" name="LU.mp_add-side" pos="-0.0006796049 0.00706159 -0.006" />
-        <site class="route" name="LU.mp_flex-P" pos="-0.006390299 0.005 0.00216779" />
-        <geom class="wrap" name="LU.mp_flex-wrap" pos="0.003519501 0.005 -0.001101896" size="0.009435378 0.003" zaxis="0 1 0" />
-        <site class="route" name="LU.mp_flex-side" pos="0.005040124 0.005 -0.01243572" />
+        <site class="route" name="LU.mp_add-D" pos="0.0008788335 0.00516267 -0.006" />
+        <site class="route" name="LU.mp_flex-P" pos="-0.00396094 0.005 -0.007018781" />
+        <geom class="wrap" name="LU.mp_flex-wrap" pos="0.004033041 0.005 -0.001489866" size="0.008737108 0.003" zaxis="0 1 0" />
+        <site class="route" name="LU.mp_flex-side" pos="0.005460812 0.005 -0.01213162" />
       </body>
-      <site class="route" name="FDS.mp_add-P" pos="-0.01714859 0.004443091 -0.009" />
-      <geom class="wrap" name="FDS.mp_add-wrap" pos="-0.002262866 0.0006360023 -0.009" size="0.001451521 0.003" zaxis="0 0 -1" />
-      <site class="route" name="FDS.mp_add-side" pos="-0.00233818 -0.002814697 -0.009" />
-      <site class="route" name="FDP.mp_add-P" pos="-0.02832085 0.01208109 -0.008" />
-      <geom class="wrap" name="FDP.mp_add-wrap" pos="-0.002438738 0.001112013 -0.008" size="0.001 0.003" zaxis="0 0 -1" />
-      <site class="route" name="FDP.mp_add-side" pos="-0.003329157 -0.0017528 -0.008" />
-      <site class="route" name="EC.mp_add-P" pos="-0.01865065 -0.003247253 0.009" />
-      <geom class="wrap" name="EC.mp_add-wrap" pos="-0.0001983586 1.298451e-05 0.009" size="0.002079988 0.003" zaxis="0 0 -1" />
-      <site class="route" name="EC.mp_add-side" pos="0.001243299 0.00382978 0.009" />
-      <site class="route" name="EI.mp_add-P" pos="-0.02086209 0.01017664 0.0095" />
-      <geom class="wrap" name="EI.mp_add-wrap" pos="-0.002794859 0.00131857 0.0095" size="0.001000001 0.003" zaxis="0 0 -1" />
-      <site class="route" name="EI.mp_add-side" pos="-0.003909538 -0.001466658 0.0095" />
-      <site class="route" name="RI.mp_add-P" pos="-0.03 0.015 -0.002" />
-      <site class="route" name="UI.mp_add-P" pos="-0.01541218 -0.004708129 -0.003" />
-      <geom class="wrap" name="UI.mp_add-wrap" pos="-5.886189e-05 -1.910439e-05 -0.003" size="0.005769532 0.003" zaxis="0 0 -1" />
-      <site class="route" name="UI.mp_add-side" pos="-0.006689949 -0.004068094 -0.003" />
-      <site class="route" name="LU.mp_add-P" pos="-0.005004049 0.003073479 -0.006" />
+      <site class="route" name="FDS.mp_add-P" pos="-0.005270285 -0.005230619 -0.009" />
+      <geom class="wrap" name="FDS.mp_add-wrap" pos="-0.005169431 0.0007131902 -0.009" size="0.004944665 0.003" zaxis="0 0 -1" />
+      <site class="route" name="FDS.mp_add-side" pos="-0.006969 -0.005994262 -0.009" />
+      <site class="route" name="FDP.mp_add-P" pos="-0.007718916 0.004113752 -0.008" />
+      <geom class="wrap" name="FDP.mp_add-wrap" pos="-0.002692258 0.003628119 -0.008" size="0.003278477 0.003" zaxis="0 0 -1" />
+      <site class="route" name="FDP.mp_add-side" pos="0.00114737 6.023405e-06 -0.008" />
+      <site class="route" name="EC.mp_add-P" pos="-0.007190418 -0.0004637481 0.009" />
+      <geom class="wrap" name="EC.mp_add-wrap" pos="-0.0001911812 5.418462e-05 0.009" size="0.002081494 0.003" zaxis="0 0 -1" />
+      <site class="route" name="EC.mp_add-side" pos="-0.001311271 0.003978977 0.009" />
+      <site class="route" name="EI.mp_add-P" pos="-0.01798616 0.007074115 0.0095" />
+      <geom class="wrap" name="EI.mp_add-wrap" pos="-0.002867747 0.001143859 0.0095" size="0.001 0.003" zaxis="0 0 -1" />
+      <site class="route" name="EI.mp_add-side" pos="-0.003982426 -0.001641369 0.0095" />
+      <site class="route" name="RI.mp_add-P" pos="-0.02999909 0.007225613 -0.002" />
+      <site class="route" name="UI.mp_add-P" pos="-0.004566252 -0.00496892 -0.003" />
+      <site class="route" name="LU.mp_add-P" pos="-0.02307457 0.005397765 -0.006" />
+      <geom class="wrap" name="LU.mp_add-wrap" pos="-0.003621575 -0.002974067 -0.006" size="0.004464612 0.003" zaxis="0 0 -1" />
+      <site class="route" name="LU.mp_add-side" pos="-0.003148324 0.003473199 -0.006" />
     </body>
   </worldbody>
   <tendon>

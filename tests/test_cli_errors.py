@@ -59,6 +59,7 @@ def test_missing_trajectory_and_out_is_a_file(tmp_path):
     (["batch", "force-scale", "--out", "OUT", "--jobs", "0"], "expected a positive number of processes"),
     (["batch", "force-scale", "--out", "OUT", "--jobs", "two"], "invalid int value"),
     (["fit-tendons", "--only", "XX.pip"], "unknown crossing 'XX.pip'"),
+    (["fit-tendons", "--anatomical", "--excursions-only"], "exclude each other"),
     (["frobnicate"], "invalid choice"),
     (["run", "pinch", "--out", "OUT", "--set", "=3"], "empty key"),
 ])
