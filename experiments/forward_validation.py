@@ -18,6 +18,7 @@ import numpy as np
 
 import mjfinger  # noqa: F401  (selects the GL backend before mujoco is imported)
 from mjfinger import TENDONS
+from mjfinger.errors import ReplayDiverged
 from mjfinger.experiment import load_experiment
 from mjfinger.pipeline import run_pipeline
 from mjfinger.replay import replay
@@ -64,6 +65,21 @@ def _first_beyond(err_deg: np.ndarray, t: np.ndarray, limit: float = 1.0) -> flo
     return float(t[over[0]] * 1e3) if len(over) else float("nan")
 
 
+def _muscle_replay(out: Path) -> tuple[dict, float, str, str]:
+    """The open-loop muscle replay of run `out`: its metrics, when [ms] it is first 1 deg
+    off the motion (or, where the simulation diverged before the trial's end, when it
+    diverged: an upper bound), that time and the RMS error as table text. A diverged
+    replay's growth rates and clamped excitations are those of the same replay with the
+    60 Hz loop (the linearisation holds the loop off either way)."""
+    try:
+        musc = replay(out, open_loop_muscles=True)
+    except ReplayDiverged as exc:
+        mm = replay(out, open_loop_muscles=True, feedback_hz=60.0).metrics
+        return mm, exc.t_s * 1e3, f"diverged at {exc.t_s * 1e3:.0f}", "diverged"
+    beyond = _first_beyond(np.degrees(musc.q - musc.q_ref), musc.t)
+    return musc.metrics, beyond, f"{beyond:.0f}", f"{musc.metrics['rms_deg']:.3g}"
+
+
 def muscle_section() -> str:
     """Open-loop replay with Hill muscles (model.muscles = hill) beside the tendon-force replay."""
     from mjfinger import MUSCLES
@@ -76,8 +92,7 @@ def muscle_section() -> str:
             res = run_pipeline(load_experiment(trial, {"model.muscles": "hill"}))
             write_results(res, out, video=False)
             tendon = replay(out).metrics
-            musc = replay(out, open_loop_muscles=True)
-            mm = musc.metrics
+            mm, _, beyond_text, rms_text = _muscle_replay(out)
             free_t, load_t = _phase_rates(tendon["open_loop_stability"], res.kin.t, res.inverse.tip_force)
             free_m, load_m = _phase_rates(mm["open_loop_stability"], res.kin.t, res.inverse.tip_force)
             peak_a = np.nanmax(res.activation, axis=0)
@@ -87,7 +102,7 @@ def muscle_section() -> str:
                         f"({free_t:.0f} / {load_t:.0f}) | {mm['open_loop_stability']['max_growth_rate_per_s']:.0f} "
                         f"({free_m:.0f} / {load_m:.0f}) | {tendon['open_loop_stability']['log10_amplification']:.1f} / "
                         f"{mm['open_loop_stability']['log10_amplification']:.1f} | "
-                        f"{_first_beyond(np.degrees(musc.q - musc.q_ref), musc.t):.0f} | {mm['rms_deg']:.3g} | "
+                        f"{beyond_text} | {rms_text} | "
                         f"{100 * mm['muscles']['excitation_clamped_fraction']:.1f} | "
                         f"{MUSCLES[int(np.argmax(peak_a))]} {peak_a.max():.3f} |")
         for name, ov in MUSCLE_SENSITIVITY.items():
@@ -95,12 +110,11 @@ def muscle_section() -> str:
             out = Path(tmp) / f"s{len(sens)}"
             res = run_pipeline(load_experiment("pinch", {"model.muscles": "hill", **ov}))
             write_results(res, out, video=False)
-            musc = replay(out, open_loop_muscles=True)
-            mm = musc.metrics
+            mm, beyond, beyond_text, _ = _muscle_replay(out)
             g = mm["open_loop_stability"]
-            got[name] = (g["max_growth_rate_per_s"], _first_beyond(np.degrees(musc.q - musc.q_ref), musc.t))
+            got[name] = (g["max_growth_rate_per_s"], beyond)
             sens.append(f"| {name} | {g['max_growth_rate_per_s']:.0f} | {g['log10_amplification']:.1f} | "
-                        f"{_first_beyond(np.degrees(musc.q - musc.q_ref), musc.t):.0f} | "
+                        f"{beyond_text} | "
                         f"{100 * mm['muscles']['excitation_clamped_fraction']:.1f} | {np.nanmax(res.activation):.3f} |")
     (p_t, p_m, f_t, f_m, p_a), (s_t, s_m, _, _, _) = got["pinch"], got["pinch-strong"]
     rates = [v[0] for k, v in got.items() if k in MUSCLE_SENSITIVITY]

@@ -14,3 +14,12 @@ class InputFileError(UserError):
 
 class ParameterError(UserError):
     """An unknown parameter key or a value of the wrong type or out of range."""
+
+
+class ReplayDiverged(UserError):
+    """A forward replay whose simulation left every posture (an angle a turn away, a
+    non-finite state, or one MuJoCo reset for bad accelerations); t_s: when [s]."""
+
+    def __init__(self, message: str, t_s: float):
+        super().__init__(message)
+        self.t_s = t_s

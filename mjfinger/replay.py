@@ -38,7 +38,7 @@ import numpy as np
 
 from mjfinger import BANDS, JOINTS, MUSCLES, TENDON_INDEX, TENDONS
 from mjfinger.contact import FingertipLoad, PlateFixture, plate_actuator_force, plate_force, silence_load_elements
-from mjfinger.errors import UserError
+from mjfinger.errors import ReplayDiverged, UserError
 from mjfinger.frames import read_frames
 from mjfinger.model import Finger, dense_tendon_jacobians, load_run_model
 from mjfinger.muscles import as_force_motors, muscle_actuators
@@ -242,8 +242,8 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
                                                         tip_ref if load.prescribed is not None else None, load.fixture)
         bad = np.nonzero(~np.all(np.isfinite(q_out), axis=1) | (np.max(np.abs(q_out - q_ref), axis=1) > DIVERGED_RAD))[0]
         if len(bad):
-            raise UserError(f"replay: the simulation diverged at frame {bad[0]} (t = {t[bad[0]]:.4f} s) - open loop "
-                            "this finger is unstable; try --feedback 60")
+            raise ReplayDiverged(f"replay: the simulation diverged at frame {bad[0]} (t = {t[bad[0]]:.4f} s) - open "
+                                 "loop this finger is unstable; try --feedback 60", float(t[bad[0]]))
     for k in range(0 if not use_rollout else n, n):
         q_out[k] = q
         if act_out is not None:
@@ -253,9 +253,10 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
         # non-finite state or an angle a turn away is a divergence, never a result
         bad_acc = d.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number > 0
         if bad_acc or not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))) or np.max(np.abs(q - q_ref[k])) > DIVERGED_RAD:
-            raise UserError(f"replay: the simulation diverged at frame {k} (t = {t[k]:.4f} s)"
-                            + (": MuJoCo reported bad accelerations" if bad_acc else "")
-                            + (" - open loop this finger is unstable; try --feedback 60" if not feedback_hz else ""))
+            raise ReplayDiverged(f"replay: the simulation diverged at frame {k} (t = {t[k]:.4f} s)"
+                                 + (": MuJoCo reported bad accelerations" if bad_acc else "")
+                                 + (" - open loop this finger is unstable; try --feedback 60" if not feedback_hz else ""),
+                                 float(t[k]))
     sim_s = time.perf_counter() - t_sim
     t_growth = time.perf_counter()
     growth = open_loop_growth(step, q_ref, v_ref, h, act_ref=activation) if stability else None

@@ -521,8 +521,9 @@ def build(*, quick: bool = False) -> tuple[str, list[Comparison]]:
          "text, or a secondary quotation not yet checked against the original) is reproduced by the experiment named,",
          "under the default model (`mujoco`: the MJCF tendons) and the paper's analytic moment arms (`analytic`).",
          "Verdicts on secondary quotations are provisional. Each experiment's numbers (posture, load, passive springs,",
-         "criterion), each with its source and status, are in its file in experiments/validation/. A `measured`",
-         "moment-arm option does not exist yet (issue 15), so it is not reported.", "",
+         "criterion), each with its source and status, are in its file in experiments/validation/. The `measured`",
+         "moment-arm option (`model.moment_arm_data = measured`) is not compared here yet; docs/reproduction.md",
+         "scores it against the paper's findings.", "",
          "| group | quantity | measured (source; text read) | experiment | criterion | mujoco | analytic |",
          "|---|---|---|---|---|---|---|"]
     for c in comps:
