@@ -148,3 +148,38 @@ def test_table2_bone_demand_of_fds_at_the_pip_is_the_bone_radius_less_its_d():
     assert dem["FDP.dip"] == pytest.approx((r_dip - p.si("excursion.FDP.dip_d")) * 1e3, abs=1e-6)
     assert dem["FDS.pip"] == pytest.approx(0.67, abs=0.01)
     assert dem["FDS.mp_flex"] == 0.0
+
+
+def test_backtrack_is_how_far_the_straight_path_runs_back():
+    """A straight PIP crossing at 0 deg from u = -10 to u = +10 mm runs distally
+    (backtrack 0); from u = +5 back to u = -5 mm it runs 10 mm back toward the wrist."""
+    from mjfinger import fit
+
+    ev = fit.CrossingEvaluator("pip", np.array([0.0]), None)
+    ev.evaluate((-0.010, 0.003), (0.010, 0.003))
+    assert ev.backtrack() == 0.0
+    ev.evaluate((0.005, 0.003), (-0.005, 0.003))
+    assert ev.backtrack() == pytest.approx(0.010, abs=1e-12)
+
+
+def test_join_bounds_follow_the_neighbouring_sites():
+    """FDS's PIP crossing may start no more proximal than its MP flexion crossing ends
+    (that site's u in the proximal phalanx, less the phalanx length: the PIP's centre);
+    its MP flexion crossing may end no more distal than the PIP crossing starts, or, with
+    the PIP crossing not yet fitted, than its envelope box allows. The MP join (between
+    the two MP crossings) is free."""
+    import math
+
+    from mjfinger import fit
+    from mjfinger.routing import AXIAL, Crossing
+
+    p = load_defaults()
+    L = {"pip": p.si("segment.proximal.length"), "dip": p.si("segment.middle.length")}
+    mp = Crossing("FDS.mp_flex", P=(-0.005, -0.009), D=(0.015, -0.006), axial=AXIAL["FDS.mp_flex"])
+    pip = Crossing("FDS.pip", P=(-0.007, -0.005), D=(0.006, -0.004), axial=AXIAL["FDS.pip"])
+    assert fit._join_bounds("FDS.pip", {"FDS.mp_flex": mp}, L) == pytest.approx((0.015 - L["pip"], math.inf))
+    lo, hi = fit._join_bounds("FDS.mp_flex", {"FDS.pip": pip}, L)
+    assert lo == -math.inf and hi == pytest.approx(-0.007 + L["pip"])
+    _, hi_box = fit._join_bounds("FDS.mp_flex", {}, L)
+    assert hi_box == pytest.approx(fit.ENVELOPE["pip"]["P"][0][1] + L["pip"])
+    assert fit._join_bounds("FDS.mp_add", {"FDS.mp_flex": mp}, L) == (-math.inf, math.inf)
