@@ -123,7 +123,10 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
         if args.anatomical and args.excursions_only:
             raise UserError("fit-tendons: --anatomical and --excursions-only exclude each other; the anatomy is the default")
         anatomical = not args.excursions_only
-        starts = args.starts if args.starts is not None else (10 if anatomical else 48)
+        # warm-started from the current routing, a few random starts suffice (30 s; 10 take
+        # 3 min 20 s and reach the same fit errors to 0.001 mm, 2026-12-16)
+        warm = anatomical and ROUTING_FILE.exists()  # no routing to start from: a fit from random starts
+        starts = args.starts if args.starts is not None else (3 if warm else 48)
         fit.progress(f"fitting the tendon routing ({starts} starts per crossing, seed {args.seed}"
                      f"{', anatomical' if anatomical else ', excursions only'}) ...")
         # the routing as it stands: kept for the crossings not --only, and with --anatomical the
@@ -404,8 +407,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--check", action="store_true", help="only report the fit error per tendon and joint (JSON)")
     p.add_argument("--source", choices=("mujoco", "fixed"), default="mujoco",
                    help="with --check: which MJCF model to report on (default: the spatial tendons)")
-    p.add_argument("--starts", type=int, default=None, help="random starts per fitted crossing (default 10 after the "
-                   "first start from the current routing, 48 with --excursions-only; the hard crossings get 4x)")
+    p.add_argument("--starts", type=int, default=None, help="random starts per fitted crossing (default 3 after the "
+                   "first start from the current routing, 48 with --excursions-only or without a routing; the hard "
+                   "crossings get 4x)")
     p.add_argument("--anatomical", action="store_true",
                    help="the default: fit inside the soft-tissue envelope, outside the bones (beyond what Table 2 "
                         "demands) and running distally (mjfinger.fit.joint_anatomy, models/README.md), each crossing "

@@ -163,6 +163,13 @@ class CrossingEvaluator:
         m.site_sameframe[:] = 0
         m.geom_sameframe[:] = 0
         self.data = mujoco.MjData(m)
+        # per copy, the rotation from the proximal frame into its distal body's (by -angle)
+        self._back = np.zeros((len(all_angles), 3, 3))
+        for i, a in enumerate(all_angles):
+            q, R = np.zeros(4), np.zeros(9)
+            mujoco.mju_axisAngle2Quat(q, axis, -a)
+            mujoco.mju_quat2Mat(R, q)
+            self._back[i] = R.reshape(3, 3)
         sid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n)
         gid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n)
         self.P = sid("P")
@@ -211,19 +218,19 @@ class CrossingEvaluator:
         (mjfinger.opensim_export), so there the two paths differ."""
         d, n = self.data, self.n
         axis = np.array(JOINT_AXES[self.joint])
-        flat = lambda x: x - (x @ axis) * axis  # onto the plane square to the joint axis
-        worst = 0.0
-        p = flat(d.site_xpos[self.P])
-        for i in range(1, n + 1):
-            if d.ten_wrapnum[i] != 4:
-                continue
-            k = i if len(self.cyl) > 1 else 0
-            q, c = flat(d.site_xpos[self.D[i]]), flat(d.geom_xpos[self.cyl[k]])
-            u = (q - p) / max(np.linalg.norm(q - p), 1e-12)
-            t = np.clip((c - p) @ u, 0.0, np.linalg.norm(q - p))
-            miss = float(np.linalg.norm(p + t * u - c)) - float(self.model.geom_size[self.cyl[k], 0])
-            worst = max(worst, miss)
-        return worst
+        flat = lambda x: x - np.multiply.outer(x @ axis, axis)  # onto the plane square to the joint axis
+        copies = np.arange(1, n + 1)
+        i = copies[d.ten_wrapnum[copies] == 4]  # the copies that wrap
+        if not len(i):
+            return 0.0
+        k = i if len(self.cyl) > 1 else np.zeros_like(i)
+        p, q, c = flat(d.site_xpos[self.P]), flat(d.site_xpos[self.D[i]]), flat(d.geom_xpos[self.cyl[k]])
+        seg = q - p
+        length = np.linalg.norm(seg, axis=1)
+        u = seg / np.maximum(length, 1e-12)[:, None]
+        t = np.clip(np.einsum("ij,ij->i", c - p, u), 0.0, length)  # the segment's point nearest the axis
+        miss = np.linalg.norm(p + t[:, None] * u - c, axis=1) - self.model.geom_size[self.cyl[k], 0]
+        return float(max(0.0, miss.max()))
 
     def backtrack(self) -> float:
         """After `evaluate`: how far [m] the path at 0 deg (the straight finger) steps back
@@ -242,28 +249,20 @@ class CrossingEvaluator:
         that a segment through a bone is seen, not only its ends."""
         d, n = self.data, self.n
         X = d.wrap_xpos.reshape(-1, 3)
-        prox, dist = [], []
-        axis = np.array(JOINT_AXES[self.joint])
+        copy = np.arange(1, n + 1)  # the sweep copies (not the finite-difference ones)
+        adr, wraps = d.ten_wrapadr[copy], d.ten_wrapnum[copy] == 4
         t = np.arange(1, samples + 1) / (samples + 1)
-        for i in range(1, n + 1):  # the sweep copies (not the finite-difference ones)
-            path = X[d.ten_wrapadr[i] : d.ten_wrapadr[i] + d.ten_wrapnum[i]]
-            wraps = d.ten_wrapnum[i] == 4
-            pts = [path[1:3]] if wraps else []
-            if samples:
-                ends = [(path[0], path[1]), (path[2], path[3])] if wraps else [(path[0], path[-1])]
-                pts += [a + t[:, None] * (b - a) for a, b in ends]
-            if not pts:
-                continue
-            pts = np.vstack(pts)
-            R = np.zeros(9)
-            q = np.zeros(4)
-            mujoco.mju_axisAngle2Quat(q, axis, -self.all_angles[i])
-            mujoco.mju_quat2Mat(R, q)
-            prox.append(pts)
-            dist.append(pts @ R.reshape(3, 3).T)
-        if not prox:
-            return np.zeros((0, 3)), np.zeros((0, 3))
-        return np.vstack(prox), np.vstack(dist)
+        aw, an = adr[wraps], adr[~wraps]
+        # per copy, in this order: the two tangent points, then each segment's samples
+        parts = [(copy[wraps], [X[aw + 1], X[aw + 2]])]
+        if samples:
+            between = lambda a, b: [X[a] + tk * (X[b] - X[a]) for tk in t]
+            parts += [(copy[wraps], between(aw, aw + 1) + between(aw + 2, aw + 3)), (copy[~wraps], between(an, an + 1))]
+        pts = np.concatenate([np.stack(p, axis=1).reshape(-1, 3) for c, p in parts if len(c)] or [np.zeros((0, 3))])
+        of = np.concatenate([np.repeat(c, len(p)) for c, p in parts if len(c)] or [np.zeros(0, dtype=int)])
+        order = np.argsort(of, kind="stable")
+        pts, of = pts[order], of[order]
+        return pts, np.einsum("nij,nj->ni", self._back[of], pts)
 
 
 SEGMENT_SAMPLES = 4  # interior points per straight path segment the anatomical fit keeps out of the bones

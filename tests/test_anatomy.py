@@ -183,3 +183,36 @@ def test_join_bounds_follow_the_neighbouring_sites():
     _, hi_box = fit._join_bounds("FDS.mp_flex", {}, L)
     assert hi_box == pytest.approx(fit.ENVELOPE["pip"]["P"][0][1] + L["pip"])
     assert fit._join_bounds("FDS.mp_add", {"FDS.mp_flex": mp}, L) == (-math.inf, math.inf)
+
+
+def test_tangent_points_match_a_copy_by_copy_loop():
+    """The vectorised tangent points and segment samples against a plain loop over the
+    sweep copies (each copy's path read from MuJoCo, rotated back by its angle with
+    MuJoCo's own quaternion functions): the same points, in the same order, to 1e-15 m,
+    for a crossing that wraps at some angles and not at others."""
+    import mujoco
+
+    from mjfinger import fit
+    from mjfinger.routing import JOINT_AXES, Wrap
+
+    angles = np.radians(np.linspace(-10, 100, 23))
+    ev = fit.CrossingEvaluator("pip", angles, "proximal")
+    ev.evaluate((-0.010, -0.002), (0.009, -0.003), Wrap("proximal", (0.0, 0.0), 0.004, (0.0, -0.006)))
+    d, X = ev.data, ev.data.wrap_xpos.reshape(-1, 3)
+    assert len({int(k) for k in d.ten_wrapnum[1 : len(angles) + 1]}) == 2  # wraps and straight copies both
+    t = np.arange(1, 5) / 5
+    prox, dist = [], []
+    for i in range(1, len(angles) + 1):
+        path = X[d.ten_wrapadr[i] : d.ten_wrapadr[i] + d.ten_wrapnum[i]]
+        wraps = len(path) == 4
+        pts = [path[1:3]] if wraps else []
+        ends = [(path[0], path[1]), (path[2], path[3])] if wraps else [(path[0], path[1])]
+        pts = np.vstack(pts + [a + t[:, None] * (b - a) for a, b in ends])
+        q, R = np.zeros(4), np.zeros(9)
+        mujoco.mju_axisAngle2Quat(q, np.array(JOINT_AXES["pip"]), -angles[i - 1])
+        mujoco.mju_quat2Mat(R, q)
+        prox.append(pts)
+        dist.append(pts @ R.reshape(3, 3).T)
+    got_p, got_d = ev.tangent_points(samples=4)
+    np.testing.assert_allclose(got_p, np.vstack(prox), atol=1e-15)
+    np.testing.assert_allclose(got_d, np.vstack(dist), atol=1e-15)
