@@ -8,19 +8,19 @@ tangent points - over a grid of postures spanning the range of motion and measur
   envelope of each segment, a capsule about its bone axis from joint to joint whose
   radius is `anatomy.envelope_radius_mm.<segment>` (an estimate of half the finger's
   thickness); the origin (where a tendon enters the model) and the insertion excluded;
-- inside_bone_mm: how deep a path point other than a tendon's origin and insertion lies
-  inside a bone capsule.
-`mjfinger fit-tendons --check` prints it beside the fit error (issue 15's numbers: UI
-13.7 mm off the bones, FDS 3.8 mm inside a bone with the MP abducted).
+- inside_bone_mm: how deep a path point of a fitted crossing, or one of four interior
+  points of a straight segment between two such points, lies inside a bone capsule (a
+  segment can pass through a bone whose ends are clear of it); the exact Landsmeer I
+  crossings (TE and the bands at the DIP, ES at the PIP, EC/EI at the MP) apart
+  (`inside_bone_landsmeer1_mm`: their tendon wraps a trochlea of Table 2's radius on the
+  joint axis, 1.5-2.9 mm beyond the MP, under the bone radii);
+- backtrack_mm: how far a path runs back toward the wrist in the straight finger, the
+  join of its two MP crossings apart (`backtrack_mp_join_mm`, see backtrack_mm()).
+`mjfinger fit-tendons --check` prints it beside the fit error and fails on a missed target
+(issue 15's numbers before the anatomical refit: UI 13.7 mm off the bones, FDS 3.8 mm
+inside a bone with the MP abducted).
 
 Targets (`targets` of the report), what an anatomical route must meet:
-- inside a bone: at most BONE_TOLERANCE_MM for every path point of a fitted crossing,
-  and for four interior points of every straight segment between two such points (a
-  segment can pass through a bone whose ends are clear of it).
-  The exact Landsmeer I crossings (TE and the bands at the DIP, ES at the PIP, EC/EI at
-  the MP) are reported apart (`inside_bone_landsmeer1_mm`): their tendon wraps a
-  trochlea of Table 2's radius r on the joint axis (1.5-2.9 mm beyond the MP), under the
-  bone radii, so its sites cannot clear the bone and keep E = -r phi.
 - outside the envelope: at most ENVELOPE_TOLERANCE_MM beyond what Table 2 demands. A
   tendon whose moment arm is W runs |W| from the joint axis; a path parallel to the bone
   then lies |W| - R beyond an envelope of radius R. The demand of a tendon at a joint
@@ -38,6 +38,8 @@ Targets (`targets` of the report), what an anatomical route must meet:
   ab/adduction arms (0.1-1.6 mm, the same at every MP flexion) - are under the model's
   round bone radii (3.4-5.5 mm, estimates; a real phalanx is flatter dorsopalmarly).
   A segment between two crossings takes the larger of their demands.
+- running distally: at most BACKTRACK_TOLERANCE_MM back toward the wrist in the straight
+  finger, outside the join of the two MP crossings.
 """
 
 from __future__ import annotations
@@ -194,8 +196,8 @@ def _retreat(x: np.ndarray) -> float:
 
 def backtrack_mm(finger, elements: dict) -> dict[str, tuple[float, float]]:
     """Per tendon, in the straight finger (every joint at 0, all bones on one line): how far
-    [mm] its path runs back toward the wrist along the finger, (elsewhere, at the join of
-    its two MP crossings). The join lies in the link between the two MP hinges, where the
+    [mm] its path runs back toward the wrist along the finger - (outside the join of its
+    two MP crossings, at that join). The join lies in the link between the two MP hinges, where the
     two-hinge decomposition puts the ab/adduction crossing's end near the joint plane and
     the flexion crossing's start proximal of it (mjfinger.fit._join_bounds)."""
     m, d = finger.model, finger.data
