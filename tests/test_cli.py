@@ -60,3 +60,27 @@ def test_missing_posture_and_unknown_source():
     for args, fragment in [(("moment-arms",), "--posture"), (("moment-arms", "--posture", "1,0,1,1", "--source", "spline"), "invalid choice")]:
         rc, _, err = run_cli(*args)
         assert rc == 2 and err.startswith("error:") and fragment in err and "Traceback" not in err
+
+
+def test_fit_check_passes_on_the_committed_model_and_fails_a_missed_anatomy_target(capsys, monkeypatch):
+    """`fit-tendons --check` on the committed routes: exit 0, every fit pair and every
+    anatomy target met, one summary line on stderr. With a route that misses an anatomy
+    target (the report replaced by one whose bone target fails) it exits 3 and names it."""
+    from mjfinger import anatomy
+
+    assert main(["fit-tendons", "--check"]) == 0
+    out, err = capsys.readouterr()
+    report = json.loads(out)
+    assert report["verdict"]["pass"] and report["anatomy"]["targets"]["pass"]
+    assert err.count("routes: up to") == 1
+    real = anatomy.anatomy_report
+
+    def failing(model, params, **kw):
+        r = real(model, params, **kw)
+        r["targets"] |= {"inside_bone_within": False, "pass": False}
+        return r
+
+    monkeypatch.setattr(anatomy, "anatomy_report", failing)
+    assert main(["fit-tendons", "--check"]) == 3
+    err = capsys.readouterr().err
+    assert "error: fit-tendons --check: the routes miss the anatomy target (inside_bone_beyond_table2_demand_mm" in err
