@@ -96,8 +96,8 @@ def test_rollout_engine_steps_as_the_python_engine(pinch_dir):
     operations); on the prescribed motion the laws differ by under 0.2 N (b = 1 N s/m times
     an approach speed of ~0.1 m/s) in at most 3 frames. The trial is cut at the end of the
     movement (0.2 s): open loop the 0.4 s pinch flails (errors of ~200 deg from 0.15 s on,
-    both engines), and the Python engine stops where MuJoCo resets a state of bad
-    accelerations (0.216 s)."""
+    both engines), and the Python engine's replay stops where it leaves every posture
+    (0.216 s: an angle a turn away or a state no longer finite)."""
     short = pinch_dir.parent / "pinch_short"
     if not short.exists():
         write_results(run_pipeline(load_experiment("pinch", {"trajectory.duration_s": "0.2"})), short, video=False)
