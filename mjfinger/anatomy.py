@@ -61,6 +61,10 @@ ENVELOPE_TOLERANCE_MM = 0.5
 # A path runs distally along the finger; in the straight finger a wrap's tangent point may
 # sit this far behind the site before it where the route turns around a condyle.
 BACKTRACK_TOLERANCE_MM = 0.5
+# The targets of the module doc: (measure of `worst`, its verdict key in `targets`, tolerance [mm]).
+TARGETS = (("inside_bone_beyond_table2_demand_mm", "inside_bone_within", BONE_TOLERANCE_MM),
+           ("beyond_table2_demand_mm", "envelope_within", ENVELOPE_TOLERANCE_MM),
+           ("backtrack_mm", "order_within", BACKTRACK_TOLERANCE_MM))
 # the segments on either side of each joint, whose envelopes a crossing may use
 _JOINT_SEGMENTS = {"mp_flex": ("metacarpal", "proximal"), "mp_add": ("metacarpal", "proximal"),
                    "pip": ("proximal", "middle"), "dip": ("middle", "distal")}
@@ -85,16 +89,16 @@ def _bone_capsules(model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, tupl
     return out
 
 
-def _envelopes(model: mujoco.MjModel, data: mujoco.MjData, radii: dict[str, float]):
+def _envelopes(model: mujoco.MjModel, data: mujoco.MjData, radii: dict[str, float], bones: dict):
     """Each segment's soft-tissue capsule: along its body x from its joint to the next
-    joint (the metacarpal: along its bone, to the MP), radius radii[segment] [m]."""
+    joint (the metacarpal: from its bone's proximal end, to the MP), radius
+    radii[segment] [m]; bones: _bone_capsules of the same state."""
     out = {}
     for seg, body in SEGMENT_BODIES.items():
         b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
         x, R = data.xpos[b], data.xmat[b].reshape(3, 3)
         if seg == "metacarpal":
-            a, e, _ = _bone_capsules(model, data)["metacarpal"]
-            out[seg] = (a, x.copy(), radii[seg])
+            out[seg] = (bones["metacarpal"][0], x.copy(), radii[seg])
             continue
         children = [c for c in range(model.nbody) if model.body_parentid[c] == b]
         length = float(model.body_pos[children[0]][0]) if children else 2 * float(
@@ -139,13 +143,12 @@ def bone_demands_mm(params) -> dict[str, float]:
     from mjfinger.fit import crossing_targets
     from mjfinger.mjcf_builder import BONE_RADII
 
-    beside = {"mp_flex": ("metacarpal", "proximal"), "mp_add": ("proximal",),
-              "pip": ("proximal", "middle"), "dip": ("middle", "distal")}
     rom = range_of_motion(params)
     out = {}
     for name, target in crossing_targets(params).items():
         W = target.moment_arm(np.linspace(*rom[target.joint], 181))
-        R = max(BONE_RADII[s] for s in beside[target.joint])
+        beside = ("proximal",) if target.joint == "mp_add" else _JOINT_SEGMENTS[target.joint]
+        R = max(BONE_RADII[s] for s in beside)
         out[name] = max(0.0, R - float(np.min(np.abs(W)))) * 1e3
     return out
 
@@ -188,7 +191,7 @@ def _joint_group(crossing: str) -> tuple[str, str]:
     return owner, _joint_of_group(joint)
 
 
-def _retreat(x: np.ndarray) -> float:
+def retreat(x: np.ndarray) -> float:
     """How far [same unit] a sequence of positions x (N,) steps back from the furthest
     point reached before (0 for a sequence that never decreases)."""
     return float(np.max(np.maximum.accumulate(x) - x)) if len(x) else 0.0
@@ -212,7 +215,7 @@ def backtrack_mm(finger, elements: dict) -> dict[str, tuple[float, float]]:
         cut = next((k + 1 for k in range(num - 1) if crossing[k].endswith(".mp_add")
                     and crossing[k + 1].endswith(".mp_flex")), num)
         join = max(0.0, float(x[cut - 1] - x[cut])) if cut < num else 0.0
-        out[t] = (max(_retreat(x[:cut]), _retreat(x[cut:])) * 1e3, join * 1e3)
+        out[t] = (max(retreat(x[:cut]), retreat(x[cut:])) * 1e3, join * 1e3)
     return out
 
 
@@ -240,7 +243,8 @@ def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
     for q in itertools.product(*grids):
         q = np.array(q)
         finger.set_posture(q)
-        bones, env = _bone_capsules(m, d), _envelopes(m, d, radii)
+        bones = _bone_capsules(m, d)
+        env = _envelopes(m, d, radii, bones)
         X = d.wrap_xpos.reshape(-1, 3)[: int(d.ten_wrapadr[-1] + d.ten_wrapnum[-1])]
         bone_all = np.min([capsule_distance(X, *bones[s]) for s in bones], axis=0)  # every path point at once
         env_all = np.min([capsule_distance(X, *env[s]) for s in env], axis=0)
@@ -262,8 +266,6 @@ def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
             if wraps_in_use not in layout:
                 crossing = _path_crossings(elements[ti], objs)
                 landsmeer1 = np.array([c in LANDSMEER1 for c in crossing], dtype=bool)
-                exempt = landsmeer1.copy()
-                exempt[[0, -1]] = True  # origin and insertion
                 # straight segments between two points neither origin nor insertion (a wrap's
                 # two tangent points are joined by an arc on the cylinder, not a segment),
                 # by their first point; those of the fitted crossings
@@ -300,9 +302,7 @@ def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
         per[t] |= {"backtrack_mm": round(b, 3), "backtrack_mp_join_mm": round(j, 3)}
     for k, i in (("backtrack_mm", 0), ("backtrack_mp_join_mm", 1)):
         top[k] = max(((v[i], t) for t, v in back.items()), key=lambda x: x[0])
-    bone_ok = top["inside_bone_beyond_table2_demand_mm"][0] <= BONE_TOLERANCE_MM
-    env_ok = top["beyond_table2_demand_mm"][0] <= ENVELOPE_TOLERANCE_MM
-    order_ok = top["backtrack_mm"][0] <= BACKTRACK_TOLERANCE_MM
+    within = {verdict: top[measure][0] <= tol for measure, verdict, tol in TARGETS}
     return {
         "postures": int(np.prod([len(g) for g in grids])),
         "envelope_radius_mm": {s: r * 1e3 for s, r in radii.items()},
@@ -310,11 +310,7 @@ def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
         "worst": top,
         "table2_envelope_demand_mm": {f"{o}.{j}": round(v, 3) for (o, j), v in by_group.items() if v > 0 and o != "hood"},
         "table2_bone_demand_mm": {c: round(v, 3) for c, v in bone_by_crossing.items() if v > 0},
-        "targets": {"inside_bone_beyond_table2_demand_mm": BONE_TOLERANCE_MM,
-                    "beyond_table2_demand_mm": ENVELOPE_TOLERANCE_MM,
-                    "backtrack_mm": BACKTRACK_TOLERANCE_MM,
-                    "inside_bone_within": bone_ok, "envelope_within": env_ok, "order_within": order_ok,
-                    "pass": bool(bone_ok and env_ok and order_ok)},
+        "targets": {measure: tol for measure, _, tol in TARGETS} | within | {"pass": all(within.values())},
         "note": "path points = MuJoCo's sites and wrap tangent points of each tendon; bones = the model's bone capsules; "
                 "envelope = a capsule per segment about its axis, radius anatomy.envelope_radius_mm (estimates); "
                 "every measure but off_bone excludes each path's origin and insertion; inside_bone excludes the exact "

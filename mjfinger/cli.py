@@ -169,11 +169,12 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
               "(models/README.md)", file=sys.stderr)
         return EXIT_NOT_OBTAINED
     if "anatomy" in report and not report["anatomy"]["targets"]["pass"]:
+        from mjfinger.anatomy import TARGETS
+
         tg = report["anatomy"]["targets"]
-        missed = [k for k, ok in (("inside_bone_beyond_table2_demand_mm", tg["inside_bone_within"]),
-                                  ("beyond_table2_demand_mm", tg["envelope_within"])) if not ok]
-        print(f"error: fit-tendons --check: the routes miss the anatomy target ({', '.join(missed)} > "
-              f"{tg[missed[0]]} mm; models/README.md, 'Where the routes run')", file=sys.stderr)
+        missed = [f"{measure} > {tol} mm" for measure, verdict, tol in TARGETS if not tg[verdict]]
+        print(f"error: fit-tendons --check: the routes miss the anatomy target ({', '.join(missed)}; "
+              "models/README.md, 'Where the routes run')", file=sys.stderr)
         return EXIT_NOT_OBTAINED
     return 0
 

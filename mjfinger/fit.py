@@ -236,9 +236,10 @@ class CrossingEvaluator:
         """After `evaluate`: how far [m] the path at 0 deg (the straight finger) steps back
         along the bone (-x) from the furthest point it has reached; 0 for a path that runs
         distally throughout."""
+        from mjfinger.anatomy import retreat
+
         d = self.data
-        x = d.wrap_xpos.reshape(-1, 3)[d.ten_wrapadr[0] : d.ten_wrapadr[0] + d.ten_wrapnum[0], 0]
-        return float(np.max(np.maximum.accumulate(x) - x))
+        return retreat(d.wrap_xpos.reshape(-1, 3)[d.ten_wrapadr[0] : d.ten_wrapadr[0] + d.ten_wrapnum[0], 0])
 
     def tangent_points(self, samples: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """After `evaluate`: the wrap tangent points of the sweep angles in the proximal
@@ -296,15 +297,11 @@ class JointAnatomy:
 def joint_anatomy(params: ParameterSet) -> dict[str, JointAnatomy]:
     """Per joint, from the segment lengths, the model's bone capsules (mjcf_builder) and
     anatomy.envelope_radius_mm."""
-    from mjfinger.mjcf_builder import BONE_RADII
+    from mjfinger.mjcf_builder import BONE_RADII, bone_extent
 
     L = {s: params.si(f"segment.{s}.length") for s in ("metacarpal", "proximal", "middle", "distal")}
     env = {s: params.si(f"anatomy.envelope_radius_mm.{s}") for s in L}
-    r = BONE_RADII
-    meta = (-L["metacarpal"], -0.006, r["metacarpal"])
-    prox = (0.004, L["proximal"] - 0.004, r["proximal"])
-    mid = (0.004, L["middle"] - 0.004, r["middle"])
-    dist = (0.004, L["distal"] - r["distal"], r["distal"])
+    meta, prox, mid, dist = ((*bone_extent(s, L[s]), BONE_RADII[s]) for s in L)
     back = lambda b, length: (b[0] - length, b[1] - length, b[2])  # a distal-side bone seen from its far joint
     ends = lambda b, d: (b[0] * d, b[1] * d, b[2])
     # in mp_link: the proximal phalanx turned by MP flexion (x -> (cos, 0, -sin)), and the
@@ -550,6 +547,7 @@ def fit_all(params: ParameterSet, *, seed: int = 0, starts: int = 40, log: Calla
     r["RB.dip"] = em.beta_RB * params.si("excursion.TE.dip_r")
     r["UB.dip"] = em.beta_UB * params.si("excursion.TE.dip_r")
     anatomy = joint_anatomy(params) if anatomical else None
+    bone_demand: dict[str, float] = {}
     if anatomical:
         from mjfinger.anatomy import bone_demands_mm
 
@@ -568,9 +566,8 @@ def fit_all(params: ParameterSet, *, seed: int = 0, starts: int = 40, log: Calla
             warm = (previous or {}).get(name) if anatomical else None  # the routing as it stands: the first start
             routing[name] = fit_crossing(name, targets[name], rom, rng=rng, starts=n, log=log,
                                          anatomy=anatomy[crossing_joint(name)] if anatomy else None,
-                                         previous=warm, bone_demand=bone_demand[name] if anatomy else 0.0,
-                                         u_bounds=_join_bounds(name, routing, lengths) if anatomy else
-                                         (-math.inf, math.inf)).crossing
+                                         previous=warm, bone_demand=bone_demand.get(name, 0.0),
+                                         u_bounds=_join_bounds(name, routing, lengths)).crossing  # used with anatomy
     return routing
 
 

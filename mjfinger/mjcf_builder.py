@@ -36,6 +36,16 @@ LINK_INERTIA_KGM2 = 1e-13
 BONE_RADII = {"metacarpal": 0.0055, "proximal": 0.0048, "middle": 0.0040, "distal": 0.0034}
 
 
+def bone_extent(segment: str, length: float) -> tuple[float, float]:
+    """The x range [m] of a segment's bone capsule axis in its body frame (origin at its
+    proximal joint centre; the metacarpal's frame has the MP there), length [m]: short of
+    each joint (4 mm, the metacarpal's head 6 mm) so that the capsules leave the joints
+    free, the distal phalanx's one radius short of its tip (estimates, as the radii)."""
+    if segment == "metacarpal":
+        return -length, -0.006
+    return 0.004, length - (BONE_RADII[segment] if segment == "distal" else 0.004)
+
+
 def _fmt(values) -> str:
     return " ".join(f"{float(v):.7g}" for v in np.atleast_1d(values))
 
@@ -101,7 +111,8 @@ def build_finger_xml(params: ParameterSet, routing: dict[str, Crossing], *,
 
     world = ET.SubElement(root, "worldbody")
     hand = ET.SubElement(world, "body", name="hand", pos="0 0 0", quat=_fmt(hand_quat(gamma)))
-    ET.SubElement(hand, "geom", {"class": "bone", "name": "metacarpal_bone", "fromto": _fmt([-lengths["metacarpal"], 0, 0, -0.006, 0, 0]), "size": _fmt(BONE_RADII["metacarpal"])})
+    meta_x0, meta_x1 = bone_extent("metacarpal", lengths["metacarpal"])
+    ET.SubElement(hand, "geom", {"class": "bone", "name": "metacarpal_bone", "fromto": _fmt([meta_x0, 0, 0, meta_x1, 0, 0]), "size": _fmt(BONE_RADII["metacarpal"])})
     bodies = {"metacarpal": hand}
     rom = {j: params.si(f"range_deg.{j}") for j in JOINTS}
 
@@ -120,8 +131,8 @@ def build_finger_xml(params: ParameterSet, routing: dict[str, Crossing], *,
         # COM along the segment: model.com_fraction (AMMR gives inertias, not COM offsets)
         ET.SubElement(body, "inertial", pos=_fmt(com_position(params, seg)), mass=f"{params.value(f'segment.{seg}.mass'):.6g}", diaginertia=_fmt(inertia))
         ET.SubElement(body, "joint", name=joint, type="hinge", axis=_fmt(JOINT_AXES[joint]), range=_fmt(rom[joint]))
-        end = L - 0.004 if seg != "distal" else L - radii[seg]
-        ET.SubElement(body, "geom", {"class": "bone", "name": f"{seg}_bone", "fromto": _fmt([0.004, 0, 0, end, 0, 0]), "size": _fmt(radii[seg])})
+        x0, x1 = bone_extent(seg, L)
+        ET.SubElement(body, "geom", {"class": "bone", "name": f"{seg}_bone", "fromto": _fmt([x0, 0, 0, x1, 0, 0]), "size": _fmt(radii[seg])})
         bodies[seg] = body
         parent, pos = body, np.array([L, 0, 0])
 

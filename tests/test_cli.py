@@ -84,3 +84,12 @@ def test_fit_check_passes_on_the_committed_model_and_fails_a_missed_anatomy_targ
     assert main(["fit-tendons", "--check"]) == 3
     err = capsys.readouterr().err
     assert "error: fit-tendons --check: the routes miss the anatomy target (inside_bone_beyond_table2_demand_mm" in err
+
+    def order_fails(model, params, **kw):  # the order target alone (it once crashed the message)
+        r = real(model, params, **kw)
+        r["targets"] |= {"order_within": False, "pass": False}
+        return r
+
+    monkeypatch.setattr(anatomy, "anatomy_report", order_fails)
+    assert main(["fit-tendons", "--check"]) == 3
+    assert "the routes miss the anatomy target (backtrack_mm > 0.5 mm;" in capsys.readouterr().err
