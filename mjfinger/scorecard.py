@@ -408,7 +408,7 @@ def readings_text() -> str:
         sets = ", ".join(f"`{k}={v}`" for k, v in ov.items()) or "(the defaults)"
         L.append(f"| `{name}` | {what} | {sets} |")
     L += ["", "## The parameters that choose a reading", "", "| parameter | choices | default | source |", "|---|---|---|---|"]
-    for key in ("model.moment_arm_source", "model.hood_excursion", "model.lu_origin", "model.epsilon_reading",
+    for key in ("model.moment_arm_source", "model.moment_arm_data", "model.hood_excursion", "model.lu_origin", "model.epsilon_reading",
                 "model.force_transmission", "model.lu_fdp_tension", "hand.palm_elevation_reference", "load.direction"):
         if key not in p:
             continue
