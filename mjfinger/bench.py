@@ -24,12 +24,16 @@ import time
 import mujoco
 import numpy as np
 
+from mjfinger.errors import ReplayDiverged
 from mjfinger.experiment import load_experiment
 from mjfinger.inverse import inverse_dynamics
 from mjfinger.pipeline import build_analysis_finger, make_load
 from mjfinger.readings import band_epsilons, compose_moment_arms
 from mjfinger.tendon_qp import ExtensorMechanism, PaperSLSQP, TendonForceQP, TrajectoryQP
 from mjfinger.trajectory import euler_consistent_derivatives
+
+
+OPEN_LOOP_S = 0.2  # [s] the open-loop engines are timed on this much of the pinch, where they still hold
 
 
 def _best_of(fn, repeat=3):
@@ -118,26 +122,50 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
     from mjfinger.replay import replay
     from mjfinger.results import write_results
 
+    def diverges_s(run_dir, **kw):
+        """When an open-loop replay leaves every posture [s], or None if it holds to the end."""
+        try:
+            replay(run_dir, stability=False, **kw)
+        except ReplayDiverged as exc:
+            return exc.t_s
+        return None
+
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
         write_results(run_pipeline(exp), out, video=False)
         t0 = time.perf_counter()
-        replay(out, feedback_hz=60.0)
+        replay(out, feedback_hz=60.0)  # tracked: it holds over the whole pinch
         t_rep = time.perf_counter() - t0
+        # open loop the finger is unstable (growth ~200/s) and leaves every posture within
+        # the pinch: its divergence time is a figure; the engines are timed on the first
+        # OPEN_LOOP_S of the motion, where every replay still holds
+        log("bench: open-loop replays ...")
+        t_diverge = diverges_s(out, engine="python")  # the engine that also catches MuJoCo's bad-acceleration resets
+        short = Path(tmp) / "short"
+        exp_short = load_experiment("pinch", {"trajectory.duration_s": repr(OPEN_LOOP_S)})
+        write_results(run_pipeline(exp_short), short, video=False)
+        n_short = len(exp_short.trajectory.t)
         # open loop in compiled code, beside bare mujoco.rollout of the same model, controls
         # and initial state: the simulation alone is timed (the stability analysis is apart)
-        t_open = min(replay(out, engine="rollout", stability=False).metrics["seconds"]["simulation"] for _ in range(3))
-        t_py = min(replay(out, engine="python", stability=False).metrics["seconds"]["simulation"] for _ in range(3))
-        t_stab = replay(out, engine="rollout").metrics["seconds"]["stability_analysis"]
-        m = load_run_model(out)
+        t_open = min(replay(short, engine="rollout", stability=False).metrics["seconds"]["simulation"] for _ in range(3))
+        t_py = min(replay(short, engine="python", stability=False).metrics["seconds"]["simulation"] for _ in range(3))
+        t_stab = replay(short, engine="rollout").metrics["seconds"]["stability_analysis"]
+        m = load_run_model(short)
         d = mujoco.MjData(m)
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         state0 = np.zeros((1, mujoco.mj_stateSize(m, spec)))
         mujoco.mj_getState(m, d, state0[0], spec)
-        controls = np.zeros((1, n, m.nu))
+        controls = np.zeros((1, n_short, m.nu))
         t_bare, _ = _best_of(lambda: rollout.rollout(m, d, state0, controls))
+        log("bench: Hill muscles open loop ...")
+        hill = Path(tmp) / "hill"
+        write_results(run_pipeline(load_experiment("pinch", {"model.muscles": "hill"})), hill, video=False)
+        t0 = time.perf_counter()
+        t_hill_diverge = diverges_s(hill, open_loop_muscles=True, engine="python")  # timed to where it ends
+        t_hill = time.perf_counter() - t0
+        hill_sim_s = t_hill_diverge if t_hill_diverge is not None else n * kin.h
+    sim_short_s = n_short * kin.h  # simulated seconds of a short open-loop replay (n steps of h)
     duration = float(kin.t[-1] - kin.t[0])
-    sim_s = n * kin.h  # simulated seconds of a replay (n steps of h)
     return {
         "frames": n,
         "id_frames_per_s": n / t_id,
@@ -149,9 +177,13 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
         "pipeline_frames_per_s": n / t_pipe,
         "reactions_frames_per_s": n / t_react,
         "replay_realtime_factor": duration / t_rep,
-        "replay_open_loop_rollout_realtime_factor": sim_s / t_open,
-        "replay_open_loop_python_realtime_factor": sim_s / t_py,
-        "bare_rollout_realtime_factor": sim_s / t_bare,
+        "replay_open_loop_rollout_realtime_factor": sim_short_s / t_open,
+        "replay_open_loop_python_realtime_factor": sim_short_s / t_py,
+        "bare_rollout_realtime_factor": sim_short_s / t_bare,
+        "open_loop_timed_s": OPEN_LOOP_S,
+        "open_loop_diverges_s": t_diverge,
+        "open_loop_muscles_diverges_s": t_hill_diverge,
+        "replay_open_loop_muscles_realtime_factor": hill_sim_s / t_hill,
         "ratio_replay_vs_bare_rollout": t_open / t_bare,
         "stability_analysis_s": t_stab,
         "capability_direction_ms": 1e3 * t_dir,
@@ -167,8 +199,10 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
                     "capability_polytope_s": 0.5},
         "machine": {"python": sys.version.split()[0], "mujoco": mujoco.__version__, "cores_used": 1},
         "note": "replay_realtime_factor = simulated seconds per wall-clock second of the 60 Hz feedback replay (Python "
-                "steps), including the stability analysis; the open-loop factors time the simulation alone, beside bare "
-                "mujoco.rollout of the same model, controls and initial state",
+                "steps), including the stability analysis; the open-loop factors time the simulation alone on the first "
+                "open_loop_timed_s of the pinch, beside bare mujoco.rollout of the same model, controls and initial state; "
+                "open_loop_diverges_s: when the open-loop tendon-force replay of the whole pinch leaves every posture "
+                "(null: it holds); open_loop_muscles_*: the Hill muscles driven open loop by the run's excitations",
     }
 
 
@@ -187,6 +221,12 @@ def main_text(r: dict) -> str:
     lines.append(f"  replay, open loop (rollout)     {r['replay_open_loop_rollout_realtime_factor']:10.2f} x real time   "
                  f"(bare mujoco.rollout {r['bare_rollout_realtime_factor']:.1f}x: ratio {r['ratio_replay_vs_bare_rollout']:.2f}, "
                  f"target <= 1.5; python steps {r['replay_open_loop_python_realtime_factor']:.1f}x)")
+    lines.append(f"  (open-loop engines timed on the first {r['open_loop_timed_s']:g} s; open loop the whole pinch "
+                 + (f"leaves every posture at t = {r['open_loop_diverges_s']:.4f} s)" if r["open_loop_diverges_s"] is not None
+                    else "holds)"))
+    lines.append(f"  replay, Hill muscles open loop  {r['replay_open_loop_muscles_realtime_factor']:10.2f} x real time   "
+                 + (f"(leaves every posture at t = {r['open_loop_muscles_diverges_s']:.4f} s)"
+                    if r["open_loop_muscles_diverges_s"] is not None else "(holds over the pinch)"))
     lines.append(f"  open-loop stability analysis    {r['stability_analysis_s']:10.3f} s")
     lines.append(f"  capability, one direction       {r['capability_direction_ms']:10.2f} ms        (target 5 ms)")
     lines.append(f"  capability, whole polytope      {r['capability_polytope_s']:10.3f} s         "

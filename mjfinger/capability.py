@@ -10,8 +10,16 @@ hood shares P (3) of mjfinger.tendon_qp must satisfy
 where f [N] (3,) is the force of the finger on the environment at the `fingertip` site,
 in the world frame of models/index_finger.xml (palm elevation from hand.*), and J the
 site's translational Jacobian (3, 4). The feasible set of f is a convex polytope: the
-projection of the polytope in (F, P, f). `max_along(d)` is one linear programme (HiGHS);
-`polytope()` is that projection, exact: the convex-hull method of projection (Lassez &
+projection of the polytope in (F, P, f). Two different questions, one LP each (HiGHS):
+
+- `max_along(d)`: the largest force that points along d - max s with f = s d (f held to
+  the line by two equality rows). This is what "the finger can push X N along d" means,
+  and what `capability --direction`, `max_force_N` and `capability_share` report.
+- `support(n)`: the polytope's support value max n . f with f free; its maximiser points
+  off n in general (13.4 N support along +y at (15, -5, 30, 10) deg, where the largest
+  force along +y is 4.05 N). It builds the polytope and is reported as `support_N`.
+
+`polytope()` is the projection, exact: the convex-hull method of projection (Lassez &
 Lassez 1992) - extreme points found by LPs, their hull (Qhull), each facet confirmed by
 an LP in its normal direction or a new extreme point added - never sampling.
 """
@@ -40,14 +48,39 @@ ANATOMICAL = {"palmar": (0, 0, -1), "dorsal": (0, 0, 1), "radial": (0, 1, 0), "u
 
 @dataclasses.dataclass
 class DirectionResult:
-    """The largest force along a unit direction [N] and the tendon state that gives it."""
+    """The largest fingertip force that points along a unit direction d, and the tendon
+    state that gives it: the largest s [N] with f = s d in the feasible set (the ray from
+    the origin along d meets the polytope's boundary at s d)."""
 
-    max_force_N: float
-    direction_world: np.ndarray  # (3,)
-    force_N: np.ndarray  # the force at the optimum (3,), = max_force_N * direction
+    max_force_N: float  # s; negative when even the origin is not feasible and the line meets the set behind it
+    direction_world: np.ndarray  # d (3,), unit
+    force_N: np.ndarray  # the force at the optimum (3,), = max_force_N * direction_world
     tendon_forces_N: np.ndarray  # (11,) TENDONS order
     alphas: dict[str, float]
     binding: list[str]  # muscles at their strength
+
+
+@dataclasses.dataclass
+class SupportResult:
+    """The polytope's support value along a unit normal n: max n . f over the feasible
+    set with f free to point anywhere [N], and the force that attains it. This is not a
+    force along n (the maximiser points off n in general): it is the offset of the
+    supporting plane normal to n, what the polytope's facets are made of."""
+
+    support_N: float  # max n . f
+    normal_world: np.ndarray  # n (3,), unit
+    force_N: np.ndarray  # the maximiser f (3,): any direction
+    tendon_forces_N: np.ndarray  # (11,) TENDONS order
+    alphas: dict[str, float]
+    binding: list[str]
+
+
+def _unit(direction: np.ndarray) -> np.ndarray:
+    d = np.asarray(direction, dtype=float)
+    norm = float(np.linalg.norm(d))
+    if d.shape != (3,) or not np.isfinite(norm) or norm == 0:
+        raise UserError("--direction: expected a finite, non-zero direction x,y,z")
+    return d / norm
 
 
 class CapabilityProblem:
@@ -134,25 +167,30 @@ class CapabilityProblem:
         self.bounds = [(0.0, None if not np.isfinite(v) else float(v)) for v in upper] + [(None, None)] * (nx - N_F + 3)
         self.n = n
 
-    def _lp(self, d: np.ndarray):
+    def _lp(self, c_f: np.ndarray, *, along: np.ndarray | None = None):
+        """max c_f . f over the feasible set; with `along` = d (unit), f is held to the
+        line through the origin along d by two equality rows (f . u = 0 for the two unit
+        vectors u normal to d). Returns the LP's x = (F, P, f)."""
         c = np.zeros(self.n)
-        c[-3:] = -np.asarray(d, dtype=float)
+        c[-3:] = -np.asarray(c_f, dtype=float)
+        A_eq, b_eq = self.A_eq, self.b_eq
+        if along is not None:
+            plane = np.linalg.svd(along[None])[2][1:]  # (2, 3): orthonormal basis of the plane normal to d
+            rows = np.zeros((2, self.n))
+            rows[:, -3:] = plane
+            A_eq, b_eq = np.vstack([A_eq, rows]), np.concatenate([b_eq, np.zeros(2)])
         self.lp_count += 1
-        res = linprog(c, A_ub=self.A_ub, b_ub=self.b_ub, A_eq=self.A_eq, b_eq=self.b_eq, bounds=self.bounds,
-                      method="highs")
+        res = linprog(c, A_ub=self.A_ub, b_ub=self.b_ub, A_eq=A_eq, b_eq=b_eq, bounds=self.bounds, method="highs")
+        if res.status == 2 and along is not None:
+            raise UserError(f"capability: no feasible fingertip force points along {np.round(along, 4).tolist()} at this "
+                            "posture (the line through the origin misses the feasible force set)")
         if res.status != 0:
             raise UserError(f"capability: the linear programme ended '{res.message}' at this posture; the extensor "
                             "mechanism's constraints cannot be met with these parameters")
         return res.x
 
-    def max_along(self, direction: np.ndarray) -> DirectionResult:
-        """The largest force of the finger along `direction` (world, normalised here)."""
-        d = np.asarray(direction, dtype=float)
-        norm = float(np.linalg.norm(d))
-        if not np.isfinite(norm) or norm == 0:
-            raise UserError("--direction: expected a non-zero direction x,y,z")
-        d = d / norm
-        x = self._lp(d)
+    def _decode(self, x: np.ndarray):
+        """The LP's x as (tendon forces [N] (11,), alphas, binding muscles, f [N] (3,))."""
         F, P, f = x[:N_F], x[N_F:N_F + 3], x[-3:]
         F = np.where(np.abs(F) < 1e-9 * max(1.0, float(np.max(np.abs(F)))), 0.0, F)
         alphas = {}
@@ -160,7 +198,22 @@ class CapabilityProblem:
             Fa = F[T["EC"]] + F[T["EI"]] if a == "LE" else F[T[a]]
             alphas[a] = float(P[j] / Fa) if Fa > 1e-6 else float(self.mech.alpha_prior[a])
         binding = [mu for i, mu in enumerate(MUSCLES) if F[T[mu]] >= self.F_max[i] * (1 - 1e-7)]
-        return DirectionResult(float(d @ f), d, f, F, alphas, binding)
+        return F, alphas, binding, f
+
+    def max_along(self, direction: np.ndarray) -> DirectionResult:
+        """The largest fingertip force that points along `direction` (world, normalised
+        here): max s subject to f = s d and the feasible set's constraints."""
+        d = _unit(direction)
+        F, alphas, binding, f = self._decode(self._lp(d, along=d))
+        s = float(d @ f)
+        return DirectionResult(s, d, s * d, F, alphas, binding)
+
+    def support(self, normal: np.ndarray) -> SupportResult:
+        """The polytope's support value along `normal` (world, normalised here): max n . f
+        with f free (the supporting plane's offset, not a force along n)."""
+        n = _unit(normal)
+        F, alphas, binding, f = self._decode(self._lp(n))
+        return SupportResult(float(n @ f), n, f, F, alphas, binding)
 
     def anatomical_directions(self) -> dict[str, np.ndarray]:
         """World unit vectors of the six anatomical directions, and the pad normal (the
@@ -187,10 +240,10 @@ class CapabilityProblem:
         """The feasible force set, exact: vertices (V, 3) [N], facets (list of vertex
         index lists), unit outward normals (Fc, 3), offsets (Fc,) [N] (normal . f <= offset),
         volume [N^3], and the number of LPs it took."""
-        pts = [self.max_along(s * e).force_N for e in np.eye(3) for s in (1.0, -1.0)]
+        pts = [self.support(s * e).force_N for e in np.eye(3) for s in (1.0, -1.0)]
         # a few more directions so that the start is a full-dimensional hull
         for d in ((1, 1, 1), (-1, 1, -1), (1, -1, -1), (-1, -1, 1)):
-            pts.append(self.max_along(np.array(d, float)).force_N)
+            pts.append(self.support(np.array(d, float)).force_N)
         P = np.unique(np.round(np.array(pts), 12), axis=0)
         scale = float(np.max(np.abs(P))) if len(P) else 1.0
         tol = rel_tol * max(scale, 1.0)
@@ -206,7 +259,7 @@ class CapabilityProblem:
                 key = tuple(np.round(nrm, 9)) + (round(off / max(scale, 1.0), 9),)
                 if key in confirmed:
                     continue
-                p = self.max_along(nrm).force_N
+                p = self.support(nrm).force_N
                 if nrm @ p > off + tol:
                     new.append(p)
                 else:
@@ -253,14 +306,17 @@ def report(problem: CapabilityProblem, *, direction: np.ndarray | None) -> dict:
     if direction is not None:
         r = problem.max_along(direction)
         return {**base, "max_force_N": r.max_force_N, "direction_world": r.direction_world.tolist(),
-                "force_world_N": r.force_N.tolist(), "tendon_forces_N": dict(zip(TENDONS, r.tendon_forces_N.tolist())),
-                "alphas": r.alphas, "binding": r.binding}
+                "force_N": r.force_N.tolist(), "force_world_N": r.force_N.tolist(),  # the same: s d, world frame
+                "support_N": problem.support(direction).support_N,
+                "tendon_forces_N": dict(zip(TENDONS, r.tendon_forces_N.tolist())), "alphas": r.alphas,
+                "binding": r.binding}
     poly = problem.polytope()
     dirs = problem.anatomical_directions()
     along = {}
     for name, d in dirs.items():
         r = problem.max_along(d)
-        along[name] = {"direction_world": d.tolist(), "max_force_N": r.max_force_N, "binding": r.binding}
+        along[name] = {"direction_world": d.tolist(), "max_force_N": r.max_force_N,
+                       "support_N": problem.support(d).support_N, "binding": r.binding}
     return {**base, "vertices_N": poly["vertices_N"].tolist(), "facets": poly["facets"],
             "facet_normals": poly["normals"].tolist(), "facet_offsets_N": poly["offsets_N"].tolist(),
             "volume_N3": poly["volume_N3"], "n_vertices": len(poly["vertices_N"]), "n_facets": len(poly["facets"]),

@@ -350,12 +350,17 @@ def cmd_capability(args: argparse.Namespace) -> int:
         d = rep["direction_world"]
         print(f"largest force along ({d[0]:.3f}, {d[1]:.3f}, {d[2]:.3f}): {rep['max_force_N']:.2f} N; "
               f"muscles at their strength: {', '.join(rep['binding']) or 'none'}")
+        print(f"(support value along it, max d.f with the force free to point anywhere: {rep['support_N']:.2f} N)")
         print("tendon forces [N]: " + ", ".join(f"{t} {v:.1f}" for t, v in rep["tendon_forces_N"].items()))
     else:
         print(f"feasible force set: {rep['n_vertices']} vertices, {rep['n_facets']} facets, volume {rep['volume_N3']:.4g} N^3 "
               f"({rep['lps']} LPs)")
+        print(f"  {'direction':<10} {'along [N]':>9} {'support [N]':>12}   at strength (along)")
         for name, r in rep["directions"].items():
-            print(f"  {name:<10} {r['max_force_N']:8.2f} N   at strength: {', '.join(r['binding']) or 'none'}")
+            print(f"  {name:<10} {r['max_force_N']:9.2f} {r['support_N']:12.2f}   {', '.join(r['binding']) or 'none'}")
+        print("  along: the largest force pointing along the direction; support: max d.f with the force free "
+              "(the polytope's extent, not a force along d); pad_normal is the distal segment's palmar axis, "
+              "so it equals palmar")
     return 0
 
 
@@ -485,11 +490,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
+    parser = build_parser()
+    argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv), _value_options(parser))
     debug = "--debug" in argv
     _sigterm_like_ctrl_c()
     try:
-        args = build_parser().parse_args(argv)
+        args = parser.parse_args(argv)
         func: Callable[[argparse.Namespace], int] = args.func
         return int(func(args) or 0)
     except UserError as exc:
@@ -530,14 +536,30 @@ def _sigterm_like_ctrl_c() -> None:
     signal.signal(signal.SIGTERM, handler)
 
 
-def _join_negative_values(argv: list[str]) -> list[str]:
-    """Let `--posture -10,0,20,20` work: argparse would read '-10,...' as an option."""
+def _value_options(parser: argparse.ArgumentParser) -> set[str]:
+    """The option strings of `parser` and its subcommands that take one value."""
+    out: set[str] = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                out |= _value_options(sub)
+        elif action.option_strings and action.nargs is None and not isinstance(action, argparse._HelpAction):
+            out.update(action.option_strings)
+    return out
+
+
+def _join_negative_values(argv: list[str], value_options: set[str]) -> list[str]:
+    """Let `--posture -10,0,20,20` and `--direction -1,0,-0.5` work: argparse reads a
+    token that starts with '-' and is not a plain negative number as an option. A value
+    option followed by a token that starts with '-' and a digit or '.', or that holds a
+    comma (a list as a user types it), is joined as `--option=value`."""
     out: list[str] = []
     i = 0
     while i < len(argv):
         nxt = argv[i + 1] if i + 1 < len(argv) else ""
-        if argv[i] == "--posture" and len(nxt) > 1 and nxt[0] == "-" and (nxt[1].isdigit() or nxt[1] == "."):
-            out.append(f"--posture={nxt}")
+        if (argv[i] in value_options and len(nxt) > 1 and nxt[0] == "-" and nxt not in value_options
+                and (nxt[1].isdigit() or nxt[1] == "." or "," in nxt)):
+            out.append(f"{argv[i]}={nxt}")
             i += 2
             continue
         out.append(argv[i])

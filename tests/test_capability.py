@@ -42,6 +42,89 @@ def independent_max(problem, d):
     return float(d @ Jp @ (At @ res.x + c0))
 
 
+def _reduced_form(problem):
+    """The feasible set in the reduced unknowns of independent_max: tau = At w + c0,
+    f = Jp tau, n^T tau = 0, Gz w <= h - G X0 eps, strength as bounds on w."""
+    qp = TrajectoryQP(problem.mech)
+    eps = problem.eps
+    x0 = qp.X0 @ eps
+    At = problem.W.T @ qp.Z[:11]
+    c0 = problem.W.T @ x0[:11]
+    null = np.linalg.svd(problem.J)[2][-1]
+    Jp = np.linalg.pinv(problem.J.T)
+    bounds = [(0.0, problem.F_max[i]) for i in range(len(MUSCLES))] + [(None, None)] * 3
+    return At, c0, null, Jp, qp.Gz, qp.h - qp.G @ qp.X0 @ eps, bounds
+
+
+def feasible_along(problem, d, s):
+    """Is the fingertip force f = s d [N] feasible? A feasibility LP (zero objective) in
+    the reduced form, written from the definition: equilibrium with f exactly s d."""
+    At, c0, null, Jp, Gz, h, bounds = _reduced_form(problem)
+    A_eq = np.vstack([null @ At, Jp @ At])  # n^T tau = 0 and Jp tau = s d
+    b_eq = np.concatenate([[-(null @ c0)], s * d - Jp @ c0])
+    res = linprog(np.zeros(At.shape[1]), A_ub=Gz, b_ub=h, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs-ipm")
+    assert res.status in (0, 2), res.message  # solved (feasible) or infeasible
+    return res.status == 0
+
+
+def bisect_along(problem, d, tol=1e-8):
+    """The largest s with s d feasible, by bisection on feasible_along: the definition of
+    "the largest force along d", with no optimisation over s at all."""
+    lo, hi = 0.0, 1.0
+    assert feasible_along(problem, d, lo)  # the relaxed finger holds no load
+    while feasible_along(problem, d, hi):
+        lo, hi = hi, 2 * hi
+        assert hi < 1e5
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if feasible_along(problem, d, mid) else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_max_along_is_the_largest_feasible_force_along_the_direction(seed):
+    """max_along(d) against a bisection on feasibility (f = s d) at random postures and
+    directions: to 1e-6 N (the bisection stops at 1e-8 N; HiGHS' feasibility tolerance is
+    ~1e-9 of the force scale, ~1e-7 N). Its force is s d, and the support value is never
+    below it (n . (s d) = s for n = d)."""
+    rng = np.random.default_rng(100 + seed)
+    q = np.radians([rng.uniform(5, 80), rng.uniform(-15, 15), rng.uniform(10, 90), rng.uniform(5, 60)])
+    problem = CapabilityProblem(PARAMS, q, source=("analytic", "mujoco")[seed % 2])
+    for d in rng.normal(size=(3, 3)):
+        d /= np.linalg.norm(d)
+        r = problem.max_along(d)
+        assert r.max_force_N == pytest.approx(bisect_along(problem, d), abs=1e-6)
+        np.testing.assert_allclose(r.force_N, r.max_force_N * d, atol=1e-9)
+        assert np.linalg.norm(np.cross(r.force_N, d)) < 1e-7 * max(1.0, r.max_force_N)
+        assert problem.support(d).support_N >= r.max_force_N - 1e-7
+
+
+def test_max_along_at_the_outside_checks_posture():
+    """The case an outside check measured with its own bisection: at (15, -5, 30, 10) deg,
+    analytic arms, +y: 4.0 N along +y is feasible, 4.1 N is not (the support value along
+    +y is 13.37 N, its maximiser 23 N off the axis)."""
+    problem = CapabilityProblem(PARAMS, np.radians([15, -5, 30, 10]), source="analytic")
+    d = np.array([0.0, 1.0, 0.0])
+    assert feasible_along(problem, d, 4.0) and not feasible_along(problem, d, 4.1)
+    assert 4.0 < problem.max_along(d).max_force_N < 4.1
+    sup = problem.support(d)
+    assert sup.support_N == pytest.approx(13.37, abs=0.01)
+    assert np.linalg.norm(np.cross(sup.force_N, d)) > 20  # the support's force points far off +y
+
+
+def test_max_along_is_where_the_ray_leaves_the_polytope(problem):
+    """The ray s d (s >= 0) leaves the polytope {f: n_k . f <= b_k} at s = min over the
+    facets facing it of b_k / (n_k . d): to 1e-6 relative."""
+    poly = problem.polytope()
+    N, b = poly["normals"], poly["offsets_N"]
+    rng = np.random.default_rng(7)
+    for d in rng.normal(size=(10, 3)):
+        d /= np.linalg.norm(d)
+        den = N @ d
+        ray = float(np.min(b[den > 1e-12] / den[den > 1e-12]))
+        assert problem.max_along(d).max_force_N == pytest.approx(ray, rel=1e-6, abs=1e-6)
+
+
 def test_polytope_support_equals_an_independent_lp(problem):
     """h(d) = max over the polytope's vertices of d . v must equal the LP optimum in any
     direction: to 1e-6 relative (the two HiGHS methods stop at ~1e-9 of the force scale)."""

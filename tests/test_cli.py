@@ -38,6 +38,27 @@ def test_moment_arms_negative_angle_and_table(capsys):
     assert "FDP" in out and "W mp_flex [mm]" in out
 
 
+@pytest.mark.parametrize("args", [
+    ["capability", "--posture", "30,0,45,20", "--direction", "-1,0,-0.5", "--json"],
+    ["capability", "--posture", "30,-5,45,20", "--direction", "-.5,1,0", "--json"],
+    ["capability", "--posture", "-5,-5,45,20", "--direction", "0,-1,0", "--json", "--source", "analytic"],
+    ["moment-arms", "--posture", "-5,-10,10,10", "--json"],
+    ["moment-arms", "--json", "--posture", "-.5,0,10,10"],
+])
+def test_comma_lists_that_start_with_a_minus_are_values(args, capsys):
+    """A list typed as a user types it (`--direction -1,0,-0.5`) is the option's value,
+    not an unknown option (argparse alone reads it as one)."""
+    assert main(args) == 0
+    rep = json.loads(capsys.readouterr().out)
+    if args[0] == "capability":
+        d = np.array([float(v) for v in args[args.index("--direction") + 1].split(",")])
+        np.testing.assert_allclose(rep["direction_world"], d / np.linalg.norm(d))
+        assert rep["support_N"] >= rep["max_force_N"] - 1e-7
+        np.testing.assert_allclose(rep["force_world_N"], rep["max_force_N"] * d / np.linalg.norm(d), atol=1e-9)
+    posture = args[args.index("--posture") + 1]
+    assert list(rep["posture_deg"].values()) == pytest.approx([float(v) for v in posture.split(",")])
+
+
 @pytest.mark.parametrize("posture,fragment", [
     ("45,0,50", "expected 4 comma-separated angles"),
     ("45,0,abc,20", "pip angle 'abc' is not a number"),
