@@ -47,6 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from mjfinger import TENDONS
+from mjfinger.docgen import inputs_hash
 from mjfinger.errors import InputFileError, UserError
 from mjfinger.params import read_toml
 
@@ -235,7 +236,8 @@ class Progress:
         self.bar.close()
 
 
-def run_batch(sweep_path: str, out: Path, *, jobs: int = 1, engine: str = "local", scheduler: str | None = None) -> dict:
+def run_batch(sweep_path: str, out: Path, *, jobs: int = 1, engine: str = "local", scheduler: str | None = None,
+              samples: int | None = None) -> dict:
     """Run (or resume) a sweep; returns counts. Writes DIR/cases.csv and DIR/batch.json.
     engine 'local': a process pool of `jobs`; 'dask': Dask distributed, a LocalCluster of
     `jobs` single-threaded worker processes, or the cluster at `scheduler` (its workers
@@ -251,7 +253,14 @@ def run_batch(sweep_path: str, out: Path, *, jobs: int = 1, engine: str = "local
             raise InputFileError(f"{path}: unknown section [{sec}]; expected sweep, grid, random, set")
     if jobs < 1:
         raise UserError(f"--jobs {jobs}: expected a positive number of processes")
-    meta = sweep.get("sweep", {})
+    meta = sweep.setdefault("sweep", {})
+    if samples is not None:  # --samples: the sweep at another size (a smoke run of a large design)
+        if meta.get("mode", "grid") == "grid":
+            raise UserError(f"--samples: {path} is a grid sweep (its cases are its [grid] values); --samples sets the "
+                            "sample count of random, uncertainty, sobol and morris sweeps")
+        if samples < 1:
+            raise UserError(f"--samples {samples}: expected a positive number of samples")
+        meta["samples"] = samples
     target = meta.get("target")
     if isinstance(target, str) and target.endswith((".toml", ".csv")) and not Path(target).is_absolute():
         target = str((path.parent / target).resolve()) if (path.parent / target).exists() else target
@@ -264,7 +273,8 @@ def run_batch(sweep_path: str, out: Path, *, jobs: int = 1, engine: str = "local
     first = load_experiment(target, cases[0])
     _check_case_domains(first.params, keys, cases, str(path))
     plan = {"sweep": str(path), "target": target, "keys": keys, "cases": cases, "seed": meta.get("seed", 0),
-            "mode": meta.get("mode", "grid"), "samples": meta.get("samples"), "ranges": info.get("ranges")}
+            "mode": meta.get("mode", "grid"), "samples": meta.get("samples"), "ranges": info.get("ranges"),
+            "inputs_sha256": inputs_hash()}  # the code and data the cases are computed with (mjfinger.docgen)
     handlers = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
     try:
         with claimed_batch_dir(Path(out), plan, inputs=[path, *first.inputs]) as out_dir:
@@ -314,6 +324,8 @@ def claimed_batch_dir(out: Path, plan: dict, *, inputs) -> Iterator[Path]:
                                 "another folder") from None
             if old.get("cases") != plan["cases"] or old.get("target") != plan["target"]:
                 raise UserError(f"--out {out}: holds a different sweep (batch.json); choose another folder to start a new one")
+            if old.get("inputs_sha256") != plan["inputs_sha256"]:  # resumed under other code or data
+                plan = {**plan, "inputs_sha256": "mixed"}
         if not (out / MARKER).exists():
             (out / MARKER).write_text(json.dumps({"kind": "batch", "mjfinger_version": __version__}) + "\n")
         plan_file.write_text(json.dumps(plan, indent=1) + "\n")

@@ -32,7 +32,6 @@ from mjfinger.readings import band_epsilons, compose_moment_arms
 from mjfinger.tendon_qp import ExtensorMechanism, PaperSLSQP, TendonForceQP, TrajectoryQP
 from mjfinger.trajectory import euler_consistent_derivatives
 
-
 OPEN_LOOP_S = 0.2  # [s] the open-loop engines are timed on this much of the pinch, where they still hold
 
 

@@ -291,7 +291,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
 def cmd_batch(args: argparse.Namespace) -> int:
     from mjfinger.batch import run_batch
 
-    counts = run_batch(args.sweep, Path(args.out), jobs=args.jobs, engine=args.engine, scheduler=args.scheduler)
+    counts = run_batch(args.sweep, Path(args.out), jobs=args.jobs, engine=args.engine, scheduler=args.scheduler,
+                       samples=args.samples)
     _say(f"batch: {counts['cases']} cases, {counts['ok']} ok, {counts['failed']} failed ({counts['ran']} run now); "
          f"see {Path(args.out) / 'cases.csv'}")
     return 0 if counts["failed"] == 0 else EXIT_CASES_FAILED
@@ -458,6 +459,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1; with --engine dask: LocalCluster workers)")
     p.add_argument("--engine", choices=("local", "dask"), default="local",
                    help="local: a process pool; dask: Dask distributed (a LocalCluster, or --scheduler)")
+    p.add_argument("--samples", type=int, metavar="N", help="the sweep's `samples` (random, uncertainty, sobol, morris) "
+                   "at another size, e.g. --samples 8 for a smoke run of the 4096-case Sobol sweep (a power of two for sobol)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="with --engine dask: a running scheduler, e.g. tcp://10.0.0.5:8786 "
                    "(its workers must see --out)")
     p.set_defaults(func=cmd_batch)

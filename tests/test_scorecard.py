@@ -57,8 +57,9 @@ def test_conflicts_are_pairs_never_held_together():
 def test_the_readings_document_is_the_studys_own_list():
     """docs/readings.md is generated from scorecard.READINGS: it lists every reading and
     cannot drift from what the study runs (regenerate with --readings)."""
-    from mjfinger.scorecard import READINGS, READINGS_DOC, readings_text
+    from mjfinger.docgen import REPO, body
+    from mjfinger.scorecard import READINGS, readings_text
 
     text = readings_text()
     assert all(f"`{name}`" in text for name in READINGS)
-    assert READINGS_DOC.read_text() == text
+    assert body((REPO / "docs" / "readings.md").read_text()) == text

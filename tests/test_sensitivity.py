@@ -4,7 +4,7 @@ found, one that does not is not listed."""
 import numpy as np
 
 from mjfinger import TENDONS
-from mjfinger.sensitivity import analyse, write_report
+from mjfinger.sensitivity import analyse, screen_report
 
 
 def test_report_finds_the_driver_and_not_the_bystander(tmp_path):
@@ -27,9 +27,7 @@ def test_report_finds_the_driver_and_not_the_bystander(tmp_path):
     assert a["rho"][i_k, j] > 0.95 and abs(a["rho"][i_g, j]) < 0.4
     lo, hi = a["halves"]["model.K_N_per_m"]["finding_six_fold"]  # holds in the upper half of K only
     assert hi - lo > 0.5
-    out = tmp_path / "sensitivity.md"
-    write_report(a, plan, out)
-    text = out.read_text()
+    text = screen_report(a, plan, tmp_path / "sensitivity.png")
     assert "| model.K_N_per_m | peak_F_TE_N |" in text
     assert "| hand.palm_elevation_deg | peak_F_TE_N |" not in text
     assert f"1/sqrt(n - 1) = {1 / np.sqrt(n - 1):.2f}" in text
@@ -72,6 +70,36 @@ def test_a_sobol_sweep_runs_lean_and_is_analysed(tmp_path):
     assert (case / "summary.json").exists() and not (case / "frames.csv").exists()  # lean
     header = (tmp_path / "b" / "cases.csv").read_text().split("\n", 1)[0]
     assert "margin_fds_silent" in header
-    assert main([str(tmp_path / "b"), "--out", str(tmp_path / "sens.md")]) == 0
+    assert main([str(tmp_path / "b"), "--write", "--out", str(tmp_path / "sens.md")]) == 0
     text = (tmp_path / "sens.md").read_text()
     assert "Sobol' indices" in text and "model.K_N_per_m" in text
+    assert (tmp_path / "sensitivity.png").exists() and text.splitlines()[1].startswith("<!-- generated: ")
+
+
+def test_the_committed_sensitivity_doc_is_written_only_from_the_full_sweep(tmp_path, capsys):
+    """docs/sensitivity.md is the full Sobol sweep's report: --write without --out refuses
+    any other batch (exit 2, one error line) and leaves the doc as it was; without
+    --write the report goes to stdout; a symlinked --out is refused, never followed."""
+    from mjfinger.batch import run_batch
+    from mjfinger.docgen import REPO
+    from mjfinger.sensitivity import main
+
+    sweep = tmp_path / "u.toml"
+    sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "random"\nsamples = 4\nfigures = false\noutputs = "summary"\n'
+                     '[random]\n"model.K_N_per_m" = [0.0, 5000.0]\n[set]\n"trajectory.duration_s" = 0.12\n'
+                     '"trajectory.move_end_s" = 0.1\n')
+    run_batch(str(sweep), tmp_path / "b", jobs=1)
+    doc = REPO / "docs" / "sensitivity.md"
+    before = doc.read_bytes()
+    capsys.readouterr()
+    assert main([str(tmp_path / "b"), "--write"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: --write: docs/sensitivity.md is the analysis of the full")
+    assert doc.read_bytes() == before
+    assert main([str(tmp_path / "b")]) == 0
+    assert capsys.readouterr().out.startswith("# Sensitivity")
+    victim = tmp_path / "victim.txt"
+    victim.write_text("mine")
+    (tmp_path / "link.md").symlink_to(victim)
+    assert main([str(tmp_path / "b"), "--write", "--out", str(tmp_path / "link.md")]) == 2
+    assert victim.read_text() == "mine" and "symbolic link" in capsys.readouterr().err

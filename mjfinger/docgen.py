@@ -1,0 +1,222 @@
+"""Generated documents: written only when asked, at full size, with what they came from.
+
+Every generated doc (GENERATED below) starts with a provenance line, an HTML comment:
+
+    <!-- generated: {"command": "python -m mjfinger.capability --write", "mjfinger": "0.1.0",
+         "date": "2026-12-17", "inputs_sha256": "...", "seconds": 2.7} -->
+
+`inputs_sha256` is the hash of everything that decides the doc's numbers: the code of the
+mjfinger package and of experiments/*.py (each module's syntax tree with its docstrings
+removed, so comments, docstrings and layout do not count), and the data files
+mjfinger/data/*.toml, models/*.xml|json and experiments/**/*.toml|csv|mot. `stale()`
+recomputes it; tests/test_docs.py fails when a committed doc is stale, and
+`python -m mjfinger.docgen --write` regenerates the stale ones in order.
+
+A generator prints its markdown on stdout unless `--write` is given; it then writes the
+doc and its figures atomically (a temporary file renamed over it), never through a
+symbolic link. `--quick` forms of a generator never write (they are not the doc).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import datetime
+import hashlib
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from mjfinger.errors import UserError
+
+REPO = Path(__file__).resolve().parent.parent
+
+GENERATED: dict[str, str] = {  # doc (repository path) -> the command that regenerates it, in dependency order
+    "docs/readings.md": "python -m mjfinger.scorecard --readings --write",
+    "docs/moment_arms.md": "python -m mjfinger.moment_arms --write",
+    "docs/capability.md": "python -m mjfinger.capability --write",
+    "docs/validation.md": "python -m mjfinger.validation --write",
+    "docs/forward_validation.md": "python experiments/forward_validation.py --write",
+    "docs/reproduction.md": "python -m mjfinger.scorecard --write",
+    "docs/sensitivity.md": "python -m mjfinger.sensitivity results/sobol --write",
+}
+SENSITIVITY_BATCH = "mjfinger batch experiments/sweep_sobol.toml --out results/sobol --jobs 2"  # the batch it reads
+PROVENANCE = re.compile(r"^<!-- generated: (\{.*\}) -->$", re.M)
+_CODE_GLOBS = ("mjfinger/**/*.py", "experiments/**/*.py")
+_DATA_GLOBS = ("mjfinger/data/*.toml", "models/*.xml", "models/*.json", "experiments/**/*.toml",
+               "experiments/**/*.csv", "experiments/**/*.mot")
+
+
+def _code_digest(source: str) -> bytes:
+    """A module's syntax tree without docstrings (what runs, not how it reads)."""
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(body, list) and body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree, include_attributes=False).encode()
+
+
+def inputs_hash(root: Path = REPO) -> str:
+    """sha256 over the code and data that decide a generated doc's numbers (module doc)."""
+    h = hashlib.sha256()
+    files = sorted({p for g in _CODE_GLOBS + _DATA_GLOBS for p in root.glob(g) if p.is_file()
+                    and "__pycache__" not in p.parts})
+    for p in files:
+        rel = p.relative_to(root).as_posix()
+        data = p.read_bytes()
+        h.update(rel.encode() + b"\0" + (_code_digest(data.decode()) if p.suffix == ".py" else data) + b"\0")
+    return h.hexdigest()
+
+
+def body(text: str) -> str:
+    """A generated doc's text without its provenance line (what the generator built)."""
+    return re.sub(r"^<!-- generated: \{.*\} -->\n", "", text, count=1, flags=re.M)
+
+
+def provenance(path: Path) -> dict | None:
+    """The provenance of a generated doc (its first `<!-- generated: {...} -->` line), or None."""
+    try:
+        m = PROVENANCE.search(Path(path).read_text())
+    except OSError:
+        return None
+    return json.loads(m.group(1)) if m else None
+
+
+def stale(root: Path = REPO) -> dict[str, str]:
+    """The generated docs that are missing, lack provenance or were made from other
+    inputs than the current ones: {doc: why}."""
+    current = inputs_hash(root)
+    out = {}
+    for doc in GENERATED:
+        prov = provenance(root / doc)
+        if prov is None:
+            out[doc] = "no provenance line" if (root / doc).exists() else "missing"
+        elif prov.get("inputs_sha256") != current:
+            out[doc] = f"made from inputs {str(prov.get('inputs_sha256'))[:12]}, the current ones are {current[:12]}"
+    return out
+
+
+def repo_doc(doc: str) -> Path:
+    """The repository path of a generated doc; a generator needs a source checkout (the
+    docs are the repository's), else `--out`."""
+    if not (REPO / "pyproject.toml").is_file() or not (REPO / "docs").is_dir():
+        raise UserError(f"--write: {doc} belongs to a source checkout of mjfinger (none around {REPO}); give --out FILE")
+    return REPO / doc
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports bad arguments as one `error:` line (exit 2)."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        raise UserError(f"{self.prog}: {message}")
+
+
+def parser(prog: str, description: str) -> argparse.ArgumentParser:
+    """The argument parser of a doc generator: --write, --out (its own options added by the caller)."""
+    ap = _Parser(prog=prog, description=description)
+    ap.add_argument("--write", action="store_true", help="write the doc and its figures (default: print the markdown)")
+    ap.add_argument("--out", metavar="FILE.md", help="where --write writes (default: the doc in this source checkout)")
+    return ap
+
+
+def run(argv: Sequence[str] | None, ap: argparse.ArgumentParser, doc: str, command: str,
+        build: Callable[[argparse.Namespace, Path | None], str], *, refuse_write: Callable[[argparse.Namespace], str | None]
+        = lambda a: None) -> int:
+    """Parse argv, build the doc (build(args, figure_dir) -> markdown; figure_dir is None
+    when not writing, else a fresh folder for its figures) and print or write it.
+    Returns the exit status; a UserError is one `error:` line, exit 2."""
+    try:
+        args = ap.parse_args(argv)
+        if args.write and (why := refuse_write(args)):
+            raise UserError(why)
+        if not args.write:
+            print(build(args, None))
+            return 0
+        out = Path(args.out) if args.out else repo_doc(doc)
+        _check_writable(out)
+        t0 = time.perf_counter()
+        with tempfile.TemporaryDirectory(prefix=".figures-", dir=out.parent) as tmp:
+            text = build(args, Path(tmp))
+            figures = sorted(Path(tmp).iterdir())
+            for f in figures:
+                _check_writable(out.parent / f.name)
+            write(out, text, command, time.perf_counter() - t0)
+            for f in figures:
+                os.replace(f, out.parent / f.name)
+        print(f"wrote {out}" + "".join(f", {out.parent / f.name}" for f in figures), file=sys.stderr)
+        return 0
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+
+
+def _check_writable(path: Path) -> None:
+    if path.is_symlink():
+        raise UserError(f"{path}: is a symbolic link; mjfinger does not write through links")
+    if path.exists() and not path.is_file():
+        raise UserError(f"{path}: exists and is not a file")
+    if not path.parent.is_dir():
+        raise UserError(f"{path.parent}: no such folder")
+
+
+def write(path: Path, text: str, command: str, seconds: float) -> None:
+    """The doc with its provenance line after the title, atomically (never through a link)."""
+    from mjfinger import __version__
+    from mjfinger.outdir import write_file_atomic
+
+    prov = {"command": command, "mjfinger": __version__, "date": datetime.date.today().isoformat(),
+            "inputs_sha256": inputs_hash(), "seconds": round(seconds, 1)}
+    lines = body(text).split("\n")
+    head = 1 if lines and lines[0].startswith("# ") else 0
+    lines.insert(head, f"<!-- generated: {json.dumps(prov)} -->")
+    write_file_atomic(path, "\n".join(lines).rstrip("\n") + "\n")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`python -m mjfinger.docgen [--write] [--only DOC]`: list the stale generated docs
+    (exit 3 if any), or regenerate them in order (--write; the sensitivity report reruns
+    its 4096-case batch, ~5 min on 2 cores)."""
+    ap = _Parser(prog="python -m mjfinger.docgen", description="the generated docs: which are stale; --write regenerates them")
+    ap.add_argument("--write", action="store_true", help="regenerate the stale docs (else list them)")
+    ap.add_argument("--all", action="store_true", help="with --write: regenerate every doc, stale or not")
+    try:
+        args = ap.parse_args(argv)
+        repo_doc("docs")
+        todo = list(GENERATED) if args.all else list(stale())
+        if not args.write:
+            for doc, why in stale().items():
+                print(f"{doc}: stale ({why}); regenerate with `{GENERATED[doc]}`")
+            return 3 if todo else 0
+        for doc in todo:
+            cmd = GENERATED[doc]
+            if doc == "docs/sensitivity.md":
+                shutil.rmtree(REPO / "results" / "sobol", ignore_errors=True)
+                _sh(SENSITIVITY_BATCH)
+            _sh(cmd)
+        return 0
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+
+
+def _sh(command: str) -> None:
+    print(f"docgen: {command}", file=sys.stderr, flush=True)
+    argv = command.split()
+    argv[0] = sys.executable if argv[0] == "python" else argv[0]
+    if argv[0] == "mjfinger":
+        argv = [sys.executable, "-m", "mjfinger", *argv[1:]]
+    if subprocess.run(argv, cwd=REPO).returncode != 0:
+        raise UserError(f"docgen: `{command}` failed")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

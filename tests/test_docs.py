@@ -1,0 +1,95 @@
+"""Generated docs are current: each carries its provenance, made from the code and data
+of this checkout (mjfinger.docgen). Cheap: hashes, nothing is regenerated here."""
+
+import re
+import shutil
+
+import pytest
+
+from mjfinger import docgen
+from mjfinger.docgen import GENERATED, REPO
+
+
+@pytest.mark.parametrize("doc", list(GENERATED))
+def test_a_committed_generated_doc_is_made_from_the_current_code_and_data(doc):
+    prov = docgen.provenance(REPO / doc)
+    assert prov is not None, f"{doc} has no provenance line; regenerate it: `{GENERATED[doc]}`"
+    assert prov["command"] == GENERATED[doc]
+    assert re.fullmatch(r"\d{4}-\d{2}-\d{2}", prov["date"]) and prov["mjfinger"]
+    assert prov["inputs_sha256"] == docgen.inputs_hash(), (
+        f"{doc} is stale (made from other code or data); regenerate it: `{GENERATED[doc]}` "
+        "(or every stale doc: `python -m mjfinger.docgen --write`)")
+    for image in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", (REPO / doc).read_text()):
+        assert (REPO / doc).parent.joinpath(image).is_file(), f"{doc} shows {image}, which is not there"
+
+
+def test_every_generated_doc_is_listed():
+    """A doc that says it is generated is one docgen checks (none escapes the staleness test)."""
+    for path in sorted((REPO / "docs").glob("*.md")):
+        text = path.read_text()
+        says = "do not edit by hand" in text or "<!-- generated:" in text
+        assert says == (f"docs/{path.name}" in GENERATED), path.name
+
+
+def _tree(tmp_path):
+    root = tmp_path / "repo"
+    for sub in ("mjfinger", "models", "experiments"):
+        shutil.copytree(REPO / sub, root / sub, ignore=shutil.ignore_patterns("__pycache__"))
+    return root
+
+
+def test_the_inputs_hash_sees_code_and_data_but_not_docstrings_or_comments(tmp_path):
+    """The hash moves with what decides a number (a constant in code, a parameter, a model)
+    and not with prose (a docstring, a comment, blank lines)."""
+    root = _tree(tmp_path)
+    h0 = docgen.inputs_hash(root)
+    assert h0 == docgen.inputs_hash(REPO)
+    mod = root / "mjfinger" / "capability.py"
+    src = mod.read_text()
+    mod.write_text(src.replace('"""What the finger can do:', '"""What the finger - reworded - can do:', 1)
+                   .replace("T = TENDON_INDEX\n", "T = TENDON_INDEX  # a comment\n\n", 1))
+    assert docgen.inputs_hash(root) == h0
+    mod.write_text(src.replace("rel_tol: float = 1e-7", "rel_tol: float = 1e-6", 1))
+    assert docgen.inputs_hash(root) != h0
+    mod.write_text(src)
+    params = root / "mjfinger" / "data" / "parameters.toml"
+    params.write_text(params.read_text() + "\n# appended\n")
+    assert docgen.inputs_hash(root) != h0
+
+
+def test_a_quick_scorecard_never_writes_the_doc(capsys):
+    """--quick (and any resized study) prints; with --write it is refused with one error
+    line, and docs/reproduction.md is untouched."""
+    from mjfinger.scorecard import main
+
+    doc = REPO / "docs" / "reproduction.md"
+    before = doc.read_bytes()
+    for argv in (["--quick", "--write"], ["--write", "--samples", "3"], ["--write", "--json"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("error: --write: docs/reproduction.md is the full study")
+    assert main(["--bogus"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error:") and "--bogus" in err[0]
+    assert doc.read_bytes() == before
+
+
+def test_a_generator_writes_atomically_with_provenance_and_never_through_a_link(tmp_path, capsys):
+    from mjfinger.moment_arms import main
+
+    out = tmp_path / "ma.md"
+    assert main(["--write", "--out", str(out)]) == 0
+    text = out.read_text()
+    assert text.startswith("# Moment arms") and text.splitlines()[1].startswith("<!-- generated: ")
+    assert docgen.provenance(out)["inputs_sha256"] == docgen.inputs_hash()
+    assert (tmp_path / "moment_arms.png").stat().st_size > 10000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ma.md", "moment_arms.png"]  # no temporary left
+    victim = tmp_path / "victim.md"
+    victim.write_text("mine")
+    link = tmp_path / "link.md"
+    link.symlink_to(victim)
+    capsys.readouterr()
+    assert main(["--write", "--out", str(link)]) == 2
+    assert victim.read_text() == "mine" and "symbolic link" in capsys.readouterr().err
+    assert main([]) == 0  # no --write: the markdown on stdout, nothing written
+    assert capsys.readouterr().out.startswith("# Moment arms")
