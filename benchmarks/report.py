@@ -1,0 +1,91 @@
+"""The current figures of benchmarks/README.md, from the newest dated JSON of each benchmark.
+
+    python benchmarks/report.py [--write]
+
+Reads the newest results-<date>.json (bench_pipeline.py: `mjfinger bench`),
+sweep-<date>.json (bench_sweep.py) and memory-<date>.json (bench_memory.py) beside this
+file and prints the tables, each headed by the JSON it came from; --write puts them
+between the `<!-- bench:current -->` markers of benchmarks/README.md. No figure is typed
+in by hand.
+"""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+MARK = "<!-- bench:current -->"
+
+
+def newest(prefix: str) -> Path | None:
+    files = sorted(HERE.glob(f"{prefix}-*.json"))
+    return files[-1] if files else None
+
+
+def tables() -> str:
+    L = []
+    p = newest("results")
+    if p is not None:
+        r = json.loads(p.read_text())
+        L += [f"### `mjfinger bench` ({p.name}, `python benchmarks/bench_pipeline.py`)", "",
+              f"{r['frames']} pinch frames, one process.", "",
+              "| stage | figure |", "|---|---|",
+              f"| inverse dynamics + moment arms | {r['id_frames_per_s']:,.0f} frames/s |",
+              f"| tendon forces as run (batched active set) | {r['so_osqp_frames_per_s']:,.0f} frames/s |",
+              f"| tendon forces, OSQP every frame | {r['so_osqp_every_frame_frames_per_s']:,.0f} frames/s |",
+              f"| tendon forces, the paper's SLSQP | {r['so_slsqp_frames_per_s']:,.0f} frames/s |",
+              f"| **pipeline (ID + tendon forces)** | **{r['pipeline_frames_per_s']:,.0f} frames/s** |",
+              f"| joint reactions | {r['reactions_frames_per_s']:,.0f} frames/s |",
+              f"| replay, 60 Hz feedback | {r['replay_realtime_factor']:.2f}x real time |"]
+        if "open_loop_timed_s" in r:
+            div = r.get("open_loop_diverges_s")
+            L += [f"| replay open loop, rollout (first {r['open_loop_timed_s']:g} s) | "
+                  f"{r['replay_open_loop_rollout_realtime_factor']:.1f}x real time (bare rollout "
+                  f"{r['bare_rollout_realtime_factor']:.1f}x, ratio {r['ratio_replay_vs_bare_rollout']:.2f}) |",
+                  "| open loop, the whole pinch | " + (f"leaves every posture at t = {div:.4f} s |" if div is not None
+                                                      else "holds |"),
+                  f"| replay, Hill muscles open loop | {r['replay_open_loop_muscles_realtime_factor']:.2f}x real time |"]
+        L += [f"| capability, one direction | {r['capability_direction_ms']:.2f} ms |",
+              f"| capability, whole polytope | {r['capability_polytope_s']:.2f} s ({r['capability_polytope_vertices']} vertices) |",
+              f"| QP as run vs SLSQP | {r['ratio_osqp_vs_slsqp']:.0f}x faster, cost difference "
+              f"{r['cost_osqp_minus_slsqp_relative_max']:.1e} (negative: the QP's optimum is lower) |", ""]
+    p = newest("sweep")
+    if p is not None:
+        s = json.loads(p.read_text())
+        L += [f"### Sweep throughput ({p.name}, `{s['command']}`)", "",
+              "| outputs | reactions | processes | cases/s | per core | ms a case per core | vs first row |",
+              "|---|---|---|---|---|---|---|"]
+        L += [f"| {r['outputs']} | {'on' if r['reactions'] else 'off'} | {r['jobs']} | {r['cases_per_s']:.1f} | "
+              f"{r['cases_per_s_per_core']:.1f} | {r['ms_per_case_per_core']:.0f} | {r['vs_first_row']:.2f}x |" for r in s["rows"]]
+        L += ["", f"Wall clock of `mjfinger batch` on {s['cases']} cases, start-up included.", ""]
+    p = newest("memory")
+    if p is not None:
+        m = json.loads(p.read_text())
+        L += [f"### Memory ({p.name}, `python benchmarks/bench_memory.py`)", "",
+              "| mode | frames | peak MB |", "|---|---|---|"]
+        L += [f"| {r['mode']} | {r['frames']:,} | {r['peak_MB']:.0f} |" for r in m["rows"]]
+        L += ["", "Growth per 10,000 frames: " + ", ".join(f"{k} {v:.2f} MB" for k, v in m["MB_per_10k_frames"].items()) + ".", ""]
+    return "\n".join(L)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python benchmarks/report.py", description=__doc__.splitlines()[0])
+    ap.add_argument("--write", action="store_true", help="write the tables into benchmarks/README.md")
+    args = ap.parse_args(argv)
+    text = tables()
+    if not args.write:
+        print(text)
+        return 0
+    readme = HERE / "README.md"
+    parts = readme.read_text().split(MARK)
+    if len(parts) != 3:
+        print(f"error: {readme}: expected two {MARK} markers", file=sys.stderr)
+        return 2
+    readme.write_text(parts[0] + MARK + "\n\n" + text + "\n" + MARK + parts[2])
+    print(f"wrote {readme}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,186 @@
+"""Every command the docs name runs, as a user runs it, in a smoke form.
+
+The README's command table, its examples and quick start, and every `mjfinger ...`,
+`python -m mjfinger.<module>` and `python experiments|benchmarks/<script>.py` named in
+README.md, docs/*.md, models/README.md and benchmarks/README.md are collected by family
+(the command and subcommand). Each family must have a smoke form below (small inputs, a
+short trial, `--samples N` for a sweep, `--no-video` where the video is not the point)
+and each README example line is run literally or by its smoke form, in a temporary copy
+of the repository (so that generators and refits write there, not here), asserting exit
+0 and the files the docs promise. A command a doc names and that does not run fails
+here, not for a user.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from mjfinger.cli import build_parser
+from mjfinger.docgen import REPO
+
+DOCS = ["README.md", *sorted(str(p.relative_to(REPO)) for p in (REPO / "docs").glob("*.md")), "models/README.md",
+        "benchmarks/README.md"]
+FAMILY = re.compile(r"\bmjfinger(?: --debug)? (?P<sub>[a-z][a-z-]+)|\bpython3? -m mjfinger\.(?P<mod>[a-z_]+)"
+                    r"|\bpython3? (?P<script>(?:experiments|benchmarks)/[a-z_]+\.py)")
+
+SHORT = "--set trajectory.duration_s=0.06 --set trajectory.move_start_s=0.01 --set trajectory.move_end_s=0.05"
+
+
+def _min_jerk(s: float) -> float:
+    s = min(max(s, 0.0), 1.0)
+    return 10 * s**3 - 15 * s**4 + 6 * s**5
+
+
+TRIAL_CSV = "\n".join(["# a short trial typed by hand: MP 0 -> 20, PIP 0 -> 10 deg in 60 ms (minimum jerk)",
+                       "t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg",
+                       *(f"{k * 0.0005:.4f},{20 * _min_jerk(k / 120):.4f},0,{10 * _min_jerk(k / 120):.4f},5"
+                         for k in range(201))]) + "\n"
+
+# the README's quick start and examples: line -> the smoke form run for it (None: run as written)
+README_LINES = {
+    "bash install.sh && mjfinger run pinch --out results/pinch": "mjfinger run pinch --out results/pinch --no-video",
+    "bash install.sh --test && ruff check . && python3 -m pytest -q": "CI",  # .ci/run runs it: not again from inside
+    "mjfinger run pinch-strong --out results/strong --no-video": None,
+    "mjfinger run pinch --out results/k0 --set model.K_N_per_m=0 --set load.direction=pad_normal":
+        "mjfinger run pinch --out results/k0 --set model.K_N_per_m=0 --set load.direction=pad_normal --no-video",
+    "mjfinger run my_trial.csv --out results/trial --set hand.palm_elevation_deg=40":
+        "mjfinger run my_trial.csv --out results/trial --set hand.palm_elevation_deg=40 --no-video",
+    "mjfinger replay results/pinch --feedback 60": None,
+    "mjfinger batch uncertainty --out results/unc --jobs 2 && python -m mjfinger.sensitivity results/unc":
+        "mjfinger batch uncertainty --out results/unc --jobs 2 --samples 4 && python -m mjfinger.sensitivity results/unc",
+    "mjfinger batch experiments/sweep_uncertainty_200.toml --out results/unc200 --jobs 2   # a rank-correlation screen":
+        "mjfinger batch experiments/sweep_uncertainty_200.toml --out results/unc200 --jobs 2 --samples 4",
+    "mjfinger batch experiments/sweep_sobol.toml --out results/sobol --jobs 2 && python -m mjfinger.sensitivity results/sobol"
+    "   # docs/sensitivity.md: Sobol indices, 4096 lean cases, ~2.5 min":
+        "mjfinger batch experiments/sweep_sobol.toml --out results/sobol --jobs 2 --samples 2 "
+        "&& python -m mjfinger.sensitivity results/sobol --write --out results/sobol.md",
+}
+
+# family -> smoke commands, each with the files it must leave (in the copy); run in order
+# after the README lines, so results/pinch and the batches exist
+SMOKE: list[tuple[str, str, list[str]]] = [
+    ("mjfinger run", f"mjfinger run pinch --out results/short {SHORT}", ["results/short/video.mp4", "results/short/frames.csv"]),
+    ("mjfinger run", "mjfinger run disc --out results/disc --no-video", ["results/disc/summary.json"]),
+    ("mjfinger run", "mjfinger run pinch --out results/subject --no-video --set hand.length_mm=205",
+     ["results/subject/model.xml"]),
+    ("mjfinger run", "mjfinger run pinch --out results/hill --no-video --set model.muscles=hill", ["results/hill/frames.csv"]),
+    ("mjfinger replay", "mjfinger replay results/hill --open-loop-muscles", ["results/hill/replay.csv"]),
+    ("mjfinger replay", "mjfinger replay results/strong --feedback 60 --engine python", ["results/strong/replay.png"]),
+    ("mjfinger render", "mjfinger render results/short --out results/short_again.mp4", ["results/short_again.mp4"]),
+    ("mjfinger export", "mjfinger export opensim results/pinch", ["results/pinch/opensim/index_finger.osim"]),
+    ("mjfinger moment-arms", "mjfinger moment-arms --posture -5,0,50,20 --source mujoco --json", []),
+    ("mjfinger capability", "mjfinger capability --posture 30,0,45,20 --direction -1,0,-0.5 --json", []),
+    ("mjfinger capability", "mjfinger capability --posture 45,0,45,10 --out results/cap",
+     ["results/cap/capability.json", "results/cap/capability.png"]),
+    ("mjfinger batch", "mjfinger batch uncertainty --out results/unc_dask --jobs 1 --engine dask --samples 2",
+     ["results/unc_dask/cases.csv"]),
+    ("python -m mjfinger.sensitivity", "python -m mjfinger.sensitivity results/unc --write --out results/unc.md",
+     ["results/unc.md", "results/sensitivity.png"]),
+    ("python -m mjfinger.scorecard", "python -m mjfinger.scorecard --quick --samples 1 --json > results/score.json",
+     ["results/score.json"]),
+    ("python -m mjfinger.scorecard", "python -m mjfinger.scorecard --readings --write", ["docs/readings.md"]),
+    ("python -m mjfinger.moment_arms", "python -m mjfinger.moment_arms --write", ["docs/moment_arms.md", "docs/moment_arms.png"]),
+    ("python -m mjfinger.capability", "python -m mjfinger.capability --write", ["docs/capability.md", "docs/capability.png"]),
+    ("python -m mjfinger.validation", "python -m mjfinger.validation --write", ["docs/validation.md"]),
+    ("python experiments/forward_validation.py", "python experiments/forward_validation.py --write",
+     ["docs/forward_validation.md"]),
+    ("python -m mjfinger.docgen", "python -m mjfinger.docgen", []),  # every generated doc current (exit 0)
+    ("python benchmarks/bench_pipeline.py", "python benchmarks/bench_pipeline.py", []),
+    ("python benchmarks/bench_sweep.py", "python benchmarks/bench_sweep.py --cases 3", []),
+    ("python benchmarks/bench_memory.py", "python benchmarks/bench_memory.py --durations 0.3,0.6", []),
+    ("mjfinger bench", "mjfinger bench", []),
+    ("mjfinger fit-tendons", "mjfinger fit-tendons --check", []),
+    ("mjfinger fit-tendons", "mjfinger fit-tendons --check --moment-arm-data measured", []),
+    # last: it rewrites the copy's models
+    ("mjfinger fit-tendons", "mjfinger fit-tendons --only UI.mp_flex --starts 1", ["models/index_finger.xml"]),
+]
+
+
+def _code(text: str) -> list[str]:
+    """The code of a markdown text: its `spans` and its indented lines."""
+    spans = re.findall(r"`([^`\n]+)`", text)
+    blocks = [line[4:] for line in text.splitlines() if line.startswith("    ") and line.strip()]
+    return spans + blocks
+
+
+def documented_families() -> dict[str, str]:
+    """{family: the first doc naming it} over DOCS."""
+    subs = set(next(a for a in build_parser()._actions if hasattr(a, "choices") and a.choices).choices)
+    found: dict[str, str] = {}
+    for doc in DOCS:
+        for code in _code((REPO / doc).read_text()):
+            for m in FAMILY.finditer(code):
+                if m["sub"] and m["sub"] in subs:
+                    fam = f"mjfinger {m['sub']}"
+                elif m["mod"]:
+                    fam = f"python -m mjfinger.{m['mod']}"
+                elif m["script"]:
+                    fam = f"python {m['script']}"
+                else:
+                    continue
+                found.setdefault(fam, doc)
+    return found
+
+
+def readme_lines() -> list[str]:
+    text = (REPO / "README.md").read_text()
+    quick = text.split("<!-- ci:commands -->")[1]
+    examples = []
+    for line in text.split("\nExamples:\n", 1)[1].lstrip("\n").splitlines():  # the indented block after "Examples:"
+        if not line.startswith("    "):
+            break
+        examples.append(line[4:])
+    return [line[4:] for line in quick.splitlines() if line.startswith("    ")] + examples
+
+
+def test_every_documented_command_has_a_smoke_form():
+    fams = documented_families()
+    missing = {f: doc for f, doc in fams.items() if f not in {s[0] for s in SMOKE}}
+    assert not missing, f"documented commands with no smoke form in this test: {missing}"
+    assert {"mjfinger run", "mjfinger capability", "python -m mjfinger.scorecard"} <= set(fams)  # the parser sees them
+    lines = readme_lines()
+    assert len(lines) >= 8
+    assert set(lines) == set(README_LINES), "the README's quick start or examples changed: give each line its smoke form"
+
+
+@pytest.fixture(scope="module")
+def copy(tmp_path_factory):
+    """A copy of the repository's tracked files; commands run there with it first on the path."""
+    root = tmp_path_factory.mktemp("repo")
+    files = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, capture_output=True, check=True).stdout.split(b"\0")
+    for f in filter(None, files):
+        src = REPO / f.decode()
+        if src.is_file():
+            (root / f.decode()).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, root / f.decode())
+    (root / "my_trial.csv").write_text(TRIAL_CSV)
+    return root
+
+
+def _sh(root: Path, command: str) -> None:
+    env = {**os.environ, "PYTHONPATH": str(root), "MPLBACKEND": "Agg"}
+    bindir = str(Path(sys.executable).parent)
+    env["PATH"] = bindir + os.pathsep + env.get("PATH", "")  # `mjfinger` and `python` of this environment
+    p = subprocess.run(["bash", "-euo", "pipefail", "-c", command.replace("python ", f"{sys.executable} ")],
+                       cwd=root, env=env, capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, f"`{command}` exited {p.returncode}:\n{p.stderr[-3000:]}"
+    assert "Traceback" not in p.stderr, f"`{command}`:\n{p.stderr[-3000:]}"
+
+
+def test_every_documented_command_runs(copy):
+    for line in readme_lines():
+        form = README_LINES[line] or line
+        if form != "CI":
+            _sh(copy, form)
+    for family, command, files in SMOKE:
+        _sh(copy, command)
+        for f in files:
+            assert (copy / f).is_file() and (copy / f).stat().st_size > 0, f"`{command}` ({family}) did not write {f}"
+    assert (copy / "results/pinch/replay.csv").is_file()  # the README's replay example
