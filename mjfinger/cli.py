@@ -433,7 +433,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_fit_tendons)
 
     p = sub.add_parser("run", help="inverse dynamics and tendon forces for an experiment or trajectory")
-    p.add_argument("target", help="pinch | pinch-strong | disc | FILE.toml | FILE.csv")
+    p.add_argument("target", help="pinch | pinch-strong | disc | FILE.toml (an experiment) | FILE.csv (a trajectory) | "
+                   "FILE.mot or FILE.sto (OpenSim motion, e.g. inverse kinematics output)")
     p.add_argument("--out", required=True, metavar="DIR", help="results folder")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (repeatable)")
     p.add_argument("--no-video", action="store_true", help="skip video.mp4")

@@ -82,6 +82,13 @@ class RunTotals:
             self.u_outside += int(np.sum(np.any((u < -EXCITATION_TOL) | (u > 1.0 + EXCITATION_TOL), axis=1)))
 
 
+def _solver_name(method: str, osqp_frames: int) -> str:
+    """Which solver did the work: 'osqp' (solver.method = osqp, every frame), 'active_set'
+    (TrajectoryQP certified every frame), or 'active_set+osqp' (it left some frames to OSQP)."""
+    if method == "osqp":
+        return "osqp"
+    return "active_set" if osqp_frames == 0 else "active_set+osqp"
+
 def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixture: PlateFixture | None = None) -> dict:
     """summary.json of a joined run, or of the totals of a streamed one (then give the
     experiment and the fixture)."""
@@ -103,7 +110,7 @@ def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixt
                        "derivatives": "Euler-consistent finite differences (mjfinger.trajectory)"},
         "parameters": exp.params.summary(),
         "residuals": residuals,
-        "solver": {"name": "osqp", "formulation": "convex QP in (F, P = alpha F), eqs. (14)-(17)",
+        "solver": {"name": _solver_name(exp.params.value("solver.method"), tot.osqp_frames), "formulation": "convex QP in (F, P = alpha F), eqs. (14)-(17)",
                    "method": ("OSQP on every frame (solver.method = osqp)" if exp.params.value("solver.method") == "osqp" else
                               "batched active-set solves of the reduced QP, one factorisation per distinct active set "
                               "(mjfinger.tendon_qp.TrajectoryQP; KKT-certified, same optimum as OSQP, OSQP fallback)")

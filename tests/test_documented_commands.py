@@ -58,7 +58,7 @@ README_LINES = {
     "mjfinger batch experiments/sweep_uncertainty_200.toml --out results/unc200 --jobs 2   # a rank-correlation screen":
         "mjfinger batch experiments/sweep_uncertainty_200.toml --out results/unc200 --jobs 2 --samples 4",
     "mjfinger batch experiments/sweep_sobol.toml --out results/sobol --jobs 2 && python -m mjfinger.sensitivity results/sobol"
-    "   # docs/sensitivity.md: Sobol indices, 4096 lean cases, ~2.5 min":
+    "   # Sobol indices of 4096 lean cases":
         "mjfinger batch experiments/sweep_sobol.toml --out results/sobol --jobs 2 --samples 2 "
         "&& python -m mjfinger.sensitivity results/sobol --write --out results/sobol.md",
 }
