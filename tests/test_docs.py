@@ -26,8 +26,7 @@ def test_a_committed_generated_doc_is_made_from_the_current_code_and_data(doc):
 def test_every_generated_doc_is_listed():
     """A doc that says it is generated is one docgen checks (none escapes the staleness test)."""
     for path in sorted((REPO / "docs").glob("*.md")):
-        text = path.read_text()
-        says = "do not edit by hand" in text or "<!-- generated:" in text
+        says = "do not edit by hand" in path.read_text() or docgen.provenance(path) is not None
         assert says == (f"docs/{path.name}" in GENERATED), path.name
 
 

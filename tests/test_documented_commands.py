@@ -95,6 +95,7 @@ SMOKE: list[tuple[str, str, list[str]]] = [
     ("python benchmarks/bench_pipeline.py", "python benchmarks/bench_pipeline.py", []),
     ("python benchmarks/bench_sweep.py", "python benchmarks/bench_sweep.py --cases 3", []),
     ("python benchmarks/bench_memory.py", "python benchmarks/bench_memory.py --durations 0.3,0.6", []),
+    ("python benchmarks/report.py", "python benchmarks/report.py --write", ["benchmarks/README.md"]),
     ("mjfinger bench", "mjfinger bench", []),
     ("mjfinger fit-tendons", "mjfinger fit-tendons --check", []),
     ("mjfinger fit-tendons", "mjfinger fit-tendons --check --moment-arm-data measured", []),
