@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs mjfinger and everything it needs on a fresh Debian machine (root, Python >= 3.11, pip).
-#   bash install.sh          system libraries for off-screen rendering + mjfinger
-#   bash install.sh --test   the same plus the test tools (pytest, hypothesis, ruff)
+#   bash install.sh          system libraries for off-screen rendering + mjfinger (the main job's dependencies only)
+#   bash install.sh --all    the same plus every optional feature: SALib (Sobol/Morris sweeps), Dask (batch
+#                            --engine dask), pyarrow (cases.parquet), OpenSim (export checked against OpenSim)
+#   bash install.sh --test   the same as --all plus the test tools (pytest, hypothesis, ruff)
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -24,7 +26,12 @@ if [ -n "$missing" ]; then
   fi
 fi
 
-extras="[sensitivity,dask,parquet]"
-[ "${1:-}" = "--test" ] && extras="[test]"
+extras=""
+case "${1:-}" in
+  "") ;;
+  --all) extras="[sensitivity,dask,parquet,opensim]" ;;
+  --test) extras="[test]" ;;
+  *) echo "install.sh: error: unknown option '$1'; expected --all or --test" >&2; exit 2 ;;
+esac
 python3 -m pip install --disable-pip-version-check -q -e ".${extras}"
 echo "install.sh: mjfinger installed ($(python3 -c 'import mjfinger; print(mjfinger.__version__)'))"

@@ -37,7 +37,6 @@ import csv
 import itertools
 import json
 import multiprocessing
-import os
 import signal
 import sys
 import time
@@ -47,11 +46,12 @@ from pathlib import Path
 import numpy as np
 
 from mjfinger import TENDONS
+from mjfinger.assets import EXPERIMENTS_DIR
 from mjfinger.docgen import inputs_hash
 from mjfinger.errors import InputFileError, UserError
+from mjfinger.outdir import atomic_path
 from mjfinger.params import read_toml
 
-EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
 CASES_CSV_EVERY_S = 2.0  # cases.csv is rewritten at most this often while a batch runs (and at its end)
 BUILTIN_SWEEPS = {"force-scale": "sweep_force_scale.toml", "palm-elevation": "sweep_palm_elevation.toml",
                   "uncertainty": "sweep_uncertainty.toml"}
@@ -146,8 +146,8 @@ def salib_sample(mode: str, keys: list[str], ranges: dict, n: int, seed: int, or
         from SALib.sample import morris as morris_sample
         from SALib.sample import sobol as sobol_sample
     except ImportError:
-        raise InputFileError(f"{origin}: mode = '{mode}' needs SALib: pip install SALib (bash install.sh --test "
-                             "installs it)") from None
+        raise InputFileError(f"{origin}: mode = '{mode}' needs SALib: pip install 'mjfinger[sensitivity]' (bash install.sh "
+                             "--all installs it)") from None
     problem = {"num_vars": len(keys), "names": keys, "bounds": [list(map(float, ranges[k])) for k in keys]}
     if mode == "sobol":
         if n & (n - 1):
@@ -304,7 +304,7 @@ def claimed_batch_dir(out: Path, plan: dict, *, inputs) -> Iterator[Path]:
     """The batch folder, claimed for this process (mjfinger.outdir's lock) for the whole
     batch: new, or one mjfinger wrote for this very sweep (resume)."""
     from mjfinger import __version__
-    from mjfinger.outdir import MARKER, check_out_dir, claim_lock
+    from mjfinger.outdir import MARKER, check_out_dir, claim_lock, write_file_atomic
 
     out = check_out_dir(out, force=False, inputs=inputs, kind="batch")
     try:
@@ -314,6 +314,9 @@ def claimed_batch_dir(out: Path, plan: dict, *, inputs) -> Iterator[Path]:
         raise UserError(f"--out {out}: cannot write there ({exc.strerror})") from None
     try:
         plan_file = out / "batch.json"
+        if plan_file.is_symlink():
+            raise UserError(f"{plan_file}: is a symbolic link; mjfinger does not read or write through links in a batch "
+                            "folder")
         if plan_file.exists():
             try:
                 old = json.loads(plan_file.read_text())
@@ -327,8 +330,8 @@ def claimed_batch_dir(out: Path, plan: dict, *, inputs) -> Iterator[Path]:
             if old.get("inputs_sha256") != plan["inputs_sha256"]:  # resumed under other code or data
                 plan = {**plan, "inputs_sha256": "mixed"}
         if not (out / MARKER).exists():
-            (out / MARKER).write_text(json.dumps({"kind": "batch", "mjfinger_version": __version__}) + "\n")
-        plan_file.write_text(json.dumps(plan, indent=1) + "\n")
+            write_file_atomic(out / MARKER, json.dumps({"kind": "batch", "mjfinger_version": __version__}) + "\n")
+        write_file_atomic(plan_file, json.dumps(plan, indent=1) + "\n")  # never through a link
         yield out
     finally:
         lock.unlink(missing_ok=True)
@@ -349,7 +352,8 @@ def _dask_cases(out: Path, todo: list[int], cases: list[dict], target: str, vide
 
         from distributed import Client, LocalCluster, as_completed
     except ImportError:
-        raise UserError("--engine dask needs Dask distributed: pip install 'mjfinger[dask]' (bash install.sh installs it)") from None
+        raise UserError("--engine dask needs Dask distributed: pip install 'mjfinger[dask]' (bash install.sh --all installs "
+                        "it)") from None
     cluster = None
     try:
         if scheduler:
@@ -525,9 +529,8 @@ def write_cases_parquet(out: Path, keys: list[str], cases: list[dict], records: 
     for k in finding_keys:
         cols[f"finding_{k}"] = [records[i]["findings"].get(k) for i in done]
         cols[f"margin_{k}"] = [float(records[i].get("margins", {}).get(k, np.nan)) for i in done]
-    tmp = out / "cases.parquet.tmp"
-    pq.write_table(pa.table(cols), tmp)
-    os.replace(tmp, out / "cases.parquet")
+    with atomic_path(out / "cases.parquet") as tmp:  # a fresh temporary name, never a link
+        pq.write_table(pa.table(cols), tmp)
     return True
 
 
@@ -536,8 +539,7 @@ def write_cases_csv(out: Path, keys: list[str], cases: list[dict], records: dict
     finding_keys = sorted({k for r in records.values() for k in r.get("findings", {})})
     cols = (["case"] + keys + ["status"] + [f"peak_F_{t}_N" for t in TENDONS] + [f"finding_{k}" for k in finding_keys]
             + [f"margin_{k}" for k in finding_keys] + ["error"])
-    tmp = out / "cases.csv.tmp"
-    with open(tmp, "w", newline="") as f:
+    with atomic_path(out / "cases.csv") as tmp, open(tmp, "w", newline="") as f:  # never through a link
         w = csv.writer(f)
         w.writerow(cols)
         for i, c in enumerate(cases):
@@ -550,4 +552,3 @@ def write_cases_csv(out: Path, keys: list[str], cases: list[dict], records: dict
                 row += [str(r["findings"].get(k, "")) for k in finding_keys]
                 row += [repr(float(r["margins"][k])) if k in r.get("margins", {}) else "" for k in finding_keys] + [r["error"]]
             w.writerow(row)
-    os.replace(tmp, out / "cases.csv")

@@ -128,8 +128,7 @@ class CapabilityProblem:
         self.tip_world = d.site_xpos[site].copy()
         E, W = self._arms(self.q[None])
         reading = self.params.value("model.epsilon_reading")
-        eps = band_epsilons(E, "band_es" if reading == "band_es" else "literal")[0]
-        self.eps = np.zeros(2) if reading == "initial" else (-eps if reading == "flipped" else eps)
+        self.eps = band_epsilons(E, reading)[0]  # 'initial' at a single posture: 0
         self.W = W[0]
         # the posture's part of the LP: the moment rows W^T F - J^T f = 0, eq. (14)'s eps
         self.A_eq[4:, :N_F] = self.W.T

@@ -15,7 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from mjfinger import JOINTS, TENDONS, __version__
+from mjfinger.docgen import add_docs_arguments, docs_command
 from mjfinger.errors import UserError
+from mjfinger.params import plain_float
 
 M_TO_MM = 1e3
 
@@ -43,10 +45,9 @@ def parse_posture(text: str, option: str = "--posture") -> np.ndarray:
         raise UserError(f"{option} {text!r}: expected 4 comma-separated angles in degrees (mp_flex,mp_add,pip,dip), got {len(parts)}")
     values = []
     for joint, part in zip(JOINTS, parts):
-        try:
-            v = float(part)
-        except ValueError:
-            raise UserError(f"{option} {text!r}: {joint} angle {part!r} is not a number (degrees)") from None
+        v = plain_float(part)
+        if v is None:
+            raise UserError(f"{option} {text!r}: {joint} angle {part!r} is not a plain decimal number (degrees)")
         if not np.isfinite(v):
             raise UserError(f"{option} {text!r}: {joint} angle {part!r} is not a finite number (degrees)")
         values.append(v)
@@ -110,7 +111,10 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
         params = measured_arms.apply(params.with_overrides({"model.moment_arm_data": "measured"}, origin="fit-tendons"))
     spatial = "mujoco_measured" if measured else "mujoco"
     if not args.check:
+        from mjfinger.assets import source_root
         from mjfinger.routing import ROUTING_FILE, crossing_names, load_routing
+
+        source_root("fit-tendons (a refit)")  # it rewrites models/: a source checkout's, never an installed package's
 
         only = None
         if args.only:
@@ -204,7 +208,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from mjfinger.pipeline import iter_pipeline
     from mjfinger.results import write_results
 
-    check_out_dir(args.out, args.force)  # before any work
+    check_out_dir(args.out, args.force, inputs=[args.target] if Path(args.target).is_file() else [])  # before any work
     exp = load_experiment(args.target, parse_sets(args.set))
     for w in exp.trajectory.warnings:
         _say(f"warning: {w}")
@@ -259,10 +263,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
     hz = 0.0
     if args.feedback is not None:
-        try:
-            hz = float(args.feedback)
-        except ValueError:
-            raise UserError(f"--feedback {args.feedback!r}: expected a bandwidth in Hz, e.g. 80") from None
+        hz = plain_float(args.feedback)
+        if hz is None:
+            raise UserError(f"--feedback {args.feedback!r}: expected a bandwidth in Hz as a plain decimal number, e.g. 80")
         if not (0 < hz < 1e4):
             raise UserError(f"--feedback {args.feedback!r}: expected a bandwidth in Hz between 0 and 10000")
     if args.open_loop_muscles and hz:
@@ -302,10 +305,10 @@ def parse_direction(text: str) -> np.ndarray:
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != 3:
         raise UserError(f"--direction {text!r}: expected 3 comma-separated components x,y,z (world frame)")
-    try:
-        d = np.array([float(p) for p in parts])
-    except ValueError:
-        raise UserError(f"--direction {text!r}: expected numbers x,y,z") from None
+    values = [plain_float(p) for p in parts]
+    if any(v is None for v in values):
+        raise UserError(f"--direction {text!r}: expected plain decimal numbers x,y,z")
+    d = np.array(values)
     if not np.all(np.isfinite(d)) or not np.any(d):
         raise UserError(f"--direction {text!r}: expected a finite, non-zero direction")
     return d
@@ -479,6 +482,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="time inverse dynamics, OSQP, the paper's SLSQP and replay on the same frames")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("docs", help="the generated docs: which are stale against the code and data; --write regenerates")
+    add_docs_arguments(p)
+    p.set_defaults(func=docs_command)
 
     p = sub.add_parser("render", help="off-screen video of a run")
     p.add_argument("dir", help="results folder of `mjfinger run`")

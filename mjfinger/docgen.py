@@ -10,7 +10,8 @@ mjfinger package and of experiments/*.py (each module's syntax tree with its doc
 removed, so comments, docstrings and layout do not count), and the data files
 mjfinger/data/*.toml, models/*.xml|json and experiments/**/*.toml|csv|mot. `stale()`
 recomputes it; tests/test_docs.py fails when a committed doc is stale, and
-`python -m mjfinger.docgen --write` regenerates the stale ones in order.
+`mjfinger docs --write` (or `python -m mjfinger.docgen --write`) regenerates the stale
+ones in order, `mjfinger docs NAME --write` one of them.
 
 A generator prints its markdown on stdout unless `--write` is given; it then writes the
 doc and its figures atomically (a temporary file renamed over it), never through a
@@ -34,9 +35,10 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from mjfinger.assets import DATA_DIR, EXPERIMENTS_DIR, MODELS_DIR, PACKAGE_DIR, SOURCE_ROOT, source_root
 from mjfinger.errors import UserError
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = SOURCE_ROOT or PACKAGE_DIR.parent  # the source checkout (an installed package has no docs to write)
 
 GENERATED: dict[str, str] = {  # doc (repository path) -> the command that regenerates it, in dependency order
     "docs/readings.md": "python -m mjfinger.scorecard --readings --write",
@@ -49,11 +51,6 @@ GENERATED: dict[str, str] = {  # doc (repository path) -> the command that regen
 }
 SENSITIVITY_BATCH = "mjfinger batch experiments/sweep_sobol.toml --out results/sobol --jobs 2"  # the batch it reads
 PROVENANCE = re.compile(r"^<!-- generated: (\{.*\}) -->$", re.M)
-_CODE_GLOBS = ("mjfinger/**/*.py", "experiments/**/*.py")
-_DATA_GLOBS = ("mjfinger/data/*.toml", "models/*.xml", "models/*.json", "experiments/**/*.toml",
-               "experiments/**/*.csv", "experiments/**/*.mot")
-
-
 def _code_digest(source: str) -> bytes:
     """A module's syntax tree without docstrings (what runs, not how it reads)."""
     tree = ast.parse(source)
@@ -65,15 +62,26 @@ def _code_digest(source: str) -> bytes:
     return ast.dump(tree, include_attributes=False).encode()
 
 
-def inputs_hash(root: Path = REPO) -> str:
-    """sha256 over the code and data that decide a generated doc's numbers (module doc)."""
+def _inputs(root: Path | None) -> list[tuple[str, Path]]:
+    """(name as in a source checkout, path) of every input file, sorted by name."""
+    package, data = (root / "mjfinger", root / "mjfinger" / "data") if root else (PACKAGE_DIR, DATA_DIR)
+    models, experiments = (root / "models", root / "experiments") if root else (MODELS_DIR, EXPERIMENTS_DIR)
+    own = [(f"mjfinger/{p.relative_to(package).as_posix()}", p) for p in package.rglob("*.py")
+           if models not in p.parents and experiments not in p.parents]  # a wheel holds both inside the package
+    files = own + [(f"mjfinger/data/{p.name}", p) for p in data.glob("*.toml")]
+    files += [(f"models/{p.name}", p) for ext in ("xml", "json") for p in models.glob(f"*.{ext}")]
+    files += [(f"experiments/{p.relative_to(experiments).as_posix()}", p) for ext in ("py", "toml", "csv", "mot")
+              for p in experiments.rglob(f"*.{ext}")]
+    return sorted((n, p) for n, p in files if "__pycache__" not in p.parts and p.is_file())
+
+
+def inputs_hash(root: Path | None = None) -> str:
+    """sha256 over the code and data that decide a generated doc's numbers (module doc),
+    of this package or of the source checkout at `root`."""
     h = hashlib.sha256()
-    files = sorted({p for g in _CODE_GLOBS + _DATA_GLOBS for p in root.glob(g) if p.is_file()
-                    and "__pycache__" not in p.parts})
-    for p in files:
-        rel = p.relative_to(root).as_posix()
+    for name, p in _inputs(root):
         data = p.read_bytes()
-        h.update(rel.encode() + b"\0" + (_code_digest(data.decode()) if p.suffix == ".py" else data) + b"\0")
+        h.update(name.encode() + b"\0" + (_code_digest(data.decode()) if p.suffix == ".py" else data) + b"\0")
     return h.hexdigest()
 
 
@@ -94,7 +102,7 @@ def provenance(path: Path) -> dict | None:
 def stale(root: Path = REPO) -> dict[str, str]:
     """The generated docs that are missing, lack provenance or were made from other
     inputs than the current ones: {doc: why}."""
-    current = inputs_hash(root)
+    current = inputs_hash(None if root == REPO else root)
     out = {}
     for doc in GENERATED:
         prov = provenance(root / doc)
@@ -106,11 +114,8 @@ def stale(root: Path = REPO) -> dict[str, str]:
 
 
 def repo_doc(doc: str) -> Path:
-    """The repository path of a generated doc; a generator needs a source checkout (the
-    docs are the repository's), else `--out`."""
-    if not (REPO / "pyproject.toml").is_file() or not (REPO / "docs").is_dir():
-        raise UserError(f"--write: {doc} belongs to a source checkout of mjfinger (none around {REPO}); give --out FILE")
-    return REPO / doc
+    """The source checkout's path of a generated doc (an installed package has none: give --out)."""
+    return source_root(f"--write without --out ({doc})") / doc
 
 
 class _Parser(argparse.ArgumentParser):
@@ -181,28 +186,52 @@ def write(path: Path, text: str, command: str, seconds: float) -> None:
     write_file_atomic(path, "\n".join(lines).rstrip("\n") + "\n")
 
 
+def doc_names() -> dict[str, str]:
+    """{short name: doc}: reproduction -> docs/reproduction.md, ..."""
+    return {Path(doc).stem: doc for doc in GENERATED}
+
+
+def add_docs_arguments(ap: argparse.ArgumentParser) -> None:
+    """The arguments of `mjfinger docs` / `python -m mjfinger.docgen`."""
+    ap.add_argument("names", nargs="*", metavar="NAME", help=f"{' | '.join(doc_names())} | all (default: every doc)")
+    ap.add_argument("--write", action="store_true", help="regenerate the named docs (no name: the stale ones)")
+
+
+def docs_command(args: argparse.Namespace, prog: str = "mjfinger docs") -> int:
+    """`mjfinger docs [NAME ...|all] [--write]`: list the generated docs with their state
+    (exit 3 if one of them is stale), or regenerate the named ones in order (--write;
+    `all` = every doc; no name = the stale ones). The sensitivity report reruns its
+    4096-case batch first (~10 min on 2 cores). Raises UserError."""
+    names = doc_names()
+    repo_doc("docs")
+    for n in args.names:
+        if n != "all" and n not in names:
+            raise UserError(f"{prog}: unknown doc {n!r}; expected one of {', '.join(names)} or all")
+    explicit = "all" in args.names
+    chosen = list(GENERATED) if explicit or not args.names else [names[n] for n in args.names]
+    out_of_date = stale()
+    if not args.write:
+        for doc in chosen:
+            why = out_of_date.get(doc)
+            prov = provenance(REPO / doc) or {}
+            print(f"{doc}: " + (f"stale ({why}); regenerate with `{GENERATED[doc]}`" if why else
+                                f"current (made {prov.get('date')} by `{prov.get('command')}`)"))
+        return 3 if any(d in out_of_date for d in chosen) else 0
+    todo = chosen if args.names else [d for d in GENERATED if d in out_of_date]
+    for doc in [d for d in GENERATED if d in todo]:  # in dependency order
+        if doc == "docs/sensitivity.md":
+            shutil.rmtree(REPO / "results" / "sobol", ignore_errors=True)
+            _sh(SENSITIVITY_BATCH)
+        _sh(GENERATED[doc])
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """`python -m mjfinger.docgen [--write] [--only DOC]`: list the stale generated docs
-    (exit 3 if any), or regenerate them in order (--write; the sensitivity report reruns
-    its 4096-case batch, ~5 min on 2 cores)."""
+    """`python -m mjfinger.docgen`: the same as `mjfinger docs`."""
     ap = _Parser(prog="python -m mjfinger.docgen", description="the generated docs: which are stale; --write regenerates them")
-    ap.add_argument("--write", action="store_true", help="regenerate the stale docs (else list them)")
-    ap.add_argument("--all", action="store_true", help="with --write: regenerate every doc, stale or not")
+    add_docs_arguments(ap)
     try:
-        args = ap.parse_args(argv)
-        repo_doc("docs")
-        todo = list(GENERATED) if args.all else list(stale())
-        if not args.write:
-            for doc, why in stale().items():
-                print(f"{doc}: stale ({why}); regenerate with `{GENERATED[doc]}`")
-            return 3 if todo else 0
-        for doc in todo:
-            cmd = GENERATED[doc]
-            if doc == "docs/sensitivity.md":
-                shutil.rmtree(REPO / "results" / "sobol", ignore_errors=True)
-                _sh(SENSITIVITY_BATCH)
-            _sh(cmd)
-        return 0
+        return docs_command(ap.parse_args(argv), prog=ap.prog)
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code

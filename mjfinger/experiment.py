@@ -14,13 +14,13 @@ from pathlib import Path
 from typing import Any
 
 from mjfinger import TENDONS
+from mjfinger.assets import EXPERIMENTS_DIR
 from mjfinger.errors import InputFileError, UserError
 from mjfinger.excursion import range_of_motion
 from mjfinger.params import STATUSES, Param, ParameterSet, load_defaults, read_toml
 from mjfinger.scaling import SEGMENTS as SCALED_SEGMENTS
 from mjfinger.trajectory import GENERATORS, Trajectory, read_csv, read_mot
 
-EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
 BUILTIN = {"pinch": "pinch.toml", "pinch-strong": "pinch_strong.toml", "disc": "disc.toml"}
 T = {t: i for i, t in enumerate(TENDONS)}
 

@@ -85,14 +85,22 @@ def check_engine(model: mujoco.MjModel, source: str) -> None:
     try:
         stored = json.loads(FINGERPRINT_FILE.read_text())
         ref = np.array(stored["lengths_m"][source], dtype=float)
-    except (OSError, ValueError, KeyError) as exc:
+        tol = stored["tolerance_m"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
         raise UserError(f"{FINGERPRINT_FILE}: missing or unreadable engine fingerprint ({exc}); "
                         "reinstall mjfinger or run `mjfinger fit-tendons`") from None
+    # strict: a null, a string or a loosened tolerance would switch the check off unseen
+    if ref.shape != (len(FINGERPRINT_POSTURES_DEG), len(TENDONS)) or not np.all(np.isfinite(ref)):
+        raise UserError(f"{FINGERPRINT_FILE}: lengths_m.{source} must be {len(FINGERPRINT_POSTURES_DEG)} x {len(TENDONS)} "
+                        "finite lengths [m]; reinstall mjfinger or run `mjfinger fit-tendons`")
+    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0 < tol <= FINGERPRINT_TOL_M:
+        raise UserError(f"{FINGERPRINT_FILE}: tolerance_m = {tol!r}; expected a number in (0, {FINGERPRINT_TOL_M:g}] m "
+                        "(the engine check may not be loosened)")
     now = tendon_length_fingerprint(model)
     if now.shape != ref.shape or not np.all(np.isfinite(now)):
         raise UserError(f"{path}: tendon lengths under MuJoCo {mujoco.__version__} do not match {FINGERPRINT_FILE}")
     diff = np.abs(now - ref)
-    if diff.max() > float(stored.get("tolerance_m", FINGERPRINT_TOL_M)):
+    if diff.max() > float(tol):
         p, t = np.unravel_index(np.argmax(diff), diff.shape)
         raise UserError(f"{path}: MuJoCo {mujoco.__version__} gives tendon {TENDONS[t]} a length {diff[p, t] * 1e3:.3f} mm "
                         f"different at posture {FINGERPRINT_POSTURES_DEG[p]} deg from the engine its routes were fitted "

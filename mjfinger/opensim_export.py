@@ -265,7 +265,7 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
         import opensim
     except ImportError:
         report = {"checked": False, "note": "the agreement with MuJoCo was not measured: the OpenSim Python package "
-                                            "is not installed (pip install opensim)"}
+                                            "is not installed (pip install 'mjfinger[opensim]', ~280 MB; bash install.sh --all installs it)"}
     else:
         opensim.Logger.removeFileSink()  # OpenSim would write opensim.log into the working directory
         opensim.Logger.setLevelString("warn")  # and print its model summary

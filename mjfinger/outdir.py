@@ -4,9 +4,12 @@ The rules, for every folder mjfinger writes (a run, a batch):
 
 - ``--out`` is never the working directory, one of its parents, the home folder or
   the file-system root, and never a folder that holds one of the run's input files.
-- An existing, non-empty ``--out`` is replaced only with ``--force`` and only when
-  mjfinger wrote it (it holds the marker file ``.mjfinger``); a run never deletes
-  anything it did not create.
+- An existing, non-empty ``--out`` is replaced only with ``--force``, only when
+  mjfinger wrote it (it holds the marker file ``.mjfinger``), only by a folder of the
+  same kind (a run never replaces a batch, nor a batch a run), and only when it holds
+  nothing mjfinger did not write: the marker keeps the manifest of every file mjfinger
+  put there (``files``, updated by replay, render and export), and a folder holding
+  anything else is refused with its name. A run never deletes anything it did not create.
 - The folder is claimed at the start with a lock file beside it (``.NAME.lock``,
   created with O_EXCL), so a second run into the same ``--out`` fails at once.
 - Results are written into a hidden ``.NAME.incomplete-PID-XXXX`` folder beside
@@ -51,6 +54,64 @@ def written_by_mjfinger(folder: Path) -> bool:
     return (Path(folder) / MARKER).is_file() and not (Path(folder) / MARKER).is_symlink()
 
 
+def read_marker(folder: Path) -> dict | None:
+    """The marker of a folder mjfinger wrote ({"kind", "mjfinger_version", "files"}), or
+    None when there is none or it is not mjfinger's (unreadable, a link, not an object)."""
+    if not written_by_mjfinger(folder):
+        return None
+    try:
+        data = json.loads((Path(folder) / MARKER).read_text())
+    except (OSError, ValueError, UnicodeDecodeError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def manifest(folder: Path) -> list[str]:
+    """Every file below `folder` (relative POSIX paths, links as files, the marker left
+    out), sorted: what a manifest is compared with."""
+    folder = Path(folder)
+    out = []
+    for p in sorted(folder.rglob("*")):
+        if p.name == MARKER and p.parent == folder:
+            continue
+        if p.is_symlink() or not p.is_dir():
+            out.append(p.relative_to(folder).as_posix())
+        elif not any(p.iterdir()):
+            out.append(p.relative_to(folder).as_posix() + "/")  # an empty folder mjfinger did not list
+    return out
+
+
+def write_marker(folder: Path, kind: str, files: Iterable[str] | None = None) -> None:
+    """The marker with its manifest: `files`, or every file now in `folder`."""
+    from mjfinger import __version__
+
+    names = sorted(set(manifest(folder) if files is None else files))
+    write_file_atomic(Path(folder) / MARKER, json.dumps({"kind": kind, "mjfinger_version": __version__, "files": names})
+                      + "\n", _record=False)
+
+
+def record_written(path: Path) -> None:
+    """Add `path`, just written by mjfinger, to the manifest of the mjfinger folder that
+    holds it (its parent or grandparent: run/opensim/x.osim), if any."""
+    path = Path(path)
+    for folder in (path.parent, path.parent.parent):
+        marker = read_marker(folder)
+        if marker is not None and isinstance(marker.get("files"), list):
+            rel = path.relative_to(folder).as_posix()
+            if rel not in marker["files"]:
+                write_marker(folder, str(marker.get("kind", "run")), [*marker["files"], rel])
+            return
+
+
+def _foreign(out: Path, marker: dict) -> list[str]:
+    """What `out` holds that its manifest does not list (mjfinger did not write it)."""
+    listed = marker.get("files")
+    if not isinstance(listed, list):
+        return ["(no manifest: written by an mjfinger before 2026-12-17)"]
+    listed = set(listed)
+    return [f for f in manifest(out) if f not in listed]
+
+
 def _protected(out: Path) -> str | None:
     """Why `out` (resolved) may never be replaced, or None."""
     cwd = Path.cwd().resolve()
@@ -84,16 +145,28 @@ def check_out_dir(out: Path | str, force: bool, *, inputs: Iterable[Path | str] 
     if out.exists() and not out.is_dir():
         raise UserError(f"{option} {given}: exists and is not a folder")
     if out.exists() and any(out.iterdir()):
+        marker = read_marker(out)
+        held = None if marker is None else str(marker.get("kind", "run"))
         if kind == "batch":
-            if not written_by_mjfinger(out):
+            if marker is None:
                 raise UserError(f"{option} {given}: not a batch folder mjfinger wrote (no {MARKER} marker); choose "
                                 "another folder")
+            if held != "batch":
+                raise UserError(f"{option} {given}: holds a {held} mjfinger wrote, not a batch; choose another folder")
             return out
         if not force:
             raise UserError(f"{option} {given}: folder exists and is not empty; choose another or pass --force to replace it")
-        if not written_by_mjfinger(out):
+        if marker is None:
             raise UserError(f"{option} {given}: not a folder mjfinger wrote (no {MARKER} marker); --force replaces only "
                             "mjfinger's own results - move it away or choose another folder")
+        if held != kind:
+            raise UserError(f"{option} {given}: holds a {held} mjfinger wrote; --force replaces a {kind} only with a {kind} "
+                            "- choose another folder")
+        foreign = _foreign(out, marker)
+        if foreign:
+            raise UserError(f"{option} {given}: holds {foreign[0]}" + (f" and {len(foreign) - 1} more" if len(foreign) > 1
+                            else "") + ", which mjfinger did not write; --force replaces only mjfinger's own results - "
+                            "move it away or choose another folder")
     return out
 
 
@@ -140,7 +213,7 @@ def claimed_out_dir(out: Path | str, force: bool, *, kind: str = "run", inputs: 
     into place when the block ends without an exception (else remove it)."""
     from mjfinger import __version__
 
-    out = check_out_dir(out, force, inputs=inputs, option=option)
+    out = check_out_dir(out, force, inputs=inputs, option=option, kind=kind)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         lock = claim_lock(out, option)
@@ -149,15 +222,16 @@ def claimed_out_dir(out: Path | str, force: bool, *, kind: str = "run", inputs: 
     try:
         # checked again now that the folder is ours: a run that finished between the
         # first check and the claim has filled it
-        check_out_dir(out, force, inputs=inputs, option=option)
+        check_out_dir(out, force, inputs=inputs, option=option, kind=kind)
         existed = out.exists()
         _clean_stale(out)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.incomplete-{os.getpid()}-", dir=out.parent))
         tmp.chmod(0o755)  # mkdtemp makes 0700; results are for people to read
         try:
-            (tmp / MARKER).write_text(json.dumps({"kind": kind, "mjfinger_version": __version__}) + "\n")
+            (tmp / MARKER).write_text(json.dumps({"kind": kind, "mjfinger_version": __version__, "files": []}) + "\n")
             yield tmp
-            _place(tmp, out, existed, force, option)
+            write_marker(tmp, kind)  # the manifest: everything the block wrote
+            _place(tmp, out, existed, force, option, kind)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
@@ -165,11 +239,12 @@ def claimed_out_dir(out: Path | str, force: bool, *, kind: str = "run", inputs: 
         lock.unlink(missing_ok=True)
 
 
-def _place(tmp: Path, out: Path, existed: bool, force: bool, option: str) -> None:
+def _place(tmp: Path, out: Path, existed: bool, force: bool, option: str, kind: str) -> None:
     """Move the finished `tmp` to `out`, replacing only what the claim allowed."""
     occupied = out.exists() and any(out.iterdir())
     appeared = occupied and not existed  # someone wrote there while the run worked
-    replaceable = force and written_by_mjfinger(out)
+    marker = read_marker(out) if occupied else None
+    replaceable = force and marker is not None and marker.get("kind", "run") == kind and not _foreign(out, marker)
     if out.is_symlink() or appeared or (occupied and not replaceable):
         kept = out.parent / f"{out.name}.mjfinger-{os.getpid()}"
         os.replace(tmp, kept)
@@ -184,20 +259,22 @@ def _place(tmp: Path, out: Path, existed: bool, force: bool, option: str) -> Non
         os.replace(tmp, out)
 
 
-def write_file_atomic(path: Path | str, data: bytes | str) -> None:
+def write_file_atomic(path: Path | str, data: bytes | str, *, _record: bool = True) -> None:
     """Write a whole file: into a temporary file beside it, then renamed over it
     (atomic_path). A symlink at `path` is refused, never followed (a run folder may be
-    someone else's)."""
-    with atomic_path(path) as tmp:
+    someone else's); the file joins the manifest of the mjfinger folder holding it."""
+    with atomic_path(path, _record=_record) as tmp:
         tmp.write_bytes(data.encode() if isinstance(data, str) else data)
 
 
 @contextlib.contextmanager
-def atomic_path(path: Path | str) -> Iterator[Path]:
+def atomic_path(path: Path | str, *, _record: bool = True) -> Iterator[Path]:
     """A temporary path beside `path` for a library that writes a file itself
     (matplotlib, ffmpeg), renamed over `path` when the block succeeds, removed if not:
     a killed or failed write never leaves a truncated file that looks valid. A symlink
-    at `path` is refused, never followed."""
+    at `path` is refused, never followed; the temporary file has a fresh random name
+    (mkstemp), so a link planted under a predictable name is never written through.
+    The file joins the manifest of the mjfinger folder holding it (record_written)."""
     path = Path(path)
     if path.is_symlink():
         raise UserError(f"{path}: is a symbolic link; mjfinger does not write through links in a results folder")
@@ -212,6 +289,8 @@ def atomic_path(path: Path | str) -> Iterator[Path]:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+    if _record:
+        record_written(path)
 
 
 def read_json(path: Path | str, what: str = "file") -> dict:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import re
 import tomllib
 from collections.abc import Iterable, Mapping
 from importlib import resources
@@ -270,6 +271,17 @@ def _nesting(text: str) -> int:
     return deepest
 
 
+_PLAIN_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?(?:inf|nan|infinity)", re.ASCII | re.IGNORECASE)
+
+
+def plain_float(text: str) -> float | None:
+    """The number a user typed, when it is a plain decimal number (ASCII digits, an
+    optional sign, point and exponent: 45, -0.5, 3e5; inf and nan for the caller to
+    refuse), else None. Python's float() also reads 4_5 and Arabic-Indic digits as 45."""
+    text = text.strip()
+    return float(text) if _PLAIN_NUMBER.fullmatch(text) else None
+
+
 def _parse_text(text: str) -> Any:
     if _nesting(text) > MAX_TOML_DEPTH:
         raise ParameterError(f"--set value nested more than {MAX_TOML_DEPTH} deep: {text[:40]!r}...")
@@ -294,6 +306,9 @@ def _coerce(raw: Any, old: Param, origin: str) -> Any:
             raise ParameterError(f"{where}={raw!r}: expected true or false")
         return value
     if isinstance(want, (int, float)):
+        if isinstance(raw, str) and isinstance(value, (int, float)) and not isinstance(value, bool) \
+                and plain_float(raw) is None:  # TOML reads 4_5, 0x2d and 0o55 as 45
+            raise ParameterError(f"{where}={raw!r}: expected a plain decimal number in {old.unit} (e.g. 45, 0.5, 3e5)")
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise ParameterError(f"{where}={raw!r}: expected a finite number in {old.unit}")
         return float(value)

@@ -272,11 +272,9 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
                                        network=params.value("model.force_transmission") == "network")
         else:
             E, W = arms_of(kc.q)
-        eps_literal = band_epsilons(E, "band_es" if reading == "band_es" else "literal")
-        if eps_first is None:
-            eps_first = eps_literal[0].copy()
-        # band_epsilons' readings, with 'initial' taken from the run's first frame (not the chunk's)
-        eps = eps_literal - eps_first if reading == "initial" else -eps_literal if reading == "flipped" else eps_literal
+        if eps_first is None:  # 'initial' is relative to the run's first frame, not the chunk's
+            eps_first = band_epsilons(E[:1], "literal")[0]
+        eps = band_epsilons(E, reading, first=eps_first)
         # the paper's problem first; reserves only for the frames the muscles cannot do
         forces = qp.solve_frames(W, inv.tau, eps)
         redo = np.array([k for k, s_ in enumerate(forces.status) if s_ != FrameStatus.OK], dtype=int)

@@ -19,18 +19,20 @@ from mjfinger.params import ParameterSet
 T = TENDON_INDEX
 
 
-def band_epsilons(E: np.ndarray, reading: str) -> np.ndarray:
+def band_epsilons(E: np.ndarray, reading: str, first: np.ndarray | None = None) -> np.ndarray:
     """eps_RB, eps_UB of eq. (13b) [m], shape (T, 2), from excursions E (T, 11).
 
     literal: eps = E_band + E_TE - E_ES from the straight finger, as printed; initial:
-    the same minus its value in the first frame; flipped: the literal value negated;
-    band_es: eps = E_band - E_ES (the band's travel relative to ES, without adding
-    E_TE, which the band excursions of eqs. 4e-4f already contain)."""
+    the same minus its value at the trial's first posture (`first`, the literal eps (2,)
+    there, when E is a later chunk of the trial; default E's first frame, so a single
+    posture gives 0); flipped: the literal value negated; band_es: eps = E_band - E_ES
+    (the band's travel relative to ES, without adding E_TE, which the band excursions of
+    eqs. 4e-4f already contain). The one definition of the readings (pipeline, capability)."""
     if reading == "band_es":
         return np.stack([E[:, T["RB"]] - E[:, T["ES"]], E[:, T["UB"]] - E[:, T["ES"]]], axis=1)
     eps = np.stack([E[:, T["RB"]] + E[:, T["TE"]] - E[:, T["ES"]], E[:, T["UB"]] + E[:, T["TE"]] - E[:, T["ES"]]], axis=1)
     if reading == "initial":
-        eps = eps - eps[0]
+        eps = eps - (eps[0] if first is None else first)
     elif reading == "flipped":
         eps = -eps
     return eps

@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 
 from mjfinger import TENDONS
+from mjfinger.assets import MODELS_DIR
 
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 ROUTING_FILE = MODELS_DIR / "routing.json"
 ROUTING_MEASURED_FILE = MODELS_DIR / "routing_measured.json"  # fitted to model.moment_arm_data = measured
 

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from mjfinger import __version__
+from mjfinger.errors import UserError
 from mjfinger.experiment import ineffective_reason, load_experiment
 from mjfinger.findings import FINDINGS, UNSCORED, Verdict, frames_of, phase_masks
 from mjfinger.pipeline import run_pipeline
@@ -442,6 +443,9 @@ def main(argv=None) -> int:
         return None
 
     def build_doc(args, figure_dir):
+        if args.samples is not None and args.samples < 1:
+            raise UserError(f"--samples {args.samples}: expected a positive number of calibration samples (the "
+                            "calibration needs at least one)")
         figure = None if figure_dir is None else figure_dir / "reproduction.png"
         text, report = build(quick=args.quick, samples=args.samples, seed=args.seed, figure=figure)
         return json.dumps(report, indent=1, default=float) if args.json else text

@@ -78,8 +78,12 @@ def outputs_of(rows: list[dict]) -> dict[str, np.ndarray]:
 def salib_analyse(plan: dict, rows: list[dict], *, seed: int = 0) -> dict:
     """Sobol (S1, ST with bootstrap 95% confidence intervals) or Morris (mu*, sigma and
     mu*'s confidence interval) indices of every output, per parameter."""
-    from SALib.analyze import morris as morris_analyze
-    from SALib.analyze import sobol as sobol_analyze
+    try:
+        from SALib.analyze import morris as morris_analyze
+        from SALib.analyze import sobol as sobol_analyze
+    except ImportError:
+        raise UserError("a sobol or morris batch is analysed with SALib: pip install 'mjfinger[sensitivity]' (bash "
+                        "install.sh --all installs it)") from None
 
     keys = plan["keys"]
     bad = [r["case"] for r in rows if r["status"] != "ok"]

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import difflib
 import math
 from pathlib import Path
 
@@ -29,6 +30,7 @@ from scipy.interpolate import CubicSpline
 
 from mjfinger import JOINTS
 from mjfinger.errors import InputFileError
+from mjfinger.params import load_defaults, plain_float
 
 ANGLE_COLUMNS = tuple(f"{j}_deg" for j in JOINTS)
 FORCE_COLUMNS = ("tip_fx_N", "tip_fy_N", "tip_fz_N")
@@ -112,13 +114,12 @@ def resample_uniform(t: np.ndarray, values: np.ndarray, dt: float) -> tuple[np.n
 
 
 def _num(text: str, path: str, row: int, col: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
+    v = plain_float(text)
+    if v is None:
         hint = ""
         if "," in text and text.replace(",", ".", 1).replace("-", "", 1).replace(".", "", 1).isdigit():
             hint = " (a decimal comma: write decimal points, e.g. 0.5)"
-        raise InputFileError(f"{path}: line {row}, column '{col}': {text!r} is not a number{hint}") from None
+        raise InputFileError(f"{path}: line {row}, column '{col}': {text!r} is not a plain decimal number{hint}")
     if not math.isfinite(v):
         raise InputFileError(f"{path}: line {row}, column '{col}': {text!r} is not a finite number")
     return v
@@ -198,6 +199,9 @@ def read_mot(path: str | Path, *, rom_rad: dict[str, tuple[float, float]], colum
     labels = [x.strip() for x in labels]
     if "time" not in labels:
         raise InputFileError(f"{path}: line {labels_line}: no 'time' column")
+    dup = sorted({x for x in labels if labels.count(x) > 1})
+    if dup:  # as in a CSV: which of the two is meant cannot be told
+        raise InputFileError(f"{path}: line {labels_line}: column '{dup[0]}' appears twice")
     mapping = {j: (j, 1.0) for j in JOINTS}
     for item in filter(None, (x.strip() for x in column_map.split(","))):
         joint, eq, col = item.partition("=")
@@ -235,6 +239,13 @@ def _trajectory_from_rows(numbered: list[tuple[int, str]], path: str, *, rom_rad
         raise InputFileError(f"{path}: empty file; expected a header row with t_s and {', '.join(ANGLE_COLUMNS)}")
     header_line, header_text = numbered[0]
     header = [h.strip() for h in next(csv.reader([header_text], delimiter=delimiter))]
+    known = ("t_s",) + ANGLE_COLUMNS + FORCE_COLUMNS
+    for h in header:  # a near miss would be ignored, and its data with it (tip_fx_n: a run with no load)
+        near = [k for k in known if k.lower() == h.lower()] or difflib.get_close_matches(h, known, n=1, cutoff=0.85)
+        if h not in known and near and not h.endswith(("_rad", "_ms")):  # those two have their own hints below
+            raise InputFileError(f"{path}: line {header_line}: column {h!r} is not {near[0]!r} (column names are exact, "
+                                 "case included); rename it - as it is, it would be ignored")
+    ignored = [h for h in header if h not in known]
     missing = [c for c in ("t_s",) + ANGLE_COLUMNS if c not in header]
     if missing:
         hint = ""
@@ -270,13 +281,27 @@ def _trajectory_from_rows(numbered: list[tuple[int, str]], path: str, *, rom_rad
     if t[-1] - t[0] > 120 and np.median(dts) >= 0.5:
         raise InputFileError(f"{path}: column 't_s' spans {t[-1] - t[0]:g} s with a median step of {np.median(dts):g} s; "
                              "it looks like milliseconds - give seconds")
+    lo, hi = _dt_domain()
+    step = float(np.median(dts))
+    if not lo <= step <= hi:  # a trial in milliseconds (0.5 "s" a frame), or one frame a second
+        raise InputFileError(f"{path}: column 't_s': the median frame interval is {step:g} s, outside the domain of "
+                             f"trajectory.dt_s [{lo:g}, {hi:g}] s" + ("; it looks like milliseconds - give seconds"
+                                                                     if 1e-4 <= step / 1e3 <= hi else ""))
+    if force is not None:
+        f_max = _tip_force_max()
+        norm = np.hypot(np.hypot(force[:, 0], force[:, 1]), force[:, 2])  # no overflow at 1e300 N
+        if np.any(norm > f_max):
+            i = int(np.argmax(norm > f_max))
+            raise InputFileError(f"{path}: line {rows[i][0]}: a prescribed tip force of {norm[i]:g} N, outside the "
+                                 f"physical domain [0, {f_max:g}] N of a fingertip force (load.target_force_N)")
     for k, joint in enumerate(JOINTS):
         lo, hi = (math.degrees(v) for v in rom_rad[joint])
         out = np.nonzero((q_deg[:, k] < lo - 1e-9) | (q_deg[:, k] > hi + 1e-9))[0]
         if len(out):
             i = out[0]
             raise InputFileError(f"{path}: line {rows[i][0]}, column '{ANGLE_COLUMNS[k]}': {q_deg[i, k]:g} deg is outside the range of motion [{lo:g}, {hi:g}] deg")
-    warnings = []
+    warnings = [f"{path}: column(s) {', '.join(ignored)} not read (only t_s, the <joint>_deg and the tip_f*_N "
+                "columns are)"] if ignored else []
     span = np.max(np.abs(q_deg))
     if span < math.pi and 0 < np.ptp(q_deg) < 2.0:
         warnings.append(f"{path}: all angles lie within +-{span:.3g} deg and move less than 2 deg; "
@@ -299,6 +324,16 @@ def _trajectory_from_rows(numbered: list[tuple[int, str]], path: str, *, rom_rad
         force = values[:, 4:] if force is not None else None
         note += f", non-uniform time stamps resampled to a uniform {h * 1e3:g} ms grid (cubic spline, {len(t)} frames)"
     return Trajectory(t=t, q=q, tip_force=force, note=note, warnings=tuple(warnings))
+
+
+def _dt_domain() -> tuple[float, float]:
+    """The physical domain of a frame interval [s] (trajectory.dt_s, parameters.toml)."""
+    return load_defaults().domain_of("trajectory.dt_s")
+
+
+def _tip_force_max() -> float:
+    """The largest fingertip force a trajectory may prescribe [N] (load.target_force_N's domain)."""
+    return load_defaults().domain_of("load.target_force_N")[1]
 
 
 def minimum_jerk(t: np.ndarray, t0: float, t1: float, x0: float, x1: float) -> np.ndarray:

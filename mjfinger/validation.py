@@ -17,11 +17,11 @@ import sys
 import tomllib
 import warnings
 from importlib import resources
-from pathlib import Path
 
 import numpy as np
 
 from mjfinger import JOINTS, MUSCLES, TENDON_INDEX
+from mjfinger.assets import EXPERIMENTS_DIR
 from mjfinger.params import ParameterSet, load_defaults
 
 T = TENDON_INDEX
@@ -29,7 +29,7 @@ KGF_N = 9.80665
 SOURCES = ("mujoco", "analytic")
 
 
-VALIDATION_DIR = Path(__file__).resolve().parent.parent / "experiments" / "validation"
+VALIDATION_DIR = EXPERIMENTS_DIR / "validation"
 
 
 def setup(name: str) -> dict:

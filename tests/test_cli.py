@@ -61,7 +61,7 @@ def test_comma_lists_that_start_with_a_minus_are_values(args, capsys):
 
 @pytest.mark.parametrize("posture,fragment", [
     ("45,0,50", "expected 4 comma-separated angles"),
-    ("45,0,abc,20", "pip angle 'abc' is not a number"),
+    ("45,0,abc,20", "pip angle 'abc' is not a plain decimal number"),
     ("45,0,nan,20", "pip angle 'nan' is not a finite number"),
     ("45,0,inf,20", "pip angle 'inf' is not a finite number"),
     ("120,0,50,20", "mp_flex = 120 deg is outside the range of motion"),

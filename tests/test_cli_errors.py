@@ -80,3 +80,87 @@ def test_bad_sweep_files(tmp_path, text, fragment):
     rc, _, err = cli("batch", str(f), "--out", str(tmp_path / "b"))
     assert_user_error(rc, err, fragment)
     assert not (tmp_path / "b" / "cases.csv").exists()
+
+
+@pytest.mark.parametrize("args,fragment", [
+    (["moment-arms", "--posture", "4_5,0,50,20"], "is not a plain decimal number"),
+    (["moment-arms", "--posture", "\u0664\u0665,0,50,20"], "is not a plain decimal number"),  # Arabic-Indic 45
+    (["moment-arms", "--posture", "45,0,0x32,20"], "is not a plain decimal number"),
+    (["capability", "--posture", "45,0,45,10", "--direction", "0,0,-1_0"], "plain decimal numbers"),
+    (["capability", "--posture", "45,0,45,10", "--direction", "\uff11,0,0"], "plain decimal numbers"),  # fullwidth 1
+    (["run", "pinch", "--out", "OUT", "--set", "model.K_N_per_m=1_000"], "plain decimal number"),
+    (["run", "pinch", "--out", "OUT", "--set", "model.K_N_per_m=0x10"], "plain decimal number"),
+    (["replay", "OUT", "--feedback", "6_0"], "plain decimal number"),
+])
+def test_numbers_in_unusual_spellings_are_refused(tmp_path, capsys, args, fragment):
+    """Python's float() and TOML read 4_5, Arabic-Indic and fullwidth digits, 0x32 as
+    numbers: a user's text is taken only as a plain decimal number, else one error line."""
+    from mjfinger.cli import main
+
+    args = [str(tmp_path / "r") if a == "OUT" else a for a in args]
+    code = main(args)
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert code == 2 and len(lines) == 1 and fragment in lines[0], err
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_trajectory_cell_in_an_unusual_spelling_is_refused(tmp_path, capsys):
+    from mjfinger.cli import main
+
+    f = tmp_path / "t.csv"
+    f.write_text("t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg\n" + "".join(f"{k * 0.001},2_0,0,20,20\n" for k in range(5)))
+    assert main(["run", str(f), "--out", str(tmp_path / "r"), "--no-video"]) == 2
+    err = capsys.readouterr().err
+    assert "line 2, column 'mp_flex_deg': '2_0' is not a plain decimal number" in err
+
+
+HEADER = "t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg"
+
+
+def _rows(n, dt, extra=""):
+    return "".join(f"{k * dt:.6g},20,0,20,20{extra}\n" for k in range(n))
+
+
+@pytest.mark.parametrize("text,fragment", [
+    (HEADER + "\n" + _rows(5, 1.0), "median frame interval is 1 s, outside the domain of trajectory.dt_s"),  # 1 s a frame
+    (HEADER + "\n" + _rows(201, 0.5), "it looks like milliseconds"),  # a 100 ms trial at 2 kHz written in ms
+    (HEADER + "\n" + _rows(5, 1e-6), "outside the domain of trajectory.dt_s"),
+    (HEADER + ",tip_fx_n,tip_fy_N,tip_fz_N\n" + _rows(5, 1e-3, ",0,0,1"), "column 'tip_fx_n' is not 'tip_fx_N'"),
+    (HEADER + ",Tip_Fx_N,tip_fy_N,tip_fz_N\n" + _rows(5, 1e-3, ",0,0,1"), "column 'Tip_Fx_N' is not 'tip_fx_N'"),
+    ("T_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg\n" + _rows(5, 1e-3), "column 'T_s' is not 't_s'"),
+    (HEADER.replace("pip_deg", "pip_degs") + "\n" + _rows(5, 1e-3), "column 'pip_degs' is not 'pip_deg'"),
+    (HEADER + ",tip_fx_N,tip_fy_N,tip_fz_N\n" + _rows(5, 1e-3, ",0,0,1e300"), "a prescribed tip force of 1e+300 N"),
+    (HEADER + ",tip_fx_N,tip_fy_N,tip_fz_N\n" + _rows(5, 1e-3, ",150,150,0"), "outside the physical domain [0, 200] N"),
+])
+def test_trajectory_units_names_and_loads_are_checked(tmp_path, capsys, text, fragment):
+    """Silent misreads of a trajectory file: a frame interval outside trajectory.dt_s's
+    domain (a trial in milliseconds, a frame a second), a column name that nearly matches
+    (its data would be ignored: a run with no load), a tip force no finger can make."""
+    from mjfinger.cli import main
+
+    f = tmp_path / "t.csv"
+    f.write_text(text)
+    assert main(["run", str(f), "--out", str(tmp_path / "r"), "--no-video"]) == 2
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("error:")]
+    assert len(lines) == 1 and fragment in lines[0], lines
+    assert not (tmp_path / "r").exists()
+
+
+def test_an_extra_column_is_said_to_be_unread(tmp_path, capsys):
+    from mjfinger.cli import main
+
+    f = tmp_path / "t.csv"
+    f.write_text(HEADER + ",emg_fds\n" + "".join(f"{k * 5e-4:.6g},{20 + 0.05 * k:.4f},0,20,20,0.1\n" for k in range(61)))
+    assert main(["run", str(f), "--out", str(tmp_path / "r"), "--no-video"]) == 0
+    assert "column(s) emg_fds not read" in capsys.readouterr().err
+
+
+def test_a_mot_with_a_duplicated_coordinate_is_refused(tmp_path, capsys):
+    from mjfinger.cli import main
+
+    f = tmp_path / "ik.mot"
+    f.write_text("Coordinates\nversion=1\ninDegrees=yes\nendheader\ntime\tmp_flex\tmp_add\tpip\tdip\tmp_flex\n"
+                 + "".join(f"{k * 1e-3}\t20\t0\t20\t20\t40\n" for k in range(5)))
+    assert main(["run", str(f), "--out", str(tmp_path / "r"), "--no-video"]) == 2
+    assert "column 'mp_flex' appears twice" in capsys.readouterr().err

@@ -92,3 +92,12 @@ def test_a_generator_writes_atomically_with_provenance_and_never_through_a_link(
     assert victim.read_text() == "mine" and "symbolic link" in capsys.readouterr().err
     assert main([]) == 0  # no --write: the markdown on stdout, nothing written
     assert capsys.readouterr().out.startswith("# Moment arms")
+
+
+@pytest.mark.parametrize("samples", ["0", "-3"])
+def test_a_scorecard_without_calibration_samples_is_refused(capsys, samples):
+    from mjfinger.scorecard import main
+
+    assert main(["--quick", "--json", "--samples", samples]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: --samples {samples}: expected a positive number")

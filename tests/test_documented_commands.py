@@ -92,6 +92,7 @@ SMOKE: list[tuple[str, str, list[str]]] = [
     ("python experiments/forward_validation.py", "python experiments/forward_validation.py --write",
      ["docs/forward_validation.md"]),
     ("python -m mjfinger.docgen", "python -m mjfinger.docgen", []),  # every generated doc current (exit 0)
+    ("mjfinger docs", "mjfinger docs capability reproduction", []),
     ("python benchmarks/bench_pipeline.py", "python benchmarks/bench_pipeline.py", []),
     ("python benchmarks/bench_sweep.py", "python benchmarks/bench_sweep.py --cases 3", []),
     ("python benchmarks/bench_memory.py", "python benchmarks/bench_memory.py --durations 0.3,0.6", []),

@@ -282,7 +282,7 @@ def test_a_corrupt_batch_plan_is_a_clear_error(tmp_path, capsys):
                      '[set]\n"trajectory.duration_s" = 0.12\n"trajectory.move_end_s" = 0.1\n')
     out = tmp_path / "b"
     out.mkdir()
-    (out / MARKER).write_text("{}")
+    (out / MARKER).write_text('{"kind": "batch"}')
     (out / "batch.json").write_text('{"cases": [')
     code, err = run_cli(capsys, "batch", sweep, "--out", out)
     assert_one_error(code, err, "batch.json: unreadable")

@@ -2,6 +2,7 @@
 reproduce the excursion model within the documented tolerances."""
 
 import math
+import re
 
 import mujoco
 import numpy as np
@@ -184,6 +185,39 @@ def test_engine_that_moves_a_tendon_is_refused(tmp_path, monkeypatch, capsys):
     assert code == 2
     assert "error:" in err and "UI" in err and "38.000 mm" in err
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("damage,fragment", [
+    (lambda s: s["lengths_m"]["mujoco"][1].__setitem__(3, None), "finite lengths"),  # NaN > tol is false
+    (lambda s: s["lengths_m"]["mujoco"].pop(), "must be 7 x 11"),
+    (lambda s: s.__setitem__("tolerance_m", 1), "may not be loosened"),  # would accept a tendon moved 5 mm
+    (lambda s: s.__setitem__("tolerance_m", None), "tolerance_m = None"),
+    (lambda s: s.__setitem__("tolerance_m", True), "tolerance_m = True"),
+    (lambda s: s.pop("tolerance_m"), "unreadable engine fingerprint"),
+    (lambda s: s["lengths_m"].__setitem__("mujoco", "garbage"), "unreadable engine fingerprint"),
+])
+def test_a_fingerprint_file_that_would_switch_the_check_off_is_refused(tmp_path, monkeypatch, damage, fragment):
+    """The engine check cannot be disabled by its own file: a null length, a missing row, a
+    loosened, null or boolean tolerance are clear errors, never a silent pass."""
+    import json
+
+    import mujoco
+
+    from mjfinger import model as model_mod
+    from mjfinger.errors import UserError
+
+    stored = json.loads(model_mod.FINGERPRINT_FILE.read_text())
+    damage(stored)
+    fake = tmp_path / "fingerprint.json"
+    fake.write_text(json.dumps(stored))
+    monkeypatch.setattr(model_mod, "FINGERPRINT_FILE", fake)
+    model_mod._checked.clear()
+    try:
+        m = mujoco.MjModel.from_xml_path(str(model_mod.model_path("mujoco")))
+        with pytest.raises(UserError, match=re.escape(fragment)):
+            model_mod.check_engine(m, "mujoco")
+    finally:
+        model_mod._checked.clear()
 
 
 def test_hood_check_integrates_the_additive_reading(report):

@@ -106,7 +106,7 @@ HEADER = "t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg"
 @pytest.mark.parametrize("content,args,fragment", [
     ("t_s,mp_flex_deg,mp_add_deg,pip_deg\n0,20,0,20\n0.01,20,0,20\n0.02,20,0,20\n", [], "missing column 'dip_deg'"),
     (HEADER + "\n0,20,0,20,20\n0.01,nan,0,20,20\n0.02,20,0,20,20\n", [], "line 3"),
-    (HEADER + "\n0,20,0,20,20\n0.01,twenty,0,20,20\n0.02,20,0,20,20\n", [], "'twenty' is not a number"),
+    (HEADER + "\n0,20,0,20,20\n0.01,twenty,0,20,20\n0.02,20,0,20,20\n", [], "'twenty' is not a plain decimal number"),
     (HEADER + "\n0,20,0,20,20\n0.02,20,0,20,20\n0.01,20,0,20,20\n", [], "time must increase"),
     ("", [], "empty file"),
     (HEADER + "\n0,20,0,20,20\n0.01,20,0,20,130\n0.02,20,0,20,20\n", [], "outside the range of motion"),

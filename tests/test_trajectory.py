@@ -49,7 +49,7 @@ def test_non_uniform_time_is_resampled_and_said(tmp_path):
     ("t_s,mp_flex_deg,mp_add_deg,pip_deg\n0,1,0,1\n", "missing column 'dip_deg'"),
     ("t_s,mp_flex_rad,mp_add_deg,pip_deg,dip_deg\n0,1,0,1,1\n", "angles must be in degrees"),
     ("t_ms,mp_flex_deg,mp_add_deg,pip_deg,dip_deg\n0,1,0,1,1\n", "time must be in seconds"),
-    (HEADER + "\n0,20,0,20,20\n0.01,abc,0,20,20\n0.02,20,0,20,20\n", "line 3, column 'mp_flex_deg': 'abc' is not a number"),
+    (HEADER + "\n0,20,0,20,20\n0.01,abc,0,20,20\n0.02,20,0,20,20\n", "line 3, column 'mp_flex_deg': 'abc' is not a plain decimal number"),
     (HEADER + "\n0,20,0,20,20\n0.01,nan,0,20,20\n0.02,20,0,20,20\n", "line 3, column 'mp_flex_deg': 'nan' is not a finite number"),
     (HEADER + "\n0,20,0,20,20\n0.02,20,0,20,20\n0.01,20,0,20,20\n", "line 4: t_s = 0.01 s is not after the previous 0.02 s"),
     (HEADER + "\n0,20,0,20,20\n0.01,20,0,20,20\n0.01,20,0,20,20\n", "is not after the previous"),

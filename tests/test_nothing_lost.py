@@ -1,0 +1,129 @@
+"""Nothing of a user's is lost: no write goes through a link planted in a folder
+mjfinger writes, and --force replaces only what mjfinger wrote there (the marker's
+manifest), only with a folder of the same kind. Each family with several hostile cases."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from mjfinger.outdir import MARKER
+
+SHORT = ["--set", "trajectory.duration_s=0.06", "--set", "trajectory.move_start_s=0.01", "--set", "trajectory.move_end_s=0.05"]
+SWEEP = ('[sweep]\ntarget = "pinch"\nmode = "grid"\nfigures = false\noutputs = "summary"\n[grid]\n"load.force_scale" = [1.0, 1.5]\n'
+         '[set]\n"trajectory.duration_s" = 0.06\n"trajectory.move_start_s" = 0.01\n"trajectory.move_end_s" = 0.05\n')
+
+
+def cli(*args, cwd=None):
+    p = subprocess.run([sys.executable, "-m", "mjfinger", *args], capture_output=True, text=True, timeout=300, cwd=cwd)
+    return p.returncode, p.stdout, p.stderr
+
+
+def one_error(err: str) -> str:
+    """The one `error:` line (a batch may have said what it found before it)."""
+    lines = [line for line in err.strip().splitlines() if line.startswith("error:")]
+    assert len(lines) == 1 and err.strip().endswith(lines[0]) and "Traceback" not in err, err
+    return lines[0]
+
+
+@pytest.fixture()
+def run_dir(tmp_path):
+    rc, _, err = cli("run", "pinch", "--out", str(tmp_path / "run"), "--no-video", *SHORT)
+    assert rc == 0, err
+    return tmp_path / "run"
+
+
+@pytest.fixture()
+def batch_dir(tmp_path):
+    (tmp_path / "s.toml").write_text(SWEEP)
+    rc, _, err = cli("batch", str(tmp_path / "s.toml"), "--out", str(tmp_path / "batch"))
+    assert rc == 0, err
+    return tmp_path / "batch"
+
+
+def victim(tmp_path):
+    v = tmp_path / "precious.txt"
+    v.write_text("a user's file")
+    return v
+
+
+@pytest.mark.parametrize("name", ["cases.csv.tmp", "cases.csv", "batch.json", "cases.parquet", "sweep.png"])
+def test_a_resumed_batch_never_writes_through_a_planted_link(tmp_path, batch_dir, name):
+    """Every file of a batch folder is written under a fresh temporary name and renamed:
+    a link at a predictable temporary name is never opened, a link at a file's own name
+    is refused (exit 2) or replaced by the rename - never followed."""
+    v = victim(tmp_path)
+    target = batch_dir / name
+    target.unlink(missing_ok=True)
+    target.symlink_to(v)
+    rc, _, err = cli("batch", str(tmp_path / "s.toml"), "--out", str(batch_dir))
+    assert v.read_text() == "a user's file"
+    if rc != 0:
+        assert rc == 2 and "symbolic link" in one_error(err)
+
+
+def test_a_batch_marker_that_is_a_link_is_not_mjfingers(tmp_path, batch_dir):
+    v = victim(tmp_path)
+    (batch_dir / MARKER).unlink()
+    (batch_dir / MARKER).symlink_to(v)
+    rc, _, err = cli("batch", str(tmp_path / "s.toml"), "--out", str(batch_dir))
+    assert rc == 2 and "not a batch folder mjfinger wrote" in one_error(err)
+    assert v.read_text() == "a user's file"
+
+
+@pytest.mark.parametrize("plant", ["file", "folder", "empty folder", "link", "file in opensim"])
+def test_force_refuses_a_run_folder_holding_what_mjfinger_did_not_write(tmp_path, run_dir, plant):
+    if plant == "file":
+        (run_dir / "my_notes.txt").write_text("notes")
+        name = "my_notes.txt"
+    elif plant == "folder":
+        (run_dir / "analysis").mkdir()
+        (run_dir / "analysis" / "fit.py").write_text("x = 1")
+        name = "analysis/fit.py"
+    elif plant == "empty folder":
+        (run_dir / "keep").mkdir()
+        name = "keep/"
+    elif plant == "link":
+        (run_dir / "data").symlink_to(victim(tmp_path))
+        name = "data"
+    else:
+        assert cli("export", "opensim", str(run_dir))[0] == 0
+        (run_dir / "opensim" / "my_model.osim").write_text("<OpenSimDocument/>")
+        name = "opensim/my_model.osim"
+    before = sorted(p.relative_to(run_dir).as_posix() for p in run_dir.rglob("*"))
+    rc, _, err = cli("run", "pinch", "--out", str(run_dir), "--no-video", "--force", *SHORT)
+    line = one_error(err)
+    assert rc == 2 and f"holds {name}" in line and "mjfinger did not write" in line
+    assert sorted(p.relative_to(run_dir).as_posix() for p in run_dir.rglob("*")) == before  # nothing removed
+
+
+def test_force_replaces_a_run_folder_with_what_replay_render_and_export_added(tmp_path, run_dir):
+    """The manifest follows mjfinger's own later writes: replay, export (and the run's
+    own files) are mjfinger's, so --force may replace them."""
+    assert cli("replay", str(run_dir), "--feedback", "60")[0] == 0
+    assert cli("export", "opensim", str(run_dir))[0] == 0
+    files = json.loads((run_dir / MARKER).read_text())["files"]
+    assert {"frames.csv", "summary.json", "replay.csv", "replay.png", "opensim/index_finger.osim"} <= set(files)
+    rc, _, err = cli("run", "pinch", "--out", str(run_dir), "--no-video", "--force", *SHORT)
+    assert rc == 0, err
+    assert not (run_dir / "replay.csv").exists()  # replaced by the new run
+
+
+def test_a_folder_of_another_kind_is_never_replaced_or_written_into(tmp_path, run_dir, batch_dir):
+    rc, _, err = cli("run", "pinch", "--out", str(batch_dir), "--no-video", "--force", *SHORT)
+    assert rc == 2 and "holds a batch mjfinger wrote" in one_error(err)
+    assert (batch_dir / "cases.csv").exists() and (batch_dir / "case0000").is_dir()
+    rc, _, err = cli("batch", str(tmp_path / "s.toml"), "--out", str(run_dir))
+    assert rc == 2 and "holds a run mjfinger wrote, not a batch" in one_error(err)
+    assert (run_dir / "frames.csv").exists() and not (run_dir / "cases.csv").exists()
+    rc, _, err = cli("capability", "--posture", "45,0,45,10", "--direction", "0,0,-1", "--out", str(run_dir), "--force")
+    assert rc == 2 and "holds a run mjfinger wrote" in one_error(err)
+    assert (run_dir / "frames.csv").exists() and not (run_dir / "capability.json").exists()
+
+
+def test_a_folder_from_before_the_manifest_is_not_replaced(tmp_path, run_dir):
+    (run_dir / MARKER).write_text(json.dumps({"kind": "run", "mjfinger_version": "0.1.0"}) + "\n")
+    rc, _, err = cli("run", "pinch", "--out", str(run_dir), "--no-video", "--force", *SHORT)
+    assert rc == 2 and "no manifest" in one_error(err)
+    assert (run_dir / "frames.csv").exists()
