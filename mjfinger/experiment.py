@@ -10,6 +10,7 @@ importable from here, as before.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +18,7 @@ from mjfinger import TENDONS
 from mjfinger.assets import EXPERIMENTS_DIR
 from mjfinger.errors import InputFileError, UserError
 from mjfinger.excursion import range_of_motion
-from mjfinger.params import STATUSES, Param, ParameterSet, load_defaults, read_toml
+from mjfinger.params import STATUSES, Param, ParameterSet, _coerce, load_defaults, read_toml
 from mjfinger.scaling import SEGMENTS as SCALED_SEGMENTS
 from mjfinger.trajectory import GENERATORS, Trajectory, read_csv, read_mot
 
@@ -46,6 +47,9 @@ def _flatten_file(tree: dict, prefix: str, origin: str, out: dict[str, Any]) -> 
             out[key] = v
 
 
+MAX_BASE_DEPTH = 32  # experiment.base files in one chain
+
+
 def _experiment_entries(path: Path, seen: tuple[Path, ...] = (), read: list[Path] | None = None) -> dict[str, Any]:
     """Dotted key -> value or {value, unit, status, source} table, with `experiment.base`
     inheritance; the files read are appended to `read`."""
@@ -53,6 +57,8 @@ def _experiment_entries(path: Path, seen: tuple[Path, ...] = (), read: list[Path
         read.append(path)
     if path in seen:
         raise InputFileError(f"{path}: experiment.base forms a cycle")
+    if len(seen) >= MAX_BASE_DEPTH:
+        raise InputFileError(f"{seen[0]}: a chain of more than {MAX_BASE_DEPTH} experiment.base files; flatten it")
     tree = read_toml(path, "experiment file")
     for section in tree:
         if section not in ("experiment", "trajectory", "hand", "load", "model", "solver", "output"):
@@ -63,6 +69,9 @@ def _experiment_entries(path: Path, seen: tuple[Path, ...] = (), read: list[Path
     base = entries.pop("experiment.base", None)
     if base is not None:
         base_name = base["value"] if isinstance(base, dict) else base
+        if not isinstance(base_name, str) or not base_name.strip():
+            raise InputFileError(f"{path}: experiment.base = {base_name!r}; expected the file name of a base experiment "
+                                 "(a string, relative to this file)")
         inherited = _experiment_entries((path.parent / base_name).resolve(), seen + (path,), read)
         for key, v in entries.items():
             if not isinstance(v, dict) and isinstance(inherited.get(key), dict):
@@ -86,11 +95,22 @@ def _apply_entries(defaults: ParameterSet, entries: dict[str, Any], origin: str)
             if key in params and params[key].unit != v["unit"]:
                 raise InputFileError(f"{origin}: '{key}' is in {v['unit']!r}; mjfinger expects {params[key].unit!r}")
             old = params.get(key)
+            unknown = sorted(set(v) - {"value", "unit", "status", "source", "range", "choices", "interval", "new"})
+            if unknown:
+                raise InputFileError(f"{origin}: '{key}' has the field {unknown[0]!r}; a table holds value, unit, status, "
+                                     "source and optionally range, choices, interval (and new = true for a new key)")
+            near = difflib.get_close_matches(key, list(defaults.keys()), n=1, cutoff=0.85) if old is None else []
+            if near and v.get("new") is not True:  # a typo of a parameter must not become a new one unseen
+                raise InputFileError(f"{origin}: '{key}' is not a known parameter; did you mean '{near[0]}'? (a new key "
+                                     "that close to a parameter needs new = true in its table)")
+            value = _coerce(v["value"], old, origin) if old is not None else v["value"]  # the type of the key it sets
             rng = v.get("range")
-            params[key] = Param(key=key, value=v["value"], unit=v["unit"], status=v["status"], source=v["source"],
+            params[key] = Param(key=key, value=value, unit=v["unit"], status=v["status"], source=v["source"],
                                 range=tuple(rng) if rng else (old.range if old else None),
-                                choices=old.choices if old else None, domain=old.domain if old else None,
-                                interval=old.interval if old else False, sweep=old.sweep if old else True)
+                                choices=old.choices if old else (tuple(v["choices"]) if "choices" in v else None),
+                                domain=old.domain if old else None,
+                                interval=old.interval if old else bool(v.get("interval", False)),
+                                sweep=old.sweep if old else True)
         elif key in params:
             plain[key] = v
         else:

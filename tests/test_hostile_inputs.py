@@ -1,0 +1,78 @@
+"""Hostile experiment files: every wrong shape is a clear error (exit 2, one error line
+naming the file and key), never an internal error or a silent misread."""
+
+import pytest
+
+from mjfinger.cli import main
+
+TABLE = 'unit = "N/m", status = "estimate", source = "test"'
+
+
+def run(tmp_path, capsys, text, name="e.toml"):
+    f = tmp_path / name
+    f.write_text(text)
+    code = main(["run", str(f), "--out", str(tmp_path / "r"), "--no-video"])
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    return code, lines
+
+
+@pytest.mark.parametrize("value,fragment", [
+    ("true", "expected a finite number"),  # a boolean is not a number (it ran as K = 1 N/m)
+    ('"abc"', "expected a finite number"),
+    ("[1, 2]", "expected a finite number"),
+    ("nan", "expected a finite number"),
+])
+def test_a_table_value_of_the_wrong_type_is_refused(tmp_path, capsys, value, fragment):
+    code, lines = _with_base(tmp_path, capsys, f"[model]\nK_N_per_m = {{ value = {value}, {TABLE} }}\n")
+    assert code == 2 and len(lines) == 1 and fragment in lines[0] and "K_N_per_m" in lines[0], lines
+
+
+def _with_base(tmp_path, capsys, body):
+    from mjfinger.assets import EXPERIMENTS_DIR
+
+    return run(tmp_path, capsys, f'[experiment]\nbase = "{EXPERIMENTS_DIR / "pinch.toml"}"\n' + body)
+
+
+@pytest.mark.parametrize("body,fragment", [
+    ('[model]\nK_N_per_mm = { value = 5.0, unit = "N/m", status = "estimate", source = "t" }\n',
+     "did you mean 'model.K_N_per_m'?"),  # a typo must not become a new parameter
+    ('[model]\nK_N_per_m = { value = 5.0, unit = "N/m", status = "estimate", source = "t", sorce = "x" }\n',
+     "has the field 'sorce'"),
+    ('[model]\nK_N_per_m = { value = 5.0, unit = "N/mm", status = "estimate", source = "t" }\n', "mjfinger expects"),
+])
+def test_a_misspelt_table_is_refused(tmp_path, capsys, body, fragment):
+    code, lines = _with_base(tmp_path, capsys, body)
+    assert code == 2 and len(lines) == 1 and fragment in lines[0], lines
+
+
+def test_a_new_key_close_to_a_parameter_needs_its_opt_in(tmp_path, capsys):
+    body = '[model]\nK_N_per_mm = { value = 5.0, unit = "N/m", status = "estimate", source = "t", new = true }\n'
+    code, lines = _with_base(tmp_path, capsys, body)
+    assert code == 0 and not lines, lines
+
+
+@pytest.mark.parametrize("base,fragment", [
+    ("5", "experiment.base = 5; expected the file name"),
+    ('""', "expected the file name"),
+    ("[1]", "expected the file name"),
+    ('{ value = 7, unit = "-", status = "paper", source = "x" }', "expected the file name"),
+])
+def test_an_experiment_base_that_is_not_a_file_name_is_refused(tmp_path, capsys, base, fragment):
+    code, lines = run(tmp_path, capsys, f"[experiment]\nbase = {base}\n")
+    assert code == 2 and len(lines) == 1 and fragment in lines[0], lines
+
+
+def test_a_long_chain_of_bases_is_refused_before_the_recursion_limit(tmp_path, capsys):
+    for i in range(1200):
+        (tmp_path / f"b{i}.toml").write_text(f'[experiment]\nbase = "b{i + 1}.toml"\n')
+    code = main(["run", str(tmp_path / "b0.toml"), "--out", str(tmp_path / "r"), "--no-video"])
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("error:")]
+    assert code == 2 and len(lines) == 1 and "a chain of more than 32 experiment.base files" in lines[0], lines
+
+
+def test_a_base_cycle_is_refused(tmp_path, capsys):
+    (tmp_path / "a.toml").write_text('[experiment]\nbase = "b.toml"\n')
+    (tmp_path / "b.toml").write_text('[experiment]\nbase = "a.toml"\n')
+    code = main(["run", str(tmp_path / "a.toml"), "--out", str(tmp_path / "r"), "--no-video"])
+    assert code == 2 and "forms a cycle" in capsys.readouterr().err
