@@ -36,7 +36,9 @@ import contextlib
 import csv
 import itertools
 import json
+import math
 import multiprocessing
+import re
 import signal
 import sys
 import time
@@ -69,9 +71,21 @@ SWEEP_KEYS = ("target", "mode", "samples", "seed", "video", "figures", "outputs"
 MODES = ("grid", "random", "uncertainty", "sobol", "morris")
 
 
-def plan_cases(sweep: dict, origin: str, info: dict | None = None) -> tuple[list[str], list[dict[str, str]]]:
+MAX_CASES = 100_000  # cases in one sweep unless --max-cases raises it (a case is ~0.1-0.3 s a core)
+
+
+def _too_many(n: int, max_cases: int, origin: str, what: str) -> None:
+    """Refuse a sweep of more than max_cases cases, counted before any is built."""
+    if n > max_cases:
+        raise InputFileError(f"{origin}: {what} gives {n:,} cases, more than {max_cases:,}; make the sweep smaller or "
+                             f"raise the limit with --max-cases {n}")
+
+
+def plan_cases(sweep: dict, origin: str, info: dict | None = None, *, max_cases: int = MAX_CASES
+               ) -> tuple[list[str], list[dict[str, str]]]:
     """(swept keys, one {key: value-text} per case) from a parsed sweep file; `info`, if
-    given, receives the sampled ranges {key: [low, high]} (the Sobol/Morris problem)."""
+    given, receives the sampled ranges {key: [low, high]} (the Sobol/Morris problem).
+    The cases are counted first: more than max_cases is an error, before any is built."""
     from mjfinger.experiment import load_experiment
 
     meta = sweep.get("sweep", {})
@@ -96,6 +110,7 @@ def plan_cases(sweep: dict, origin: str, info: dict | None = None) -> tuple[list
             if not isinstance(v, list) or not v:
                 raise InputFileError(f"{origin}: [grid] {k} must be a non-empty list of values")
         keys = list(grid)
+        _too_many(math.prod(len(v) for v in grid.values()), max_cases, origin, "the [grid] (the product of its lists)")
         cases = [dict(zip(keys, map(_fmt_value, combo))) for combo in itertools.product(*grid.values())]
     elif mode in ("random", "uncertainty", "sobol", "morris"):
         n = meta.get("samples")
@@ -122,6 +137,8 @@ def plan_cases(sweep: dict, origin: str, info: dict | None = None) -> tuple[list
             if not (isinstance(r, list) and len(r) == 2 and all(isinstance(x, (int, float)) for x in r) and r[0] <= r[1]):
                 raise InputFileError(f"{origin}: range of {k} must be [low, high] numbers with low <= high, got {r!r}")
         keys = sorted(ranges)
+        per = {"sobol": len(keys) + 2, "morris": len(keys) + 1}.get(mode, 1)  # SALib's designs: N (D + 2), N (D + 1)
+        _too_many(n * per, max_cases, origin, f"samples = {n:,}" + (f" x {per} (mode = '{mode}')" if per > 1 else ""))
         if info is not None:
             info["ranges"] = {k: [float(ranges[k][0]), float(ranges[k][1])] for k in keys}
         if mode in ("sobol", "morris"):
@@ -237,7 +254,7 @@ class Progress:
 
 
 def run_batch(sweep_path: str, out: Path, *, jobs: int = 1, engine: str = "local", scheduler: str | None = None,
-              samples: int | None = None) -> dict:
+              samples: int | None = None, max_cases: int = MAX_CASES) -> dict:
     """Run (or resume) a sweep; returns counts. Writes DIR/cases.csv and DIR/batch.json.
     engine 'local': a process pool of `jobs`; 'dask': Dask distributed, a LocalCluster of
     `jobs` single-threaded worker processes, or the cluster at `scheduler` (its workers
@@ -246,6 +263,9 @@ def run_batch(sweep_path: str, out: Path, *, jobs: int = 1, engine: str = "local
         raise UserError(f"--engine {engine!r}: expected local or dask")
     if scheduler and engine != "dask":
         raise UserError("--scheduler needs --engine dask")
+    if scheduler and not re.fullmatch(r"(?:(?:tcp|tls)://)?(?:[A-Za-z0-9_.-]+|\[[0-9A-Fa-f:.]+\]):\d{1,5}", scheduler):
+        raise UserError(f"--scheduler {scheduler!r}: expected a Dask scheduler address, e.g. tcp://10.0.0.5:8786 "
+                        "(tcp:// or tls://, a host and a port)")
     path = Path(EXPERIMENTS_DIR / BUILTIN_SWEEPS[sweep_path]) if sweep_path in BUILTIN_SWEEPS else Path(sweep_path)
     sweep = read_toml(path, "sweep file")
     for sec in sweep:
@@ -266,7 +286,9 @@ def run_batch(sweep_path: str, out: Path, *, jobs: int = 1, engine: str = "local
         target = str((path.parent / target).resolve()) if (path.parent / target).exists() else target
         meta["target"] = target
     info: dict = {}
-    keys, cases = plan_cases(sweep, str(path), info)
+    if max_cases < 1:
+        raise UserError(f"--max-cases {max_cases}: expected a positive number of cases")
+    keys, cases = plan_cases(sweep, str(path), info, max_cases=max_cases)
     # validate every case's keys up front (fast), so a typo fails the batch, not 24 cases
     from mjfinger.experiment import load_experiment
 

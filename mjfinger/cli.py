@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from mjfinger import JOINTS, TENDONS, __version__
+from mjfinger.batch import MAX_CASES
 from mjfinger.docgen import add_docs_arguments, docs_command
 from mjfinger.errors import UserError
 from mjfinger.params import plain_float
@@ -295,7 +296,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     from mjfinger.batch import run_batch
 
     counts = run_batch(args.sweep, Path(args.out), jobs=args.jobs, engine=args.engine, scheduler=args.scheduler,
-                       samples=args.samples)
+                       samples=args.samples, max_cases=args.max_cases)
     _say(f"batch: {counts['cases']} cases, {counts['ok']} ok, {counts['failed']} failed ({counts['ran']} run now); "
          f"see {Path(args.out) / 'cases.csv'}")
     return 0 if counts["failed"] == 0 else EXIT_CASES_FAILED
@@ -465,6 +466,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="local: a process pool; dask: Dask distributed (a LocalCluster, or --scheduler)")
     p.add_argument("--samples", type=int, metavar="N", help="the sweep's `samples` (random, uncertainty, sobol, morris) "
                    "at another size, e.g. --samples 8 for a smoke run of the 4096-case Sobol sweep (a power of two for sobol)")
+    p.add_argument("--max-cases", type=int, default=MAX_CASES, metavar="N",
+                   help=f"refuse a sweep of more than N cases, counted before any is built (default {MAX_CASES:,})")
     p.add_argument("--scheduler", metavar="ADDRESS", help="with --engine dask: a running scheduler, e.g. tcp://10.0.0.5:8786 "
                    "(its workers must see --out)")
     p.set_defaults(func=cmd_batch)

@@ -34,6 +34,7 @@ from pathlib import Path
 
 from mjfinger.errors import UserError
 
+MAX_NAME_BYTES = 200  # the longest results folder name (NAME_MAX 255 less the working folder's additions)
 MARKER = ".mjfinger"
 """Marker file of a folder written by mjfinger: JSON {"kind", "mjfinger_version"}."""
 
@@ -142,6 +143,9 @@ def check_out_dir(out: Path | str, force: bool, *, inputs: Iterable[Path | str] 
         f = Path(f).resolve()
         if f == out or out in f.parents:
             raise UserError(f"{option} {given}: holds the input file {f}; give another folder for the results")
+    if len(out.name.encode()) > MAX_NAME_BYTES:  # its hidden working folder beside it adds ~40 characters
+        raise UserError(f"{option} {given}: the folder name is {len(out.name.encode())} bytes long; at most "
+                        f"{MAX_NAME_BYTES} (file systems allow 255, and mjfinger works beside it under a longer name)")
     if out.exists() and not out.is_dir():
         raise UserError(f"{option} {given}: exists and is not a folder")
     if out.exists() and any(out.iterdir()):
@@ -187,9 +191,30 @@ def claim_lock(out: Path, option: str) -> Path:
     """Create .NAME.lock beside `out` for this process (O_EXCL), taking over a lock whose
     process is gone; UserError when a live process holds it. Returns the lock file."""
     lock = _lock_path(out)
+    # the lock appears with its PID already in it (written aside, then hard-linked into
+    # place, which fails if a lock exists): a competitor never reads an empty lock and
+    # takes it for a stale one
+    fd, staged = tempfile.mkstemp(prefix=f".{out.name}.lock-", dir=out.parent)
+    with os.fdopen(fd, "w") as f:
+        f.write(f"{os.getpid()}\n")
+    os.chmod(staged, 0o644)
+    try:
+        return _link_lock(Path(staged), lock, out, option)
+    finally:
+        os.unlink(staged)
+
+
+def _link_lock(staged: Path, lock: Path, out: Path, option: str) -> Path:
     for _ in range(2):
         try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            try:
+                os.link(staged, lock)
+            except FileExistsError:
+                raise
+            except OSError:  # a file system without hard links: create, then write at once
+                fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+                with os.fdopen(fd, "w") as f:
+                    f.write(staged.read_text())
         except FileExistsError:
             try:
                 pid = int(lock.read_text().strip() or 0)
@@ -200,8 +225,6 @@ def claim_lock(out: Path, option: str) -> Path:
                                 f"or choose another folder") from None
             lock.unlink(missing_ok=True)  # stale: its process is gone
             continue
-        with os.fdopen(fd, "w") as f:
-            f.write(f"{os.getpid()}\n")
         return lock
     raise UserError(f"{option} {out}: could not claim the folder (lock file {lock})")
 

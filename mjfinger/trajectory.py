@@ -231,6 +231,16 @@ def read_mot(path: str | Path, *, rom_rad: dict[str, tuple[float, float]], colum
     return _trajectory_from_rows(rows, path, rom_rad=rom_rad, dt=dt)
 
 
+def _cells(text: str, delimiter: str, path: str, line: int) -> list[str]:
+    """One CSV line's cells, stripped; a cell over the csv module's field limit (131,072
+    characters) is an error naming the line."""
+    try:
+        return [c.strip() for c in next(csv.reader([text], delimiter=delimiter))]
+    except csv.Error as exc:
+        raise InputFileError(f"{path}: line {line}: not a CSV row ({exc}); a cell holds at most "
+                             f"{csv.field_size_limit():,} characters") from None
+
+
 def _trajectory_from_rows(numbered: list[tuple[int, str]], path: str, *, rom_rad, dt,
                           delimiter: str = ",") -> Trajectory:
     """The checks and conversion of a trajectory table: (line number, CSV text) rows,
@@ -238,7 +248,7 @@ def _trajectory_from_rows(numbered: list[tuple[int, str]], path: str, *, rom_rad
     if not numbered:
         raise InputFileError(f"{path}: empty file; expected a header row with t_s and {', '.join(ANGLE_COLUMNS)}")
     header_line, header_text = numbered[0]
-    header = [h.strip() for h in next(csv.reader([header_text], delimiter=delimiter))]
+    header = _cells(header_text, delimiter, path, header_line)
     known = ("t_s",) + ANGLE_COLUMNS + FORCE_COLUMNS
     for h in header:  # a near miss would be ignored, and its data with it (tip_fx_n: a run with no load)
         near = [k for k in known if k.lower() == h.lower()] or difflib.get_close_matches(h, known, n=1, cutoff=0.85)
@@ -264,7 +274,7 @@ def _trajectory_from_rows(numbered: list[tuple[int, str]], path: str, *, rom_rad
     col = {h: i for i, h in enumerate(header)}
     rows = []
     for lineno, text in numbered[1:]:
-        cells = [c.strip() for c in next(csv.reader([text], delimiter=delimiter))]
+        cells = _cells(text, delimiter, path, lineno)
         if len(cells) != len(header):
             raise InputFileError(f"{path}: line {lineno}: {len(cells)} values, expected {len(header)} (one per header column)")
         rows.append((lineno, cells))

@@ -112,3 +112,46 @@ def test_the_parquet_file_holds_what_cases_csv_holds(tmp_path):
     for col in ("peak_F_FDP_N", "margin_fds_silent"):
         assert table[col] == [float(r[col]) for r in rows]
     assert all(v > 0 for v in table["mean_F_FDP_N"])
+
+
+@pytest.mark.parametrize("sweep,count", [
+    ({"mode": "grid"}, 1_000_000_000),  # three lists of 1,000: counted, never built
+    ({"mode": "random", "samples": 1_000_000}, 1_000_000),
+    ({"mode": "sobol", "samples": 65536}, 65536 * 4),  # N (D + 2) with D = 2
+    ({"mode": "morris", "samples": 60_000}, 60_000 * 3),
+])
+def test_a_sweep_too_large_is_counted_and_refused_before_it_is_built(sweep, count):
+    """A sweep's cases are counted before any is built: beyond MAX_CASES it is a clear
+    error naming the count and how to raise the limit; --max-cases N raises it."""
+    from mjfinger.batch import MAX_CASES, plan_cases
+    from mjfinger.errors import InputFileError
+
+    spec = {"sweep": {"target": "pinch", **sweep}}
+    if sweep["mode"] == "grid":
+        spec["grid"] = {k: list(range(1000)) for k in ("load.force_scale", "model.K_N_per_m", "hand.palm_elevation_deg")}
+    else:
+        spec["random"] = {"model.K_N_per_m": [0.0, 10.0], "load.force_scale": [0.5, 2.0]}
+    # (a 10^9 grid, if it were built, would die of MemoryError: that it is refused at all shows it is counted)
+    with pytest.raises(InputFileError, match=f"gives {count:,} cases, more than {MAX_CASES:,}.*--max-cases {count}"):
+        plan_cases(spec, "s.toml")
+    if count <= 200_000 and sweep["mode"] == "random":
+        assert len(plan_cases(spec, "s.toml", max_cases=count)[1]) == count
+
+
+def test_max_cases_on_the_command_line(tmp_path, capsys):
+    from mjfinger.cli import main
+
+    assert main(["batch", "uncertainty", "--out", str(tmp_path / "b"), "--samples", "5", "--max-cases", "4"]) == 2
+    err = capsys.readouterr().err
+    assert "gives 5 cases, more than 4" in err and not (tmp_path / "b").exists()
+    assert main(["batch", "uncertainty", "--out", str(tmp_path / "b"), "--max-cases", "0"]) == 2
+
+
+@pytest.mark.parametrize("address", ["not a url", "http://10.0.0.5:8786", "tcp://host", "tcp://:8786", "10.0.0.5:port"])
+def test_a_scheduler_address_that_is_not_one_is_a_clear_error(tmp_path, capsys, address):
+    from mjfinger.cli import main
+
+    assert main(["batch", "uncertainty", "--out", str(tmp_path / "b"), "--engine", "dask", "--scheduler", address]) == 2
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("error:")]
+    assert len(lines) == 1 and "expected a Dask scheduler address" in lines[0]
+    assert not (tmp_path / "b").exists()

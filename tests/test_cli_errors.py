@@ -164,3 +164,14 @@ def test_a_mot_with_a_duplicated_coordinate_is_refused(tmp_path, capsys):
                  + "".join(f"{k * 1e-3}\t20\t0\t20\t20\t40\n" for k in range(5)))
     assert main(["run", str(f), "--out", str(tmp_path / "r"), "--no-video"]) == 2
     assert "column 'mp_flex' appears twice" in capsys.readouterr().err
+
+
+def test_a_huge_or_broken_csv_cell_is_a_clear_error(tmp_path, capsys):
+    from mjfinger.cli import main
+
+    f = tmp_path / "t.csv"
+    for row in ("0.001," + "1" * 10_000_000 + ",0,20,20", '0.001,"20,0,20,20'):
+        f.write_text(HEADER + "\n0,20,0,20,20\n" + row + "\n0.002,20,0,20,20\n")
+        assert main(["run", str(f), "--out", str(tmp_path / "r"), "--no-video"]) == 2
+        lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("error:")]
+        assert len(lines) == 1 and "line 3:" in lines[0], lines

@@ -127,3 +127,37 @@ def test_a_folder_from_before_the_manifest_is_not_replaced(tmp_path, run_dir):
     rc, _, err = cli("run", "pinch", "--out", str(run_dir), "--no-video", "--force", *SHORT)
     assert rc == 2 and "no manifest" in one_error(err)
     assert (run_dir / "frames.csv").exists()
+
+
+def test_a_lock_is_never_seen_empty(tmp_path, monkeypatch):
+    """The lock file appears with its PID in it (hard-linked from a file written aside):
+    at the instant it exists, a competitor reads a live PID, never an empty file that it
+    would take for a stale lock and delete."""
+    import os
+
+    from mjfinger import outdir
+
+    out = tmp_path / "r"
+    seen = []
+    real_link = os.link
+
+    def link_and_look(src, dst, *a, **k):
+        real_link(src, dst, *a, **k)
+        seen.append(open(dst).read())  # what a competitor would read the moment the lock exists
+
+    monkeypatch.setattr(os, "link", link_and_look)
+    lock = outdir.claim_lock(out, "--out")
+    assert seen == [f"{os.getpid()}\n"] and lock.read_text() == f"{os.getpid()}\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".r.lock"]  # the staged file is gone
+    with pytest.raises(Exception, match="another mjfinger process"):
+        monkeypatch.setattr(outdir, "_pid_alive", lambda pid: True)
+        monkeypatch.setattr(os, "getpid", lambda: 1)
+        outdir.claim_lock(out, "--out")
+
+
+@pytest.mark.parametrize("command", [["run", "pinch", "--no-video"], ["batch", "uncertainty", "--samples", "1"],
+                                     ["capability", "--posture", "45,0,45,10", "--direction", "0,0,-1"]])
+def test_an_output_name_too_long_is_a_clear_error_before_any_work(tmp_path, command):
+    rc, _, err = cli(*command, "--out", str(tmp_path / ("r" * 240)))
+    assert rc == 2 and "the folder name is 240 bytes long; at most 200" in one_error(err)
+    assert list(tmp_path.iterdir()) == []
