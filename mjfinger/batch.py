@@ -132,7 +132,7 @@ def plan_cases(sweep: dict, origin: str, info: dict | None = None, *, max_cases:
             ranges = {k: list(params[k].range) for k in params.keys()
                       if params[k].status in ("estimate", "calibrated") and params[k].range is not None
                       and isinstance(params[k].value, float) and not k.startswith("solver.") and params[k].sweep
-                      and ineffective_reason(k, source) is None}
+                      and ineffective_reason(k, source, params.value("model.muscles")) is None}
         for k, r in ranges.items():
             if not (isinstance(r, list) and len(r) == 2 and all(isinstance(x, (int, float)) for x in r) and r[0] <= r[1]):
                 raise InputFileError(f"{origin}: range of {k} must be [low, high] numbers with low <= high, got {r!r}")

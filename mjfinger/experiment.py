@@ -132,8 +132,21 @@ SCALED_KEYS = tuple(f"segment.{s}.length" for s in SCALED_SEGMENTS)
 ANALYTIC_ONLY_PREFIXES = ("excursion.", "model.beta_RB", "model.beta_UB", "model.hood_excursion")
 
 
-def ineffective_reason(key: str, moment_arm_source: str) -> str | None:
-    """Why overriding `key` would have no effect for this source (None if it acts)."""
+# Parameters of the Hill muscles (mjfinger.muscles): they act only with model.muscles = hill
+# (the specific tension, which sets every muscle's strength, acts always).
+HILL_ONLY_PREFIXES = ("model.fibre_length_mm.", "model.muscle.optimal_posture_deg.", "model.muscle.activation_time_s",
+                      "model.muscle.deactivation_time_s", "model.muscle.max_velocity_L0_per_s", "model.muscle.fl_lmin",
+                      "model.muscle.fl_lmax", "model.muscle.fp_max", "model.muscle.fv_max")
+
+
+def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", trajectory: str = "mot") -> str | None:
+    """Why overriding `key` would have no effect (None if it acts), for this moment-arm
+    source, model.muscles setting and trajectory kind ('mot' for an OpenSim motion file,
+    else anything). The defaults of `muscles` and `trajectory` are where every key acts."""
+    if key.startswith(HILL_ONLY_PREFIXES) and muscles != "hill":
+        return (f"sets the Hill muscles, but model.muscles = {muscles}; add --set model.muscles=hill or drop it")
+    if key == "trajectory.column_map" and trajectory != "mot":
+        return "names the coordinates of an OpenSim .mot/.sto file; this run reads no such file"
     if key.startswith(BAKED_PREFIXES) and key not in SCALED_KEYS:
         return ("is compiled into models/index_finger.xml; change mjfinger/data/parameters.toml and run "
                 "`mjfinger fit-tendons` to rebuild the model")
@@ -143,10 +156,12 @@ def ineffective_reason(key: str, moment_arm_source: str) -> str | None:
     return None
 
 
-def _check_effective(params: ParameterSet, keys, origin: str) -> None:
+def _check_effective(params: ParameterSet, keys, origin: str, trajectory: str = "") -> None:
+    """Refuse a key set here that would have no effect in this run (ineffective_reason)."""
     source = params.value("model.moment_arm_source")
+    muscles = params.value("model.muscles") if "model.muscles" in params else "none"
     for key in keys:
-        why = ineffective_reason(key, source)
+        why = ineffective_reason(key, source, muscles, trajectory)
         if why:
             raise UserError(f"{origin}: {key} {why}")
 
@@ -180,7 +195,7 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
         name = params.value("experiment.name") if "experiment.name" in params else path.stem
     elif target.endswith((".csv", ".mot", ".sto")):
         params = defaults.with_overrides(overrides)
-        _check_effective(params, overrides, "--set")
+        _check_effective(params, overrides, "--set", "csv" if target.endswith(".csv") else "mot")
         params.check_all(target)
         if target.endswith(".csv"):
             traj = read_csv(target, rom_rad=range_of_motion(params))

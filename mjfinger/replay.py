@@ -71,6 +71,8 @@ def _source_arms(summary: dict, where: Path):
     return source, lu_origin
 
 
+MAX_TENDON_FORCE_N = 5000.0  # [N] far above any finger tendon (FDP's strength ~144 N): beyond it a frames.csv is damaged
+TENDON_FORCE_TOL_N = 1e-6  # [N] a tendon pulls; below -this a force is a push
 DIVERGED_RAD = 2 * np.pi  # a replayed angle this far from any posture: the simulation has diverged
 
 
@@ -114,6 +116,10 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
         if len(bad):
             raise UserError(f"replay: {run_dir / 'frames.csv'} line {bad[0] + 2}: non-finite {name}; replay needs a "
                             "finite, fully solved run")
+    if np.any(F < -TENDON_FORCE_TOL_N) or np.any(F > MAX_TENDON_FORCE_N):  # MuJoCo would zero a control > 1e10
+        k, i = np.argwhere((F < -TENDON_FORCE_TOL_N) | (F > MAX_TENDON_FORCE_N))[0]
+        raise UserError(f"replay: {run_dir / 'frames.csv'} line {k + 2}: F_{TENDONS[i]}_N = {F[k, i]:g} N; a tendon pulls "
+                        f"with 0 to {MAX_TENDON_FORCE_N:g} N (a run's forces lie far inside), so this is not a run's output")
     # model.mjb holds the simulated model with every double exact; model.xml (what people
     # read and reload) rounds to ~7 digits, enough to seed the drift of unstable phases
     mjb = run_dir / "model.mjb"
@@ -257,6 +263,11 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
                                  + (": MuJoCo reported bad accelerations" if bad_acc else "")
                                  + (" - open loop this finger is unstable; try --feedback 60" if not feedback_hz else ""),
                                  float(t[k]))
+    warned = [name for name, w in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING"
+              and d.warning[int(w)].number > 0]
+    if warned and not use_rollout:  # MuJoCo clamped or reset something: the replay is not of the run's forces
+        raise UserError(f"replay: MuJoCo warned ({', '.join(warned)}) while replaying {run_dir}; its result would not be "
+                        "the motion of the run's forces")
     sim_s = time.perf_counter() - t_sim
     t_growth = time.perf_counter()
     growth = open_loop_growth(step, q_ref, v_ref, h, act_ref=activation) if stability else None

@@ -258,7 +258,7 @@ def test_replay_refuses_non_finite_forces(run_dir, tmp_path, capsys):
 
 
 def test_replay_exits_2_on_a_diverging_simulation(run_dir, tmp_path, capsys):
-    """Forces a thousand times too large throw the finger about: MuJoCo resets the
+    """Forces three hundred times too large throw the finger about: MuJoCo resets the
     state (bad accelerations) or the angles run away - never a reported 'error RMS'."""
     d = copy_run(run_dir, tmp_path / "run")
     lines = (d / "frames.csv").read_text().splitlines()
@@ -267,7 +267,7 @@ def test_replay_exits_2_on_a_diverging_simulation(run_dir, tmp_path, capsys):
     for i in range(1, len(lines)):
         cells = lines[i].split(",")
         for c in cols:
-            cells[c] = repr(float(cells[c]) * 1000.0)
+            cells[c] = repr(float(cells[c]) * 300.0)
         lines[i] = ",".join(cells)
     (d / "frames.csv").write_text("\n".join(lines) + "\n")
     code, err = run_cli(capsys, "replay", d)
@@ -389,3 +389,19 @@ def test_a_run_that_finishes_between_check_and_claim_is_seen(tmp_path, monkeypat
         with claimed_out_dir(out, force=False):
             raise AssertionError("the block must not run")
     assert (out / "frames.csv").read_text() == "first run\n" and not (tmp_path / ".r.lock").exists()
+
+
+@pytest.mark.parametrize("value", ["1e308", "6000", "-0.5"])
+def test_replay_refuses_forces_no_tendon_makes(run_dir, tmp_path, capsys, value):
+    """A frames.csv whose tendon force is absurd (MuJoCo would zero a control above 1e10
+    and the replay would report an error RMS for FDP = 0) or a push is a damaged run."""
+    d = copy_run(run_dir, tmp_path / "run")
+    lines = (d / "frames.csv").read_text().splitlines()
+    col = lines[0].split(",").index("F_FDP_N")
+    cells = lines[10].split(",")
+    cells[col] = value
+    lines[10] = ",".join(cells)
+    (d / "frames.csv").write_text("\n".join(lines) + "\n")
+    code, err = run_cli(capsys, "replay", d)
+    assert_one_error(code, err, f"line 11: F_FDP_N = {float(value):g} N; a tendon pulls with 0 to 5000 N")
+    assert "replay" not in json.loads((d / "summary.json").read_text())

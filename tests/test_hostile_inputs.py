@@ -76,3 +76,32 @@ def test_a_base_cycle_is_refused(tmp_path, capsys):
     (tmp_path / "b.toml").write_text('[experiment]\nbase = "a.toml"\n')
     code = main(["run", str(tmp_path / "a.toml"), "--out", str(tmp_path / "r"), "--no-video"])
     assert code == 2 and "forms a cycle" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("target,sets,fragment", [
+    ("pinch", ["model.fibre_length_mm.FDS=100"], "sets the Hill muscles, but model.muscles = none"),
+    ("pinch", ["model.muscle.fp_max=0.5"], "sets the Hill muscles"),
+    ("pinch", ["model.muscle.optimal_posture_deg.pip=30"], "sets the Hill muscles"),
+    ("pinch", ["trajectory.column_map=mp_flex=MCP"], "names the coordinates of an OpenSim .mot/.sto file"),
+    ("CSV", ["trajectory.column_map=mp_flex=MCP"], "names the coordinates of an OpenSim .mot/.sto file"),
+])
+def test_a_setting_that_would_be_ignored_is_refused(tmp_path, capsys, target, sets, fragment):
+    """Every key with no effect in the run is refused, as the compiled and analytic-only
+    keys already were: a Hill-muscle parameter without model.muscles = hill, a column map
+    on anything but an OpenSim motion file."""
+    if target == "CSV":
+        target = str(tmp_path / "t.csv")
+        (tmp_path / "t.csv").write_text("t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg\n"
+                                        + "".join(f"{k * 1e-3},20,0,20,20\n" for k in range(5)))
+    argv = ["run", target, "--out", str(tmp_path / "r"), "--no-video"]
+    for s in sets:
+        argv += ["--set", s]
+    code = main(argv)
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("error:")]
+    assert code == 2 and len(lines) == 1 and fragment in lines[0], lines
+
+
+def test_the_same_settings_act_where_they_act(tmp_path, capsys):
+    code = main(["run", "pinch", "--out", str(tmp_path / "r"), "--no-video", "--set", "model.muscles=hill",
+                 "--set", "model.fibre_length_mm.FDS=80"])
+    assert code == 0, capsys.readouterr().err
