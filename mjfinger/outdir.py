@@ -316,16 +316,16 @@ def atomic_path(path: Path | str, *, _record: bool = True) -> Iterator[Path]:
         record_written(path)
 
 
-def read_json(path: Path | str, what: str = "file") -> dict:
+def read_json(path: Path | str, what: str = "file", writer: str = "mjfinger run") -> dict:
     """A JSON object from a file, or UserError naming the file (missing, truncated,
-    not an object)."""
+    not an object) and the command that writes it."""
     path = Path(path)
     try:
         data = json.loads(path.read_text())
     except FileNotFoundError:
-        raise UserError(f"{path}: not found; expected a {what} written by `mjfinger run`") from None
+        raise UserError(f"{path}: not found; expected a {what} written by `{writer}`") from None
     except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise UserError(f"{path}: not a readable {what} ({str(exc).splitlines()[0][:100]}); rerun `mjfinger run`") from None
+        raise UserError(f"{path}: not a readable {what} ({str(exc).splitlines()[0][:100]}); rerun `{writer}`") from None
     if not isinstance(data, dict):
         raise UserError(f"{path}: not a {what} (expected a JSON object)")
     return data

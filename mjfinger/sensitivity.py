@@ -16,7 +16,6 @@ holds in the lower and upper half of the parameter's range. The honest answer to
 from __future__ import annotations
 
 import csv
-import json
 import sys
 from pathlib import Path
 
@@ -26,7 +25,8 @@ from scipy.stats import spearmanr
 from mjfinger import TENDONS
 from mjfinger.errors import UserError
 from mjfinger.experiment import EXPERIMENTS_DIR
-from mjfinger.params import read_toml
+from mjfinger.outdir import read_json
+from mjfinger.params import plain_float, read_toml
 
 
 def load_cases(batch_dir: Path, *, only_ok: bool = True):
@@ -36,9 +36,33 @@ def load_cases(batch_dir: Path, *, only_ok: bool = True):
     batch_dir = Path(batch_dir)
     if not (batch_dir / "cases.csv").exists() or not (batch_dir / "batch.json").exists():
         raise UserError(f"{batch_dir}: no cases.csv/batch.json; expected a folder written by `mjfinger batch`")
-    plan = json.loads((batch_dir / "batch.json").read_text())
-    with open(batch_dir / "cases.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
+    plan = read_json(batch_dir / "batch.json", "batch.json", writer="mjfinger batch")
+    keys = plan.get("keys")
+    if not isinstance(keys, list) or not all(isinstance(k, str) for k in keys) or not isinstance(plan.get("cases"), list):
+        raise UserError(f"{batch_dir / 'batch.json'}: no list of swept keys and cases; expected the batch.json of "
+                        "`mjfinger batch`")
+    try:
+        with open(batch_dir / "cases.csv", newline="") as f:
+            reader = csv.DictReader(f)
+            rows = list(reader)
+            header = reader.fieldnames or []
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise UserError(f"{batch_dir / 'cases.csv'}: unreadable ({exc}); rerun the batch into the same folder") from None
+    needed = ["case", "status", *keys, *(f"peak_F_{t}_N" for t in TENDONS)]
+    missing = [c for c in needed if c not in header]
+    if missing:
+        raise UserError(f"{batch_dir / 'cases.csv'}: no column {missing[0]!r}; expected the cases.csv of `mjfinger batch`")
+    short = next((i for i, r in enumerate(rows) if None in r.values() or None in r), None)
+    if short is not None:
+        raise UserError(f"{batch_dir / 'cases.csv'}: line {short + 2} has {'fewer' if None in rows[short].values() else 'more'} "
+                        "cells than the header; the file is damaged - rerun the batch into the same folder")
+    for i, r in enumerate(rows):  # the numbers an analysis reads, checked here (never a ValueError later)
+        if r["status"] != "ok":
+            continue
+        for c in [*keys, *(f"peak_F_{t}_N" for t in TENDONS)]:
+            if plain_float(r[c]) is None:
+                raise UserError(f"{batch_dir / 'cases.csv'}: line {i + 2}, column {c!r}: {r[c]!r} is not a number; the "
+                                "file is damaged - rerun the batch into the same folder")
     return plan, [r for r in rows if r["status"] == "ok"] if only_ok else rows
 
 

@@ -2,6 +2,7 @@
 found, one that does not is not listed."""
 
 import numpy as np
+import pytest
 
 from mjfinger import TENDONS
 from mjfinger.sensitivity import analyse, screen_report
@@ -103,3 +104,53 @@ def test_the_committed_sensitivity_doc_is_written_only_from_the_full_sweep(tmp_p
     (tmp_path / "link.md").symlink_to(victim)
     assert main([str(tmp_path / "b"), "--write", "--out", str(tmp_path / "link.md")]) == 2
     assert victim.read_text() == "mine" and "symbolic link" in capsys.readouterr().err
+
+
+def _damage(batch, how):
+    if how == "truncated batch.json":
+        (batch / "batch.json").write_text('{"keys": ["model.K_N_per_m"], "cases": [')
+    elif how == "batch.json not an object":
+        (batch / "batch.json").write_text("[1, 2]")
+    elif how == "batch.json without keys":
+        (batch / "batch.json").write_text('{"cases": []}')
+    elif how == "cases.csv without status":
+        lines = (batch / "cases.csv").read_text().splitlines()
+        header = lines[0].split(",")
+        i = header.index("status")
+        (batch / "cases.csv").write_text("\n".join(",".join(c for j, c in enumerate(ln.split(",")) if j != i)
+                                                   for ln in lines) + "\n")
+    elif how == "a short row":
+        lines = (batch / "cases.csv").read_text().splitlines()
+        lines[2] = ",".join(lines[2].split(",")[:5])
+        (batch / "cases.csv").write_text("\n".join(lines) + "\n")
+    elif how == "a cell that is not a number":
+        lines = (batch / "cases.csv").read_text().splitlines()
+        header = lines[0].split(",")
+        cells = lines[1].split(",")
+        cells[header.index("peak_F_FDP_N")] = "lots"
+        lines[1] = ",".join(cells)
+        (batch / "cases.csv").write_text("\n".join(lines) + "\n")
+    elif how == "no cases.csv":
+        (batch / "cases.csv").unlink()
+
+
+@pytest.mark.parametrize("how,fragment", [
+    ("truncated batch.json", "not a readable batch.json"), ("batch.json not an object", "expected a JSON object"),
+    ("batch.json without keys", "no list of swept keys"), ("cases.csv without status", "no column 'status'"),
+    ("a short row", "line 3 has fewer cells"), ("a cell that is not a number", "column 'peak_F_FDP_N': 'lots'"),
+    ("no cases.csv", "no cases.csv/batch.json"),
+])
+def test_a_damaged_batch_folder_is_a_clear_error(tmp_path, capsys, how, fragment):
+    from mjfinger.batch import run_batch
+    from mjfinger.sensitivity import main
+
+    sweep = tmp_path / "u.toml"
+    sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "random"\nsamples = 4\nfigures = false\noutputs = "summary"\n'
+                     '[random]\n"model.K_N_per_m" = [0.0, 5000.0]\n[set]\n"trajectory.duration_s" = 0.12\n'
+                     '"trajectory.move_end_s" = 0.1\n')
+    run_batch(str(sweep), tmp_path / "b", jobs=1)
+    _damage(tmp_path / "b", how)
+    capsys.readouterr()
+    assert main([str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error:") and fragment in err[0], err
