@@ -143,15 +143,48 @@ def load_run_model(run_dir: Path) -> mujoco.MjModel:
     for f in (mjb, xml):
         if f.is_symlink():
             raise UserError(f"{f}: is a symbolic link; expected the file `mjfinger run` wrote")
+    f = xml
     try:
-        if mjb.exists():
-            return mujoco.MjModel.from_binary_path(str(mjb))
-        text = xml.read_text()
-        check_self_contained(text, xml)
-        return mujoco.MjModel.from_xml_string(text)
+        from_xml = None
+        if xml.exists():
+            text = xml.read_text()
+            check_self_contained(text, xml)
+            from_xml = mujoco.MjModel.from_xml_string(text)
+        if not mjb.exists():
+            if from_xml is None:
+                raise UserError(f"{run_dir}: no model.mjb or model.xml; expected a folder written by `mjfinger run`")
+            return from_xml
+        f = mjb
+        model = mujoco.MjModel.from_binary_path(str(mjb))
     except (ValueError, OSError, UnicodeDecodeError) as exc:
-        f = mjb if mjb.exists() else xml
         raise UserError(f"{f}: cannot be loaded ({str(exc).splitlines()[0][:140]})") from None
+    if from_xml is not None:  # the exact model is used; the readable one must be the same model
+        differs = _model_difference(model, from_xml)
+        if differs:
+            raise UserError(f"{xml}: is not the model in {mjb.name} ({differs}); one of the two was edited after the run - "
+                            "rerun `mjfinger run` (model.mjb, the exact model, is what replay and export use)")
+    return model
+
+
+# What a run's model.xml must share with its model.mjb: the geometry, inertia, joints,
+# tendon routes and actuators; mj_saveLastXML writes ~7 significant digits
+_MODEL_FIELDS = ("body_pos", "body_quat", "body_mass", "body_inertia", "body_ipos", "jnt_range", "jnt_axis", "geom_size",
+                 "geom_pos", "site_pos", "wrap_prm", "tendon_range", "actuator_gear", "actuator_ctrlrange",
+                 "actuator_gainprm", "dof_damping", "jnt_stiffness")
+
+
+def _model_difference(a: mujoco.MjModel, b: mujoco.MjModel) -> str:
+    """'' when two compilations are the same model to the precision of the XML, else what differs."""
+    for n in ("nq", "nv", "nbody", "njnt", "ngeom", "nsite", "ntendon", "nwrap", "nu"):
+        if getattr(a, n) != getattr(b, n):
+            return f"{n} {getattr(a, n)} against {getattr(b, n)}"
+    if not np.isclose(a.opt.timestep, b.opt.timestep, rtol=1e-6, atol=0):
+        return f"timestep {a.opt.timestep:g} against {b.opt.timestep:g} s"
+    for field in _MODEL_FIELDS:
+        x, y = np.asarray(getattr(a, field)), np.asarray(getattr(b, field))
+        if x.shape != y.shape or not np.allclose(x, y, rtol=1e-5, atol=1e-7, equal_nan=True):
+            return f"{field} differs"
+    return ""
 
 
 def model_path(source: str) -> Path:

@@ -249,11 +249,12 @@ def _render_here(run_dir: Path, out: Path, summary: dict) -> None:
     label = np.empty(len(t), dtype=object)
     for name, a, b in phases(fr):
         label[(t >= a) & (t <= b)] = name
-    from mjfinger.model import check_self_contained
+    from mjfinger.model import check_self_contained, load_run_model
 
     xml_path = run_dir / "model.xml"
     if xml_path.is_symlink():
         raise UserError(f"{xml_path}: is a symbolic link; expected the file `mjfinger run` wrote")
+    load_run_model(run_dir)  # model.xml (drawn here) is the model.mjb the run simulated
     xml = xml_path.read_text()
     check_self_contained(xml, xml_path)
     try:

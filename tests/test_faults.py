@@ -405,3 +405,19 @@ def test_replay_refuses_forces_no_tendon_makes(run_dir, tmp_path, capsys, value)
     code, err = run_cli(capsys, "replay", d)
     assert_one_error(code, err, f"line 11: F_FDP_N = {float(value):g} N; a tendon pulls with 0 to 5000 N")
     assert "replay" not in json.loads((d / "summary.json").read_text())
+
+
+@pytest.mark.parametrize("command", [["replay"], ["export", "opensim"], ["render"]])
+def test_a_model_xml_edited_beside_its_model_mjb_is_refused(run_dir, tmp_path, capsys, command):
+    """replay and export use model.mjb (exact), render draws model.xml: an edit of either
+    after the run makes them different models, which is refused, naming both."""
+    import re
+
+    d = copy_run(run_dir, tmp_path / "run")
+    text = (d / "model.xml").read_text()
+    edited = re.sub(r'(<body name="middle" pos=")([-0-9.e]+)', lambda m: m.group(1) + repr(float(m.group(2)) + 0.005),
+                    text, count=1)
+    assert edited != text
+    (d / "model.xml").write_text(edited)
+    code, err = run_cli(capsys, *command, d)
+    assert_one_error(code, err, "is not the model in model.mjb (body_pos differs)")
