@@ -24,6 +24,8 @@ import dataclasses
 import mujoco
 import numpy as np
 
+from mjfinger.errors import UserError
+
 
 @dataclasses.dataclass(frozen=True)
 class PlateFixture:
@@ -34,6 +36,27 @@ class PlateFixture:
     normal: np.ndarray
     stiffness: float
     damping: float
+
+    @classmethod
+    def from_summary(cls, fx, where: str) -> PlateFixture | None:
+        """The fixture a run's summary.json records (its "fixture" entry: None or {type
+        "plate", point_m (3,), normal (3,) unit, stiffness_N_per_m > 0, damping_Ns_per_m
+        >= 0}), validated: anything else is a damaged run folder, named (`where`)."""
+        if fx is None:
+            return None
+        what = f"{where}: \"fixture\" is not the plate a run records"
+        if not isinstance(fx, dict) or fx.get("type") != "plate":
+            raise UserError(f"{what} (expected null or an object with type \"plate\"); rerun `mjfinger run`")
+        try:
+            point, normal = (np.asarray(fx[k], dtype=float) for k in ("point_m", "normal"))
+            k, b = float(fx["stiffness_N_per_m"]), float(fx["damping_Ns_per_m"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise UserError(f"{what} (missing or not numbers: {exc}); rerun `mjfinger run`") from None
+        if point.shape != (3,) or normal.shape != (3,) or not np.all(np.isfinite(np.r_[point, normal, k, b])):
+            raise UserError(f"{what} (point_m and normal must be 3 finite numbers each); rerun `mjfinger run`")
+        if abs(float(np.linalg.norm(normal)) - 1.0) > 1e-6 or not k > 0 or not b >= 0:
+            raise UserError(f"{what} (a unit normal, stiffness > 0, damping >= 0); rerun `mjfinger run`")
+        return cls(point, normal, k, b)
 
     def scaled(self, s: float) -> PlateFixture:
         """The same fixture with stiffness and damping times s (load.force_scale):

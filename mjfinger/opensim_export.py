@@ -247,6 +247,8 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
     out = run_dir / "opensim"
     if out.is_symlink():
         raise UserError(f"{out}: is a symbolic link; remove it")
+    if out.exists() and not out.is_dir():
+        raise UserError(f"{out}: exists and is not a folder; move it away (the export writes the folder {out.name}/)")
     out.mkdir(exist_ok=True)
     write_file_atomic(out / "index_finger.osim", osim_xml(model))
     t = fr["t_s"]

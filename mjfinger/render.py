@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from mjfinger import JOINTS, TENDONS
+from mjfinger.contact import PlateFixture
 from mjfinger.errors import UserError
 
 VIDEO_FPS = 30
@@ -137,12 +138,11 @@ def scene_model(model_xml: str, summary: dict) -> mujoco.MjModel:
     scene.worldbody.add("camera", name="video", pos=[0.04, -0.24, -0.01], quat=[0.70710678, 0.70710678, 0.0, 0.0], fovy=34)
     plate = fixture_model(summary)
     if plate is not None:
-        fx = summary["fixture"]
-        n = np.array(fx["normal"], dtype=float)
+        fx = PlateFixture.from_summary(summary.get("fixture"), "summary.json")
         quat = np.zeros(4)
-        mujoco.mju_quatZ2Vec(quat, n)  # plate +z along the fixture normal
+        mujoco.mju_quatZ2Vec(quat, fx.normal)  # plate +z along the fixture normal
         frame = scene.attach(plate)
-        frame.pos, frame.quat = list(fx["point_m"]), list(quat)
+        frame.pos, frame.quat = list(fx.point), list(quat)
     return mujoco.MjModel.from_xml_string(scene.to_xml_string(), scene.get_assets())
 
 

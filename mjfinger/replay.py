@@ -152,10 +152,9 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
         clamped = np.clip(excitation, 0.0, 1.0)
         act_adr = m.actuator_actadr[muscle_ids]
         lu_id, fdp_tendon = muscle_ids[MUSCLES.index("LU")], finger.tendon_ids[T["FDP"]]
-    fx = summary.get("fixture")
-    if fx is not None:
-        load = FingertipLoad(finger, fixture=PlateFixture(np.array(fx["point_m"]), np.array(fx["normal"]),
-                                                          fx["stiffness_N_per_m"], fx["damping_Ns_per_m"]))
+    fixture = PlateFixture.from_summary(summary.get("fixture"), str(run_dir / "summary.json"))
+    if fixture is not None:
+        load = FingertipLoad(finger, fixture=fixture)
     elif np.any(tip_ref):
         load = FingertipLoad(finger, prescribed=tip_ref)
     else:

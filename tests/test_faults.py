@@ -421,3 +421,31 @@ def test_a_model_xml_edited_beside_its_model_mjb_is_refused(run_dir, tmp_path, c
     (d / "model.xml").write_text(edited)
     code, err = run_cli(capsys, *command, d)
     assert_one_error(code, err, "is not the model in model.mjb (body_pos differs)")
+
+
+@pytest.mark.parametrize("fixture,fragment", [
+    ("garbage", "expected null or an object with type"), ({}, "expected null or an object with type"),
+    ({"type": "plate"}, "missing or not numbers"),
+    ({"type": "plate", "point_m": [0, 1], "normal": [0, 0, 1], "stiffness_N_per_m": 800, "damping_Ns_per_m": 1},
+     "3 finite numbers each"),
+    ({"type": "plate", "point_m": [0, 0, 0], "normal": [0, 0, 2], "stiffness_N_per_m": 800, "damping_Ns_per_m": 1},
+     "a unit normal"),
+    ({"type": "plate", "point_m": [0, 0, 0], "normal": [0, 0, 1], "stiffness_N_per_m": -8, "damping_Ns_per_m": 1},
+     "stiffness > 0"),
+])
+@pytest.mark.parametrize("command", [["replay"], ["render"]])
+def test_a_damaged_fixture_in_summary_json_is_a_clear_error(run_dir, tmp_path, capsys, fixture, fragment, command):
+    d = copy_run(run_dir, tmp_path / "run")
+    s = json.loads((d / "summary.json").read_text())
+    s["fixture"] = fixture
+    (d / "summary.json").write_text(json.dumps(s))
+    code, err = run_cli(capsys, *command, d)
+    assert_one_error(code, err, fragment)
+
+
+def test_export_refuses_an_opensim_entry_that_is_a_file(run_dir, tmp_path, capsys):
+    d = copy_run(run_dir, tmp_path / "run")
+    (d / "opensim").write_text("mine")
+    code, err = run_cli(capsys, "export", "opensim", d)
+    assert_one_error(code, err, "exists and is not a folder")
+    assert (d / "opensim").read_text() == "mine"
