@@ -326,7 +326,7 @@ def claimed_batch_dir(out: Path, plan: dict, *, inputs) -> Iterator[Path]:
     """The batch folder, claimed for this process (mjfinger.outdir's lock) for the whole
     batch: new, or one mjfinger wrote for this very sweep (resume)."""
     from mjfinger import __version__
-    from mjfinger.outdir import MARKER, check_out_dir, claim_lock, write_file_atomic
+    from mjfinger.outdir import MARKER, check_out_dir, claim_lock, clean_stale_cases, write_file_atomic
 
     out = check_out_dir(out, force=False, inputs=inputs, kind="batch")
     try:
@@ -356,6 +356,7 @@ def claimed_batch_dir(out: Path, plan: dict, *, inputs) -> Iterator[Path]:
         write_file_atomic(plan_file, json.dumps(plan, indent=1) + "\n")  # never through a link
         yield out
     finally:
+        clean_stale_cases(out)  # after a Ctrl-C, the killed workers' half-written cases
         lock.unlink(missing_ok=True)
 
 

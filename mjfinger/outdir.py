@@ -174,13 +174,20 @@ def check_out_dir(out: Path | str, force: bool, *, inputs: Iterable[Path | str] 
     return out
 
 
-def _clean_stale(out: Path) -> None:
-    """Remove .NAME.incomplete-PID-* folders beside `out` whose process is gone."""
-    prefix = f".{out.name}.incomplete-"
-    for p in out.parent.glob(prefix + "*"):
-        pid_text = p.name[len(prefix):].split("-", 1)[0]
+def _clean_stale(out: Path, name: str | None = None) -> None:
+    """Remove .NAME.incomplete-PID-* folders beside `out` whose process is gone (NAME:
+    out's name, or with name="*" every folder's, e.g. a batch's killed cases)."""
+    name = out.name if name is None else name
+    for p in out.parent.glob(f".{name}.incomplete-*"):
+        pid_text = p.name.rsplit(".incomplete-", 1)[1].split("-", 1)[0]
         if p.is_dir() and not p.is_symlink() and pid_text.isdigit() and not _pid_alive(int(pid_text)):
             shutil.rmtree(p, ignore_errors=True)
+
+
+def clean_stale_cases(batch: Path) -> None:
+    """Remove the half-written case folders (.caseNNNN.incomplete-PID-*) of a batch's
+    workers that are gone (killed by Ctrl-C or SIGTERM)."""
+    _clean_stale(Path(batch) / "case", "case*")
 
 
 def _lock_path(out: Path) -> Path:

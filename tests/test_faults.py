@@ -367,6 +367,7 @@ def test_a_batch_stops_promptly_and_leaves_no_workers(tmp_path, signals):
     assert not [w for w in workers if alive(w)], "orphaned workers"
     assert not (tmp_path / ".b.lock").exists()
     assert os.path.exists(tmp_path / "b" / "cases.csv")  # what finished is kept: a rerun resumes
+    assert not list((tmp_path / "b").glob(".case*.incomplete-*")), "the killed workers' half-written cases remain"
 
 
 def test_a_run_that_finishes_between_check_and_claim_is_seen(tmp_path, monkeypatch):
