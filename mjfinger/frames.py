@@ -137,3 +137,25 @@ def read_frames(path: Path, *, stride: int = 1) -> dict[str, np.ndarray]:
         if c not in out:
             out[c] = np.full(len(nums), np.nan)
     return {h: out[h] for h in (*header, *(c for c in OPTIONAL_COLUMNS if c not in header))}
+
+
+def read_run_frames(run_dir: Path, command: str, *, stride: int = 1) -> dict[str, np.ndarray]:
+    """A run folder's frames.csv for `command` (replay, render, export), validated as a
+    run writes it: at least 3 frames, time stamps finite, increasing and uniform (a run's
+    frames are its model's time steps). Raises InputFileError naming the file and line."""
+    path = Path(run_dir) / "frames.csv"
+    if path.is_symlink():
+        raise InputFileError(f"{command}: {path}: is a symbolic link; expected the file `mjfinger run` wrote")
+    if not path.exists():
+        raise InputFileError(f"{command}: {path} not found; expected a folder written by `mjfinger run`")
+    fr = read_frames(path, stride=stride)
+    t = fr["t_s"]
+    if len(t) < 3:
+        raise InputFileError(f"{command}: {path} has {len(t)} frames; need at least 3 (a run writes one per time step)")
+    dt = np.diff(t)
+    bad = np.nonzero(~np.isfinite(t[1:]) | ~np.isclose(dt, np.median(dt), rtol=1e-6, atol=1e-12))[0]
+    if not np.isfinite(t[0]) or len(bad):
+        k = 0 if not np.isfinite(t[0]) else int(bad[0]) + 1
+        raise InputFileError(f"{command}: {path} line {2 + k * stride}: t_s = {t[k]!r} breaks the uniform time steps of a "
+                             "run (an edited frames.csv); rerun `mjfinger run`")
+    return fr

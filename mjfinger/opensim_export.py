@@ -31,7 +31,7 @@ import numpy as np
 
 from mjfinger import JOINTS, TENDONS
 from mjfinger.errors import UserError
-from mjfinger.frames import read_frames
+from mjfinger.frames import read_run_frames
 from mjfinger.model import load_run_model
 from mjfinger.outdir import write_file_atomic
 
@@ -243,7 +243,7 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
         if not (run_dir / f).exists():
             raise UserError(f"export opensim: {run_dir / f} not found; expected a folder written by `mjfinger run`")
     model = load_run_model(run_dir)
-    fr = read_frames(run_dir / "frames.csv")
+    fr = read_run_frames(run_dir, "export opensim")
     out = run_dir / "opensim"
     if out.is_symlink():
         raise UserError(f"{out}: is a symbolic link; remove it")

@@ -237,12 +237,12 @@ def write_video(frames: Iterable[np.ndarray], path: Path) -> None:
 
 
 def _render_here(run_dir: Path, out: Path, summary: dict) -> None:
-    from mjfinger.frames import count_frames, read_frames
+    from mjfinger.frames import count_frames, read_run_frames
     from mjfinger.plots import PLOT_MAX_POINTS, phases
 
     # a video shows VIDEO_FPS frames a second: long runs are read at a stride
     n = count_frames(run_dir / "frames.csv")
-    fr = read_frames(run_dir / "frames.csv", stride=max(1, -(-n // PLOT_MAX_POINTS)))
+    fr = read_run_frames(run_dir, "render", stride=max(1, -(-n // PLOT_MAX_POINTS)))
     t = fr["t_s"]
     q = np.radians(np.stack([fr[f"{j}_deg"] for j in JOINTS], axis=1))
     F = np.stack([fr[f"F_{tn}_N"] for tn in TENDONS], axis=1)

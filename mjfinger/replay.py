@@ -39,7 +39,7 @@ import numpy as np
 from mjfinger import BANDS, JOINTS, MUSCLES, TENDON_INDEX, TENDONS
 from mjfinger.contact import FingertipLoad, PlateFixture, plate_actuator_force, plate_force, silence_load_elements
 from mjfinger.errors import ReplayDiverged, UserError
-from mjfinger.frames import read_frames
+from mjfinger.frames import read_run_frames
 from mjfinger.model import Finger, dense_tendon_jacobians, load_run_model
 from mjfinger.muscles import as_force_motors, muscle_actuators
 from mjfinger.outdir import atomic_path, read_json, write_file_atomic
@@ -100,7 +100,7 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
         if not (run_dir / f).exists():
             raise UserError(f"replay: {run_dir / f} not found; expected a folder written by `mjfinger run`")
     summary = read_json(run_dir / "summary.json", "summary.json")
-    fr = read_frames(run_dir / "frames.csv")
+    fr = read_run_frames(run_dir, "replay")
     if len(fr["t_s"]) < 3:
         raise UserError(f"replay: {run_dir / 'frames.csv'} has {len(fr['t_s'])} frames; need at least 3")
     if np.any(fr["status"] != "ok"):

@@ -450,3 +450,24 @@ def test_export_refuses_an_opensim_entry_that_is_a_file(run_dir, tmp_path, capsy
     code, err = run_cli(capsys, "export", "opensim", d)
     assert_one_error(code, err, "exists and is not a folder")
     assert (d / "opensim").read_text() == "mine"
+
+
+@pytest.mark.parametrize("damage,fragment", [("shift", "t_s = "), ("header only", "has 0 frames; need at least 3")])
+@pytest.mark.parametrize("command", [["replay"], ["export", "opensim"], ["render"]])
+def test_a_damaged_frames_csv_is_refused_by_every_reader(run_dir, tmp_path, capsys, damage, fragment, command):
+    """replay, export and render read a run's frames.csv through one validating reader:
+    a time stamp shifted by 0.2 ms or a header-only file is one error line, never an
+    internal error or a video of a damaged run."""
+    d = copy_run(run_dir, tmp_path / "run")
+    lines = (d / "frames.csv").read_text().splitlines()
+    if damage == "shift":
+        cells = lines[100].split(",")
+        cells[0] = repr(float(cells[0]) + 2e-4)
+        lines[100] = ",".join(cells)
+    else:
+        lines = lines[:1]
+    (d / "frames.csv").write_text("\n".join(lines) + "\n")
+    code, err = run_cli(capsys, *command, d)
+    assert_one_error(code, err, fragment)
+    if damage == "shift":
+        assert "line 101" in err and "breaks the uniform time steps" in err
