@@ -34,6 +34,7 @@ from scipy.optimize import least_squares
 
 from mjfinger import JOINTS, TENDON_INDEX, TENDONS
 from mjfinger.excursion import ExcursionModel, range_of_motion
+from mjfinger.outdir import write_file_atomic
 from mjfinger.params import ParameterSet
 from mjfinger.routing import AXIAL, JOINT_AXES, PATHS, Crossing, Wrap, crossing_joint, crossing_names, plane_to_body
 
@@ -758,12 +759,12 @@ def write_models(params: ParameterSet, routing: dict[str, Crossing], report: dic
 
     if measured:
         save_routing(routing, report or {}, ROUTING_MEASURED_FILE)
-        MODEL_FILES["mujoco_measured"].write_text(build_finger_xml(params, routing, tendon_kind="spatial",
+        write_file_atomic(MODEL_FILES["mujoco_measured"], build_finger_xml(params, routing, tendon_kind="spatial",
                                                                    model_name="index_finger_measured"))
     else:
         save_routing(routing, report or {})  # report: the fit error of the previous write (see cmd_fit_tendons)
-        MODEL_FILES["mujoco"].write_text(build_finger_xml(params, routing, tendon_kind="spatial"))
-        MODEL_FILES["fixed"].write_text(build_finger_xml(params, routing, tendon_kind="fixed",
+        write_file_atomic(MODEL_FILES["mujoco"], build_finger_xml(params, routing, tendon_kind="spatial"))
+        write_file_atomic(MODEL_FILES["fixed"], build_finger_xml(params, routing, tendon_kind="fixed",
                                                          fixed_coef=fixed_coefficients(params), model_name="index_finger_fixed"))
     from mjfinger.model import FINGERPRINT_FILE, write_fingerprint
 
@@ -800,4 +801,4 @@ def update_readme_table(spatial: dict, fixed: dict) -> None:
     path = MODELS_DIR / "README.md"
     text = path.read_text()
     a, b = text.index(README_BEGIN) + len(README_BEGIN), text.index(README_END)
-    path.write_text(text[:a] + "\n" + report_markdown(spatial, fixed) + text[b:])
+    write_file_atomic(path, text[:a] + "\n" + report_markdown(spatial, fixed) + text[b:])

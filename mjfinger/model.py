@@ -16,6 +16,7 @@ import numpy as np
 from mjfinger import JOINTS, TENDONS
 from mjfinger.errors import UserError
 from mjfinger.mjcf_builder import hand_quat
+from mjfinger.outdir import write_file_atomic
 from mjfinger.routing import MODELS_DIR
 
 MODEL_FILES = {
@@ -64,7 +65,7 @@ def write_fingerprint() -> None:
             out["lengths_m"][source] = tendon_length_fingerprint(mujoco.MjModel.from_xml_path(str(path))).tolist()
     text = json.dumps(out, indent=1)
     # one posture per line: readable diffs after a refit
-    FINGERPRINT_FILE.write_text(_one_row_per_line(text) + "\n")
+    write_file_atomic(FINGERPRINT_FILE, _one_row_per_line(text) + "\n")
 
 
 def _one_row_per_line(text: str) -> str:

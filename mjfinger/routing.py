@@ -26,6 +26,7 @@ import numpy as np
 
 from mjfinger import TENDONS
 from mjfinger.assets import MODELS_DIR
+from mjfinger.outdir import write_file_atomic
 
 ROUTING_FILE = MODELS_DIR / "routing.json"
 ROUTING_MEASURED_FILE = MODELS_DIR / "routing_measured.json"  # fitted to model.moment_arm_data = measured
@@ -153,7 +154,7 @@ def save_routing(crossings: dict[str, Crossing], report: dict[str, Any], path: P
         "paths": {t: list(p) for t, p in PATHS.items()},
         "fit_report": report,
     }
-    path.write_text(json.dumps(data, indent=1) + "\n")
+    write_file_atomic(path, json.dumps(data, indent=1) + "\n")
 
 
 def load_routing(path: Path = ROUTING_FILE) -> dict[str, Crossing]:
