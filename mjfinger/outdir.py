@@ -11,7 +11,8 @@ The rules, for every folder mjfinger writes (a run, a batch):
   put there (``files``, updated by replay, render and export), and a folder holding
   anything else is refused with its name. A run never deletes anything it did not create.
 - The folder is claimed at the start with a lock file beside it (``.NAME.lock``,
-  created with O_EXCL), so a second run into the same ``--out`` fails at once.
+  hard-linked into place with this process's PID already in it, so it exists only
+  complete), so a second run into the same ``--out`` fails at once.
 - Results are written into a hidden ``.NAME.incomplete-PID-XXXX`` folder beside
   ``--out`` and moved into place when complete; such folders left by killed runs
   (their process gone) are removed by the next run into the same place.
@@ -36,7 +37,8 @@ from mjfinger.errors import UserError
 
 MAX_NAME_BYTES = 200  # the longest results folder name (NAME_MAX 255 less the working folder's additions)
 MARKER = ".mjfinger"
-"""Marker file of a folder written by mjfinger: JSON {"kind", "mjfinger_version"}."""
+"""Marker file of a folder written by mjfinger: JSON {"kind", "mjfinger_version", "files"
+(the manifest of a run or capability folder)}."""
 
 
 def _pid_alive(pid: int) -> bool:
@@ -176,7 +178,7 @@ def check_out_dir(out: Path | str, force: bool, *, inputs: Iterable[Path | str] 
 
 def _clean_stale(out: Path, name: str | None = None) -> None:
     """Remove .NAME.incomplete-PID-* folders beside `out` whose process is gone (NAME:
-    out's name, or with name="*" every folder's, e.g. a batch's killed cases)."""
+    out's name, or the glob `name`, e.g. "case*" for a batch's killed cases)."""
     name = out.name if name is None else name
     for p in out.parent.glob(f".{name}.incomplete-*"):
         pid_text = p.name.rsplit(".incomplete-", 1)[1].split("-", 1)[0]
