@@ -201,7 +201,7 @@ def docs_command(args: argparse.Namespace, prog: str = "mjfinger docs") -> int:
     """`mjfinger docs [NAME ...|all] [--write]`: list the generated docs with their state
     (exit 3 if one of them is stale), or regenerate the named ones in order (--write;
     `all` = every doc; no name = the stale ones). The sensitivity report reruns its
-    4096-case batch first (~10 min on 2 cores). Raises UserError."""
+    4096-case batch first (the longest part). Raises UserError."""
     names = doc_names()
     repo_doc("docs")
     for n in args.names:
