@@ -27,6 +27,7 @@ import hashlib
 import json
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -219,10 +220,17 @@ def docs_command(args: argparse.Namespace, prog: str = "mjfinger docs") -> int:
         return 3 if any(d in out_of_date for d in chosen) else 0
     todo = chosen if args.names else [d for d in GENERATED if d in out_of_date]
     for doc in [d for d in GENERATED if d in todo]:  # in dependency order
-        if doc == "docs/sensitivity.md":
-            shutil.rmtree(REPO / "results" / "sobol", ignore_errors=True)
-            _sh(SENSITIVITY_BATCH)
-        _sh(GENERATED[doc])
+        if doc != "docs/sensitivity.md":
+            _sh(GENERATED[doc])
+            continue
+        # the batch goes to a fresh folder of its own (a results/sobol a user keeps is never touched)
+        (REPO / "results").mkdir(exist_ok=True)
+        batch = Path(tempfile.mkdtemp(prefix="docs-sobol-", dir=REPO / "results"))
+        try:
+            _sh(SENSITIVITY_BATCH.replace("results/sobol", shlex.quote(str(batch / "sobol"))))
+            _sh(GENERATED[doc].replace("results/sobol", shlex.quote(str(batch / "sobol"))))
+        finally:
+            shutil.rmtree(batch, ignore_errors=True)
     return 0
 
 
@@ -239,7 +247,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _sh(command: str) -> None:
     print(f"docgen: {command}", file=sys.stderr, flush=True)
-    argv = command.split()
+    argv = shlex.split(command)
     argv[0] = sys.executable if argv[0] == "python" else argv[0]
     if argv[0] == "mjfinger":
         argv = [sys.executable, "-m", "mjfinger", *argv[1:]]
