@@ -52,6 +52,8 @@ GENERATED: dict[str, str] = {  # doc (repository path) -> the command that regen
 }
 SENSITIVITY_BATCH = "mjfinger batch experiments/sweep_sobol.toml --out results/sobol --jobs 2"  # the batch it reads
 PROVENANCE = re.compile(r"^<!-- generated: (\{.*\}) -->$", re.M)
+
+
 def _code_digest(source: str) -> bytes:
     """A module's syntax tree without docstrings (what runs, not how it reads)."""
     tree = ast.parse(source)

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from file_helpers import set_csv_cell
 from proc_helpers import HAVE_PROC, alive, children
 
 from mjfinger.cli import main
@@ -247,12 +248,7 @@ def test_corrupt_run_files_are_clear_errors(run_dir, tmp_path, capsys, damage, f
 
 def test_replay_refuses_non_finite_forces(run_dir, tmp_path, capsys):
     d = copy_run(run_dir, tmp_path / "run")
-    lines = (d / "frames.csv").read_text().splitlines()
-    header = lines[0].split(",")
-    cells = lines[10].split(",")
-    cells[header.index("F_FDP_N")] = "nan"
-    lines[10] = ",".join(cells)
-    (d / "frames.csv").write_text("\n".join(lines) + "\n")
+    set_csv_cell(d / "frames.csv", 11, "F_FDP_N", "nan")
     code, err = run_cli(capsys, "replay", d)
     assert_one_error(code, err, "line 11: non-finite tendon forces")
 
@@ -397,12 +393,7 @@ def test_replay_refuses_forces_no_tendon_makes(run_dir, tmp_path, capsys, value)
     """A frames.csv whose tendon force is absurd (MuJoCo would zero a control above 1e10
     and the replay would report an error RMS for FDP = 0) or a push is a damaged run."""
     d = copy_run(run_dir, tmp_path / "run")
-    lines = (d / "frames.csv").read_text().splitlines()
-    col = lines[0].split(",").index("F_FDP_N")
-    cells = lines[10].split(",")
-    cells[col] = value
-    lines[10] = ",".join(cells)
-    (d / "frames.csv").write_text("\n".join(lines) + "\n")
+    set_csv_cell(d / "frames.csv", 11, "F_FDP_N", value)
     code, err = run_cli(capsys, "replay", d)
     assert_one_error(code, err, f"line 11: F_FDP_N = {float(value):g} N; a tendon pulls with 0 to 5000 N")
     assert "replay" not in json.loads((d / "summary.json").read_text())
@@ -459,14 +450,10 @@ def test_a_damaged_frames_csv_is_refused_by_every_reader(run_dir, tmp_path, caps
     a time stamp shifted by 0.2 ms or a header-only file is one error line, never an
     internal error or a video of a damaged run."""
     d = copy_run(run_dir, tmp_path / "run")
-    lines = (d / "frames.csv").read_text().splitlines()
     if damage == "shift":
-        cells = lines[100].split(",")
-        cells[0] = repr(float(cells[0]) + 2e-4)
-        lines[100] = ",".join(cells)
+        set_csv_cell(d / "frames.csv", 101, "t_s", lambda old: repr(float(old) + 2e-4))
     else:
-        lines = lines[:1]
-    (d / "frames.csv").write_text("\n".join(lines) + "\n")
+        (d / "frames.csv").write_text((d / "frames.csv").read_text().splitlines()[0] + "\n")
     code, err = run_cli(capsys, *command, d)
     assert_one_error(code, err, fragment)
     if damage == "shift":

@@ -3,6 +3,7 @@ found, one that does not is not listed."""
 
 import numpy as np
 import pytest
+from file_helpers import set_csv_cell
 
 from mjfinger import TENDONS
 from mjfinger.sensitivity import analyse, screen_report
@@ -124,12 +125,7 @@ def _damage(batch, how):
         lines[2] = ",".join(lines[2].split(",")[:5])
         (batch / "cases.csv").write_text("\n".join(lines) + "\n")
     elif how == "a cell that is not a number":
-        lines = (batch / "cases.csv").read_text().splitlines()
-        header = lines[0].split(",")
-        cells = lines[1].split(",")
-        cells[header.index("peak_F_FDP_N")] = "lots"
-        lines[1] = ",".join(cells)
-        (batch / "cases.csv").write_text("\n".join(lines) + "\n")
+        set_csv_cell(batch / "cases.csv", 2, "peak_F_FDP_N", "lots")
     elif how == "no cases.csv":
         (batch / "cases.csv").unlink()
 
