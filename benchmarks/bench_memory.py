@@ -4,7 +4,7 @@ writes) and, as the baseline in the same run, joined in memory first (run_pipeli
 Each measurement is a fresh Python process (peak resident set size, ru_maxrss), the
 built-in pinch held for longer and longer (2 kHz, video off). Prints a table and the
 growth per 10,000 frames of each mode between the two longest runs (figures read at
-most mjfinger.plots.PLOT_MAX_POINTS frames, so below 20,000 frames they grow too, up
+most mjfinger.output.plots.PLOT_MAX_POINTS frames, so below 20,000 frames they grow too, up
 to a fixed cap); saves the JSON beside this file.
 
     python benchmarks/bench_memory.py [--durations 2,10,40]
@@ -23,9 +23,9 @@ from pathlib import Path
 CHILD = r"""
 import resource, sys, json
 from pathlib import Path
-from mjfinger.pipeline import iter_pipeline, run_pipeline
-from mjfinger.experiment import load_experiment
-from mjfinger.results import write_results
+from mjfinger.dynamics.pipeline import iter_pipeline, run_pipeline
+from mjfinger.config.experiment import load_experiment
+from mjfinger.output.results import write_results
 mode, duration, out = sys.argv[1], sys.argv[2], Path(sys.argv[3])
 exp = load_experiment("pinch", {"trajectory.duration_s": duration})
 res = iter_pipeline(exp) if mode == "streamed" else run_pipeline(exp)

@@ -5,7 +5,7 @@ import json
 import sys
 from pathlib import Path
 
-from mjfinger.bench import main_text, run_bench
+from mjfinger.study.bench import main_text, run_bench
 
 if __name__ == "__main__":
     r = run_bench(log=lambda s: print(s, file=sys.stderr))

@@ -3,10 +3,10 @@
     python experiments/forward_validation.py [--write] [--out FILE.md]
 
 prints the report, or (--write) writes docs/forward_validation.md with its provenance
-(mjfinger.docgen).
+(mjfinger.study.docgen).
 
 For each perturbation (PCSA, K, alpha bounds) the pinch is solved again and replayed
-(mjfinger.replay with the 60 Hz tracking loop, whose size is reported): the forces
+(mjfinger.dynamics.replay with the 60 Hz tracking loop, whose size is reported): the forces
 change, the replay error stays at round-off level - the computed forces reproduce the
 motion whatever the unknown parameters are, so replay validates the mechanics, not
 the parameter values. Generated; do not edit the output by hand.
@@ -20,11 +20,11 @@ import numpy as np
 
 import mjfinger  # noqa: F401  (selects the GL backend before mujoco is imported)
 from mjfinger import TENDONS
-from mjfinger.errors import ReplayDiverged
-from mjfinger.experiment import load_experiment
-from mjfinger.pipeline import run_pipeline
-from mjfinger.replay import replay
-from mjfinger.results import write_results
+from mjfinger.config.experiment import load_experiment
+from mjfinger.core.errors import ReplayDiverged
+from mjfinger.dynamics.pipeline import run_pipeline
+from mjfinger.dynamics.replay import replay
+from mjfinger.output.results import write_results
 
 PERTURBATIONS = {
     "default": {},
@@ -126,7 +126,7 @@ def muscle_section() -> str:
         "Fixed tendon forces cannot hold this finger: the flexors' moment arms grow with flexion (a negative",
         "stiffness). Real muscles are not fixed force sources: their force-length and force-velocity properties give",
         "stiffness and damping of their own. Here each trial is run with MuJoCo muscle actuators on the seven muscle",
-        "tendons (mjfinger.muscles: F0 = PCSA x specific tension, fibre lengths of Wu 2008, activation dynamics of",
+        "tendons (mjfinger.dynamics.muscles: F0 = PCSA x specific tension, fibre lengths of Wu 2008, activation dynamics of",
         "Millard et al. 2013), the activations and excitations that give the optimum's forces are computed exactly,",
         "and the finger is replayed open loop twice: with the tendon forces held (the first columns) and with the",
         "muscles driven by the excitations while MuJoCo integrates their activations and forces. Growth rates are",
@@ -188,7 +188,7 @@ def build(args=None, figure_dir=None) -> str:
 
 
 def main(argv=None) -> int:
-    from mjfinger import docgen
+    from mjfinger.study import docgen
 
     ap = docgen.parser("python experiments/forward_validation.py", __doc__.splitlines()[0])
     return docgen.run(argv, ap, "docs/forward_validation.md", "python experiments/forward_validation.py --write", build)

@@ -8,7 +8,7 @@ import os as _os
 
 # Off-screen rendering: MuJoCo picks its OpenGL backend when it is first imported, so
 # choose EGL (GPU, or Mesa's software EGL on a CPU machine) before anything imports it.
-# mjfinger.render falls back to OSMesa in a child process when EGL cannot start.
+# mjfinger.output.render falls back to OSMesa in a child process when EGL cannot start.
 _os.environ.setdefault("MUJOCO_GL", "egl")
 if _os.environ["MUJOCO_GL"] in ("egl", "osmesa"):
     _os.environ.setdefault("PYOPENGL_PLATFORM", _os.environ["MUJOCO_GL"])

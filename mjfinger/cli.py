@@ -8,17 +8,36 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from mjfinger import JOINTS, TENDONS, __version__
-from mjfinger.batch import MAX_CASES
-from mjfinger.docgen import add_docs_arguments, docs_command
-from mjfinger.errors import UserError
-from mjfinger.params import plain_float
+from mjfinger.config.experiment import load_experiment
+from mjfinger.core.assets import source_root
+from mjfinger.core.errors import ArgumentParser, UserError
+from mjfinger.core.params import load_defaults, plain_float
+from mjfinger.dynamics import capability
+from mjfinger.dynamics.pipeline import CHUNK_FRAMES, iter_pipeline
+from mjfinger.dynamics.replay import replay, write_replay
+from mjfinger.fitting import fit
+from mjfinger.fitting import report as fit_checks
+from mjfinger.fitting.anatomy import TARGETS, anatomy_report
+from mjfinger.io.outdir import check_out_dir, claimed_out_dir, read_json
+from mjfinger.model import measured_arms
+from mjfinger.model.excursion import ExcursionModel, check_posture
+from mjfinger.model.finger import load_model, tendon_excursions_and_moment_arms
+from mjfinger.model.routing import ROUTING_FILE, crossing_names, load_routing
+from mjfinger.output import plots, render
+from mjfinger.output.opensim_export import export_opensim
+from mjfinger.output.results import write_results
+from mjfinger.study.batch import MAX_CASES, run_batch
+from mjfinger.study.bench import main_text, run_bench
+from mjfinger.study.docgen import add_docs_arguments, docs_command
 
 M_TO_MM = 1e3
 
@@ -30,13 +49,6 @@ EXIT_USER_ERROR = 2
 EXIT_NOT_OBTAINED = 3
 EXIT_CASES_FAILED = 4
 EXIT_INTERRUPTED = 130
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse that reports bad arguments as one `error:` line (exit 2)."""
-
-    def error(self, message: str):  # noqa: D401 - argparse API
-        raise UserError(f"{self.prog}: {message}")
 
 
 def parse_posture(text: str, option: str = "--posture") -> np.ndarray:
@@ -59,8 +71,6 @@ def parse_posture(text: str, option: str = "--posture") -> np.ndarray:
 # moment-arms
 # ----------------------------------------------------------------------------
 def _moment_arm_report(posture: np.ndarray, source: str) -> dict:
-    from mjfinger.excursion import ExcursionModel, check_posture
-    from mjfinger.params import load_defaults
 
     params = load_defaults()
     check_posture(posture, params, what="--posture")
@@ -68,7 +78,6 @@ def _moment_arm_report(posture: np.ndarray, source: str) -> dict:
     if source == "analytic":
         E, W = excursion_model.evaluate(posture)
     else:
-        from mjfinger.model import tendon_excursions_and_moment_arms
 
         E, W = tendon_excursions_and_moment_arms(posture, source=source)
     return {
@@ -99,21 +108,16 @@ def cmd_moment_arms(args: argparse.Namespace) -> int:
 # fit-tendons
 # ----------------------------------------------------------------------------
 def cmd_fit_tendons(args: argparse.Namespace) -> int:
-    from mjfinger import fit
-    from mjfinger.params import load_defaults
 
     params = load_defaults()
     measured = args.moment_arm_data == "measured"
     if measured:
-        from mjfinger import measured_arms
 
         if args.source == "fixed":
             raise UserError("--moment-arm-data measured: the fixed-tendon model has no measured variant; drop --source fixed")
         params = measured_arms.apply(params.with_overrides({"model.moment_arm_data": "measured"}, origin="fit-tendons"))
     spatial = "mujoco_measured" if measured else "mujoco"
     if not args.check:
-        from mjfinger.assets import source_root
-        from mjfinger.routing import ROUTING_FILE, crossing_names, load_routing
 
         source_root("fit-tendons (a refit)")  # it rewrites models/: a source checkout's, never an installed package's
 
@@ -140,21 +144,19 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
         previous = load_routing(ROUTING_FILE) if (only or anatomical) and ROUTING_FILE.exists() else None
         routing = fit.fit_all(params, seed=args.seed, starts=starts, log=fit.progress, only=only,
                               previous=previous, anatomical=anatomical)
-        fit.write_models(params, routing, measured=measured)  # the report is computed on the written model
-        report = fit.fit_report(params, source=spatial)
-        fit.write_models(params, routing, report, measured=measured)
+        fit_checks.write_models(params, routing, measured=measured)  # the report is computed on the written model
+        report = fit_checks.fit_report(params, source=spatial)
+        fit_checks.write_models(params, routing, report, measured=measured)
         if not measured:
-            fit.update_readme_table(report, fit.fit_report(params, source="fixed"))
-        for path in (fit.MEASURED_OUTPUTS if measured else fit.MODEL_OUTPUTS):
+            fit_checks.update_readme_table(report, fit_checks.fit_report(params, source="fixed"))
+        for path in (fit_checks.MEASURED_OUTPUTS if measured else fit_checks.MODEL_OUTPUTS):
             fit.progress(f"wrote {path}")
-    report = fit.fit_report(params, source=spatial if args.source == "mujoco" else args.source)
-    verdict = fit.verdict(report)
+    report = fit_checks.fit_report(params, source=spatial if args.source == "mujoco" else args.source)
+    verdict = fit_checks.verdict(report)
     report["verdict"] = verdict
     if args.source == "mujoco":
         # where the routes run: off the bones, outside the finger, inside a bone (issue 15),
-        # with the targets of mjfinger.anatomy
-        from mjfinger.anatomy import anatomy_report
-        from mjfinger.model import load_model
+        # with the targets of mjfinger.fitting.anatomy
 
         report["anatomy"] = anatomy_report(load_model(spatial), params)
     print(json.dumps(report, indent=1))
@@ -174,7 +176,6 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
               "(models/README.md)", file=sys.stderr)
         return EXIT_NOT_OBTAINED
     if "anatomy" in report and not report["anatomy"]["targets"]["pass"]:
-        from mjfinger.anatomy import TARGETS
 
         tg = report["anatomy"]["targets"]
         missed = [f"{measure} > {tol} mm" for measure, verdict, tol in TARGETS if not tg[verdict]]
@@ -204,10 +205,6 @@ def _say(msg: str) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from mjfinger.experiment import load_experiment
-    from mjfinger.outdir import check_out_dir
-    from mjfinger.pipeline import iter_pipeline
-    from mjfinger.results import write_results
 
     check_out_dir(args.out, args.force, inputs=[args.target] if Path(args.target).is_file() else [])  # before any work
     exp = load_experiment(args.target, parse_sets(args.set))
@@ -215,7 +212,6 @@ def cmd_run(args: argparse.Namespace) -> int:
         _say(f"warning: {w}")
     _say(f"mjfinger run {exp.name}: {len(exp.trajectory)} frames ({exp.trajectory.note})")
     # chunks of frames are solved and written as they come: memory does not grow with the run
-    from mjfinger.pipeline import CHUNK_FRAMES
 
     bar = None
     if len(exp.trajectory) > CHUNK_FRAMES and sys.stderr.isatty():  # a long run: a bar with rate and ETA
@@ -242,8 +238,6 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from mjfinger import render
-    from mjfinger.outdir import read_json
 
     run_dir = Path(args.dir)
     for f in ("frames.csv", "model.xml"):
@@ -260,7 +254,6 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from mjfinger.replay import replay, write_replay
 
     hz = 0.0
     if args.feedback is not None:
@@ -293,7 +286,6 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
-    from mjfinger.batch import run_batch
 
     counts = run_batch(args.sweep, Path(args.out), jobs=args.jobs, engine=args.engine, scheduler=args.scheduler,
                        samples=args.samples, max_cases=args.max_cases)
@@ -316,18 +308,13 @@ def parse_direction(text: str) -> np.ndarray:
 
 
 def cmd_capability(args: argparse.Namespace) -> int:
-    from mjfinger import capability
-    from mjfinger.excursion import check_posture
-    from mjfinger.params import load_defaults
 
     posture = parse_posture(args.posture)
     direction = parse_direction(args.direction) if args.direction else None
     out = None
     if args.out:
-        from mjfinger.outdir import check_out_dir
 
         out = check_out_dir(args.out, args.force)  # before any work
-    from mjfinger import measured_arms
 
     sets = parse_sets(args.set)
     params = load_defaults().with_overrides(sets)
@@ -339,12 +326,11 @@ def cmd_capability(args: argparse.Namespace) -> int:
     problem = capability.CapabilityProblem(params, posture, source=args.source)
     rep = capability.report(problem, direction=direction)
     if out is not None:
-        from mjfinger.outdir import claimed_out_dir
 
         with claimed_out_dir(out, args.force, kind="capability") as tmp:
             (tmp / "capability.json").write_text(json.dumps(rep, indent=1) + "\n")
             if direction is None:
-                capability.figure(rep, tmp / "capability.png")
+                plots.capability_figure(rep, tmp / "capability.png")
         _say(f"wrote {out}: capability.json" + ("" if direction is not None else ", capability.png"))
     if args.json:
         print(json.dumps(rep, indent=1))
@@ -373,7 +359,6 @@ OPENSIM_TOL_MM = 0.3  # moment-arm agreement the export checks and reports
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    from mjfinger.opensim_export import export_opensim
 
     out, rep_ = export_opensim(Path(args.dir))
     print(f"wrote {out}: index_finger.osim, kinematics.mot, tendon_forces.sto, export.json")
@@ -392,7 +377,6 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from mjfinger.bench import main_text, run_bench
 
     r = run_bench(log=_say)
     print(json.dumps(r, indent=1) if args.json else main_text(r))
@@ -401,10 +385,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 # ----------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="mjfinger", description="MuJoCo index finger after Brook et al. (1995).")
+    parser = ArgumentParser(prog="mjfinger", description="MuJoCo index finger after Brook et al. (1995).")
     parser.add_argument("--version", action="version", version=f"mjfinger {__version__}")
     parser.add_argument("--debug", action="store_true", help="show Python tracebacks for errors")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=ArgumentParser)
     sub.required = True
 
     p = sub.add_parser("moment-arms", help="tendon excursions and moment arms at one posture")
@@ -423,7 +407,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "crossings get 4x)")
     p.add_argument("--anatomical", action="store_true",
                    help="the default: fit inside the soft-tissue envelope, outside the bones (beyond what Table 2 "
-                        "demands) and running distally (mjfinger.fit.joint_anatomy, models/README.md), each crossing "
+                        "demands) and running distally (mjfinger.fitting.geometry.joint_anatomy, models/README.md), each crossing "
                         "warm-started from the current routing, as the committed model was")
     p.add_argument("--excursions-only", action="store_true",
                    help="fit to the excursions alone, without the anatomy (the routes before 2026-12-16; "
@@ -518,7 +502,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
-        import signal
 
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # the way out is not to be interrupted again
         print("error: interrupted", file=sys.stderr)
@@ -537,9 +520,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _sigterm_like_ctrl_c() -> None:
     """SIGTERM (a kill, a job scheduler's stop) unwinds like Ctrl-C: temporary result
     folders, locks and half-written files are removed on the way out."""
-    import signal
-    import threading
-
     if threading.current_thread() is not threading.main_thread():
         return
 

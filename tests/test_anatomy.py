@@ -1,13 +1,14 @@
-"""Where the routes run (mjfinger.anatomy): the capsule distance against analytic cases,
+"""Where the routes run (mjfinger.fitting.anatomy): the capsule distance against analytic cases,
 and the report on the model as fitted (the defects issue 15 measured are visible)."""
 
 import numpy as np
 import pytest
 
 from mjfinger import TENDONS
-from mjfinger.anatomy import anatomy_report, capsule_distance
-from mjfinger.model import load_model
-from mjfinger.params import load_defaults
+from mjfinger.core.params import load_defaults
+from mjfinger.fitting.anatomy import anatomy_report
+from mjfinger.fitting.geometry import capsule_distance
+from mjfinger.model.finger import load_model
 
 
 def test_capsule_distance_is_the_distance_to_the_surface():
@@ -43,8 +44,8 @@ def test_report_sees_a_route_through_a_bone():
     arm, 9.1-14.2 mm, clears the bones: no demand), and the targets fail."""
     import mujoco
 
-    from mjfinger.mjcf_builder import build_finger_xml
-    from mjfinger.routing import AXIAL, Crossing, Wrap, load_routing
+    from mjfinger.model.mjcf_builder import build_finger_xml
+    from mjfinger.model.routing import AXIAL, Crossing, Wrap, load_routing
 
     p = load_defaults()
     routing = load_routing()
@@ -64,7 +65,7 @@ def test_table2_demand_of_ui_at_the_mp_is_its_largest_arm_less_the_envelope():
     largest |W| is at -10 deg: b - 2 h (10 deg) = 21.6 mm, 9.6 mm beyond the 12 mm envelope."""
     import math
 
-    from mjfinger.anatomy import envelope_demands_mm
+    from mjfinger.fitting.anatomy import envelope_demands_mm
 
     p = load_defaults()
     b, h = p.si("excursion.UI.mp_b"), p.si("excursion.UI.mp_h")
@@ -80,8 +81,8 @@ def test_forced_wrap_miss_is_the_gap_between_the_straight_path_and_the_cylinder(
     """A straight path 3 mm above a 2 mm cylinder's axis misses it by 1 mm. With the side
     site above the path MuJoCo does not wrap (miss 0); with the side site below the
     cylinder it forces the wrap, and the measure is the 1 mm gap."""
-    from mjfinger import fit
-    from mjfinger.routing import Wrap
+    from mjfinger.fitting import fit
+    from mjfinger.model.routing import Wrap
 
     ev = fit.CrossingEvaluator("pip", np.array([0.0]), "proximal")
     P, D = (-0.010, 0.003), (0.010, 0.003)
@@ -96,31 +97,31 @@ def test_the_anatomical_fit_keeps_a_crossing_out_of_the_bone_and_on_target():
     the anatomical refit, 2026-12-16): its distal site lies 4.3 mm inside the proximal
     phalanx (bone radius + 0.5 mm clearance); the anatomical fit puts it outside the bone,
     and still meets the excursion tolerance (moment arm RMS <= 0.5 mm, max <= 1 mm)."""
-    from mjfinger import fit
-    from mjfinger.excursion import range_of_motion
-    from mjfinger.routing import AXIAL, Crossing, Wrap, plane_to_body
+    from mjfinger.fitting import fit, geometry, report, targets
+    from mjfinger.model.excursion import range_of_motion
+    from mjfinger.model.routing import AXIAL, Crossing, Wrap, plane_to_body
 
     p = load_defaults()
-    name, an = "FDS.mp_flex", fit.joint_anatomy(p)["mp_flex"]
+    name, an = "FDS.mp_flex", geometry.joint_anatomy(p)["mp_flex"]
     rom = range_of_motion(p)
     before = Crossing(name, P=(-0.009734094748298375, -0.011250207105585372),
                       D=(0.015464090728014931, 0.00012460886452509218), axial=AXIAL[name],
                       wrap=Wrap("distal", (0.0031187121086290693, 0.0025745873038349565), 0.011586286147963889,
                                 (0.012738734194353264, -0.007019282945680312)))
-    res = fit.fit_crossing(name, fit.crossing_targets(p)[name], rom, rng=np.random.default_rng(0), starts=4,
+    res = fit.fit_crossing(name, targets.crossing_targets(p)[name], rom, rng=np.random.default_rng(0), starts=4,
                            anatomy=an, previous=before)
-    depth = lambda c: fit._bone_depth(plane_to_body("mp_flex", c.D, AXIAL[name], np.zeros(3))[None], an.dist_bone)[0]
+    depth = lambda c: geometry._bone_depth(plane_to_body("mp_flex", c.D, AXIAL[name], np.zeros(3))[None], an.dist_bone)[0]
     assert depth(before) > 3e-3
     # the penalty is soft (scaled by 1e-5 m): the 0.5 mm clearance is met to ~20 um, the bone by far
     assert depth(res.crossing) <= 2e-5
-    assert res.w_rms_mm <= fit.W_RMS_TOL_MM and res.w_max_mm <= fit.W_MAX_TOL_MM
+    assert res.w_rms_mm <= report.W_RMS_TOL_MM and res.w_max_mm <= report.W_MAX_TOL_MM
 
 
 def test_segment_samples_are_evenly_spaced_on_the_straight_path():
     """A straight PIP crossing at 0 deg from (-10, 3) to (10, 3) mm (plane u, v): four
     interior samples at u = -6, -2, 2, 6 mm, v = 3 mm (body x, z), in both frames alike
     at 0 deg; without samples a straight path has no interior points."""
-    from mjfinger import fit
+    from mjfinger.fitting import fit
 
     ev = fit.CrossingEvaluator("pip", np.array([0.0]), None)
     ev.evaluate((-0.010, 0.003), (0.010, 0.003))
@@ -137,8 +138,8 @@ def test_table2_bone_demand_of_fds_at_the_pip_is_the_bone_radius_less_its_d():
     the axis lies 4.8 - 4.13 = 0.67 mm inside the proximal phalanx (radius 4.8 mm, the
     larger beside the PIP). Likewise FDP at the DIP: 4.0 - 2.97 mm. An arm that clears the
     bones (FDS at the MP, d = 9.56 mm against 5.5) demands nothing."""
-    from mjfinger.anatomy import bone_demands_mm
-    from mjfinger.mjcf_builder import BONE_RADII
+    from mjfinger.fitting.anatomy import bone_demands_mm
+    from mjfinger.model.mjcf_builder import BONE_RADII
 
     p = load_defaults()
     dem = bone_demands_mm(p)
@@ -153,7 +154,7 @@ def test_table2_bone_demand_of_fds_at_the_pip_is_the_bone_radius_less_its_d():
 def test_backtrack_is_how_far_the_straight_path_runs_back():
     """A straight PIP crossing at 0 deg from u = -10 to u = +10 mm runs distally
     (backtrack 0); from u = +5 back to u = -5 mm it runs 10 mm back toward the wrist."""
-    from mjfinger import fit
+    from mjfinger.fitting import fit
 
     ev = fit.CrossingEvaluator("pip", np.array([0.0]), None)
     ev.evaluate((-0.010, 0.003), (0.010, 0.003))
@@ -170,8 +171,8 @@ def test_join_bounds_follow_the_neighbouring_sites():
     the two MP crossings) is free."""
     import math
 
-    from mjfinger import fit
-    from mjfinger.routing import AXIAL, Crossing
+    from mjfinger.fitting import fit, geometry
+    from mjfinger.model.routing import AXIAL, Crossing
 
     p = load_defaults()
     L = {"pip": p.si("segment.proximal.length"), "dip": p.si("segment.middle.length")}
@@ -181,7 +182,7 @@ def test_join_bounds_follow_the_neighbouring_sites():
     lo, hi = fit._join_bounds("FDS.mp_flex", {"FDS.pip": pip}, L)
     assert lo == -math.inf and hi == pytest.approx(-0.007 + L["pip"])
     _, hi_box = fit._join_bounds("FDS.mp_flex", {}, L)
-    assert hi_box == pytest.approx(fit.ENVELOPE["pip"]["P"][0][1] + L["pip"])
+    assert hi_box == pytest.approx(geometry.ENVELOPE["pip"]["P"][0][1] + L["pip"])
     assert fit._join_bounds("FDS.mp_add", {"FDS.mp_flex": mp}, L) == (-math.inf, math.inf)
 
 
@@ -192,8 +193,8 @@ def test_tangent_points_match_a_copy_by_copy_loop():
     for a crossing that wraps at some angles and not at others."""
     import mujoco
 
-    from mjfinger import fit
-    from mjfinger.routing import JOINT_AXES, Wrap
+    from mjfinger.fitting import fit
+    from mjfinger.model.routing import JOINT_AXES, Wrap
 
     angles = np.radians(np.linspace(-10, 100, 23))
     ev = fit.CrossingEvaluator("pip", angles, "proximal")

@@ -4,8 +4,8 @@ import csv
 
 import pytest
 
-from mjfinger.batch import plan_cases, run_batch
-from mjfinger.errors import InputFileError
+from mjfinger.core.errors import InputFileError
+from mjfinger.study.batch import plan_cases, run_batch
 
 
 def test_grid_is_the_cartesian_product():
@@ -123,8 +123,8 @@ def test_the_parquet_file_holds_what_cases_csv_holds(tmp_path):
 def test_a_sweep_too_large_is_counted_and_refused_before_it_is_built(sweep, count):
     """A sweep's cases are counted before any is built: beyond MAX_CASES it is a clear
     error naming the count and how to raise the limit; --max-cases N raises it."""
-    from mjfinger.batch import MAX_CASES, plan_cases
-    from mjfinger.errors import InputFileError
+    from mjfinger.core.errors import InputFileError
+    from mjfinger.study.batch import MAX_CASES, plan_cases
 
     spec = {"sweep": {"target": "pinch", **sweep}}
     if sweep["mode"] == "grid":

@@ -9,9 +9,9 @@ import pytest
 from scipy.optimize import linprog
 
 from mjfinger import MUSCLES, TENDON_INDEX
-from mjfinger.capability import CapabilityProblem
-from mjfinger.params import load_defaults
-from mjfinger.tendon_qp import TrajectoryQP
+from mjfinger.core.params import load_defaults
+from mjfinger.dynamics.capability import CapabilityProblem
+from mjfinger.dynamics.tendon_qp import TrajectoryQP
 
 PARAMS = load_defaults()
 T = TENDON_INDEX
@@ -190,8 +190,8 @@ def test_capability_command_direction_polytope_and_files(tmp_path):
 def test_capability_along_a_trajectory_is_the_lp_at_each_frame():
     """output.capability: per loaded frame, the largest force along the frame's own load
     (the finger pushes with -tip force) and the task's share of it; NaN without a load."""
-    from mjfinger.experiment import load_experiment
-    from mjfinger.pipeline import run_pipeline
+    from mjfinger.config.experiment import load_experiment
+    from mjfinger.dynamics.pipeline import run_pipeline
 
     exp = load_experiment("pinch", {"output.capability": "true", "trajectory.duration_s": "0.25"})
     res = run_pipeline(exp)

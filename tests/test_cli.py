@@ -87,7 +87,7 @@ def test_fit_check_passes_on_the_committed_model_and_fails_a_missed_anatomy_targ
     """`fit-tendons --check` on the committed routes: exit 0, every fit pair and every
     anatomy target met, one summary line on stderr. With a route that misses an anatomy
     target (the report replaced by one whose bone target fails) it exits 3 and names it."""
-    from mjfinger import anatomy
+    from mjfinger.fitting import anatomy
 
     assert main(["fit-tendons", "--check"]) == 0
     out, err = capsys.readouterr()

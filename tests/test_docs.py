@@ -1,13 +1,13 @@
 """Generated docs are current: each carries its provenance, made from the code and data
-of this checkout (mjfinger.docgen). Cheap: hashes, nothing is regenerated here."""
+of this checkout (mjfinger.study.docgen). Cheap: hashes, nothing is regenerated here."""
 
 import re
 import shutil
 
 import pytest
 
-from mjfinger import docgen
-from mjfinger.docgen import GENERATED, REPO
+from mjfinger.study import docgen
+from mjfinger.study.docgen import GENERATED, REPO
 
 
 @pytest.mark.parametrize("doc", list(GENERATED))
@@ -59,7 +59,7 @@ def test_the_inputs_hash_sees_code_and_data_but_not_docstrings_or_comments(tmp_p
 def test_a_quick_scorecard_never_writes_the_doc(capsys):
     """--quick (and any resized study) prints; with --write it is refused with one error
     line, and docs/reproduction.md is untouched."""
-    from mjfinger.scorecard import main
+    from mjfinger.study.scorecard import main
 
     doc = REPO / "docs" / "reproduction.md"
     before = doc.read_bytes()
@@ -74,7 +74,7 @@ def test_a_quick_scorecard_never_writes_the_doc(capsys):
 
 
 def test_a_generator_writes_atomically_with_provenance_and_never_through_a_link(tmp_path, capsys):
-    from mjfinger.moment_arms import main
+    from mjfinger.study.moment_arms import main
 
     out = tmp_path / "ma.md"
     assert main(["--write", "--out", str(out)]) == 0
@@ -96,7 +96,7 @@ def test_a_generator_writes_atomically_with_provenance_and_never_through_a_link(
 
 @pytest.mark.parametrize("samples", ["0", "-3"])
 def test_a_scorecard_without_calibration_samples_is_refused(capsys, samples):
-    from mjfinger.scorecard import main
+    from mjfinger.study.scorecard import main
 
     assert main(["--quick", "--json", "--samples", samples]) == 2
     err = capsys.readouterr().err.strip().splitlines()

@@ -23,7 +23,7 @@ from pathlib import Path
 import pytest
 
 from mjfinger.cli import build_parser
-from mjfinger.docgen import REPO
+from mjfinger.study.docgen import REPO
 
 DOCS = ["README.md", *sorted(str(p.relative_to(REPO)) for p in (REPO / "docs").glob("*.md")), "models/README.md",
         "benchmarks/README.md"]
@@ -86,9 +86,9 @@ SMOKE: list[tuple[str, str, list[str]]] = [
     ("python -m mjfinger.scorecard", "python -m mjfinger.scorecard --quick --samples 1 --json > results/score.json",
      ["results/score.json"]),
     ("python -m mjfinger.scorecard", "python -m mjfinger.scorecard --readings --write", ["docs/readings.md"]),
-    ("python -m mjfinger.moment_arms", "python -m mjfinger.moment_arms --write", ["docs/moment_arms.md", "docs/moment_arms.png"]),
-    ("python -m mjfinger.capability", "python -m mjfinger.capability --write", ["docs/capability.md", "docs/capability.png"]),
-    ("python -m mjfinger.validation", "python -m mjfinger.validation --write", ["docs/validation.md"]),
+    ("python -m mjfinger.study.moment_arms", "python -m mjfinger.study.moment_arms --write", ["docs/moment_arms.md", "docs/moment_arms.png"]),
+    ("python -m mjfinger.study.capability_doc", "python -m mjfinger.study.capability_doc --write", ["docs/capability.md", "docs/capability.png"]),
+    ("python -m mjfinger.study.validation", "python -m mjfinger.study.validation --write", ["docs/validation.md"]),
     ("python experiments/forward_validation.py", "python experiments/forward_validation.py --write",
      ["docs/forward_validation.md"]),
     ("python -m mjfinger.docgen", "python -m mjfinger.docgen", []),  # every generated doc current (exit 0)

@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mjfinger import JOINTS, TENDON_INDEX, TENDONS
-from mjfinger.excursion import HOOD_BRANCHES, ExcursionModel, landsmeer3, range_of_motion
-from mjfinger.params import load_defaults
+from mjfinger.core.params import load_defaults
+from mjfinger.model.excursion import HOOD_BRANCHES, ExcursionModel, landsmeer3, range_of_motion
 
 PARAMS = load_defaults()
 ROM = range_of_motion(PARAMS)

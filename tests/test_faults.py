@@ -26,7 +26,7 @@ from file_helpers import set_csv_cell
 from proc_helpers import HAVE_PROC, alive, children
 
 from mjfinger.cli import main
-from mjfinger.outdir import MARKER, atomic_path, claimed_out_dir, write_file_atomic
+from mjfinger.io.outdir import MARKER, atomic_path, claimed_out_dir, write_file_atomic
 
 SHORT = ["--set", "trajectory.duration_s=0.12", "--set", "trajectory.move_end_s=0.1"]  # 241 frames, ~1 s
 
@@ -293,7 +293,7 @@ def test_a_corrupt_batch_plan_is_a_clear_error(tmp_path, capsys):
 # Non-finite results are never 'ok'
 # ----------------------------------------------------------------------------
 def test_a_non_finite_frame_is_marked_and_the_run_says_so(tmp_path, monkeypatch, capsys):
-    from mjfinger import reactions
+    from mjfinger.dynamics import reactions
 
     real = reactions.ReactionSolver.reactions_over_frames
 
@@ -306,7 +306,7 @@ def test_a_non_finite_frame_is_marked_and_the_run_says_so(tmp_path, monkeypatch,
     out = tmp_path / "r"
     code, err = run_cli(capsys, "run", "pinch", "--out", out, "--no-video", *SHORT)
     assert code == 3 and "status 'nonfinite'" in err, err
-    from mjfinger.frames import read_frames
+    from mjfinger.io.frames import read_frames
 
     fr = read_frames(out / "frames.csv")
     assert fr["status"][5] == "nonfinite" and np.sum(fr["status"] == "ok") == len(fr["status"]) - 1
@@ -370,7 +370,7 @@ def test_a_run_that_finishes_between_check_and_claim_is_seen(tmp_path, monkeypat
     """The race two concurrent runs can hit: the first places its results after the
     second checked the folder but before it claimed it. The second must then refuse
     (folder not empty), not run and report an intruder."""
-    from mjfinger import outdir
+    from mjfinger.io import outdir
 
     out = tmp_path / "r"
     real = outdir.claim_lock

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from mjfinger import JOINTS, TENDONS
-from mjfinger.experiment import load_experiment
-from mjfinger.findings import FINDINGS, SILENT_N, frames_of
-from mjfinger.pipeline import run_pipeline
+from mjfinger.config.experiment import load_experiment
+from mjfinger.dynamics.pipeline import run_pipeline
+from mjfinger.study.findings import FINDINGS, SILENT_N, frames_of
 
 BY_KEY = {f.key: f for f in FINDINGS}
 
@@ -130,7 +130,7 @@ MECHANISMS = {
 
 @pytest.fixture(scope="module")
 def frames():
-    from mjfinger.scorecard import run_experiments
+    from mjfinger.study.scorecard import run_experiments
 
     return run_experiments({})
 
@@ -154,10 +154,10 @@ def test_a_failing_finding_explains_itself_with_numbers(frames, key):
 
 def test_frames_in_memory_equal_frames_read_back(tmp_path):
     """findings evaluate either a run in memory or its frames.csv: the two must be the
-    same columns with the same numbers (one schema, mjfinger.frames)."""
-    from mjfinger.frames import frames_of as columns
-    from mjfinger.frames import read_frames
-    from mjfinger.results import write_results
+    same columns with the same numbers (one schema, mjfinger.io.frames)."""
+    from mjfinger.io.frames import frames_of as columns
+    from mjfinger.io.frames import read_frames
+    from mjfinger.output.results import write_results
 
     res = run_pipeline(load_experiment("pinch", {"trajectory.duration_s": "0.12", "trajectory.move_end_s": "0.1"}))
     write_results(res, tmp_path / "r", video=False, figures=False)

@@ -13,8 +13,8 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mjfinger.errors import UserError
-from mjfinger.params import load_defaults
+from mjfinger.core.errors import UserError
+from mjfinger.core.params import load_defaults
 
 PARAMS = load_defaults()
 KEYS = sorted(PARAMS.keys())
@@ -60,7 +60,7 @@ toml_line = st.one_of(
 @SETTINGS
 @given(lines=st.lists(toml_line, max_size=8))
 def test_experiment_files_load_or_name_the_file(tmp_path_factory, lines):
-    from mjfinger.experiment import load_experiment
+    from mjfinger.config.experiment import load_experiment
 
     d = tmp_path_factory.mktemp("exp")
     (d / "pinch.toml").write_text(PINCH_TOML)
@@ -78,8 +78,8 @@ def test_experiment_files_load_or_name_the_file(tmp_path_factory, lines):
 @SETTINGS
 @given(lines=st.lists(toml_line, max_size=6), grid=st.lists(typed, min_size=1, max_size=3))
 def test_sweep_files_plan_or_name_the_file(tmp_path_factory, lines, grid):
-    from mjfinger.batch import plan_cases
-    from mjfinger.params import parse_toml
+    from mjfinger.core.params import parse_toml
+    from mjfinger.study.batch import plan_cases
 
     text = '[sweep]\ntarget = "pinch"\nmode = "grid"\n[grid]\n"load.force_scale" = [' + ",".join(grid) + "]\n" + "\n".join(lines)
     try:
@@ -96,8 +96,8 @@ csv_cell = st.one_of(st.floats(-1e3, 1e3).map(lambda v: f"{v:.6g}"), st.just("na
 @given(steps=st.lists(st.floats(1e-4, 5.0), min_size=2, max_size=30), angles=st.floats(0, 40),
        poison=st.one_of(st.none(), st.tuples(st.integers(0, 29), st.integers(0, 4), csv_cell)))
 def test_trajectory_csv_with_gaps_reads_or_names_the_line(tmp_path_factory, steps, angles, poison):
-    from mjfinger.excursion import range_of_motion
-    from mjfinger.trajectory import MAX_FRAMES, read_csv
+    from mjfinger.io.trajectory import MAX_FRAMES, read_csv
+    from mjfinger.model.excursion import range_of_motion
 
     t = np.concatenate([[0.0], np.cumsum(steps)])
     rows = [[f"{ti:.9g}", f"{angles:.6g}", "0", f"{angles:.6g}", "10"] for ti in t]
@@ -119,7 +119,7 @@ def test_trajectory_csv_with_gaps_reads_or_names_the_line(tmp_path_factory, step
 @given(cut=st.floats(0, 1), mutate=st.one_of(st.none(), st.tuples(st.integers(0, 2000), st.sampled_from(
     [b",", b"\n", b"x", b"nan", b"\xff", b"", b"-"]))))
 def test_frames_reader_on_damaged_files(tmp_path_factory, cut, mutate):
-    from mjfinger.frames import read_frames
+    from mjfinger.io.frames import read_frames
 
     src = FRAMES_CSV
     data = src[: max(1, int(len(src) * cut))] if cut < 1 else src
@@ -139,10 +139,10 @@ def test_frames_reader_on_damaged_files(tmp_path_factory, cut, mutate):
 
 def _frames_csv() -> bytes:
 
-    from mjfinger.experiment import load_experiment
-    from mjfinger.frames import HEADER
-    from mjfinger.pipeline import run_pipeline
-    from mjfinger.results import write_frame_rows
+    from mjfinger.config.experiment import load_experiment
+    from mjfinger.dynamics.pipeline import run_pipeline
+    from mjfinger.io.frames import HEADER
+    from mjfinger.output.results import write_frame_rows
 
     res = run_pipeline(load_experiment("pinch", {"trajectory.duration_s": "0.12", "trajectory.move_end_s": "0.1",
                                                  "trajectory.dt_s": "0.01"}))

@@ -29,7 +29,7 @@ def test_a_table_value_of_the_wrong_type_is_refused(tmp_path, capsys, value, fra
 
 
 def _with_base(tmp_path, capsys, body):
-    from mjfinger.assets import EXPERIMENTS_DIR
+    from mjfinger.core.assets import EXPERIMENTS_DIR
 
     return run(tmp_path, capsys, f'[experiment]\nbase = "{EXPERIMENTS_DIR / "pinch.toml"}"\n' + body)
 

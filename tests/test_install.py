@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from mjfinger.assets import SOURCE_ROOT
+from mjfinger.core.assets import SOURCE_ROOT
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +32,7 @@ def run(site, cwd, *args):
 
 
 def test_the_wheel_runs_the_main_job_from_another_folder(site, tmp_path):
-    p = run(site, tmp_path, "-c", "import mjfinger, mjfinger.assets as a; print(mjfinger.__file__); print(a.MODELS_DIR)")
+    p = run(site, tmp_path, "-c", "import mjfinger, mjfinger.core.assets as a; print(mjfinger.__file__); print(a.MODELS_DIR)")
     assert p.returncode == 0, p.stderr
     where, models = p.stdout.split()
     assert where.startswith(str(site)) and models.startswith(str(site))  # not this checkout
@@ -49,10 +49,10 @@ def test_the_wheel_runs_the_main_job_from_another_folder(site, tmp_path):
 
 
 def test_the_wheel_refuses_to_rewrite_what_belongs_to_a_checkout(site, tmp_path):
-    for args in (("-m", "mjfinger", "fit-tendons", "--only", "UI.mp_flex"), ("-m", "mjfinger.capability", "--write")):
+    for args in (("-m", "mjfinger", "fit-tendons", "--only", "UI.mp_flex"), ("-m", "mjfinger.dynamics.capability", "--write")):
         p = run(site, tmp_path, *args)
         lines = p.stderr.strip().splitlines()
         assert p.returncode == 2 and len(lines) == 1 and lines[0].startswith("error:") and "source checkout" in lines[0], p.stderr
-    p = run(site, tmp_path, "-m", "mjfinger.capability", "--write", "--out", "cap.md")  # elsewhere: fine
+    p = run(site, tmp_path, "-m", "mjfinger.dynamics.capability", "--write", "--out", "cap.md")  # elsewhere: fine
     assert p.returncode == 0, p.stderr
     assert (tmp_path / "cap.md").read_text().startswith("# What the finger can do")

@@ -5,11 +5,11 @@ import math
 import mujoco
 import numpy as np
 
-from mjfinger.contact import FingertipLoad
-from mjfinger.inverse import inverse_dynamics
-from mjfinger.params import load_defaults
-from mjfinger.pipeline import build_analysis_finger
-from mjfinger.trajectory import Trajectory, euler_consistent_derivatives
+from mjfinger.core.params import load_defaults
+from mjfinger.dynamics.analysis_model import build_analysis_finger
+from mjfinger.dynamics.inverse import inverse_dynamics
+from mjfinger.io.trajectory import Trajectory, euler_consistent_derivatives
+from mjfinger.model.contact import FingertipLoad
 
 PARAMS = load_defaults()
 SEG = ("proximal", "middle", "distal")
@@ -128,8 +128,8 @@ def test_passive_joint_springs_are_subtracted_from_the_tendons_moments():
     import numpy as np
 
     from mjfinger import JOINTS
-    from mjfinger.experiment import load_experiment
-    from mjfinger.pipeline import run_pipeline
+    from mjfinger.config.experiment import load_experiment
+    from mjfinger.dynamics.pipeline import run_pipeline
 
     k = {"mp_flex": 0.2, "mp_add": 0.1, "pip": 0.1, "dip": 0.05}
     ov = {f"model.joint.stiffness_Nm_per_rad.{j}": v for j, v in k.items()}

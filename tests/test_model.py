@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from mjfinger import JOINTS, TENDONS
-from mjfinger.excursion import ExcursionModel, range_of_motion
-from mjfinger.fit import E_RMS_TOL_MM, HOOD_PAIRS, W_MAX_TOL_MM, W_RMS_TOL_MM, fit_report, verdict
-from mjfinger.model import Finger
-from mjfinger.params import load_defaults
-from mjfinger.routing import MODELS_DIR, load_routing
+from mjfinger.core.params import load_defaults
+from mjfinger.fitting.report import E_RMS_TOL_MM, HOOD_PAIRS, W_MAX_TOL_MM, W_RMS_TOL_MM, fit_report, verdict
+from mjfinger.model.excursion import ExcursionModel, range_of_motion
+from mjfinger.model.finger import Finger
+from mjfinger.model.routing import MODELS_DIR, load_routing
 
 PARAMS = load_defaults()
 
@@ -155,7 +155,7 @@ def test_engine_fingerprint_matches_the_running_mujoco():
     the running MuJoCo must reproduce it to 1 um (4.0.x agree to round-off)."""
     import mujoco
 
-    from mjfinger import model as model_mod
+    from mjfinger.model import finger as model_mod
 
     for source in model_mod.MODEL_FILES:
         m = mujoco.MjModel.from_xml_path(str(model_mod.model_path(source)))
@@ -168,8 +168,8 @@ def test_engine_that_moves_a_tendon_is_refused(tmp_path, monkeypatch, capsys):
     with one clear error, exit 2, before any work."""
     import json
 
-    from mjfinger import model as model_mod
     from mjfinger.cli import main
+    from mjfinger.model import finger as model_mod
 
     stored = json.loads(model_mod.FINGERPRINT_FILE.read_text())
     stored["lengths_m"]["mujoco"][2][TENDONS.index("UI")] += 0.038
@@ -203,8 +203,8 @@ def test_a_fingerprint_file_that_would_switch_the_check_off_is_refused(tmp_path,
 
     import mujoco
 
-    from mjfinger import model as model_mod
-    from mjfinger.errors import UserError
+    from mjfinger.core.errors import UserError
+    from mjfinger.model import finger as model_mod
 
     stored = json.loads(model_mod.FINGERPRINT_FILE.read_text())
     damage(stored)
@@ -228,7 +228,8 @@ def test_hood_check_integrates_the_additive_reading(report):
     kinks, which Gauss-Legendre integrates poorly: measured 30 um at PIP 100 deg). Its own
     error against the min of eqs. (4j)-(4k) has the DIP arm's max at about the 1.88 mm jump
     where the min switches branch."""
-    from mjfinger.fit import _hood_additive, check_grids, crossing_targets
+    from mjfinger.fitting.report import _hood_additive, check_grids
+    from mjfinger.fitting.targets import crossing_targets
 
     sweeps, grid = check_grids(PARAMS)
     hood = _hood_additive(PARAMS, sweeps, grid)

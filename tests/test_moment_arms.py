@@ -2,14 +2,14 @@
 
 import numpy as np
 
-from mjfinger.moment_arms import build, published, sweeps
+from mjfinger.study.moment_arms import build, published, sweeps
 
 
 def test_the_sweeps_are_the_derivatives_of_the_excursions():
     """The analytic moment arm of the sweep equals the central difference of the analytic
     excursion along the swept joint (1e-6 mm: second-order error of a 1e-5 rad step)."""
-    from mjfinger.params import load_defaults
-    from mjfinger.readings import moment_arm_function
+    from mjfinger.core.params import load_defaults
+    from mjfinger.model.readings import moment_arm_function
 
     fn = moment_arm_function(load_defaults().with_overrides({"model.moment_arm_source": "analytic"}))
     sw = sweeps()
@@ -40,9 +40,10 @@ def test_measured_option_puts_the_mean_arm_on_the_measurement():
     range_deg, (E(hi) - E(lo)) / (hi - lo) from the excursion model itself, is the measured
     value (1e-12 m: the derivation is exact); every other coefficient keeps Table 2; the
     replaced ones are marked derived."""
-    from mjfinger import JOINTS, TENDON_INDEX, measured_arms
-    from mjfinger.excursion import ExcursionModel
-    from mjfinger.params import load_defaults
+    from mjfinger import JOINTS, TENDON_INDEX
+    from mjfinger.core.params import load_defaults
+    from mjfinger.model import measured_arms
+    from mjfinger.model.excursion import ExcursionModel
 
     base = load_defaults().with_overrides({"model.moment_arm_source": "analytic"})
     meas = measured_arms.apply(base.with_overrides({"model.moment_arm_data": "measured"}))
@@ -91,15 +92,16 @@ def test_measured_routes_match_the_measured_excursions():
     flexor pairs within the fit tolerance (moment arm RMS <= 0.5 mm, max <= 1 mm), and its
     FDP DIP arm at DIP 40 deg within 1 mm of the measured model's (6.5 mm mean, not
     Table 2's 4.1)."""
-    from mjfinger import fit, measured_arms
-    from mjfinger.excursion import ExcursionModel
-    from mjfinger.model import Finger
-    from mjfinger.params import load_defaults
+    from mjfinger.core.params import load_defaults
+    from mjfinger.fitting import report
+    from mjfinger.model import measured_arms
+    from mjfinger.model.excursion import ExcursionModel
+    from mjfinger.model.finger import Finger
 
     p = measured_arms.apply(load_defaults().with_overrides({"model.moment_arm_data": "measured"}))
-    rep = fit.fit_report(p, source="mujoco_measured")
+    rep = report.fit_report(p, source="mujoco_measured")
     for pair in ("FDS.mp_flex", "FDS.pip", "FDP.mp_flex", "FDP.pip", "FDP.dip"):
-        assert rep["pairs"][pair]["W_rms_mm"] <= fit.W_RMS_TOL_MM and rep["pairs"][pair]["W_max_mm"] <= fit.W_MAX_TOL_MM
+        assert rep["pairs"][pair]["W_rms_mm"] <= report.W_RMS_TOL_MM and rep["pairs"][pair]["W_max_mm"] <= report.W_MAX_TOL_MM
     q = np.radians([[0.0, 0.0, 0.0, 40.0]])
     _, W_mj = Finger.load("mujoco_measured").excursions_and_moment_arms(q, lu_origin="fixed")
     W_an = ExcursionModel.from_params(p).moment_arms(q)

@@ -1,7 +1,7 @@
 """Hill muscles (model.muscles = hill): MuJoCo's curves, their exact inverse, the
 excitations through MuJoCo's activation step, and the run and replay with them.
 
-References are independent of mjfinger.muscles' formulas: MuJoCo's C functions
+References are independent of mjfinger.dynamics.muscles' formulas: MuJoCo's C functions
 (mju_muscleGain/Bias/Dynamics) and MuJoCo's own stepping of the run's model.xml.
 """
 
@@ -12,14 +12,14 @@ import numpy as np
 import pytest
 
 from mjfinger import MUSCLES
-from mjfinger.experiment import load_experiment
-from mjfinger.frames import read_frames
-from mjfinger.model import Finger, load_model, load_run_model
-from mjfinger.muscles import MuscleArchitecture, architecture_of, muscle_actuators
-from mjfinger.params import load_defaults
-from mjfinger.pipeline import run_pipeline
-from mjfinger.replay import replay, write_replay
-from mjfinger.results import write_results
+from mjfinger.config.experiment import load_experiment
+from mjfinger.core.params import load_defaults
+from mjfinger.dynamics.muscles import MuscleArchitecture, architecture_of, muscle_actuators
+from mjfinger.dynamics.pipeline import run_pipeline
+from mjfinger.dynamics.replay import replay, write_replay
+from mjfinger.io.frames import read_frames
+from mjfinger.model.finger import Finger, load_model, load_run_model
+from mjfinger.output.results import write_results
 
 HILL = {"model.muscles": "hill"}
 
@@ -99,7 +99,7 @@ def test_run_model_pulls_each_tendon_with_the_frames_force(hill_dir):
         a = np.array([fr[f"a_{mu}"][k] for mu in MUSCLES])
         u = np.array([fr[f"u_{mu}"][k] for mu in MUSCLES])
         d.qpos[qadr] = q[k]
-        d.qvel[qadr] = (q[k] - q[k - 1]) / h  # Euler-consistent velocity (mjfinger.trajectory); nq = nv, qadr = dofadr
+        d.qvel[qadr] = (q[k] - q[k - 1]) / h  # Euler-consistent velocity (mjfinger.io.trajectory); nq = nv, qadr = dofadr
         d.act[m.actuator_actadr[ids]] = a
         d.ctrl[:] = 0.0
         d.ctrl[ids] = u
@@ -152,7 +152,7 @@ def test_passive_force_beyond_the_optimum_is_marked():
 
 
 def test_hill_needs_the_mjcf_tendons():
-    from mjfinger.errors import UserError
+    from mjfinger.core.errors import UserError
 
     with pytest.raises(UserError, match="moment_arm_source = mujoco"):
         run_pipeline(load_experiment("pinch", overrides={**HILL, "model.moment_arm_source": "analytic"}))

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from mjfinger.outdir import MARKER
+from mjfinger.io.outdir import MARKER
 
 SHORT = ["--set", "trajectory.duration_s=0.06", "--set", "trajectory.move_start_s=0.01", "--set", "trajectory.move_end_s=0.05"]
 SWEEP = ('[sweep]\ntarget = "pinch"\nmode = "grid"\nfigures = false\noutputs = "summary"\n[grid]\n"load.force_scale" = [1.0, 1.5]\n'
@@ -135,7 +135,7 @@ def test_a_lock_is_never_seen_empty(tmp_path, monkeypatch):
     would take for a stale lock and delete."""
     import os
 
-    from mjfinger import outdir
+    from mjfinger.io import outdir
 
     out = tmp_path / "r"
     seen = []

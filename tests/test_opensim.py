@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from mjfinger import JOINTS, TENDONS
-from mjfinger.experiment import load_experiment
-from mjfinger.frames import read_frames
-from mjfinger.pipeline import run_pipeline
-from mjfinger.results import write_results
+from mjfinger.config.experiment import load_experiment
+from mjfinger.dynamics.pipeline import run_pipeline
+from mjfinger.io.frames import read_frames
+from mjfinger.output.results import write_results
 
 osim = pytest.importorskip("opensim")
 
@@ -22,7 +22,7 @@ TOL_MM = 0.3  # the issue's bound on moment-arm agreement
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
     """A free (no load) pinch exported: its inverse dynamics is the skeleton's alone."""
-    from mjfinger.opensim_export import export_opensim
+    from mjfinger.output.opensim_export import export_opensim
 
     run = tmp_path_factory.mktemp("osim") / "free"
     write_results(run_pipeline(load_experiment("pinch", {"load.kind": "none"})), run, video=False, figures=False)

@@ -8,11 +8,11 @@ import xml.etree.ElementTree as ET
 import mujoco
 
 from mjfinger import JOINTS, TENDONS
-from mjfinger.experiment import load_experiment
-from mjfinger.model import load_run_model
-from mjfinger.opensim_export import export_opensim
-from mjfinger.pipeline import run_pipeline
-from mjfinger.results import write_results
+from mjfinger.config.experiment import load_experiment
+from mjfinger.dynamics.pipeline import run_pipeline
+from mjfinger.model.finger import load_run_model
+from mjfinger.output.opensim_export import export_opensim
+from mjfinger.output.results import write_results
 
 
 def test_export_without_opensim_writes_the_files_and_says_it_did_not_check(tmp_path, monkeypatch):

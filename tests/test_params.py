@@ -5,8 +5,8 @@ import math
 import pytest
 
 from mjfinger import MUSCLES
-from mjfinger.errors import ParameterError
-from mjfinger.params import STATUSES, load_defaults
+from mjfinger.core.errors import ParameterError
+from mjfinger.core.params import STATUSES, load_defaults
 
 PARAMS = load_defaults()
 
@@ -83,7 +83,7 @@ def test_every_number_has_a_physical_domain_that_holds_its_value_and_range():
     """Issue 18: every parameter has a domain in parameters.toml (inline, or in
     [domains] for the keys experiment files define); defaults, sensitivity ranges and
     the built-in experiments' values lie inside it."""
-    from mjfinger.experiment import BUILTIN, load_experiment
+    from mjfinger.config.experiment import BUILTIN, load_experiment
 
     sets = [load_defaults()] + [load_experiment(name).params for name in BUILTIN]
     for params in sets:

@@ -4,12 +4,13 @@ import numpy as np
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from mjfinger.errors import InputFileError
-from mjfinger.excursion import ExcursionModel, range_of_motion
-from mjfinger.params import load_defaults
-from mjfinger.readings import band_epsilons
-from mjfinger.tendon_qp import ExtensorMechanism, TendonForceQP, TrajectoryQP
-from mjfinger.trajectory import read_csv
+from mjfinger.core.errors import InputFileError
+from mjfinger.core.params import load_defaults
+from mjfinger.dynamics.extensor import ExtensorMechanism
+from mjfinger.dynamics.tendon_qp import TendonForceQP, TrajectoryQP
+from mjfinger.io.trajectory import read_csv
+from mjfinger.model.excursion import ExcursionModel, range_of_motion
+from mjfinger.model.readings import band_epsilons
 
 PARAMS = load_defaults()
 ROM = range_of_motion(PARAMS)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from mjfinger import JOINTS, TENDONS
-from mjfinger.model import Finger
-from mjfinger.reactions import ReactionSolver
+from mjfinger.dynamics.reactions import ReactionSolver
+from mjfinger.model.finger import Finger
 
 FINGER = Finger.load("mujoco")
 RS = ReactionSolver(FINGER)

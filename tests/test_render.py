@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from mjfinger import render
-from mjfinger.experiment import load_experiment
-from mjfinger.pipeline import run_pipeline
-from mjfinger.results import write_results
+from mjfinger.config.experiment import load_experiment
+from mjfinger.dynamics.pipeline import run_pipeline
+from mjfinger.output import render
+from mjfinger.output.results import write_results
 
 
 @pytest.fixture(scope="module")

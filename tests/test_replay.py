@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from mjfinger.experiment import load_experiment
-from mjfinger.pipeline import run_pipeline
-from mjfinger.replay import replay, write_replay
-from mjfinger.results import write_results
+from mjfinger.config.experiment import load_experiment
+from mjfinger.dynamics.pipeline import run_pipeline
+from mjfinger.dynamics.replay import replay, write_replay
+from mjfinger.output.results import write_results
 
 FEEDBACK_HZ = 60.0  # above the ~35 Hz open-loop growth rate; suppresses round-off growth only (checked below)
 
@@ -44,7 +44,7 @@ def test_open_loop_tracks_until_the_instability_amplifies_round_off(pinch_dir):
     for the growth (rate ~100/s, x e^3 over 30 ms) on top of it."""
     import mujoco
 
-    from mjfinger.model import Finger
+    from mjfinger.model.finger import Finger
 
     r = replay(pinch_dir)
     g = r.metrics["open_loop_stability"]

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from mjfinger import JOINTS, TENDONS
-from mjfinger.experiment import load_experiment
-from mjfinger.pipeline import run_pipeline
-from mjfinger.tendon_qp import ALPHAS
+from mjfinger.config.experiment import load_experiment
+from mjfinger.dynamics.extensor import ALPHAS
+from mjfinger.dynamics.pipeline import run_pipeline
 
 REQUIRED = (["t_s"] + [f"{j}_deg" for j in JOINTS] + [f"tau_{j}_Nm" for j in JOINTS] + [f"F_{t}_N" for t in TENDONS]
             + [f"alpha_{a}" for a in ALPHAS] + ["reaction_MP_N", "reaction_PIP_N", "reaction_DIP_N",
@@ -40,7 +40,7 @@ def read(path):
 
 
 def test_pinch_files_and_columns(pinch_run):
-    from mjfinger import frames
+    from mjfinger.io import frames
 
     rows = read(pinch_run / "frames.csv")
     # the interface's columns (written out above, independently of the code) are in the
@@ -164,7 +164,7 @@ def test_chunked_pipeline_equals_one_pass(case):
     """Streaming in chunks of 97 frames (not a divisor of anything) changes nothing: the
     inverse dynamics are the same numbers, the forces the same optimum, eps 'initial'
     still counts from the run's first frame, prescribed forces stay on their frames."""
-    from mjfinger.pipeline import iter_pipeline, join_chunks
+    from mjfinger.dynamics.pipeline import iter_pipeline, join_chunks
 
     target, sets = CHUNK_CASES[case]
     exp = load_experiment(target, sets)
@@ -185,8 +185,8 @@ def test_chunked_pipeline_equals_one_pass(case):
 def test_streamed_run_writes_what_the_joined_run_writes(tmp_path):
     """write_results from chunks (as `mjfinger run` does) and from the run joined in
     memory: the same frames.csv, byte for byte, and the same summary numbers."""
-    from mjfinger.pipeline import iter_pipeline
-    from mjfinger.results import write_results
+    from mjfinger.dynamics.pipeline import iter_pipeline
+    from mjfinger.output.results import write_results
 
     exp = load_experiment("pinch", {"trajectory.duration_s": "0.3"})
     s1 = write_results(iter_pipeline(exp, chunk_frames=64), tmp_path / "streamed", video=False)
@@ -199,8 +199,8 @@ def test_streamed_run_writes_what_the_joined_run_writes(tmp_path):
 
 def test_failure_mid_stream_leaves_no_results(tmp_path):
     """A chunk that fails after others were written: nothing appears at --out."""
-    from mjfinger.pipeline import iter_pipeline
-    from mjfinger.results import write_results
+    from mjfinger.dynamics.pipeline import iter_pipeline
+    from mjfinger.output.results import write_results
 
     exp = load_experiment("pinch", {"trajectory.duration_s": "0.3"})
 
@@ -218,7 +218,7 @@ def test_failure_mid_stream_leaves_no_results(tmp_path):
 def test_solver_method_osqp_gives_the_same_forces():
     """solver.method = osqp (OSQP on every frame) against the default batched
     active-set solver: the same tendon forces, and summary.json says which ran."""
-    from mjfinger.results import summary_dict
+    from mjfinger.output.results import summary_dict
 
     sets = {"trajectory.duration_s": "0.3"}
     fast = run_pipeline(load_experiment("pinch", sets))

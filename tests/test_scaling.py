@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from mjfinger import TENDON_INDEX as T
-from mjfinger.errors import UserError
-from mjfinger.model import Finger
-from mjfinger.params import load_defaults
-from mjfinger.pipeline import build_analysis_finger
-from mjfinger.readings import moment_arm_function
+from mjfinger.core.errors import UserError
+from mjfinger.core.params import load_defaults
+from mjfinger.dynamics.analysis_model import build_analysis_finger
+from mjfinger.model.finger import Finger
+from mjfinger.model.readings import moment_arm_function
 
 POSTURES = np.radians([[0, 0, 0, 0], [45, 10, 45, 10], [80, -15, 90, 60]])
 

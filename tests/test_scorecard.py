@@ -2,8 +2,8 @@
 
 import json
 
-from mjfinger.findings import FINDINGS
-from mjfinger.scorecard import DEFAULT, REFERENCE, build, calibrate, conflicts
+from mjfinger.study.findings import FINDINGS
+from mjfinger.study.scorecard import DEFAULT, REFERENCE, build, calibrate, conflicts
 
 
 def test_quick_report_has_both_literal_readings_margins_calibration_and_conflicts(tmp_path):
@@ -28,7 +28,7 @@ def test_quick_report_has_both_literal_readings_margins_calibration_and_conflict
 
 def _result(held: set[str]):
     """A fake evaluation: the findings in `held` hold with margin +0.5, the rest fail at -0.5."""
-    from mjfinger.findings import Condition, Verdict
+    from mjfinger.study.findings import Condition, Verdict
 
     def v(ok):
         return Verdict("x", (Condition("c", 1.0 if ok else 0.0, ">=", 0.5 if ok else 0.5, "", 1.0),))
@@ -57,8 +57,8 @@ def test_conflicts_are_pairs_never_held_together():
 def test_the_readings_document_is_the_studys_own_list():
     """docs/readings.md is generated from scorecard.READINGS: it lists every reading and
     cannot drift from what the study runs (regenerate with --readings)."""
-    from mjfinger.docgen import REPO, body
-    from mjfinger.scorecard import READINGS, readings_text
+    from mjfinger.study.docgen import REPO, body
+    from mjfinger.study.scorecard import READINGS, readings_text
 
     text = readings_text()
     assert all(f"`{name}`" in text for name in READINGS)

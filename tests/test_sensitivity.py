@@ -6,7 +6,7 @@ import pytest
 from file_helpers import set_csv_cell
 
 from mjfinger import TENDONS
-from mjfinger.sensitivity import analyse, screen_report
+from mjfinger.study.sensitivity import analyse, screen_report
 
 
 def test_report_finds_the_driver_and_not_the_bystander(tmp_path):
@@ -40,8 +40,8 @@ def test_sobol_indices_of_the_ishigami_function():
     """The analysis wiring against an analytic reference: the Ishigami function
     (a = 7, b = 0.1) has S1 = 0.314, 0.442, 0 and ST = 0.558, 0.442, 0.244. With N = 1024
     base samples the estimates are within ~0.05 (the bootstrap intervals say so too)."""
-    from mjfinger.batch import salib_sample
-    from mjfinger.sensitivity import salib_analyse
+    from mjfinger.study.batch import salib_sample
+    from mjfinger.study.sensitivity import salib_analyse
 
     keys = ["x1", "x2", "x3"]
     ranges = {k: [-np.pi, np.pi] for k in keys}
@@ -59,8 +59,8 @@ def test_sobol_indices_of_the_ishigami_function():
 
 
 def test_a_sobol_sweep_runs_lean_and_is_analysed(tmp_path):
-    from mjfinger.batch import run_batch
-    from mjfinger.sensitivity import main
+    from mjfinger.study.batch import run_batch
+    from mjfinger.study.sensitivity import main
 
     sweep = tmp_path / "s.toml"
     sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "sobol"\nsamples = 2\nfigures = false\noutputs = "summary"\n'
@@ -82,9 +82,9 @@ def test_the_committed_sensitivity_doc_is_written_only_from_the_full_sweep(tmp_p
     """docs/sensitivity.md is the full Sobol sweep's report: --write without --out refuses
     any other batch (exit 2, one error line) and leaves the doc as it was; without
     --write the report goes to stdout; a symlinked --out is refused, never followed."""
-    from mjfinger.batch import run_batch
-    from mjfinger.docgen import REPO
-    from mjfinger.sensitivity import main
+    from mjfinger.study.batch import run_batch
+    from mjfinger.study.docgen import REPO
+    from mjfinger.study.sensitivity import main
 
     sweep = tmp_path / "u.toml"
     sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "random"\nsamples = 4\nfigures = false\noutputs = "summary"\n'
@@ -137,8 +137,8 @@ def _damage(batch, how):
     ("no cases.csv", "no cases.csv/batch.json"),
 ])
 def test_a_damaged_batch_folder_is_a_clear_error(tmp_path, capsys, how, fragment):
-    from mjfinger.batch import run_batch
-    from mjfinger.sensitivity import main
+    from mjfinger.study.batch import run_batch
+    from mjfinger.study.sensitivity import main
 
     sweep = tmp_path / "u.toml"
     sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "random"\nsamples = 4\nfigures = false\noutputs = "summary"\n'

@@ -4,12 +4,13 @@ import numpy as np
 import pytest
 
 from mjfinger import MUSCLES, TENDON_INDEX, TENDONS
-from mjfinger.excursion import ExcursionModel, range_of_motion
-from mjfinger.experiment import load_experiment
-from mjfinger.params import load_defaults
-from mjfinger.pipeline import run_pipeline
-from mjfinger.readings import band_epsilons
-from mjfinger.tendon_qp import ALPHAS, ExtensorMechanism, PaperSLSQP, TendonForceQP
+from mjfinger.config.experiment import load_experiment
+from mjfinger.core.params import load_defaults
+from mjfinger.dynamics.extensor import ALPHAS, ExtensorMechanism
+from mjfinger.dynamics.pipeline import run_pipeline
+from mjfinger.dynamics.tendon_qp import PaperSLSQP, TendonForceQP
+from mjfinger.model.excursion import ExcursionModel, range_of_motion
+from mjfinger.model.readings import band_epsilons
 
 PARAMS = load_defaults()
 EM = ExcursionModel.from_params(PARAMS)
@@ -115,12 +116,13 @@ def test_lu_fdp_tension_option():
 @pytest.mark.parametrize("experiment", ["pinch", "disc"])
 def test_trajectory_qp_equals_osqp_on_every_frame(experiment):
     """The batched active-set solver reaches the same optimum as OSQP frame by frame."""
-    from mjfinger.experiment import load_experiment
-    from mjfinger.inverse import inverse_dynamics
-    from mjfinger.pipeline import build_analysis_finger, make_load
-    from mjfinger.readings import compose_moment_arms
-    from mjfinger.tendon_qp import TrajectoryQP
-    from mjfinger.trajectory import euler_consistent_derivatives
+    from mjfinger.config.experiment import load_experiment
+    from mjfinger.dynamics.analysis_model import build_analysis_finger
+    from mjfinger.dynamics.inverse import inverse_dynamics
+    from mjfinger.dynamics.pipeline import make_load
+    from mjfinger.dynamics.tendon_qp import TrajectoryQP
+    from mjfinger.io.trajectory import euler_consistent_derivatives
+    from mjfinger.model.readings import compose_moment_arms
 
     exp = load_experiment(experiment, {"trajectory.duration_s": "0.3"} if experiment == "pinch" else {})
     kin = euler_consistent_derivatives(exp.trajectory)
@@ -151,7 +153,7 @@ def test_trajectory_qp_on_unrelated_frames_and_infeasible_ones(variant):
     them pushed out of reach (50x the moments, and a cap on muscle stress where set).
     Every frame the batched active-set solver accepts must be OSQP's optimum; every
     frame OSQP cannot solve must come back marked, never as 'ok'."""
-    from mjfinger.tendon_qp import TrajectoryQP
+    from mjfinger.dynamics.tendon_qp import TrajectoryQP
 
     mech, frames = random_feasible_frames(120, seed=11)
     if variant == "stress_cap":
@@ -180,7 +182,7 @@ def test_trajectory_qp_reused_across_chunks_with_a_bounded_cache():
     """One solver for consecutive chunks (as iter_pipeline uses it), its cache of
     active-set factorisations kept, or emptied between calls when over its bound:
     the same optimum as OSQP either way."""
-    from mjfinger.tendon_qp import TrajectoryQP
+    from mjfinger.dynamics.tendon_qp import TrajectoryQP
 
     mech, frames = random_feasible_frames(60, seed=5)
     W = np.array([f[1] for f in frames])
@@ -241,7 +243,7 @@ def test_feasible_edge_frames_with_huge_forces_are_solved(frame):
 def test_degenerate_frames_do_not_crash_the_batched_solver():
     """No moment arms at all (W = 0): a zero demand is met by zero forces, a non-zero
     one is reported infeasible (by the OSQP fallback) - no singular-matrix error."""
-    from mjfinger.tendon_qp import TrajectoryQP
+    from mjfinger.dynamics.tendon_qp import TrajectoryQP
 
     mech = ExtensorMechanism.from_params(PARAMS)
     W = np.zeros((3, len(TENDONS), 4))
@@ -257,7 +259,7 @@ def test_trajectory_qp_with_reserves_equals_osqp(cap):
     """Reserves in the batched solver: the same optimum as OSQP with reserves, frame by
     frame, on random frames a third of which are out of reach (50x the moments and,
     with the cap, a stress limit); statuses 'reserve' where a reserve is needed."""
-    from mjfinger.tendon_qp import RESERVE_WEIGHT, TrajectoryQP
+    from mjfinger.dynamics.tendon_qp import RESERVE_WEIGHT, TrajectoryQP
 
     mech, frames = random_feasible_frames(90, seed=12)
     mech = ExtensorMechanism(**{**mech.__dict__, "max_stress": cap})
@@ -282,7 +284,7 @@ def test_activations_and_the_strength_bound():
     """a = F / (PCSA x specific tension); a frame that needs a > 1 is marked 'overload';
     model.max_activation bounds the solve (the weak finger then cannot do the pinch)."""
     from mjfinger import MUSCLES as M
-    from mjfinger.status import FrameStatus
+    from mjfinger.core.status import FrameStatus
 
     exp = load_experiment("pinch", {"trajectory.duration_s": "0.12", "trajectory.move_end_s": "0.1"})
     res = run_pipeline(exp)

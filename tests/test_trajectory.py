@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mjfinger.errors import InputFileError
-from mjfinger.excursion import range_of_motion
-from mjfinger.params import load_defaults
-from mjfinger.trajectory import Trajectory, euler_consistent_derivatives, minimum_jerk, read_csv
+from mjfinger.core.errors import InputFileError
+from mjfinger.core.params import load_defaults
+from mjfinger.io.trajectory import Trajectory, euler_consistent_derivatives, minimum_jerk, read_csv
+from mjfinger.model.excursion import range_of_motion
 
 ROM = range_of_motion(load_defaults())
 HEADER = "t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg"
@@ -101,7 +101,7 @@ def test_minimum_jerk_is_single_peaked():
 def test_derivatives_of_a_chunk_are_those_of_the_whole():
     """Chunk by chunk (as iter_pipeline takes them) the derivatives are bit for bit
     those of the whole trajectory, ends included."""
-    from mjfinger.trajectory import Trajectory, euler_consistent_derivatives
+    from mjfinger.io.trajectory import Trajectory, euler_consistent_derivatives
 
     rng = np.random.default_rng(2)
     t = 0.0005 * np.arange(50)
@@ -127,7 +127,7 @@ def test_opensim_motion_in_degrees_or_radians_reads_the_same(tmp_path):
     in the map negating a coordinate (abduction-positive files for mjfinger's adduction)."""
     import math
 
-    from mjfinger.trajectory import read_mot
+    from mjfinger.io.trajectory import read_mot
 
     deg = [[0.01 * k, 20 + k, -5.0 + k, 30 + k, 10.0] for k in range(5)]
     rad = [[r[0], *[math.radians(v) for v in r[1:]]] for r in deg]
@@ -143,7 +143,7 @@ def test_opensim_motion_in_degrees_or_radians_reads_the_same(tmp_path):
 
 
 def test_bad_opensim_files_name_the_problem(tmp_path):
-    from mjfinger.trajectory import read_mot
+    from mjfinger.io.trajectory import read_mot
 
     rom = range_of_motion(load_defaults())
     (tmp_path / "x.mot").write_text("time\tmp_flex\n0\t1\n")

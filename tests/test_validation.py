@@ -3,8 +3,8 @@
 import numpy as np
 
 from mjfinger import TENDON_INDEX as T
-from mjfinger.params import load_defaults
-from mjfinger.validation import SOURCES, build, measurements, static_tendon_forces
+from mjfinger.core.params import load_defaults
+from mjfinger.study.validation import SOURCES, build, measurements, static_tendon_forces
 
 
 def test_every_measurement_has_a_source_and_what_was_read():
@@ -40,8 +40,8 @@ def test_single_pull_reaches_the_static_balance_of_constant_arms():
     pull F settles at rest + W^T F / K exactly (an analytic equilibrium): the forward
     simulation, polished by the root solve, lands there to 1e-9 rad; the simulation alone
     gets within 1e-4 rad (settling tolerance 1e-4 rad/s x the slowest time constant)."""
-    from mjfinger.readings import moment_arm_function
-    from mjfinger.validation import SinglePull, setup
+    from mjfinger.model.readings import moment_arm_function
+    from mjfinger.study.validation import SinglePull, setup
 
     st = setup("single_pulls")
     pull = SinglePull("fixed", st)
@@ -56,7 +56,7 @@ def test_single_pull_reaches_the_static_balance_of_constant_arms():
 def test_implied_stiffness_returns_the_springs_of_the_models_own_equilibrium():
     """Fed the model's own equilibrium rotation, the implied stiffness is the spring that
     produced it (1e-6 relative: the root solve's tolerance), for the MJCF tendons."""
-    from mjfinger.validation import SinglePull, setup
+    from mjfinger.study.validation import SinglePull, setup
 
     pull = SinglePull("mujoco", setup("single_pulls"))
     r = pull.equilibrium("FDP", 14.37)

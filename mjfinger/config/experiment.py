@@ -1,0 +1,212 @@
+"""Reading an experiment: a built-in name, an experiment file (.toml) or a trajectory
+(.csv) -> an Experiment (parameters and trajectory), checked.
+
+The later stages live in their own modules (docs/architecture.md): mjfinger.model.readings
+(moment-arm readings), mjfinger.dynamics.pipeline (inverse dynamics -> tendon forces ->
+reactions), mjfinger.output.results (the results folder).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+from pathlib import Path
+from typing import Any
+
+from mjfinger import TENDONS
+from mjfinger.core.assets import EXPERIMENTS_DIR
+from mjfinger.core.errors import InputFileError, UserError
+from mjfinger.core.params import STATUSES, Param, ParameterSet, _coerce, load_defaults, read_toml
+from mjfinger.io.trajectory import GENERATORS, Trajectory, read_csv, read_mot
+from mjfinger.model import measured_arms
+from mjfinger.model.excursion import check_posture, range_of_motion
+from mjfinger.model.scaling import SEGMENTS as SCALED_SEGMENTS
+
+BUILTIN = {"pinch": "pinch.toml", "pinch-strong": "pinch_strong.toml", "disc": "disc.toml"}
+T = {t: i for i, t in enumerate(TENDONS)}
+
+
+# ----------------------------------------------------------------------------
+# Loading an experiment
+# ----------------------------------------------------------------------------
+@dataclasses.dataclass
+class Experiment:
+    name: str
+    params: ParameterSet
+    trajectory: Trajectory
+    origin: str
+    inputs: tuple[Path, ...] = ()  # the files read (experiment, its bases, trajectory): a results folder may not hold them
+
+
+def _flatten_file(tree: dict, prefix: str, origin: str, out: dict[str, Any]) -> None:
+    for k, v in tree.items():
+        key = f"{prefix}.{k}" if prefix else k
+        if isinstance(v, dict) and "value" not in v:
+            _flatten_file(v, key, origin, out)
+        else:
+            out[key] = v
+
+
+MAX_BASE_DEPTH = 32  # experiment.base files in one chain
+
+
+def _experiment_entries(path: Path, seen: tuple[Path, ...] = (), read: list[Path] | None = None) -> dict[str, Any]:
+    """Dotted key -> value or {value, unit, status, source} table, with `experiment.base`
+    inheritance; the files read are appended to `read`."""
+    if read is not None:
+        read.append(path)
+    if path in seen:
+        raise InputFileError(f"{path}: experiment.base forms a cycle")
+    if len(seen) >= MAX_BASE_DEPTH:
+        raise InputFileError(f"{seen[0]}: a chain of more than {MAX_BASE_DEPTH} experiment.base files; flatten it")
+    tree = read_toml(path, "experiment file")
+    for section in tree:
+        if section not in ("experiment", "trajectory", "hand", "load", "model", "solver", "output"):
+            raise InputFileError(f"{path}: unknown section [{section}]; expected experiment, trajectory, hand, load, model, "
+                                 "solver, output")
+    entries: dict[str, Any] = {}
+    _flatten_file(tree, "", str(path), entries)
+    base = entries.pop("experiment.base", None)
+    if base is not None:
+        base_name = base["value"] if isinstance(base, dict) else base
+        if not isinstance(base_name, str) or not base_name.strip():
+            raise InputFileError(f"{path}: experiment.base = {base_name!r}; expected the file name of a base experiment "
+                                 "(a string, relative to this file)")
+        inherited = _experiment_entries((path.parent / base_name).resolve(), seen + (path,), read)
+        for key, v in entries.items():
+            if not isinstance(v, dict) and isinstance(inherited.get(key), dict):
+                # a plain value for a key the base describes: the base's table, new value
+                v = {**inherited[key], "value": v, "source": f"{path} (base: {inherited[key]['source']})"}
+            inherited[key] = v
+        entries = inherited
+    return entries
+
+
+def _apply_entries(defaults: ParameterSet, entries: dict[str, Any], origin: str) -> ParameterSet:
+    params = dict((k, defaults[k]) for k in defaults.keys())
+    plain = {}
+    for key, v in entries.items():
+        if isinstance(v, dict):
+            missing = [f for f in ("value", "unit", "status", "source") if f not in v]
+            if missing:
+                raise InputFileError(f"{origin}: '{key}' needs {', '.join(missing)} (a table {{value, unit, status, source}}) or a plain value")
+            if v["status"] not in STATUSES:
+                raise InputFileError(f"{origin}: '{key}' has status {v['status']!r}; expected one of {', '.join(STATUSES)}")
+            if key in params and params[key].unit != v["unit"]:
+                raise InputFileError(f"{origin}: '{key}' is in {v['unit']!r}; mjfinger expects {params[key].unit!r}")
+            old = params.get(key)
+            unknown = sorted(set(v) - {"value", "unit", "status", "source", "range", "choices", "interval", "new"})
+            if unknown:
+                raise InputFileError(f"{origin}: '{key}' has the field {unknown[0]!r}; a table holds value, unit, status, "
+                                     "source and optionally range, choices, interval (and new = true for a new key)")
+            near = difflib.get_close_matches(key, list(defaults.keys()), n=1, cutoff=0.85) if old is None else []
+            if near and v.get("new") is not True:  # a typo of a parameter must not become a new one unseen
+                raise InputFileError(f"{origin}: '{key}' is not a known parameter; did you mean '{near[0]}'? (a new key "
+                                     "that close to a parameter needs new = true in its table)")
+            value = _coerce(v["value"], old, origin) if old is not None else v["value"]  # the type of the key it sets
+            rng = v.get("range")
+            params[key] = Param(key=key, value=value, unit=v["unit"], status=v["status"], source=v["source"],
+                                range=tuple(rng) if rng else (old.range if old else None),
+                                choices=old.choices if old else (tuple(v["choices"]) if "choices" in v else None),
+                                domain=old.domain if old else None,
+                                interval=old.interval if old else bool(v.get("interval", False)),
+                                sweep=old.sweep if old else True)
+        elif key in params:
+            plain[key] = v
+        else:
+            raise InputFileError(f"{origin}: '{key}' = {v!r} is not a known parameter; new keys need a table {{value, unit, status, source}}")
+    out = ParameterSet(params, defaults.domains)
+    for key, v in entries.items():
+        if isinstance(v, dict):
+            out.check(key, origin)
+    return out.with_overrides(plain, origin=origin) if plain else out
+
+
+# Parameters that are compiled into models/index_finger.xml by `mjfinger fit-tendons`:
+# changing them at run time would silently do nothing, so it is refused.
+BAKED_PREFIXES = ("segment.", "range_deg.")
+# ... except the segment lengths, which scale the compiled model at run time (mjfinger.model.scaling)
+SCALED_KEYS = tuple(f"segment.{s}.length" for s in SCALED_SEGMENTS)
+# Parameters that act only through the analytic excursion model (the MJCF routing is
+# fitted to their defaults): refused unless model.moment_arm_source = analytic.
+ANALYTIC_ONLY_PREFIXES = ("excursion.", "model.beta_RB", "model.beta_UB", "model.hood_excursion")
+
+
+# Parameters of the Hill muscles (mjfinger.dynamics.muscles): they act only with model.muscles = hill
+# (the specific tension, which sets every muscle's strength, acts always).
+HILL_ONLY_PREFIXES = ("model.fibre_length_mm.", "model.muscle.optimal_posture_deg.", "model.muscle.activation_time_s",
+                      "model.muscle.deactivation_time_s", "model.muscle.max_velocity_L0_per_s", "model.muscle.fl_lmin",
+                      "model.muscle.fl_lmax", "model.muscle.fp_max", "model.muscle.fv_max")
+
+
+def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", trajectory: str = "mot") -> str | None:
+    """Why overriding `key` would have no effect (None if it acts), for this moment-arm
+    source, model.muscles setting and trajectory kind ('mot' for an OpenSim motion file,
+    else anything). The defaults of `muscles` and `trajectory` are where every key acts."""
+    if key.startswith(HILL_ONLY_PREFIXES) and muscles != "hill":
+        return (f"sets the Hill muscles, but model.muscles = {muscles}; add --set model.muscles=hill or drop it")
+    if key == "trajectory.column_map" and trajectory != "mot":
+        return "names the coordinates of an OpenSim .mot/.sto file; this run reads no such file"
+    if key.startswith(BAKED_PREFIXES) and key not in SCALED_KEYS:
+        return ("is compiled into models/index_finger.xml; change mjfinger/data/parameters.toml and run "
+                "`mjfinger fit-tendons` to rebuild the model")
+    if key.startswith(ANALYTIC_ONLY_PREFIXES) and moment_arm_source != "analytic":
+        return (f"acts only through the analytic excursion model, but model.moment_arm_source = {moment_arm_source} "
+                "(whose routing is fitted to the defaults); add --set model.moment_arm_source=analytic")
+    return None
+
+
+def _check_effective(params: ParameterSet, keys, origin: str, trajectory: str = "") -> None:
+    """Refuse a key set here that would have no effect in this run (ineffective_reason)."""
+    source = params.value("model.moment_arm_source")
+    muscles = params.value("model.muscles") if "model.muscles" in params else "none"
+    for key in keys:
+        why = ineffective_reason(key, source, muscles, trajectory)
+        if why:
+            raise UserError(f"{origin}: {key} {why}")
+
+
+def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Experiment:
+    """TARGET: a built-in name, an experiment file (.toml) or a trajectory file (.csv)."""
+    defaults = load_defaults()
+    overrides = overrides or {}
+    entries: dict = {}  # the experiment file's settings (none for a trajectory file)
+    if target in BUILTIN or target.endswith(".toml"):
+        path = (EXPERIMENTS_DIR / BUILTIN[target]) if target in BUILTIN else Path(target)
+        origin = str(path)
+        inputs: list[Path] = []
+        entries = _experiment_entries(path.resolve(), read=inputs)
+        params = _apply_entries(defaults, entries, origin)
+        params = params.with_overrides(overrides)
+        _check_effective(params, [k for k in entries if k in defaults], origin)
+        _check_effective(params, overrides, "--set")
+        params.check_all(origin)  # every value in its physical domain, before anything is built
+        kind = params.value("trajectory.kind") if "trajectory.kind" in params else None
+        if kind in GENERATORS:
+            traj = GENERATORS[kind](params)
+        elif kind == "csv":
+            csv_path = Path(params.value("trajectory.file"))
+            if not csv_path.is_absolute():
+                csv_path = path.parent / csv_path
+            traj = read_csv(csv_path, rom_rad=range_of_motion(params))
+            inputs.append(csv_path)
+        else:
+            raise InputFileError(f"{origin}: trajectory.kind = {kind!r}; expected one of {', '.join(list(GENERATORS) + ['csv'])}")
+        name = params.value("experiment.name") if "experiment.name" in params else path.stem
+    elif target.endswith((".csv", ".mot", ".sto")):
+        params = defaults.with_overrides(overrides)
+        _check_effective(params, overrides, "--set", "csv" if target.endswith(".csv") else "mot")
+        params.check_all(target)
+        if target.endswith(".csv"):
+            traj = read_csv(target, rom_rad=range_of_motion(params))
+        else:  # OpenSim motion / storage
+            traj = read_mot(target, rom_rad=range_of_motion(params), column_map=params.value("trajectory.column_map"))
+        origin, name = target, Path(target).stem
+        inputs = [Path(target)]
+    else:
+        raise UserError(f"run: target {target!r} is not a built-in experiment ({', '.join(BUILTIN)}), a .toml experiment file, "
+                        "a .csv trajectory or an OpenSim .mot/.sto motion")
+
+    params = measured_arms.apply(params, set(overrides) | set(entries))  # model.moment_arm_data = measured: measured d as overrides
+    check_posture(traj.q, params, what=origin)
+    return Experiment(name=name, params=params, trajectory=traj, origin=origin, inputs=tuple(inputs))

@@ -1,0 +1,141 @@
+"""The analysis model: one recipe for the finger as every stage computes with it.
+
+`build_analysis_finger` is the model a run simulates (routes or measured routes,
+subject scaling, optional Hill muscles, palm elevation and gravity, body parameters,
+limits and contacts off, Euler at the frame interval); `static_finger` is the same
+finger for static questions (capability: no gravity, no integrator). Both go through
+`apply_body_parameters` and `palm_elevation_from_horizontal`, so they cannot drift apart.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import mujoco
+
+from mjfinger import JOINTS
+from mjfinger.core.errors import UserError
+from mjfinger.core.params import ParameterSet
+from mjfinger.dynamics.inverse import disable_limits
+from mjfinger.dynamics.muscles import MuscleArchitecture, with_muscles
+from mjfinger.model.contact import PlateFixture, set_load_elements, with_load_elements
+from mjfinger.model.finger import Finger, check_engine, configure, load_model, model_path, spatial_model
+from mjfinger.model.mjcf_builder import com_position, pad_geometry
+from mjfinger.model.scaling import check_scalable, scale_to_subject
+
+
+def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco") -> Finger:
+    """The finger as simulated: palm elevation and gravity from params, joint limits off,
+    Euler integrator with timestep = frame interval h (so replay reproduces the
+    Euler-consistent derivatives of mjfinger.io.trajectory)."""
+    key = spatial_model(params) if source == "mujoco" else source  # the measured routes where asked for
+    xml = model_path(key).read_text()
+    check_scalable(params)  # before any compile: a size the source cannot take is an input error
+
+    def compiled(text: str) -> mujoco.MjModel:
+        # the load as MuJoCo elements (inert until the run's load is known: install_load);
+        # a subject's size scales the compiled model (mjfinger.model.scaling), no refit
+        model = mujoco.MjModel.from_xml_string(with_load_elements(text))
+        check_engine(model, key)
+        scale_to_subject(model, params)
+        return model
+
+    arch = None
+    if "model.muscles" in params and params.value("model.muscles") == "hill":
+        if source != "mujoco" or params.value("model.moment_arm_source") != "mujoco" or \
+                params.value("model.force_transmission") != "paper":
+            raise UserError("model.muscles = hill needs model.moment_arm_source = mujoco and model.force_transmission = "
+                            "paper: the muscles' fibre lengths and velocities come from the MJCF tendons")
+        arch = MuscleArchitecture.from_params(params, compiled(xml))
+        xml = with_muscles(xml, arch)
+    model = compiled(xml)
+    configure(model, palm_elevation_deg=palm_elevation_from_horizontal(params), gravity_mps2=params.si("hand.gravity_mps2"))
+    apply_body_parameters(model, params)
+    disable_limits(model)
+    # no MuJoCo contacts or constraints take part (the load is an explicit force)
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+    model.opt.timestep = h
+    model.opt.integrator = int(mujoco.mjtIntegrator.mjINT_EULER)
+    finger = Finger(model)
+    finger.muscles = arch
+    set_load_elements(model, None)  # the pad-centre site on the pad as moved by apply_body_parameters
+    # the exact model simulated, saved now: mj_saveLastXML copies the compiled values
+    # (palm elevation, timestep, flags) back into the last XML parsed, which must be this
+    # one (and again by install_load once the load is known)
+    finger.model_xml = saved_xml(model)
+    return finger
+
+
+def install_load(finger: Finger, fixture: PlateFixture | None) -> None:
+    """Give the run model's load elements the run's fixture and save the model text again
+    (call before any other MJCF is parsed: mj_saveLastXML writes the last one parsed)."""
+    set_load_elements(finger.model, fixture)
+    finger.model_xml = saved_xml(finger.model)
+
+
+def palm_elevation_from_horizontal(params: ParameterSet) -> float:
+    """The palm's elevation above the horizontal [deg] (what the model's hand frame uses)
+    from hand.palm_elevation_deg and its reading hand.palm_elevation_reference."""
+    gamma = float(params.value("hand.palm_elevation_deg"))
+    reference = params.value("hand.palm_elevation_reference") if "hand.palm_elevation_reference" in params else "horizontal"
+    return gamma if reference == "horizontal" else 90.0 - gamma
+
+
+def apply_body_parameters(model: mujoco.MjModel, params: ParameterSet) -> None:
+    """Set, in the compiled model, the numbers that are parameters but not routes: the
+    fingertip pad (model.pad.*), the segment centres of mass (model.com_fraction.*),
+    the joint damping (model.joint.damping_Nms_per_rad) and the passive joint springs
+    (model.joint.stiffness_Nm_per_rad.*, about model.joint.rest_deg.*)."""
+    if "model.pad.position_fraction" in params:
+        pad = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "fingertip_pad")
+        tip = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "fingertip")
+        model.geom_pos[pad], model.geom_size[pad][0], model.site_pos[tip] = pad_geometry(params)
+    for seg in ("proximal", "middle", "distal"):
+        if f"model.com_fraction.{seg}" in params:
+            model.body_ipos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, seg)] = com_position(params, seg)
+    if "model.joint.damping_Nms_per_rad" in params:
+        b = float(params.si("model.joint.damping_Nms_per_rad"))
+        for j in JOINTS:
+            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)
+            model.dof_damping[model.jnt_dofadr[jid]] = b
+    for j in JOINTS:  # passive joint springs about the rest posture (0 = the paper's model)
+        if f"model.joint.stiffness_Nm_per_rad.{j}" in params:
+            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)
+            model.jnt_stiffness[jid] = float(params.si(f"model.joint.stiffness_Nm_per_rad.{j}"))
+            model.qpos_spring[model.jnt_qposadr[jid]] = float(params.si(f"model.joint.rest_deg.{j}"))
+    mujoco.mj_setConst(model, mujoco.MjData(model))  # derived quantities after the body changes
+
+
+def model_binary(model: mujoco.MjModel) -> bytes:
+    fd, name = tempfile.mkstemp(suffix=".mjb")
+    os.close(fd)
+    path = Path(name)
+    try:
+        mujoco.mj_saveModel(model, str(path), None)
+        return path.read_bytes()
+    finally:
+        path.unlink(missing_ok=True)
+
+
+def saved_xml(model: mujoco.MjModel) -> str:
+    fd, name = tempfile.mkstemp(suffix=".xml")
+    os.close(fd)
+    path = Path(name)
+    try:
+        mujoco.mj_saveLastXML(str(path), model)
+        return path.read_text()
+    finally:
+        path.unlink(missing_ok=True)
+
+
+def static_finger(params: ParameterSet) -> Finger:
+    """The finger for static questions (capability): the spatial routes with the fingertip
+    site, scaled to the subject, the palm elevation of params, no gravity, and the same
+    body parameters as the run's model (apply_body_parameters)."""
+    model = load_model(spatial_model(params))
+    scale_to_subject(model, params)
+    configure(model, palm_elevation_deg=palm_elevation_from_horizontal(params), gravity_mps2=0.0)
+    apply_body_parameters(model, params)
+    return Finger(model)

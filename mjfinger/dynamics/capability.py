@@ -1,0 +1,316 @@
+"""What the finger can do: its feasible fingertip force set (Valero-Cuevas et al. 1998).
+
+At a posture q, static (no gravity, no inertia), the tendon tensions F (11) and the
+hood shares P (3) of mjfinger.dynamics.tendon_qp must satisfy
+
+    W(q)^T F = J(q)^T f              (the joint moments hold the fingertip force)
+    eqs. (14a)-(14d) with eps (13b) at q, the alpha bounds (as P = alpha F),
+    0 <= F_m <= F_max,m = PCSA_m x specific tension,  bands F >= 0,
+
+where f [N] (3,) is the force of the finger on the environment at the `fingertip` site,
+in the world frame of models/index_finger.xml (palm elevation from hand.*), and J the
+site's translational Jacobian (3, 4). The feasible set of f is a convex polytope: the
+projection of the polytope in (F, P, f). Two different questions, one LP each (HiGHS):
+
+- `max_along(d)`: the largest force that points along d - max s with f = s d (f held to
+  the line by two equality rows). This is what "the finger can push X N along d" means,
+  and what `capability --direction`, `max_force_N` and `capability_share` report.
+- `support(n)`: the polytope's support value max n . f with f free; its maximiser points
+  off n in general (13.4 N support along +y at (15, -5, 30, 10) deg, where the largest
+  force along +y is 4.05 N). It builds the polytope and is reported as `support_N`.
+
+`polytope()` is the projection, exact: the convex-hull method of projection (Lassez &
+Lassez 1992) - extreme points found by LPs, their hull (Qhull), each facet confirmed by
+an LP in its normal direction or a new extreme point added - never sampling.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+from scipy.optimize import linprog
+from scipy.spatial import ConvexHull
+
+from mjfinger import JOINTS, MUSCLES, TENDON_INDEX, TENDONS
+from mjfinger.core.errors import UserError
+from mjfinger.core.params import ParameterSet
+from mjfinger.dynamics.analysis_model import static_finger
+from mjfinger.dynamics.extensor import ALPHAS, N_F, ExtensorMechanism
+from mjfinger.dynamics.tendon_qp import qp_matrices
+from mjfinger.model.readings import band_epsilons, moment_arm_function
+
+T = TENDON_INDEX
+# anatomical directions in the distal phalanx's frame: x along the phalanx (distal),
+# flexion turns x toward -z (palmar), +y radial (mjfinger.model.contact)
+ANATOMICAL = {"palmar": (0, 0, -1), "dorsal": (0, 0, 1), "radial": (0, 1, 0), "ulnar": (0, -1, 0),
+              "distal": (1, 0, 0), "proximal": (-1, 0, 0)}
+
+
+@dataclasses.dataclass
+class DirectionResult:
+    """The largest fingertip force that points along a unit direction d, and the tendon
+    state that gives it: the largest s [N] with f = s d in the feasible set (the ray from
+    the origin along d meets the polytope's boundary at s d)."""
+
+    max_force_N: float  # s; negative when even the origin is not feasible and the line meets the set behind it
+    direction_world: np.ndarray  # d (3,), unit
+    force_N: np.ndarray  # the force at the optimum (3,), = max_force_N * direction_world
+    tendon_forces_N: np.ndarray  # (11,) TENDONS order
+    alphas: dict[str, float]
+    binding: list[str]  # muscles at their strength
+
+
+@dataclasses.dataclass
+class SupportResult:
+    """The polytope's support value along a unit normal n: max n . f over the feasible
+    set with f free to point anywhere [N], and the force that attains it. This is not a
+    force along n (the maximiser points off n in general): it is the offset of the
+    supporting plane normal to n, what the polytope's facets are made of."""
+
+    support_N: float  # max n . f
+    normal_world: np.ndarray  # n (3,), unit
+    force_N: np.ndarray  # the maximiser f (3,): any direction
+    tendon_forces_N: np.ndarray  # (11,) TENDONS order
+    alphas: dict[str, float]
+    binding: list[str]
+
+
+def _unit(direction: np.ndarray) -> np.ndarray:
+    d = np.asarray(direction, dtype=float)
+    norm = float(np.linalg.norm(d))
+    if d.shape != (3,) or not np.isfinite(norm) or norm == 0:
+        raise UserError("--direction: expected a finite, non-zero direction x,y,z")
+    return d / norm
+
+
+class CapabilityProblem:
+    """The linear programmes of one posture. q: joint angles [rad] (4,)."""
+
+    def __init__(self, params: ParameterSet, q: np.ndarray, *, source: str | None = None):
+
+        self.params = params
+        source = source or params.value("model.moment_arm_source")
+        if source != params.value("model.moment_arm_source"):
+            params = params.with_overrides({"model.moment_arm_source": source}, origin="--source")
+            self.params = params
+        self.source = source
+        self.finger = static_finger(params)
+        self._arms = moment_arm_function(params, self.finger if source == "mujoco" else None)
+        self.mech = ExtensorMechanism.from_params(params)
+        self.F_max = self.mech.max_forces() * (self.mech.max_activation or 1.0)
+        self.lp_count = 0
+        self._build_constant()
+        self.set_posture(q)
+
+    def set_posture(self, q: np.ndarray) -> None:
+        """Move the problem to posture q [rad] (4,): Jacobian, moment arms, eps (the model
+        and the constant constraints are kept: a trajectory costs an LP a frame)."""
+        self.q = np.asarray(q, dtype=float)
+        self.finger.set_posture(self.q)
+        m, d = self.finger.model, self.finger.data
+        site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "fingertip")
+        jac = np.zeros((3, m.nv))
+        mujoco.mj_jacSite(m, d, jac, None, site)
+        self.J = jac[:, self.finger.dofadr]  # (3, 4) world frame
+        if np.linalg.matrix_rank(self.J, tol=1e-9) < 3:
+            raise UserError(f"--posture: the fingertip Jacobian is singular at {np.degrees(self.q).round(1).tolist()} deg "
+                            "(a straight finger cannot push along its own axis by joint moments alone); flex a joint")
+        distal = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "distal")
+        self.R_distal = d.xmat[distal].reshape(3, 3).copy()  # distal frame -> world
+        self.tip_world = d.site_xpos[site].copy()
+        E, W = self._arms(self.q[None])
+        reading = self.params.value("model.epsilon_reading")
+        self.eps = band_epsilons(E, reading)[0]  # 'initial' at a single posture: 0
+        self.W = W[0]
+        # the posture's part of the LP: the moment rows W^T F - J^T f = 0, eq. (14)'s eps
+        self.A_eq[4:, :N_F] = self.W.T
+        self.A_eq[4:, -3:] = -self.J.T
+        K = self.mech.K
+        self.b_eq[1:4] = [-K * self.eps[0], -K * self.eps[1], K * (self.eps[0] + self.eps[1])]
+
+    def _build_constant(self) -> None:
+        """The parts of the LP that do not change with the posture: eq. (14)'s rows, the
+        alpha bounds, F_FDP >= F_LU if imposed, and the strength bounds."""
+        qm = qp_matrices(self.mech)
+        A, l, u = qm.A, qm.l, qm.u
+        nx = A.shape[1]  # F (11), P (3)
+        n = nx + 3
+        self.A_eq = np.vstack([np.hstack([A[4:8], np.zeros((4, 3))]), np.zeros((4, n))])  # moment rows: set_posture
+        self.b_eq = np.concatenate([l[4:8], np.zeros(4)])  # eq. (14b-d) right-hand sides: set_posture
+        ub_rows, ub_rhs = [], []
+        for r in range(8, 14):  # alpha bounds: lo <= row <= hi
+            row = np.concatenate([A[r], np.zeros(3)])
+            if np.isfinite(u[r]):
+                ub_rows.append(row)
+                ub_rhs.append(u[r])
+            if np.isfinite(l[r]):
+                ub_rows.append(-row)
+                ub_rhs.append(-l[r])
+        if self.mech.lu_fdp_tension:
+            row = np.zeros(n)
+            row[[T["FDP"], T["LU"]]] = [-1.0, 1.0]
+            ub_rows.append(row)
+            ub_rhs.append(0.0)
+        self.A_ub, self.b_ub = np.array(ub_rows), np.array(ub_rhs)
+        upper = np.full(N_F, np.inf)
+        for i, mu in enumerate(MUSCLES):
+            upper[T[mu]] = self.F_max[i]
+        self.bounds = [(0.0, None if not np.isfinite(v) else float(v)) for v in upper] + [(None, None)] * (nx - N_F + 3)
+        self.n = n
+
+    def _lp(self, c_f: np.ndarray, *, along: np.ndarray | None = None):
+        """max c_f . f over the feasible set; with `along` = d (unit), f is held to the
+        line through the origin along d by two equality rows (f . u = 0 for the two unit
+        vectors u normal to d). Returns the LP's x = (F, P, f)."""
+        c = np.zeros(self.n)
+        c[-3:] = -np.asarray(c_f, dtype=float)
+        A_eq, b_eq = self.A_eq, self.b_eq
+        if along is not None:
+            plane = np.linalg.svd(along[None])[2][1:]  # (2, 3): orthonormal basis of the plane normal to d
+            rows = np.zeros((2, self.n))
+            rows[:, -3:] = plane
+            A_eq, b_eq = np.vstack([A_eq, rows]), np.concatenate([b_eq, np.zeros(2)])
+        self.lp_count += 1
+        res = linprog(c, A_ub=self.A_ub, b_ub=self.b_ub, A_eq=A_eq, b_eq=b_eq, bounds=self.bounds, method="highs")
+        if res.status == 2 and along is not None:
+            raise UserError(f"capability: no feasible fingertip force points along {np.round(along, 4).tolist()} at this "
+                            "posture (the line through the origin misses the feasible force set)")
+        if res.status != 0:
+            raise UserError(f"capability: the linear programme ended '{res.message}' at this posture; the extensor "
+                            "mechanism's constraints cannot be met with these parameters")
+        return res.x
+
+    def _decode(self, x: np.ndarray):
+        """The LP's x as (tendon forces [N] (11,), alphas, binding muscles, f [N] (3,))."""
+        F, P, f = x[:N_F], x[N_F:N_F + 3], x[-3:]
+        F = np.where(np.abs(F) < 1e-9 * max(1.0, float(np.max(np.abs(F)))), 0.0, F)
+        alphas = {}
+        for j, a in enumerate(ALPHAS):
+            Fa = F[T["EC"]] + F[T["EI"]] if a == "LE" else F[T[a]]
+            alphas[a] = float(P[j] / Fa) if Fa > 1e-6 else float(self.mech.alpha_prior[a])
+        binding = [mu for i, mu in enumerate(MUSCLES) if F[T[mu]] >= self.F_max[i] * (1 - 1e-7)]
+        return F, alphas, binding, f
+
+    def max_along(self, direction: np.ndarray) -> DirectionResult:
+        """The largest fingertip force that points along `direction` (world, normalised
+        here): max s subject to f = s d and the feasible set's constraints."""
+        d = _unit(direction)
+        F, alphas, binding, f = self._decode(self._lp(d, along=d))
+        s = float(d @ f)
+        return DirectionResult(s, d, s * d, F, alphas, binding)
+
+    def support(self, normal: np.ndarray) -> SupportResult:
+        """The polytope's support value along `normal` (world, normalised here): max n . f
+        with f free (the supporting plane's offset, not a force along n)."""
+        n = _unit(normal)
+        F, alphas, binding, f = self._decode(self._lp(n))
+        return SupportResult(float(n @ f), n, f, F, alphas, binding)
+
+    def anatomical_directions(self) -> dict[str, np.ndarray]:
+        """World unit vectors of the six anatomical directions, and the pad normal (the
+        pulp's outward normal at the fingertip site: the distal segment's palmar axis)."""
+        out = {k: self.R_distal @ np.array(v, dtype=float) for k, v in ANATOMICAL.items()}
+        out["pad_normal"] = out["palmar"].copy()
+        return out
+
+    def along_trajectory(self, q: np.ndarray, tip_force: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per frame, the largest force along the frame's own tip-force direction [N] and
+        the task's share of it (|f| / max), for q [rad] (T, 4) and tip forces on the
+        finger [N] (T, 3) (the finger pushes with -tip_force). NaN where there is no load."""
+        cap = np.full(len(q), np.nan)
+        for k in range(len(q)):
+            f = -np.asarray(tip_force[k], dtype=float)
+            if np.linalg.norm(f) > 1e-9:
+                self.set_posture(q[k])
+                cap[k] = self.max_along(f).max_force_N
+        with np.errstate(invalid="ignore", divide="ignore"):
+            share = np.linalg.norm(tip_force, axis=1) / cap
+        return cap, share
+
+    def polytope(self, *, rel_tol: float = 1e-7, max_lps: int = 5000) -> dict:
+        """The feasible force set, exact: vertices (V, 3) [N], facets (list of vertex
+        index lists), unit outward normals (Fc, 3), offsets (Fc,) [N] (normal . f <= offset),
+        volume [N^3], and the number of LPs it took."""
+        pts = [self.support(s * e).force_N for e in np.eye(3) for s in (1.0, -1.0)]
+        # a few more directions so that the start is a full-dimensional hull
+        for d in ((1, 1, 1), (-1, 1, -1), (1, -1, -1), (-1, -1, 1)):
+            pts.append(self.support(np.array(d, float)).force_N)
+        P = np.unique(np.round(np.array(pts), 12), axis=0)
+        scale = float(np.max(np.abs(P))) if len(P) else 1.0
+        tol = rel_tol * max(scale, 1.0)
+        confirmed: set[tuple] = set()
+        while True:
+            try:
+                hull = ConvexHull(P)
+            except Exception as exc:  # Qhull: a flat set
+                raise UserError(f"capability: the feasible force set is not three-dimensional at this posture ({exc})") from None
+            new = []
+            for eq in hull.equations:
+                nrm, off = eq[:3], -eq[3]
+                key = tuple(np.round(nrm, 9)) + (round(off / max(scale, 1.0), 9),)
+                if key in confirmed:
+                    continue
+                p = self.support(nrm).force_N
+                if nrm @ p > off + tol:
+                    new.append(p)
+                else:
+                    confirmed.add(key)
+                if self.lp_count > max_lps:
+                    raise RuntimeError("capability: the polytope did not close within the LP budget")
+            if not new:
+                break
+            P = np.unique(np.round(np.vstack([P, new]), 12), axis=0)
+        hull = ConvexHull(P)
+        V = P[hull.vertices]
+        index = {i: k for k, i in enumerate(hull.vertices)}
+        facets, normals, offsets = _merge_coplanar(hull, index)
+        return {"vertices_N": V, "facets": facets, "normals": normals, "offsets_N": offsets,
+                "volume_N3": float(hull.volume), "lps": self.lp_count}
+
+
+def _merge_coplanar(hull: ConvexHull, index: dict[int, int]):
+    """Qhull's triangles merged into polygonal facets (triangles sharing a plane)."""
+    groups: dict[tuple, list[int]] = {}
+    planes: dict[tuple, np.ndarray] = {}
+    for simplex, eq in zip(hull.simplices, hull.equations):
+        key = tuple(np.round(eq, 7))
+        groups.setdefault(key, []).extend(int(index[i]) for i in simplex if i in index)
+        planes[key] = eq
+    facets, normals, offsets = [], [], []
+    for key, verts in groups.items():
+        facets.append(sorted(set(verts)))
+        normals.append(planes[key][:3])
+        offsets.append(-planes[key][3])
+    return facets, np.array(normals), np.array(offsets)
+
+
+def report(problem: CapabilityProblem, *, direction: np.ndarray | None) -> dict:
+    """The JSON of `mjfinger capability` (docs/interface.md)."""
+    base = {
+        "posture_deg": dict(zip(JOINTS, np.degrees(problem.q).tolist())),
+        "source": problem.source,
+        "frame": "world frame of models/index_finger.xml (palm elevation from hand.*); force of the finger on the environment",
+        "fingertip_world_m": problem.tip_world.tolist(),
+        "muscle_max_N": dict(zip(MUSCLES, problem.F_max.tolist())),
+        "specific_tension_Pa": problem.mech.specific_tension,
+    }
+    if direction is not None:
+        r = problem.max_along(direction)
+        return {**base, "max_force_N": r.max_force_N, "direction_world": r.direction_world.tolist(),
+                "force_N": r.force_N.tolist(), "force_world_N": r.force_N.tolist(),  # the same: s d, world frame
+                "support_N": problem.support(direction).support_N,
+                "tendon_forces_N": dict(zip(TENDONS, r.tendon_forces_N.tolist())), "alphas": r.alphas,
+                "binding": r.binding}
+    poly = problem.polytope()
+    dirs = problem.anatomical_directions()
+    along = {}
+    for name, d in dirs.items():
+        r = problem.max_along(d)
+        along[name] = {"direction_world": d.tolist(), "max_force_N": r.max_force_N,
+                       "support_N": problem.support(d).support_N, "binding": r.binding}
+    return {**base, "vertices_N": poly["vertices_N"].tolist(), "facets": poly["facets"],
+            "facet_normals": poly["normals"].tolist(), "facet_offsets_N": poly["offsets_N"].tolist(),
+            "volume_N3": poly["volume_N3"], "n_vertices": len(poly["vertices_N"]), "n_facets": len(poly["facets"]),
+            "lps": poly["lps"], "directions": along}

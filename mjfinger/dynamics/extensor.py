@@ -1,0 +1,167 @@
+"""The extensor mechanism of eq. (14) and the per-frame tendon-force records.
+
+ExtensorMechanism holds the band constants (chi, K, the alpha bounds and priors, the
+PCSAs and maximal forces) and evaluates eq. (14)'s residuals and eq. (17)'s cost;
+FrameSolution and TendonForces are what the optimisers (mjfinger.dynamics.tendon_qp)
+return, one frame or a whole trajectory. Forces in N (11, TENDONS order).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from mjfinger import MUSCLES, TENDON_INDEX, TENDONS
+from mjfinger.core.params import ParameterSet
+from mjfinger.core.status import FrameStatus
+
+PCSA_REF_M2 = 1e-4
+
+
+ALPHAS = ("LU", "UI", "LE")
+
+
+ZERO_FORCE_N = 1e-6  # below this a muscle is 'silent' and its alpha is reported as the prior
+
+
+T = TENDON_INDEX  # short name for the many index expressions below
+
+
+N_F = len(TENDONS)
+
+
+def onto_force_bounds(F: np.ndarray, upper: np.ndarray, tol: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+    """Put round-off onto the force bounds: F (B, 11) [N] within tol [N] (scalar or (B,))
+    below 0 or above `upper` (11,) is set to the bound exactly, so that no returned
+    force is negative. Returns (F, ok (B,)): ok is False for a frame with a violation
+    larger than tol (that frame is left as it was: it is not a solution)."""
+    F = np.array(F, dtype=float, copy=True)
+    tol = np.broadcast_to(np.asarray(tol, dtype=float), (len(F),))[:, None]
+    low = F < 0.0
+    high = F > upper
+    ok = ~np.any((low & (F < -tol)) | (high & (F > upper + tol)), axis=1)
+    fix = ok[:, None]
+    F[low & fix] = 0.0
+    F = np.where(high & fix, upper, F)
+    return F, ok
+
+
+@dataclasses.dataclass(frozen=True)
+class ExtensorMechanism:
+    """Constants of eqs. (14) and (17), SI.
+
+    pcsa: per muscle [m^2]; chi_RB, chi_UB [-]; K [N/m]; alpha_bounds {LU, UI, LE}:
+    (lo, hi); alpha_prior {LU, UI, LE}; max_stress [Pa] or None (per-muscle upper force
+    = max_stress * PCSA); lu_fdp_tension: impose F_FDP >= F_LU (eq. 4i is physical only
+    while the FDP segment distal to the LU origin stays in tension); specific_tension [Pa]
+    (F_max = PCSA x specific tension); max_activation: bound F <= max_activation F_max.
+    """
+
+    pcsa: dict[str, float]
+    chi_RB: float
+    chi_UB: float
+    K: float
+    alpha_bounds: dict[str, tuple[float, float]]
+    alpha_prior: dict[str, float]
+    max_stress: float | None = None
+    lu_fdp_tension: bool = False
+    specific_tension: float = 3.0e5  # [Pa]: F_max = PCSA x specific tension
+    max_activation: float | None = None  # bound F <= max_activation x F_max in the solve (None: no bound)
+
+    @classmethod
+    def from_params(cls, params: ParameterSet) -> ExtensorMechanism:
+        max_stress = params.value("solver.max_stress_Pa") if "solver.max_stress_Pa" in params else 0.0
+        return cls(
+            pcsa={m: float(params.si(f"model.pcsa_m2.{m}")) for m in MUSCLES},
+            chi_RB=float(params.si("model.chi_RB")),
+            chi_UB=float(params.si("model.chi_UB")),
+            K=float(params.si("model.K_N_per_m")),
+            alpha_bounds={a: tuple(params.si(f"model.alpha_bounds.{a}")) for a in ALPHAS},
+            alpha_prior={a: float(params.si(f"model.alpha_prior.{a}")) for a in ALPHAS},
+            max_stress=float(max_stress) if max_stress and max_stress > 0 else None,
+            lu_fdp_tension=bool(params.value("model.lu_fdp_tension")) if "model.lu_fdp_tension" in params else False,
+            specific_tension=float(params.si("model.muscle.specific_tension_Pa")) if "model.muscle.specific_tension_Pa" in params else 3.0e5,
+            max_activation=(float(params.value("model.max_activation")) or None) if "model.max_activation" in params else None,
+        )
+
+    def max_forces(self) -> np.ndarray:
+        """F_max = PCSA x specific tension per muscle [N], (7,) in MUSCLES order."""
+        return np.array([self.pcsa[m] * self.specific_tension for m in MUSCLES])
+
+    def activations(self, F: np.ndarray) -> np.ndarray:
+        """a = F / F_max of the seven muscles, for F of shape (..., 11) -> (..., 7)."""
+        return F[..., [T[m] for m in MUSCLES]] / self.max_forces()
+
+    def upper_forces(self) -> np.ndarray:
+        """Upper bound per tendon [N] (inf unless a stress limit is set; bands unbounded)."""
+        ub = np.full(N_F, np.inf)
+        for i, m in enumerate(MUSCLES):
+            if self.max_stress is not None:
+                ub[T[m]] = self.max_stress * self.pcsa[m]
+            if self.max_activation is not None:
+                ub[T[m]] = min(ub[T[m]], self.max_activation * self.max_forces()[i])
+        return ub
+
+    def muscle_cost(self, F: np.ndarray) -> np.ndarray:
+        """Eq. (17) scaled by PCSA_REF^2 [N^2], for F of shape (..., 11)."""
+        w = np.array([PCSA_REF_M2 / self.pcsa[m] for m in MUSCLES])
+        Fm = F[..., [T[m] for m in MUSCLES]]
+        return np.sum((Fm * w) ** 2, axis=-1)
+
+    def constraint_residuals(self, F: np.ndarray, alpha: dict, eps_RB, eps_UB) -> np.ndarray:
+        """Residuals of (14a)-(14d) [N], shape (..., 4), for F (..., 11), alphas and eps
+        of matching shape (scalars for one frame, (T,) arrays for T frames)."""
+        F = np.asarray(F)
+        f = lambda name: F[..., T[name]]
+        F_LE = f("EC") + f("EI")
+        K = self.K
+        a_lu, a_ui, a_le = alpha["LU"], alpha["UI"], alpha["LE"]
+        return np.stack([
+            f("TE") - self.chi_RB * f("RB") - self.chi_UB * f("UB"),
+            f("RB") - a_lu * f("LU") - a_le * F_LE + K * eps_RB,
+            f("UB") - a_ui * f("UI") - a_le * F_LE + K * eps_UB,
+            f("ES") - (1 - a_lu) * f("LU") - (1 - 2 * a_le) * F_LE - (1 - a_ui) * f("UI") - K * (eps_RB + eps_UB),
+        ], axis=-1)
+
+
+@dataclasses.dataclass
+class FrameSolution:
+    """One frame's answer: F [N] (11,), alpha {LU, UI, LE}, reserve moments [N m] (4,),
+    cost (eq. 17 scaled, N^2), status (FrameStatus), iterations."""
+
+    F: np.ndarray
+    alpha: dict[str, float]
+    reserve: np.ndarray
+    cost: float
+    status: FrameStatus
+    iterations: int = 0
+
+
+@dataclasses.dataclass
+class TendonForces:
+    """Tendon forces of T frames, what both solvers' `solve_frames` return.
+
+    F [N] (T, 11) in TENDONS order; alpha (T, 3) in ALPHAS order; reserve [N m] (T, 4)
+    (zeros without reserves); status: T FrameStatus; info: counts {'osqp_frames',
+    'rounds', 'active_sets'}. `frame(k)` is frame k as a FrameSolution."""
+
+    F: np.ndarray
+    alpha: np.ndarray
+    reserve: np.ndarray
+    status: list[FrameStatus]
+    info: dict
+
+    def __len__(self) -> int:
+        return len(self.F)
+
+    def frame(self, k: int, mech: ExtensorMechanism) -> FrameSolution:
+        return FrameSolution(self.F[k], dict(zip(ALPHAS, self.alpha[k].tolist())), self.reserve[k],
+                             float(mech.muscle_cost(self.F[k])), self.status[k])
+
+    def replace(self, rows: np.ndarray, other: TendonForces) -> None:
+        """Put the frames of `other` at `rows` (e.g. a second solve with reserves)."""
+        self.F[rows], self.alpha[rows], self.reserve[rows] = other.F, other.alpha, other.reserve
+        for j, k in enumerate(np.asarray(rows).tolist()):
+            self.status[k] = other.status[j]
+        self.info["osqp_frames"] = self.info.get("osqp_frames", 0) + other.info.get("osqp_frames", 0)

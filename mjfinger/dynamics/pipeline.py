@@ -1,0 +1,297 @@
+"""The pipeline: trajectory -> inverse dynamics -> tendon forces -> joint reactions.
+
+`iter_pipeline` runs an Experiment (mjfinger.config.experiment) in chunks of frames and
+yields one RunResult per chunk; mjfinger.output.results writes them to a results folder.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable, Iterator
+
+import mujoco
+import numpy as np
+
+from mjfinger.config.experiment import Experiment
+from mjfinger.core.errors import InputFileError, UserError
+from mjfinger.core.params import ParameterSet
+from mjfinger.core.status import SOLVED, FrameStatus
+from mjfinger.dynamics.analysis_model import build_analysis_finger, install_load, model_binary
+from mjfinger.dynamics.capability import CapabilityProblem
+from mjfinger.dynamics.extensor import ALPHAS, ExtensorMechanism
+from mjfinger.dynamics.inverse import InverseResult, inverse_dynamics
+from mjfinger.dynamics.muscles import MUSCLE_COLUMNS, MuscleArchitecture
+from mjfinger.dynamics.reactions import ReactionSolver
+from mjfinger.dynamics.tendon_qp import TendonForceQP, TrajectoryQP
+from mjfinger.io.trajectory import Kinematics, Trajectory, euler_consistent_derivatives
+from mjfinger.model.contact import FingertipLoad, PlateFixture
+from mjfinger.model.finger import Finger
+from mjfinger.model.readings import band_epsilons, compose_moment_arms, moment_arm_function
+
+
+@dataclasses.dataclass
+class RunResult:
+    experiment: Experiment
+    kin: Kinematics
+    inverse: InverseResult
+    E: np.ndarray  # excursions [m] (T, 11), of the moment-arm source in use
+    W: np.ndarray  # moment arms used in the solve [m/rad] (T, 11, 4)
+    F: np.ndarray  # tendon forces [N] (T, 11)
+    alpha: np.ndarray  # (T, 3) LU, UI, LE
+    reserve: np.ndarray  # (T, 4) [N m]
+    status: list[str]
+    reactions: np.ndarray  # (T, 3) magnitudes MP, PIP, DIP [N]
+    eps: np.ndarray  # (T, 2) eps_RB, eps_UB [m]
+    residuals: dict[str, float]
+    seconds: dict[str, float]
+    model_xml: str
+    fixture: PlateFixture | None
+    model_mjb: bytes = b""
+    solver_info: dict = dataclasses.field(default_factory=dict)
+    first_frame: int = 0  # index of kin.t[0] in the run (iter_pipeline's chunks)
+    activation: np.ndarray | None = None  # (T, 7), MUSCLES order: F / F_max, or with model.muscles = hill the Hill activation
+    excitation: np.ndarray | None = None  # (T, 7) the excitations that give `activation` (model.muscles = hill)
+    muscles: MuscleArchitecture | None = None  # the Hill muscles of the run's model (model.muscles = hill)
+    capability: np.ndarray | None = None  # (T, 2): largest force along the load [N], the task's share (output.capability)
+
+
+
+
+
+
+
+
+
+
+
+
+
+
+def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[FingertipLoad, PlateFixture | None]:
+    """The fingertip load of the experiment: plate fixture, finger-frame force, CSV force or none."""
+    scale = float(params.value("load.force_scale"))
+    if traj.tip_force is not None:
+        return FingertipLoad(finger, prescribed=traj.tip_force * scale), None
+    kind = params.value("load.kind") if "load.kind" in params else "none"
+    if kind == "none":
+        return FingertipLoad(finger), None
+    if kind == "plate":
+        # place the plate (normal up, world z) so that the final posture compresses the
+        # pulp by target/k: the static force is then the target (before force_scale)
+        k, b = params.si("load.stiffness_N_per_m"), params.si("load.damping_Ns_per_m")
+        target = params.si("load.target_force_N")
+        if not k > 0:
+            raise UserError(f"load.stiffness_N_per_m = {k:g}: expected a positive pulp stiffness in N/m")
+        if b < 0 or target < 0:
+            raise UserError("load.damping_Ns_per_m and load.target_force_N must be >= 0")
+        probe = FingertipLoad(finger)
+        finger.set_posture(traj.q[-1])
+        c = finger.data.geom_xpos[probe.pad_geom].copy()
+        direction = params.value("load.direction") if "load.direction" in params else "vertical"
+        if direction == "vertical":
+            normal = np.array([0.0, 0.0, 1.0])
+        elif direction == "pad_normal":  # plate square to the pulp: force along the distal dorsal axis
+            dist = mujoco.mj_name2id(finger.model, mujoco.mjtObj.mjOBJ_BODY, "distal")
+            normal = finger.data.xmat[dist].reshape(3, 3)[:, 2].copy()
+        else:
+            raise InputFileError(f"load.direction = {direction!r}; expected vertical or pad_normal")
+        # surface point: the pad's lowest point at the final posture, moved into the pad by target/k
+        point = c - (probe.pad_radius - target / k) * normal
+        fixture = PlateFixture(point=point, normal=normal, stiffness=k, damping=b).scaled(scale)
+        return FingertipLoad(finger, fixture=fixture), fixture
+    if kind == "finger_frame":
+        # force fixed in the distal phalanx frame: normal pushes the pad dorsally (+z),
+        # tangential opposes the pad's ulnar travel (+y, radial)
+        local = np.array([0.0, params.si("load.tangential_N"), params.si("load.normal_N")]) * scale
+        dist = mujoco.mj_name2id(finger.model, mujoco.mjtObj.mjOBJ_BODY, "distal")
+        forces = np.zeros((len(traj.t), 3))
+        for i, q in enumerate(traj.q):
+            finger.set_posture(q)
+            forces[i] = finger.data.xmat[dist].reshape(3, 3) @ local
+        return FingertipLoad(finger, prescribed=forces), None
+    raise InputFileError(f"load.kind = {kind!r}; expected none, plate or finger_frame")
+
+
+CHUNK_FRAMES = 4096  # frames per pass through the pipeline: memory is one chunk, not the run
+
+
+def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
+                  progress: Callable[[str], None] | None = None,
+                  tick: Callable[[int, int], None] | None = None) -> Iterator[RunResult]:
+    """The pipeline in consecutive chunks of at most `chunk_frames` frames, each a
+    RunResult over its frames (`first_frame` says where it starts; residuals, seconds
+    and solver_info are the chunk's). Memory is the trajectory (t, q) plus one chunk,
+    whatever the number of frames; write_results streams the chunks to disk. tick(done,
+    total) is called after each chunk (a progress bar's update)."""
+    if chunk_frames < 1:
+        raise ValueError("chunk_frames must be >= 1")
+    params, traj = exp.params, exp.trajectory
+    t0 = time.perf_counter()
+    finger = build_analysis_finger(params, traj.dt, "mujoco")
+    load, fixture = make_load(params, finger, traj)
+    install_load(finger, fixture)
+    mech = ExtensorMechanism.from_params(params)
+    reserves = bool(params.value("solver.reserves"))
+    per_frame = params.value("solver.method") == "osqp"
+    # set up once for the run: the active-set solver keeps its factorisations across chunks
+    # reserves only where the muscles cannot: every frame is solved without them first
+    # (the paper's problem), the frames that fail again with them
+    qp = TendonForceQP(mech) if per_frame else TrajectoryQP(mech)
+    qp_reserve = None
+    if reserves:
+        qp_reserve = TendonForceQP(mech, reserves=True) if per_frame else TrajectoryQP(mech, reserves=True)
+    rs = ReactionSolver(finger)
+    with_reactions = bool(params.value("output.reactions")) if "output.reactions" in params else True
+    arms_of = moment_arm_function(params, finger)  # the analytic and fixed sources
+    capability_problem = None
+    if "output.capability" in params and params.value("output.capability"):
+
+        capability_problem = CapabilityProblem(params, traj.q[0])
+    lu_origin = params.value("model.lu_origin")
+    reading = params.value("model.epsilon_reading")
+    xml, mjb = finger.model_xml, model_binary(finger.model)
+    muscles = finger.muscles
+    setup_s = time.perf_counter() - t0
+    n = len(traj)
+    eps_first = None  # the run's first-frame band epsilons (the 'initial' reading)
+
+    def solve(a: int, b: int, seconds: dict[str, float]):
+        """Frames a..b-1: kinematics, inverse dynamics, moment arms, epsilons, tendon forces."""
+        nonlocal eps_first
+        t0 = time.perf_counter()
+        kc = euler_consistent_derivatives(traj, a, b)  # the same numbers as for the whole run
+        inv = inverse_dynamics(finger, kc, load, first_frame=a)
+        seconds["inverse_dynamics"] = seconds.get("inverse_dynamics", 0.0) + time.perf_counter() - t0
+        bad = np.nonzero(~np.all(np.isfinite(inv.tau), axis=1))[0]
+        if len(bad):
+            raise UserError(f"{exp.origin}: inverse dynamics gave a non-finite joint moment at frame {a + bad[0]} "
+                            f"(t = {kc.t[bad[0]]:.4f} s); check the trajectory for jumps")
+
+        t1 = time.perf_counter()
+        if params.value("model.moment_arm_source") == "mujoco":
+            # the spatial tendons at the very states of the inverse dynamics (captured there)
+            E, W = compose_moment_arms(-(inv.ten_length - finger.L0), -inv.ten_jacobian, lu_origin=lu_origin,
+                                       network=params.value("model.force_transmission") == "network")
+        else:
+            E, W = arms_of(kc.q)
+        if eps_first is None:  # 'initial' is relative to the run's first frame, not the chunk's
+            eps_first = band_epsilons(E[:1], "literal")[0]
+        eps = band_epsilons(E, reading, first=eps_first)
+        # the paper's problem first; reserves only for the frames the muscles cannot do
+        forces = qp.solve_frames(W, inv.tau, eps)
+        redo = np.array([k for k, s_ in enumerate(forces.status) if s_ != FrameStatus.OK], dtype=int)
+        if qp_reserve is not None and len(redo):
+            forces.replace(redo, qp_reserve.solve_frames(W[redo], inv.tau[redo], eps[redo]))
+        seconds["tendon_forces"] = seconds.get("tendon_forces", 0.0) + time.perf_counter() - t1
+        return kc, inv, E, W, eps, forces
+
+    def hill_activation(kc, inv, F: np.ndarray) -> np.ndarray:
+        """The Hill activations (T, 7) giving F at the frames' tendon lengths and velocities."""
+        L = inv.ten_length[:, MUSCLE_COLUMNS]
+        Ldot = np.einsum("tij,tj->ti", inv.ten_jacobian[:, MUSCLE_COLUMNS], kc.v)
+        return muscles.activation(F[:, MUSCLE_COLUMNS], L, Ldot)
+
+    for a in range(0, n, chunk_frames):
+        b = min(a + chunk_frames, n)
+        seconds = {"setup": setup_s} if a == 0 else {}
+        kc, inv, E, W, eps, forces = solve(a, b, seconds)
+        F, alpha, reserve, status, solver_info = forces.F, forces.alpha, forces.reserve, forces.status, forces.info
+
+        t2 = time.perf_counter()
+        if with_reactions:
+            R = rs.reactions_over_frames(kc.q, kc.v, kc.a, F, inv.tip_force, lu_origin=lu_origin)  # DIP, PIP, MP
+            reactions = np.linalg.norm(R[:, ::-1], axis=2)  # MP, PIP, DIP magnitudes
+        else:  # output.reactions = false: not computed (nan), and not part of the finite check
+            reactions = np.full((b - a, 3), np.nan)
+        seconds["reactions"] = time.perf_counter() - t2
+
+        # a frame whose numbers are not all finite is never a solution
+        finite = (np.all(np.isfinite(F), axis=1) & np.all(np.isfinite(alpha), axis=1)
+                  & (np.all(np.isfinite(reactions), axis=1) if with_reactions else True)
+                  & np.all(np.isfinite(inv.tau), axis=1))
+        for k in np.nonzero(~finite)[0].tolist():
+            if status[k] in SOLVED:
+                status[k] = FrameStatus.NONFINITE
+        # a solution the muscles are too weak for is not a solution (activation > 1)
+        excitation = None
+        if muscles is None:
+            activation = mech.activations(F)
+        else:
+            t4 = time.perf_counter()
+            activation = hill_activation(kc, inv, F)
+            # the excitation of the last frame needs the next frame's activation: solved
+            # once more as the first frame of the next chunk (the same numbers)
+            if b < n:
+                k1, i1, _, _, _, f1 = solve(b, b + 1, {})
+                a_next = hill_activation(k1, i1, f1.F)
+            else:
+                a_next = activation[-1:]
+            # an excitation outside 0..1 (an activation changing faster than its dynamics
+            # allow) is reported in summary.json, not a failed frame: the forces are still the optimum
+            excitation = muscles.excitation(np.vstack([activation, a_next]), traj.dt)[:-1]
+            seconds["muscles"] = time.perf_counter() - t4
+            # a passive force above the tendon force (activation < 0) is no solution
+            for k in np.nonzero(np.nanmin(activation, axis=1, initial=0.0) < -1e-9)[0].tolist():
+                if status[k] in SOLVED:
+                    status[k] = FrameStatus.PASSIVE
+        over = np.nonzero(np.nanmax(activation, axis=1, initial=0.0) > 1.0 + 1e-9)[0]
+        for k in over.tolist():
+            if status[k] in SOLVED:
+                status[k] = FrameStatus.OVERLOAD
+        ok = np.array([s in SOLVED for s in status])
+        torque_res, cons_res = 0.0, 0.0
+        if ok.any():
+            r = np.einsum("tij,ti->tj", W[ok], F[ok]) + reserve[ok] - inv.tau[ok]
+            torque_res = float(np.max(np.abs(r)))
+            cons = mech.constraint_residuals(F[ok], dict(zip(ALPHAS, alpha[ok].T)), eps[ok, 0], eps[ok, 1])
+            cons_res = float(np.max(np.abs(cons)))
+        residuals = {"torque_max_Nm": torque_res, "tau_max_Nm": float(np.max(np.abs(inv.tau))),
+                     "constraint_max_N": cons_res}
+        if tick is not None:
+            tick(b, n)
+        elif progress and n > chunk_frames:
+            progress(f"  frames {b}/{n}")
+        capability = None
+        if capability_problem is not None:
+            t3 = time.perf_counter()
+            capability = np.column_stack(capability_problem.along_trajectory(kc.q, inv.tip_force))
+            seconds["capability"] = time.perf_counter() - t3
+        yield RunResult(exp, kc, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, xml,
+                        fixture, mjb, solver_info, first_frame=a, activation=activation, capability=capability,
+                        excitation=excitation, muscles=muscles)
+
+
+def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = None,
+                 chunk_frames: int = CHUNK_FRAMES) -> RunResult:
+    """The whole run in memory (iter_pipeline's chunks joined): for analyses of a
+    run's arrays. `mjfinger run` streams the chunks to disk instead."""
+    return join_chunks(list(iter_pipeline(exp, chunk_frames=chunk_frames, progress=progress)))
+
+
+def join_chunks(chunks: list[RunResult]) -> RunResult:
+    """One RunResult from consecutive chunks of iter_pipeline."""
+    c0 = chunks[0]
+    if len(chunks) == 1:
+        res = c0
+    else:
+        cat = lambda get: np.concatenate([get(c) for c in chunks])
+        kin = Kinematics(cat(lambda c: c.kin.t), cat(lambda c: c.kin.q), cat(lambda c: c.kin.v), cat(lambda c: c.kin.a), c0.kin.h)
+        fields = {f.name: cat(lambda c, f=f: getattr(c.inverse, f.name)) for f in dataclasses.fields(InverseResult)}
+        seconds: dict[str, float] = {}
+        info: dict[str, int] = {}
+        for c in chunks:
+            for k, v in c.seconds.items():
+                seconds[k] = seconds.get(k, 0.0) + v
+            for k, v in c.solver_info.items():
+                info[k] = info.get(k, 0) + v if k != "active_sets" else v
+        res = RunResult(c0.experiment, kin, InverseResult(**fields), cat(lambda c: c.E), cat(lambda c: c.W),
+                        cat(lambda c: c.F), cat(lambda c: c.alpha), cat(lambda c: c.reserve),
+                        [s for c in chunks for s in c.status], cat(lambda c: c.reactions), cat(lambda c: c.eps),
+                        {k: max(c.residuals[k] for c in chunks) for k in c0.residuals}, seconds, c0.model_xml,
+                        c0.fixture, c0.model_mjb, info, activation=cat(lambda c: c.activation),
+                        capability=None if c0.capability is None else cat(lambda c: c.capability),
+                        excitation=None if c0.excitation is None else cat(lambda c: c.excitation), muscles=c0.muscles)
+    res.residuals = dict(res.residuals)
+    res.residuals["torque_max_relative"] = res.residuals["torque_max_Nm"] / max(res.residuals["tau_max_Nm"], 1e-12)
+    return res

@@ -1,0 +1,449 @@
+"""Forward replay: drive the model with the computed tendon forces, open loop.
+
+The run's own model (DIR/model.xml: palm elevation, gravity, Euler integrator with
+timestep = frame interval) starts from the trajectory's first state and is stepped
+with the tendon forces of DIR/frames.csv:
+
+- moment_arm_source = mujoco: through the tendon actuators (a control of F newtons
+  is a pull of F newtons). The lumbrical origin rides on FDP (eq. 4i, lu_origin =
+  fdp), so the FDP actuator pulls F_FDP - F_LU: the FDP tendon distal to the LU
+  origin, which is the part the MJCF routes, carries that force.
+- analytic / fixed: as the equivalent joint moments W(q)^T F, with W evaluated at the
+  replayed posture each step (analytic eqs. 4a-4k, or the constant fixed arms).
+
+The load is re-evaluated from the replayed state each step: the spring-dashpot
+fixture from the current penetration, a prescribed force from its frame. Because the
+inverse dynamics used Euler-consistent derivatives (mjfinger.io.trajectory), an exact
+solve replays exactly; what remains is the solver residual and the 9 significant
+digits of frames.csv, integrated open loop.
+
+Open loop, the finger held by fixed tendon forces is unstable (the flexors' moment
+arms grow with flexion: a negative stiffness), with growth rates of order 200/s
+(`open_loop_growth` measures them): round-off alone is amplified by ~10^28 over a
+pinch, so no open-loop replay can track it. An optional feedback mode adds a
+critically damped tracking loop (see `replay`); its size is reported (RMS and max,
+N m, and relative to the joint moments) - never hidden.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from mjfinger import BANDS, JOINTS, MUSCLES, TENDON_INDEX, TENDONS
+from mjfinger.core.errors import ReplayDiverged, UserError
+from mjfinger.core.params import load_defaults
+from mjfinger.dynamics.muscles import as_force_motors, muscle_actuators
+from mjfinger.io.frames import read_run_frames
+from mjfinger.io.outdir import atomic_path, read_json, write_file_atomic
+from mjfinger.model.contact import FingertipLoad, PlateFixture, plate_actuator_force, plate_force, silence_load_elements
+from mjfinger.model.finger import Finger, dense_tendon_jacobians, load_run_model
+from mjfinger.model.readings import moment_arm_function
+
+T = TENDON_INDEX  # short name for the many index expressions below
+
+
+@dataclasses.dataclass
+class ReplayResult:
+    t: np.ndarray
+    q: np.ndarray  # replayed [rad] (T, 4)
+    q_ref: np.ndarray  # prescribed [rad] (T, 4)
+    tip_force: np.ndarray  # replayed [N] (T, 3)
+    tip_force_ref: np.ndarray  # from the inverse run [N] (T, 3)
+    feedback: np.ndarray  # feedback joint moments [N m] (T, 4) (zeros open loop)
+    metrics: dict
+
+
+def _source_arms(summary: dict, where: Path):
+    try:
+        params = summary["parameters"]
+        source = params["model.moment_arm_source"]["value"]
+        lu_origin = params["model.lu_origin"]["value"]
+    except (KeyError, TypeError):
+        raise UserError(f"{where}: lacks parameters.model.moment_arm_source / model.lu_origin; expected the summary "
+                        "of `mjfinger run`") from None
+    if source not in ("mujoco", "fixed", "analytic") or lu_origin not in ("fdp", "fixed"):
+        raise UserError(f"{where}: moment_arm_source {source!r} / lu_origin {lu_origin!r} are not mjfinger's")
+    return source, lu_origin
+
+
+MAX_TENDON_FORCE_N = 5000.0  # [N] far above any finger tendon (FDP's strength ~144 N): beyond it a frames.csv is damaged
+TENDON_FORCE_TOL_N = 1e-6  # [N] a tendon pulls; below -this a force is a push
+DIVERGED_RAD = 2 * np.pi  # a replayed angle this far from any posture: the simulation has diverged
+
+
+def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool = False,
+           stability: bool = True, engine: str = "auto") -> ReplayResult:
+    """Replay a run. feedback_hz > 0 adds the feedback u = M(q) (w^2 e + 2 w de/dt),
+    w = 2 pi feedback_hz, e = q_ref - q: a critically damped tracking loop of that
+    bandwidth whatever the inertia of each joint (joint-space PD gains would need
+    re-tuning per joint: the distal phalanx is ~50 times lighter than the chain).
+
+    open_loop_muscles (a run with model.muscles = hill): the seven muscles are driven by
+    the run's excitations u_<muscle> (clamped to 0..1, as MuJoCo clamps a control) from
+    the activations of the first frame, and MuJoCo integrates their activations and
+    forces; the hood bands keep their forces. Otherwise the muscles are switched to force
+    motors and pulled with the frames' forces. stability=False skips the linearised
+    growth-rate analysis (`open_loop_growth`), which is timed separately.
+
+    engine: 'rollout' steps the run's model with mujoco.rollout, in compiled code, the
+    load being the model's own load actuators (mjfinger.model.contact.LOAD_ACTUATORS); it
+    serves open-loop replays through tendon actuators. 'python' steps frame by frame,
+    with the load law of mjfinger.model.contact evaluated in Python (any mode). 'auto': rollout
+    where it serves, else python."""
+    run_dir = Path(run_dir)
+    for f in ("frames.csv", "summary.json", "model.xml"):
+        if not (run_dir / f).exists():
+            raise UserError(f"replay: {run_dir / f} not found; expected a folder written by `mjfinger run`")
+    summary = read_json(run_dir / "summary.json", "summary.json")
+    fr = read_run_frames(run_dir, "replay")
+    if len(fr["t_s"]) < 3:
+        raise UserError(f"replay: {run_dir / 'frames.csv'} has {len(fr['t_s'])} frames; need at least 3")
+    if np.any(fr["status"] != "ok"):
+        bad = int(np.argmax(fr["status"] != "ok"))
+        raise UserError(f"replay: {run_dir / 'frames.csv'} line {bad + 2}: frame status '{fr['status'][bad]}'; "
+                        "only fully solved runs can be replayed")
+    t = fr["t_s"]
+    q_ref = np.radians(np.stack([fr[f"{j}_deg"] for j in JOINTS], axis=1))
+    F = np.stack([fr[f"F_{tn}_N"] for tn in TENDONS], axis=1)
+    tip_ref = np.stack([fr[c] for c in ("tip_fx_N", "tip_fy_N", "tip_fz_N")], axis=1)
+    for name, arr in (("t_s", t[:, None]), ("joint angles", q_ref), ("tendon forces", F), ("tip forces", tip_ref)):
+        bad = np.nonzero(~np.all(np.isfinite(arr), axis=1))[0]
+        if len(bad):
+            raise UserError(f"replay: {run_dir / 'frames.csv'} line {bad[0] + 2}: non-finite {name}; replay needs a "
+                            "finite, fully solved run")
+    if np.any(F < -TENDON_FORCE_TOL_N) or np.any(F > MAX_TENDON_FORCE_N):  # MuJoCo would zero a control > 1e10
+        k, i = np.argwhere((F < -TENDON_FORCE_TOL_N) | (F > MAX_TENDON_FORCE_N))[0]
+        raise UserError(f"replay: {run_dir / 'frames.csv'} line {k + 2}: F_{TENDONS[i]}_N = {F[k, i]:g} N; a tendon pulls "
+                        f"with 0 to {MAX_TENDON_FORCE_N:g} N (a run's forces lie far inside), so this is not a run's output")
+    # model.mjb holds the simulated model with every double exact; model.xml (what people
+    # read and reload) rounds to ~7 digits, enough to seed the drift of unstable phases
+    mjb = run_dir / "model.mjb"
+    model = load_run_model(run_dir)
+    try:
+        finger = Finger(model)
+    except UserError as exc:
+        raise UserError(f"replay: {mjb if mjb.exists() else run_dir / 'model.xml'}: {exc}") from None
+    m, d = finger.model, finger.data
+    h = m.opt.timestep
+    if m.opt.integrator != int(mujoco.mjtIntegrator.mjINT_EULER):
+        raise UserError(f"replay: the model in {run_dir} does not use the Euler integrator; frames.csv holds "
+                        "Euler-consistent velocities for it (rerun `mjfinger run`)")
+    if not np.allclose(np.diff(t), h, rtol=1e-6, atol=1e-12):
+        raise UserError(f"replay: frame interval of frames.csv differs from the model timestep {h:g} s")
+    source, lu_origin = _source_arms(summary, run_dir / "summary.json")
+    muscle_ids = muscle_actuators(m)
+    if open_loop_muscles and not len(muscle_ids):
+        raise UserError(f"replay --open-loop-muscles: {run_dir} was run without Hill muscles; rerun it with "
+                        "--set model.muscles=hill")
+    if len(muscle_ids) and not open_loop_muscles:
+        as_force_motors(m, muscle_ids)  # the tendon-force replay: each muscle a motor pulling its frame's force
+    activation = excitation = clamped = None
+    if open_loop_muscles:
+        excitation = np.stack([fr[f"u_{mu}"] for mu in MUSCLES], axis=1)
+        activation = np.stack([fr[f"a_{mu}"] for mu in MUSCLES], axis=1)
+        if not (np.all(np.isfinite(excitation)) and np.all(np.isfinite(activation))):
+            raise UserError(f"replay --open-loop-muscles: {run_dir / 'frames.csv'} lacks finite u_/a_ columns; "
+                            "rerun with --set model.muscles=hill")
+        clamped = np.clip(excitation, 0.0, 1.0)
+        act_adr = m.actuator_actadr[muscle_ids]
+        lu_id, fdp_tendon = muscle_ids[MUSCLES.index("LU")], finger.tendon_ids[T["FDP"]]
+    fixture = PlateFixture.from_summary(summary.get("fixture"), str(run_dir / "summary.json"))
+    if fixture is not None:
+        load = FingertipLoad(finger, fixture=fixture)
+    elif np.any(tip_ref):
+        load = FingertipLoad(finger, prescribed=tip_ref)
+    else:
+        load = FingertipLoad(finger)
+    network = summary["parameters"].get("model.force_transmission", {}).get("value", "paper") == "network"
+    use_actuators = source == "mujoco" and not network
+    arms = None
+    if not use_actuators:
+        # the run's own moment-arm source and reading, evaluated at the replayed posture
+
+        defaults = load_defaults()
+        p = defaults.with_overrides({k: v["value"] for k, v in summary["parameters"].items()
+                                     if k.startswith("model.") and k in defaults}, origin="replay")
+        fn = moment_arm_function(p, finger)
+        arms = lambda q: fn(q[None])[1][0]
+    ctrl = F.copy()
+    if use_actuators and lu_origin == "fdp":
+        ctrl[:, T["FDP"]] -= ctrl[:, T["LU"]]
+    has_load_elements = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "plate") >= 0
+    compiled_ok = use_actuators and not feedback_hz and not open_loop_muscles and has_load_elements
+    if engine not in ("auto", "rollout", "python"):
+        raise UserError(f"replay engine {engine!r}: expected auto, rollout or python")
+    if engine == "rollout" and not compiled_ok:
+        raise UserError("replay --engine rollout: serves open-loop replays through tendon actuators of a run model "
+                        "with load actuators (rerun `mjfinger run`); use --engine python")
+    use_rollout = compiled_ok and engine != "python"
+    m_native = copy.copy(m) if has_load_elements else None
+    if has_load_elements:
+        silence_load_elements(m)  # the Python step applies the load itself
+
+    n = len(t)
+    v_ref = np.vstack([(q_ref[1] - q_ref[0]) / h, np.diff(q_ref, axis=0) / h])
+
+    dof_block = np.ix_(finger.dofadr, finger.dofadr)
+    omega = 2 * np.pi * feedback_hz
+
+    band_ids = finger.actuator_ids[[T[b] for b in BANDS]]
+    band_cols = [T[b] for b in BANDS]
+
+    def step(k: int, q: np.ndarray, v: np.ndarray, act: np.ndarray | None = None, *, feedback: bool = True):
+        """One Euler step of frame k from (q, v) and, open loop with muscles, the muscle
+        activations act (7,): returns (q', v', act', tip force, feedback).
+        mj_step1 evaluates the state (kinematics, mass matrix, velocities), the load
+        and the controls are set from it, mj_step2 integrates: the same numbers as
+        mj_step with the kinematics computed once."""
+        d.qpos[finger.qadr], d.qvel[finger.dofadr] = q, v
+        if act is not None:
+            d.act[act_adr] = act
+        mujoco.mj_step1(m, d)
+        f, p, _ = load.evaluate(k)
+        qfrc = np.zeros(m.nv)
+        if f.any():
+            qfrc += load.generalized(f, p)
+        if act is not None:
+            d.ctrl[band_ids] = ctrl[k, band_cols]
+            d.ctrl[muscle_ids] = clamped[k]
+            if lu_origin == "fdp":
+                # the LU origin rides on FDP: the FDP tendon distal to it carries F_FDP - F_LU,
+                # F_LU being the lumbrical's own force at this state (MuJoCo's actuation, which
+                # mj_step2 repeats with the same numbers)
+                mujoco.mj_fwdActuation(m, d)
+                qfrc += -d.actuator_force[lu_id] * dense_tendon_jacobians(m, d.ten_J[None])[0, fdp_tendon]
+        elif use_actuators:
+            d.ctrl[finger.actuator_ids] = ctrl[k]
+        else:
+            d.ctrl[:] = 0.0
+            qfrc[finger.dofadr] += arms(q).T @ F[k]
+        u = np.zeros(4)
+        if feedback and feedback_hz > 0:
+            mujoco.mj_fullM(m, d, M_full)
+            u = M_full[dof_block] @ (omega * omega * (q_ref[k] - q) + 2 * omega * (v_ref[k] - v))
+            qfrc[finger.dofadr] += u
+        d.qfrc_applied[:] = qfrc
+        mujoco.mj_step2(m, d)
+        act_next = None if act is None else d.act[act_adr].copy()
+        return d.qpos[finger.qadr].copy(), d.qvel[finger.dofadr].copy(), act_next, f, u
+
+    M_full = np.zeros((m.nv, m.nv))
+    mujoco.mj_resetData(m, d)
+    q, v = q_ref[0].copy(), v_ref[0].copy()
+    act = activation[0].copy() if open_loop_muscles else None
+    q_out, tip_out, fb = np.zeros((n, 4)), np.zeros((n, 3)), np.zeros((n, 4))
+    act_out = np.zeros((n, len(MUSCLES))) if open_loop_muscles else None
+    load_law_diff = None
+    t_sim = time.perf_counter()
+    if use_rollout:
+        q_out, tip_out, load_law_diff = _rollout_replay(m_native, finger, q_ref[0], v_ref[0], ctrl,
+                                                        tip_ref if load.prescribed is not None else None, load.fixture)
+        bad = np.nonzero(~np.all(np.isfinite(q_out), axis=1) | (np.max(np.abs(q_out - q_ref), axis=1) > DIVERGED_RAD))[0]
+        if len(bad):
+            raise ReplayDiverged(f"replay: the simulation diverged at frame {bad[0]} (t = {t[bad[0]]:.4f} s) - open "
+                                 "loop this finger is unstable; try --feedback 60", float(t[bad[0]]))
+    for k in range(0 if not use_rollout else n, n):
+        q_out[k] = q
+        if act_out is not None:
+            act_out[k] = act
+        q, v, act, tip_out[k], fb[k] = step(k, q, v, act)
+        # MuJoCo resets a state whose accelerations are bad (and warns): that, a
+        # non-finite state or an angle a turn away is a divergence, never a result
+        bad_acc = d.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number > 0
+        if bad_acc or not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))) or np.max(np.abs(q - q_ref[k])) > DIVERGED_RAD:
+            raise ReplayDiverged(f"replay: the simulation diverged at frame {k} (t = {t[k]:.4f} s)"
+                                 + (": MuJoCo reported bad accelerations" if bad_acc else "")
+                                 + (" - open loop this finger is unstable; try --feedback 60" if not feedback_hz else ""),
+                                 float(t[k]))
+    warned = [name for name, w in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING"
+              and d.warning[int(w)].number > 0]
+    if warned and not use_rollout:  # MuJoCo clamped or reset something: the replay is not of the run's forces
+        raise UserError(f"replay: MuJoCo warned ({', '.join(warned)}) while replaying {run_dir}; its result would not be "
+                        "the motion of the run's forces")
+    sim_s = time.perf_counter() - t_sim
+    t_growth = time.perf_counter()
+    growth = open_loop_growth(step, q_ref, v_ref, h, act_ref=activation) if stability else None
+    growth_s = time.perf_counter() - t_growth
+    err = np.degrees(q_out - q_ref)
+    ferr = np.linalg.norm(tip_out - tip_ref, axis=1)
+    tau_scale = max(float(np.max(np.abs(fr["tau_mp_flex_Nm"]))), 1e-12)
+    metrics = {
+        "mode": "open loop" if not feedback_hz else f"feedback u = M (w^2 e + 2 w de/dt), w = 2 pi {feedback_hz:g} Hz",
+        "rms_deg": float(np.sqrt(np.mean(err**2))), "max_deg": float(np.max(np.abs(err))),
+        "per_joint_max_deg": {j: float(np.max(np.abs(err[:, i]))) for i, j in enumerate(JOINTS)},
+        "tip_force_rms_N": float(np.sqrt(np.mean(ferr**2))), "tip_force_max_N": float(np.max(ferr)),
+        "feedback_rms_Nm": float(np.sqrt(np.mean(fb**2))), "feedback_max_Nm": float(np.max(np.abs(fb))),
+        "feedback_max_relative": float(np.max(np.abs(fb)) / tau_scale),
+        "actuation": ("Hill muscles driven by the run's excitations (MuJoCo integrates activation and force), hood "
+                      "bands by their forces" if open_loop_muscles else
+                      "tendon actuators" if use_actuators else "equivalent joint moments W(q)^T F"),
+        "open_loop_stability": growth,
+        "seconds": {"simulation": sim_s, "stability_analysis": growth_s},
+        "realtime_factor": float(n * h / max(sim_s, 1e-12)),
+        "engine": ("mujoco.rollout (compiled), the load as the model's load actuators" if use_rollout else
+                   "python, frame by frame, the load law of mjfinger.model.contact"),
+    }
+    if load_law_diff is not None:
+        ref_diff, ref_frames = _native_law_on_reference(finger, load, q_ref, v_ref)
+        metrics["load_law"] = {
+            "difference_on_reference_max_N": ref_diff, "frames_differing_on_reference": ref_frames,
+            "difference_on_replay_max_N": load_law_diff,
+            "note": "the plate actuator pushes clamp(k pen + b dpen/dt, 0, inf) also just before contact, where the "
+                    "explicit law of the inverse dynamics gives 0: the difference along the prescribed motion, and "
+                    "along the replayed (open-loop, diverging) one",
+        }
+    if open_loop_muscles:
+        metrics["muscles"] = {
+            "excitation_clamped_fraction": float(np.mean(clamped != excitation)),
+            "activation_error_max": float(np.max(np.abs(act_out - activation))),
+            "activation_error_rms": float(np.sqrt(np.mean((act_out - activation) ** 2))),
+            "note": "activations replayed vs the run's a_<muscle>; excitations outside 0..1 are clamped (MuJoCo's "
+                    "ctrlrange), so a clamped fraction > 0 means the replay cannot follow the run's activations",
+        }
+    return ReplayResult(t, q_out, q_ref, tip_out, tip_ref, fb, metrics)
+
+
+def _rollout_replay(m: mujoco.MjModel, finger: Finger, q0: np.ndarray, v0: np.ndarray, ctrl: np.ndarray,
+                    prescribed: np.ndarray | None, fixture: PlateFixture | None):
+    """Open-loop replay in compiled code: mujoco.rollout of the run model m (its load
+    actuators active) from (q0, v0) with the tendon forces ctrl (T, 11) and, for a
+    prescribed load, the tip motors' forces (T, 3). Returns the angles at each frame
+    [rad] (T, 4) (before its step, as the Python loop records them), the fingertip force
+    [N] (T, 3), and the largest difference [N] between the plate actuator's force and
+    the explicit law of mjfinger.model.contact along the replayed states (None without a plate)."""
+    n = len(ctrl)
+    name = lambda kind, s: mujoco.mj_name2id(m, kind, s)
+    controls = np.zeros((1, n, m.nu))
+    controls[0][:, finger.actuator_ids] = ctrl
+    if prescribed is not None:
+        tips = [name(mujoco.mjtObj.mjOBJ_ACTUATOR, f"tip_{ax}") for ax in "xyz"]
+        controls[0][:, tips] = prescribed
+    d = mujoco.MjData(m)
+    d.qpos[finger.qadr], d.qvel[finger.dofadr] = q0, v0
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.zeros((1, mujoco.mj_stateSize(m, spec)))
+    mujoco.mj_getState(m, d, state0[0], spec)
+    states, sensors = rollout.rollout(m, d, state0, controls)
+    qpos = states[0][:, 1 : 1 + m.nq]  # FULLPHYSICS: time, qpos, qvel, act, ...
+    q = np.vstack([q0, qpos[:-1][:, finger.qadr]])
+    tip = np.zeros((n, 3)) if prescribed is None else prescribed.copy()
+    diff = None
+    if fixture is not None:
+        adr = lambda s: m.sensor_adr[name(mujoco.mjtObj.mjOBJ_SENSOR, s)]
+        f_nat, s_h, s_rate = (sensors[0][:, adr(s)] for s in ("plate_force", "plate_height", "plate_rate"))
+        r = float(m.geom_size[name(mujoco.mjtObj.mjOBJ_GEOM, "fingertip_pad")][0])
+        explicit = plate_force(r - s_h, -s_rate, fixture.stiffness, fixture.damping)
+        tip = f_nat[:, None] * np.asarray(fixture.normal)
+        diff = float(np.max(np.abs(f_nat - explicit)))
+    return q, tip, diff
+
+
+def _native_law_on_reference(finger: Finger, load: FingertipLoad, q_ref: np.ndarray, v_ref: np.ndarray):
+    """Largest difference [N] between the plate actuator's law and the explicit law of
+    mjfinger.model.contact along the prescribed states, and the number of frames that differ."""
+    fx, m, d = load.fixture, finger.model, finger.data
+    jacp = np.zeros((3, m.nv))
+    worst, count = 0.0, 0
+    for q, v in zip(q_ref, v_ref):
+        d.qpos[finger.qadr], d.qvel[finger.dofadr] = q, v
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        c = d.geom_xpos[load.pad_geom]
+        mujoco.mj_jac(m, d, jacp, None, c, load.distal_body)
+        pen = load.pad_radius - float(fx.normal @ (c - fx.point))
+        rate = -float(fx.normal @ (jacp @ d.qvel))
+        native = float(plate_actuator_force(pen, rate, fx.stiffness, fx.damping))
+        explicit = float(plate_force(pen, rate, fx.stiffness, fx.damping))
+        if native != explicit:
+            count += 1
+            worst = max(worst, abs(native - explicit))
+    return worst, count
+
+
+def open_loop_growth(step, q_ref: np.ndarray, v_ref: np.ndarray, h: float, *, every: int = 10,
+                     act_ref: np.ndarray | None = None) -> dict:
+    """How fast errors grow when the finger is driven open loop: by fixed tendon
+    forces, or (act_ref, the run's activations (T, 7)) by fixed muscle excitations, the
+    activations then part of the state.
+
+    Linearises the Euler step about the prescribed state (central differences, load
+    re-evaluated, feedback off) every `every` frames; log|lambda|/h of the largest
+    eigenvalue of the step Jacobian (8x8, or 15x15 with the activations) is the local
+    growth rate [1/s]. Its integral over the trial is the natural log of the worst-case
+    amplification of any perturbation (round-off included) in open loop."""
+    n = len(q_ref)
+    rates, times = [], []
+    eps = 1e-7
+    na = 0 if act_ref is None else act_ref.shape[1]
+    dim = 8 + na
+
+    def advance(k, x):
+        qn, vn, an, _, _ = step(k, x[:4], x[4:8], x[8:] if na else None, feedback=False)
+        return np.concatenate([qn, vn] + ([an] if na else []))
+
+    for k in range(0, n - 1, every):
+        x0 = np.concatenate([q_ref[k], v_ref[k]] + ([act_ref[k]] if na else []))
+        A = np.zeros((dim, dim))
+        for i in range(dim):
+            dx = np.zeros(dim)
+            dx[i] = eps * (1.0 / h if 4 <= i < 8 else 1.0)
+            A[:, i] = (advance(k, x0 + dx) - advance(k, x0 - dx)) / (2 * dx[i])
+        rho = float(np.max(np.abs(np.linalg.eigvals(A))))
+        rates.append(np.log(max(rho, 1e-300)) / h)
+        times.append(k * h)
+    rates = np.array(rates)
+    log_amp = float(np.sum(np.clip(rates, 0, None)) * every * h)
+    return {
+        "max_growth_rate_per_s": float(rates.max()), "t_of_max_s": float(times[int(np.argmax(rates))]),
+        "unstable_fraction": float(np.mean(rates > 0)),
+        "rates_per_s": rates.tolist(), "times_s": times,
+        "log10_amplification": log_amp / np.log(10.0),
+        "note": ("largest eigenvalue of the linearised Euler step with the "
+                 + ("muscle excitations held (state: angles, velocities, activations); " if na else "tendon forces held; ")
+                 + "10^log10_amplification is how much a round-off error can grow over the trial open loop"),
+    }
+
+
+def write_replay(res: ReplayResult, run_dir: Path, *, also_as: str | None = None) -> None:
+    """replay.csv, replay.png and summary.json "replay" (written atomically), whatever the
+    mode (docs/interface.md); also_as: a second summary.json key that keeps this replay
+    when another one replaces "replay" ("replay_muscles" for the open-loop muscle replay)."""
+    import matplotlib.pyplot as plt
+
+    run_dir = Path(run_dir)
+    lines = ["t_s," + ",".join(f"{j}_deg" for j in JOINTS) + ",tip_fx_N,tip_fy_N,tip_fz_N\n"]
+    for k in range(len(res.t)):
+        vals = [res.t[k], *np.degrees(res.q[k]), *res.tip_force[k]]
+        lines.append(",".join(f"{v:.9g}" for v in vals) + "\n")
+    write_file_atomic(run_dir / "replay.csv", "".join(lines))
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    for i, (j, ls) in enumerate(zip(JOINTS, ["-", ":", "--", "-."])):
+        a1.plot(res.t, np.degrees(res.q_ref[:, i]), ls, color="0.6", lw=3, label=f"{j} prescribed")
+        a1.plot(res.t, np.degrees(res.q[:, i]), ls, color="k", lw=1, label=f"{j} replayed")
+    a1.set_ylabel("joint angle [deg]")
+    a1.legend(fontsize=7, ncol=2)
+    mt = res.metrics
+    a1.set_title(f"replay ({mt['mode']}): angle error RMS {mt['rms_deg']:.2g} deg, max {mt['max_deg']:.2g} deg")
+    a2.plot(res.t, np.linalg.norm(res.tip_force_ref, axis=1), color="0.6", lw=3, label="|F| inverse run")
+    a2.plot(res.t, np.linalg.norm(res.tip_force, axis=1), color="k", lw=1, label="|F| replayed")
+    a2.set_ylabel("fingertip force [N]")
+    a2.set_xlabel("time [s]")
+    a2.legend(fontsize=8)
+    fig.tight_layout()
+    with atomic_path(run_dir / "replay.png") as tmp:
+        fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    s_path = run_dir / "summary.json"
+    summary = read_json(s_path, "summary.json")
+    summary["replay"] = res.metrics
+    if also_as:
+        summary[also_as] = res.metrics
+    write_file_atomic(s_path, json.dumps(summary, indent=1) + "\n")

@@ -1,0 +1,200 @@
+"""External loads on the fingertip: the spring-dashpot fixture and prescribed forces.
+
+The paper presses the fingertip against "a spring-dashpot system which represents
+fingertip compliance" (its Fig. 1). mjfinger computes that force explicitly,
+
+    f = max(0, k * p + b * dp/dt) * n,
+
+with p the penetration of the fingertip pad sphere into the fixture plane, n the
+plane normal (toward the finger), k [N/m] and b [N s/m] given directly. The force
+acts at the pad's lowest point along -n. It is applied the same way in inverse
+dynamics and in forward replay, so both see the same load law.
+
+Why not MuJoCo's contact solver with a negative solref? There, (-k, -b) set a
+reference *acceleration* of the constraint, and the contact force that results is
+scaled by the impedance and the contact's effective mass: it is not a force of k
+newtons per metre of penetration. The paper's model is a force-level spring-dashpot,
+so it is computed here from the pad and fixture geometry of the MJCF model.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+
+from mjfinger.core.errors import UserError
+
+
+@dataclasses.dataclass(frozen=True)
+class PlateFixture:
+    """A flat fixture (pinch plate / thumb pulp): surface point [m] and unit normal
+    toward the finger (world frame); stiffness [N/m], damping [N s/m]."""
+
+    point: np.ndarray
+    normal: np.ndarray
+    stiffness: float
+    damping: float
+
+    @classmethod
+    def from_summary(cls, fx, where: str) -> PlateFixture | None:
+        """The fixture a run's summary.json records (its "fixture" entry: None or {type
+        "plate", point_m (3,), normal (3,) unit, stiffness_N_per_m > 0, damping_Ns_per_m
+        >= 0}), validated: anything else is a damaged run folder, named (`where`)."""
+        if fx is None:
+            return None
+        what = f"{where}: \"fixture\" is not the plate a run records"
+        if not isinstance(fx, dict) or fx.get("type") != "plate":
+            raise UserError(f"{what} (expected null or an object with type \"plate\"); rerun `mjfinger run`")
+        try:
+            point, normal = (np.asarray(fx[k], dtype=float) for k in ("point_m", "normal"))
+            k, b = float(fx["stiffness_N_per_m"]), float(fx["damping_Ns_per_m"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise UserError(f"{what} (missing or not numbers: {exc}); rerun `mjfinger run`") from None
+        if point.shape != (3,) or normal.shape != (3,) or not np.all(np.isfinite(np.r_[point, normal, k, b])):
+            raise UserError(f"{what} (point_m and normal must be 3 finite numbers each); rerun `mjfinger run`")
+        if abs(float(np.linalg.norm(normal)) - 1.0) > 1e-6 or not k > 0 or not b >= 0:
+            raise UserError(f"{what} (a unit normal, stiffness > 0, damping >= 0); rerun `mjfinger run`")
+        return cls(point, normal, k, b)
+
+    def scaled(self, s: float) -> PlateFixture:
+        """The same fixture with stiffness and damping times s (load.force_scale):
+        the same motion then produces s times the force."""
+        return dataclasses.replace(self, stiffness=self.stiffness * s, damping=self.damping * s)
+
+
+def plate_force(pen, rate, stiffness: float, damping: float):
+    """The fixture law [N] (module doc): max(0, k p + b dp/dt) where the pad touches
+    (penetration p > 0 [m], its rate [m/s]), else 0; scalars or arrays."""
+    return np.where(pen > 0, plate_actuator_force(pen, rate, stiffness, damping), 0.0)
+
+
+def plate_actuator_force(pen, rate, stiffness: float, damping: float):
+    """The law of the model's `plate` actuator [N]: clamp(k p + b dp/dt, 0, inf), which
+    (unlike `plate_force`) can push before contact, within (b/k) |dp/dt| of the plate."""
+    return np.maximum(0.0, stiffness * pen + damping * rate)
+
+
+class FingertipLoad:
+    """Evaluates the external fingertip force and its generalized force for a finger.
+
+    fixture: a PlateFixture or None; prescribed: (T, 3) world-frame force [N] at the
+    `fingertip` site, or None. At most one of the two.
+    """
+
+    def __init__(self, finger, *, fixture: PlateFixture | None = None, prescribed: np.ndarray | None = None):
+        if fixture is not None and prescribed is not None:
+            raise ValueError("give either a fixture or a prescribed force, not both")
+        self.finger, self.fixture, self.prescribed = finger, fixture, prescribed
+        m = finger.model
+        self.pad_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "fingertip_pad")
+        self.tip_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "fingertip")
+        self.distal_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "distal")
+        self.pad_radius = float(m.geom_size[self.pad_geom][0])
+        self._jacp = np.zeros((3, m.nv))
+        self._jacr = np.zeros((3, m.nv))
+
+    @property
+    def active(self) -> bool:
+        return self.fixture is not None or self.prescribed is not None
+
+    def evaluate(self, frame: int) -> tuple[np.ndarray, np.ndarray, float]:
+        """Force [N] (3,), its point of application [m] (3,) and the penetration [m]
+        at the finger's current state (kinematics must be up to date; qvel set)."""
+        d = self.finger.data
+        if self.prescribed is not None:
+            return self.prescribed[frame].copy(), d.site_xpos[self.tip_site].copy(), 0.0
+        if self.fixture is None:
+            return np.zeros(3), d.site_xpos[self.tip_site].copy(), 0.0
+        fx = self.fixture
+        c = d.geom_xpos[self.pad_geom]
+        pen = self.pad_radius - float(fx.normal @ (c - fx.point))
+        point = c - self.pad_radius * fx.normal
+        if pen <= 0:
+            return np.zeros(3), point, pen
+        mujoco.mj_jac(self.finger.model, d, self._jacp, self._jacr, c, self.distal_body)
+        pen_rate = -float(fx.normal @ (self._jacp @ d.qvel))
+        mag = float(plate_force(pen, pen_rate, fx.stiffness, fx.damping))
+        return mag * fx.normal, point, pen
+
+    def plate_forces(self, pad_centre: np.ndarray, pad_jac: np.ndarray, qvel: np.ndarray):
+        """The fixture law for many frames at once: pad centres [m] (T, 3), translational
+        Jacobians of the pad centre (T, 3, nv), qvel (T, nv) -> force [N] (T, 3), point
+        [m] (T, 3), penetration [m] (T,), generalized force J^T f [N m] (T, nv). The
+        same law as `evaluate` (the force acts at the pad's lowest point; the moment of
+        the offset along the normal is zero, so J at the centre gives J^T f)."""
+        fx = self.fixture
+        pen = self.pad_radius - (pad_centre - fx.point) @ fx.normal
+        point = pad_centre - self.pad_radius * fx.normal
+        rate = -np.einsum("tij,tj,i->t", pad_jac, qvel, fx.normal)
+        mag = plate_force(pen, rate, fx.stiffness, fx.damping)
+        force = mag[:, None] * fx.normal
+        # J^T f at the contact point = J^T f at the centre (offset parallel to f, no moment)
+        return force, point, pen, np.einsum("tij,ti->tj", pad_jac, force)
+
+    def generalized(self, force: np.ndarray, point: np.ndarray) -> np.ndarray:
+        """J^T f [N m] (nv,) for a force at a point of the distal phalanx."""
+        mujoco.mj_jac(self.finger.model, self.finger.data, self._jacp, self._jacr, point, self.distal_body)
+        return self._jacp.T @ force
+
+
+# ---------------------------------------------------------------------------
+# The load as MuJoCo elements (compiled replay, mujoco.rollout)
+# ---------------------------------------------------------------------------
+# Every run model carries the load as actuators, so that MuJoCo alone can step the
+# finger with it (replay with mujoco.rollout, or a user's own simulation of model.xml):
+#   plate   a site actuator on the pad centre measured in the plate's frame (z = normal):
+#           force along the normal clamp(k (r - s) - b ds/dt, 0, inf), s the pad centre's
+#           height above the plate, r the pad radius - the law above wherever the pad
+#           touches; before first contact it can push within (b/k) |ds/dt| of the plate,
+#           where the explicit law gives 0 (replay reports the difference it made);
+#   tip_x, tip_y, tip_z  motors on the fingertip site along the world axes: a prescribed
+#           force is their controls.
+LOAD_ACTUATORS = ("plate", "tip_x", "tip_y", "tip_z")
+_LOAD_SITES = ('<site name="load_frame" pos="0 0 0" size="0.002" group="5" />'
+               '<site name="world_axes" pos="0 0 0" size="0.002" group="5" />')
+_LOAD_ACTS = ('<general name="plate" site="pad_centre" refsite="load_frame" gear="0 0 1 0 0 0" gainprm="0" '
+              'biastype="affine" biasprm="0 0 0" forcelimited="true" forcerange="0 1e9" />'
+              + "".join(f'<general name="tip_{ax}" site="fingertip" refsite="world_axes" gear="{g}" />'
+                        for ax, g in (("x", "1 0 0 0 0 0"), ("y", "0 1 0 0 0 0"), ("z", "0 0 1 0 0 0"))))
+_LOAD_SENSORS = ('<sensor><actuatorfrc name="plate_force" actuator="plate" />'
+                 '<actuatorpos name="plate_height" actuator="plate" /><actuatorvel name="plate_rate" actuator="plate" />'
+                 '</sensor>')
+
+
+def with_load_elements(xml: str) -> str:
+    """The MJCF text with the load's sites, actuators and force sensor added (all inert
+    until `set_load_elements` gives them the run's load)."""
+    pad = '<site name="pad_centre" pos="0 0 0" size="0.001" group="5" />'
+    i = xml.index('<geom name="fingertip_pad"')
+    xml = xml[:i] + pad + xml[i:]
+    xml = xml.replace("<worldbody>", "<worldbody>" + _LOAD_SITES, 1)
+    xml = xml.replace("</actuator>", _LOAD_ACTS + "</actuator>", 1)
+    return xml.replace("</mujoco>", _LOAD_SENSORS + "</mujoco>", 1)
+
+
+def set_load_elements(model: mujoco.MjModel, fixture: PlateFixture | None) -> None:
+    """Place the pad-centre site on the pad and give the plate actuator the fixture's pose
+    and law (or none: zero force)."""
+    name = lambda kind, n: mujoco.mj_name2id(model, kind, n)
+    pad = name(mujoco.mjtObj.mjOBJ_GEOM, "fingertip_pad")
+    model.site_pos[name(mujoco.mjtObj.mjOBJ_SITE, "pad_centre")] = model.geom_pos[pad]
+    plate = name(mujoco.mjtObj.mjOBJ_ACTUATOR, "plate")
+    if fixture is None:
+        model.actuator_biasprm[plate, :3] = 0.0
+        return
+    frame = name(mujoco.mjtObj.mjOBJ_SITE, "load_frame")
+    model.site_pos[frame] = fixture.point
+    quat = np.zeros(4)
+    mujoco.mju_quatZ2Vec(quat, np.asarray(fixture.normal, dtype=float))
+    model.site_quat[frame] = quat
+    r = float(model.geom_size[pad][0])
+    model.actuator_biasprm[plate, :3] = (fixture.stiffness * r, -fixture.stiffness, -fixture.damping)
+
+
+def silence_load_elements(model: mujoco.MjModel) -> None:
+    """Make the plate actuator exert nothing (a replay that applies the load itself)."""
+    plate = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "plate")
+    if plate >= 0:
+        model.actuator_biasprm[plate, :3] = 0.0

@@ -1,0 +1,162 @@
+"""Tendon routing: which joint crossings each tendon is made of, and their geometry.
+
+Every tendon of the MJCF model is a chain of *crossings*. A crossing spans one
+joint: a site in the body proximal to the joint, a site in the body distal to it,
+and optionally a wrapping cylinder (axis parallel to the joint axis) with a side
+site. Consecutive crossings of a tendon are joined by straight segments that lie in
+one body, so their length is constant. Because the two MP hinges sit in separate
+bodies (a near-massless link between them), each crossing's length depends on
+exactly one joint, and the excursion of the whole tendon is the sum of its
+crossings' excursions - the additivity the paper's eqs. (4a)-(4k) assume.
+
+Crossing geometry is stored in the joint's own plane: coordinates (u, v) in metres,
+u along the bone (distal positive) and v across it (dorsal positive for flexion
+joints, radial positive for MP ab/adduction), plus an axial offset along the joint
+axis that only places the tendon visually (it does not change lengths).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mjfinger import TENDONS
+from mjfinger.core.assets import MODELS_DIR
+from mjfinger.io.outdir import write_file_atomic
+
+ROUTING_FILE = MODELS_DIR / "routing.json"
+ROUTING_MEASURED_FILE = MODELS_DIR / "routing_measured.json"  # fitted to model.moment_arm_data = measured
+
+# joint -> (body proximal to it, body distal to it)
+JOINT_BODIES = {
+    "mp_add": ("metacarpal", "mp_link"),
+    "mp_flex": ("mp_link", "proximal"),
+    "pip": ("proximal", "middle"),
+    "dip": ("middle", "distal"),
+}
+
+# joint -> hinge axis in the bodies' frames (x distal, y radial, z dorsal).
+# Flexion about +y turns the distal segment palmar (x -> -z); adduction about -z
+# turns it ulnar (x -> -y), toward the middle finger of a right hand.
+JOINT_AXES = {
+    "mp_add": (0.0, 0.0, -1.0),
+    "mp_flex": (0.0, 1.0, 0.0),
+    "pip": (0.0, 1.0, 0.0),
+    "dip": (0.0, 1.0, 0.0),
+}
+
+# The tendon paths, proximal to distal. Shared crossings are how the extensor
+# mechanism couples tendons (eqs. 4h, 4i, 4j, 4k): UI continues into the ulnar band,
+# LU into the radial band, EC and EI into the hood (fitted to the min of 4j-4k).
+PATHS: dict[str, tuple[str, ...]] = {
+    "TE": ("TE.dip",),
+    "ES": ("ES.pip",),
+    "RB": ("RB.pip", "RB.dip"),
+    "UB": ("UB.pip", "UB.dip"),
+    "FDS": ("FDS.mp_add", "FDS.mp_flex", "FDS.pip"),
+    "FDP": ("FDP.mp_add", "FDP.mp_flex", "FDP.pip", "FDP.dip"),
+    "EC": ("EC.mp_add", "EC.mp_flex", "hood.pip", "hood.dip"),
+    "EI": ("EI.mp_add", "EI.mp_flex", "hood.pip", "hood.dip"),
+    "RI": ("RI.mp_add", "RI.mp_flex"),
+    "UI": ("UI.mp_add", "UI.mp_flex", "UB.pip", "UB.dip"),
+    "LU": ("LU.mp_add", "LU.mp_flex", "RB.pip", "RB.dip"),
+}
+
+# Axial placement [m] of each crossing (along the joint axis): y (radial +) for the
+# flexion joints, z (dorsal +) for MP ab/adduction. Chosen from the anatomy so the
+# tendons are drawn where they run; lengths do not depend on it.
+AXIAL = {
+    "TE.dip": 0.0, "ES.pip": 0.0, "hood.pip": 0.0012, "hood.dip": 0.0012,
+    "RB.pip": 0.0035, "RB.dip": 0.0025, "UB.pip": -0.0035, "UB.dip": -0.0025,
+    "FDS.mp_add": -0.009, "FDS.mp_flex": 0.001, "FDS.pip": 0.001,
+    "FDP.mp_add": -0.008, "FDP.mp_flex": -0.001, "FDP.pip": -0.001, "FDP.dip": 0.0,
+    "EC.mp_add": 0.009, "EC.mp_flex": 0.0008, "EI.mp_add": 0.0095, "EI.mp_flex": -0.0012,
+    "RI.mp_add": -0.002, "RI.mp_flex": 0.007, "UI.mp_add": -0.003, "UI.mp_flex": -0.007,
+    "LU.mp_add": -0.006, "LU.mp_flex": 0.005,
+}
+
+
+def crossing_joint(name: str) -> str:
+    return name.split(".", 1)[1]
+
+
+def crossing_names() -> list[str]:
+    """Every distinct crossing, in first-use order."""
+    seen: dict[str, None] = {}
+    for t in TENDONS:
+        for c in PATHS[t]:
+            seen.setdefault(c, None)
+    return list(seen)
+
+
+@dataclasses.dataclass
+class Wrap:
+    """A wrapping cylinder on the joint axis plane. Coordinates (u, v) [m] in the frame
+    of `body` ('proximal' or 'distal' side of the joint), relative to the joint centre."""
+
+    body: str
+    center: tuple[float, float]
+    radius: float
+    side: tuple[float, float]
+
+    def to_json(self) -> dict[str, Any]:
+        return {"body": self.body, "center": list(self.center), "radius": self.radius, "side": list(self.side)}
+
+
+@dataclasses.dataclass
+class Crossing:
+    """Geometry of one crossing: P in the proximal body, D in the distal body, (u, v) [m]
+    relative to the joint centre; `axial` [m] along the joint axis."""
+
+    name: str
+    P: tuple[float, float]
+    D: tuple[float, float]
+    axial: float
+    wrap: Wrap | None = None
+    note: str = ""
+
+    @property
+    def joint(self) -> str:
+        return crossing_joint(self.name)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "joint": self.joint, "P": list(self.P), "D": list(self.D), "axial": self.axial,
+            "wrap": self.wrap.to_json() if self.wrap else None, "note": self.note,
+        }
+
+    @classmethod
+    def from_json(cls, name: str, d: dict[str, Any]) -> Crossing:
+        w = d.get("wrap")
+        return cls(
+            name=name, P=tuple(d["P"]), D=tuple(d["D"]), axial=float(d["axial"]),
+            wrap=Wrap(w["body"], tuple(w["center"]), float(w["radius"]), tuple(w["side"])) if w else None,
+            note=d.get("note", ""),
+        )
+
+
+def plane_to_body(joint: str, uv: tuple[float, float], axial: float, centre: np.ndarray) -> np.ndarray:
+    """Body-frame position [m] of plane point (u, v) with axial offset, for `joint`."""
+    u, v = uv
+    if joint == "mp_add":
+        return centre + np.array([u, v, axial])
+    return centre + np.array([u, axial, v])
+
+
+def save_routing(crossings: dict[str, Crossing], report: dict[str, Any], path: Path = ROUTING_FILE) -> None:
+    data = {
+        "comment": "Tendon routing fitted by `mjfinger fit-tendons` (mjfinger/fitting/fit.py); metres, joint-plane coordinates (see mjfinger/model/routing.py).",
+        "crossings": {n: c.to_json() for n, c in crossings.items()},
+        "paths": {t: list(p) for t, p in PATHS.items()},
+        "fit_report": report,
+    }
+    write_file_atomic(path, json.dumps(data, indent=1) + "\n")
+
+
+def load_routing(path: Path = ROUTING_FILE) -> dict[str, Crossing]:
+    data = json.loads(Path(path).read_text())
+    return {n: Crossing.from_json(n, d) for n, d in data["crossings"].items()}

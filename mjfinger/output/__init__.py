@@ -1,0 +1,1 @@
+"""What a run leaves behind: the results folder, figures, the video, the OpenSim export."""

@@ -1,0 +1,313 @@
+"""Off-screen video of a run: the finger, the fixture, tendons coloured by force.
+
+One `mujoco.Renderer` is reused for every frame, shadows and reflections are off
+(they dominate the cost of software rendering). The time and the phase are written
+on each frame. The OpenGL backend is MuJoCo's `MUJOCO_GL` (mjfinger sets EGL by
+default, which runs on a GPU or on Mesa's software EGL); when EGL cannot start,
+rendering is retried once in a child process with OSMesa, and when neither works the
+run goes on without a video and says so.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from mjfinger import JOINTS, TENDONS
+from mjfinger.core.errors import UserError
+from mjfinger.io.frames import count_frames, read_run_frames
+from mjfinger.io.outdir import atomic_path, read_json, write_file_atomic
+from mjfinger.model.contact import PlateFixture
+from mjfinger.model.finger import check_self_contained, load_run_model
+from mjfinger.output.plots import PLOT_MAX_POINTS, phases
+
+VIDEO_FPS = 30
+MIN_FRAMES = 150
+WIDTH, HEIGHT = 640, 480
+GREY = np.array([0.75, 0.75, 0.75, 0.35])
+
+
+class NoGLError(RuntimeError):
+    """No OpenGL context could be created."""
+
+
+COLORMAP = "plasma"  # perceptual: force reads as brightness too
+SILENT_N = 0.05  # below this a tendon is drawn thin and grey
+TENDON_WIDTH_M = 0.0011  # drawn radius of a tendon carrying force (the model's own is 0.5 mm)
+ARROW_M_PER_N = 0.03  # tip-force arrow length per newton of the largest force, at most 3 cm
+
+
+def force_colour(s: np.ndarray) -> np.ndarray:
+    """RGBA of force fractions s in [0, 1] (..., 4) on the colour map."""
+    from matplotlib import colormaps
+
+    return colormaps[COLORMAP](np.clip(s, 0.0, 1.0))
+
+
+def tendon_colours(F: np.ndarray, F_ref: float) -> np.ndarray:
+    """RGBA per tendon (11, 4): translucent grey while silent, else the colour map from
+    0 to F_ref newtons (the colour bar of the video)."""
+    F = np.asarray(F, dtype=float)
+    s = np.clip(np.where(np.isfinite(F), F, 0.0) / max(F_ref, 1e-9), 0.0, 1.0)
+    rgba = force_colour(s)
+    rgba[~(F >= SILENT_N)] = GREY  # NaN too: no force known
+    return rgba
+
+
+def _colour_bar(img, F_ref: float) -> None:
+    """A vertical colour bar in N at the right edge of a PIL image."""
+    from PIL import ImageDraw
+
+    draw = ImageDraw.Draw(img)
+    x0, y0, w, h = WIDTH - 46, 40, 14, 180
+    for i in range(h):
+        r, g, b, _ = force_colour(np.array(1.0 - i / (h - 1)))
+        draw.line([(x0, y0 + i), (x0 + w, y0 + i)], fill=(int(255 * r), int(255 * g), int(255 * b)))
+    draw.rectangle([x0, y0, x0 + w, y0 + h], outline=(60, 60, 60))
+    for frac in (0.0, 0.5, 1.0):
+        y = y0 + (1 - frac) * (h - 1)
+        draw.line([(x0 - 3, y), (x0, y)], fill=(60, 60, 60))
+        draw.text((x0 - 40, y - 6), f"{frac * F_ref:5.1f}", fill=(40, 40, 40))
+    draw.text((x0 - 18, y0 - 16), "F [N]", fill=(40, 40, 40))
+
+
+def _frame_along(z: np.ndarray) -> np.ndarray:
+    """A rotation matrix (3, 3) whose third column is the unit vector z."""
+    z = z / np.linalg.norm(z)
+    x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def _add_arrow(scene, start: np.ndarray, end: np.ndarray, rgba) -> None:
+    """A force arrow from start to end [m] (world) in an mjvScene."""
+    length = float(np.linalg.norm(end - start))
+    if scene.ngeom >= scene.maxgeom or length < 1e-6:
+        return
+    R = _frame_along(end - start)  # an arrow geom points along its local z from pos; it is drawn size[2] / 2 long (measured)
+    mujoco.mjv_initGeom(scene.geoms[scene.ngeom], int(mujoco.mjtGeom.mjGEOM_ARROW), np.array([0.0012, 0.0012, 2 * length]),
+                        np.asarray(start, dtype=float), R.ravel(), np.asarray(rgba, dtype=np.float32))
+    scene.ngeom += 1
+
+
+def _add_disc(scene, centre: np.ndarray, axis: np.ndarray, radius: float, rgba) -> None:
+    """A disc (flat cylinder, 4 mm thick) of `radius` [m] about `axis` through `centre`."""
+    if scene.ngeom >= scene.maxgeom:
+        return
+    R = _frame_along(axis)  # a cylinder is symmetric about z: the other axes do not matter
+    g = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(g, int(mujoco.mjtGeom.mjGEOM_CYLINDER), np.array([radius, 0.002, 0.0]), centre, R.ravel(),
+                        np.asarray(rgba, dtype=np.float32))
+    scene.ngeom += 1
+
+
+def fixture_model(summary: dict):
+    """The experiment's fixture as its own MJCF model (dm_control.mjcf), or None: a plate
+    whose top face is the spring-dashpot surface (its normal the plate's local +z)."""
+    from dm_control import mjcf
+
+    fx = summary.get("fixture")
+    if fx is None:
+        return None
+    plate = mjcf.RootElement(model="fixture")
+    plate.worldbody.add("geom", name="plate", type="box", size=[0.02, 0.015, 0.002], pos=[0, 0, -0.002],
+                        rgba=[0.55, 0.7, 0.9, 0.8], contype=0, conaffinity=0)
+    return plate
+
+
+def scene_model(model_xml: str, summary: dict) -> mujoco.MjModel:
+    """The run's model plus what a viewer needs - sky, light, camera - and the fixture
+    attached where the run placed it (built with dm_control's mjcf)."""
+    from dm_control import mjcf
+
+    scene = mjcf.from_xml_string(model_xml)
+    vis = scene.visual
+    vis.quality.shadowsize = 0
+    # tendon segments are drawn as capsules: coarse tessellation and light MSAA keep a
+    # software-rendered frame at ~10-15 ms instead of ~90 ms
+    vis.quality.numslices, vis.quality.numstacks, vis.quality.offsamples = 12, 6, 2
+    vis.get_children("global").offwidth, vis.get_children("global").offheight = WIDTH, HEIGHT
+    vis.headlight.ambient, vis.headlight.diffuse = [0.35, 0.35, 0.35], [0.65, 0.65, 0.65]
+    scene.asset.add("texture", name="sky", type="skybox", builtin="gradient", rgb1=[1.0, 1.0, 1.0],
+                    rgb2=[0.82, 0.87, 0.93], width=64, height=64)
+    scene.worldbody.add("light", pos=[0.05, -0.3, 0.3], dir=[-0.1, 0.7, -0.7], castshadow=False, diffuse=[0.4, 0.4, 0.4])
+    # looks along +y at the sagittal plane (camera -z = world +y, camera y = world z)
+    scene.worldbody.add("camera", name="video", pos=[0.04, -0.24, -0.01], quat=[0.70710678, 0.70710678, 0.0, 0.0], fovy=34)
+    plate = fixture_model(summary)
+    if plate is not None:
+        fx = PlateFixture.from_summary(summary.get("fixture"), "summary.json")
+        quat = np.zeros(4)
+        mujoco.mju_quatZ2Vec(quat, fx.normal)  # plate +z along the fixture normal
+        frame = scene.attach(plate)
+        frame.pos, frame.quat = list(fx.point), list(quat)
+    return mujoco.MjModel.from_xml_string(scene.to_xml_string(), scene.get_assets())
+
+
+DISC_RADIUS_M = 0.025  # the reconstructed disc (the paper's Figure 4 was lost)
+
+
+def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.ndarray, phase_of: list[str],
+                  tip_force: np.ndarray | None = None, disc: bool = False) -> Iterator[np.ndarray]:
+    """Frames (H, W, 3) uint8, one at a time, at VIDEO_FPS from the recorded motion
+    q [rad] (T, 4): memory is one frame, whatever the length of the video. Tendons are
+    drawn thick and coloured by force (colour bar in N); tip_force [N] (T, 3), the
+    external force on the fingertip, is drawn as an arrow into the pad; disc: the
+    reconstructed disc of the disc rotation, rolling with the pad."""
+    from PIL import Image, ImageDraw
+
+    d = mujoco.MjData(model)
+    qadr = [model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in JOINTS]
+    tid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, tn) for tn in TENDONS]
+    # at least MIN_FRAMES frames: short trials play in slow motion (factor on screen)
+    duration = float(t[-1] - t[0])
+    n_frames = max(int(round(duration * VIDEO_FPS)) + 1, MIN_FRAMES)
+    times = np.linspace(t[0], t[-1], n_frames)
+    slow = (n_frames / VIDEO_FPS) / max(duration, 1e-9)
+    idx = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
+    F_ref = float(np.nanmax(F)) if np.any(np.isfinite(F)) else 1.0
+    tip = np.zeros((len(t), 3)) if tip_force is None else np.nan_to_num(np.asarray(tip_force, dtype=float))
+    f_max = float(np.max(np.linalg.norm(tip, axis=1))) if len(tip) else 0.0
+    arrow_scale = ARROW_M_PER_N * (1.0 if f_max <= 1.0 else 1.0 / f_max)  # at most 3 cm
+    pad = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "fingertip_pad")
+    distal = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "distal")
+    widths = model.tendon_width.copy()
+    opt = mujoco.MjvOption()
+    opt.flags[mujoco.mjtVisFlag.mjVIS_TENDON] = True
+    for g in range(6):
+        opt.geomgroup[g] = 1 if g in (0, 1, 2) else 0
+    try:
+        renderer = mujoco.Renderer(model, height=HEIGHT, width=WIDTH)
+    except Exception as exc:  # EGL/OSMesa missing or failing
+        raise NoGLError(str(exc)) from exc
+    try:
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        for k in idx:
+            d.qpos[qadr] = q[k]
+            mujoco.mj_kinematics(model, d)
+            mujoco.mj_comPos(model, d)
+            mujoco.mj_tendon(model, d)
+            mujoco.mj_camlight(model, d)  # camera frames (else the camera sits at the origin)
+            model.tendon_rgba[tid] = tendon_colours(F[k], F_ref)
+            model.tendon_width[tid] = np.where(np.nan_to_num(F[k]) >= SILENT_N, TENDON_WIDTH_M, widths[tid])
+            renderer.update_scene(d, camera="video", scene_option=opt)
+            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+            f = tip[k]
+            if np.linalg.norm(f) > 1e-6:  # the force on the finger, arriving where it enters the pad
+                end = d.geom_xpos[pad] - model.geom_size[pad][0] * f / np.linalg.norm(f)
+                _add_arrow(renderer.scene, end - f * arrow_scale, end, (0.1, 0.6, 0.2, 1.0))
+            if disc:
+                zd = d.xmat[distal].reshape(3, 3)[:, 2]
+                xd = d.xmat[distal].reshape(3, 3)[:, 0]
+                contact = d.geom_xpos[pad] - model.geom_size[pad][0] * zd
+                _add_disc(renderer.scene, contact - DISC_RADIUS_M * zd, xd, DISC_RADIUS_M, (0.55, 0.7, 0.9, 0.6))
+            img = Image.fromarray(renderer.render())
+            draw = ImageDraw.Draw(img)
+            speed = f"   (slow motion x{slow:.0f})" if slow > 1.5 else ""
+            draw.text((10, 8), f"t = {t[k] * 1e3:6.1f} ms   {phase_of[k]}{speed}", fill=(20, 20, 20))
+            note = f"green arrow: fingertip load {np.linalg.norm(f):.2f} N (scale {100 * arrow_scale:.1f} cm/N)"
+            if disc:
+                note += "; disc reconstructed (the paper's Fig. 4 was lost)"
+            draw.text((10, HEIGHT - 20), note, fill=(60, 60, 60))
+            _colour_bar(img, F_ref)
+            yield np.asarray(img)
+    finally:
+        renderer.close()
+
+
+def write_video(frames: Iterable[np.ndarray], path: Path) -> None:
+    """Stream frames (H, W, 3) uint8 to ffmpeg (mediapy.VideoWriter): nothing is held
+    but the frame being encoded. Written beside `path` and renamed when complete, so a
+    killed render never leaves a truncated video that looks valid."""
+    import imageio_ffmpeg
+    import mediapy
+
+
+    mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
+    frames = iter(frames)
+    first = next(frames)  # the renderer starts (or fails: NoGLError) before ffmpeg does
+    with atomic_path(path) as tmp, mediapy.VideoWriter(str(tmp), shape=first.shape[:2], fps=VIDEO_FPS) as writer:
+        writer.add_image(first)
+        for frame in frames:
+            writer.add_image(frame)
+
+
+def _render_here(run_dir: Path, out: Path, summary: dict) -> None:
+
+    # a video shows VIDEO_FPS frames a second: long runs are read at a stride
+    n = count_frames(run_dir / "frames.csv")
+    fr = read_run_frames(run_dir, "render", stride=max(1, -(-n // PLOT_MAX_POINTS)))
+    t = fr["t_s"]
+    q = np.radians(np.stack([fr[f"{j}_deg"] for j in JOINTS], axis=1))
+    F = np.stack([fr[f"F_{tn}_N"] for tn in TENDONS], axis=1)
+    label = np.empty(len(t), dtype=object)
+    for name, a, b in phases(fr):
+        label[(t >= a) & (t <= b)] = name
+
+    xml_path = run_dir / "model.xml"
+    if xml_path.is_symlink():
+        raise UserError(f"{xml_path}: is a symbolic link; expected the file `mjfinger run` wrote")
+    load_run_model(run_dir)  # model.xml (drawn here) is the model.mjb the run simulated
+    xml = xml_path.read_text()
+    check_self_contained(xml, xml_path)
+    try:
+        model = scene_model(xml, summary)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise UserError(f"render: {xml_path} or its summary.json cannot be turned into a scene ({str(exc)[:120]})") from None
+    tip = np.stack([fr[c] for c in ("tip_fx_N", "tip_fy_N", "tip_fz_N")], axis=1)
+    params = summary.get("parameters", {}) if isinstance(summary, dict) else {}
+    disc = params.get("load.kind", {}).get("value") == "finger_frame"
+    write_video(render_frames(model, t, q, F, list(label), tip_force=tip, disc=disc), out)
+
+
+VIDEO_SUFFIXES = (".mp4",)
+
+
+def check_video_path(out: Path | str) -> Path:
+    """The video file to write, checked before any work: an .mp4 in an existing folder,
+    not a symlink (UserError otherwise)."""
+    out = Path(out)
+    if out.suffix.lower() not in VIDEO_SUFFIXES:
+        raise UserError(f"--out {out}: expected a file ending {' or '.join(VIDEO_SUFFIXES)} (H.264 video)")
+    if out.is_symlink() or (out.exists() and not out.is_file()):
+        raise UserError(f"--out {out}: exists and is not a plain file")
+    if not out.parent.is_dir():
+        raise UserError(f"--out {out}: folder {out.parent} does not exist")
+    return out
+
+
+def render_run(run_dir: Path, out: Path, *, summary: dict | None = None) -> str:
+    """Write `out` (mp4) for the run in run_dir; returns a one-line report naming the
+    file. Never raises for a missing GL backend: the report says the video was skipped
+    and why."""
+    run_dir, out = Path(run_dir), check_video_path(out)
+    if summary is None:
+        summary = read_json(run_dir / "summary.json", "summary.json")
+    backend = os.environ.get("MUJOCO_GL", "")
+    try:
+        _render_here(run_dir, out, summary)
+        return f"{out.name} written ({backend or 'default GL'})"
+    except NoGLError as exc:
+        first = f"{backend or 'default GL'} unavailable ({str(exc).splitlines()[0][:120]})"
+    if backend != "osmesa" and os.environ.get("MJFINGER_NO_GL_FALLBACK") != "1":
+        env = dict(os.environ, MUJOCO_GL="osmesa", PYOPENGL_PLATFORM="osmesa", MJFINGER_NO_GL_FALLBACK="1")
+        summary_file = run_dir / ".render-summary.json"
+        write_file_atomic(summary_file, json.dumps(summary))
+        try:
+            p = subprocess.run([sys.executable, "-m", "mjfinger", "render", str(run_dir), "--out", str(out),
+                                "--summary", str(summary_file)], env=env, capture_output=True, text=True, timeout=600)
+        finally:
+            summary_file.unlink(missing_ok=True)
+        if p.returncode == 0 and out.exists():
+            return f"{out.name} written (osmesa; {first})"
+        first += f"; osmesa: {(p.stderr.strip().splitlines() or ['failed'])[-1][:160]}"
+    msg = f"warning: no video: {first}. Install EGL or OSMesa (bash install.sh) or pass --no-video"
+    print(msg, file=sys.stderr)
+    return msg

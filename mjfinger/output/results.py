@@ -1,0 +1,210 @@
+"""Writing a run: frames.csv, summary.json, model.xml, model.mjb, figures, video.
+
+Chunks of mjfinger.dynamics.pipeline are written as they come (memory is one chunk); the folder
+is claimed, written aside and moved into place by mjfinger.io.outdir.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import time
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from mjfinger import MUSCLES, TENDONS, __version__
+from mjfinger.config.experiment import Experiment
+from mjfinger.core.status import SOLVED
+from mjfinger.dynamics.extensor import ExtensorMechanism
+from mjfinger.dynamics.pipeline import RunResult
+from mjfinger.io import frames as frames_mod
+from mjfinger.io.outdir import claimed_out_dir
+from mjfinger.model.contact import PlateFixture
+from mjfinger.output import plots, render
+
+
+def write_frame_rows(res: RunResult, f) -> None:
+    """Append the frames of a run (or of one chunk of it) to an open frames.csv."""
+    head, status, tail = frames_mod.table_of(res)
+    frames_mod.write_rows(f, head.tolist(), status, tail.tolist())
+
+
+class RunTotals:
+    """What summary.json says of a run, gathered chunk by chunk (memory flat in frames)."""
+
+    def __init__(self):
+        self.frames = 0
+        self.counts: dict[str, int] = {}
+        self.seconds: dict[str, float] = {}
+        self.osqp_frames = 0
+        self.torque_max, self.tau_max, self.constraint_max = 0.0, 0.0, 0.0
+        self.passive_max = 0.0
+        self.peak = np.full(len(TENDONS), np.nan)
+        self.sum_F, self.n_solved = np.zeros(len(TENDONS)), 0
+        self.peak_activation = np.full(len(MUSCLES), np.nan)
+        self.h = None
+        self.muscles = None  # MuscleArchitecture of a model.muscles = hill run
+        self.u_min, self.u_max = np.full(len(MUSCLES), np.inf), np.full(len(MUSCLES), -np.inf)
+        self.u_outside = 0  # frames whose excitation lies outside 0..1
+        self.first_failed: dict | None = None  # {frame, t_s, status} of the first unsolved frame
+
+    def add(self, res: RunResult) -> None:
+        if self.first_failed is None:
+            bad = [i for i, s_ in enumerate(res.status) if s_ not in SOLVED]
+            if bad:
+                self.first_failed = {"frame": res.first_frame + bad[0], "t_s": float(res.kin.t[bad[0]]),
+                                     "status": res.status[bad[0]]}
+        self.frames += len(res.status)
+        for s_ in res.status:
+            self.counts[s_] = self.counts.get(s_, 0) + 1
+        for k, v in res.seconds.items():
+            self.seconds[k] = self.seconds.get(k, 0.0) + v
+        self.osqp_frames += int(res.solver_info.get("osqp_frames") or 0)
+        r = res.residuals
+        self.torque_max = max(self.torque_max, r["torque_max_Nm"])
+        self.tau_max = max(self.tau_max, r.get("tau_max_Nm", 0.0))
+        self.constraint_max = max(self.constraint_max, r["constraint_max_N"])
+        self.passive_max = max(self.passive_max, float(np.max(np.abs(res.inverse.passive))))
+        if np.any(np.isfinite(res.F)):
+            self.peak = np.fmax(self.peak, np.nanmax(res.F, axis=0))
+        solved = np.array([s_ in SOLVED for s_ in res.status], dtype=bool)
+        if solved.any():
+            self.sum_F += res.F[solved].sum(axis=0)
+            self.n_solved += int(solved.sum())
+        if res.activation is not None and np.any(np.isfinite(res.activation)):
+            self.peak_activation = np.fmax(self.peak_activation, np.nanmax(res.activation, axis=0))
+        self.h = res.kin.h
+        if res.excitation is not None:
+            self.muscles = res.muscles
+            u = res.excitation
+            self.u_min, self.u_max = np.fmin(self.u_min, np.nanmin(u, axis=0)), np.fmax(self.u_max, np.nanmax(u, axis=0))
+            self.u_outside += int(np.sum(np.any((u < -EXCITATION_TOL) | (u > 1.0 + EXCITATION_TOL), axis=1)))
+
+
+def _solver_name(method: str, osqp_frames: int) -> str:
+    """Which solver did the work: 'osqp' (solver.method = osqp, every frame), 'active_set'
+    (TrajectoryQP certified every frame), or 'active_set+osqp' (it left some frames to OSQP)."""
+    if method == "osqp":
+        return "osqp"
+    return "active_set" if osqp_frames == 0 else "active_set+osqp"
+
+def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixture: PlateFixture | None = None) -> dict:
+    """summary.json of a joined run, or of the totals of a streamed one (then give the
+    experiment and the fixture)."""
+    if isinstance(res, RunResult):
+        exp, fixture = res.experiment, res.fixture
+        tot = RunTotals()
+        tot.add(res)
+    else:
+        tot = res
+    n = tot.frames
+    counts = tot.counts
+    failed = sum(v for k, v in counts.items() if k not in SOLVED)
+    residuals = {"torque_max_Nm": tot.torque_max, "torque_max_relative": tot.torque_max / max(tot.tau_max, 1e-12),
+                 "constraint_max_N": tot.constraint_max}
+    return {
+        "experiment": exp.name,
+        "origin": exp.origin,
+        "trajectory": {"frames": n, "dt_s": tot.h, "note": exp.trajectory.note,
+                       "derivatives": "Euler-consistent finite differences (mjfinger.io.trajectory)"},
+        "parameters": exp.params.summary(),
+        "residuals": residuals,
+        "solver": {"name": _solver_name(exp.params.value("solver.method"), tot.osqp_frames), "formulation": "convex QP in (F, P = alpha F), eqs. (14)-(17)",
+                   "method": ("OSQP on every frame (solver.method = osqp)" if exp.params.value("solver.method") == "osqp" else
+                              "batched active-set solves of the reduced QP, one factorisation per distinct active set "
+                              "(mjfinger.dynamics.tendon_qp.TrajectoryQP; KKT-certified, same optimum as OSQP, OSQP fallback)")
+                             + ("; reserve moments where the muscles alone cannot meet the joint moments"
+                                if exp.params.value("solver.reserves") else ""),
+                   "osqp_frames": tot.osqp_frames,
+                   "frames": n, "failed_frames": failed, "first_failed_frame": tot.first_failed, "status_counts": counts,
+                   "reserve_frames": counts.get("reserve", 0), "seconds": round(sum(tot.seconds.values()), 3),
+                   "stage_seconds": {k: round(v, 4) for k, v in tot.seconds.items()}},
+        "fixture": None if fixture is None else {"type": "plate", "point_m": fixture.point.tolist(),
+                                                 "normal": fixture.normal.tolist(),
+                                                 "stiffness_N_per_m": fixture.stiffness, "damping_Ns_per_m": fixture.damping},
+        "passive_moments_max_Nm": tot.passive_max,
+        "peak_forces_N": {t: float(tot.peak[i]) for i, t in enumerate(TENDONS)},
+        "mean_forces_N": {t: float(tot.sum_F[i] / tot.n_solved) if tot.n_solved else float("nan") for i, t in enumerate(TENDONS)},
+        "muscle_max_N": dict(zip(MUSCLES, ExtensorMechanism.from_params(exp.params).max_forces().tolist())),
+        "peak_activation": {m: float(tot.peak_activation[i]) for i, m in enumerate(MUSCLES)},
+        "muscles": muscles_summary(tot),
+        "mujoco_version": mujoco.__version__,
+        "mjfinger_version": __version__,
+    }
+
+
+EXCITATION_TOL = 1e-9  # an excitation this far outside 0..1 counts as outside (round-off below it)
+
+
+def muscles_summary(tot: RunTotals) -> dict | None:
+    """summary.json "muscles" of a model.muscles = hill run (None without Hill muscles)."""
+    arch = tot.muscles
+    if arch is None:
+        return None
+    return {
+        "model": "MuJoCo muscle actuators (mjfinger.dynamics.muscles): F = F0 (a FL(l) FV(v) + FP(l)), rigid tendon, no pennation",
+        "architecture": {m: {"F0_N": float(arch.F0[i]), "optimal_fibre_length_mm": float(arch.L0[i] * 1e3),
+                             "tendon_length_range_mm": (arch.lengthrange[i] * 1e3).tolist(),
+                             "fibre_length_range_L0": arch.span[i].tolist()} for i, m in enumerate(MUSCLES)},
+        "curves": {"lmin": arch.lmin, "lmax": arch.lmax, "vmax_L0_per_s": arch.vmax, "fpmax": arch.fpmax,
+                   "fvmax": arch.fvmax},
+        "time_constants_s": {"activation": arch.tau_act, "deactivation": arch.tau_deact},
+        "excitation_min": dict(zip(MUSCLES, tot.u_min.tolist())),
+        "excitation_max": dict(zip(MUSCLES, tot.u_max.tolist())),
+        "excitation_outside_0_1_frames": tot.u_outside,
+        "note": "a_<muscle> in frames.csv is the activation giving each frame's tendon force at its fibre length and "
+                "velocity; u_<muscle> the excitation reaching it through MuJoCo's activation dynamics. An excitation "
+                "outside 0..1 means the optimum switches a muscle faster than its (de)activation allows: "
+                "`replay --open-loop-muscles` clamps it, as MuJoCo does",
+    }
+
+
+def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: bool = False, video: bool = True,
+                  figures: bool = True, progress: Callable[[str], None] | None = None,
+                  inputs: Iterable[Path | str] = (), frames: bool = True, extra_files: dict[str, str] | None = None) -> dict:
+    """Write the results folder atomically; returns the summary. `res` is a run or the
+    chunks of one (iter_pipeline): chunks are written as they come, so memory stays
+    one chunk. Nothing appears at `out` unless everything was written; the folder rules
+    (--force, claims, inputs the folder may not hold) are mjfinger.io.outdir's.
+    figures=False and video=False leave out the PNGs and the video (batches); frames=False
+    writes only summary.json (lean sweeps: no frames.csv, models, figures or video);
+    extra_files: name -> text written beside them."""
+    chunks = [res] if isinstance(res, RunResult) else res
+    with claimed_out_dir(out, force, kind="run", inputs=inputs) as tmp:
+        tot, first, csv_s = RunTotals(), None, 0.0
+        with open(tmp / "frames.csv", "w", newline="") if frames else contextlib.nullcontext() as f:
+            if frames:
+                f.write(frames_mod.HEADER + "\n")
+            for chunk in chunks:
+                if first is None:
+                    first = chunk
+                    if frames:
+                        (tmp / "model.xml").write_text(chunk.model_xml)
+                        (tmp / "model.mjb").write_bytes(chunk.model_mjb)  # the same model, every double exact (replay)
+                t0 = time.perf_counter()
+                if frames:
+                    write_frame_rows(chunk, f)
+                csv_s += time.perf_counter() - t0
+                tot.add(chunk)
+        if first is None:
+            raise ValueError("write_results: no frames")
+        summary = summary_dict(tot, first.experiment, first.fixture)
+        summary["solver"]["stage_seconds"]["frames_csv"] = round(csv_s, 4)
+        for name, text in (extra_files or {}).items():
+            (tmp / name).write_text(text)
+        if figures and frames:
+            t0 = time.perf_counter()
+            fmt = first.experiment.params.value("output.figure_format") if "output.figure_format" in first.experiment.params else "png"
+            plots.write_run_figures(tmp / "frames.csv", tmp, title=first.experiment.name, fmt=fmt)
+            summary["solver"]["stage_seconds"]["figures"] = round(time.perf_counter() - t0, 4)
+        if video and frames:
+
+            t0 = time.perf_counter()
+            msg = render.render_run(tmp, tmp / "video.mp4", summary=summary)
+            summary["video"] = msg
+            summary["solver"]["stage_seconds"]["video"] = round(time.perf_counter() - t0, 4)
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    return summary

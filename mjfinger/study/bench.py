@@ -1,0 +1,236 @@
+"""`mjfinger bench`: the stages of the pipeline on the same frames, timed in one run.
+
+Frames: the built-in pinch (801 frames at 2 kHz). Measured on one process:
+- inverse dynamics: mj_inverse per frame plus the tendon moment arms (dense ten_J);
+- tendon forces as `mjfinger run` solves them (mjfinger.dynamics.tendon_qp.TrajectoryQP: batched
+  active-set solves of the reduced convex QP, one factorisation per distinct active
+  set, OSQP for any frame it does not certify), and with OSQP on every frame
+  (warm-started, eps 1e-9 + polish) for comparison;
+- the same problem the paper's way (alphas as unknowns, bilinear constraints) with
+  SLSQP, on every 8th frame (it is slow), reported per frame;
+- the pipeline (inverse dynamics + moment arms + tendon forces) end to end;
+- joint reactions along the tendon paths (the third stage of `mjfinger run`);
+- replay (forward simulation with the tendon forces, tracking loop on), as a real-time factor.
+The optimum is compared: the largest relative cost difference QP - SLSQP on the
+SLSQP frames (negative = the QP better; its optimum is global), and the batched solver
+against OSQP on every frame.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from mjfinger.config.experiment import load_experiment
+from mjfinger.core.errors import ReplayDiverged
+from mjfinger.dynamics.analysis_model import build_analysis_finger
+from mjfinger.dynamics.capability import CapabilityProblem
+from mjfinger.dynamics.extensor import ExtensorMechanism
+from mjfinger.dynamics.inverse import inverse_dynamics
+from mjfinger.dynamics.pipeline import make_load, run_pipeline
+from mjfinger.dynamics.reactions import ReactionSolver
+from mjfinger.dynamics.replay import replay
+from mjfinger.dynamics.tendon_qp import PaperSLSQP, TendonForceQP, TrajectoryQP
+from mjfinger.io.trajectory import euler_consistent_derivatives
+from mjfinger.model.finger import load_run_model
+from mjfinger.model.readings import band_epsilons, compose_moment_arms
+from mjfinger.output.results import write_results
+
+OPEN_LOOP_S = 0.2  # [s] the open-loop engines are timed on this much of the pinch, where they still hold
+
+
+def _best_of(fn, repeat=3):
+    best = np.inf
+    out = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
+    exp = load_experiment("pinch")
+    params = exp.params
+    kin = euler_consistent_derivatives(exp.trajectory)
+    n = len(kin.t)
+    finger = build_analysis_finger(params, kin.h)
+    load, _ = make_load(params, finger, exp.trajectory)
+    mech = ExtensorMechanism.from_params(params)
+
+    log("bench: inverse dynamics ...")
+    reading = dict(lu_origin=params.value("model.lu_origin"), network=params.value("model.force_transmission") == "network")
+
+    def id_and_arms():
+        inv = inverse_dynamics(finger, kin, load)  # mj_inverse; tendon lengths and Jacobians captured
+        return inv, compose_moment_arms(-(inv.ten_length - finger.L0), -inv.ten_jacobian, **reading)
+
+    t_id, (inv, (E, W)) = _best_of(id_and_arms)
+    eps = band_epsilons(E, params.value("model.epsilon_reading"))
+
+    log("bench: OSQP ...")
+
+    # what `--set solver.method=osqp` runs: OSQP per frame, each point polished onto its
+    # active set in one batched solve; and OSQP alone, the baseline of the polish's cost
+    t_qp_each, forces_each = _best_of(lambda: TendonForceQP(mech).solve_frames(W, inv.tau, eps))
+    t_qp_raw, _ = _best_of(lambda: TendonForceQP(mech, certify=False).solve_frames(W, inv.tau, eps))
+    sols = [forces_each.frame(k, mech) for k in range(n)]
+    t_qp, (F_tr, _, st_tr, info) = _best_of(lambda: TrajectoryQP(mech).solve(W, inv.tau, eps))
+
+    log("bench: SLSQP (the paper's formulation) ...")
+    sl = PaperSLSQP(mech)
+    idx = np.arange(0, n, slsqp_every)
+    t0 = time.perf_counter()
+    sl_sols = [sl.solve(W[k], inv.tau[k], eps[k, 0], eps[k, 1]) for k in idx]
+    t_sl = (time.perf_counter() - t0) / len(idx) * n
+    cost_tr = mech.muscle_cost(F_tr)
+    rel = [(cost_tr[k] - s.cost) / max(s.cost, 1e-12) for k, s in zip(idx, sl_sols) if s.status == "ok"]
+    rel_osqp = float(np.max(np.abs(cost_tr - np.array([s.cost for s in sols])) / np.maximum([s.cost for s in sols], 1e-12)))
+
+    log("bench: pipeline ...")
+
+    def pipeline():
+        inv2, (E2, W2) = id_and_arms()
+        e2 = band_epsilons(E2, params.value("model.epsilon_reading"))
+        return TrajectoryQP(mech).solve(W2, inv2.tau, e2)
+
+    t_pipe, _ = _best_of(pipeline, repeat=2)
+
+    log("bench: joint reactions ...")
+
+    rs = ReactionSolver(finger)
+    t_react, _ = _best_of(lambda: rs.reactions_over_frames(kin.q, kin.v, kin.a, F_tr, inv.tip_force,
+                                                           lu_origin=params.value("model.lu_origin")), repeat=2)
+
+    log("bench: capability ...")
+
+    cap = CapabilityProblem(params, np.radians([45.0, 0.0, 45.0, 10.0]))
+    dirs = np.random.default_rng(0).normal(size=(50, 3))
+    t0 = time.perf_counter()
+    for d in dirs:
+        cap.max_along(d)
+    t_dir = (time.perf_counter() - t0) / len(dirs)
+    t_poly, poly = _best_of(lambda: CapabilityProblem(params, np.radians([45.0, 0.0, 45.0, 10.0])).polytope(), repeat=2)
+
+    log("bench: replay ...")
+
+
+
+    def diverges_s(run_dir, **kw):
+        """When an open-loop replay leaves every posture [s], or None if it holds to the end."""
+        try:
+            replay(run_dir, stability=False, **kw)
+        except ReplayDiverged as exc:
+            return exc.t_s
+        return None
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "run"
+        write_results(run_pipeline(exp), out, video=False)
+        t0 = time.perf_counter()
+        replay(out, feedback_hz=60.0)  # tracked: it holds over the whole pinch
+        t_rep = time.perf_counter() - t0
+        # open loop the finger is unstable (growth ~200/s) and leaves every posture within
+        # the pinch: its divergence time is a figure; the engines are timed on the first
+        # OPEN_LOOP_S of the motion, where every replay still holds
+        log("bench: open-loop replays ...")
+        t_diverge = diverges_s(out, engine="python")  # the engine that also catches MuJoCo's bad-acceleration resets
+        short = Path(tmp) / "short"
+        exp_short = load_experiment("pinch", {"trajectory.duration_s": repr(OPEN_LOOP_S)})
+        write_results(run_pipeline(exp_short), short, video=False)
+        n_short = len(exp_short.trajectory.t)
+        # open loop in compiled code, beside bare mujoco.rollout of the same model, controls
+        # and initial state: the simulation alone is timed (the stability analysis is apart)
+        t_open = min(replay(short, engine="rollout", stability=False).metrics["seconds"]["simulation"] for _ in range(3))
+        t_py = min(replay(short, engine="python", stability=False).metrics["seconds"]["simulation"] for _ in range(3))
+        t_stab = replay(short, engine="rollout").metrics["seconds"]["stability_analysis"]
+        m = load_run_model(short)
+        d = mujoco.MjData(m)
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state0 = np.zeros((1, mujoco.mj_stateSize(m, spec)))
+        mujoco.mj_getState(m, d, state0[0], spec)
+        controls = np.zeros((1, n_short, m.nu))
+        t_bare, _ = _best_of(lambda: rollout.rollout(m, d, state0, controls))
+        log("bench: Hill muscles open loop ...")
+        hill = Path(tmp) / "hill"
+        write_results(run_pipeline(load_experiment("pinch", {"model.muscles": "hill"})), hill, video=False)
+        t0 = time.perf_counter()
+        t_hill_diverge = diverges_s(hill, open_loop_muscles=True, engine="python")  # timed to where it ends
+        t_hill = time.perf_counter() - t0
+        hill_sim_s = t_hill_diverge if t_hill_diverge is not None else n * kin.h
+    sim_short_s = n_short * kin.h  # simulated seconds of a short open-loop replay (n steps of h)
+    duration = float(kin.t[-1] - kin.t[0])
+    return {
+        "frames": n,
+        "id_frames_per_s": n / t_id,
+        "so_osqp_frames_per_s": n / t_qp,
+        "so_osqp_every_frame_frames_per_s": n / t_qp_each,
+        "so_osqp_every_frame_unpolished_frames_per_s": n / t_qp_raw,
+        "so_osqp_frames_solved_by_osqp": info["osqp_frames"],
+        "so_slsqp_frames_per_s": n / t_sl,
+        "pipeline_frames_per_s": n / t_pipe,
+        "reactions_frames_per_s": n / t_react,
+        "replay_realtime_factor": duration / t_rep,
+        "replay_open_loop_rollout_realtime_factor": sim_short_s / t_open,
+        "replay_open_loop_python_realtime_factor": sim_short_s / t_py,
+        "bare_rollout_realtime_factor": sim_short_s / t_bare,
+        "open_loop_timed_s": OPEN_LOOP_S,
+        "open_loop_diverges_s": t_diverge,
+        "open_loop_muscles_diverges_s": t_hill_diverge,
+        "replay_open_loop_muscles_realtime_factor": hill_sim_s / t_hill,
+        "ratio_replay_vs_bare_rollout": t_open / t_bare,
+        "stability_analysis_s": t_stab,
+        "capability_direction_ms": 1e3 * t_dir,
+        "capability_polytope_s": t_poly,
+        "capability_polytope_vertices": len(poly["vertices_N"]),
+        "ratio_osqp_vs_slsqp": t_sl / t_qp,
+        "slsqp_frames": len(idx),
+        "slsqp_failed": int(sum(s.status != "ok" for s in sl_sols)),
+        "cost_osqp_minus_slsqp_relative_max": float(max(rel)) if rel else None,
+        "osqp_failed": int(sum(s.status not in ("ok",) for s in sols)) + int(sum(s != "ok" for s in st_tr)),
+        "cost_batched_vs_osqp_every_frame_relative_max": rel_osqp,
+        "targets": {"pipeline_frames_per_s": 20000, "ratio_osqp_vs_slsqp": 30, "capability_direction_ms": 5,
+                    "capability_polytope_s": 0.5},
+        "machine": {"python": sys.version.split()[0], "mujoco": mujoco.__version__, "cores_used": 1},
+        "note": "replay_realtime_factor = simulated seconds per wall-clock second of the 60 Hz feedback replay (Python "
+                "steps), including the stability analysis; the open-loop factors time the simulation alone on the first "
+                "open_loop_timed_s of the pinch, beside bare mujoco.rollout of the same model, controls and initial state; "
+                "open_loop_diverges_s: when the open-loop tendon-force replay of the whole pinch leaves every posture "
+                "(null: it holds); open_loop_muscles_*: the Hill muscles driven open loop by the run's excitations",
+    }
+
+
+def main_text(r: dict) -> str:
+    lines = [f"mjfinger bench on {r['frames']} pinch frames (one process)"]
+    lines.append(f"  inverse dynamics + moment arms  {r['id_frames_per_s']:10.0f} frames/s")
+    lines.append(f"  tendon forces, as run solves    {r['so_osqp_frames_per_s']:10.0f} frames/s   "
+                 f"(batched active set; {r['so_osqp_frames_solved_by_osqp']} frame(s) left to OSQP)")
+    lines.append(f"  tendon forces, OSQP every frame {r['so_osqp_every_frame_frames_per_s']:10.0f} frames/s   "
+                 f"(polished onto the active set; OSQP alone {r['so_osqp_every_frame_unpolished_frames_per_s']:.0f} frames/s)")
+    lines.append(f"  tendon forces, paper's SLSQP    {r['so_slsqp_frames_per_s']:10.0f} frames/s   "
+                 f"(the convex QP as run is {r['ratio_osqp_vs_slsqp']:.1f}x faster; target 30x)")
+    lines.append(f"  pipeline (ID + tendon forces)   {r['pipeline_frames_per_s']:10.0f} frames/s   (target 20000)")
+    lines.append(f"  joint reactions                 {r['reactions_frames_per_s']:10.0f} frames/s")
+    lines.append(f"  replay, 60 Hz feedback (python) {r['replay_realtime_factor']:10.2f} x real time (with the stability analysis)")
+    lines.append(f"  replay, open loop (rollout)     {r['replay_open_loop_rollout_realtime_factor']:10.2f} x real time   "
+                 f"(bare mujoco.rollout {r['bare_rollout_realtime_factor']:.1f}x: ratio {r['ratio_replay_vs_bare_rollout']:.2f}, "
+                 f"target <= 1.5; python steps {r['replay_open_loop_python_realtime_factor']:.1f}x)")
+    lines.append(f"  (open-loop engines timed on the first {r['open_loop_timed_s']:g} s; open loop the whole pinch "
+                 + (f"leaves every posture at t = {r['open_loop_diverges_s']:.4f} s)" if r["open_loop_diverges_s"] is not None
+                    else "holds)"))
+    lines.append(f"  replay, Hill muscles open loop  {r['replay_open_loop_muscles_realtime_factor']:10.2f} x real time   "
+                 + (f"(leaves every posture at t = {r['open_loop_muscles_diverges_s']:.4f} s)"
+                    if r["open_loop_muscles_diverges_s"] is not None else "(holds over the pinch)"))
+    lines.append(f"  open-loop stability analysis    {r['stability_analysis_s']:10.3f} s")
+    lines.append(f"  capability, one direction       {r['capability_direction_ms']:10.2f} ms        (target 5 ms)")
+    lines.append(f"  capability, whole polytope      {r['capability_polytope_s']:10.3f} s         "
+                 f"({r['capability_polytope_vertices']} vertices; target 0.5 s)")
+    lines.append(f"  optimum: max (J_osqp - J_slsqp)/J_slsqp = {r['cost_osqp_minus_slsqp_relative_max']:.2e} "
+                 f"over {r['slsqp_frames']} frames ({r['slsqp_failed']} SLSQP failures)")
+    return "\n".join(lines)

@@ -1,0 +1,256 @@
+"""The moment arms beside each other: Table 2 (analytic), the MJCF routes, published data.
+
+    python -m mjfinger.study.moment_arms [--out docs/moment_arms.md]
+
+For every tendon x joint: the moment arm over a single-joint flexion sweep (the other
+joints at 0, MP ab/adduction swept from -20 to 20 deg) under eqs. (4a)-(4k) with Table 2
+and under the MJCF routes (their own paths: LU without the eq. 4i minus-FDP term, and
+with it); mean, range, RMS difference and sign; the published values of
+mjfinger/data/moment_arms.toml beside them; and the flags: where a moment arm is
+implausible, with the number that shows it. A figure, docs/moment_arms.png, plots the
+curves. Generated; nothing typed in.
+"""
+
+from __future__ import annotations
+
+import sys
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from mjfinger import JOINTS, TENDON_INDEX, TENDONS
+from mjfinger.core.params import load_defaults
+from mjfinger.model import measured_arms
+from mjfinger.model.excursion import ExcursionModel
+from mjfinger.model.finger import Finger
+from mjfinger.model.readings import moment_arm_function
+from mjfinger.output.plots import _colour
+from mjfinger.study import docgen
+
+T = TENDON_INDEX
+SWEEP_DEG = {"mp_flex": (0.0, 90.0), "mp_add": (-20.0, 20.0), "pip": (0.0, 100.0), "dip": (0.0, 80.0)}
+STEPS = 46
+
+
+def published() -> dict:
+    return tomllib.loads(resources.files("mjfinger.data").joinpath("moment_arms.toml").read_text())
+
+
+def sweeps(lu_origin: str = "fdp") -> dict[str, dict[str, np.ndarray]]:
+    """{joint: {"angle_deg": (S,), "analytic": (S, 11), "mujoco": (S, 11)}} moment arms [mm]."""
+    p = load_defaults().with_overrides({"model.lu_origin": lu_origin})
+    an = moment_arm_function(p.with_overrides({"model.moment_arm_source": "analytic"}))
+    finger = Finger.load("mujoco")
+    out = {}
+    for k, j in enumerate(JOINTS):
+        ang = np.linspace(*SWEEP_DEG[j], STEPS)
+        q = np.zeros((STEPS, 4))
+        q[:, k] = np.radians(ang)
+        _, Wa = an(q)
+        _, Wm = finger.excursions_and_moment_arms(q, lu_origin=lu_origin)
+        out[j] = {"angle_deg": ang, "analytic": Wa[:, :, k] * 1e3, "mujoco": Wm[:, :, k] * 1e3}
+    return out
+
+
+def _flags(sw: dict, sw_fixed: dict, pub: dict) -> list[str]:
+    """The implausible moment arms, each with its number."""
+    flags = []
+    mp = sw["mp_flex"]
+    ui0, fdp0 = mp["analytic"][0, T["UI"]], mp["analytic"][0, T["FDP"]]
+    ui90 = mp["analytic"][-1, T["UI"]]
+    flags.append(f"**UI at the MP** (Table 2 b = 18.76, h = -8.16): {ui0:.1f} mm of flexion arm at 0 deg, "
+                 f"{ui0 / fdp0:.1f}x FDP's {fdp0:.1f} mm, changing sign and reaching {ui90:.1f} mm at 90 deg; a tendon "
+                 "line 18.8 mm from the MP axis lies outside a finger 20-24 mm thick (models/README.md)")
+
+    def span(d, j):
+        w = d[j]["analytic"][:, T["LU"]]
+        return f"{w.min():+.1f}..{w.max():+.1f}"
+
+    flags.append("**LU under eq. (4i)** (the minus-FDP term, `model.lu_origin = fdp`; + = flexion): MP "
+                 f"{span(sw, 'mp_flex')}, PIP {span(sw, 'pip')}, DIP {span(sw, 'dip')} mm over the sweeps; its own "
+                 f"path (`lu_origin = fixed`): MP {span(sw_fixed, 'mp_flex')}, PIP {span(sw_fixed, 'pip')}, DIP "
+                 f"{span(sw_fixed, 'dip')} mm. The minus-FDP term moves LU toward extension at every joint; the reading "
+                 "is physical only while F_FDP >= F_LU (`model.lu_fdp_tension = true` imposes it; off by default, the "
+                 "paper's problem)")
+    for t in ("FDP", "EC"):
+        means = {j: float(np.mean(np.abs(sw[j]["analytic"][:, T[t]]))) for j in ("mp_flex", "pip", "dip")}
+        order_ok = means["mp_flex"] > means["pip"] > means["dip"]
+        flags.append(f"**{t} across its joints** (cadaver: largest at the MCP, smallest at the DIP): Table 2 mean "
+                     f"|arm| MCP {means['mp_flex']:.1f}, PIP {means['pip']:.1f}, DIP {means['dip']:.1f} mm - "
+                     + ("the same order" if order_ok else "**not** that order"))
+    k = pub["ketchum1978"]
+    for t, joints in (("FDP", k["FDP"]), ("FDS", k["FDS"])):
+        parts = []
+        for j, v in joints.items():
+            a = float(np.mean(sw[j]["analytic"][:, T[t]]))
+            m = float(np.mean(sw[j]["mujoco"][:, T[t]]))
+            parts.append(f"{j.replace('_flex', '')} {a:.1f} / {m:.1f} vs {v:.1f} mm ({100 * (a / v - 1):+.0f}%)")
+        flags.append(f"**{t} against Ketchum et al. 1978** (Table 2 / MJCF vs published): " + "; ".join(parts))
+    myo = pub.get("myohand")
+    if myo:
+        ui_m, lu_m, fdp_m = myo["mp_flex"]["UI"][0], myo["mp_flex"]["LU"][0], myo["mp_flex"]["FDP"][0]
+        flags.append(f"**Against MyoHand** (a published MuJoCo hand; a model): its UI MP arm is {ui_m:.1f} mm at 0 deg "
+                     f"(Table 2 {ui0:.1f}), its LU MP arm {lu_m:.1f} mm (Table 2's own path "
+                     f"{sw_fixed['mp_flex']['analytic'][0, T['LU']]:.1f}), its FDP MP arm {fdp_m:.1f} mm (Table 2 "
+                     f"{fdp0:.1f})")
+        for t, j, r in _trends(sw, myo):
+            if r < -0.5:
+                flags.append(f"**{t} at the {j.replace('_flex', '')}**: Table 2's arm trends the opposite way to "
+                             f"MyoHand's over flexion (correlation {r:+.2f})")
+    for t in ("FDP", "FDS"):
+        for j in ("mp_flex", "pip"):
+            w = sw[j]["analytic"][:, T[t]]
+            if np.ptp(w) > 0.3 * np.mean(np.abs(w)):
+                flags.append(f"**{t} at the {j.replace('_flex', '')}** varies by {np.ptp(w):.1f} mm over the sweep "
+                             f"({100 * np.ptp(w) / np.mean(np.abs(w)):.0f}% of its mean), where the cadaver study finds "
+                             "the flexors' arms 'relatively constant'")
+    return flags
+
+
+def _trends(sw: dict, myo: dict) -> list[tuple[str, str, float]]:
+    """(tendon, joint, correlation over flexion of Table 2's arm with MyoHand's) where both
+    vary (standard deviation above 0.1 mm)."""
+    out = []
+    for j in ("mp_flex", "pip", "dip"):
+        ang = np.array(myo[j]["angle_deg"], dtype=float)
+        for t in ("FDS", "FDP", "EC", "EI", "RI", "UI", "LU"):
+            a = np.interp(ang, sw[j]["angle_deg"], sw[j]["analytic"][:, T[t]])
+            m = np.array(myo[j][t], dtype=float)
+            if np.std(a) > 0.1 and np.std(m) > 0.1:
+                out.append((t, j, float(np.corrcoef(a, m)[0, 1])))
+    return out
+
+
+def _myo_mean(myo: dict | None, t: str, j: str) -> str:
+    if not myo or j not in myo or t not in myo[j]:
+        return "-"
+    v = np.array(myo[j][t], dtype=float)
+    return "-" if np.all(np.abs(v) < 1e-6) else f"{v.mean():.2f} ({v.min():.2f}..{v.max():.2f})"
+
+
+def _measured_option_section() -> list[str]:
+    """`model.moment_arm_data = measured` (mjfinger.model.measured_arms): the d it sets and the
+    mean arm over range_deg that results, measured on the excursion model itself."""
+    base = load_defaults().with_overrides({"model.moment_arm_source": "analytic"}, origin="moment_arms")
+    meas = measured_arms.apply(base.with_overrides({"model.moment_arm_data": "measured"}, origin="moment_arms"))
+    L = ["", "## The `measured` option", "",
+         "`--set model.moment_arm_data=measured` (mjfinger/model/measured_arms.py) "
+         "replaces Table 2's Landsmeer III d wherever a measurement exists (the flexors, Ketchum et al. 1978), keeping "
+         "its y (the shape), so that the mean arm over the joint's range of motion (range_deg: MP -10..90, PIP 0..100, "
+         "DIP 0..90 deg) is the measured one. Every other tendon and joint keeps Table 2: no reachable measurement "
+         "covers the intrinsics or the extensors, so UI's 18.8 mm MP arm stays (MyoHand, a model, is not used as "
+         "data). Under the MJCF source a run uses the routes refitted to these targets (models/index_finger_measured.xml, "
+         "`mjfinger fit-tendons --moment-arm-data measured`, the five crossings refitted, every pair within tolerance); "
+         "the fixed source has no measured variant. Means below from the excursion model itself, "
+         "(E(hi) - E(lo)) / (hi - lo):", "",
+         "| tendon | joint | Table 2 d | measured d | mean arm, Table 2 | mean arm, measured | Ketchum 1978 |",
+         "|---|---|---|---|---|---|---|"]
+    for (t, j), (W, _) in sorted(measured_arms.measured_values().items()):
+        key = f"excursion.{t}.{measured_arms.JOINT_PREFIX[j]}_d"
+        lo, hi = base.si(f"range_deg.{j}")
+        k = JOINTS.index(j)
+        means = []
+        for params in (base, meas):
+            q = np.zeros((2, 4))
+            q[:, k] = (lo, hi)
+            E, _ = ExcursionModel.from_params(params).evaluate(q)
+            means.append((E[1, T[t]] - E[0, T[t]]) / (hi - lo) * 1e3)
+        L.append(f"| {t} | {j} | {base.value(key):.2f} | {meas.value(key):.2f} | {means[0]:.2f} | {means[1]:.2f} | "
+                 f"{W * 1e3:.1f} |")
+    return L
+
+
+def build(*, figure: Path | None = None) -> str:
+    sw, sw_fixed, pub = sweeps("fdp"), sweeps("fixed"), published()
+    L = ["# Moment arms: Table 2, the MJCF routes and published data", "",
+         "Generated by `python -m mjfinger.study.moment_arms --write`; do not edit by hand.", "",
+         "Moment arms in mm (+ = flexion / adduction) over single-joint sweeps (the other joints at 0): MP flexion "
+         "0-90, MP ab/adduction -20..20, PIP 0-100, DIP 0-80 deg. `analytic` = eqs. (4a)-(4k) with Table 2 (the "
+         "paper), `mujoco` = the MJCF routes (models/index_finger.xml), both with eq. (4i)'s LU reading "
+         "(`lu_origin = fdp`). Published values: mjfinger/data/moment_arms.toml, each with its source and what was "
+         "read. An et al. 1983, behind Table 2, could not be read.", "",
+         "## Implausible moment arms", ""]
+    L += [f"- {f}" for f in _flags(sw, sw_fixed, pub)]
+    L += ["", "## Per tendon and joint", "",
+          "| tendon | joint | analytic mean (min..max) | MJCF mean (min..max) | RMS difference | sign (analytic / MJCF) | published | MyoHand mean (min..max) |",
+          "|---|---|---|---|---|---|---|---|"]
+    k = pub["ketchum1978"]
+    for t in TENDONS:
+        for j in JOINTS:
+            a, m = sw[j]["analytic"][:, T[t]], sw[j]["mujoco"][:, T[t]]
+            if np.all(np.abs(a) < 1e-9) and np.all(np.abs(m) < 1e-6):
+                continue
+            sign = lambda w: "+" if np.all(w > 1e-6) else "-" if np.all(w < -1e-6) else "+/-"
+            pv = k.get(t, {}).get(j)
+            L.append(f"| {t} | {j} | {a.mean():.2f} ({a.min():.2f}..{a.max():.2f}) | {m.mean():.2f} ({m.min():.2f}.."
+                     f"{m.max():.2f}) | {np.sqrt(np.mean((a - m) ** 2)):.2f} | {sign(a)} / {sign(m)} | "
+                     + (f"{pv:.1f} (Ketchum 1978)" if pv is not None else "-") + f" | {_myo_mean(pub.get('myohand'), t, j)} |")
+    L += ["", "## Sources", ""]
+    for e in pub.values():
+        L.append(f"- {e['source']} - read: {e['text']}; {e['uncertainty']}.")
+    L += _measured_option_section()
+    trends = _trends(sw, pub["myohand"]) if "myohand" in pub else []
+    if trends:
+        L += ["", "## Trend over flexion, Table 2 against MyoHand", "",
+              "Correlation of the two moment-arm curves over the joint's flexion (where both vary):", "",
+              "| tendon | joint | correlation |", "|---|---|---|"]
+        L += [f"| {t} | {j} | {r:+.2f} |" for t, j, r in trends]
+        for s in e.get("statements", []):
+            L.append(f"  - \"{s}\"")
+    if figure is not None:
+        _figure(sw, pub, figure)
+        L += ["", "![moment arms](moment_arms.png)", "", "Figure: moment arm against angle per joint; solid Table 2, "
+              "dashed the MJCF routes, dotted MyoHand, dots the published values (at mid-range)."]
+    L += [""]
+    return "\n".join(L)
+
+
+def _figure(sw: dict, pub: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+
+    k, myo_all = pub["ketchum1978"], pub.get("myohand", {})
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    for ax, j in zip(axes.flat, JOINTS):
+        d = sw[j]
+        for t in TENDONS:
+            a, m = d["analytic"][:, T[t]], d["mujoco"][:, T[t]]
+            if np.all(np.abs(a) < 1e-9) and np.all(np.abs(m) < 1e-6):
+                continue
+            ax.plot(d["angle_deg"], a, "-", color=_colour(t), label=t)
+            ax.plot(d["angle_deg"], m, "--", color=_colour(t))
+            if j in k.get(t, {}):
+                ax.plot([np.mean(SWEEP_DEG[j])], [k[t][j]], "o", color=_colour(t), ms=6)
+            myo = myo_all.get(j)
+            if myo and t in myo and np.any(np.abs(myo[t]) > 1e-6):
+                ax.plot(myo["angle_deg"], myo[t], ":", color=_colour(t), lw=1.5)
+        ax.axhline(0, color="0.7", lw=0.8)
+        ax.set_xlabel(f"{j} [deg]")
+        ax.set_ylabel("moment arm [mm]")
+        ax.set_title(j, fontsize=9)
+    handles = {}
+    for ax in axes.flat:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=11, fontsize=8)
+    fig.suptitle("moment arms: Table 2 (solid), MJCF routes (dashed), MyoHand (dotted), Ketchum et al. 1978 (dots)",
+                 fontsize=10)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    """`python -m mjfinger.study.moment_arms [--write] [--out FILE.md]`: docs/moment_arms.md (mjfinger.study.docgen)."""
+    ap = docgen.parser("python -m mjfinger.study.moment_arms", __doc__.splitlines()[0])
+    return docgen.run(argv, ap, "docs/moment_arms.md", "python -m mjfinger.study.moment_arms --write",
+                      lambda args, figure_dir: build(figure=None if figure_dir is None else figure_dir / "moment_arms.png"))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,464 @@
+"""The reproduction study: the paper's findings against the model, reading by reading.
+
+    python -m mjfinger.scorecard [--out docs/reproduction.md] [--quick] [--json]
+
+Runs the paper's experiments (pinch, six-fold pinch, disc rotation, and the pinch at
+raised forces) under every named reading of docs/model.md - `literal_analytic` (the
+paper as printed, its own analytic moment arms: the reference), `literal_mujoco` (the
+same with this project's MJCF tendons) and one alternative at a time - and evaluates
+every finding of mjfinger.study.findings with its margin. Then it searches the `estimate`
+parameters within their ranges for the findings that no setting satisfies together
+(conflicts) and calibrates them with leave-one-finding-out cross-validation. Nothing
+in the output is written by hand; `--json` prints the machine-readable form.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mjfinger import __version__
+from mjfinger.config.experiment import ineffective_reason, load_experiment
+from mjfinger.core.errors import UserError
+from mjfinger.core.params import load_defaults
+from mjfinger.core.status import SOLVED
+from mjfinger.dynamics.pipeline import run_pipeline
+from mjfinger.study import docgen
+from mjfinger.study.findings import FINDINGS, UNSCORED, Verdict, frames_of, phase_masks
+
+NEG_ZERO = re.compile(r"-(0\.0+)(?!\d)")
+REFERENCE = "literal_analytic"
+DEFAULT = "literal_mujoco"
+ANALYTIC = {"model.moment_arm_source": "analytic"}
+
+# name: (overrides on top of the reference, what changes). Each is a reading of
+# docs/model.md, where the paper's sentence is quoted and the alternatives argued.
+READINGS: dict[str, tuple[dict[str, str], str]] = {
+    "literal_analytic": (ANALYTIC, "the paper as printed: eqs. (4a)-(4k) moment arms, (13b), (14), (15); the reference"),
+    "literal_mujoco": ({}, "the same with this project's MJCF spatial tendons (the defaults of `mjfinger run`)"),
+    "gamma_vertical": ({**ANALYTIC, "hand.palm_elevation_reference": "vertical"},
+                       "gamma as the nomenclature defines it, from the vertical plane (elevation 40 deg for 50)"),
+    "abducted": ({**ANALYTIC, "trajectory.mp_add_deg": "-20"}, "'completely abducted' read as MP at -20 deg (pinch)"),
+    "movement_90ms": ({**ANALYTIC, "trajectory.move_end_s": "0.14"}, "the rapid pinch in 90 ms (Cole & Abbs) instead of 150 ms"),
+    "pad_palmar_2_5mm": ({**ANALYTIC, "model.pad.palmar_offset_mm": "2.5"}, "the pulp centre 2.5 mm palmar of the bone axis instead of 3.5 mm"),
+    "pad_normal": ({**ANALYTIC, "load.direction": "pad_normal"}, "the pinch force square to the distal pulp instead of vertical"),
+    "eps_initial": ({**ANALYTIC, "model.epsilon_reading": "initial"}, "eps of eq. (13b) from the trial's first posture"),
+    "eps_flipped": ({**ANALYTIC, "model.epsilon_reading": "flipped"}, "eps of eq. (13b) with its sign reversed"),
+    "eps_band_es": ({**ANALYTIC, "model.epsilon_reading": "band_es"}, "eps = E_band - E_ES (E_TE not added a second time)"),
+    "hood_ideal": ({**ANALYTIC, "model.hood_excursion": "ideal"}, "lateral bands move with ES (no min in 4j-4k)"),
+    "lu_fixed": ({**ANALYTIC, "model.lu_origin": "fixed"}, "no -E_FDP term in eq. (4i): the LU origin fixed to the hand"),
+    "lu_tension": ({**ANALYTIC, "model.lu_fdp_tension": "true"}, "F_FDP >= F_LU imposed, under which eq. (4i) is physical"),
+    "network": ({**ANALYTIC, "model.force_transmission": "network"}, "each element acts only at the joints it crosses"),
+    "measured_analytic": ({**ANALYTIC, "model.moment_arm_data": "measured"},
+                          "FDS/FDP moment arms on the measured means (Ketchum et al. 1978) where measured, Table 2 elsewhere"),
+    "measured_mujoco": ({"model.moment_arm_data": "measured"},
+                        "the same with the MJCF routes refitted to them (models/index_finger_measured.xml)"),
+}
+EXPERIMENTS = ("pinch", "pinch-strong", "disc", "force-sweep")
+FORCE_STEPS = tuple(float(x) for x in np.arange(1.0, 6.01, 0.5))  # the six-fold pinch reached in 0.5x steps
+PINCH_ONLY = ("trajectory.", "load.stiffness", "load.damping", "load.direction", "load.target")
+
+
+_KEYS: dict[str, set[str]] = {}
+
+
+def _for(experiment: str, overrides: dict[str, str]) -> dict[str, str]:
+    """The overrides that apply to an experiment: the pinch's trajectory and plate do not
+    exist in the disc rotation, nor the disc's load in the pinch."""
+    if experiment not in _KEYS:
+        _KEYS[experiment] = set(load_experiment(experiment).params.keys())
+    keys = _KEYS[experiment]
+    return {k: v for k, v in overrides.items() if k in keys and not (experiment == "disc" and k.startswith(PINCH_ONLY))}
+
+
+def _solved(res) -> bool:
+    return all(s in SOLVED for s in res.status)
+
+
+def run_experiments(overrides: dict[str, str]) -> dict[str, dict | None]:
+    """Frames of every experiment under `overrides` (None where a frame was not solved)."""
+    out: dict[str, dict | None] = {}
+    for name in ("pinch", "pinch-strong", "disc"):
+        res = run_pipeline(load_experiment(name, _for(name, overrides)))
+        out[name] = frames_of(res) if _solved(res) else None
+    fds, intr, ok = [], [], True
+    for s in FORCE_STEPS:
+        res = run_pipeline(load_experiment("pinch", {**_for("pinch", overrides), "load.force_scale": repr(s)}))
+        if not _solved(res):
+            ok = False
+            break
+        fr = frames_of(res)
+        m = phase_masks(fr)["static"]
+        fds.append(float(np.mean(fr["F_FDS_N"][m])))
+        intr.append(max(float(np.mean(fr[f"F_{t}_N"][m])) for t in ("RI", "UI", "LU")))
+    out["force-sweep"] = {"scale": np.array(FORCE_STEPS), "FDS": np.array(fds), "intrinsic": np.array(intr)} if ok else None
+    return out
+
+
+def evaluate(overrides: dict[str, str]) -> dict[str, tuple[Verdict | None, str]]:
+    """Every finding under `overrides`: (verdict or None if the solve failed, mechanism text)."""
+    frames = run_experiments(overrides)
+    out = {}
+    for f in FINDINGS:
+        fr = frames[f.experiment]
+        if fr is None:
+            out[f.key] = (None, "some frames of the experiment could not be solved")
+            continue
+        v = f.check(fr)
+        mech = f.mechanism(fr) if (f.mechanism is not None and not v.holds) else ""
+        out[f.key] = (v, NEG_ZERO.sub(r"\1", mech))
+    return out
+
+
+def _holds(r: tuple[Verdict | None, str]) -> bool:
+    return r[0] is not None and r[0].holds
+
+
+def _margin(r) -> float:
+    return float("-inf") if r[0] is None else r[0].margin
+
+
+def _count(result: dict, keys=None) -> int:
+    return sum(_holds(result[f.key]) for f in FINDINGS if keys is None or f.key in keys)
+
+
+def _score(result: dict, keys=None) -> tuple[int, float]:
+    """(findings held, sum of margins clipped to [-1, 1]): the count decides, margins break ties."""
+    keys = keys or [f.key for f in FINDINGS]
+    return _count(result, keys), float(sum(np.clip(_margin(result[k]), -1, 1) for k in keys))
+
+
+# ----------------------------------------------------------------------------
+# Calibration and conflicts: a search over the estimate parameters
+# ----------------------------------------------------------------------------
+def estimate_ranges() -> dict[str, tuple[float, float]]:
+    """The `estimate` parameters with a range that act on the reference reading."""
+    out = {}
+    for name in ("pinch", "disc"):
+        params = load_experiment(name, ANALYTIC).params
+        for k in params.keys():
+            p = params[k]
+            if (p.status == "estimate" and p.range is not None and isinstance(p.value, float)
+                    and not k.startswith("solver.") and not k.endswith("dt_s") and p.sweep  # numerics and options: not physiology
+                    and ineffective_reason(k, "analytic", params.value("model.muscles")) is None):
+                if name == "disc" and k.startswith(PINCH_ONLY):
+                    continue
+                if name == "pinch" or k not in out:
+                    out[k] = (float(p.range[0]), float(p.range[1]))
+    return dict(sorted(out.items()))
+
+
+def search(samples: int, seed: int, log) -> tuple[dict[str, tuple[float, float]], list[tuple[dict[str, str], dict]]]:
+    """Random settings of the estimate parameters within their ranges (on the reference
+    reading), each evaluated: [(overrides, result)]."""
+    ranges = estimate_ranges()
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(samples):
+        ov = dict(ANALYTIC)
+        for k, (lo, hi) in ranges.items():
+            ov[k] = repr(float(lo + (hi - lo) * rng.random()))
+        log(f"scorecard: calibration sample {i + 1}/{samples} ...")
+        try:
+            out.append((ov, evaluate(ov)))
+        except Exception as exc:  # an unsolvable corner of the ranges: recorded, not fatal
+            log(f"scorecard: sample {i + 1} failed ({type(exc).__name__}: {exc})")
+    return ranges, out
+
+
+def calibrate(settings: list[tuple[dict[str, str], dict]]) -> dict:
+    """The best setting on all findings (in-sample) and leave-one-finding-out: for each
+    finding, the best setting chosen on the others, tested on it (held-out)."""
+    keys = [f.key for f in FINDINGS]
+    best_ov, best = max(settings, key=lambda s: _score(s[1]))
+    held_out, per = 0, {}
+    for k in keys:
+        others = [x for x in keys if x != k]
+        ov, r = max(settings, key=lambda s: _score(s[1], others))
+        ok = _holds(r[k])
+        held_out += ok
+        per[k] = ok
+    return {"overrides": best_ov, "result": best, "in_sample": _count(best), "held_out": held_out, "held_out_per_finding": per}
+
+
+CONFLICT_REASONS = {
+    frozenset({"es_large_elastic", "rb_equals_ub"}):
+        "ES from the elasticity needs a large K (eq. 14d), but RB = UB needs K (eps_RB - eps_UB) = 0, and Table 2 gives "
+        "the bands different PIP coefficients, so eps_RB != eps_UB at every flexed posture",
+    frozenset({"fds_silent", "joint_forces_6_9n"}):
+        "a silent FDS leaves FDP as the only extrinsic flexor; the 6-9 N joint forces need several newtons of flexor tension",
+    frozenset({"strong_fds_intrinsics", "strong_fds_first"}):
+        "in the six-fold pinch FDS and the intrinsics are recruited by the same MP demand; no setting separates their onsets",
+}
+
+
+MIN_SUPPORT = 3  # a finding must hold in this many settings before its never-together is evidence
+
+
+def conflicts(settings: list[tuple[str, dict]], *, min_support: int = MIN_SUPPORT) -> list[dict]:
+    """Pairs of findings that each hold in at least `min_support` settings of the search
+    but never together (a conflict found by search; rarer pairs say too little)."""
+    keys = [f.key for f in FINDINGS]
+    family = {f.key: "disc" if f.experiment == "disc" else "pinch" for f in FINDINGS}
+    out = []
+    for i, a in enumerate(keys):
+        for b in keys[i + 1:]:
+            if family[a] != family[b]:
+                continue  # the disc's load and the pinch's are set independently: never-together is chance there
+            held_a = [n for n, r in settings if _holds(r[a])]
+            held_b = [n for n, r in settings if _holds(r[b])]
+            both = [n for n, r in settings if _holds(r[a]) and _holds(r[b])]
+            if len(held_a) >= min_support and len(held_b) >= min_support and not both:
+                reason = CONFLICT_REASONS.get(frozenset({a, b}),
+                                              f"{a} holds in {len(held_a)} and {b} in {len(held_b)} of the "
+                                              f"{len(settings)} settings searched (readings and calibration samples), never both")
+                out.append({"findings": [a, b], "reason": reason, "evidence": "search", "settings": len(settings)})
+    return out
+
+
+# ----------------------------------------------------------------------------
+# The report
+# ----------------------------------------------------------------------------
+def _md(text: str) -> str:
+    """A table cell: '|' would end it."""
+    return str(text).replace("|", "\\|")
+
+
+def _cell(r) -> str:
+    if r[0] is None:
+        return "solve failed"
+    return f"{'holds' if r[0].holds else 'fails'} ({100 * r[0].margin:+.0f}%)"
+
+
+def margin_figure(results: dict[str, dict], path: Path) -> None:
+    """finding x reading, coloured by the relative margin (clipped to +-100%)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(results)
+    M = np.array([[np.clip(_margin(results[n][f.key]), -1, 1) for n in names] for f in FINDINGS])
+    fig, ax = plt.subplots(figsize=(1.0 + 0.55 * len(names), 1.2 + 0.32 * len(FINDINGS)))
+    im = ax.imshow(M, cmap="RdYlGn", vmin=-1, vmax=1, aspect="auto")
+    for i in range(len(FINDINGS)):
+        for j in range(len(names)):
+            held = _holds(results[names[j]][FINDINGS[i].key])
+            ax.text(j, i, "✓" if held else "·", ha="center", va="center", fontsize=8, color="k")
+    ax.set_xticks(range(len(names)), names, rotation=60, ha="right", fontsize=8)
+    ax.set_yticks(range(len(FINDINGS)), [f.key for f in FINDINGS], fontsize=8)
+    ax.set_title("findings x readings: relative margin to the criterion (green holds, red fails)", fontsize=9)
+    fig.colorbar(im, ax=ax, fraction=0.03, pad=0.02, label="margin (clipped to +-100%)")
+    fig.subplots_adjust(left=0.2, bottom=0.16, right=0.9, top=0.95)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, figure: Path | None = None,
+          log=lambda s: print(s, file=sys.stderr, flush=True)) -> tuple[str, dict]:
+    """(docs/reproduction.md text, the JSON report). quick: the two literal readings and
+    a 4-sample calibration (CI); the full study runs every reading and 40 samples."""
+    t0 = time.perf_counter()
+    names = [REFERENCE, DEFAULT] if quick else list(READINGS)
+    results = {}
+    for name in names:
+        log(f"scorecard: reading '{name}' ...")
+        results[name] = evaluate(READINGS[name][0])
+    n_samples = samples if samples is not None else (4 if quick else 40)
+    ranges, found = search(n_samples, seed, log)
+    calib = calibrate([(ov, r) for ov, r in found]) if found else None
+    settings = [(n, results[n]) for n in names] + [(f"sample{i}", r) for i, (_, r) in enumerate(found)]
+    conf = conflicts(settings)
+    if calib is not None:
+        results["calibrated"] = calib["result"]
+    report = {
+        "default_reading": DEFAULT,
+        "reference_reading": REFERENCE,
+        "mjfinger_version": __version__,
+        "readings": {n: READINGS[n][1] for n in names} | ({"calibrated": "the estimate parameters fitted to the findings "
+                                                          "(below)"} if calib else {}),
+        "findings": [],
+        "unscored": [{"paper": q, "why": why} for q, why in UNSCORED],
+        "calibration": None if calib is None else {
+            "method": f"random search, {len(found)} settings of the {len(ranges)} estimate parameters uniformly within their "
+                      f"ranges (seed {seed}) on the reference reading; score = findings held, ties by summed margins; "
+                      "held-out = leave-one-finding-out (each finding tested at the setting chosen on the others)",
+            "parameters": {k: float(calib["overrides"][k]) for k in ranges},
+            "ranges": {k: list(v) for k, v in ranges.items()},
+            "in_sample": calib["in_sample"], "held_out": calib["held_out"], "of": len(FINDINGS),
+            "held_out_per_finding": calib["held_out_per_finding"],
+        },
+        "conflicts": conf,
+        "seconds": None,
+    }
+    for f in FINDINGS:
+        entry = {"id": f.key, "experiment": f.experiment, "paper": f.paper, "criterion": f.criterion, "reason": f.reason,
+                 "mechanism": "", "readings": {}}
+        for n, res in results.items():
+            v, mech = res[f.key]
+            entry["readings"][n] = {"value": "solve failed" if v is None else NEG_ZERO.sub(r"\1", v.text),
+                                    "margin": None if v is None else float(v.margin),
+                                    "margin_text": "" if v is None else NEG_ZERO.sub(r"\1", v.margin_text()),
+                                    "holds": _holds(res[f.key])}
+            if n in (REFERENCE, DEFAULT) and mech and not entry["mechanism"]:
+                entry["mechanism"] = f"({n}) {mech}"  # the reference's when it fails there, else the default's
+        report["findings"].append(entry)
+    report["seconds"] = round(time.perf_counter() - t0, 1)
+    if figure is not None:
+        margin_figure(results, figure)
+    return markdown(report, results, figure), report
+
+
+def markdown(report: dict, results: dict, figure: Path | None) -> str:
+    names = list(results)
+    n_f = len(FINDINGS)
+    L = [
+        "# Reproduction study",
+        "",
+        "Generated by `python -m mjfinger.scorecard --write`; do not edit by hand. The JSON form:",
+        "`python -m mjfinger.scorecard --json`.",
+        "",
+        f"Each of the paper's checkable statements ({n_f} findings, quoted verbatim from its Results and Discussion;",
+        "reference numerals and italics dropped) is a criterion on a run (mjfinger/study/findings.py). Every verdict comes",
+        "with its margin: the signed distance of the binding condition to its threshold, relative to the threshold",
+        "(+ holds, - fails). `literal_analytic` is the paper as printed with its own analytic moment arms, the",
+        "reference; `literal_mujoco` is the same with this project's MJCF tendons, the model `mjfinger run` uses by",
+        "default. Every other reading changes one interpretation of the reference (docs/model.md quotes the paper",
+        "and argues each).",
+        "",
+        "## The two literal readings",
+        "",
+        f"| finding | paper | criterion | {REFERENCE} | {DEFAULT} |",
+        "|---|---|---|---|---|",
+    ]
+    for f, e in zip(FINDINGS, report["findings"]):
+        a, b = e["readings"][REFERENCE], e["readings"][DEFAULT]
+        L.append(f"| **{f.key}** ({f.experiment}) | \"{_md(f.paper)}\" | {_md(f.criterion)} | {_md(a['value'])}; "
+                 f"**{'holds' if a['holds'] else 'fails'}** ({_md(a['margin_text'])}) | {_md(b['value'])}; "
+                 f"**{'holds' if b['holds'] else 'fails'}** ({_md(b['margin_text'])}) |")
+    ra, rb = (sum(e["readings"][n]["holds"] for e in report["findings"]) for n in (REFERENCE, DEFAULT))
+    L += ["", f"**{ra} of {n_f}** findings hold under `{REFERENCE}`, **{rb} of {n_f}** under `{DEFAULT}`.", "",
+          "## Why the failing findings fail", "",
+          "One sentence per finding that fails under a literal reading, naming what decides it, with the number that shows it.", ""]
+    for f, e in zip(FINDINGS, report["findings"]):
+        fails = [n for n in (REFERENCE, DEFAULT) if not e["readings"][n]["holds"]]
+        if fails:
+            mech = e["mechanism"] or "the margin above is the whole story: " + e["readings"][fails[0]]["margin_text"]
+            L.append(f"- **{f.key}** (fails under {', '.join(fails)}): {mech}")
+    L += ["", "## Readings side by side", "", "Cells: verdict and relative margin of the binding condition.", ""]
+    if figure is not None:
+        L += [f"![finding x reading margins]({figure.name})", ""]
+    L.append("| finding | " + " | ".join(names) + " |")
+    L.append("|---|" + "---|" * len(names))
+    for f in FINDINGS:
+        L.append(f"| {f.key} | " + " | ".join(_cell(results[n][f.key]) for n in names) + " |")
+    L.append("| **holds** | " + " | ".join(f"**{_count(results[n])}/{n_f}**" for n in names) + " |")
+    L += ["", "| reading | what changes |", "|---|---|"]
+    for n, desc in report["readings"].items():
+        L.append(f"| {n} | {desc} |")
+    c = report["calibration"]
+    if c:
+        L += ["", "## Calibration, honestly counted", "", c["method"] + ".", "",
+              f"- In-sample (all findings used to choose the setting): **{c['in_sample']} of {c['of']}**.",
+              f"- Held out (leave one finding out): **{c['held_out']} of {c['of']}**. The held-out count is what the",
+              "  calibrated model can be expected to predict; the in-sample count is optimistic.",
+              "- The calibrated setting (reading `calibrated`, status `calibrated`, provenance: this fit):", "",
+              "| parameter | calibrated | range |", "|---|---|---|"]
+        for k, v in c["parameters"].items():
+            L.append(f"| {k} | {v:.4g} | {c['ranges'][k][0]:g} - {c['ranges'][k][1]:g} |")
+        L += ["", "Defaults are not changed by this fit (docs/model.md argues each default on its own)."]
+    L += ["", "## Conflicts", "",
+          f"Pairs of findings that each hold in at least {MIN_SUPPORT} settings of the search (the readings and the calibration",
+          "samples) but never together. Found by search, not proved: a denser search could find a setting that satisfies",
+          "both; a finding that holds in fewer settings is left out, its absence from a pair says too little. Pairs across",
+          "the pinch and the disc are not searched: their loads are set independently. No pair was certified infeasible",
+          "by the QP (adding findings as constraints): not done yet.", ""]
+    if report["conflicts"]:
+        for cf in report["conflicts"]:
+            L.append(f"- **{cf['findings'][0]}** and **{cf['findings'][1]}**: {cf['reason']}")
+    else:
+        L.append("- none found")
+    L += ["", "## Statements not scored", ""]
+    for u in report["unscored"]:
+        L.append(f"- \"{u['paper']}\" - {u['why']}.")
+    L += [""]
+    return "\n".join(L)
+
+
+
+def readings_text() -> str:
+    """docs/readings.md: every named reading of the study, with the parameters it sets
+    (the one list: READINGS above), the model parameters that choose among readings, and
+    where docs/model.md quotes the paper and argues each."""
+    p = load_defaults()
+    L = ["# Readings", "", "Generated by `python -m mjfinger.scorecard --readings --write` from the study's own list "
+         "(mjfinger/study/scorecard.py); do not edit by hand.", "",
+         "The paper as printed is the reference reading (`literal_analytic`). Every other reading changes one",
+         "interpretation of it; docs/model.md (\"Readings the paper leaves open\") quotes the paper's words and argues",
+         "each, and docs/reproduction.md scores the paper's findings under every reading.", "",
+         "| reading | what it changes | parameters set (`--set`) |", "|---|---|---|"]
+    for name, (ov, what) in READINGS.items():
+        sets = ", ".join(f"`{k}={v}`" for k, v in ov.items()) or "(the defaults)"
+        L.append(f"| `{name}` | {what} | {sets} |")
+    L += ["", "## The parameters that choose a reading", "", "| parameter | choices | default | source |", "|---|---|---|---|"]
+    for key in ("model.moment_arm_source", "model.moment_arm_data", "model.hood_excursion", "model.lu_origin", "model.epsilon_reading",
+                "model.force_transmission", "model.lu_fdp_tension", "hand.palm_elevation_reference", "load.direction"):
+        if key not in p:
+            continue
+        prm = p[key]
+        choices = ", ".join(prm.choices) if prm.choices else "true, false"
+        src = prm.source.replace("|", "/")
+        L.append(f"| `{key}` | {choices} | `{p.value(key)}` | {src} |")
+    return "\n".join(L) + "\n"
+
+
+def main(argv=None) -> int:
+    """`python -m mjfinger.scorecard [--write] [--json] [--quick] [--readings]`: the study
+    on stdout (markdown, or --json), or written to docs/reproduction.md and its figure
+    (--write: the full study only; a --quick or resized study never overwrites the doc);
+    --readings: docs/readings.md (mjfinger.study.docgen)."""
+    ap = docgen.parser("python -m mjfinger.scorecard", __doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="the two literal readings and a 4-sample calibration (about a "
+                    "minute); printed, never written over the doc")
+    ap.add_argument("--samples", type=int, help="calibration samples (default 40; 4 with --quick)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the calibration search (default 0)")
+    ap.add_argument("--json", action="store_true", help="print the JSON report on stdout instead of the markdown")
+    ap.add_argument("--readings", action="store_true", help="docs/readings.md (the list of readings) instead of the study")
+    probe = _peek(ap, argv)
+    if probe is not None and probe.readings:
+        return docgen.run(argv, ap, "docs/readings.md", "python -m mjfinger.scorecard --readings --write",
+                          lambda args, figure_dir: readings_text())
+
+    def refuse(args):
+        if args.quick or (args.samples is not None and args.samples != 40) or args.seed != 0 or args.json:
+            return ("--write: docs/reproduction.md is the full study (every reading, 40 calibration samples, seed 0); "
+                    "--quick, --samples, --seed and --json print instead")
+        return None
+
+    def build_doc(args, figure_dir):
+        if args.samples is not None and args.samples < 1:
+            raise UserError(f"--samples {args.samples}: expected a positive number of calibration samples (the "
+                            "calibration needs at least one)")
+        figure = None if figure_dir is None else figure_dir / "reproduction.png"
+        text, report = build(quick=args.quick, samples=args.samples, seed=args.seed, figure=figure)
+        return json.dumps(report, indent=1, default=float) if args.json else text
+
+    return docgen.run(argv, ap, "docs/reproduction.md", "python -m mjfinger.scorecard --write", build_doc,
+                      refuse_write=refuse)
+
+
+def _peek(ap, argv):
+    """The parsed arguments, or None when they do not parse (docgen.run then says why)."""
+    try:
+        return ap.parse_args(argv)
+    except Exception:  # a UserError from the parser: reported by docgen.run
+        return None
+
+
+if __name__ == "__main__":
+    sys.exit(main())
