@@ -27,6 +27,7 @@ from mjfinger.dynamics.replay import replay, write_replay
 from mjfinger.fitting import fit
 from mjfinger.fitting import report as fit_checks
 from mjfinger.fitting.anatomy import TARGETS, anatomy_report
+from mjfinger.io.frames import check_run_folder
 from mjfinger.io.outdir import check_out_dir, claimed_out_dir, read_json
 from mjfinger.model import measured_arms
 from mjfinger.model.excursion import ExcursionModel, check_posture
@@ -132,8 +133,8 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
         if args.anatomical and args.excursions_only:
             raise UserError("fit-tendons: --anatomical and --excursions-only exclude each other; the anatomy is the default")
         anatomical = not args.excursions_only
-        # warm-started from the current routing, a few random starts suffice (30 s; 10 take
-        # 3 min 20 s and reach the same fit errors to 0.001 mm, 2026-12-16)
+        # warm-started from the current routing, a few random starts suffice (about 30 s; 10
+        # starts take over 3 minutes and reach the same fit errors to 0.001 mm)
         warm = anatomical and ROUTING_FILE.exists()  # no routing to start from: a fit from random starts
         starts = args.starts if args.starts is not None else (3 if warm else 48)
         fit.progress(f"fitting the tendon routing ({starts} starts per crossing, seed {args.seed}"
@@ -155,7 +156,7 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
     verdict = fit_checks.verdict(report)
     report["verdict"] = verdict
     if args.source == "mujoco":
-        # where the routes run: off the bones, outside the finger, inside a bone (issue 15),
+        # where the routes run: off the bones, outside the finger, inside a bone,
         # with the targets of mjfinger.fitting.anatomy
 
         report["anatomy"] = anatomy_report(load_model(spatial), params)
@@ -239,10 +240,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_render(args: argparse.Namespace) -> int:
 
-    run_dir = Path(args.dir)
-    for f in ("frames.csv", "model.xml"):
-        if not (run_dir / f).exists():
-            raise UserError(f"render: {run_dir / f} not found; expected a folder written by `mjfinger run`")
+    run_dir = check_run_folder(Path(args.dir), "render", ("frames.csv", "model.xml"))
     out = render.check_video_path(Path(args.out) if args.out else run_dir / "video.mp4")  # before any work
     summary = read_json(Path(args.summary) if args.summary else run_dir / "summary.json", "summary.json")
     msg = render.render_run(run_dir, out, summary=summary)
@@ -410,7 +408,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "demands) and running distally (mjfinger.fitting.geometry.joint_anatomy, models/README.md), each crossing "
                         "warm-started from the current routing, as the committed model was")
     p.add_argument("--excursions-only", action="store_true",
-                   help="fit to the excursions alone, without the anatomy (the routes before 2026-12-16; "
+                   help="fit to the excursions alone, without the anatomy (the routes of an excursion fit alone; "
                         "`--check` then fails the anatomy targets)")
     p.add_argument("--seed", type=int, default=0, help="random seed of the multi-start fit (default 0)")
     p.add_argument("--only", metavar="CROSSINGS", help="refit only these crossings (comma-separated, e.g. UI.mp_flex), keep the rest")

@@ -12,7 +12,7 @@ import pytest
 from mjfinger import JOINTS, TENDONS
 from mjfinger.config.experiment import load_experiment
 from mjfinger.dynamics.pipeline import run_pipeline
-from mjfinger.study.findings import FINDINGS, SILENT_N, frames_of
+from mjfinger.study.findings import FINDINGS, SILENT_N, study_columns
 
 BY_KEY = {f.key: f for f in FINDINGS}
 
@@ -169,4 +169,4 @@ def test_frames_in_memory_equal_frames_read_back(tmp_path):
             assert list(mem[c]) == list(back[c])
         else:
             np.testing.assert_array_equal(mem[c], back[c], err_msg=c)  # repr() round-trips doubles exactly
-    assert frames_of(res)["K_N_per_m"] == 1000.0
+    assert study_columns(res)["K_N_per_m"] == 1000.0

@@ -7,8 +7,9 @@ from mjfinger import MUSCLES, TENDON_INDEX, TENDONS
 from mjfinger.config.experiment import load_experiment
 from mjfinger.core.params import load_defaults
 from mjfinger.dynamics.extensor import ALPHAS, ExtensorMechanism
+from mjfinger.dynamics.paper_slsqp import PaperSLSQP
 from mjfinger.dynamics.pipeline import run_pipeline
-from mjfinger.dynamics.tendon_qp import PaperSLSQP, TendonForceQP
+from mjfinger.dynamics.tendon_qp import TendonForceQP
 from mjfinger.model.excursion import ExcursionModel, range_of_motion
 from mjfinger.model.readings import band_epsilons
 

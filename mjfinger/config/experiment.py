@@ -159,7 +159,7 @@ def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", 
 def _check_effective(params: ParameterSet, keys, origin: str, trajectory: str = "") -> None:
     """Refuse a key set here that would have no effect in this run (ineffective_reason)."""
     source = params.value("model.moment_arm_source")
-    muscles = params.value("model.muscles") if "model.muscles" in params else "none"
+    muscles = params.value("model.muscles")
     for key in keys:
         why = ineffective_reason(key, source, muscles, trajectory)
         if why:

@@ -43,7 +43,7 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
         return model
 
     arch = None
-    if "model.muscles" in params and params.value("model.muscles") == "hill":
+    if params.value("model.muscles") == "hill":
         if source != "mujoco" or params.value("model.moment_arm_source") != "mujoco" or \
                 params.value("model.force_transmission") != "paper":
             raise UserError("model.muscles = hill needs model.moment_arm_source = mujoco and model.force_transmission = "
@@ -79,7 +79,7 @@ def palm_elevation_from_horizontal(params: ParameterSet) -> float:
     """The palm's elevation above the horizontal [deg] (what the model's hand frame uses)
     from hand.palm_elevation_deg and its reading hand.palm_elevation_reference."""
     gamma = float(params.value("hand.palm_elevation_deg"))
-    reference = params.value("hand.palm_elevation_reference") if "hand.palm_elevation_reference" in params else "horizontal"
+    reference = params.value("hand.palm_elevation_reference")
     return gamma if reference == "horizontal" else 90.0 - gamma
 
 
@@ -88,23 +88,17 @@ def apply_body_parameters(model: mujoco.MjModel, params: ParameterSet) -> None:
     fingertip pad (model.pad.*), the segment centres of mass (model.com_fraction.*),
     the joint damping (model.joint.damping_Nms_per_rad) and the passive joint springs
     (model.joint.stiffness_Nm_per_rad.*, about model.joint.rest_deg.*)."""
-    if "model.pad.position_fraction" in params:
-        pad = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "fingertip_pad")
-        tip = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "fingertip")
-        model.geom_pos[pad], model.geom_size[pad][0], model.site_pos[tip] = pad_geometry(params)
+    pad = model.geom("fingertip_pad").id
+    tip = model.site("fingertip").id
+    model.geom_pos[pad], model.geom_size[pad][0], model.site_pos[tip] = pad_geometry(params)
     for seg in ("proximal", "middle", "distal"):
-        if f"model.com_fraction.{seg}" in params:
-            model.body_ipos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, seg)] = com_position(params, seg)
-    if "model.joint.damping_Nms_per_rad" in params:
-        b = float(params.si("model.joint.damping_Nms_per_rad"))
-        for j in JOINTS:
-            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)
-            model.dof_damping[model.jnt_dofadr[jid]] = b
-    for j in JOINTS:  # passive joint springs about the rest posture (0 = the paper's model)
-        if f"model.joint.stiffness_Nm_per_rad.{j}" in params:
-            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)
-            model.jnt_stiffness[jid] = float(params.si(f"model.joint.stiffness_Nm_per_rad.{j}"))
-            model.qpos_spring[model.jnt_qposadr[jid]] = float(params.si(f"model.joint.rest_deg.{j}"))
+        model.body_ipos[model.body(seg).id] = com_position(params, seg)
+    b = float(params.si("model.joint.damping_Nms_per_rad"))
+    for j in JOINTS:  # damping, and passive joint springs about the rest posture (0 = the paper's model)
+        jid = model.joint(j).id
+        model.dof_damping[model.jnt_dofadr[jid]] = b
+        model.jnt_stiffness[jid] = float(params.si(f"model.joint.stiffness_Nm_per_rad.{j}"))
+        model.qpos_spring[model.jnt_qposadr[jid]] = float(params.si(f"model.joint.rest_deg.{j}"))
     mujoco.mj_setConst(model, mujoco.MjData(model))  # derived quantities after the body changes
 
 

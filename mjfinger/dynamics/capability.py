@@ -110,14 +110,14 @@ class CapabilityProblem:
         self.q = np.asarray(q, dtype=float)
         self.finger.set_posture(self.q)
         m, d = self.finger.model, self.finger.data
-        site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "fingertip")
+        site = m.site("fingertip").id
         jac = np.zeros((3, m.nv))
         mujoco.mj_jacSite(m, d, jac, None, site)
         self.J = jac[:, self.finger.dofadr]  # (3, 4) world frame
         if np.linalg.matrix_rank(self.J, tol=1e-9) < 3:
             raise UserError(f"--posture: the fingertip Jacobian is singular at {np.degrees(self.q).round(1).tolist()} deg "
                             "(a straight finger cannot push along its own axis by joint moments alone); flex a joint")
-        distal = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "distal")
+        distal = m.body("distal").id
         self.R_distal = d.xmat[distal].reshape(3, 3).copy()  # distal frame -> world
         self.tip_world = d.site_xpos[site].copy()
         E, W = self._arms(self.q[None])

@@ -71,7 +71,7 @@ class ExtensorMechanism:
 
     @classmethod
     def from_params(cls, params: ParameterSet) -> ExtensorMechanism:
-        max_stress = params.value("solver.max_stress_Pa") if "solver.max_stress_Pa" in params else 0.0
+        max_stress = params.value("solver.max_stress_Pa")
         return cls(
             pcsa={m: float(params.si(f"model.pcsa_m2.{m}")) for m in MUSCLES},
             chi_RB=float(params.si("model.chi_RB")),
@@ -80,9 +80,9 @@ class ExtensorMechanism:
             alpha_bounds={a: tuple(params.si(f"model.alpha_bounds.{a}")) for a in ALPHAS},
             alpha_prior={a: float(params.si(f"model.alpha_prior.{a}")) for a in ALPHAS},
             max_stress=float(max_stress) if max_stress and max_stress > 0 else None,
-            lu_fdp_tension=bool(params.value("model.lu_fdp_tension")) if "model.lu_fdp_tension" in params else False,
-            specific_tension=float(params.si("model.muscle.specific_tension_Pa")) if "model.muscle.specific_tension_Pa" in params else 3.0e5,
-            max_activation=(float(params.value("model.max_activation")) or None) if "model.max_activation" in params else None,
+            lu_fdp_tension=bool(params.value("model.lu_fdp_tension")),
+            specific_tension=float(params.si("model.muscle.specific_tension_Pa")),
+            max_activation=float(params.value("model.max_activation")) or None,
         )
 
     def max_forces(self) -> np.ndarray:

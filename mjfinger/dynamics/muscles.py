@@ -184,7 +184,7 @@ def with_muscles(xml: str, arch: MuscleArchitecture) -> str:
 
 def muscle_actuators(model: mujoco.MjModel) -> np.ndarray:
     """Actuator ids of the seven muscles (MUSCLES order) when they are MuJoCo muscles, else empty."""
-    ids = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, m) for m in MUSCLES])
+    ids = np.array([model.actuator(m).id for m in MUSCLES])
     if ids.min() < 0 or any(model.actuator_gaintype[i] != mujoco.mjtGain.mjGAIN_MUSCLE for i in ids):
         return np.zeros(0, dtype=int)
     return ids

@@ -10,7 +10,6 @@ import dataclasses
 import time
 from collections.abc import Callable, Iterator
 
-import mujoco
 import numpy as np
 
 from mjfinger.config.experiment import Experiment
@@ -92,7 +91,7 @@ def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[F
         if direction == "vertical":
             normal = np.array([0.0, 0.0, 1.0])
         elif direction == "pad_normal":  # plate square to the pulp: force along the distal dorsal axis
-            dist = mujoco.mj_name2id(finger.model, mujoco.mjtObj.mjOBJ_BODY, "distal")
+            dist = finger.model.body("distal").id
             normal = finger.data.xmat[dist].reshape(3, 3)[:, 2].copy()
         else:
             raise InputFileError(f"load.direction = {direction!r}; expected vertical or pad_normal")
@@ -104,7 +103,7 @@ def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[F
         # force fixed in the distal phalanx frame: normal pushes the pad dorsally (+z),
         # tangential opposes the pad's ulnar travel (+y, radial)
         local = np.array([0.0, params.si("load.tangential_N"), params.si("load.normal_N")]) * scale
-        dist = mujoco.mj_name2id(finger.model, mujoco.mjtObj.mjOBJ_BODY, "distal")
+        dist = finger.model.body("distal").id
         forces = np.zeros((len(traj.t), 3))
         for i, q in enumerate(traj.q):
             finger.set_posture(q)
@@ -114,6 +113,126 @@ def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[F
 
 
 CHUNK_FRAMES = 4096  # frames per pass through the pipeline: memory is one chunk, not the run
+
+
+class _RunSetup:
+    """What a run sets up once and every chunk reuses: the analysis finger with its load,
+    the optimisers (the active-set solver keeps its factorisations across chunks), the
+    reaction solver, the moment-arm function and the readings."""
+
+    def __init__(self, exp: Experiment):
+        params, traj = exp.params, exp.trajectory
+        self.exp, self.params, self.traj = exp, params, traj
+        self.finger = build_analysis_finger(params, traj.dt, "mujoco")
+        self.load, self.fixture = make_load(params, self.finger, traj)
+        install_load(self.finger, self.fixture)
+        self.mech = ExtensorMechanism.from_params(params)
+        per_frame = params.value("solver.method") == "osqp"
+        # reserves only where the muscles cannot: every frame is solved without them first
+        # (the paper's problem), the frames that fail again with them
+        self.qp = TendonForceQP(self.mech) if per_frame else TrajectoryQP(self.mech)
+        self.qp_reserve = None
+        if bool(params.value("solver.reserves")):
+            self.qp_reserve = TendonForceQP(self.mech, reserves=True) if per_frame else TrajectoryQP(self.mech, reserves=True)
+        self.reaction_solver = ReactionSolver(self.finger)
+        self.with_reactions = bool(params.value("output.reactions"))
+        self.arms_of = moment_arm_function(params, self.finger)  # the analytic and fixed sources
+        self.capability_problem = CapabilityProblem(params, traj.q[0]) if params.value("output.capability") else None
+        self.lu_origin = params.value("model.lu_origin")
+        self.reading = params.value("model.epsilon_reading")
+        self.xml, self.mjb = self.finger.model_xml, model_binary(self.finger.model)
+        self.muscles = self.finger.muscles
+        self.eps_first = None  # the run's first-frame band epsilons (the 'initial' reading)
+
+    def solve(self, a: int, b: int, seconds: dict[str, float]):
+        """Frames a..b-1: kinematics, inverse dynamics, moment arms, epsilons, tendon forces."""
+        params, finger = self.params, self.finger
+        t0 = time.perf_counter()
+        kc = euler_consistent_derivatives(self.traj, a, b)  # the same numbers as for the whole run
+        inv = inverse_dynamics(finger, kc, self.load, first_frame=a)
+        seconds["inverse_dynamics"] = seconds.get("inverse_dynamics", 0.0) + time.perf_counter() - t0
+        bad = np.nonzero(~np.all(np.isfinite(inv.tau), axis=1))[0]
+        if len(bad):
+            raise UserError(f"{self.exp.origin}: inverse dynamics gave a non-finite joint moment at frame {a + bad[0]} "
+                            f"(t = {kc.t[bad[0]]:.4f} s); check the trajectory for jumps")
+        t1 = time.perf_counter()
+        if params.value("model.moment_arm_source") == "mujoco":
+            # the spatial tendons at the very states of the inverse dynamics (captured there)
+            E, W = compose_moment_arms(-(inv.ten_length - finger.L0), -inv.ten_jacobian, lu_origin=self.lu_origin,
+                                       network=params.value("model.force_transmission") == "network")
+        else:
+            E, W = self.arms_of(kc.q)
+        if self.eps_first is None:  # 'initial' is relative to the run's first frame, not the chunk's
+            self.eps_first = band_epsilons(E[:1], "literal")[0]
+        eps = band_epsilons(E, self.reading, first=self.eps_first)
+        # the paper's problem first; reserves only for the frames the muscles cannot do
+        forces = self.qp.solve_frames(W, inv.tau, eps)
+        redo = np.array([k for k, s_ in enumerate(forces.status) if s_ != FrameStatus.OK], dtype=int)
+        if self.qp_reserve is not None and len(redo):
+            forces.replace(redo, self.qp_reserve.solve_frames(W[redo], inv.tau[redo], eps[redo]))
+        seconds["tendon_forces"] = seconds.get("tendon_forces", 0.0) + time.perf_counter() - t1
+        return kc, inv, E, W, eps, forces
+
+    def hill_activation(self, kc, inv, F: np.ndarray) -> np.ndarray:
+        """The Hill activations (T, 7) giving F at the frames' tendon lengths and velocities."""
+        L = inv.ten_length[:, MUSCLE_COLUMNS]
+        Ldot = np.einsum("tij,tj->ti", inv.ten_jacobian[:, MUSCLE_COLUMNS], kc.v)
+        return self.muscles.activation(F[:, MUSCLE_COLUMNS], L, Ldot)
+
+    def reactions(self, kc, inv, F: np.ndarray) -> np.ndarray:
+        """Joint reaction magnitudes [N] (T, 3) MP, PIP, DIP; nan with output.reactions = false."""
+        if not self.with_reactions:  # not computed (nan), and not part of the finite check
+            return np.full((len(kc.t), 3), np.nan)
+        R = self.reaction_solver.reactions_over_frames(kc.q, kc.v, kc.a, F, inv.tip_force, lu_origin=self.lu_origin)
+        return np.linalg.norm(R[:, ::-1], axis=2)  # DIP, PIP, MP -> MP, PIP, DIP
+
+    def muscle_states(self, kc, inv, F: np.ndarray, b: int, seconds: dict[str, float]):
+        """(activation (T, 7), excitation (T, 7) or None): F / F_max, or the Hill
+        activations and the excitations that produce them (model.muscles = hill)."""
+        if self.muscles is None:
+            return self.mech.activations(F), None
+        t4 = time.perf_counter()
+        activation = self.hill_activation(kc, inv, F)
+        # the excitation of the last frame needs the next frame's activation: solved
+        # once more as the first frame of the next chunk (the same numbers)
+        if b < len(self.traj):
+            k1, i1, _, _, _, f1 = self.solve(b, b + 1, {})
+            a_next = self.hill_activation(k1, i1, f1.F)
+        else:
+            a_next = activation[-1:]
+        # an excitation outside 0..1 (an activation changing faster than its dynamics
+        # allow) is reported in summary.json, not a failed frame: the forces are still the optimum
+        excitation = self.muscles.excitation(np.vstack([activation, a_next]), self.traj.dt)[:-1]
+        seconds["muscles"] = time.perf_counter() - t4
+        return activation, excitation
+
+
+def _flag_frames(status: list[str], *, finite: np.ndarray, activation: np.ndarray, hill: bool) -> None:
+    """Mark solved frames that are no solution after all: numbers not all finite, a
+    passive force above the tendon force (Hill activation < 0), or muscles too weak
+    (activation > 1). status is changed in place."""
+    for k in np.nonzero(~finite)[0].tolist():
+        if status[k] in SOLVED:
+            status[k] = FrameStatus.NONFINITE
+    if hill:
+        for k in np.nonzero(np.nanmin(activation, axis=1, initial=0.0) < -1e-9)[0].tolist():
+            if status[k] in SOLVED:
+                status[k] = FrameStatus.PASSIVE
+    for k in np.nonzero(np.nanmax(activation, axis=1, initial=0.0) > 1.0 + 1e-9)[0].tolist():
+        if status[k] in SOLVED:
+            status[k] = FrameStatus.OVERLOAD
+
+
+def _residuals(mech: ExtensorMechanism, status, W, F, alpha, reserve, tau, eps) -> dict[str, float]:
+    """The chunk's largest residuals of eq. (15) [N m] and eq. (14) [N] over its solved frames."""
+    ok = np.array([s in SOLVED for s in status])
+    torque_res, cons_res = 0.0, 0.0
+    if ok.any():
+        r = np.einsum("tij,ti->tj", W[ok], F[ok]) + reserve[ok] - tau[ok]
+        torque_res = float(np.max(np.abs(r)))
+        cons = mech.constraint_residuals(F[ok], dict(zip(ALPHAS, alpha[ok].T)), eps[ok, 0], eps[ok, 1])
+        cons_res = float(np.max(np.abs(cons)))
+    return {"torque_max_Nm": torque_res, "tau_max_Nm": float(np.max(np.abs(tau))), "constraint_max_N": cons_res}
 
 
 def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
@@ -126,140 +245,37 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
     total) is called after each chunk (a progress bar's update)."""
     if chunk_frames < 1:
         raise ValueError("chunk_frames must be >= 1")
-    params, traj = exp.params, exp.trajectory
     t0 = time.perf_counter()
-    finger = build_analysis_finger(params, traj.dt, "mujoco")
-    load, fixture = make_load(params, finger, traj)
-    install_load(finger, fixture)
-    mech = ExtensorMechanism.from_params(params)
-    reserves = bool(params.value("solver.reserves"))
-    per_frame = params.value("solver.method") == "osqp"
-    # set up once for the run: the active-set solver keeps its factorisations across chunks
-    # reserves only where the muscles cannot: every frame is solved without them first
-    # (the paper's problem), the frames that fail again with them
-    qp = TendonForceQP(mech) if per_frame else TrajectoryQP(mech)
-    qp_reserve = None
-    if reserves:
-        qp_reserve = TendonForceQP(mech, reserves=True) if per_frame else TrajectoryQP(mech, reserves=True)
-    rs = ReactionSolver(finger)
-    with_reactions = bool(params.value("output.reactions")) if "output.reactions" in params else True
-    arms_of = moment_arm_function(params, finger)  # the analytic and fixed sources
-    capability_problem = None
-    if "output.capability" in params and params.value("output.capability"):
-
-        capability_problem = CapabilityProblem(params, traj.q[0])
-    lu_origin = params.value("model.lu_origin")
-    reading = params.value("model.epsilon_reading")
-    xml, mjb = finger.model_xml, model_binary(finger.model)
-    muscles = finger.muscles
+    run = _RunSetup(exp)
     setup_s = time.perf_counter() - t0
-    n = len(traj)
-    eps_first = None  # the run's first-frame band epsilons (the 'initial' reading)
-
-    def solve(a: int, b: int, seconds: dict[str, float]):
-        """Frames a..b-1: kinematics, inverse dynamics, moment arms, epsilons, tendon forces."""
-        nonlocal eps_first
-        t0 = time.perf_counter()
-        kc = euler_consistent_derivatives(traj, a, b)  # the same numbers as for the whole run
-        inv = inverse_dynamics(finger, kc, load, first_frame=a)
-        seconds["inverse_dynamics"] = seconds.get("inverse_dynamics", 0.0) + time.perf_counter() - t0
-        bad = np.nonzero(~np.all(np.isfinite(inv.tau), axis=1))[0]
-        if len(bad):
-            raise UserError(f"{exp.origin}: inverse dynamics gave a non-finite joint moment at frame {a + bad[0]} "
-                            f"(t = {kc.t[bad[0]]:.4f} s); check the trajectory for jumps")
-
-        t1 = time.perf_counter()
-        if params.value("model.moment_arm_source") == "mujoco":
-            # the spatial tendons at the very states of the inverse dynamics (captured there)
-            E, W = compose_moment_arms(-(inv.ten_length - finger.L0), -inv.ten_jacobian, lu_origin=lu_origin,
-                                       network=params.value("model.force_transmission") == "network")
-        else:
-            E, W = arms_of(kc.q)
-        if eps_first is None:  # 'initial' is relative to the run's first frame, not the chunk's
-            eps_first = band_epsilons(E[:1], "literal")[0]
-        eps = band_epsilons(E, reading, first=eps_first)
-        # the paper's problem first; reserves only for the frames the muscles cannot do
-        forces = qp.solve_frames(W, inv.tau, eps)
-        redo = np.array([k for k, s_ in enumerate(forces.status) if s_ != FrameStatus.OK], dtype=int)
-        if qp_reserve is not None and len(redo):
-            forces.replace(redo, qp_reserve.solve_frames(W[redo], inv.tau[redo], eps[redo]))
-        seconds["tendon_forces"] = seconds.get("tendon_forces", 0.0) + time.perf_counter() - t1
-        return kc, inv, E, W, eps, forces
-
-    def hill_activation(kc, inv, F: np.ndarray) -> np.ndarray:
-        """The Hill activations (T, 7) giving F at the frames' tendon lengths and velocities."""
-        L = inv.ten_length[:, MUSCLE_COLUMNS]
-        Ldot = np.einsum("tij,tj->ti", inv.ten_jacobian[:, MUSCLE_COLUMNS], kc.v)
-        return muscles.activation(F[:, MUSCLE_COLUMNS], L, Ldot)
-
+    n = len(exp.trajectory)
     for a in range(0, n, chunk_frames):
         b = min(a + chunk_frames, n)
         seconds = {"setup": setup_s} if a == 0 else {}
-        kc, inv, E, W, eps, forces = solve(a, b, seconds)
-        F, alpha, reserve, status, solver_info = forces.F, forces.alpha, forces.reserve, forces.status, forces.info
-
+        kc, inv, E, W, eps, forces = run.solve(a, b, seconds)
+        F, alpha, reserve, status = forces.F, forces.alpha, forces.reserve, forces.status
         t2 = time.perf_counter()
-        if with_reactions:
-            R = rs.reactions_over_frames(kc.q, kc.v, kc.a, F, inv.tip_force, lu_origin=lu_origin)  # DIP, PIP, MP
-            reactions = np.linalg.norm(R[:, ::-1], axis=2)  # MP, PIP, DIP magnitudes
-        else:  # output.reactions = false: not computed (nan), and not part of the finite check
-            reactions = np.full((b - a, 3), np.nan)
+        reactions = run.reactions(kc, inv, F)
         seconds["reactions"] = time.perf_counter() - t2
-
         # a frame whose numbers are not all finite is never a solution
         finite = (np.all(np.isfinite(F), axis=1) & np.all(np.isfinite(alpha), axis=1)
-                  & (np.all(np.isfinite(reactions), axis=1) if with_reactions else True)
+                  & (np.all(np.isfinite(reactions), axis=1) if run.with_reactions else True)
                   & np.all(np.isfinite(inv.tau), axis=1))
-        for k in np.nonzero(~finite)[0].tolist():
-            if status[k] in SOLVED:
-                status[k] = FrameStatus.NONFINITE
-        # a solution the muscles are too weak for is not a solution (activation > 1)
-        excitation = None
-        if muscles is None:
-            activation = mech.activations(F)
-        else:
-            t4 = time.perf_counter()
-            activation = hill_activation(kc, inv, F)
-            # the excitation of the last frame needs the next frame's activation: solved
-            # once more as the first frame of the next chunk (the same numbers)
-            if b < n:
-                k1, i1, _, _, _, f1 = solve(b, b + 1, {})
-                a_next = hill_activation(k1, i1, f1.F)
-            else:
-                a_next = activation[-1:]
-            # an excitation outside 0..1 (an activation changing faster than its dynamics
-            # allow) is reported in summary.json, not a failed frame: the forces are still the optimum
-            excitation = muscles.excitation(np.vstack([activation, a_next]), traj.dt)[:-1]
-            seconds["muscles"] = time.perf_counter() - t4
-            # a passive force above the tendon force (activation < 0) is no solution
-            for k in np.nonzero(np.nanmin(activation, axis=1, initial=0.0) < -1e-9)[0].tolist():
-                if status[k] in SOLVED:
-                    status[k] = FrameStatus.PASSIVE
-        over = np.nonzero(np.nanmax(activation, axis=1, initial=0.0) > 1.0 + 1e-9)[0]
-        for k in over.tolist():
-            if status[k] in SOLVED:
-                status[k] = FrameStatus.OVERLOAD
-        ok = np.array([s in SOLVED for s in status])
-        torque_res, cons_res = 0.0, 0.0
-        if ok.any():
-            r = np.einsum("tij,ti->tj", W[ok], F[ok]) + reserve[ok] - inv.tau[ok]
-            torque_res = float(np.max(np.abs(r)))
-            cons = mech.constraint_residuals(F[ok], dict(zip(ALPHAS, alpha[ok].T)), eps[ok, 0], eps[ok, 1])
-            cons_res = float(np.max(np.abs(cons)))
-        residuals = {"torque_max_Nm": torque_res, "tau_max_Nm": float(np.max(np.abs(inv.tau))),
-                     "constraint_max_N": cons_res}
+        activation, excitation = run.muscle_states(kc, inv, F, b, seconds)
+        _flag_frames(status, finite=finite, activation=activation, hill=run.muscles is not None)
+        residuals = _residuals(run.mech, status, W, F, alpha, reserve, inv.tau, eps)
         if tick is not None:
             tick(b, n)
         elif progress and n > chunk_frames:
             progress(f"  frames {b}/{n}")
         capability = None
-        if capability_problem is not None:
+        if run.capability_problem is not None:
             t3 = time.perf_counter()
-            capability = np.column_stack(capability_problem.along_trajectory(kc.q, inv.tip_force))
+            capability = np.column_stack(run.capability_problem.along_trajectory(kc.q, inv.tip_force))
             seconds["capability"] = time.perf_counter() - t3
-        yield RunResult(exp, kc, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, xml,
-                        fixture, mjb, solver_info, first_frame=a, activation=activation, capability=capability,
-                        excitation=excitation, muscles=muscles)
+        yield RunResult(exp, kc, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, run.xml,
+                        run.fixture, run.mjb, forces.info, first_frame=a, activation=activation, capability=capability,
+                        excitation=excitation, muscles=run.muscles)
 
 
 def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = None,

@@ -36,7 +36,7 @@ class ReactionSolver:
     def __init__(self, finger):
         self.finger = finger
         m = finger.model
-        bid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)
+        bid = lambda n: m.body(n).id
         self.body = {s: bid(s) for s in SEGMENTS}
         self.link = bid("mp_link")
         # group bodies: MP reaction acts on proximal + link

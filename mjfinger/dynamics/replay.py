@@ -41,10 +41,10 @@ from mjfinger import BANDS, JOINTS, MUSCLES, TENDON_INDEX, TENDONS
 from mjfinger.core.errors import ReplayDiverged, UserError
 from mjfinger.core.params import load_defaults
 from mjfinger.dynamics.muscles import as_force_motors, muscle_actuators
-from mjfinger.io.frames import read_run_frames
+from mjfinger.io.frames import check_run_folder, column_block, read_run_frames
 from mjfinger.io.outdir import atomic_path, read_json, write_file_atomic
 from mjfinger.model.contact import FingertipLoad, PlateFixture, plate_actuator_force, plate_force, silence_load_elements
-from mjfinger.model.finger import Finger, dense_tendon_jacobians, load_run_model
+from mjfinger.model.finger import Finger, dense_tendon_jacobians, has_element, load_run_model
 from mjfinger.model.readings import moment_arm_function
 
 T = TENDON_INDEX  # short name for the many index expressions below
@@ -79,6 +79,193 @@ TENDON_FORCE_TOL_N = 1e-6  # [N] a tendon pulls; below -this a force is a push
 DIVERGED_RAD = 2 * np.pi  # a replayed angle this far from any posture: the simulation has diverged
 
 
+@dataclasses.dataclass
+class _RunFrames:
+    """What a replay reads from a run folder, checked: t [s] (T,), the prescribed angles
+    q_ref [rad] (T, 4), the tendon forces F [N] (T, 11) and the fingertip force of the
+    inverse run tip_ref [N] (T, 3), with the raw columns (frames) and summary.json."""
+
+    summary: dict
+    frames: dict
+    t: np.ndarray
+    q_ref: np.ndarray
+    F: np.ndarray
+    tip_ref: np.ndarray
+
+
+def _read_run(run_dir: Path) -> _RunFrames:
+    """The run's frames and summary, refused (UserError) unless fully solved, finite and physical."""
+    check_run_folder(run_dir, "replay", ("frames.csv", "summary.json", "model.xml"))
+    summary = read_json(run_dir / "summary.json", "summary.json")
+    fr = read_run_frames(run_dir, "replay")
+    if np.any(fr["status"] != "ok"):
+        bad = int(np.argmax(fr["status"] != "ok"))
+        raise UserError(f"replay: {run_dir / 'frames.csv'} line {bad + 2}: frame status '{fr['status'][bad]}'; "
+                        "only fully solved runs can be replayed")
+    t = fr["t_s"]
+    q_ref = np.radians(column_block(fr, "q_deg"))
+    F = column_block(fr, "F")
+    tip_ref = column_block(fr, "tip")
+    for name, arr in (("t_s", t[:, None]), ("joint angles", q_ref), ("tendon forces", F), ("tip forces", tip_ref)):
+        bad = np.nonzero(~np.all(np.isfinite(arr), axis=1))[0]
+        if len(bad):
+            raise UserError(f"replay: {run_dir / 'frames.csv'} line {bad[0] + 2}: non-finite {name}; replay needs a "
+                            "finite, fully solved run")
+    if np.any(F < -TENDON_FORCE_TOL_N) or np.any(F > MAX_TENDON_FORCE_N):  # MuJoCo would zero a control > 1e10
+        k, i = np.argwhere((F < -TENDON_FORCE_TOL_N) | (F > MAX_TENDON_FORCE_N))[0]
+        raise UserError(f"replay: {run_dir / 'frames.csv'} line {k + 2}: F_{TENDONS[i]}_N = {F[k, i]:g} N; a tendon pulls "
+                        f"with 0 to {MAX_TENDON_FORCE_N:g} N (a run's forces lie far inside), so this is not a run's output")
+    return _RunFrames(summary, fr, t, q_ref, F, tip_ref)
+
+
+def _run_finger(run_dir: Path, t: np.ndarray) -> Finger:
+    """The run's own model, checked to be the Euler model at the frames' interval."""
+    # model.mjb holds the simulated model with every double exact; model.xml (what people
+    # read and reload) rounds to ~7 digits, enough to seed the drift of unstable phases
+    mjb = run_dir / "model.mjb"
+    model = load_run_model(run_dir)
+    try:
+        finger = Finger(model)
+    except UserError as exc:
+        raise UserError(f"replay: {mjb if mjb.exists() else run_dir / 'model.xml'}: {exc}") from None
+    if finger.model.opt.integrator != int(mujoco.mjtIntegrator.mjINT_EULER):
+        raise UserError(f"replay: the model in {run_dir} does not use the Euler integrator; frames.csv holds "
+                        "Euler-consistent velocities for it (rerun `mjfinger run`)")
+    if not np.allclose(np.diff(t), finger.model.opt.timestep, rtol=1e-6, atol=1e-12):
+        raise UserError(f"replay: frame interval of frames.csv differs from the model timestep {finger.model.opt.timestep:g} s")
+    return finger
+
+
+def _run_load(finger: Finger, run: _RunFrames, where: Path) -> FingertipLoad:
+    """The run's fingertip load, re-evaluated from the replayed state: its plate, or the
+    prescribed force of each frame, or none."""
+    fixture = PlateFixture.from_summary(run.summary.get("fixture"), str(where))
+    if fixture is not None:
+        return FingertipLoad(finger, fixture=fixture)
+    if np.any(run.tip_ref):
+        return FingertipLoad(finger, prescribed=run.tip_ref)
+    return FingertipLoad(finger)
+
+
+class _Stepper:
+    """One Euler step of the run's model under the replay's actuation, the load
+    re-evaluated from the state, and the optional tracking feedback.
+
+    Actuation: the muscles driven by the run's excitations (open_loop_muscles, the hood
+    bands by their forces), else the tendon actuators pulled with ctrl [N] (T, 11), else
+    (analytic and fixed sources, network transmission) the equivalent joint moments
+    arms(q)^T F. Call: (k, q, v, act) -> (q', v', act', tip force [N] (3,), feedback [N m] (4,))."""
+
+    def __init__(self, finger: Finger, load: FingertipLoad, run: _RunFrames, v_ref: np.ndarray, *, ctrl: np.ndarray,
+                 use_actuators: bool, arms, lu_origin: str, feedback_hz: float, muscles: dict | None):
+        self.finger, self.load, self.F, self.ctrl = finger, load, run.F, ctrl
+        self.q_ref, self.v_ref = run.q_ref, v_ref
+        self.use_actuators, self.arms, self.lu_origin = use_actuators, arms, lu_origin
+        self.feedback_hz, self.omega = feedback_hz, 2 * np.pi * feedback_hz
+        self.muscles = muscles  # {"ids", "clamped", "act_adr", "lu_id", "fdp_tendon"} open loop with muscles
+        m = finger.model
+        self.dof_block = np.ix_(finger.dofadr, finger.dofadr)
+        self.band_ids = finger.actuator_ids[[T[b] for b in BANDS]]
+        self.band_cols = [T[b] for b in BANDS]
+        self.M_full = np.zeros((m.nv, m.nv))
+
+    def __call__(self, k: int, q: np.ndarray, v: np.ndarray, act: np.ndarray | None = None, *, feedback: bool = True):
+        """mj_step1 evaluates the state (kinematics, mass matrix, velocities), the load
+        and the controls are set from it, mj_step2 integrates: the same numbers as
+        mj_step with the kinematics computed once."""
+        finger, m, d, mus = self.finger, self.finger.model, self.finger.data, self.muscles
+        d.qpos[finger.qadr], d.qvel[finger.dofadr] = q, v
+        if act is not None:
+            d.act[mus["act_adr"]] = act
+        mujoco.mj_step1(m, d)
+        f, p, _ = self.load.evaluate(k)
+        qfrc = np.zeros(m.nv)
+        if f.any():
+            qfrc += self.load.generalized(f, p)
+        if act is not None:
+            d.ctrl[self.band_ids] = self.ctrl[k, self.band_cols]
+            d.ctrl[mus["ids"]] = mus["clamped"][k]
+            if self.lu_origin == "fdp":
+                # the LU origin rides on FDP: the FDP tendon distal to it carries F_FDP - F_LU,
+                # F_LU being the lumbrical's own force at this state (MuJoCo's actuation, which
+                # mj_step2 repeats with the same numbers)
+                mujoco.mj_fwdActuation(m, d)
+                qfrc += -d.actuator_force[mus["lu_id"]] * dense_tendon_jacobians(m, d.ten_J[None])[0, mus["fdp_tendon"]]
+        elif self.use_actuators:
+            d.ctrl[finger.actuator_ids] = self.ctrl[k]
+        else:
+            d.ctrl[:] = 0.0
+            qfrc[finger.dofadr] += self.arms(q).T @ self.F[k]
+        u = np.zeros(4)
+        if feedback and self.feedback_hz > 0:
+            mujoco.mj_fullM(m, d, self.M_full)
+            w = self.omega
+            u = self.M_full[self.dof_block] @ (w * w * (self.q_ref[k] - q) + 2 * w * (self.v_ref[k] - v))
+            qfrc[finger.dofadr] += u
+        d.qfrc_applied[:] = qfrc
+        mujoco.mj_step2(m, d)
+        act_next = None if act is None else d.act[mus["act_adr"]].copy()
+        return d.qpos[finger.qadr].copy(), d.qvel[finger.dofadr].copy(), act_next, f, u
+
+
+def _muscle_drive(finger: Finger, run: _RunFrames, run_dir: Path, muscle_ids: np.ndarray) -> dict:
+    """The run's excitations (clamped to 0..1 as MuJoCo clamps a control) and activations
+    for an open-loop muscle replay, with the ids the step needs."""
+    fr = run.frames
+    excitation = column_block(fr, "u")
+    activation = column_block(fr, "a")
+    if not (np.all(np.isfinite(excitation)) and np.all(np.isfinite(activation))):
+        raise UserError(f"replay --open-loop-muscles: {run_dir / 'frames.csv'} lacks finite u_/a_ columns; "
+                        "rerun with --set model.muscles=hill")
+    return {"ids": muscle_ids, "excitation": excitation, "activation": activation,
+            "clamped": np.clip(excitation, 0.0, 1.0), "act_adr": finger.model.actuator_actadr[muscle_ids],
+            "lu_id": muscle_ids[MUSCLES.index("LU")], "fdp_tendon": finger.tendon_ids[T["FDP"]]}
+
+
+def _equivalent_arms(summary: dict, finger: Finger):
+    """q [rad] (4,) -> W (11, 4): the run's own moment-arm source and reading at the replayed posture."""
+    defaults = load_defaults()
+    p = defaults.with_overrides({k: v["value"] for k, v in summary["parameters"].items()
+                                 if k.startswith("model.") and k in defaults}, origin="replay")
+    fn = moment_arm_function(p, finger)
+    return lambda q: fn(q[None])[1][0]
+
+
+def _diverged(k: int, t: np.ndarray, *, bad_acc: bool = False, open_loop: bool = True) -> ReplayDiverged:
+    return ReplayDiverged(f"replay: the simulation diverged at frame {k} (t = {t[k]:.4f} s)"
+                          + (": MuJoCo reported bad accelerations" if bad_acc else "")
+                          + (" - open loop this finger is unstable; try --feedback 60" if open_loop else ""), float(t[k]))
+
+
+def _step_through(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: Path, *, activation, feedback_hz: float):
+    """The Python engine: every frame stepped in turn from the first prescribed state.
+    Returns the replayed angles [rad] (T, 4), tip forces [N] (T, 3), feedback [N m] (T, 4)
+    and activations (T, 7) or None; a divergence or a MuJoCo warning is an error."""
+    finger, t, q_ref = step.finger, run.t, run.q_ref
+    m, d, n = finger.model, finger.data, len(t)
+    mujoco.mj_resetData(m, d)
+    q, v = q_ref[0].copy(), v_ref[0].copy()
+    act = None if activation is None else activation[0].copy()
+    q_out, tip_out, fb = np.zeros((n, 4)), np.zeros((n, 3)), np.zeros((n, 4))
+    act_out = None if activation is None else np.zeros((n, len(MUSCLES)))
+    for k in range(n):
+        q_out[k] = q
+        if act_out is not None:
+            act_out[k] = act
+        q, v, act, tip_out[k], fb[k] = step(k, q, v, act)
+        # MuJoCo resets a state whose accelerations are bad (and warns): that, a
+        # non-finite state or an angle a turn away is a divergence, never a result
+        bad_acc = d.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number > 0
+        if bad_acc or not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))) or np.max(np.abs(q - q_ref[k])) > DIVERGED_RAD:
+            raise _diverged(k, t, bad_acc=bad_acc, open_loop=not feedback_hz)
+    warned = [name for name, w in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING"
+              and d.warning[int(w)].number > 0]
+    if warned:  # MuJoCo clamped or reset something: the replay is not of the run's forces
+        raise UserError(f"replay: MuJoCo warned ({', '.join(warned)}) while replaying {run_dir}; its result would not be "
+                        "the motion of the run's forces")
+    return q_out, tip_out, fb, act_out
+
+
 def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool = False,
            stability: bool = True, engine: str = "auto") -> ReplayResult:
     """Replay a run. feedback_hz > 0 adds the feedback u = M(q) (w^2 e + 2 w de/dt),
@@ -98,88 +285,29 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
     serves open-loop replays through tendon actuators. 'python' steps frame by frame,
     with the load law of mjfinger.model.contact evaluated in Python (any mode). 'auto': rollout
     where it serves, else python."""
+    if engine not in ("auto", "rollout", "python"):
+        raise UserError(f"replay engine {engine!r}: expected auto, rollout or python")
     run_dir = Path(run_dir)
-    for f in ("frames.csv", "summary.json", "model.xml"):
-        if not (run_dir / f).exists():
-            raise UserError(f"replay: {run_dir / f} not found; expected a folder written by `mjfinger run`")
-    summary = read_json(run_dir / "summary.json", "summary.json")
-    fr = read_run_frames(run_dir, "replay")
-    if len(fr["t_s"]) < 3:
-        raise UserError(f"replay: {run_dir / 'frames.csv'} has {len(fr['t_s'])} frames; need at least 3")
-    if np.any(fr["status"] != "ok"):
-        bad = int(np.argmax(fr["status"] != "ok"))
-        raise UserError(f"replay: {run_dir / 'frames.csv'} line {bad + 2}: frame status '{fr['status'][bad]}'; "
-                        "only fully solved runs can be replayed")
-    t = fr["t_s"]
-    q_ref = np.radians(np.stack([fr[f"{j}_deg"] for j in JOINTS], axis=1))
-    F = np.stack([fr[f"F_{tn}_N"] for tn in TENDONS], axis=1)
-    tip_ref = np.stack([fr[c] for c in ("tip_fx_N", "tip_fy_N", "tip_fz_N")], axis=1)
-    for name, arr in (("t_s", t[:, None]), ("joint angles", q_ref), ("tendon forces", F), ("tip forces", tip_ref)):
-        bad = np.nonzero(~np.all(np.isfinite(arr), axis=1))[0]
-        if len(bad):
-            raise UserError(f"replay: {run_dir / 'frames.csv'} line {bad[0] + 2}: non-finite {name}; replay needs a "
-                            "finite, fully solved run")
-    if np.any(F < -TENDON_FORCE_TOL_N) or np.any(F > MAX_TENDON_FORCE_N):  # MuJoCo would zero a control > 1e10
-        k, i = np.argwhere((F < -TENDON_FORCE_TOL_N) | (F > MAX_TENDON_FORCE_N))[0]
-        raise UserError(f"replay: {run_dir / 'frames.csv'} line {k + 2}: F_{TENDONS[i]}_N = {F[k, i]:g} N; a tendon pulls "
-                        f"with 0 to {MAX_TENDON_FORCE_N:g} N (a run's forces lie far inside), so this is not a run's output")
-    # model.mjb holds the simulated model with every double exact; model.xml (what people
-    # read and reload) rounds to ~7 digits, enough to seed the drift of unstable phases
-    mjb = run_dir / "model.mjb"
-    model = load_run_model(run_dir)
-    try:
-        finger = Finger(model)
-    except UserError as exc:
-        raise UserError(f"replay: {mjb if mjb.exists() else run_dir / 'model.xml'}: {exc}") from None
-    m, d = finger.model, finger.data
-    h = m.opt.timestep
-    if m.opt.integrator != int(mujoco.mjtIntegrator.mjINT_EULER):
-        raise UserError(f"replay: the model in {run_dir} does not use the Euler integrator; frames.csv holds "
-                        "Euler-consistent velocities for it (rerun `mjfinger run`)")
-    if not np.allclose(np.diff(t), h, rtol=1e-6, atol=1e-12):
-        raise UserError(f"replay: frame interval of frames.csv differs from the model timestep {h:g} s")
-    source, lu_origin = _source_arms(summary, run_dir / "summary.json")
+    run = _read_run(run_dir)
+    finger = _run_finger(run_dir, run.t)
+    m, h, t, q_ref = finger.model, finger.model.opt.timestep, run.t, run.q_ref
+    source, lu_origin = _source_arms(run.summary, run_dir / "summary.json")
     muscle_ids = muscle_actuators(m)
     if open_loop_muscles and not len(muscle_ids):
         raise UserError(f"replay --open-loop-muscles: {run_dir} was run without Hill muscles; rerun it with "
                         "--set model.muscles=hill")
     if len(muscle_ids) and not open_loop_muscles:
         as_force_motors(m, muscle_ids)  # the tendon-force replay: each muscle a motor pulling its frame's force
-    activation = excitation = clamped = None
-    if open_loop_muscles:
-        excitation = np.stack([fr[f"u_{mu}"] for mu in MUSCLES], axis=1)
-        activation = np.stack([fr[f"a_{mu}"] for mu in MUSCLES], axis=1)
-        if not (np.all(np.isfinite(excitation)) and np.all(np.isfinite(activation))):
-            raise UserError(f"replay --open-loop-muscles: {run_dir / 'frames.csv'} lacks finite u_/a_ columns; "
-                            "rerun with --set model.muscles=hill")
-        clamped = np.clip(excitation, 0.0, 1.0)
-        act_adr = m.actuator_actadr[muscle_ids]
-        lu_id, fdp_tendon = muscle_ids[MUSCLES.index("LU")], finger.tendon_ids[T["FDP"]]
-    fixture = PlateFixture.from_summary(summary.get("fixture"), str(run_dir / "summary.json"))
-    if fixture is not None:
-        load = FingertipLoad(finger, fixture=fixture)
-    elif np.any(tip_ref):
-        load = FingertipLoad(finger, prescribed=tip_ref)
-    else:
-        load = FingertipLoad(finger)
-    network = summary["parameters"].get("model.force_transmission", {}).get("value", "paper") == "network"
+    muscles = _muscle_drive(finger, run, run_dir, muscle_ids) if open_loop_muscles else None
+    load = _run_load(finger, run, run_dir / "summary.json")
+    network = run.summary["parameters"].get("model.force_transmission", {}).get("value", "paper") == "network"
     use_actuators = source == "mujoco" and not network
-    arms = None
-    if not use_actuators:
-        # the run's own moment-arm source and reading, evaluated at the replayed posture
-
-        defaults = load_defaults()
-        p = defaults.with_overrides({k: v["value"] for k, v in summary["parameters"].items()
-                                     if k.startswith("model.") and k in defaults}, origin="replay")
-        fn = moment_arm_function(p, finger)
-        arms = lambda q: fn(q[None])[1][0]
-    ctrl = F.copy()
+    arms = None if use_actuators else _equivalent_arms(run.summary, finger)
+    ctrl = run.F.copy()
     if use_actuators and lu_origin == "fdp":
         ctrl[:, T["FDP"]] -= ctrl[:, T["LU"]]
-    has_load_elements = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "plate") >= 0
+    has_load_elements = has_element(m, "actuator", "plate")
     compiled_ok = use_actuators and not feedback_hz and not open_loop_muscles and has_load_elements
-    if engine not in ("auto", "rollout", "python"):
-        raise UserError(f"replay engine {engine!r}: expected auto, rollout or python")
     if engine == "rollout" and not compiled_ok:
         raise UserError("replay --engine rollout: serves open-loop replays through tendon actuators of a run model "
                         "with load actuators (rerun `mjfinger run`); use --engine python")
@@ -190,107 +318,32 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
 
     n = len(t)
     v_ref = np.vstack([(q_ref[1] - q_ref[0]) / h, np.diff(q_ref, axis=0) / h])
-
-    dof_block = np.ix_(finger.dofadr, finger.dofadr)
-    omega = 2 * np.pi * feedback_hz
-
-    band_ids = finger.actuator_ids[[T[b] for b in BANDS]]
-    band_cols = [T[b] for b in BANDS]
-
-    def step(k: int, q: np.ndarray, v: np.ndarray, act: np.ndarray | None = None, *, feedback: bool = True):
-        """One Euler step of frame k from (q, v) and, open loop with muscles, the muscle
-        activations act (7,): returns (q', v', act', tip force, feedback).
-        mj_step1 evaluates the state (kinematics, mass matrix, velocities), the load
-        and the controls are set from it, mj_step2 integrates: the same numbers as
-        mj_step with the kinematics computed once."""
-        d.qpos[finger.qadr], d.qvel[finger.dofadr] = q, v
-        if act is not None:
-            d.act[act_adr] = act
-        mujoco.mj_step1(m, d)
-        f, p, _ = load.evaluate(k)
-        qfrc = np.zeros(m.nv)
-        if f.any():
-            qfrc += load.generalized(f, p)
-        if act is not None:
-            d.ctrl[band_ids] = ctrl[k, band_cols]
-            d.ctrl[muscle_ids] = clamped[k]
-            if lu_origin == "fdp":
-                # the LU origin rides on FDP: the FDP tendon distal to it carries F_FDP - F_LU,
-                # F_LU being the lumbrical's own force at this state (MuJoCo's actuation, which
-                # mj_step2 repeats with the same numbers)
-                mujoco.mj_fwdActuation(m, d)
-                qfrc += -d.actuator_force[lu_id] * dense_tendon_jacobians(m, d.ten_J[None])[0, fdp_tendon]
-        elif use_actuators:
-            d.ctrl[finger.actuator_ids] = ctrl[k]
-        else:
-            d.ctrl[:] = 0.0
-            qfrc[finger.dofadr] += arms(q).T @ F[k]
-        u = np.zeros(4)
-        if feedback and feedback_hz > 0:
-            mujoco.mj_fullM(m, d, M_full)
-            u = M_full[dof_block] @ (omega * omega * (q_ref[k] - q) + 2 * omega * (v_ref[k] - v))
-            qfrc[finger.dofadr] += u
-        d.qfrc_applied[:] = qfrc
-        mujoco.mj_step2(m, d)
-        act_next = None if act is None else d.act[act_adr].copy()
-        return d.qpos[finger.qadr].copy(), d.qvel[finger.dofadr].copy(), act_next, f, u
-
-    M_full = np.zeros((m.nv, m.nv))
-    mujoco.mj_resetData(m, d)
-    q, v = q_ref[0].copy(), v_ref[0].copy()
-    act = activation[0].copy() if open_loop_muscles else None
-    q_out, tip_out, fb = np.zeros((n, 4)), np.zeros((n, 3)), np.zeros((n, 4))
-    act_out = np.zeros((n, len(MUSCLES))) if open_loop_muscles else None
-    load_law_diff = None
+    step = _Stepper(finger, load, run, v_ref, ctrl=ctrl, use_actuators=use_actuators, arms=arms,
+                    lu_origin=lu_origin, feedback_hz=feedback_hz, muscles=muscles)
+    activation = muscles["activation"] if muscles else None
+    load_law_diff, act_out = None, None
     t_sim = time.perf_counter()
     if use_rollout:
+        mujoco.mj_resetData(m, finger.data)
         q_out, tip_out, load_law_diff = _rollout_replay(m_native, finger, q_ref[0], v_ref[0], ctrl,
-                                                        tip_ref if load.prescribed is not None else None, load.fixture)
+                                                        run.tip_ref if load.prescribed is not None else None, load.fixture)
+        fb = np.zeros((n, 4))
         bad = np.nonzero(~np.all(np.isfinite(q_out), axis=1) | (np.max(np.abs(q_out - q_ref), axis=1) > DIVERGED_RAD))[0]
         if len(bad):
-            raise ReplayDiverged(f"replay: the simulation diverged at frame {bad[0]} (t = {t[bad[0]]:.4f} s) - open "
-                                 "loop this finger is unstable; try --feedback 60", float(t[bad[0]]))
-    for k in range(0 if not use_rollout else n, n):
-        q_out[k] = q
-        if act_out is not None:
-            act_out[k] = act
-        q, v, act, tip_out[k], fb[k] = step(k, q, v, act)
-        # MuJoCo resets a state whose accelerations are bad (and warns): that, a
-        # non-finite state or an angle a turn away is a divergence, never a result
-        bad_acc = d.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number > 0
-        if bad_acc or not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))) or np.max(np.abs(q - q_ref[k])) > DIVERGED_RAD:
-            raise ReplayDiverged(f"replay: the simulation diverged at frame {k} (t = {t[k]:.4f} s)"
-                                 + (": MuJoCo reported bad accelerations" if bad_acc else "")
-                                 + (" - open loop this finger is unstable; try --feedback 60" if not feedback_hz else ""),
-                                 float(t[k]))
-    warned = [name for name, w in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING"
-              and d.warning[int(w)].number > 0]
-    if warned and not use_rollout:  # MuJoCo clamped or reset something: the replay is not of the run's forces
-        raise UserError(f"replay: MuJoCo warned ({', '.join(warned)}) while replaying {run_dir}; its result would not be "
-                        "the motion of the run's forces")
+            raise _diverged(int(bad[0]), t)
+    else:
+        q_out, tip_out, fb, act_out = _step_through(step, run, v_ref, run_dir, activation=activation, feedback_hz=feedback_hz)
     sim_s = time.perf_counter() - t_sim
     t_growth = time.perf_counter()
     growth = open_loop_growth(step, q_ref, v_ref, h, act_ref=activation) if stability else None
     growth_s = time.perf_counter() - t_growth
-    err = np.degrees(q_out - q_ref)
-    ferr = np.linalg.norm(tip_out - tip_ref, axis=1)
-    tau_scale = max(float(np.max(np.abs(fr["tau_mp_flex_Nm"]))), 1e-12)
-    metrics = {
-        "mode": "open loop" if not feedback_hz else f"feedback u = M (w^2 e + 2 w de/dt), w = 2 pi {feedback_hz:g} Hz",
-        "rms_deg": float(np.sqrt(np.mean(err**2))), "max_deg": float(np.max(np.abs(err))),
-        "per_joint_max_deg": {j: float(np.max(np.abs(err[:, i]))) for i, j in enumerate(JOINTS)},
-        "tip_force_rms_N": float(np.sqrt(np.mean(ferr**2))), "tip_force_max_N": float(np.max(ferr)),
-        "feedback_rms_Nm": float(np.sqrt(np.mean(fb**2))), "feedback_max_Nm": float(np.max(np.abs(fb))),
-        "feedback_max_relative": float(np.max(np.abs(fb)) / tau_scale),
-        "actuation": ("Hill muscles driven by the run's excitations (MuJoCo integrates activation and force), hood "
-                      "bands by their forces" if open_loop_muscles else
-                      "tendon actuators" if use_actuators else "equivalent joint moments W(q)^T F"),
-        "open_loop_stability": growth,
-        "seconds": {"simulation": sim_s, "stability_analysis": growth_s},
-        "realtime_factor": float(n * h / max(sim_s, 1e-12)),
-        "engine": ("mujoco.rollout (compiled), the load as the model's load actuators" if use_rollout else
-                   "python, frame by frame, the load law of mjfinger.model.contact"),
-    }
+    metrics = _metrics(run, q_out, tip_out, fb, feedback_hz=feedback_hz, h=h, growth=growth,
+                       seconds={"simulation": sim_s, "stability_analysis": growth_s},
+                       actuation=("Hill muscles driven by the run's excitations (MuJoCo integrates activation and force), "
+                                  "hood bands by their forces" if open_loop_muscles else
+                                  "tendon actuators" if use_actuators else "equivalent joint moments W(q)^T F"),
+                       engine=("mujoco.rollout (compiled), the load as the model's load actuators" if use_rollout else
+                               "python, frame by frame, the load law of mjfinger.model.contact"))
     if load_law_diff is not None:
         ref_diff, ref_frames = _native_law_on_reference(finger, load, q_ref, v_ref)
         metrics["load_law"] = {
@@ -300,15 +353,37 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
                     "explicit law of the inverse dynamics gives 0: the difference along the prescribed motion, and "
                     "along the replayed (open-loop, diverging) one",
         }
-    if open_loop_muscles:
+    if muscles:
         metrics["muscles"] = {
-            "excitation_clamped_fraction": float(np.mean(clamped != excitation)),
+            "excitation_clamped_fraction": float(np.mean(muscles["clamped"] != muscles["excitation"])),
             "activation_error_max": float(np.max(np.abs(act_out - activation))),
             "activation_error_rms": float(np.sqrt(np.mean((act_out - activation) ** 2))),
             "note": "activations replayed vs the run's a_<muscle>; excitations outside 0..1 are clamped (MuJoCo's "
                     "ctrlrange), so a clamped fraction > 0 means the replay cannot follow the run's activations",
         }
-    return ReplayResult(t, q_out, q_ref, tip_out, tip_ref, fb, metrics)
+    return ReplayResult(t, q_out, q_ref, tip_out, run.tip_ref, fb, metrics)
+
+
+def _metrics(run: _RunFrames, q_out, tip_out, fb, *, feedback_hz: float, h: float, growth, seconds: dict,
+             actuation: str, engine: str) -> dict:
+    """summary.json "replay": angle, tip-force and feedback errors against the run."""
+    err = np.degrees(q_out - run.q_ref)
+    ferr = np.linalg.norm(tip_out - run.tip_ref, axis=1)
+    tau_scale = max(float(np.max(np.abs(run.frames["tau_mp_flex_Nm"]))), 1e-12)
+    n = len(run.t)
+    return {
+        "mode": "open loop" if not feedback_hz else f"feedback u = M (w^2 e + 2 w de/dt), w = 2 pi {feedback_hz:g} Hz",
+        "rms_deg": float(np.sqrt(np.mean(err**2))), "max_deg": float(np.max(np.abs(err))),
+        "per_joint_max_deg": {j: float(np.max(np.abs(err[:, i]))) for i, j in enumerate(JOINTS)},
+        "tip_force_rms_N": float(np.sqrt(np.mean(ferr**2))), "tip_force_max_N": float(np.max(ferr)),
+        "feedback_rms_Nm": float(np.sqrt(np.mean(fb**2))), "feedback_max_Nm": float(np.max(np.abs(fb))),
+        "feedback_max_relative": float(np.max(np.abs(fb)) / tau_scale),
+        "actuation": actuation,
+        "open_loop_stability": growth,
+        "seconds": seconds,
+        "realtime_factor": float(n * h / max(seconds["simulation"], 1e-12)),
+        "engine": engine,
+    }
 
 
 def _rollout_replay(m: mujoco.MjModel, finger: Finger, q0: np.ndarray, v0: np.ndarray, ctrl: np.ndarray,
@@ -320,11 +395,10 @@ def _rollout_replay(m: mujoco.MjModel, finger: Finger, q0: np.ndarray, v0: np.nd
     [N] (T, 3), and the largest difference [N] between the plate actuator's force and
     the explicit law of mjfinger.model.contact along the replayed states (None without a plate)."""
     n = len(ctrl)
-    name = lambda kind, s: mujoco.mj_name2id(m, kind, s)
     controls = np.zeros((1, n, m.nu))
     controls[0][:, finger.actuator_ids] = ctrl
     if prescribed is not None:
-        tips = [name(mujoco.mjtObj.mjOBJ_ACTUATOR, f"tip_{ax}") for ax in "xyz"]
+        tips = [m.actuator(f"tip_{ax}").id for ax in "xyz"]
         controls[0][:, tips] = prescribed
     d = mujoco.MjData(m)
     d.qpos[finger.qadr], d.qvel[finger.dofadr] = q0, v0
@@ -337,9 +411,9 @@ def _rollout_replay(m: mujoco.MjModel, finger: Finger, q0: np.ndarray, v0: np.nd
     tip = np.zeros((n, 3)) if prescribed is None else prescribed.copy()
     diff = None
     if fixture is not None:
-        adr = lambda s: m.sensor_adr[name(mujoco.mjtObj.mjOBJ_SENSOR, s)]
+        adr = lambda s: m.sensor_adr[m.sensor(s).id]
         f_nat, s_h, s_rate = (sensors[0][:, adr(s)] for s in ("plate_force", "plate_height", "plate_rate"))
-        r = float(m.geom_size[name(mujoco.mjtObj.mjOBJ_GEOM, "fingertip_pad")][0])
+        r = float(m.geom_size[m.geom("fingertip_pad").id][0])
         explicit = plate_force(r - s_h, -s_rate, fixture.stiffness, fixture.damping)
         tip = f_nat[:, None] * np.asarray(fixture.normal)
         diff = float(np.max(np.abs(f_nat - explicit)))

@@ -16,9 +16,7 @@ tangent points - over a grid of postures spanning the range of motion and measur
   joint axis, 1.5-2.9 mm beyond the MP, under the bone radii);
 - backtrack_mm: how far a path runs back toward the wrist in the straight finger, the
   join of its two MP crossings apart (`backtrack_mp_join_mm`, see backtrack_mm()).
-`mjfinger fit-tendons --check` prints it beside the fit error and fails on a missed target
-(issue 15's numbers before the anatomical refit: UI 13.7 mm off the bones, FDS 3.8 mm
-inside a bone with the MP abducted).
+`mjfinger fit-tendons --check` prints it beside the fit error and fails on a missed target.
 
 Targets (`targets` of the report), what an anatomical route must meet:
 - outside the envelope: at most ENVELOPE_TOLERANCE_MM beyond what Table 2 demands. A
@@ -81,7 +79,7 @@ def _bone_capsules(model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, tupl
     """World end points and radius of each segment's bone capsule at the current state."""
     out = {}
     for seg in SEGMENT_BODIES:
-        g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{seg}_bone")
+        g = model.geom(f"{seg}_bone").id
         c, R = data.geom_xpos[g], data.geom_xmat[g].reshape(3, 3)
         half = model.geom_size[g][1]
         out[seg] = (c - R[:, 2] * half, c + R[:, 2] * half, float(model.geom_size[g][0]))
@@ -94,14 +92,14 @@ def _envelopes(model: mujoco.MjModel, data: mujoco.MjData, radii: dict[str, floa
     radii[segment] [m]; bones: _bone_capsules of the same state."""
     out = {}
     for seg, body in SEGMENT_BODIES.items():
-        b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+        b = model.body(body).id
         x, R = data.xpos[b], data.xmat[b].reshape(3, 3)
         if seg == "metacarpal":
             out[seg] = (bones["metacarpal"][0], x.copy(), radii[seg])
             continue
         children = [c for c in range(model.nbody) if model.body_parentid[c] == b]
         length = float(model.body_pos[children[0]][0]) if children else 2 * float(
-            model.geom_pos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{seg}_bone")][0])
+            model.geom_pos[model.geom(f"{seg}_bone").id][0])
         out[seg] = (x.copy(), x + R[:, 0] * length, radii[seg])
     return out
 
@@ -194,7 +192,7 @@ def backtrack_mm(finger, elements: dict) -> dict[str, tuple[float, float]]:
     the flexion crossing's start proximal of it (mjfinger.fitting.fit._join_bounds)."""
     m, d = finger.model, finger.data
     finger.set_posture(np.zeros(4))
-    hand = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "hand")
+    hand = m.body("hand").id
     out = {}
     for ti, t in enumerate(TENDONS):
         tid = finger.tendon_ids[ti]

@@ -110,8 +110,8 @@ class CrossingEvaluator:
             mujoco.mju_axisAngle2Quat(q, axis, -a)
             mujoco.mju_quat2Mat(R, q)
             self._back[i] = R.reshape(3, 3)
-        sid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n)
-        gid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n)
+        sid = lambda n: m.site(n).id
+        gid = lambda n: m.geom(n).id
         self.P = sid("P")
         count = len(all_angles)
         self.D = np.array([sid(f"D{i}") for i in range(count)])
@@ -252,6 +252,58 @@ def landsmeer1_crossing(name: str, radius: float, axial: float) -> Crossing:
                     note=f"Landsmeer I: cylinder r = {radius * 1e3:.3f} mm on the joint axis (exact)")
 
 
+def _site_bounds(joint: str, W_t: np.ndarray, axial: float, anatomy: JointAnatomy | None,
+                 u_bounds: tuple[float, float]) -> tuple[list[float], list[float]]:
+    """Bounds [m] of (u_P, v_P, u_D, v_D): the soft-tissue envelope box of the joint and,
+    with anatomy, the envelope's radius, the side of the bone the tendon acts on, and
+    u_bounds that keep the joins with the neighbouring crossings from running back."""
+    env = ENVELOPE[joint]
+    lo_b = [env["P"][0][0], env["P"][1][0], env["D"][0][0], env["D"][1][0]]
+    hi_b = [env["P"][0][1], env["P"][1][1], env["D"][0][1], env["D"][1][1]]
+    if anatomy is None:
+        return lo_b, hi_b
+    for i, R in ((1, anatomy.prox_envelope), (3, anatomy.dist_envelope)):  # v of P, of D
+        vmax = math.sqrt(max(R * R - axial * axial, 1e-8))
+        lo_b[i], hi_b[i] = max(lo_b[i], -vmax), min(hi_b[i], vmax)
+        # a flexor's sites palmar of the bone axis, an extensor's dorsal (v = dorsal in a
+        # flexion plane): a route may not start or end on the far side of the bone and
+        # reach its side by wrapping (which OpenSim wraps the other way, models/README.md)
+        if joint != "mp_add" and np.all(W_t > 0):
+            hi_b[i] = min(hi_b[i], 0.0)
+        elif joint != "mp_add" and np.all(W_t < 0):
+            lo_b[i] = max(lo_b[i], 0.0)
+    lo_b[0] = min(max(lo_b[0], u_bounds[0]), hi_b[0] - 1e-4)  # a join within reach of the box
+    hi_b[2] = max(min(hi_b[2], u_bounds[1]), lo_b[2] + 1e-4)
+    return lo_b, hi_b
+
+
+def _start_point(rng: np.random.Generator, env: dict, lo_b: list[float], hi_b: list[float], w0: float,
+                 wrap_body: str | None, previous: Crossing | None):
+    """One start of the multi-start fit: (x0, lower bounds, upper bounds, psi). x0 is
+    (u_P, v_P, u_D, v_D) and, with a wrap, the cylinder's centre and radius [m]; psi
+    [rad] the side of the cylinder the path passes. `previous`: start from that route."""
+    v0 = float(np.clip(-w0, -0.012, 0.012))
+    x0 = [rng.uniform(env["P"][0][0], -0.002), v0 + rng.normal(0, 0.002),
+          rng.uniform(0.002, env["D"][0][1]), v0 + rng.normal(0, 0.002)]
+    if previous is not None:
+        x0 = [*previous.P, *previous.D]
+    lo, hi = list(lo_b), list(hi_b)
+    psi = 0.0
+    if wrap_body is not None:
+        r = rng.uniform(0.002, 0.010)
+        c = (rng.uniform(-0.006, 0.006), rng.uniform(-0.010, 0.010))
+        if previous is not None:
+            c, r = previous.wrap.center, previous.wrap.radius
+        x0 += [c[0], c[1], r]
+        lo += [CYL_CENTRE_BOX[0][0], CYL_CENTRE_BOX[1][0], CYL_RADIUS[0]]
+        hi += [CYL_CENTRE_BOX[0][1], CYL_CENTRE_BOX[1][1], CYL_RADIUS[1]]
+        psi = math.atan2(-np.sign(w0) or 1.0, 0.0) + rng.normal(0, 0.6)
+        if previous is not None:
+            sx, sy = previous.wrap.side[0] - c[0], previous.wrap.side[1] - c[1]
+            psi = math.atan2(sy, sx)
+    return x0, lo, hi, psi
+
+
 def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, starts: int = 40,
                  log: Callable[[str], None] = lambda s: None, anatomy: JointAnatomy | None = None,
                  previous: Crossing | None = None, bone_demand: float = 0.0,
@@ -271,26 +323,12 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
     angles = fit_angles(joint, rom)
     E_t, W_t = target.fn(angles)
     env = ENVELOPE[joint]
-    lo_b = [env["P"][0][0], env["P"][1][0], env["D"][0][0], env["D"][1][0]]
-    hi_b = [env["P"][0][1], env["P"][1][1], env["D"][0][1], env["D"][1][1]]
     axial = AXIAL[name]
     body_pt = lambda uv: plane_to_body(joint, tuple(uv), axial, np.zeros(3))
     use_anatomy = anatomy is not None and name not in ENVELOPE_EXEMPT
     # _depth counts the clearance in: a depth of (clearance + demand) is the demand itself
     allowed_depth = bone_demand + BONE_CLEARANCE_M if bone_demand > 0 else 0.0
-    if use_anatomy:
-        for i, R in ((1, anatomy.prox_envelope), (3, anatomy.dist_envelope)):  # v of P, of D
-            vmax = math.sqrt(max(R * R - axial * axial, 1e-8))
-            lo_b[i], hi_b[i] = max(lo_b[i], -vmax), min(hi_b[i], vmax)
-            # a flexor's sites palmar of the bone axis, an extensor's dorsal (v = dorsal in a
-            # flexion plane): a route may not start or end on the far side of the bone and
-            # reach its side by wrapping (which OpenSim wraps the other way, models/README.md)
-            if joint != "mp_add" and np.all(W_t > 0):
-                hi_b[i] = min(hi_b[i], 0.0)
-            elif joint != "mp_add" and np.all(W_t < 0):
-                lo_b[i] = max(lo_b[i], 0.0)
-        lo_b[0] = min(max(lo_b[0], u_bounds[0]), hi_b[0] - 1e-4)  # a join within reach of the box
-        hi_b[2] = max(min(hi_b[2], u_bounds[1]), lo_b[2] + 1e-4)
+    lo_b, hi_b = _site_bounds(joint, W_t, axial, anatomy if use_anatomy else None, u_bounds)
     best: tuple[float, Crossing] | None = None
     evaluators = {b: CrossingEvaluator(joint, angles, b) for b in (None, "proximal", "distal")}
     sigma_e, sigma_w = 0.05e-3, 0.1e-3
@@ -337,26 +375,9 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
     for k in range(starts + (previous is not None)):
         warm = previous is not None and k == 0
         wrap_body = None if k < max(4, starts // 8) else ("proximal" if k % 2 else "distal")
-        v0 = float(np.clip(-w0, -0.012, 0.012))
-        x0 = [rng.uniform(env["P"][0][0], -0.002), v0 + rng.normal(0, 0.002),
-              rng.uniform(0.002, env["D"][0][1]), v0 + rng.normal(0, 0.002)]
         if warm:
             wrap_body = previous.wrap.body if previous.wrap else None
-            x0 = [*previous.P, *previous.D]
-        lo, hi = list(lo_b), list(hi_b)
-        psi = 0.0
-        if wrap_body is not None:
-            r = rng.uniform(0.002, 0.010)
-            c = (rng.uniform(-0.006, 0.006), rng.uniform(-0.010, 0.010))
-            if warm:
-                c, r = previous.wrap.center, previous.wrap.radius
-            x0 += [c[0], c[1], r]
-            lo += [CYL_CENTRE_BOX[0][0], CYL_CENTRE_BOX[1][0], CYL_RADIUS[0]]
-            hi += [CYL_CENTRE_BOX[0][1], CYL_CENTRE_BOX[1][1], CYL_RADIUS[1]]
-            psi = math.atan2(-np.sign(w0) or 1.0, 0.0) + rng.normal(0, 0.6)
-            if warm:
-                sx, sy = previous.wrap.side[0] - c[0], previous.wrap.side[1] - c[1]
-                psi = math.atan2(sy, sx)
+        x0, lo, hi, psi = _start_point(rng, env, lo_b, hi_b, w0, wrap_body, previous if warm else None)
         x0 = np.clip(x0, np.array(lo) + 1e-6, np.array(hi) - 1e-6)
         try:
             sol = least_squares(residuals, x0, args=(wrap_body, psi), bounds=(lo, hi), x_scale=1e-3,

@@ -9,21 +9,17 @@ import math
 import numpy as np
 
 from mjfinger import JOINTS, TENDONS
+from mjfinger.core.assets import MODELS_DIR
 from mjfinger.core.params import ParameterSet
 from mjfinger.fitting.targets import crossing_targets
 from mjfinger.io.outdir import write_file_atomic
 from mjfinger.model.excursion import ExcursionModel, range_of_motion
 from mjfinger.model.finger import FINGERPRINT_FILE, MODEL_FILES, Finger, write_fingerprint
 from mjfinger.model.mjcf_builder import build_finger_xml
-from mjfinger.model.routing import (
-    MODELS_DIR,
-    ROUTING_FILE,
-    ROUTING_MEASURED_FILE,
-    Crossing,
-    save_routing,
-)
+from mjfinger.model.routing import ROUTING_FILE, ROUTING_MEASURED_FILE, Crossing, save_routing
 
-# Fit and check tolerances (mm), issue #3.
+README_BEGIN, README_END = "<!-- fit-table:begin -->", "<!-- fit-table:end -->"
+# Fit and check tolerances (mm): the excursion fit of every crossing must meet them.
 W_RMS_TOL_MM, W_MAX_TOL_MM, E_RMS_TOL_MM = 0.5, 1.0, 0.3
 
 
@@ -208,6 +204,3 @@ def update_readme_table(spatial: dict, fixed: dict) -> None:
     text = path.read_text()
     a, b = text.index(README_BEGIN) + len(README_BEGIN), text.index(README_END)
     write_file_atomic(path, text[:a] + "\n" + report_markdown(spatial, fixed) + text[b:])
-
-
-README_BEGIN, README_END = "<!-- fit-table:begin -->", "<!-- fit-table:end -->"

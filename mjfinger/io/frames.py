@@ -139,6 +139,27 @@ def read_frames(path: Path, *, stride: int = 1) -> dict[str, np.ndarray]:
     return {h: out[h] for h in (*header, *(c for c in OPTIONAL_COLUMNS if c not in header))}
 
 
+def column_block(fr: dict[str, np.ndarray], kind: str) -> np.ndarray:
+    """frames.csv columns as one array (T, n): kind 'q_deg' (the joint angles [deg], JOINTS
+    order), 'F' (tendon forces [N], TENDONS order), 'tip' (fingertip force [N], x y z),
+    'u' and 'a' (muscle excitations and activations, MUSCLES order). The one mapping from
+    column names to the arrays the stages compute with."""
+    names = {"q_deg": [f"{j}_deg" for j in JOINTS], "F": [f"F_{t}_N" for t in TENDONS],
+             "tip": ["tip_fx_N", "tip_fy_N", "tip_fz_N"], "u": [f"u_{m}" for m in MUSCLES],
+             "a": [f"a_{m}" for m in MUSCLES]}[kind]
+    return np.stack([fr[c] for c in names], axis=1)
+
+
+def check_run_folder(run_dir: Path, command: str, files: tuple[str, ...] = ("frames.csv", "summary.json")) -> Path:
+    """run_dir as a Path, or InputFileError naming the first of `files` it lacks (the one
+    "expected a folder written by `mjfinger run`" of replay, render and export)."""
+    run_dir = Path(run_dir)
+    for f in files:
+        if not (run_dir / f).exists():
+            raise InputFileError(f"{command}: {run_dir / f} not found; expected a folder written by `mjfinger run`")
+    return run_dir
+
+
 def read_run_frames(run_dir: Path, command: str, *, stride: int = 1) -> dict[str, np.ndarray]:
     """A run folder's frames.csv for `command` (replay, render, export), validated as a
     run writes it: at least 3 frames, time stamps finite, increasing and uniform (a run's
@@ -146,8 +167,7 @@ def read_run_frames(run_dir: Path, command: str, *, stride: int = 1) -> dict[str
     path = Path(run_dir) / "frames.csv"
     if path.is_symlink():
         raise InputFileError(f"{command}: {path}: is a symbolic link; expected the file `mjfinger run` wrote")
-    if not path.exists():
-        raise InputFileError(f"{command}: {path} not found; expected a folder written by `mjfinger run`")
+    check_run_folder(run_dir, command, ("frames.csv",))
     fr = read_frames(path, stride=stride)
     t = fr["t_s"]
     if len(t) < 3:

@@ -109,7 +109,7 @@ def _foreign(out: Path, marker: dict) -> list[str]:
     """What `out` holds that its manifest does not list (mjfinger did not write it)."""
     listed = marker.get("files")
     if not isinstance(listed, list):
-        return ["(no manifest: written by an mjfinger before 2026-12-17)"]
+        return ["(no manifest: written by an older mjfinger)"]
     listed = set(listed)
     return [f for f in manifest(out) if f not in listed]
 

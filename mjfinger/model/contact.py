@@ -25,6 +25,7 @@ import mujoco
 import numpy as np
 
 from mjfinger.core.errors import UserError
+from mjfinger.model.finger import has_element
 
 
 @dataclasses.dataclass(frozen=True)
@@ -88,9 +89,9 @@ class FingertipLoad:
             raise ValueError("give either a fixture or a prescribed force, not both")
         self.finger, self.fixture, self.prescribed = finger, fixture, prescribed
         m = finger.model
-        self.pad_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "fingertip_pad")
-        self.tip_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "fingertip")
-        self.distal_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "distal")
+        self.pad_geom = m.geom("fingertip_pad").id
+        self.tip_site = m.site("fingertip").id
+        self.distal_body = m.body("distal").id
         self.pad_radius = float(m.geom_size[self.pad_geom][0])
         self._jacp = np.zeros((3, m.nv))
         self._jacr = np.zeros((3, m.nv))
@@ -177,14 +178,13 @@ def with_load_elements(xml: str) -> str:
 def set_load_elements(model: mujoco.MjModel, fixture: PlateFixture | None) -> None:
     """Place the pad-centre site on the pad and give the plate actuator the fixture's pose
     and law (or none: zero force)."""
-    name = lambda kind, n: mujoco.mj_name2id(model, kind, n)
-    pad = name(mujoco.mjtObj.mjOBJ_GEOM, "fingertip_pad")
-    model.site_pos[name(mujoco.mjtObj.mjOBJ_SITE, "pad_centre")] = model.geom_pos[pad]
-    plate = name(mujoco.mjtObj.mjOBJ_ACTUATOR, "plate")
+    pad = model.geom("fingertip_pad").id
+    model.site_pos[model.site("pad_centre").id] = model.geom_pos[pad]
+    plate = model.actuator("plate").id
     if fixture is None:
         model.actuator_biasprm[plate, :3] = 0.0
         return
-    frame = name(mujoco.mjtObj.mjOBJ_SITE, "load_frame")
+    frame = model.site("load_frame").id
     model.site_pos[frame] = fixture.point
     quat = np.zeros(4)
     mujoco.mju_quatZ2Vec(quat, np.asarray(fixture.normal, dtype=float))
@@ -195,6 +195,5 @@ def set_load_elements(model: mujoco.MjModel, fixture: PlateFixture | None) -> No
 
 def silence_load_elements(model: mujoco.MjModel) -> None:
     """Make the plate actuator exert nothing (a replay that applies the load itself)."""
-    plate = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "plate")
-    if plate >= 0:
-        model.actuator_biasprm[plate, :3] = 0.0
+    if has_element(model, "actuator", "plate"):
+        model.actuator_biasprm[model.actuator("plate").id, :3] = 0.0

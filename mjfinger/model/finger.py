@@ -17,10 +17,10 @@ import mujoco
 import numpy as np
 
 from mjfinger import JOINTS, TENDONS
+from mjfinger.core.assets import MODELS_DIR
 from mjfinger.core.errors import UserError
 from mjfinger.io.outdir import write_file_atomic
 from mjfinger.model.mjcf_builder import hand_quat
-from mjfinger.model.routing import MODELS_DIR
 
 MODEL_FILES = {
     "mujoco": MODELS_DIR / "index_finger.xml",
@@ -33,7 +33,7 @@ MODEL_FILES = {
 def spatial_model(params) -> str:
     """The MODEL_FILES key of the spatial model a run uses: the routes fitted to Table 2,
     or with model.moment_arm_data = measured those fitted to the measured moment arms."""
-    measured = "model.moment_arm_data" in params and params.value("model.moment_arm_data") == "measured"
+    measured = params.value("model.moment_arm_data") == "measured"
     return "mujoco_measured" if measured else "mujoco"
 
 
@@ -160,6 +160,10 @@ def load_run_model(run_dir: Path) -> mujoco.MjModel:
         if differs:
             raise UserError(f"{xml}: is not the model in {mjb.name} ({differs}); one of the two was edited after the run - "
                             "rerun `mjfinger run` (model.mjb, the exact model, is what replay and export use)")
+    try:
+        check_elements(model)
+    except UserError as exc:
+        raise UserError(f"{f}: {exc}; expected the model `mjfinger run` wrote") from None
     return model
 
 
@@ -184,6 +188,30 @@ def _model_difference(a: mujoco.MjModel, b: mujoco.MjModel) -> str:
     return ""
 
 
+REQUIRED_ELEMENTS = {"joint": JOINTS, "tendon": TENDONS, "actuator": TENDONS,
+                     "body": ("hand", "proximal", "middle", "distal"), "geom": ("fingertip_pad",), "site": ("fingertip",)}
+"""The named elements every mjfinger finger model has, looked up by MuJoCo's named access
+(model.body("distal").id ...) throughout the package."""
+
+
+def has_element(model: mujoco.MjModel, kind: str, name: str) -> bool:
+    """Whether the model has an element of that kind ('body', 'actuator', ...) and name."""
+    try:
+        getattr(model, kind)(name)
+    except KeyError:
+        return False
+    return True
+
+
+def check_elements(model: mujoco.MjModel) -> None:
+    """UserError naming the first of REQUIRED_ELEMENTS the model lacks (a foreign or damaged
+    model), so that the named lookups that follow cannot fail."""
+    for kind, names in REQUIRED_ELEMENTS.items():
+        for name in names:
+            if not has_element(model, kind, name):
+                raise UserError(f"model lacks the {kind} {name!r}")
+
+
 def model_path(source: str) -> Path:
     """The MJCF file of a moment-arm source ('mujoco' spatial tendons, 'fixed' coupling)."""
     if source not in MODEL_FILES:
@@ -206,15 +234,12 @@ class Finger:
         self.model = model
         self.data = mujoco.MjData(model)
         m = model
-        jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in JOINTS]
-        if min(jid) < 0:
-            raise UserError(f"model lacks one of the joints {JOINTS}")
+        check_elements(m)
+        jid = [m.joint(j).id for j in JOINTS]
         self.qadr = np.array([m.jnt_qposadr[i] for i in jid])
         self.dofadr = np.array([m.jnt_dofadr[i] for i in jid])
-        self.tendon_ids = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, t) for t in TENDONS])
-        self.actuator_ids = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, t) for t in TENDONS])
-        if self.tendon_ids.min() < 0 or self.actuator_ids.min() < 0:
-            raise UserError(f"model lacks one of the tendons/actuators {TENDONS}")
+        self.tendon_ids = np.array([m.tendon(t).id for t in TENDONS])
+        self.actuator_ids = np.array([m.actuator(t).id for t in TENDONS])
         self.L0 = self.tendon_lengths(np.zeros(4))
         self.muscles = None  # mjfinger.dynamics.muscles.MuscleArchitecture when the model has Hill muscles (model.muscles = hill)
 
@@ -283,7 +308,7 @@ def configure(model: mujoco.MjModel, *, palm_elevation_deg: float | None = None,
               gravity_mps2: float | None = None) -> mujoco.MjModel:
     """Set the palm elevation (orientation of the fixed `hand` body) and gravity in place."""
     if palm_elevation_deg is not None:
-        hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "hand")
+        hid = model.body("hand").id
         model.body_quat[hid] = hand_quat(math.radians(palm_elevation_deg))
     if gravity_mps2 is not None:
         model.opt.gravity[:] = (0.0, 0.0, -gravity_mps2)

@@ -33,7 +33,7 @@ import numpy as np
 
 from mjfinger import JOINTS, TENDONS
 from mjfinger.core.errors import UserError
-from mjfinger.io.frames import read_run_frames
+from mjfinger.io.frames import check_run_folder, column_block, read_run_frames
 from mjfinger.io.outdir import write_file_atomic
 from mjfinger.io.trajectory import Trajectory, euler_consistent_derivatives
 from mjfinger.model.finger import Finger, load_run_model
@@ -73,7 +73,7 @@ def osim_xml(model: mujoco.MjModel) -> str:
     """The OpenSim model file (.osim, OpenSim 4 format) of the compiled MuJoCo finger (see
     the module doc), written directly: no OpenSim installation is needed to export."""
     m = model
-    bid = {n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) for n in CHAIN}
+    bid = {n: m.body(n).id for n in CHAIN}
     if min(bid.values()) < 0:
         raise UserError("export opensim: the run model lacks one of the bodies " + ", ".join(CHAIN))
     body_name = lambda b: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(b))
@@ -82,7 +82,7 @@ def osim_xml(model: mujoco.MjModel) -> str:
     paths: list[str] = []
     seen: set[str] = set()
     for t in TENDONS:
-        tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, t)
+        tid = m.tendon(t).id
         if tid < 0:
             raise UserError(f"export opensim: the run model has no tendon {t}")
         points, pwraps, pending = [], [], []
@@ -238,10 +238,7 @@ MAX_CHECK_FRAMES = 200  # frames of a run compared (evenly spaced) by export_ope
 def export_opensim(run_dir: Path) -> tuple[Path, dict]:
     """Write RUN_DIR/opensim/ (module doc) and export.json with the agreement at up to
     MAX_CHECK_FRAMES of the run's frames; returns the folder and the agreement."""
-    run_dir = Path(run_dir)
-    for f in ("frames.csv", "summary.json"):
-        if not (run_dir / f).exists():
-            raise UserError(f"export opensim: {run_dir / f} not found; expected a folder written by `mjfinger run`")
+    run_dir = check_run_folder(run_dir, "export opensim")
     model = load_run_model(run_dir)
     fr = read_run_frames(run_dir, "export opensim")
     out = run_dir / "opensim"
@@ -258,7 +255,7 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
         "tendon_forces", t, {tn: fr[f"F_{tn}_N"] for tn in TENDONS}, in_degrees=None))
     # the Euler-consistent derivatives the run used (mjfinger.io.trajectory), at evenly spaced frames
 
-    q = np.radians(np.stack([fr[f"{j}_deg"] for j in JOINTS], axis=1))
+    q = np.radians(column_block(fr, "q_deg"))
     kin = euler_consistent_derivatives(Trajectory(t, q))
     v, a = kin.v, kin.a
     pick = np.unique(np.linspace(0, len(q) - 1, min(len(q), MAX_CHECK_FRAMES)).astype(int))

@@ -12,11 +12,12 @@ from pathlib import Path
 import matplotlib
 
 from mjfinger import MUSCLES
+from mjfinger.io.frames import column_block
 from mjfinger.io.outdir import atomic_path
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 from mjfinger import JOINTS, TENDONS
 from mjfinger.io.frames import count_frames, read_frames
@@ -32,7 +33,7 @@ PLOT_MAX_POINTS = 20000  # longer runs are drawn from every k-th frame
 def phases(fr: dict[str, np.ndarray], *, force_tol: float = 1e-3, speed_tol_deg_s: float = 1.0) -> list[tuple[str, float, float]]:
     """Contiguous phases from the data: moving or not, loaded or not."""
     t = fr["t_s"]
-    q = np.stack([fr[f"{j}_deg"] for j in JOINTS], axis=1)
+    q = column_block(fr, "q_deg")
     speed = np.max(np.abs(np.gradient(q, t, axis=0)), axis=1)
     loaded = np.sqrt(fr["tip_fx_N"] ** 2 + fr["tip_fy_N"] ** 2 + fr["tip_fz_N"] ** 2) > force_tol
     moving = speed > speed_tol_deg_s

@@ -22,7 +22,7 @@ import numpy as np
 
 from mjfinger import JOINTS, TENDONS
 from mjfinger.core.errors import UserError
-from mjfinger.io.frames import count_frames, read_run_frames
+from mjfinger.io.frames import column_block, count_frames, read_run_frames
 from mjfinger.io.outdir import atomic_path, read_json, write_file_atomic
 from mjfinger.model.contact import PlateFixture
 from mjfinger.model.finger import check_self_contained, load_run_model
@@ -163,8 +163,8 @@ def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.nda
     from PIL import Image, ImageDraw
 
     d = mujoco.MjData(model)
-    qadr = [model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in JOINTS]
-    tid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, tn) for tn in TENDONS]
+    qadr = [model.jnt_qposadr[model.joint(j).id] for j in JOINTS]
+    tid = [model.tendon(tn).id for tn in TENDONS]
     # at least MIN_FRAMES frames: short trials play in slow motion (factor on screen)
     duration = float(t[-1] - t[0])
     n_frames = max(int(round(duration * VIDEO_FPS)) + 1, MIN_FRAMES)
@@ -175,8 +175,8 @@ def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.nda
     tip = np.zeros((len(t), 3)) if tip_force is None else np.nan_to_num(np.asarray(tip_force, dtype=float))
     f_max = float(np.max(np.linalg.norm(tip, axis=1))) if len(tip) else 0.0
     arrow_scale = ARROW_M_PER_N * (1.0 if f_max <= 1.0 else 1.0 / f_max)  # at most 3 cm
-    pad = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "fingertip_pad")
-    distal = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "distal")
+    pad = model.geom("fingertip_pad").id
+    distal = model.body("distal").id
     widths = model.tendon_width.copy()
     opt = mujoco.MjvOption()
     opt.flags[mujoco.mjtVisFlag.mjVIS_TENDON] = True
@@ -245,8 +245,8 @@ def _render_here(run_dir: Path, out: Path, summary: dict) -> None:
     n = count_frames(run_dir / "frames.csv")
     fr = read_run_frames(run_dir, "render", stride=max(1, -(-n // PLOT_MAX_POINTS)))
     t = fr["t_s"]
-    q = np.radians(np.stack([fr[f"{j}_deg"] for j in JOINTS], axis=1))
-    F = np.stack([fr[f"F_{tn}_N"] for tn in TENDONS], axis=1)
+    q = np.radians(column_block(fr, "q_deg"))
+    F = column_block(fr, "F")
     label = np.empty(len(t), dtype=object)
     for name, a, b in phases(fr):
         label[(t >= a) & (t <= b)] = name
@@ -261,7 +261,7 @@ def _render_here(run_dir: Path, out: Path, summary: dict) -> None:
         model = scene_model(xml, summary)
     except (ValueError, KeyError, TypeError) as exc:
         raise UserError(f"render: {xml_path} or its summary.json cannot be turned into a scene ({str(exc)[:120]})") from None
-    tip = np.stack([fr[c] for c in ("tip_fx_N", "tip_fy_N", "tip_fz_N")], axis=1)
+    tip = column_block(fr, "tip")
     params = summary.get("parameters", {}) if isinstance(summary, dict) else {}
     disc = params.get("load.kind", {}).get("value") == "finger_frame"
     write_video(render_frames(model, t, q, F, list(label), tip_force=tip, disc=disc), out)

@@ -59,7 +59,7 @@ from mjfinger.io.outdir import MARKER, atomic_path, check_out_dir, claim_lock, c
 from mjfinger.output.plots import write_sweep_figure
 from mjfinger.output.results import write_results
 from mjfinger.study.docgen import inputs_hash
-from mjfinger.study.findings import FINDINGS, frames_of
+from mjfinger.study.findings import FINDINGS, study_columns
 
 CASES_CSV_EVERY_S = 2.0  # cases.csv is rewritten at most this often while a batch runs (and at its end)
 BUILTIN_SWEEPS = {"force-scale": "sweep_force_scale.toml", "palm-elevation": "sweep_palm_elevation.toml",
@@ -185,7 +185,7 @@ def run_case(target: str, overrides: dict[str, str], out: str, video: bool, figu
     try:
         exp = load_experiment(target, overrides)
         res = run_pipeline(exp)  # one case in memory: its findings are read from it, not from a file
-        fr = frames_of(res)
+        fr = study_columns(res)
         verdicts = {f.key: f.check(fr) for f in FINDINGS if f.experiment == exp.name}
         findings = {k: int(v.holds) for k, v in verdicts.items()}
         margins = {k: float(v.margin) for k, v in verdicts.items()}

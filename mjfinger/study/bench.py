@@ -33,10 +33,11 @@ from mjfinger.dynamics.analysis_model import build_analysis_finger
 from mjfinger.dynamics.capability import CapabilityProblem
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.inverse import inverse_dynamics
+from mjfinger.dynamics.paper_slsqp import PaperSLSQP
 from mjfinger.dynamics.pipeline import make_load, run_pipeline
 from mjfinger.dynamics.reactions import ReactionSolver
 from mjfinger.dynamics.replay import replay
-from mjfinger.dynamics.tendon_qp import PaperSLSQP, TendonForceQP, TrajectoryQP
+from mjfinger.dynamics.tendon_qp import TendonForceQP, TrajectoryQP
 from mjfinger.io.trajectory import euler_consistent_derivatives
 from mjfinger.model.finger import load_run_model
 from mjfinger.model.readings import band_epsilons, compose_moment_arms
@@ -53,6 +54,70 @@ def _best_of(fn, repeat=3):
         out = fn()
         best = min(best, time.perf_counter() - t0)
     return best, out
+
+
+def _bench_capability(params) -> tuple[float, float, dict]:
+    """(seconds per largest-force-along-a-direction LP, seconds per exact polytope, the polytope)
+    at MP 45 / PIP 45 / DIP 10, 50 random directions."""
+    cap = CapabilityProblem(params, np.radians([45.0, 0.0, 45.0, 10.0]))
+    dirs = np.random.default_rng(0).normal(size=(50, 3))
+    t0 = time.perf_counter()
+    for d in dirs:
+        cap.max_along(d)
+    t_dir = (time.perf_counter() - t0) / len(dirs)
+    t_poly, poly = _best_of(lambda: CapabilityProblem(params, np.radians([45.0, 0.0, 45.0, 10.0])).polytope(), repeat=2)
+    return t_dir, t_poly, poly
+
+
+def _diverges_s(run_dir, **kw):
+    """When an open-loop replay leaves every posture [s], or None if it holds to the end."""
+    try:
+        replay(run_dir, stability=False, **kw)
+    except ReplayDiverged as exc:
+        return exc.t_s
+    return None
+
+
+def _bench_replays(exp, whole_s: float, log) -> dict:
+    """Replays of the pinch, timed [s]: tracked with 60 Hz feedback; open loop, when it
+    diverges, and the engines on its first OPEN_LOOP_S beside bare mujoco.rollout; the
+    Hill muscles open loop. whole_s: the pinch's simulated duration [s]."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "run"
+        write_results(run_pipeline(exp), out, video=False)
+        t0 = time.perf_counter()
+        replay(out, feedback_hz=60.0)  # tracked: it holds over the whole pinch
+        t_rep = time.perf_counter() - t0
+        # open loop the finger is unstable (growth ~200/s) and leaves every posture within
+        # the pinch: its divergence time is a figure; the engines are timed on the first
+        # OPEN_LOOP_S of the motion, where every replay still holds
+        log("bench: open-loop replays ...")
+        t_diverge = _diverges_s(out, engine="python")  # the engine that also catches MuJoCo's bad-acceleration resets
+        short = Path(tmp) / "short"
+        exp_short = load_experiment("pinch", {"trajectory.duration_s": repr(OPEN_LOOP_S)})
+        write_results(run_pipeline(exp_short), short, video=False)
+        n_short = len(exp_short.trajectory.t)
+        # open loop in compiled code, beside bare mujoco.rollout of the same model, controls
+        # and initial state: the simulation alone is timed (the stability analysis is apart)
+        t_open = min(replay(short, engine="rollout", stability=False).metrics["seconds"]["simulation"] for _ in range(3))
+        t_py = min(replay(short, engine="python", stability=False).metrics["seconds"]["simulation"] for _ in range(3))
+        t_stab = replay(short, engine="rollout").metrics["seconds"]["stability_analysis"]
+        m = load_run_model(short)
+        d = mujoco.MjData(m)
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state0 = np.zeros((1, mujoco.mj_stateSize(m, spec)))
+        mujoco.mj_getState(m, d, state0[0], spec)
+        controls = np.zeros((1, n_short, m.nu))
+        t_bare, _ = _best_of(lambda: rollout.rollout(m, d, state0, controls))
+        log("bench: Hill muscles open loop ...")
+        hill = Path(tmp) / "hill"
+        write_results(run_pipeline(load_experiment("pinch", {"model.muscles": "hill"})), hill, video=False)
+        t0 = time.perf_counter()
+        t_hill_diverge = _diverges_s(hill, open_loop_muscles=True, engine="python")  # timed to where it ends
+        t_hill = time.perf_counter() - t0
+    return {"feedback": t_rep, "diverges_s": t_diverge, "rollout": t_open, "python": t_py, "stability": t_stab,
+            "bare_rollout": t_bare, "hill_diverges_s": t_hill_diverge, "hill": t_hill, "n_short": n_short,
+            "hill_sim_s": t_hill_diverge if t_hill_diverge is not None else whole_s}
 
 
 def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
@@ -109,61 +174,12 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
                                                            lu_origin=params.value("model.lu_origin")), repeat=2)
 
     log("bench: capability ...")
-
-    cap = CapabilityProblem(params, np.radians([45.0, 0.0, 45.0, 10.0]))
-    dirs = np.random.default_rng(0).normal(size=(50, 3))
-    t0 = time.perf_counter()
-    for d in dirs:
-        cap.max_along(d)
-    t_dir = (time.perf_counter() - t0) / len(dirs)
-    t_poly, poly = _best_of(lambda: CapabilityProblem(params, np.radians([45.0, 0.0, 45.0, 10.0])).polytope(), repeat=2)
-
+    t_dir, t_poly, poly = _bench_capability(params)
     log("bench: replay ...")
-
-
-
-    def diverges_s(run_dir, **kw):
-        """When an open-loop replay leaves every posture [s], or None if it holds to the end."""
-        try:
-            replay(run_dir, stability=False, **kw)
-        except ReplayDiverged as exc:
-            return exc.t_s
-        return None
-
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "run"
-        write_results(run_pipeline(exp), out, video=False)
-        t0 = time.perf_counter()
-        replay(out, feedback_hz=60.0)  # tracked: it holds over the whole pinch
-        t_rep = time.perf_counter() - t0
-        # open loop the finger is unstable (growth ~200/s) and leaves every posture within
-        # the pinch: its divergence time is a figure; the engines are timed on the first
-        # OPEN_LOOP_S of the motion, where every replay still holds
-        log("bench: open-loop replays ...")
-        t_diverge = diverges_s(out, engine="python")  # the engine that also catches MuJoCo's bad-acceleration resets
-        short = Path(tmp) / "short"
-        exp_short = load_experiment("pinch", {"trajectory.duration_s": repr(OPEN_LOOP_S)})
-        write_results(run_pipeline(exp_short), short, video=False)
-        n_short = len(exp_short.trajectory.t)
-        # open loop in compiled code, beside bare mujoco.rollout of the same model, controls
-        # and initial state: the simulation alone is timed (the stability analysis is apart)
-        t_open = min(replay(short, engine="rollout", stability=False).metrics["seconds"]["simulation"] for _ in range(3))
-        t_py = min(replay(short, engine="python", stability=False).metrics["seconds"]["simulation"] for _ in range(3))
-        t_stab = replay(short, engine="rollout").metrics["seconds"]["stability_analysis"]
-        m = load_run_model(short)
-        d = mujoco.MjData(m)
-        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-        state0 = np.zeros((1, mujoco.mj_stateSize(m, spec)))
-        mujoco.mj_getState(m, d, state0[0], spec)
-        controls = np.zeros((1, n_short, m.nu))
-        t_bare, _ = _best_of(lambda: rollout.rollout(m, d, state0, controls))
-        log("bench: Hill muscles open loop ...")
-        hill = Path(tmp) / "hill"
-        write_results(run_pipeline(load_experiment("pinch", {"model.muscles": "hill"})), hill, video=False)
-        t0 = time.perf_counter()
-        t_hill_diverge = diverges_s(hill, open_loop_muscles=True, engine="python")  # timed to where it ends
-        t_hill = time.perf_counter() - t0
-        hill_sim_s = t_hill_diverge if t_hill_diverge is not None else n * kin.h
+    rep = _bench_replays(exp, n * kin.h, log)
+    t_rep, t_diverge, t_open, t_py, t_stab, t_bare = (rep[k] for k in ("feedback", "diverges_s", "rollout", "python",
+                                                                     "stability", "bare_rollout"))
+    t_hill_diverge, t_hill, hill_sim_s, n_short = rep["hill_diverges_s"], rep["hill"], rep["hill_sim_s"], rep["n_short"]
     sim_short_s = n_short * kin.h  # simulated seconds of a short open-loop replay (n steps of h)
     duration = float(kin.t[-1] - kin.t[0])
     return {

@@ -2,7 +2,7 @@
 a measurable check on a run.
 
 A finding's check is a function of the frames of a run (the columns that
-mjfinger.io.frames.read_frames gives, or `frames_of(RunResult)`) returning a Verdict:
+mjfinger.io.frames.read_frames gives, or `study_columns(RunResult)`) returning a Verdict:
 the value the model gives, one or more Conditions (value, comparison, threshold) and
 so a signed margin to the threshold - how close the verdict was, not only which way
 it went. `paper` is the paper's sentence verbatim; `criterion` and `reason` say how
@@ -19,6 +19,7 @@ import numpy as np
 
 from mjfinger import JOINTS, TENDON_INDEX, TENDONS
 from mjfinger.core.params import load_defaults
+from mjfinger.io.frames import column_block
 from mjfinger.io.frames import frames_of as columns
 from mjfinger.model.excursion import ExcursionModel
 
@@ -26,7 +27,7 @@ SILENT_N = 0.05  # a tendon "silent" below this force [N] (~1% of the extensor f
 ACTIVE_N = 0.1
 
 
-def frames_of(res) -> dict[str, np.ndarray]:
+def study_columns(res) -> dict[str, np.ndarray]:
     """The frames.csv columns of a RunResult, in memory (mjfinger.io.frames), plus the
     run's K [N/m], which some findings need."""
     fr = columns(res)
@@ -38,7 +39,7 @@ def phase_masks(fr: dict) -> dict[str, np.ndarray]:
     """free (moving, no load), decel (second half of free motion, after peak speed),
     loaded_motion, static (loaded, not moving), all (every frame)."""
     t = fr["t_s"]
-    q = np.stack([fr[f"{j}_deg"] for j in JOINTS], axis=1)
+    q = column_block(fr, "q_deg")
     speed = np.max(np.abs(np.gradient(q, t, axis=0)), axis=1)
     F = np.sqrt(fr["tip_fx_N"] ** 2 + fr["tip_fy_N"] ** 2 + fr["tip_fz_N"] ** 2)
     moving, loaded = speed > 1.0, F > 1e-3

@@ -29,7 +29,7 @@ from mjfinger.core.params import load_defaults
 from mjfinger.core.status import SOLVED
 from mjfinger.dynamics.pipeline import run_pipeline
 from mjfinger.study import docgen
-from mjfinger.study.findings import FINDINGS, UNSCORED, Verdict, frames_of, phase_masks
+from mjfinger.study.findings import FINDINGS, UNSCORED, Verdict, phase_masks, study_columns
 
 NEG_ZERO = re.compile(r"-(0\.0+)(?!\d)")
 REFERENCE = "literal_analytic"
@@ -85,14 +85,14 @@ def run_experiments(overrides: dict[str, str]) -> dict[str, dict | None]:
     out: dict[str, dict | None] = {}
     for name in ("pinch", "pinch-strong", "disc"):
         res = run_pipeline(load_experiment(name, _for(name, overrides)))
-        out[name] = frames_of(res) if _solved(res) else None
+        out[name] = study_columns(res) if _solved(res) else None
     fds, intr, ok = [], [], True
     for s in FORCE_STEPS:
         res = run_pipeline(load_experiment("pinch", {**_for("pinch", overrides), "load.force_scale": repr(s)}))
         if not _solved(res):
             ok = False
             break
-        fr = frames_of(res)
+        fr = study_columns(res)
         m = phase_masks(fr)["static"]
         fds.append(float(np.mean(fr["F_FDS_N"][m])))
         intr.append(max(float(np.mean(fr[f"F_{t}_N"][m])) for t in ("RI", "UI", "LU")))

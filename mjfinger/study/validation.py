@@ -123,7 +123,7 @@ def _dip_mechanism(F: np.ndarray, prob, f_world: np.ndarray) -> str:
     return (f"the load's DIP moment is {1e3 * tau[3] / f:.1f} N mm per N and FDP, the only DIP flexor, has a DIP moment arm "
             f"of {1e3 * r:.2f} mm, so FDP needs at least {tau[3] / r / f:.2f} N per N (the model gives "
             f"{F[T['FDP']] / f:.2f}, the rest balancing TE); a contact point further proximal on the pulp or a longer "
-            "FDP DIP arm lowers it (pad position, issue 15)")
+            "FDP DIP arm lowers it (the pad position)")
 
 
 def tip_pinch(m: dict) -> Comparison:

@@ -1,0 +1,70 @@
+"""The paper's own formulation of the static optimisation, solved as printed: the
+bilinear problem of eqs. (14)-(17) in (F, alpha), by scipy's SLSQP from a start.
+
+It is the check of the convex reformulation (mjfinger.dynamics.tendon_qp): where SLSQP
+converges, its cost is never below the QP's global optimum (benchmarks, tests).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import minimize
+
+from mjfinger import MUSCLES
+from mjfinger.core.status import FrameStatus
+from mjfinger.dynamics.extensor import ALPHAS, N_F, PCSA_REF_M2, ExtensorMechanism, FrameSolution, T
+
+
+class PaperSLSQP:
+    """The paper's formulation: unknowns (F, alpha), bilinear equality constraints,
+    solved with scipy's SLSQP. Used as a check of the QP; no reserves."""
+
+    def __init__(self, mech: ExtensorMechanism, *, tol: float = 1e-12, max_iter: int = 500):
+        self.mech, self.tol, self.max_iter = mech, tol, max_iter
+        self._w = np.zeros(N_F)
+        for m in MUSCLES:
+            self._w[T[m]] = (PCSA_REF_M2 / mech.pcsa[m]) ** 2
+
+    def solve(self, W: np.ndarray, tau: np.ndarray, eps_RB: float, eps_UB: float, *, x0: np.ndarray | None = None) -> FrameSolution:
+        mech, w = self.mech, self._w
+        prior = np.array([mech.alpha_prior[a] for a in ALPHAS])
+
+        def unpack(y):
+            return y[:N_F], {"LU": y[N_F], "UI": y[N_F + 1], "LE": y[N_F + 2]}
+
+        def eq(y):
+            F, al = unpack(y)
+            return np.concatenate([W.T @ F - tau, mech.constraint_residuals(F, al, eps_RB, eps_UB)])
+
+        def eq_jac(y):
+            F, al = unpack(y)
+            J = np.zeros((8, N_F + 3))
+            J[:4, :N_F] = W.T
+            F_LE = F[T["EC"]] + F[T["EI"]]
+            a_lu, a_ui, a_le = al["LU"], al["UI"], al["LE"]
+            J[4, [T["TE"], T["RB"], T["UB"]]] = [1, -mech.chi_RB, -mech.chi_UB]
+            J[5, T["RB"]], J[5, T["LU"]] = 1, -a_lu
+            J[5, T["EC"]] = J[5, T["EI"]] = -a_le
+            J[5, N_F], J[5, N_F + 2] = -F[T["LU"]], -F_LE
+            J[6, T["UB"]], J[6, T["UI"]] = 1, -a_ui
+            J[6, T["EC"]] = J[6, T["EI"]] = -a_le
+            J[6, N_F + 1], J[6, N_F + 2] = -F[T["UI"]], -F_LE
+            J[7, T["ES"]], J[7, T["LU"]], J[7, T["UI"]] = 1, -(1 - a_lu), -(1 - a_ui)
+            J[7, T["EC"]] = J[7, T["EI"]] = -(1 - 2 * a_le)
+            J[7, N_F], J[7, N_F + 1], J[7, N_F + 2] = F[T["LU"]], F[T["UI"]], 2 * F_LE
+            return J
+
+        ub = mech.upper_forces()
+        bounds = [(0.0, None if np.isinf(u) else u) for u in ub] + [tuple(mech.alpha_bounds[a]) for a in ALPHAS]
+        cons = [{"type": "eq", "fun": eq, "jac": eq_jac}]
+        if mech.lu_fdp_tension:
+            cons.append({"type": "ineq", "fun": lambda y: np.array([y[T["FDP"]] - y[T["LU"]]]),
+                         "jac": lambda y: np.eye(N_F + 3)[[T["FDP"]]] - np.eye(N_F + 3)[[T["LU"]]]})
+        if x0 is None:
+            x0 = np.concatenate([np.ones(N_F), prior])
+        res = minimize(lambda y: float(np.sum(w * y[:N_F] ** 2)), x0, jac=lambda y: np.concatenate([2 * w * y[:N_F], np.zeros(3)]),
+                       method="SLSQP", bounds=bounds, constraints=cons, options={"ftol": self.tol, "maxiter": self.max_iter})
+        F, al = unpack(res.x)
+        ok = res.success and np.max(np.abs(eq(res.x))) < 1e-6
+        return FrameSolution(F.copy(), {k: float(v) for k, v in al.items()}, np.zeros(4), float(mech.muscle_cost(F)),
+                             FrameStatus.OK if ok else FrameStatus.FAILED, int(res.nit))
