@@ -72,7 +72,6 @@ def parse_posture(text: str, option: str = "--posture") -> np.ndarray:
 # moment-arms
 # ----------------------------------------------------------------------------
 def _moment_arm_report(posture: np.ndarray, source: str) -> dict:
-
     params = load_defaults()
     check_posture(posture, params, what="--posture")
     excursion_model = ExcursionModel.from_params(params)
@@ -109,7 +108,6 @@ def cmd_moment_arms(args: argparse.Namespace) -> int:
 # fit-tendons
 # ----------------------------------------------------------------------------
 def cmd_fit_tendons(args: argparse.Namespace) -> int:
-
     params = load_defaults()
     measured = args.moment_arm_data == "measured"
     if measured:
@@ -206,7 +204,6 @@ def _say(msg: str) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-
     check_out_dir(args.out, args.force, inputs=[args.target] if Path(args.target).is_file() else [])  # before any work
     exp = load_experiment(args.target, parse_sets(args.set))
     for w in exp.trajectory.warnings:
@@ -239,7 +236,6 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-
     run_dir = check_run_folder(Path(args.dir), "render", ("frames.csv", "model.xml"))
     out = render.check_video_path(Path(args.out) if args.out else run_dir / "video.mp4")  # before any work
     summary = read_json(Path(args.summary) if args.summary else run_dir / "summary.json", "summary.json")
@@ -252,7 +248,6 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-
     hz = 0.0
     if args.feedback is not None:
         hz = plain_float(args.feedback)
@@ -284,7 +279,6 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
-
     counts = run_batch(args.sweep, Path(args.out), jobs=args.jobs, engine=args.engine, scheduler=args.scheduler,
                        samples=args.samples, max_cases=args.max_cases)
     _say(f"batch: {counts['cases']} cases, {counts['ok']} ok, {counts['failed']} failed ({counts['ran']} run now); "
@@ -306,7 +300,6 @@ def parse_direction(text: str) -> np.ndarray:
 
 
 def cmd_capability(args: argparse.Namespace) -> int:
-
     posture = parse_posture(args.posture)
     direction = parse_direction(args.direction) if args.direction else None
     out = None
@@ -357,7 +350,6 @@ OPENSIM_TOL_MM = 0.3  # moment-arm agreement the export checks and reports
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-
     out, rep_ = export_opensim(Path(args.dir))
     print(f"wrote {out}: index_finger.osim, kinematics.mot, tendon_forces.sto, export.json")
     if not rep_["checked"]:
@@ -375,7 +367,6 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-
     r = run_bench(log=_say)
     print(json.dumps(r, indent=1) if args.json else main_text(r))
     return 0

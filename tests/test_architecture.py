@@ -122,3 +122,23 @@ def test_the_architecture_doc_lists_every_module_once():
             if p.relative_to(PACKAGE_DIR).parts[0] not in ("models", "experiments") and "__pycache__" not in p.parts}
     tree |= {p.relative_to(root).as_posix() for p in (PACKAGE_DIR / "data").glob("*.toml")}
     assert set(listed) == tree, {"not listed": sorted(tree - set(listed)), "not in the tree": sorted(set(listed) - tree)}
+
+
+MAX_MODULE_LINES = 600  # a module one reader can hold; past it, a stage has two jobs
+MAX_FUNCTION_LINES = 120  # a function is split by what it does before it reaches this
+
+
+def test_no_module_or_function_is_too_big():
+    too_big = []
+    for path in PACKAGE_DIR.rglob("*.py"):
+        if path.relative_to(PACKAGE_DIR).parts[0] in ("models", "experiments"):
+            continue
+        text = path.read_text()
+        if text.count("\n") > MAX_MODULE_LINES:
+            too_big.append(f"{path.name}: {text.count(chr(10))} lines")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = node.end_lineno - node.lineno + 1
+                if n > MAX_FUNCTION_LINES:
+                    too_big.append(f"{path.name}:{node.lineno} {node.name}: {n} lines")
+    assert not too_big, too_big

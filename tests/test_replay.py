@@ -128,3 +128,19 @@ def test_rollout_applies_a_prescribed_force_as_the_python_engine_does(tmp_path):
     ro = replay(out, engine="rollout", stability=False)
     assert np.max(np.abs(np.degrees(py.q - ro.q))) < 1e-10
     np.testing.assert_array_equal(py.tip_force, ro.tip_force)
+
+
+def test_a_diverging_replay_leaves_no_mujoco_log_in_the_working_folder(pinch_dir, tmp_path, monkeypatch):
+    """Open loop on the Python engine the pinch diverges and MuJoCo warns (bad
+    accelerations). The warning is judged, named in the error, and never written to
+    MUJOCO_LOG.TXT in the user's folder (MuJoCo's default)."""
+    import mujoco
+
+    from mjfinger.core.errors import ReplayDiverged
+
+    monkeypatch.chdir(tmp_path)
+    before = mujoco.get_mju_user_warning()
+    with pytest.raises(ReplayDiverged):
+        replay(pinch_dir, engine="python", stability=False)
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert mujoco.get_mju_user_warning() is before  # the previous handler is back

@@ -89,7 +89,6 @@ class CapabilityProblem:
     """The linear programmes of one posture. q: joint angles [rad] (4,)."""
 
     def __init__(self, params: ParameterSet, q: np.ndarray, *, source: str | None = None):
-
         self.params = params
         source = source or params.value("model.moment_arm_source")
         if source != params.value("model.moment_arm_source"):

@@ -44,7 +44,7 @@ from mjfinger.dynamics.muscles import as_force_motors, muscle_actuators
 from mjfinger.io.frames import check_run_folder, column_block, read_run_frames
 from mjfinger.io.outdir import atomic_path, read_json, write_file_atomic
 from mjfinger.model.contact import FingertipLoad, PlateFixture, plate_actuator_force, plate_force, silence_load_elements
-from mjfinger.model.finger import Finger, dense_tendon_jacobians, has_element, load_run_model
+from mjfinger.model.finger import Finger, dense_tendon_jacobians, has_element, load_run_model, mujoco_warnings
 from mjfinger.model.readings import moment_arm_function
 
 T = TENDON_INDEX  # short name for the many index expressions below
@@ -237,7 +237,8 @@ def _diverged(k: int, t: np.ndarray, *, bad_acc: bool = False, open_loop: bool =
                           + (" - open loop this finger is unstable; try --feedback 60" if open_loop else ""), float(t[k]))
 
 
-def _step_through(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: Path, *, activation, feedback_hz: float):
+def _step_through(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: Path, *, activation, feedback_hz: float,
+                  messages: list[str] = ()):
     """The Python engine: every frame stepped in turn from the first prescribed state.
     Returns the replayed angles [rad] (T, 4), tip forces [N] (T, 3), feedback [N m] (T, 4)
     and activations (T, 7) or None; a divergence or a MuJoCo warning is an error."""
@@ -261,9 +262,37 @@ def _step_through(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: P
     warned = [name for name, w in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING"
               and d.warning[int(w)].number > 0]
     if warned:  # MuJoCo clamped or reset something: the replay is not of the run's forces
-        raise UserError(f"replay: MuJoCo warned ({', '.join(warned)}) while replaying {run_dir}; its result would not be "
-                        "the motion of the run's forces")
+        said = f": {messages[0]}" if messages else ""
+        raise UserError(f"replay: MuJoCo warned ({', '.join(warned)}{said}) while replaying {run_dir}; its result would "
+                        "not be the motion of the run's forces")
     return q_out, tip_out, fb, act_out
+
+
+def _simulate(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: Path, m_native, ctrl: np.ndarray,
+              load: FingertipLoad, *, activation, feedback_hz: float, use_rollout: bool, stability: bool, messages: list):
+    """The replay itself, by the chosen engine, and the open-loop growth analysis: returns
+    (q [rad] (T, 4), tip force [N] (T, 3), feedback [N m] (T, 4), activations (T, 7) or None,
+    the load-law difference [N] or None, simulation seconds, growth, growth seconds)."""
+    finger, t, q_ref, h = step.finger, run.t, run.q_ref, step.finger.model.opt.timestep
+    m, n = finger.model, len(run.t)
+    load_law_diff, act_out = None, None
+    t_sim = time.perf_counter()
+    if use_rollout:
+        mujoco.mj_resetData(m, finger.data)
+        q_out, tip_out, load_law_diff = _rollout_replay(m_native, finger, q_ref[0], v_ref[0], ctrl,
+                                                        run.tip_ref if load.prescribed is not None else None, load.fixture)
+        fb = np.zeros((n, 4))
+        bad = np.nonzero(~np.all(np.isfinite(q_out), axis=1) | (np.max(np.abs(q_out - q_ref), axis=1) > DIVERGED_RAD))[0]
+        if len(bad):
+            raise _diverged(int(bad[0]), t)
+    else:
+        q_out, tip_out, fb, act_out = _step_through(step, run, v_ref, run_dir, activation=activation, feedback_hz=feedback_hz,
+                                                    messages=messages)
+    sim_s = time.perf_counter() - t_sim
+    t_growth = time.perf_counter()
+    growth = open_loop_growth(step, q_ref, v_ref, h, act_ref=activation) if stability else None
+    growth_s = time.perf_counter() - t_growth
+    return q_out, tip_out, fb, act_out, load_law_diff, sim_s, growth, growth_s
 
 
 def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool = False,
@@ -315,28 +344,14 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
     m_native = copy.copy(m) if has_load_elements else None
     if has_load_elements:
         silence_load_elements(m)  # the Python step applies the load itself
-
-    n = len(t)
     v_ref = np.vstack([(q_ref[1] - q_ref[0]) / h, np.diff(q_ref, axis=0) / h])
     step = _Stepper(finger, load, run, v_ref, ctrl=ctrl, use_actuators=use_actuators, arms=arms,
                     lu_origin=lu_origin, feedback_hz=feedback_hz, muscles=muscles)
     activation = muscles["activation"] if muscles else None
-    load_law_diff, act_out = None, None
-    t_sim = time.perf_counter()
-    if use_rollout:
-        mujoco.mj_resetData(m, finger.data)
-        q_out, tip_out, load_law_diff = _rollout_replay(m_native, finger, q_ref[0], v_ref[0], ctrl,
-                                                        run.tip_ref if load.prescribed is not None else None, load.fixture)
-        fb = np.zeros((n, 4))
-        bad = np.nonzero(~np.all(np.isfinite(q_out), axis=1) | (np.max(np.abs(q_out - q_ref), axis=1) > DIVERGED_RAD))[0]
-        if len(bad):
-            raise _diverged(int(bad[0]), t)
-    else:
-        q_out, tip_out, fb, act_out = _step_through(step, run, v_ref, run_dir, activation=activation, feedback_hz=feedback_hz)
-    sim_s = time.perf_counter() - t_sim
-    t_growth = time.perf_counter()
-    growth = open_loop_growth(step, q_ref, v_ref, h, act_ref=activation) if stability else None
-    growth_s = time.perf_counter() - t_growth
+    with mujoco_warnings() as messages:  # judged by the warning counters, never written to MUJOCO_LOG.TXT
+        q_out, tip_out, fb, act_out, load_law_diff, sim_s, growth, growth_s = _simulate(
+            step, run, v_ref, run_dir, m_native, ctrl, load, activation=activation, feedback_hz=feedback_hz,
+            use_rollout=use_rollout, stability=stability, messages=messages)
     metrics = _metrics(run, q_out, tip_out, fb, feedback_hz=feedback_hz, h=h, growth=growth,
                        seconds={"simulation": sim_s, "stability_analysis": growth_s},
                        actuation=("Hill muscles driven by the run's excitations (MuJoCo integrates activation and force), "

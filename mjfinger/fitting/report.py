@@ -145,12 +145,10 @@ def fixed_coefficients(params: ParameterSet, *, grid_n: int = 9) -> dict[str, di
 
 
 def _model_outputs():
-
     return [ROUTING_FILE, MODEL_FILES["mujoco"], MODEL_FILES["fixed"], FINGERPRINT_FILE]
 
 
 def _measured_outputs():
-
     return [ROUTING_MEASURED_FILE, MODEL_FILES["mujoco_measured"], FINGERPRINT_FILE]
 
 

@@ -7,6 +7,7 @@ shortening; W = dE/dq = -dL/dq [m/rad], positive = flexes/adducts.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import re
@@ -70,7 +71,6 @@ def write_fingerprint() -> None:
 
 
 def _one_row_per_line(text: str) -> str:
-
     return re.sub(r"\[\s*([^\[\]]*?)\s*\]", lambda m: "[" + " ".join(m.group(1).split()) + "]", text)
 
 
@@ -186,6 +186,20 @@ def _model_difference(a: mujoco.MjModel, b: mujoco.MjModel) -> str:
         if x.shape != y.shape or not np.allclose(x, y, rtol=1e-5, atol=1e-7, equal_nan=True):
             return f"{field} differs"
     return ""
+
+
+@contextlib.contextmanager
+def mujoco_warnings():
+    """Collect MuJoCo's warning messages (yields the list they are appended to) instead of
+    letting MuJoCo write them to MUJOCO_LOG.TXT in the user's working folder; the previous
+    handler is restored on exit. The callers still judge by mjData.warning's counters."""
+    messages: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(messages.append)
+    try:
+        yield messages
+    finally:
+        mujoco.set_mju_user_warning(previous)
 
 
 REQUIRED_ELEMENTS = {"joint": JOINTS, "tendon": TENDONS, "actuator": TENDONS,

@@ -9,18 +9,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-from mjfinger import MUSCLES
-from mjfinger.io.frames import column_block
-from mjfinger.io.outdir import atomic_path
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
-from mjfinger import JOINTS, TENDONS
-from mjfinger.io.frames import count_frames, read_frames
+from mjfinger import JOINTS, MUSCLES, TENDONS
+from mjfinger.io.frames import column_block, count_frames, read_frames
+from mjfinger.io.outdir import atomic_path
 from mjfinger.model.mjcf_builder import TENDON_RGBA
 
 PHASE_COLOURS = {"free motion": "#e8f0fa", "motion with force": "#fdf0dc", "force without motion": "#e9f6e9",
@@ -28,6 +21,17 @@ PHASE_COLOURS = {"free motion": "#e8f0fa", "motion with force": "#fdf0dc", "forc
 
 
 PLOT_MAX_POINTS = 20000  # longer runs are drawn from every k-th frame
+
+
+def pyplot():
+    """matplotlib.pyplot on the file backend (Agg), imported when a figure is drawn: a
+    second of start-up that commands drawing nothing do not pay."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 def phases(fr: dict[str, np.ndarray], *, force_tol: float = 1e-3, speed_tol_deg_s: float = 1.0) -> list[tuple[str, float, float]]:
@@ -64,6 +68,7 @@ FIGURE_FORMATS = ("png", "svg", "pdf")
 
 def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: str = "png") -> list[Path]:
     """The run's figures in out_dir as fmt (png, or svg / pdf for papers: vector, no dpi)."""
+    plt = pyplot()
     if fmt not in FIGURE_FORMATS:
         raise ValueError(f"figure format {fmt!r}: expected one of {FIGURE_FORMATS}")
     n = count_frames(Path(frames_csv))
@@ -174,6 +179,7 @@ def write_sweep_figure(out_dir: Path, keys: list[str], cases: list[dict], record
     parameter, one panel per parameter (a line through the cases of a one-parameter grid,
     points otherwise); failed cases marked on the axis. None when no case succeeded or no
     swept value is a number."""
+    plt = pyplot()
     ok = [i for i, r in records.items() if r.get("status") == "ok"]
     num_keys = [k for k in keys if all(_is_number(cases[i].get(k)) for i in records)]
     if not ok or not num_keys:
@@ -220,11 +226,9 @@ def _is_number(v) -> bool:
 
 def capability_figure(rep: dict, path) -> None:
     """The polytope in 3-D and its sections through the origin in the three world planes."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    plt = pyplot()
 
     V = np.array(rep["vertices_N"])
     fig = plt.figure(figsize=(12, 4.2))

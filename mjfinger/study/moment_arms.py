@@ -26,7 +26,7 @@ from mjfinger.model import measured_arms
 from mjfinger.model.excursion import ExcursionModel
 from mjfinger.model.finger import Finger
 from mjfinger.model.readings import moment_arm_function
-from mjfinger.output.plots import _colour
+from mjfinger.output.plots import _colour, pyplot
 from mjfinger.study import docgen
 
 T = TENDON_INDEX
@@ -208,10 +208,7 @@ def build(*, figure: Path | None = None) -> str:
 
 
 def _figure(sw: dict, pub: dict, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
 
     k, myo_all = pub["ketchum1978"], pub.get("myohand", {})

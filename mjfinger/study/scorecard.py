@@ -28,6 +28,7 @@ from mjfinger.core.errors import UserError
 from mjfinger.core.params import load_defaults
 from mjfinger.core.status import SOLVED
 from mjfinger.dynamics.pipeline import run_pipeline
+from mjfinger.output.plots import pyplot
 from mjfinger.study import docgen
 from mjfinger.study.findings import FINDINGS, UNSCORED, Verdict, phase_masks, study_columns
 
@@ -237,10 +238,7 @@ def _cell(r) -> str:
 
 def margin_figure(results: dict[str, dict], path: Path) -> None:
     """finding x reading, coloured by the relative margin (clipped to +-100%)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     names = list(results)
     M = np.array([[np.clip(_margin(results[n][f.key]), -1, 1) for n in names] for f in FINDINGS])

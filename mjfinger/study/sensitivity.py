@@ -27,6 +27,7 @@ from mjfinger.config.experiment import EXPERIMENTS_DIR
 from mjfinger.core.errors import UserError
 from mjfinger.core.params import plain_float, read_toml
 from mjfinger.io.outdir import read_json
+from mjfinger.output.plots import pyplot
 from mjfinger.study import docgen
 
 
@@ -142,10 +143,7 @@ FIGURE = "sensitivity.png"
 def salib_report(a: dict, plan: dict, figure: Path | None) -> str:
     """docs/sensitivity.md's text from a Sobol or Morris batch, and (if `figure` is given)
     its figure of total-order (or mu*) indices, parameter x output."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     outs = [o for o, v in a["outputs"].items() if v is not None]
     sobol = a["mode"] == "sobol"
@@ -220,10 +218,7 @@ def salib_report(a: dict, plan: dict, figure: Path | None) -> str:
 def screen_report(a: dict, plan: dict, figure: Path | None) -> str:
     """The rank-correlation screen's text from a random or uncertainty batch, and (if
     `figure` is given) its figure of rank correlations."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     noise = 1.0 / np.sqrt(max(a["n"] - 1, 1))  # sd of Spearman's rho under independence
     threshold = max(0.4, 3.0 * noise)

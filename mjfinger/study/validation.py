@@ -32,7 +32,7 @@ from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.pipeline import run_pipeline
 from mjfinger.dynamics.tendon_qp import TendonForceQP
 from mjfinger.model.excursion import ExcursionModel
-from mjfinger.model.finger import Finger, spatial_model
+from mjfinger.model.finger import Finger, mujoco_warnings, spatial_model
 from mjfinger.model.readings import band_epsilons, moment_arm_function
 from mjfinger.study import docgen
 
@@ -171,7 +171,6 @@ def tapping(m: dict) -> Comparison:
 
 
 def _free_flexion(source: str):
-
     st = setup("active_motion")
     return run_pipeline(load_experiment(st["experiment.target"], {"load.kind": st["experiment.load_kind"],
                                                                    "model.moment_arm_source": source}))
@@ -319,8 +318,6 @@ class SinglePull:
         max_time_s) the root solve starts from the slowest posture it passed and the result
         is marked unsettled;
         None when there is no root near rest either."""
-
-
         st = self.setup
         # the analysis model as a run builds it: the springs and damping of model.joint.*,
         # no gravity, Euler at the settling timestep, no contacts or joint limits
@@ -330,19 +327,20 @@ class SinglePull:
         vtol, h = st["settle.velocity_tol_rad_per_s"], m.opt.timestep
         steps = int(st["settle.max_time_s"] / h)
         settled, slowest, q_slowest = False, np.inf, self.rest.copy()
-        for k in range(steps):
-            q = d.qpos[finger.qadr].copy()
-            f, W = self.forces(tendon, F, q)
-            d.qfrc_applied[finger.dofadr] = W.T @ f
-            mujoco.mj_step(m, d)
-            speed = np.max(np.abs(d.qvel[finger.dofadr]))
-            if k > 10 and speed < vtol:
-                settled = True
-                break
-            if k > 10 and speed < slowest:
-                slowest, q_slowest = speed, d.qpos[finger.qadr].copy()
-            if not np.all(np.isfinite(d.qpos)) or np.max(np.abs(d.qpos[finger.qadr] - self.rest)) > np.pi:
-                break  # runs away (half a turn from rest)
+        with mujoco_warnings():  # a run-away pull warns; its messages stay out of MUJOCO_LOG.TXT
+            for k in range(steps):
+                q = d.qpos[finger.qadr].copy()
+                f, W = self.forces(tendon, F, q)
+                d.qfrc_applied[finger.dofadr] = W.T @ f
+                mujoco.mj_step(m, d)
+                speed = np.max(np.abs(d.qvel[finger.dofadr]))
+                if k > 10 and speed < vtol:
+                    settled = True
+                    break
+                if k > 10 and speed < slowest:
+                    slowest, q_slowest = speed, d.qpos[finger.qadr].copy()
+                if not np.all(np.isfinite(d.qpos)) or np.max(np.abs(d.qpos[finger.qadr] - self.rest)) > np.pi:
+                    break  # runs away (half a turn from rest)
         q_sim = d.qpos[finger.qadr].copy() if settled else q_slowest  # unsettled: root solve from its slowest posture
         self.last_slowest = q_sim
         with warnings.catch_warnings():
@@ -478,7 +476,6 @@ def _implied_text(implied: dict[str, np.ndarray], st: dict) -> str:
 
 
 def maximal_forces(m: dict) -> Comparison:
-
     e = m["valero_cuevas1998_max"]
     q = _posture(setup("maximal_forces"))
     model = {}
