@@ -23,7 +23,7 @@ from mjfinger.core.errors import ArgumentParser, UserError
 from mjfinger.core.params import load_defaults, plain_float
 from mjfinger.dynamics import capability
 from mjfinger.dynamics.pipeline import CHUNK_FRAMES, iter_pipeline
-from mjfinger.dynamics.replay import replay, write_replay
+from mjfinger.dynamics.replay import replay
 from mjfinger.fitting import fit
 from mjfinger.fitting import report as fit_checks
 from mjfinger.fitting.anatomy import TARGETS, anatomy_report
@@ -35,7 +35,7 @@ from mjfinger.model.finger import load_model, tendon_excursions_and_moment_arms
 from mjfinger.model.routing import ROUTING_FILE, crossing_names, load_routing
 from mjfinger.output import plots, render
 from mjfinger.output.opensim_export import export_opensim
-from mjfinger.output.results import write_results
+from mjfinger.output.results import write_replay, write_results
 from mjfinger.study.batch import MAX_CASES, run_batch
 from mjfinger.study.bench import main_text, run_bench
 from mjfinger.study.docgen import add_docs_arguments, docs_command

@@ -16,10 +16,10 @@ from mjfinger.config.experiment import load_experiment
 from mjfinger.core.params import load_defaults
 from mjfinger.dynamics.muscles import MuscleArchitecture, architecture_of, muscle_actuators
 from mjfinger.dynamics.pipeline import run_pipeline
-from mjfinger.dynamics.replay import replay, write_replay
+from mjfinger.dynamics.replay import replay
 from mjfinger.io.frames import read_frames
 from mjfinger.model.finger import Finger, load_model, load_run_model
-from mjfinger.output.results import write_results
+from mjfinger.output.results import write_replay, write_results
 
 HILL = {"model.muscles": "hill"}
 

@@ -7,8 +7,8 @@ import pytest
 
 from mjfinger.config.experiment import load_experiment
 from mjfinger.dynamics.pipeline import run_pipeline
-from mjfinger.dynamics.replay import replay, write_replay
-from mjfinger.output.results import write_results
+from mjfinger.dynamics.replay import replay
+from mjfinger.output.results import write_replay, write_results
 
 FEEDBACK_HZ = 60.0  # above the ~35 Hz open-loop growth rate; suppresses round-off growth only (checked below)
 

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import json
 import time
 from pathlib import Path
 
@@ -42,7 +41,7 @@ from mjfinger.core.errors import ReplayDiverged, UserError
 from mjfinger.core.params import load_defaults
 from mjfinger.dynamics.muscles import as_force_motors, muscle_actuators
 from mjfinger.io.frames import check_run_folder, column_block, read_run_frames
-from mjfinger.io.outdir import atomic_path, read_json, write_file_atomic
+from mjfinger.io.outdir import read_json
 from mjfinger.model.contact import FingertipLoad, PlateFixture, plate_actuator_force, plate_force, silence_load_elements
 from mjfinger.model.finger import Finger, dense_tendon_jacobians, has_element, load_run_model, mujoco_warnings
 from mjfinger.model.readings import moment_arm_function
@@ -499,40 +498,3 @@ def open_loop_growth(step, q_ref: np.ndarray, v_ref: np.ndarray, h: float, *, ev
                  + ("muscle excitations held (state: angles, velocities, activations); " if na else "tendon forces held; ")
                  + "10^log10_amplification is how much a round-off error can grow over the trial open loop"),
     }
-
-
-def write_replay(res: ReplayResult, run_dir: Path, *, also_as: str | None = None) -> None:
-    """replay.csv, replay.png and summary.json "replay" (written atomically), whatever the
-    mode (docs/interface.md); also_as: a second summary.json key that keeps this replay
-    when another one replaces "replay" ("replay_muscles" for the open-loop muscle replay)."""
-    import matplotlib.pyplot as plt
-
-    run_dir = Path(run_dir)
-    lines = ["t_s," + ",".join(f"{j}_deg" for j in JOINTS) + ",tip_fx_N,tip_fy_N,tip_fz_N\n"]
-    for k in range(len(res.t)):
-        vals = [res.t[k], *np.degrees(res.q[k]), *res.tip_force[k]]
-        lines.append(",".join(f"{v:.9g}" for v in vals) + "\n")
-    write_file_atomic(run_dir / "replay.csv", "".join(lines))
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
-    for i, (j, ls) in enumerate(zip(JOINTS, ["-", ":", "--", "-."])):
-        a1.plot(res.t, np.degrees(res.q_ref[:, i]), ls, color="0.6", lw=3, label=f"{j} prescribed")
-        a1.plot(res.t, np.degrees(res.q[:, i]), ls, color="k", lw=1, label=f"{j} replayed")
-    a1.set_ylabel("joint angle [deg]")
-    a1.legend(fontsize=7, ncol=2)
-    mt = res.metrics
-    a1.set_title(f"replay ({mt['mode']}): angle error RMS {mt['rms_deg']:.2g} deg, max {mt['max_deg']:.2g} deg")
-    a2.plot(res.t, np.linalg.norm(res.tip_force_ref, axis=1), color="0.6", lw=3, label="|F| inverse run")
-    a2.plot(res.t, np.linalg.norm(res.tip_force, axis=1), color="k", lw=1, label="|F| replayed")
-    a2.set_ylabel("fingertip force [N]")
-    a2.set_xlabel("time [s]")
-    a2.legend(fontsize=8)
-    fig.tight_layout()
-    with atomic_path(run_dir / "replay.png") as tmp:
-        fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    s_path = run_dir / "summary.json"
-    summary = read_json(s_path, "summary.json")
-    summary["replay"] = res.metrics
-    if also_as:
-        summary[also_as] = res.metrics
-    write_file_atomic(s_path, json.dumps(summary, indent=1) + "\n")

@@ -7,6 +7,7 @@ from the data (free motion, motion with external force, force without motion).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +33,103 @@ def pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+STRICT_LAYOUT_ENV = "MJFINGER_STRICT_FIGURES"
+"""Set to 1 (the test suite does, for itself and the commands it runs): a figure whose
+text leaves the canvas or whose legend covers a curve raises FigureLayoutError; without
+it such a figure is saved with a warning line (a run is never lost to a figure)."""
+
+
+class FigureLayoutError(RuntimeError):
+    """A figure with text outside its canvas or a legend over its data (a bug of mjfinger)."""
+
+
+def _drawn_texts(fig) -> list:
+    """The texts a reader sees: figure texts, titles, axis labels, the tick labels of ticks
+    inside the view, legend entries (not the tick labels matplotlib keeps off the view)."""
+    texts = list(fig.texts)
+    for ax in fig.axes:
+        texts += [ax.title, ax._left_title, ax._right_title, ax.xaxis.label, ax.yaxis.label]
+        for axis in (ax.xaxis, ax.yaxis):
+            lo, hi = sorted(axis.get_view_interval())
+            for tick in axis.get_major_ticks():
+                if lo - 1e-12 * max(1.0, abs(hi)) <= tick.get_loc() <= hi + 1e-12 * max(1.0, abs(hi)):
+                    texts += [tick.label1, tick.label2]
+        if ax.get_legend() is not None:
+            texts += list(ax.get_legend().get_texts())
+    return [t for t in texts if t.get_visible() and str(t.get_text()).strip()]
+
+
+def layout_problems(fig) -> list[str]:
+    """What a reader would see wrong in a drawn figure: a text (title, label, legend entry)
+    reaching outside the canvas, or a legend lying over a point of a curve."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    W, H = fig.bbox.width, fig.bbox.height
+    out = []
+    for text in _drawn_texts(fig):
+        bb = text.get_window_extent(renderer)
+        if bb.x0 < -1 or bb.y0 < -1 or bb.x1 > W + 1 or bb.y1 > H + 1:
+            out.append(f"text {str(text.get_text())[:50]!r} leaves the {W:.0f}x{H:.0f} px canvas")
+    for ax in fig.axes:
+        legend = ax.get_legend()
+        if legend is None:
+            continue
+        box = legend.get_window_extent(renderer)
+        for line in ax.get_lines():
+            x, y = (np.asarray(v, dtype=float) for v in line.get_data())
+            if not len(x):
+                continue
+            xy = ax.transData.transform(np.column_stack([x, y]))
+            inside = (xy[:, 0] > box.x0) & (xy[:, 0] < box.x1) & (xy[:, 1] > box.y0) & (xy[:, 1] < box.y1)
+            if np.any(inside):
+                out.append(f"the legend of {ax.get_title() or ax.get_ylabel()!r} covers the curve {line.get_label()!r}")
+                break
+    return out
+
+
+def wrap_title(text: str, fig, fontsize: float = 10.0) -> str:
+    """A title broken into lines that fit the figure's width (about 0.55 em per character)."""
+    import textwrap
+
+    width = max(20, int(fig.get_figwidth() * 72 / (0.62 * fontsize)) - 6)
+    return "\n".join(textwrap.wrap(text, width)) if len(text) > width else text
+
+
+def legend_outside(ax, phases_shown=None, **kw):
+    """The axes' legend to the right of its plot area (never over a curve), with a key to
+    the phase shading when phases_shown lists the (name, start, end) spans drawn."""
+    from matplotlib.patches import Patch
+
+    handles, labels = ax.get_legend_handles_labels()
+    names = [] if phases_shown is None else list(dict.fromkeys(name for name, _, _ in phases_shown))
+    handles += [Patch(color=PHASE_COLOURS.get(n, "#f4f4f4"), label=n) for n in names if n not in labels]
+    labels += [n for n in names if n not in labels]
+    return ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False,
+                     fontsize=kw.pop("fontsize", 8), borderaxespad=0.0, **kw)
+
+
+def finish_figure(fig, path: Path, *, dpi: int = 150, tight: bool = True, rect=None) -> Path:
+    """Lay the figure out (tight_layout within rect, unless tight=False: the caller placed
+    the axes), check it (layout_problems), save it atomically and close it."""
+    plt = pyplot()
+    if Path(path).suffix == ".png":
+        fig.set_dpi(dpi)  # laid out and checked at the resolution it is saved at (text widths differ)
+    if tight:
+        fig.tight_layout(**({"rect": rect} if rect is not None else {}))
+    problems = layout_problems(fig)
+    if problems:
+        if os.environ.get(STRICT_LAYOUT_ENV) == "1":
+            plt.close(fig)
+            raise FigureLayoutError(f"{Path(path).name}: " + "; ".join(problems))
+        import sys
+
+        print(f"warning: {Path(path).name}: " + "; ".join(problems), file=sys.stderr)
+    with atomic_path(Path(path)) as tmp:
+        fig.savefig(tmp, format=Path(path).suffix.lstrip(".") or "png", **({"dpi": dpi} if Path(path).suffix == ".png" else {}))
+    plt.close(fig)
+    return Path(path)
 
 
 def phases(fr: dict[str, np.ndarray], *, force_tol: float = 1e-3, speed_tol_deg_s: float = 1.0) -> list[tuple[str, float, float]]:
@@ -67,7 +165,9 @@ FIGURE_FORMATS = ("png", "svg", "pdf")
 
 
 def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: str = "png") -> list[Path]:
-    """The run's figures in out_dir as fmt (png, or svg / pdf for papers: vector, no dpi)."""
+    """The run's figures in out_dir as fmt (png, or svg / pdf for papers: vector, no dpi).
+    Legends stand to the right of the curves with a key to the phase shading; long titles
+    wrap; every figure is checked by finish_figure before it is saved."""
     plt = pyplot()
     if fmt not in FIGURE_FORMATS:
         raise ValueError(f"figure format {fmt!r}: expected one of {FIGURE_FORMATS}")
@@ -80,22 +180,19 @@ def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: 
     ph = phases(fr)
     out_dir = Path(out_dir)
     paths = []
+    named = lambda what: f"{title}: {what}" if title else what
 
     def save(fig, name):
-        fig.tight_layout()
-        p = out_dir / Path(name).with_suffix("." + fmt)
-        fig.savefig(p, dpi=110) if fmt == "png" else fig.savefig(p)
-        plt.close(fig)
-        paths.append(p)
+        paths.append(finish_figure(fig, out_dir / Path(name).with_suffix("." + fmt)))
 
     # inputs (Fig. 3)
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
-    _shade(a1, ph, legend=True)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8.5, 5.5), sharex=True)
+    _shade(a1, ph)
     for j, ls in zip(JOINTS, ["-", ":", "--", "-."]):
         a1.plot(t, fr[f"{j}_deg"], ls, color="k", label=j)
     a1.set_ylabel("joint angle [deg]")
-    a1.legend(fontsize=8, ncol=3)
-    a1.set_title(f"{title}: inputs" if title else "inputs")
+    legend_outside(a1, ph)
+    a1.set_title(wrap_title(named("inputs"), fig))
     _shade(a2, ph)
     fmag = np.sqrt(fr["tip_fx_N"] ** 2 + fr["tip_fy_N"] ** 2 + fr["tip_fz_N"] ** 2)
     a2.plot(t, fmag, color="k", label="|F| tip")
@@ -103,72 +200,93 @@ def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: 
         a2.plot(t, fr[c], ls, color="0.4", lw=1, label=c.replace("_N", ""))
     a2.set_ylabel("fingertip force [N]")
     a2.set_xlabel("time [s]")
-    a2.legend(fontsize=8, ncol=4)
+    legend_outside(a2)
     save(fig, "inputs.png")
 
     # excursions (Fig. 5)
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(8.5, 4.5))
     _shade(ax, ph)
     for tn in TENDONS:
         ax.plot(t, fr[f"E_{tn}_mm"], color=_colour(tn), label=tn)
     ax.set_ylabel("excursion [mm] (+ = shortening)")
     ax.set_xlabel("time [s]")
-    ax.legend(fontsize=8, ncol=6)
-    ax.set_title(f"{title}: tendon excursions")
+    legend_outside(ax, ph)
+    ax.set_title(wrap_title(named("tendon excursions"), fig))
     save(fig, "excursions.png")
 
     # tendon forces (Figs. 6, 9, 10)
-    fig, axes = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=(8.5, 6.5), sharex=True)
     groups = [("extrinsic muscles", ("FDS", "FDP", "EC", "EI")), ("intrinsics and bands", ("RI", "UI", "LU", "ES", "TE", "RB", "UB"))]
-    for ax, (name, ts) in zip(axes, groups):
+    for k, (ax, (name, ts)) in enumerate(zip(axes, groups)):
         _shade(ax, ph)
         for tn in ts:
             ax.plot(t, fr[f"F_{tn}_N"], color=_colour(tn), label=tn, ls="--" if tn == "UB" else "-")
         ax.set_ylabel("tension [N]")
         ax.set_title(name, fontsize=9)
-        ax.legend(fontsize=8, ncol=4)
+        legend_outside(ax, ph if k == 0 else None)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(f"{title}: tendon forces" if title else "tendon forces")
+    fig.suptitle(wrap_title(named("tendon forces"), fig))
     save(fig, "tendon_forces.png")
 
     # alphas (Fig. 7)
-    fig, ax = plt.subplots(figsize=(7, 3.8))
+    fig, ax = plt.subplots(figsize=(8.5, 3.8))
     _shade(ax, ph)
     for a, c in zip(("LU", "UI", "LE"), (_colour("LU"), _colour("UI"), _colour("EC"))):
         ax.plot(t, fr[f"alpha_{a}"], color=c, label=f"alpha_{a}")
     ax.set_ylabel("alpha [-]")
     ax.set_xlabel("time [s]")
     ax.set_ylim(-0.05, 1.05)
-    ax.legend(fontsize=8)
-    ax.set_title(f"{title}: alpha coefficients (eq. 14)")
+    legend_outside(ax, ph)
+    ax.set_title(wrap_title(named("alpha coefficients (eq. 14)"), fig))
     save(fig, "alphas.png")
 
     # joint forces (Fig. 8)
-    fig, ax = plt.subplots(figsize=(7, 3.8))
+    fig, ax = plt.subplots(figsize=(8.5, 3.8))
     _shade(ax, ph)
     for r, ls in zip(("MP", "PIP", "DIP"), ("-", "--", ":")):
         ax.plot(t, fr[f"reaction_{r}_N"], ls, color="k", label=r)
     ax.set_ylabel("joint reaction force [N]")
     ax.set_xlabel("time [s]")
-    ax.legend(fontsize=8)
-    ax.set_title(f"{title}: joint forces")
+    legend_outside(ax, ph)
+    ax.set_title(wrap_title(named("joint forces"), fig))
     save(fig, "joint_forces.png")
 
     # muscles (model.muscles = hill): activation, and the excitation that reaches it
     if np.any(np.isfinite(fr[f"u_{MUSCLES[0]}"])):
-        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(8.5, 6), sharex=True)
+        a2.axhspan(0, 1, color="0.9", zorder=0, label="realisable 0..1")
         for ax, col, label in ((a1, "a", "activation a [-]"), (a2, "u", "excitation u [-]")):
             _shade(ax, ph)
             for mu in MUSCLES:
                 ax.plot(t, fr[f"{col}_{mu}"], color=_colour(mu), label=mu)
             ax.set_ylabel(label)
-            ax.legend(fontsize=8, ncol=7)
-        a2.axhspan(0, 1, color="0.9", zorder=0, label="realisable 0..1")
+            legend_outside(ax, ph if ax is a1 else None)
         a2.set_xlabel("time [s]")
-        a1.set_title(f"{title}: Hill muscles (outside the grey band: faster than the activation dynamics allow)"
-                     if title else "Hill muscles", fontsize=9)
+        a1.set_title(wrap_title(named("Hill muscles (outside the grey band: faster than the activation dynamics allow)"),
+                                fig, 9), fontsize=9)
         save(fig, "muscles.png")
     return paths
+
+
+def write_replay_figure(res, path: Path) -> Path:
+    """replay.png: prescribed and replayed joint angles and fingertip force (res: a
+    mjfinger.dynamics.replay.ReplayResult)."""
+    plt = pyplot()
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8.5, 5.5), sharex=True)
+    for i, (j, ls) in enumerate(zip(JOINTS, ["-", ":", "--", "-."])):
+        a1.plot(res.t, np.degrees(res.q_ref[:, i]), ls, color="0.6", lw=3, label=f"{j} prescribed")
+        a1.plot(res.t, np.degrees(res.q[:, i]), ls, color="k", lw=1, label=f"{j} replayed")
+    a1.set_ylabel("joint angle [deg]")
+    legend_outside(a1, fontsize=7)
+    mt = res.metrics
+    a1.set_title(wrap_title(f"replay ({mt['mode']}): angle error RMS {mt['rms_deg']:.2g} deg, max {mt['max_deg']:.2g} deg",
+                            fig), fontsize=10)
+    a2.plot(res.t, np.linalg.norm(res.tip_force_ref, axis=1), color="0.6", lw=3, label="|F| inverse run")
+    a2.plot(res.t, np.linalg.norm(res.tip_force, axis=1), color="k", lw=1, label="|F| replayed")
+    a2.set_ylabel("fingertip force [N]")
+    a2.set_xlabel("time [s]")
+    legend_outside(a2)
+    return finish_figure(fig, path)
 
 
 SWEEP_MAX_PANELS = 9  # the first swept keys shown; the rest are in cases.csv
@@ -187,7 +305,7 @@ def write_sweep_figure(out_dir: Path, keys: list[str], cases: list[dict], record
     shown = num_keys[:SWEEP_MAX_PANELS]
     cols = min(3, len(shown))
     rows = -(-len(shown) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(max(8.5, 3.6 * cols + 1.6), max(4.5, 3.2 * rows)), squeeze=False)
     line = len(keys) == 1
     for ax, key in zip(axes.flat, shown):
         x = np.array([float(cases[i][key]) for i in ok])
@@ -205,16 +323,10 @@ def write_sweep_figure(out_dir: Path, keys: list[str], cases: list[dict], record
         ax.set_ylabel("peak tension [N]", fontsize=8)
     for ax in list(axes.flat)[len(shown):]:
         ax.axis("off")
-    axes.flat[0].legend(fontsize=7, ncol=2)
+    legend_outside(axes.flat[cols - 1], fontsize=7)
     more = f"; {len(num_keys) - len(shown)} more parameters in cases.csv" if len(num_keys) > len(shown) else ""
-    fig.suptitle(f"sweep: peak muscle tendon forces over {len(ok)} of {len(cases)} cases{more}", fontsize=10)
-    fig.tight_layout()
-
-    path = Path(out_dir) / "sweep.png"
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=100)
-    plt.close(fig)
-    return path
+    fig.suptitle(wrap_title(f"sweep: peak muscle tendon forces over {len(ok)} of {len(cases)} cases{more}", fig), fontsize=10)
+    return finish_figure(fig, Path(out_dir) / "sweep.png")
 
 
 def _is_number(v) -> bool:
@@ -276,6 +388,4 @@ def capability_figure(rep: dict, path) -> None:
         a.grid(alpha=0.3)
     fig.suptitle(f"fingertip force capability at {', '.join(f'{k} {v:.0f}' for k, v in rep['posture_deg'].items())} deg "
                  f"({rep['source']} moment arms)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    finish_figure(fig, Path(path))

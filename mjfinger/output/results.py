@@ -15,15 +15,16 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from mjfinger import MUSCLES, TENDONS, __version__
+from mjfinger import JOINTS, MUSCLES, TENDONS, __version__
 from mjfinger.config.experiment import Experiment
 from mjfinger.core.status import SOLVED
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.pipeline import RunResult
 from mjfinger.io import frames as frames_mod
-from mjfinger.io.outdir import claimed_out_dir
+from mjfinger.io.outdir import claimed_out_dir, read_json, write_file_atomic
 from mjfinger.model.contact import PlateFixture
 from mjfinger.output import plots, render
+from mjfinger.output.plots import write_replay_figure
 
 
 def write_frame_rows(res: RunResult, f) -> None:
@@ -197,14 +198,32 @@ def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: boo
             (tmp / name).write_text(text)
         if figures and frames:
             t0 = time.perf_counter()
-            fmt = first.experiment.params.value("output.figure_format") if "output.figure_format" in first.experiment.params else "png"
+            fmt = first.experiment.params.value("output.figure_format")
             plots.write_run_figures(tmp / "frames.csv", tmp, title=first.experiment.name, fmt=fmt)
             summary["solver"]["stage_seconds"]["figures"] = round(time.perf_counter() - t0, 4)
         if video and frames:
-
             t0 = time.perf_counter()
             msg = render.render_run(tmp, tmp / "video.mp4", summary=summary)
             summary["video"] = msg
             summary["solver"]["stage_seconds"]["video"] = round(time.perf_counter() - t0, 4)
         (tmp / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     return summary
+
+
+def write_replay(res, run_dir: Path, *, also_as: str | None = None) -> None:
+    """replay.csv, replay.png and summary.json "replay" (written atomically), whatever the
+    mode (docs/interface.md); also_as: a second summary.json key that keeps this replay
+    when another one replaces "replay" ("replay_muscles" for the open-loop muscle replay)."""
+    run_dir = Path(run_dir)
+    lines = ["t_s," + ",".join(f"{j}_deg" for j in JOINTS) + ",tip_fx_N,tip_fy_N,tip_fz_N\n"]
+    for k in range(len(res.t)):
+        vals = [res.t[k], *np.degrees(res.q[k]), *res.tip_force[k]]
+        lines.append(",".join(f"{v:.9g}" for v in vals) + "\n")
+    write_file_atomic(run_dir / "replay.csv", "".join(lines))
+    write_replay_figure(res, run_dir / "replay.png")
+    s_path = run_dir / "summary.json"
+    summary = read_json(s_path, "summary.json")
+    summary["replay"] = res.metrics
+    if also_as:
+        summary[also_as] = res.metrics
+    write_file_atomic(s_path, json.dumps(summary, indent=1) + "\n")

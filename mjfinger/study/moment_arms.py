@@ -26,7 +26,7 @@ from mjfinger.model import measured_arms
 from mjfinger.model.excursion import ExcursionModel
 from mjfinger.model.finger import Finger
 from mjfinger.model.readings import moment_arm_function
-from mjfinger.output.plots import _colour, pyplot
+from mjfinger.output.plots import _colour, finish_figure, pyplot
 from mjfinger.study import docgen
 
 T = TENDON_INDEX
@@ -237,9 +237,7 @@ def _figure(sw: dict, pub: dict, path: Path) -> None:
     fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=11, fontsize=8)
     fig.suptitle("moment arms: Table 2 (solid), MJCF routes (dashed), MyoHand (dotted), Ketchum et al. 1978 (dots)",
                  fontsize=10)
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    finish_figure(fig, Path(path), rect=(0, 0.04, 1, 1))
 
 
 def main(argv=None) -> int:

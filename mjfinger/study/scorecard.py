@@ -28,7 +28,7 @@ from mjfinger.core.errors import UserError
 from mjfinger.core.params import load_defaults
 from mjfinger.core.status import SOLVED
 from mjfinger.dynamics.pipeline import run_pipeline
-from mjfinger.output.plots import pyplot
+from mjfinger.output.plots import finish_figure, pyplot
 from mjfinger.study import docgen
 from mjfinger.study.findings import FINDINGS, UNSCORED, Verdict, phase_masks, study_columns
 
@@ -252,9 +252,7 @@ def margin_figure(results: dict[str, dict], path: Path) -> None:
     ax.set_yticks(range(len(FINDINGS)), [f.key for f in FINDINGS], fontsize=8)
     ax.set_title("findings x readings: relative margin to the criterion (green holds, red fails)", fontsize=9)
     fig.colorbar(im, ax=ax, fraction=0.03, pad=0.02, label="margin (clipped to +-100%)")
-    fig.subplots_adjust(left=0.2, bottom=0.16, right=0.9, top=0.95)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    finish_figure(fig, Path(path))
 
 
 def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, figure: Path | None = None,
