@@ -21,13 +21,14 @@ from mjfinger.config.experiment import load_experiment
 from mjfinger.core.assets import source_root
 from mjfinger.core.errors import ArgumentParser, UserError
 from mjfinger.core.params import load_defaults, plain_float
+from mjfinger.core.progress import StageProgress
 from mjfinger.dynamics import capability
-from mjfinger.dynamics.pipeline import CHUNK_FRAMES, iter_pipeline
+from mjfinger.dynamics.pipeline import iter_pipeline
 from mjfinger.dynamics.replay import replay
 from mjfinger.fitting import fit
 from mjfinger.fitting import report as fit_checks
 from mjfinger.fitting.anatomy import TARGETS, anatomy_report
-from mjfinger.io.frames import check_run_folder
+from mjfinger.io.frames import check_run_folder, significant
 from mjfinger.io.outdir import check_out_dir, claimed_out_dir, read_json
 from mjfinger.model import measured_arms
 from mjfinger.model.excursion import ExcursionModel, check_posture
@@ -78,7 +79,6 @@ def _moment_arm_report(posture: np.ndarray, source: str) -> dict:
     if source == "analytic":
         E, W = excursion_model.evaluate(posture)
     else:
-
         E, W = tendon_excursions_and_moment_arms(posture, source=source)
     return {
         "posture_deg": {j: float(np.degrees(a)) for j, a in zip(JOINTS, posture)},
@@ -111,13 +111,11 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
     params = load_defaults()
     measured = args.moment_arm_data == "measured"
     if measured:
-
         if args.source == "fixed":
             raise UserError("--moment-arm-data measured: the fixed-tendon model has no measured variant; drop --source fixed")
         params = measured_arms.apply(params.with_overrides({"model.moment_arm_data": "measured"}, origin="fit-tendons"))
     spatial = "mujoco_measured" if measured else "mujoco"
     if not args.check:
-
         source_root("fit-tendons (a refit)")  # it rewrites models/: a source checkout's, never an installed package's
 
         only = None
@@ -175,7 +173,6 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
               "(models/README.md)", file=sys.stderr)
         return EXIT_NOT_OBTAINED
     if "anatomy" in report and not report["anatomy"]["targets"]["pass"]:
-
         tg = report["anatomy"]["targets"]
         missed = [f"{measure} > {tol} mm" for measure, verdict, tol in TARGETS if not tg[verdict]]
         print(f"error: fit-tendons --check: the routes miss the anatomy target ({', '.join(missed)}; "
@@ -211,18 +208,18 @@ def cmd_run(args: argparse.Namespace) -> int:
     _say(f"mjfinger run {exp.name}: {len(exp.trajectory)} frames ({exp.trajectory.note})")
     # chunks of frames are solved and written as they come: memory does not grow with the run
 
-    bar = None
-    if len(exp.trajectory) > CHUNK_FRAMES and sys.stderr.isatty():  # a long run: a bar with rate and ETA
-        from tqdm import tqdm
+    bar = StageProgress("solve", len(exp.trajectory), "frame")
 
-        bar = tqdm(total=len(exp.trajectory), unit="frame", desc="run", file=sys.stderr, dynamic_ncols=True)
-    tick = (lambda done, total: bar.update(done - bar.n)) if bar is not None else None
+    def tick(done: int, total: int) -> None:
+        bar.done(done)
+        if done >= total:
+            bar.close()  # before the figures and the video report theirs
+
     try:
-        summary = write_results(iter_pipeline(exp, progress=_say, tick=tick), Path(args.out), force=args.force,
-                                video=not args.no_video, progress=_say, inputs=exp.inputs)
+        summary = write_results(iter_pipeline(exp, tick=tick), Path(args.out), force=args.force,
+                                video=not args.no_video, progress=_say, inputs=exp.inputs, show_progress=True)
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     solver = summary["solver"]
     _say(f"wrote {args.out}: frames.csv, summary.json, model.xml, figures" + ("" if args.no_video else f"; {summary.get('video', '')}"))
     _say(f"solver: {solver['frames']} frames, {solver['failed_frames']} failed, {solver['reserve_frames']} with reserves; "
@@ -239,7 +236,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     run_dir = check_run_folder(Path(args.dir), "render", ("frames.csv", "model.xml"))
     out = render.check_video_path(Path(args.out) if args.out else run_dir / "video.mp4")  # before any work
     summary = read_json(Path(args.summary) if args.summary else run_dir / "summary.json", "summary.json")
-    msg = render.render_run(run_dir, out, summary=summary)
+    msg = render.render_run(run_dir, out, summary=summary, show_progress=True)
     if not out.exists():  # no OpenGL: the message says why
         _say(msg)
         return EXIT_NOT_OBTAINED
@@ -304,7 +301,6 @@ def cmd_capability(args: argparse.Namespace) -> int:
     direction = parse_direction(args.direction) if args.direction else None
     out = None
     if args.out:
-
         out = check_out_dir(args.out, args.force)  # before any work
 
     sets = parse_sets(args.set)
@@ -316,15 +312,15 @@ def cmd_capability(args: argparse.Namespace) -> int:
     check_posture(posture, params, what="--posture")
     problem = capability.CapabilityProblem(params, posture, source=args.source)
     rep = capability.report(problem, direction=direction)
+    shown = significant(rep)  # printed and written to REPORT_DIGITS significant digits (frames.significant)
     if out is not None:
-
         with claimed_out_dir(out, args.force, kind="capability") as tmp:
-            (tmp / "capability.json").write_text(json.dumps(rep, indent=1) + "\n")
+            (tmp / "capability.json").write_text(json.dumps(shown, indent=1) + "\n")
             if direction is None:
                 plots.capability_figure(rep, tmp / "capability.png")
         _say(f"wrote {out}: capability.json" + ("" if direction is not None else ", capability.png"))
     if args.json:
-        print(json.dumps(rep, indent=1))
+        print(json.dumps(shown, indent=1))
         return 0
     p = rep["posture_deg"]
     print(f"source: {rep['source']}   posture (deg): " + ", ".join(f"{j} {p[j]:g}" for j in JOINTS))

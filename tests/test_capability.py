@@ -175,6 +175,17 @@ def test_capability_command_direction_polytope_and_files(tmp_path):
     r = json.loads(out)
     assert {"max_force_N", "direction_world", "tendon_forces_N", "alphas", "muscle_max_N", "binding"} <= set(r)
     assert r["muscle_max_N"]["FDP"] == pytest.approx(4.79e-4 * 3.0e5)
+    floats = []
+
+    def collect(v):
+        if isinstance(v, float):
+            floats.append(v)
+        elif isinstance(v, (dict, list)):
+            for x in v.values() if isinstance(v, dict) else v:
+                collect(x)
+
+    collect(r)
+    assert floats and all(float(f"{v:.4g}") == v for v in floats), "printed to 4 significant digits (no 41.699999999999996)"
     rc, out, err = cli("--posture", "45,0,45,10", "--out", str(tmp_path / "cap"), "--source", "analytic")
     assert rc == 0, err
     rep = json.loads((tmp_path / "cap" / "capability.json").read_text())

@@ -56,3 +56,67 @@ def test_missing_gl_warns_and_run_completes(tmp_path, monkeypatch, capsys):
     assert (out / "frames.csv").exists() and not (out / "video.mp4").exists()
     assert summary["video"].startswith("warning: no video")
     assert "warning: no video" in capsys.readouterr().err
+
+
+def _green(frame: np.ndarray) -> int:
+    """Pixels of the load arrow's green (far greener than red and blue: no tendon colour,
+    bone, pad, disc or sky is)."""
+    f = frame.astype(int)
+    return int(np.sum((f[..., 1] - np.maximum(f[..., 0], f[..., 2])) > 60))
+
+
+@pytest.fixture(scope="module")
+def disc_scene(tmp_path_factory):
+    """The disc rotation, its rotation in 0.3 s, its scene and what render_frames needs."""
+    from mjfinger.io.frames import column_block, read_run_frames
+    from mjfinger.io.outdir import read_json
+
+    out = tmp_path_factory.mktemp("render") / "disc"
+    write_results(run_pipeline(load_experiment("disc", {"trajectory.duration_s": "0.3", "trajectory.move_start_s": "0.02", "trajectory.move_end_s": "0.28"})), out, video=False)
+    summary = read_json(out / "summary.json", "summary.json")
+    fr = read_run_frames(out, "test")
+    model = render.scene_model((out / "model.xml").read_text(), summary)
+    q = np.radians(column_block(fr, "q_deg"))
+    return model, fr, q
+
+
+def test_the_disc_load_arrow_is_visible_through_the_disc(disc_scene):
+    """The arrow lies inside the translucent disc; drawn opaque under a faint disc it keeps
+    most of its green: compared with the same frame without the disc, at least half."""
+    from mjfinger.io.frames import column_block
+
+    model, fr, q = disc_scene
+    t, F, tip = fr["t_s"], column_block(fr, "F"), column_block(fr, "tip")
+    label = ["load"] * len(t)
+    with_disc = next(iter(render.render_frames(model, t, q, F, label, tip_force=tip, disc=True)))
+    without = next(iter(render.render_frames(model, t, q, F, label, tip_force=tip, disc=False)))
+    no_arrow = next(iter(render.render_frames(model, t, q, F, label, tip_force=0 * tip, disc=True)))
+    assert _green(without) > 300  # the arrow is there, a few hundred pixels
+    assert _green(no_arrow) < 20  # and nothing else is that green
+    assert _green(with_disc) >= 0.5 * _green(without)
+
+
+def test_the_camera_shows_the_main_motion(disc_scene):
+    """The disc rotation moves mainly in MP ab/adduction: the camera looks along that
+    axis, so the fingertip's image moves by far more than in the side view."""
+    model, fr, q = disc_scene
+    import mujoco
+
+    view = render.main_motion_view(model, q)
+    assert "ab/adduction" in view
+    d = mujoco.MjData(model)
+    cam = model.camera("video").id
+
+    def tip_in_picture(k):
+        d.qpos[[model.jnt_qposadr[model.joint(j).id] for j in ("mp_flex", "mp_add", "pip", "dip")]] = q[k]
+        mujoco.mj_kinematics(model, d)
+        mujoco.mj_camlight(model, d)
+        R = d.cam_xmat[cam].reshape(3, 3)
+        p = R.T @ (d.site_xpos[model.site("fingertip").id] - d.cam_xpos[cam])
+        return p[:2] / -p[2]  # image-plane position (focal length 1)
+
+    lo, hi = int(np.argmin(q[:, 1])), int(np.argmax(q[:, 1]))
+    moved = np.linalg.norm(tip_in_picture(hi) - tip_in_picture(lo))
+    model.cam_pos[cam], model.cam_quat[cam] = [0.04, -0.24, -0.01], [0.70710678, 0.70710678, 0.0, 0.0]  # the side view
+    moved_side = np.linalg.norm(tip_in_picture(hi) - tip_in_picture(lo))
+    assert moved > 3 * moved_side

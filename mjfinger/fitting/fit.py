@@ -422,7 +422,6 @@ def fit_all(params: ParameterSet, *, seed: int = 0, starts: int = 40, log: Calla
     anatomy = joint_anatomy(params) if anatomical else None
     bone_demand: dict[str, float] = {}
     if anatomical:
-
         bone_demand = {c: v * 1e-3 for c, v in bone_demands_mm(params).items()}
     routing: dict[str, Crossing] = {}
     lengths = {j: params.si(f"segment.{s}.length") for j, s in (("pip", "proximal"), ("dip", "middle"))}

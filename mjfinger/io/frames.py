@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import itertools
+import math
 import warnings
 from pathlib import Path
 
@@ -148,6 +149,23 @@ def column_block(fr: dict[str, np.ndarray], kind: str) -> np.ndarray:
              "tip": ["tip_fx_N", "tip_fy_N", "tip_fz_N"], "u": [f"u_{m}" for m in MUSCLES],
              "a": [f"a_{m}" for m in MUSCLES]}[kind]
     return np.stack([fr[c] for c in names], axis=1)
+
+
+REPORT_DIGITS = 4
+"""Significant digits of the numbers a report prints (capability --json, capability.json):
+the model's parameters are known to two or three, so more digits would be noise."""
+
+
+def significant(obj, digits: int = REPORT_DIGITS):
+    """obj (nested dicts and lists) with every float rounded to `digits` significant
+    digits (41.699999999999996 -> 41.7); other values as they are."""
+    if isinstance(obj, float):
+        return float(f"{obj:.{digits}g}") if math.isfinite(obj) else obj
+    if isinstance(obj, dict):
+        return {k: significant(v, digits) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [significant(v, digits) for v in obj]
+    return obj
 
 
 def check_run_folder(run_dir: Path, command: str, files: tuple[str, ...] = ("frames.csv", "summary.json")) -> Path:

@@ -69,7 +69,6 @@ def moment_arm_function(params: ParameterSet, finger: Finger | None = None) -> C
     lu_origin = params.value("model.lu_origin")
     network = params.value("model.force_transmission") == "network"
     if source == "analytic":
-
         em_own = ExcursionModel.from_params(params.with_overrides({"model.lu_origin": "fixed"}, origin="analysis"))
         s = hand_scale(params)  # Table 2's moment arms scale with the subject's hand (mjfinger.model.scaling)
         own = em_own.evaluate if s == 1.0 else (lambda q: tuple(x * s for x in em_own.evaluate(q)))

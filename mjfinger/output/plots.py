@@ -164,7 +164,13 @@ def _colour(t):
 FIGURE_FORMATS = ("png", "svg", "pdf")
 
 
-def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: str = "png") -> list[Path]:
+def run_figure_count(res) -> int:
+    """How many figures write_run_figures draws for a run (res: a RunResult): five, and the
+    muscles' with model.muscles = hill."""
+    return 6 if res.muscles is not None else 5
+
+
+def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: str = "png", tick=None) -> list[Path]:
     """The run's figures in out_dir as fmt (png, or svg / pdf for papers: vector, no dpi).
     Legends stand to the right of the curves with a key to the phase shading; long titles
     wrap; every figure is checked by finish_figure before it is saved."""
@@ -184,6 +190,8 @@ def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: 
 
     def save(fig, name):
         paths.append(finish_figure(fig, out_dir / Path(name).with_suffix("." + fmt)))
+        if tick is not None:
+            tick()
 
     # inputs (Fig. 3)
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8.5, 5.5), sharex=True)

@@ -22,6 +22,7 @@ import numpy as np
 
 from mjfinger import JOINTS, TENDONS
 from mjfinger.core.errors import UserError
+from mjfinger.core.progress import StageProgress
 from mjfinger.io.frames import column_block, count_frames, read_run_frames
 from mjfinger.io.outdir import atomic_path, read_json, write_file_atomic
 from mjfinger.model.contact import PlateFixture
@@ -42,6 +43,9 @@ COLORMAP = "plasma"  # perceptual: force reads as brightness too
 SILENT_N = 0.05  # below this a tendon is drawn thin and grey
 TENDON_WIDTH_M = 0.0011  # drawn radius of a tendon carrying force (the model's own is 0.5 mm)
 ARROW_M_PER_N = 0.03  # tip-force arrow length per newton of the largest force, at most 3 cm
+ARROW_RADIUS_M = 0.0018  # drawn radius of the load arrow
+ARROW_RGBA = (0.05, 0.75, 0.15, 1.0)
+DISC_RGBA = (0.55, 0.7, 0.9, 0.22)  # faint: the load arrow inside it stays visible (it is drawn first, opaque)
 
 
 def force_colour(s: np.ndarray) -> np.ndarray:
@@ -92,7 +96,8 @@ def _add_arrow(scene, start: np.ndarray, end: np.ndarray, rgba) -> None:
     if scene.ngeom >= scene.maxgeom or length < 1e-6:
         return
     R = _frame_along(end - start)  # an arrow geom points along its local z from pos; it is drawn size[2] / 2 long (measured)
-    mujoco.mjv_initGeom(scene.geoms[scene.ngeom], int(mujoco.mjtGeom.mjGEOM_ARROW), np.array([0.0012, 0.0012, 2 * length]),
+    mujoco.mjv_initGeom(scene.geoms[scene.ngeom], int(mujoco.mjtGeom.mjGEOM_ARROW),
+                        np.array([ARROW_RADIUS_M, ARROW_RADIUS_M, 2 * length]),
                         np.asarray(start, dtype=float), R.ravel(), np.asarray(rgba, dtype=np.float32))
     scene.ngeom += 1
 
@@ -150,11 +155,47 @@ def scene_model(model_xml: str, summary: dict) -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_string(scene.to_xml_string(), scene.get_assets())
 
 
+def main_motion_view(model: mujoco.MjModel, q: np.ndarray) -> str:
+    """Point the video camera at the run's main motion and say which view it is. The side
+    view (along the flexion axes, the model's own camera) unless MP ab/adduction moves
+    the most (the disc rotation): then the camera looks along the ab/adduction axis from
+    distal, where that motion is in the picture's plane. q: the frames' angles [rad] (T, 4)."""
+    span = np.ptp(q, axis=0)
+    if span[JOINTS.index("mp_add")] <= max(span[JOINTS.index(j)] for j in ("mp_flex", "pip", "dip")):
+        return "side view (along the flexion axes)"
+    d = mujoco.MjData(model)
+    d.qpos[[model.jnt_qposadr[model.joint(j).id] for j in JOINTS]] = q[0]
+    mujoco.mj_kinematics(model, d)
+    axis = d.xaxis[model.joint("mp_add").id].copy()
+    mp, tip = d.xanchor[model.joint("mp_flex").id], d.site_xpos[model.site("fingertip").id]
+    axis *= np.sign(axis @ (tip - mp)) or 1.0  # pointing distally
+    lookat = 0.5 * (mp + tip)
+    z_cam = axis  # the camera looks along -z: from distal back along the axis
+    x_cam = np.cross([0.0, 0.0, 1.0], z_cam)
+    x_cam = x_cam / np.linalg.norm(x_cam) if np.linalg.norm(x_cam) > 1e-6 else np.array([0.0, 1.0, 0.0])
+    y_cam = np.cross(z_cam, x_cam)
+    cam = model.camera("video").id
+    model.cam_pos[cam] = lookat + CLOSE_VIEW_M * z_cam
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.column_stack([x_cam, y_cam, z_cam]).ravel())
+    model.cam_quat[cam] = quat
+    return "view from distal along the MP ab/adduction axis"
+
+
+CLOSE_VIEW_M = 0.16  # camera distance of the view along the ab/adduction axis [m]
+
+
 DISC_RADIUS_M = 0.025  # the reconstructed disc (the paper's Figure 4 was lost)
 
 
+def video_frame_count(t: np.ndarray) -> int:
+    """How many frames the video of a run with time stamps t [s] has (slow motion below MIN_FRAMES)."""
+    return max(int(round(float(t[-1] - t[0]) * VIDEO_FPS)) + 1, MIN_FRAMES)
+
+
 def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.ndarray, phase_of: list[str],
-                  tip_force: np.ndarray | None = None, disc: bool = False) -> Iterator[np.ndarray]:
+                  tip_force: np.ndarray | None = None, disc: bool = False, *, notes: tuple[str, ...] = (),
+                  tick=None) -> Iterator[np.ndarray]:
     """Frames (H, W, 3) uint8, one at a time, at VIDEO_FPS from the recorded motion
     q [rad] (T, 4): memory is one frame, whatever the length of the video. Tendons are
     drawn thick and coloured by force (colour bar in N); tip_force [N] (T, 3), the
@@ -167,7 +208,7 @@ def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.nda
     tid = [model.tendon(tn).id for tn in TENDONS]
     # at least MIN_FRAMES frames: short trials play in slow motion (factor on screen)
     duration = float(t[-1] - t[0])
-    n_frames = max(int(round(duration * VIDEO_FPS)) + 1, MIN_FRAMES)
+    n_frames = video_frame_count(t)
     times = np.linspace(t[0], t[-1], n_frames)
     slow = (n_frames / VIDEO_FPS) / max(duration, 1e-9)
     idx = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
@@ -202,21 +243,25 @@ def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.nda
             f = tip[k]
             if np.linalg.norm(f) > 1e-6:  # the force on the finger, arriving where it enters the pad
                 end = d.geom_xpos[pad] - model.geom_size[pad][0] * f / np.linalg.norm(f)
-                _add_arrow(renderer.scene, end - f * arrow_scale, end, (0.1, 0.6, 0.2, 1.0))
+                _add_arrow(renderer.scene, end - f * arrow_scale, end, ARROW_RGBA)
             if disc:
                 zd = d.xmat[distal].reshape(3, 3)[:, 2]
                 xd = d.xmat[distal].reshape(3, 3)[:, 0]
                 contact = d.geom_xpos[pad] - model.geom_size[pad][0] * zd
-                _add_disc(renderer.scene, contact - DISC_RADIUS_M * zd, xd, DISC_RADIUS_M, (0.55, 0.7, 0.9, 0.6))
+                _add_disc(renderer.scene, contact - DISC_RADIUS_M * zd, xd, DISC_RADIUS_M, DISC_RGBA)
             img = Image.fromarray(renderer.render())
             draw = ImageDraw.Draw(img)
             speed = f"   (slow motion x{slow:.0f})" if slow > 1.5 else ""
             draw.text((10, 8), f"t = {t[k] * 1e3:6.1f} ms   {phase_of[k]}{speed}", fill=(20, 20, 20))
+            for i, line in enumerate(notes):
+                draw.text((10, 24 + 14 * i), line, fill=(70, 70, 70))
             note = f"green arrow: fingertip load {np.linalg.norm(f):.2f} N (scale {100 * arrow_scale:.1f} cm/N)"
             if disc:
                 note += "; disc reconstructed (the paper's Fig. 4 was lost)"
             draw.text((10, HEIGHT - 20), note, fill=(60, 60, 60))
             _colour_bar(img, F_ref)
+            if tick is not None:
+                tick()
             yield np.asarray(img)
     finally:
         renderer.close()
@@ -239,7 +284,7 @@ def write_video(frames: Iterable[np.ndarray], path: Path) -> None:
             writer.add_image(frame)
 
 
-def _render_here(run_dir: Path, out: Path, summary: dict) -> None:
+def _render_here(run_dir: Path, out: Path, summary: dict, *, show_progress: bool = False) -> None:
 
     # a video shows VIDEO_FPS frames a second: long runs are read at a stride
     n = count_frames(run_dir / "frames.csv")
@@ -264,7 +309,16 @@ def _render_here(run_dir: Path, out: Path, summary: dict) -> None:
     tip = column_block(fr, "tip")
     params = summary.get("parameters", {}) if isinstance(summary, dict) else {}
     disc = params.get("load.kind", {}).get("value") == "finger_frame"
-    write_video(render_frames(model, t, q, F, list(label), tip_force=tip, disc=disc), out)
+    value = lambda key: (params.get(key) or {}).get("value", "?") if isinstance(params.get(key), dict) else "?"
+    notes = (main_motion_view(model, q),
+             f"moment arms: {value('model.moment_arm_source')} source, {value('model.moment_arm_data')} data",
+             f"thin grey tendon: slack (under {SILENT_N:g} N)")
+    if not show_progress:
+        write_video(render_frames(model, t, q, F, list(label), tip_force=tip, disc=disc, notes=notes), out)
+        return
+    with StageProgress("video", video_frame_count(t), "frame") as bar:
+        write_video(render_frames(model, t, q, F, list(label), tip_force=tip, disc=disc, notes=notes, tick=bar.update),
+                    out)
 
 
 VIDEO_SUFFIXES = (".mp4",)
@@ -283,7 +337,7 @@ def check_video_path(out: Path | str) -> Path:
     return out
 
 
-def render_run(run_dir: Path, out: Path, *, summary: dict | None = None) -> str:
+def render_run(run_dir: Path, out: Path, *, summary: dict | None = None, show_progress: bool = False) -> str:
     """Write `out` (mp4) for the run in run_dir; returns a one-line report naming the
     file. Never raises for a missing GL backend: the report says the video was skipped
     and why."""
@@ -292,7 +346,7 @@ def render_run(run_dir: Path, out: Path, *, summary: dict | None = None) -> str:
         summary = read_json(run_dir / "summary.json", "summary.json")
     backend = os.environ.get("MUJOCO_GL", "")
     try:
-        _render_here(run_dir, out, summary)
+        _render_here(run_dir, out, summary, show_progress=show_progress)
         return f"{out.name} written ({backend or 'default GL'})"
     except NoGLError as exc:
         first = f"{backend or 'default GL'} unavailable ({str(exc).splitlines()[0][:120]})"

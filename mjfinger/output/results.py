@@ -17,6 +17,7 @@ import numpy as np
 
 from mjfinger import JOINTS, MUSCLES, TENDONS, __version__
 from mjfinger.config.experiment import Experiment
+from mjfinger.core.progress import StageProgress
 from mjfinger.core.status import SOLVED
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.pipeline import RunResult
@@ -165,14 +166,16 @@ def muscles_summary(tot: RunTotals) -> dict | None:
 
 def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: bool = False, video: bool = True,
                   figures: bool = True, progress: Callable[[str], None] | None = None,
-                  inputs: Iterable[Path | str] = (), frames: bool = True, extra_files: dict[str, str] | None = None) -> dict:
+                  inputs: Iterable[Path | str] = (), frames: bool = True, extra_files: dict[str, str] | None = None,
+                  show_progress: bool = False) -> dict:
     """Write the results folder atomically; returns the summary. `res` is a run or the
     chunks of one (iter_pipeline): chunks are written as they come, so memory stays
     one chunk. Nothing appears at `out` unless everything was written; the folder rules
     (--force, claims, inputs the folder may not hold) are mjfinger.io.outdir's.
     figures=False and video=False leave out the PNGs and the video (batches); frames=False
     writes only summary.json (lean sweeps: no frames.csv, models, figures or video);
-    extra_files: name -> text written beside them."""
+    extra_files: name -> text written beside them. show_progress: the figures and the video
+    report their progress (mjfinger.core.progress) on stderr."""
     chunks = [res] if isinstance(res, RunResult) else res
     with claimed_out_dir(out, force, kind="run", inputs=inputs) as tmp:
         tot, first, csv_s = RunTotals(), None, 0.0
@@ -199,11 +202,15 @@ def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: boo
         if figures and frames:
             t0 = time.perf_counter()
             fmt = first.experiment.params.value("output.figure_format")
-            plots.write_run_figures(tmp / "frames.csv", tmp, title=first.experiment.name, fmt=fmt)
+            if show_progress:
+                with StageProgress("figures", plots.run_figure_count(first), "figure") as bar:
+                    plots.write_run_figures(tmp / "frames.csv", tmp, title=first.experiment.name, fmt=fmt, tick=bar.update)
+            else:
+                plots.write_run_figures(tmp / "frames.csv", tmp, title=first.experiment.name, fmt=fmt)
             summary["solver"]["stage_seconds"]["figures"] = round(time.perf_counter() - t0, 4)
         if video and frames:
             t0 = time.perf_counter()
-            msg = render.render_run(tmp, tmp / "video.mp4", summary=summary)
+            msg = render.render_run(tmp, tmp / "video.mp4", summary=summary, show_progress=show_progress)
             summary["video"] = msg
             summary["solver"]["stage_seconds"]["video"] = round(time.perf_counter() - t0, 4)
         (tmp / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")

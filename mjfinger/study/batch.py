@@ -129,7 +129,6 @@ def plan_cases(sweep: dict, origin: str, info: dict | None = None, *, max_cases:
             if not ranges:
                 raise InputFileError(f"{origin}: mode = 'random' needs a [random] table of key = [low, high]")
         else:
-
             params = load_experiment(target, fixed).params
             source = params.value("model.moment_arm_source")
             # every unsourced number that acts in this run (not those compiled into the MJCF)
@@ -363,7 +362,6 @@ def _dask_cases(out: Path, todo: list[int], cases: list[dict], target: str, vide
     """Run `todo` on Dask; on_record(i, record) as each chunk finishes. Ctrl-C or SIGTERM:
     pending tasks cancelled, a LocalCluster and its workers closed."""
     try:
-
         from distributed import Client, LocalCluster, as_completed
     except ImportError:
         raise UserError("--engine dask needs Dask distributed: pip install 'mjfinger[dask]' (bash install.sh --all installs "
