@@ -5,6 +5,7 @@ manifest), only with a folder of the same kind. Each family with several hostile
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -161,3 +162,31 @@ def test_an_output_name_too_long_is_a_clear_error_before_any_work(tmp_path, comm
     rc, _, err = cli(*command, "--out", str(tmp_path / ("r" * 240)))
     assert rc == 2 and "the folder name is 240 bytes long; at most 200" in one_error(err)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("where", ["target", "parent"])
+def test_an_unwritable_target_is_refused_before_any_work(tmp_path, monkeypatch, where):
+    """A read-only target folder, or a parent mjfinger cannot write its working folder in,
+    is an error before the run computes anything (root bypasses file modes, so the
+    refusal is simulated where the check asks the system)."""
+    import os
+    import tempfile
+
+    from mjfinger.core.errors import UserError
+    from mjfinger.io import outdir
+
+    target = tmp_path / "ro"
+    target.mkdir()
+    if where == "target":
+        monkeypatch.setattr(outdir.os, "access", lambda p, mode: Path(p) != target)
+    else:
+        def refuse(*a, **k):
+            raise PermissionError(13, "Permission denied")
+
+        monkeypatch.setattr(outdir.tempfile, "mkdtemp", refuse)
+    with pytest.raises(UserError, match="read-only|cannot write in"):
+        outdir.check_out_dir(target, False)
+    monkeypatch.undo()
+    assert outdir.check_out_dir(target, False) == target.resolve()  # writable: accepted
+    assert [p.name for p in tmp_path.iterdir()] == ["ro"]  # the probe leaves nothing
+    assert os.access(target, os.W_OK) and tempfile.gettempdir()

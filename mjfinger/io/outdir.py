@@ -172,7 +172,24 @@ def check_out_dir(out: Path | str, force: bool, *, inputs: Iterable[Path | str] 
             raise UserError(f"{option} {given}: holds {foreign[0]}" + (f" and {len(foreign) - 1} more" if len(foreign) > 1
                             else "") + ", which mjfinger did not write; --force replaces only mjfinger's own results - "
                             "move it away or choose another folder")
+    _check_writable(out, f"{option} {given}")
     return out
+
+
+def _check_writable(out: Path, what: str) -> None:
+    """UserError before any work when the results could not be put at `out`: a read-only
+    target folder, or a folder beside which mjfinger cannot make its working folder (a
+    read-only or missing parent that cannot be created). The probe leaves nothing."""
+    if out.is_dir() and not os.access(out, os.W_OK | os.X_OK):
+        raise UserError(f"{what}: the folder is read-only; give a folder you can write to")
+    parent = out.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent  # the nearest folder that exists: the missing ones are created there
+    try:
+        probe = tempfile.mkdtemp(prefix=f".{out.name[:40]}.probe-", dir=parent)
+    except OSError as exc:
+        raise UserError(f"{what}: cannot write in {parent} ({exc.strerror}); give a folder you can write to") from None
+    os.rmdir(probe)
 
 
 def _clean_stale(out: Path, name: str | None = None) -> None:

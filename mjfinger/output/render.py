@@ -311,7 +311,7 @@ def _render_here(run_dir: Path, out: Path, summary: dict, *, show_progress: bool
     disc = params.get("load.kind", {}).get("value") == "finger_frame"
     value = lambda key: (params.get(key) or {}).get("value", "?") if isinstance(params.get(key), dict) else "?"
     notes = (main_motion_view(model, q),
-             f"moment arms: {value('model.moment_arm_source')} source, {value('model.moment_arm_data')} data",
+             f"moment arms: source = {value('model.moment_arm_source')}, data = {value('model.moment_arm_data')}",
              f"thin grey tendon: slack (under {SILENT_N:g} N)")
     if not show_progress:
         write_video(render_frames(model, t, q, F, list(label), tip_force=tip, disc=disc, notes=notes), out)
