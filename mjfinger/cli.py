@@ -25,9 +25,8 @@ from mjfinger.core.progress import StageProgress
 from mjfinger.dynamics import capability
 from mjfinger.dynamics.pipeline import iter_pipeline
 from mjfinger.dynamics.replay import replay
-from mjfinger.fitting import fit
+from mjfinger.fitting import anatomy, fit
 from mjfinger.fitting import report as fit_checks
-from mjfinger.fitting.anatomy import TARGETS, anatomy_report
 from mjfinger.io.frames import check_run_folder, significant
 from mjfinger.io.outdir import check_out_dir, claimed_out_dir, read_json
 from mjfinger.model import measured_arms
@@ -155,7 +154,7 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
         # where the routes run: off the bones, outside the finger, inside a bone,
         # with the targets of mjfinger.fitting.anatomy
 
-        report["anatomy"] = anatomy_report(load_model(spatial), params)
+        report["anatomy"] = anatomy.anatomy_report(load_model(spatial), params)
     print(json.dumps(report, indent=1))
     failing = list(verdict["failing"]) if args.source == "mujoco" else []
     if "anatomy" in report:
@@ -174,7 +173,7 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
         return EXIT_NOT_OBTAINED
     if "anatomy" in report and not report["anatomy"]["targets"]["pass"]:
         tg = report["anatomy"]["targets"]
-        missed = [f"{measure} > {tol} mm" for measure, verdict, tol in TARGETS if not tg[verdict]]
+        missed = [f"{measure} > {tol} mm" for measure, verdict, tol in anatomy.TARGETS if not tg[verdict]]
         print(f"error: fit-tendons --check: the routes miss the anatomy target ({', '.join(missed)}; "
               "models/README.md, 'Where the routes run')", file=sys.stderr)
         return EXIT_NOT_OBTAINED

@@ -27,7 +27,7 @@ from mjfinger.study.docgen import REPO
 
 DOCS = ["README.md", *sorted(str(p.relative_to(REPO)) for p in (REPO / "docs").glob("*.md")), "models/README.md",
         "benchmarks/README.md"]
-FAMILY = re.compile(r"\bmjfinger(?: --debug)? (?P<sub>[a-z][a-z-]+)|\bpython3? -m mjfinger\.(?P<mod>[a-z_]+)"
+FAMILY = re.compile(r"\bmjfinger(?: --debug)? (?P<sub>[a-z][a-z-]+)|\bpython3? -m mjfinger\.(?P<mod>[a-z_]+(?:\.[a-z_]+)?)"
                     r"|\bpython3? (?P<script>(?:experiments|benchmarks)/[a-z_]+\.py)")
 
 SHORT = "--set trajectory.duration_s=0.06 --set trajectory.move_start_s=0.01 --set trajectory.move_end_s=0.05"

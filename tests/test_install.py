@@ -49,10 +49,10 @@ def test_the_wheel_runs_the_main_job_from_another_folder(site, tmp_path):
 
 
 def test_the_wheel_refuses_to_rewrite_what_belongs_to_a_checkout(site, tmp_path):
-    for args in (("-m", "mjfinger", "fit-tendons", "--only", "UI.mp_flex"), ("-m", "mjfinger.dynamics.capability", "--write")):
+    for args in (("-m", "mjfinger", "fit-tendons", "--only", "UI.mp_flex"), ("-m", "mjfinger.study.capability_doc", "--write")):
         p = run(site, tmp_path, *args)
         lines = p.stderr.strip().splitlines()
         assert p.returncode == 2 and len(lines) == 1 and lines[0].startswith("error:") and "source checkout" in lines[0], p.stderr
-    p = run(site, tmp_path, "-m", "mjfinger.dynamics.capability", "--write", "--out", "cap.md")  # elsewhere: fine
+    p = run(site, tmp_path, "-m", "mjfinger.study.capability_doc", "--write", "--out", "cap.md")  # elsewhere: fine
     assert p.returncode == 0, p.stderr
     assert (tmp_path / "cap.md").read_text().startswith("# What the finger can do")
