@@ -196,6 +196,7 @@ def parse_sets(items: list[str] | None) -> dict[str, str]:
 
 
 def _say(msg: str) -> None:
+    sys.stdout.flush()  # what was printed before comes first, in a terminal or a log
     print(msg, file=sys.stderr, flush=True)
 
 
@@ -346,7 +347,12 @@ OPENSIM_TOL_MM = 0.3  # moment-arm agreement the export checks and reports
 
 def cmd_export(args: argparse.Namespace) -> int:
     out, rep_ = export_opensim(Path(args.dir))
-    print(f"wrote {out}: index_finger.osim, kinematics.mot, tendon_forces.sto, export.json")
+    print(f"wrote {out}: " + ", ".join(rep_["files"]) + ", export.json")
+    lu = rep_["lu_coupling"]
+    if lu["residual_max_Nm"]:
+        _say(f"note: the LU origin on FDP (eq. 4i) is not carried by the .osim paths: playing tendon_forces.sto "
+             f"through them leaves up to {lu['residual_max_Nm']:.2g} N m ({100 * lu['residual_relative']:.2g}% of the "
+             "largest joint moment)")
     if not rep_["checked"]:
         _say(f"warning: {rep_['note']}")
         return 0
@@ -355,9 +361,21 @@ def cmd_export(args: argparse.Namespace) -> int:
     print(f"OpenSim beside MuJoCo at {rep_['frames_checked']} frames: moment arms within {worst:.3g} mm ({worst_t} the "
           f"largest), inverse dynamics within {100 * rep_['inverse_dynamics_max_difference_relative']:.2g}% of the "
           "largest joint moment")
-    if worst > OPENSIM_TOL_MM:
-        _say(f"warning: {worst_t}'s OpenSim moment arm differs from MuJoCo's by {worst:.3g} mm (> {OPENSIM_TOL_MM} mm) "
-             "at some frame; see export.json")
+    grid = rep_["rom_grid"]["moment_arm_max_difference_mm"]
+    g_t = max(grid, key=grid.get)
+    print(f"over {rep_['rom_grid']['postures']} postures spanning the joint ranges: moment arms within {grid[g_t]:.3g} mm "
+          f"({g_t} the largest, at {rep_['rom_grid']['at_posture_deg'][g_t]} deg)")
+    tools = rep_["tools"]
+    print(f"OpenSim's tools on the export as is: InverseDynamicsTool within "
+          f"{100 * tools['inverse_dynamics_vs_run_relative']:.2g}% of the run's moments"
+          f"{' (with the fingertip load)' if tools['external_loads'] else ''}; StaticOptimization forces >= "
+          f"{tools['static_optimization_min_force_N']:.2g} N, within {tools['static_optimization_vs_plain_qp_max_N']:.2g} N "
+          "of mjfinger's solution of the same plain problem")
+    for what, value in (("run's frames", worst), ("range of motion", grid[g_t])):
+        if value > OPENSIM_TOL_MM:
+            t_ = worst_t if what == "run's frames" else g_t
+            _say(f"warning: over the {what}, {t_}'s OpenSim moment arm differs from MuJoCo's by {value:.3g} mm "
+                 f"(> {OPENSIM_TOL_MM} mm); see export.json")
     return 0
 
 

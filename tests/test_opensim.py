@@ -86,3 +86,117 @@ def test_export_from_the_command_line(exported):
     assert "inDegrees=yes" in mot and "time\tmp_flex\tmp_add\tpip\tdip" in mot
     sto = (run / "opensim" / "tendon_forces.sto").read_text().splitlines()
     assert sto[sto.index("endheader") + 1].split("\t") == ["time", *TENDONS]
+
+
+@pytest.fixture(scope="module")
+def loaded(tmp_path_factory):
+    """The default pinch (its plate load) exported: the setups, the load and the tools."""
+    from mjfinger.output.opensim_export import export_opensim
+
+    run = tmp_path_factory.mktemp("osim") / "pinch"
+    write_results(run_pipeline(load_experiment("pinch")), run, video=False, figures=False)
+    out, report = export_opensim(run)
+    return run, out, report
+
+
+def test_opensims_tools_run_on_the_export_as_is_from_anywhere(loaded, tmp_path):
+    """setup_id.xml and its external loads, copied elsewhere and run from there by
+    OpenSim's InverseDynamicsTool: the run's joint moments within 0.1% of the largest
+    (the rest is OpenSim's spline derivatives against mjfinger's Euler-consistent ones)."""
+    import os
+    import shutil
+
+    run, out, _ = loaded
+    copy = tmp_path / "moved"
+    shutil.copytree(out, copy)
+    shutil.rmtree(copy / "id_results")
+    here = os.getcwd()
+    try:
+        os.chdir(copy)
+        assert osim.InverseDynamicsTool("setup_id.xml").run()
+    finally:
+        os.chdir(here)
+    table = osim.TimeSeriesTable(str(copy / "id_results" / "inverse_dynamics.sto"))
+    fr = read_frames(run / "frames.csv")
+    tau = np.stack([fr[f"tau_{j}_Nm"] for j in JOINTS], axis=1)
+    got = np.stack([np.array(table.getDependentColumn(f"{j}_moment").to_numpy()) for j in JOINTS], axis=1)
+    assert np.max(np.abs(got - tau)) < 1e-3 * np.max(np.abs(tau))
+    assert np.max(np.abs(fr["tip_fz_N"])) > 0.5  # a loaded run: the exported load is what makes ID agree
+
+
+def test_static_optimization_pulls_only_and_is_the_plain_qp(loaded):
+    """StaticOptimization on setup_so.xml: every tendon force >= 0 (controls 0..1) and,
+    frame by frame, within 1e-3 N of mjfinger's solution of the same plain problem
+    (min sum (F / F_opt)^2 with the moments SO balanced), solved by OSQP."""
+    _, out, report = loaded
+    tools = report["tools"]
+    assert tools["frames"] == 801 and tools["external_loads"]
+    assert tools["static_optimization_min_force_N"] >= -1e-6
+    assert tools["static_optimization_vs_plain_qp_max_N"] < 1e-3
+    assert tools["static_optimization_moments_vs_id_max_Nm"] < 1e-4  # SO balanced (nearly) the ID tool's moments
+    assert (out / "so_results" / "mjfinger_so_StaticOptimization_activation.sto").exists()
+
+
+def test_the_plain_qp_is_the_optimum_of_its_problem():
+    """Oracle for plain_static_optimisation: at a random frame, scipy's SLSQP from the QP's
+    answer cannot lower the cost, and the answer meets the moments and the bounds."""
+    from scipy.optimize import minimize
+
+    from mjfinger.output.opensim_export import plain_static_optimisation
+
+    rng = np.random.default_rng(3)
+    W = rng.normal(0, 0.008, size=(1, 11, 4))
+    f_opt = rng.uniform(20, 150, size=11)
+    F_true = rng.uniform(0, 0.3, size=11) * f_opt
+    tau = np.einsum("tij,ti->tj", W, F_true[None])
+    F = plain_static_optimisation(W, tau, f_opt)[0]
+    assert np.max(np.abs(W[0].T @ F - tau[0])) < 1e-8 and F.min() > -1e-8 and np.all(F <= f_opt + 1e-8)
+    cost = lambda x: float(np.sum((x / f_opt) ** 2))
+    res = minimize(cost, F, method="SLSQP", bounds=[(0, f) for f in f_opt],
+                   constraints=[{"type": "eq", "fun": lambda x: W[0].T @ x - tau[0]}], options={"ftol": 1e-14})
+    assert cost(F) <= res.fun + 1e-9
+
+
+def test_the_model_a_gui_user_opens(loaded):
+    """Coordinates with MuJoCo's ranges, clamped, starting at the run's first frame;
+    every body with display geometry; pull-only actuators with the muscles' strength;
+    wrap cylinders as long as the finger is thick."""
+    import mujoco
+
+    from mjfinger.core.params import load_defaults
+    from mjfinger.dynamics.extensor import ExtensorMechanism
+    from mjfinger.model.finger import load_run_model
+
+    run, out, report = loaded
+    m = load_run_model(run)
+    om = osim.Model(str(out / "index_finger.osim"))
+    om.initSystem()
+    fr = read_frames(run / "frames.csv")
+    cs = om.getCoordinateSet()
+    for j in JOINTS:
+        c = cs.get(j)
+        lo, hi = m.jnt_range[m.joint(j).id]
+        assert (c.getRangeMin(), c.getRangeMax()) == pytest.approx((lo, hi)) and c.get_clamped()
+        assert c.getDefaultValue() == pytest.approx(np.radians(fr[f"{j}_deg"][0]))
+    text = (out / "index_finger.osim").read_text()
+    for body in ("hand", "proximal", "middle", "distal"):
+        assert f'<PhysicalOffsetFrame name="{body if body != "hand" else "metacarpal"}_bone_frame">' in text
+    assert "<Sphere name=\"fingertip_pad_shape\">" in text
+    f_max = dict(zip(("FDS", "FDP", "EC", "EI", "RI", "UI", "LU"), ExtensorMechanism.from_params(load_defaults()).max_forces()))
+    fs = om.getForceSet()
+    for t in TENDONS:
+        a = osim.PathActuator.safeDownCast(fs.get(t))
+        assert a.getMinControl() == 0.0 and a.getMaxControl() == 1.0
+        if t in f_max:
+            assert a.getOptimalForce() == pytest.approx(f_max[t])
+    assert "<length>0.1</length>" not in text and mujoco.__version__
+    lu = report["lu_coupling"]
+    assert lu["lu_origin"] == "fdp" and lu["residual_max_Nm"] > 0  # reported, not hidden
+
+
+@pytest.mark.xfail(reason="RI differs by ~1.1 mm near MP 73 / abduction 20 deg, where MuJoCo's side site forces a wrap "
+                          "OpenSim does not make; a refit without forced wraps (issue: moment-arm parity) is open",
+                   strict=True)
+def test_moment_arms_agree_over_the_whole_range_of_motion(loaded):
+    _, _, report = loaded
+    assert max(report["rom_grid"]["moment_arm_max_difference_mm"].values()) < TOL_MM

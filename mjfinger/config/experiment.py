@@ -210,3 +210,11 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
     params = measured_arms.apply(params, set(overrides) | set(entries))  # model.moment_arm_data = measured: measured d as overrides
     check_posture(traj.q, params, what=origin)
     return Experiment(name=name, params=params, trajectory=traj, origin=origin, inputs=tuple(inputs))
+
+
+def run_parameters(summary: dict, origin: str = "summary.json") -> ParameterSet:
+    """The model parameters a run used (summary.json "parameters", model.* keys) over the
+    defaults: what a later stage (replay, export) needs to rebuild the run's model numbers."""
+    defaults = load_defaults()
+    return defaults.with_overrides({k: v["value"] for k, v in summary["parameters"].items()
+                                    if k.startswith("model.") and k in defaults}, origin=origin)

@@ -37,8 +37,8 @@ import numpy as np
 from mujoco import rollout
 
 from mjfinger import BANDS, JOINTS, MUSCLES, TENDON_INDEX, TENDONS
+from mjfinger.config.experiment import run_parameters
 from mjfinger.core.errors import ReplayDiverged, UserError
-from mjfinger.core.params import load_defaults
 from mjfinger.dynamics.muscles import as_force_motors, muscle_actuators
 from mjfinger.io.frames import check_run_folder, column_block, read_run_frames
 from mjfinger.io.outdir import read_json
@@ -223,10 +223,7 @@ def _muscle_drive(finger: Finger, run: _RunFrames, run_dir: Path, muscle_ids: np
 
 def _equivalent_arms(summary: dict, finger: Finger):
     """q [rad] (4,) -> W (11, 4): the run's own moment-arm source and reading at the replayed posture."""
-    defaults = load_defaults()
-    p = defaults.with_overrides({k: v["value"] for k, v in summary["parameters"].items()
-                                 if k.startswith("model.") and k in defaults}, origin="replay")
-    fn = moment_arm_function(p, finger)
+    fn = moment_arm_function(run_parameters(summary, "replay"), finger)
     return lambda q: fn(q[None])[1][0]
 
 

@@ -144,9 +144,10 @@ def column_block(fr: dict[str, np.ndarray], kind: str) -> np.ndarray:
     """frames.csv columns as one array (T, n): kind 'q_deg' (the joint angles [deg], JOINTS
     order), 'F' (tendon forces [N], TENDONS order), 'tip' (fingertip force [N], x y z),
     'u' and 'a' (muscle excitations and activations, MUSCLES order). The one mapping from
-    column names to the arrays the stages compute with."""
+    column names to the arrays the stages compute with. 'tau': the joint moments [N m]."""
     names = {"q_deg": [f"{j}_deg" for j in JOINTS], "F": [f"F_{t}_N" for t in TENDONS],
-             "tip": ["tip_fx_N", "tip_fy_N", "tip_fz_N"], "u": [f"u_{m}" for m in MUSCLES],
+             "tip": ["tip_fx_N", "tip_fy_N", "tip_fz_N"], "tau": [f"tau_{j}_Nm" for j in JOINTS],
+             "u": [f"u_{m}" for m in MUSCLES],
              "a": [f"a_{m}" for m in MUSCLES]}[kind]
     return np.stack([fr[c] for c in names], axis=1)
 

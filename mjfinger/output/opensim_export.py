@@ -1,41 +1,58 @@
-"""`mjfinger export opensim RUN_DIR`: the run as an OpenSim model, motion and forces.
+"""`mjfinger export opensim RUN_DIR`: the run as an OpenSim model, motion, load and forces,
+with the setups of OpenSim's own tools.
 
 Writes RUN_DIR/opensim/:
 - index_finger.osim - the run's compiled model (model.mjb: palm pose, gravity, segment
   data) as OpenSim bodies and joints: hand welded to ground, then mp_link (MP
   ab/adduction), proximal (MP flexion), middle (PIP), distal (DIP), each joint a
   PinJoint with one coordinate named as in mjfinger (mp_flex, mp_add, pip, dip; same
-  axes, same signs, radians inside). One PathActuator per tendon, named as in mjfinger,
-  through the same sites, and a WrapCylinder for every wrap geom, its x axis turned
-  toward the MuJoCo side site and restricted to that quadrant ("+x"), so the path wraps
-  on the side MuJoCo's does.
+  axes, same signs, radians inside), with MuJoCo's ranges, clamped, and its default at
+  the run's first frame. Each body shows its bone (a cylinder for MuJoCo's capsule) and
+  the distal one the pad sphere. One PathActuator per tendon, named as in mjfinger,
+  through the same sites, pulling only (controls 0..1): optimal_force is F_max (PCSA x
+  specific tension) for the seven muscles, so StaticOptimization's activations are
+  theirs; a band (TE, ES, RB, UB: no muscle of its own) gets the sum of the F_max of the
+  muscles that feed it through eq. (14) (LU, UI, EC, EI), the most the hood could pass.
+  A WrapCylinder for every wrap geom, as long as the finger is thick there
+  (2 x anatomy.envelope_radius_mm of its segment), its x axis turned toward the MuJoCo
+  side site and restricted to that quadrant ("+x"), so the path wraps on the side
+  MuJoCo's does.
 - kinematics.mot - the run's joint angles (degrees, inDegrees=yes).
 - tendon_forces.sto - the run's tendon forces [N], one column per actuator.
+- external_loads.xml and external_loads.mot - the fingertip load (an ExternalForce on
+  the distal body, force and point in ground), when the run has one.
+- setup_id.xml (InverseDynamicsTool) and setup_so.xml (AnalyzeTool with
+  StaticOptimization, activation exponent 2): each runs as is (`opensim-cmd run-tool
+  setup_id.xml`, or osim.InverseDynamicsTool("setup_id.xml").run()), paths relative to
+  the folder, results in id_results/ and so_results/.
 
 The .osim file is written directly (no OpenSim installation is needed to export).
 With the OpenSim Python package installed, the export reads the file back and measures
-its agreement with MuJoCo at the run's frames (export.json): moment arms, lengths,
-inverse dynamics (tests/test_opensim.py checks them, and OpenSim's own
-InverseDynamicsTool on the exported motion).
-The lumbrical's route is its own path (the LU origin on FDP, eq. 4i, is a reading of
-mjfinger's, applied to moment arms, not a path).
+its agreement with MuJoCo (export.json): moment arms and lengths at the run's frames
+and over a grid of the joint ranges, inverse dynamics with the exported load, and
+StaticOptimization against mjfinger's solution of the same plain problem.
+The lumbrical's origin riding on FDP (eq. 4i, lu_origin = fdp) cannot be carried by a
+.osim path: the export reports the moment residual it leaves (F_LU x FDP's arm).
 """
 
 from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import mujoco
 import numpy as np
 
-from mjfinger import JOINTS, TENDONS
+from mjfinger import JOINTS, MUSCLES, TENDONS
+from mjfinger.config.experiment import run_parameters
 from mjfinger.core.errors import UserError
 from mjfinger.io.frames import check_run_folder, column_block, read_run_frames
-from mjfinger.io.outdir import write_file_atomic
+from mjfinger.io.outdir import read_json, write_file_atomic
 from mjfinger.io.trajectory import Trajectory, euler_consistent_derivatives
+from mjfinger.model.contact import PlateFixture
 from mjfinger.model.finger import Finger, load_run_model
 
 WRAP_LENGTH_M = 0.1  # MuJoCo wraps around an infinite cylinder; OpenSim's has a length: make it long
@@ -69,9 +86,15 @@ def _v(x) -> str:
     return " ".join(repr(float(v)) for v in np.atleast_1d(x))
 
 
-def osim_xml(model: mujoco.MjModel) -> str:
+def osim_xml(model: mujoco.MjModel, *, q0: np.ndarray | None = None, optimal_force: dict[str, float] | None = None,
+             wrap_length: dict[str, float] | None = None) -> str:
     """The OpenSim model file (.osim, OpenSim 4 format) of the compiled MuJoCo finger (see
-    the module doc), written directly: no OpenSim installation is needed to export."""
+    the module doc), written directly: no OpenSim installation is needed to export.
+    q0 [rad] (4,): the coordinates' defaults (the run's first frame); optimal_force [N]
+    per tendon (default 1); wrap_length [m] per body (default WRAP_LENGTH_M)."""
+    q0 = np.zeros(4) if q0 is None else np.asarray(q0, dtype=float)
+    optimal_force = optimal_force or {}
+    wrap_length = wrap_length or {}
     m = model
     bid = {n: m.body(n).id for n in CHAIN}
     if min(bid.values()) < 0:
@@ -101,13 +124,15 @@ def osim_xml(model: mujoco.MjModel) -> str:
                 g = name(mujoco.mjtObj.mjOBJ_GEOM, obj)
                 if g not in seen:
                     seen.add(g)
-                    wraps[body_name(m.geom_bodyid[obj])].append(_wrap_cylinder_xml(m, obj, int(m.wrap_prm[w])))
+                    body = body_name(m.geom_bodyid[obj])
+                    wraps[body].append(_wrap_cylinder_xml(m, obj, int(m.wrap_prm[w]), wrap_length.get(body, WRAP_LENGTH_M)))
                 pending.append(g)
             else:
                 raise UserError(f"export opensim: tendon {t} wraps a geom type OpenSim export does not handle")
         paths.append(f'<PathActuator name="{t}"><GeometryPath name="path"><PathPointSet><objects>{"".join(points)}'
                      f'</objects></PathPointSet><PathWrapSet><objects>{"".join(pwraps)}</objects></PathWrapSet>'
-                     "</GeometryPath><optimal_force>1</optimal_force></PathActuator>")
+                     "</GeometryPath><min_control>0</min_control><max_control>1</max_control>"  # a tendon pulls
+                     f"<optimal_force>{float(optimal_force.get(t, 1.0))!r}</optimal_force></PathActuator>")
     bodies = []
     for n in CHAIN:
         b = bid[n]
@@ -116,6 +141,7 @@ def osim_xml(model: mujoco.MjModel) -> str:
         inertia = _v([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])
         bodies.append(f'<Body name="{n}"><mass>{max(float(m.body_mass[b]), 1e-7)!r}</mass>'  # OpenSim bodies need mass
                       f"<mass_center>{_v(m.body_ipos[b])}</mass_center><inertia>{inertia}</inertia>"
+                      f"<components>{_display_geometry(m, b, n)}</components>"
                       f'<WrapObjectSet name="wrapobjectset"><objects>{"".join(wraps[n])}</objects></WrapObjectSet></Body>')
 
     def frame(fname: str, parent: str, loc, R) -> str:
@@ -142,8 +168,8 @@ def osim_xml(model: mujoco.MjModel) -> str:
         joints.append(
             f'<PinJoint name="{jname}_joint"><socket_parent_frame>{parent}_offset_{jname}</socket_parent_frame>'
             f"<socket_child_frame>{child}_offset_{jname}</socket_child_frame><coordinates>"
-            f'<Coordinate name="{jname}"><default_value>0</default_value><range>{-math.pi!r} {math.pi!r}</range>'
-            "<clamped>false</clamped></Coordinate></coordinates><frames>"
+            f'<Coordinate name="{jname}"><default_value>{float(q0[JOINTS.index(jname)])!r}</default_value>'
+            f"<range>{_v(m.jnt_range[j])}</range><clamped>true</clamped></Coordinate></coordinates><frames>"
             + frame(f"{parent}_offset_{jname}", f"/bodyset/{parent}", m.body_pos[b] + Rb @ m.jnt_pos[j], Rb @ R_a)
             + frame(f"{child}_offset_{jname}", f"/bodyset/{child}", m.jnt_pos[j], R_a) + "</frames></PinJoint>")
     return ('<?xml version="1.0" encoding="UTF-8" ?>\n<OpenSimDocument Version="40600">\n'
@@ -154,7 +180,31 @@ def osim_xml(model: mujoco.MjModel) -> str:
             "</Model>\n</OpenSimDocument>\n")
 
 
-def _wrap_cylinder_xml(m: mujoco.MjModel, g: int, side: int) -> str:
+def _display_geometry(m: mujoco.MjModel, b: int, body: str) -> str:
+    """What a viewer shows of body b: each capsule (a bone) as a cylinder of the same radius
+    and length and each sphere (the pad) as a sphere, on offset frames placed as the geoms
+    (an OpenSim cylinder's axis is its frame's y, a MuJoCo capsule's its z)."""
+    out = []
+    to_y = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # Rx(90 deg): y onto z
+    for g in range(m.ngeom):
+        kind = int(m.geom_type[g])
+        if m.geom_bodyid[g] != b or kind not in (int(mujoco.mjtGeom.mjGEOM_CAPSULE), int(mujoco.mjtGeom.mjGEOM_SPHERE)):
+            continue
+        gname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g)
+        R = _quat_to_mat(m.geom_quat[g])
+        r = float(m.geom_size[g][0])
+        if kind == int(mujoco.mjtGeom.mjGEOM_CAPSULE):
+            R = R @ to_y
+            shape = f'<Cylinder name="{gname}_shape"><radius>{r!r}</radius><half_height>{float(m.geom_size[g][1]) + r!r}</half_height></Cylinder>'
+        else:
+            shape = f'<Sphere name="{gname}_shape"><radius>{r!r}</radius></Sphere>'
+        out.append(f'<PhysicalOffsetFrame name="{gname}_frame"><socket_parent>/bodyset/{body}</socket_parent>'
+                   f"<translation>{_v(m.geom_pos[g])}</translation><orientation>{_v(_euler_xyz(R))}</orientation>"
+                   f"<attached_geometry>{shape}</attached_geometry></PhysicalOffsetFrame>")
+    return "".join(out)
+
+
+def _wrap_cylinder_xml(m: mujoco.MjModel, g: int, side: int, length: float = 0.1) -> str:
     """An OpenSim WrapCylinder for MuJoCo cylinder geom g: the same axis (local z) and
     radius, its local x turned toward the side site and wrapping restricted to +x."""
     R = _quat_to_mat(m.geom_quat[g])
@@ -166,7 +216,7 @@ def _wrap_cylinder_xml(m: mujoco.MjModel, g: int, side: int) -> str:
     gname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g)
     return (f'<WrapCylinder name="{gname}"><xyz_body_rotation>{_v(_euler_xyz(R))}</xyz_body_rotation>'
             f"<translation>{_v(m.geom_pos[g])}</translation><quadrant>{'+x' if side >= 0 else 'all'}</quadrant>"
-            f"<radius>{float(m.geom_size[g][0])!r}</radius><length>{WRAP_LENGTH_M!r}</length></WrapCylinder>")
+            f"<radius>{float(m.geom_size[g][0])!r}</radius><length>{float(length)!r}</length></WrapCylinder>")
 
 
 def _storage_text(name: str, t: np.ndarray, columns: dict[str, np.ndarray], *, in_degrees: bool | None) -> str:
@@ -233,42 +283,260 @@ def agreement(om, model: mujoco.MjModel, q: np.ndarray, v: np.ndarray, a: np.nda
 
 
 MAX_CHECK_FRAMES = 200  # frames of a run compared (evenly spaced) by export_opensim
+ROM_GRID_POINTS = 7  # per joint: the moment-arm grid over the joint ranges has 7^4 = 2401 postures
+BODY_SEGMENT = {"hand": "metacarpal", "mp_link": "proximal", "proximal": "proximal", "middle": "middle", "distal": "distal"}
+BAND_FEEDERS = ("LU", "UI", "EC", "EI")  # the muscles whose force reaches the bands (eq. 14)
+
+
+def optimal_forces(params) -> dict[str, float]:
+    """optimal_force [N] of each PathActuator: F_max of a muscle; a band, the sum of its
+    feeders' F_max (the module doc)."""
+    from mjfinger.dynamics.extensor import ExtensorMechanism
+
+    f_max = dict(zip(MUSCLES, ExtensorMechanism.from_params(params).max_forces().tolist()))
+    band = sum(f_max[m] for m in BAND_FEEDERS)
+    return {t: f_max.get(t, band) for t in TENDONS}
+
+
+def load_points(model: mujoco.MjModel, summary: dict, q: np.ndarray) -> np.ndarray:
+    """Where the run's fingertip load acts [m] (T, 3), in ground, at the frames' angles q
+    [rad] (T, 4): the fingertip site for a prescribed force, the pad's lowest point along
+    the plate normal for a plate (mjfinger.model.contact.FingertipLoad)."""
+    finger = Finger(model)
+    fixture = PlateFixture.from_summary(summary.get("fixture"), "summary.json")
+    pad, site = model.geom("fingertip_pad").id, model.site("fingertip").id
+    r = float(model.geom_size[pad][0])
+    out = np.zeros((len(q), 3))
+    for k, qk in enumerate(q):
+        finger.set_posture(qk)
+        d = finger.data
+        out[k] = d.site_xpos[site] if fixture is None else d.geom_xpos[pad] - r * np.asarray(fixture.normal)
+    return out
+
+
+def _external_loads_xml(datafile: str) -> str:
+    return ('<?xml version="1.0" encoding="UTF-8" ?>\n<OpenSimDocument Version="40600">\n'
+            '<ExternalLoads name="fingertip_load"><objects><ExternalForce name="fingertip">'
+            "<applied_to_body>distal</applied_to_body><force_expressed_in_body>ground</force_expressed_in_body>"
+            "<point_expressed_in_body>ground</point_expressed_in_body><force_identifier>tip_v</force_identifier>"
+            "<point_identifier>tip_p</point_identifier><data_source_name>Unassigned</data_source_name>"
+            f"</ExternalForce></objects><groups /><datafile>{datafile}</datafile>"
+            "</ExternalLoads>\n</OpenSimDocument>\n")
+
+
+def _setup_id_xml(t0: float, t1: float, loads: bool) -> str:
+    return ('<?xml version="1.0" encoding="UTF-8" ?>\n<OpenSimDocument Version="40600">\n'
+            '<InverseDynamicsTool name="mjfinger_id"><results_directory>id_results</results_directory>'
+            f"<model_file>index_finger.osim</model_file><time_range>{t0!r} {t1!r}</time_range>"
+            "<forces_to_exclude>Actuators</forces_to_exclude>"
+            f"<external_loads_file>{'external_loads.xml' if loads else ''}</external_loads_file>"
+            "<coordinates_file>kinematics.mot</coordinates_file>"
+            "<lowpass_cutoff_frequency_for_coordinates>-1</lowpass_cutoff_frequency_for_coordinates>"
+            "<output_gen_force_file>inverse_dynamics.sto</output_gen_force_file>"
+            "</InverseDynamicsTool>\n</OpenSimDocument>\n")
+
+
+def _setup_so_xml(t0: float, t1: float, loads: bool) -> str:
+    return ('<?xml version="1.0" encoding="UTF-8" ?>\n<OpenSimDocument Version="40600">\n'
+            '<AnalyzeTool name="mjfinger_so"><model_file>index_finger.osim</model_file>'
+            "<replace_force_set>false</replace_force_set><results_directory>so_results</results_directory>"
+            f"<output_precision>12</output_precision><initial_time>{t0!r}</initial_time><final_time>{t1!r}</final_time>"
+            '<AnalysisSet name="Analyses"><objects><StaticOptimization name="StaticOptimization">'
+            f"<on>true</on><start_time>{t0!r}</start_time><end_time>{t1!r}</end_time><step_interval>1</step_interval>"
+            "<in_degrees>true</in_degrees><use_model_force_set>true</use_model_force_set>"
+            "<activation_exponent>2</activation_exponent><use_muscle_physiology>false</use_muscle_physiology>"
+            "<optimizer_convergence_criterion>1e-10</optimizer_convergence_criterion>"
+            "<optimizer_max_iterations>1000</optimizer_max_iterations></StaticOptimization></objects></AnalysisSet>"
+            f"<external_loads_file>{'external_loads.xml' if loads else ''}</external_loads_file>"
+            "<coordinates_file>kinematics.mot</coordinates_file>"
+            "<lowpass_cutoff_frequency_for_coordinates>-1</lowpass_cutoff_frequency_for_coordinates>"
+            "</AnalyzeTool>\n</OpenSimDocument>\n")
+
+
+def plain_static_optimisation(W: np.ndarray, tau: np.ndarray, f_opt: np.ndarray) -> np.ndarray:
+    """mjfinger's solution of the plain problem StaticOptimization solves: per frame,
+    min sum (F / f_opt)^2 with W^T F = tau and 0 <= F <= f_opt (no eq. 14). W: moment
+    arms [m] (T, 11, 4), tau [N m] (T, 4), f_opt [N] (11,); returns F [N] (T, 11)."""
+    import osqp
+    import scipy.sparse as sp
+
+    n = len(f_opt)
+    P = sp.csc_matrix(np.diag(2.0 / f_opt**2))
+    out = np.zeros((len(tau), n))
+    for k in range(len(tau)):  # a solver per frame: a zero moment arm changes the sparsity
+        A = sp.csc_matrix(np.vstack([W[k].T, np.eye(n)]))
+        lo, hi = np.concatenate([tau[k], np.zeros(n)]), np.concatenate([tau[k], f_opt])
+        solver = osqp.OSQP()
+        solver.setup(P, np.zeros(n), A, lo, hi, eps_abs=1e-12, eps_rel=1e-12, max_iter=200000, polishing=True,
+                     verbose=False)
+        res = solver.solve(raise_error=False)
+        if res.info.status_val not in (1, 2):  # solved, or solved to the reduced accuracy
+            raise UserError(f"export opensim: the plain static optimisation has no solution at frame {k} ({res.info.status})")
+        out[k] = res.x
+    return out
+
+
+def _read_sto(path: Path) -> tuple[list[str], np.ndarray]:
+    """Column names and rows of an OpenSim .sto/.mot table."""
+    lines = path.read_text().splitlines()
+    k = next(i for i, line in enumerate(lines) if line.strip() == "endheader")
+    names = lines[k + 1].split("\t")
+    return names, np.array([[float(v) for v in line.split("\t")] for line in lines[k + 2:] if line.strip()])
+
+
+def rom_grid(model: mujoco.MjModel, points: int = ROM_GRID_POINTS) -> np.ndarray:
+    """Postures [rad] (points^4, 4) spanning every joint's range."""
+    axes = [np.linspace(lo, hi, points) for lo, hi in model.jnt_range[[model.joint(j).id for j in JOINTS]]]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 4)
 
 
 def export_opensim(run_dir: Path) -> tuple[Path, dict]:
-    """Write RUN_DIR/opensim/ (module doc) and export.json with the agreement at up to
-    MAX_CHECK_FRAMES of the run's frames; returns the folder and the agreement."""
+    """Write RUN_DIR/opensim/ (module doc) and export.json with the agreement; returns the
+    folder and the agreement."""
     run_dir = check_run_folder(run_dir, "export opensim")
     model = load_run_model(run_dir)
     fr = read_run_frames(run_dir, "export opensim")
+    summary = read_json(run_dir / "summary.json", "summary.json")
     out = run_dir / "opensim"
     if out.is_symlink():
         raise UserError(f"{out}: is a symbolic link; remove it")
     if out.exists() and not out.is_dir():
         raise UserError(f"{out}: exists and is not a folder; move it away (the export writes the folder {out.name}/)")
-    out.mkdir(exist_ok=True)
-    write_file_atomic(out / "index_finger.osim", osim_xml(model))
+    params = run_parameters(summary, "export opensim")
     t = fr["t_s"]
+    q = np.radians(column_block(fr, "q_deg"))
+    tip = column_block(fr, "tip")
+    f_opt = optimal_forces(params)
+    lengths = {b: 2 * float(params.si(f"anatomy.envelope_radius_mm.{s}")) for b, s in BODY_SEGMENT.items()}
+    out.mkdir(exist_ok=True)
+    write_file_atomic(out / "index_finger.osim", osim_xml(model, q0=q[0], optimal_force=f_opt, wrap_length=lengths))
     write_file_atomic(out / "kinematics.mot", _storage_text(
         "kinematics", t, {j: fr[f"{j}_deg"] for j in JOINTS}, in_degrees=True))
     write_file_atomic(out / "tendon_forces.sto", _storage_text(
         "tendon_forces", t, {tn: fr[f"F_{tn}_N"] for tn in TENDONS}, in_degrees=None))
+    loads = bool(np.any(tip))
+    if loads:
+        pts = load_points(model, summary, q)
+        cols = {f"tip_v{a}": tip[:, i] for i, a in enumerate("xyz")} | {f"tip_p{a}": pts[:, i] for i, a in enumerate("xyz")}
+        write_file_atomic(out / "external_loads.mot", _storage_text("external_loads", t, cols, in_degrees=False))
+        write_file_atomic(out / "external_loads.xml", _external_loads_xml("external_loads.mot"))
+    write_file_atomic(out / "setup_id.xml", _setup_id_xml(float(t[0]), float(t[-1]), loads))
+    write_file_atomic(out / "setup_so.xml", _setup_so_xml(float(t[0]), float(t[-1]), loads))
     # the Euler-consistent derivatives the run used (mjfinger.io.trajectory), at evenly spaced frames
-
-    q = np.radians(column_block(fr, "q_deg"))
     kin = euler_consistent_derivatives(Trajectory(t, q))
-    v, a = kin.v, kin.a
     pick = np.unique(np.linspace(0, len(q) - 1, min(len(q), MAX_CHECK_FRAMES)).astype(int))
+    report = {"files": sorted(p.name for p in out.iterdir() if p.is_file() and p.name != "export.json"),
+              "lu_coupling": lu_coupling(model, fr, params)}
     try:
         import opensim
     except ImportError:
-        report = {"checked": False, "note": "the agreement with MuJoCo was not measured: the OpenSim Python package "
-                                            "is not installed (pip install 'mjfinger[opensim]', ~280 MB; bash install.sh --all installs it)"}
+        report |= {"checked": False, "note": "the agreement with MuJoCo was not measured: the OpenSim Python package "
+                   "is not installed (pip install 'mjfinger[opensim]', ~280 MB; bash install.sh --all installs it)"}
     else:
         opensim.Logger.removeFileSink()  # OpenSim would write opensim.log into the working directory
         opensim.Logger.setLevelString("warn")  # and print its model summary
         om = opensim.Model(str(out / "index_finger.osim"))  # the file as written, read back by OpenSim
-        report = {"checked": True, **agreement(om, model, q[pick], v[pick], a[pick])}
-
+        report |= {"checked": True, **agreement(om, model, q[pick], kin.v[pick], kin.a[pick])}
+        report["rom_grid"] = rom_agreement(om, model, rom_grid(model))
+        report["tools"] = run_tools(out, fr, model, f_opt, loads)
     write_file_atomic(out / "export.json", json.dumps(report, indent=1) + "\n")
     return out, report
+
+
+def lu_coupling(model: mujoco.MjModel, fr: dict, params) -> dict:
+    """What the .osim paths cannot carry: with lu_origin = fdp (eq. 4i) the FDP tendon
+    distal to the LU origin carries F_FDP - F_LU, so the paths played with the run's
+    forces leave the joint moment F_LU x W_FDP [N m]; its largest value over the frames."""
+    if params.value("model.lu_origin") != "fdp":
+        return {"lu_origin": params.value("model.lu_origin"), "residual_max_Nm": 0.0}
+    finger = Finger(model)
+    F = column_block(fr, "F")
+    q = np.radians(column_block(fr, "q_deg"))
+    worst, scale = 0.0, max(float(np.max(np.abs(column_block(fr, "tau")))), 1e-12)
+    for k in np.unique(np.linspace(0, len(q) - 1, min(len(q), MAX_CHECK_FRAMES)).astype(int)):
+        finger.set_posture(q[k])
+        W_fdp = -finger.tendon_jacobian()[TENDONS.index("FDP")]
+        worst = max(worst, float(np.max(np.abs(F[k, TENDONS.index("LU")] * W_fdp))))
+    return {"lu_origin": "fdp", "residual_max_Nm": worst, "residual_relative": worst / scale,
+            "note": "the LU origin rides on FDP (eq. 4i): OpenSim's FDP path carries F_FDP, not F_FDP - F_LU, so "
+                    "tendon_forces.sto played through the .osim paths misses F_LU x FDP's moment arm"}
+
+
+def rom_agreement(om, model: mujoco.MjModel, grid: np.ndarray) -> dict:
+    """The largest moment-arm difference [mm] per tendon between OpenSim and MuJoCo over
+    the postures grid [rad] (N, 4), away from the run's frames, and where it is."""
+    import opensim as osim
+
+    finger = Finger(model)
+    state = om.initSystem()
+    cs = om.getCoordinateSet()
+    coords = [cs.get(j) for j in JOINTS]
+    paths = {t: osim.PathActuator.safeDownCast(om.getForceSet().get(t)).getGeometryPath() for t in TENDONS}
+    worst = {t: (0.0, None) for t in TENDONS}
+    for qk in grid:
+        for c, qj in zip(coords, qk):
+            c.setValue(state, float(qj), False)
+        om.realizePosition(state)
+        finger.set_posture(qk)
+        W = -finger.tendon_jacobian()
+        for i, t in enumerate(TENDONS):
+            diff = max(abs(paths[t].computeMomentArm(state, c) - W[i, jj]) for jj, c in enumerate(coords))
+            if diff > worst[t][0]:
+                worst[t] = (diff, qk)
+    return {"postures": len(grid), "points_per_joint": ROM_GRID_POINTS,
+            "moment_arm_max_difference_mm": {t: 1e3 * w for t, (w, _) in worst.items()},
+            "at_posture_deg": {t: None if qk is None else np.round(np.degrees(qk), 1).tolist() for t, (_, qk) in worst.items()},
+            "note": "over a grid spanning every joint's range, not only the run's frames: where MuJoCo's side site forces "
+                    "a wrap that OpenSim's quadrant does not make, the paths part (a refit without forced wraps is open)"}
+
+
+def run_tools(out: Path, fr: dict, model: mujoco.MjModel, f_opt: dict[str, float], loads: bool) -> dict:
+    """OpenSim's own tools on the export as written (setup_id.xml, setup_so.xml), from the
+    export folder: ID against the run's joint moments (frames.csv tau, relative to the
+    largest), and StaticOptimization's forces against mjfinger's solution of the same
+    plain problem (plain_static_optimisation on OpenSim's ID moments and MuJoCo's
+    moment arms at the frames)."""
+    import os
+
+    import opensim as osim
+
+    here = os.getcwd()
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.chdir(out)  # the setups' paths are relative to the export folder
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)  # OpenSim's tools print a model summary on stdout
+            osim.InverseDynamicsTool("setup_id.xml").run()
+            osim.AnalyzeTool("setup_so.xml").run()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.chdir(here)
+    names, rows = _read_sto(out / "id_results" / "inverse_dynamics.sto")
+    t = fr["t_s"]
+    tau_os = np.column_stack([rows[:, names.index(f"{j}_moment")] for j in JOINTS])
+    tau_run = column_block(fr, "tau")
+    scale = max(float(np.max(np.abs(tau_run))), 1e-12)
+    id_rel = float(np.max(np.abs(tau_os - tau_run[: len(tau_os)])) / scale)
+    names, rows = _read_sto(out / "so_results" / "mjfinger_so_StaticOptimization_force.sto")
+    F_so = np.column_stack([rows[:, names.index(tn)] for tn in TENDONS])
+    finger = Finger(model)
+    q = np.radians(column_block(fr, "q_deg"))
+    W = np.zeros((len(F_so), len(TENDONS), 4))
+    for k in range(len(F_so)):
+        finger.set_posture(q[k])
+        W[k] = -finger.tendon_jacobian()
+    # the moments SO balanced (its accelerations come from its own spline of the motion)
+    tau_so = np.einsum("tij,ti->tj", W, F_so)
+    F_qp = plain_static_optimisation(W, tau_so, np.array([f_opt[tn] for tn in TENDONS]))
+    return {"frames": len(F_so), "inverse_dynamics_vs_run_relative": id_rel, "external_loads": loads,
+            "static_optimization_min_force_N": float(F_so.min()),
+            "static_optimization_moments_vs_id_max_Nm": float(np.max(np.abs(tau_so - tau_os[: len(F_so)]))),
+            "static_optimization_vs_plain_qp_max_N": float(np.max(np.abs(F_so - F_qp))),
+            "time_span_s": [float(t[0]), float(t[-1])],
+            "note": "OpenSim's InverseDynamicsTool (its spline derivatives of kinematics.mot, the exported load) "
+                    "against frames.csv's moments (Euler-consistent derivatives); StaticOptimization (sum of squared "
+                    "activations, controls 0..1) against mjfinger's OSQP solution of that plain problem for the moments "
+                    "SO balanced (within static_optimization_moments_vs_id_max_Nm of the ID tool's) - not "
+                    "mjfinger's own problem, which adds the extensor mechanism of eq. (14)"}
