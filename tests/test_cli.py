@@ -52,9 +52,10 @@ def test_comma_lists_that_start_with_a_minus_are_values(args, capsys):
     rep = json.loads(capsys.readouterr().out)
     if args[0] == "capability":
         d = np.array([float(v) for v in args[args.index("--direction") + 1].split(",")])
-        np.testing.assert_allclose(rep["direction_world"], d / np.linalg.norm(d))
+        # printed to 4 significant digits (mjfinger.io.frames.significant): half a unit of the 4th
+        np.testing.assert_allclose(rep["direction_world"], d / np.linalg.norm(d), rtol=5e-4, atol=5e-5)
         assert rep["support_N"] >= rep["max_force_N"] - 1e-7
-        np.testing.assert_allclose(rep["force_world_N"], rep["max_force_N"] * d / np.linalg.norm(d), atol=1e-9)
+        np.testing.assert_allclose(rep["force_world_N"], rep["max_force_N"] * d / np.linalg.norm(d), rtol=1e-3, atol=1e-4)
     posture = args[args.index("--posture") + 1]
     assert list(rep["posture_deg"].values()) == pytest.approx([float(v) for v in posture.split(",")])
 

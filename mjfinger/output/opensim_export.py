@@ -39,16 +39,20 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import mujoco
 import numpy as np
+import osqp
+import scipy.sparse as sp
 
 from mjfinger import JOINTS, MUSCLES, TENDONS
 from mjfinger.config.experiment import run_parameters
 from mjfinger.core.errors import UserError
+from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.io.frames import check_run_folder, column_block, read_run_frames
 from mjfinger.io.outdir import read_json, write_file_atomic
 from mjfinger.io.trajectory import Trajectory, euler_consistent_derivatives
@@ -291,8 +295,6 @@ BAND_FEEDERS = ("LU", "UI", "EC", "EI")  # the muscles whose force reaches the b
 def optimal_forces(params) -> dict[str, float]:
     """optimal_force [N] of each PathActuator: F_max of a muscle; a band, the sum of its
     feeders' F_max (the module doc)."""
-    from mjfinger.dynamics.extensor import ExtensorMechanism
-
     f_max = dict(zip(MUSCLES, ExtensorMechanism.from_params(params).max_forces().tolist()))
     band = sum(f_max[m] for m in BAND_FEEDERS)
     return {t: f_max.get(t, band) for t in TENDONS}
@@ -357,9 +359,6 @@ def plain_static_optimisation(W: np.ndarray, tau: np.ndarray, f_opt: np.ndarray)
     """mjfinger's solution of the plain problem StaticOptimization solves: per frame,
     min sum (F / f_opt)^2 with W^T F = tau and 0 <= F <= f_opt (no eq. 14). W: moment
     arms [m] (T, 11, 4), tau [N m] (T, 4), f_opt [N] (11,); returns F [N] (T, 11)."""
-    import osqp
-    import scipy.sparse as sp
-
     n = len(f_opt)
     P = sp.csc_matrix(np.diag(2.0 / f_opt**2))
     out = np.zeros((len(tau), n))
@@ -496,8 +495,6 @@ def run_tools(out: Path, fr: dict, model: mujoco.MjModel, f_opt: dict[str, float
     largest), and StaticOptimization's forces against mjfinger's solution of the same
     plain problem (plain_static_optimisation on OpenSim's ID moments and MuJoCo's
     moment arms at the frames)."""
-    import os
-
     import opensim as osim
 
     here = os.getcwd()

@@ -8,6 +8,8 @@ from the data (free motion, motion with external force, force without motion).
 from __future__ import annotations
 
 import os
+import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -91,8 +93,6 @@ def layout_problems(fig) -> list[str]:
 
 def wrap_title(text: str, fig, fontsize: float = 10.0) -> str:
     """A title broken into lines that fit the figure's width (about 0.55 em per character)."""
-    import textwrap
-
     width = max(20, int(fig.get_figwidth() * 72 / (0.62 * fontsize)) - 6)
     return "\n".join(textwrap.wrap(text, width)) if len(text) > width else text
 
@@ -123,7 +123,6 @@ def finish_figure(fig, path: Path, *, dpi: int = 150, tight: bool = True, rect=N
         if os.environ.get(STRICT_LAYOUT_ENV) == "1":
             plt.close(fig)
             raise FigureLayoutError(f"{Path(path).name}: " + "; ".join(problems))
-        import sys
 
         print(f"warning: {Path(path).name}: " + "; ".join(problems), file=sys.stderr)
     with atomic_path(Path(path)) as tmp:

@@ -28,7 +28,7 @@ from mjfinger.core.errors import UserError
 from mjfinger.core.params import load_defaults
 from mjfinger.core.status import SOLVED
 from mjfinger.dynamics.pipeline import run_pipeline
-from mjfinger.output.plots import finish_figure, pyplot
+from mjfinger.output.plots import finish_figure, pyplot, wrap_title
 from mjfinger.study import docgen
 from mjfinger.study.findings import FINDINGS, UNSCORED, Verdict, phase_masks, study_columns
 
@@ -242,7 +242,7 @@ def margin_figure(results: dict[str, dict], path: Path) -> None:
 
     names = list(results)
     M = np.array([[np.clip(_margin(results[n][f.key]), -1, 1) for n in names] for f in FINDINGS])
-    fig, ax = plt.subplots(figsize=(1.0 + 0.55 * len(names), 1.2 + 0.32 * len(FINDINGS)))
+    fig, ax = plt.subplots(figsize=(max(6.0, 2.5 + 0.55 * len(names)), 1.2 + 0.32 * len(FINDINGS)))
     im = ax.imshow(M, cmap="RdYlGn", vmin=-1, vmax=1, aspect="auto")
     for i in range(len(FINDINGS)):
         for j in range(len(names)):
@@ -250,7 +250,8 @@ def margin_figure(results: dict[str, dict], path: Path) -> None:
             ax.text(j, i, "✓" if held else "·", ha="center", va="center", fontsize=8, color="k")
     ax.set_xticks(range(len(names)), names, rotation=60, ha="right", fontsize=8)
     ax.set_yticks(range(len(FINDINGS)), [f.key for f in FINDINGS], fontsize=8)
-    ax.set_title("findings x readings: relative margin to the criterion (green holds, red fails)", fontsize=9)
+    ax.set_title(wrap_title("findings x readings: relative margin to the criterion (green holds, red fails)", fig, 9),
+                 fontsize=9)
     fig.colorbar(im, ax=ax, fraction=0.03, pad=0.02, label="margin (clipped to +-100%)")
     finish_figure(fig, Path(path))
 
