@@ -20,7 +20,7 @@ from mjfinger import JOINTS, TENDONS, __version__
 from mjfinger.config.experiment import load_experiment
 from mjfinger.core.assets import source_root
 from mjfinger.core.errors import ArgumentParser, UserError
-from mjfinger.core.params import load_defaults, plain_float
+from mjfinger.core.params import load_defaults, parse_sets, plain_float
 from mjfinger.core.progress import StageProgress
 from mjfinger.dynamics import capability
 from mjfinger.dynamics.pipeline import iter_pipeline
@@ -183,18 +183,6 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
 # ----------------------------------------------------------------------------
 # run / render
 # ----------------------------------------------------------------------------
-def parse_sets(items: list[str] | None) -> dict[str, str]:
-    out = {}
-    for item in items or []:
-        if "=" not in item:
-            raise UserError(f"--set {item!r}: expected KEY=VALUE, e.g. --set hand.palm_elevation_deg=40")
-        k, v = item.split("=", 1)
-        if not k.strip():
-            raise UserError(f"--set {item!r}: empty key")
-        out[k.strip()] = v
-    return out
-
-
 def _say(msg: str) -> None:
     sys.stdout.flush()  # what was printed before comes first, in a terminal or a log
     print(msg, file=sys.stderr, flush=True)

@@ -25,7 +25,7 @@ def synthetic(n_free=100, n_static=100, **forces):
     t = np.arange(n) * 1e-3
     s = np.clip(np.arange(n) / (n_free - 1), 0, 1)
     q = 20 + 30 * (10 * s**3 - 15 * s**4 + 6 * s**5)  # minimum jerk, then held
-    fr = {"t_s": t, "K_N_per_m": 1000.0}
+    fr = {"t_s": t, "K_N_per_m": 1000.0, "alpha_bounds_LE": (0.0, 0.5)}
     for j in JOINTS:
         fr[f"{j}_deg"] = q if j in ("mp_flex", "pip") else np.full(n, 20.0 if j == "dip" else 0.0)
         fr[f"tau_{j}_Nm"] = np.zeros(n)
@@ -127,6 +127,12 @@ MECHANISMS = {
     "disc_ec_large": "the reconstructed disc load needs flexion at PIP/DIP, met by FDP: nothing calls on EC",
 }
 
+# the findings the default run cannot pass because they test nothing there
+NOT_TESTED = {
+    "alpha_lu": ("untestable", "LU carries no force in any of the pinch's frames: alpha_LU is never the optimum's"),
+    "alpha_le_steady": ("pinned", "alpha_LE is held at its bound 0 wherever the long extensors pull: constant by the bound"),
+}
+
 
 @pytest.fixture(scope="module")
 def frames():
@@ -139,8 +145,16 @@ def frames():
 def test_finding_on_the_default_run(frames, finding, request):
     if finding.key in MECHANISMS:
         request.applymarker(pytest.mark.xfail(reason=MECHANISMS[finding.key], strict=True))
+    if finding.key in NOT_TESTED:
+        request.applymarker(pytest.mark.xfail(reason=NOT_TESTED[finding.key][1], strict=True))
     v = finding.check(frames[finding.experiment])
     assert v.holds, f"{finding.text}: {v.text} ({v.margin_text()})"
+
+
+@pytest.mark.parametrize("key", sorted(NOT_TESTED))
+def test_findings_that_test_nothing_say_so(frames, key):
+    f = BY_KEY[key]
+    assert f.check(frames[f.experiment]).status == NOT_TESTED[key][0]
 
 
 @pytest.mark.parametrize("key", sorted(MECHANISMS))
@@ -170,3 +184,21 @@ def test_frames_in_memory_equal_frames_read_back(tmp_path):
         else:
             np.testing.assert_array_equal(mem[c], back[c], err_msg=c)  # repr() round-trips doubles exactly
     assert study_columns(res)["K_N_per_m"] == 1000.0
+
+
+def test_a_condition_on_no_frame_is_untestable_never_a_pass():
+    """LU silent throughout: alpha_LU was tested on no frame, so the finding is
+    'untestable' (before, a deviation of 0 made it hold)."""
+    fr = synthetic(LU=0.0)
+    v = next(f for f in FINDINGS if f.key == "alpha_lu").check(fr)
+    assert v.status == "untestable" and not v.holds
+
+
+def test_a_value_held_at_a_bound_is_pinned_not_steady():
+    """alpha_LE at its bound 0 wherever the long extensors pull: sd 0, but 'pinned'."""
+    fr = synthetic(EC=2.0, EI=2.0)
+    fr["alpha_LE"] = np.zeros_like(fr["t_s"])
+    v = next(f for f in FINDINGS if f.key == "alpha_le_steady").check(fr)
+    assert v.status == "pinned" and not v.holds and "bound" in v.pinned
+    fr["alpha_LE"] = np.full_like(fr["t_s"], 0.15)  # held near 0.15 by the optimum: a steady value, a pass
+    assert next(f for f in FINDINGS if f.key == "alpha_le_steady").check(fr).status == "holds"

@@ -15,10 +15,22 @@ def test_quick_report_has_both_literal_readings_margins_calibration_and_conflict
         assert {"id", "paper", "criterion", "mechanism", "readings"} <= set(e)
         for name in (REFERENCE, DEFAULT, "calibrated"):
             r = e["readings"][name]
-            assert {"value", "margin", "holds"} <= set(r)
-            assert (r["margin"] >= 0) == r["holds"]  # the margin's sign is the verdict
+            assert {"value", "margin", "holds", "status"} <= set(r)
+            assert r["holds"] == (r["status"] == "holds")
+            if r["status"] in ("holds", "fails"):
+                assert (r["margin"] >= 0) == r["holds"]  # the margin's sign is the verdict
+        rb = e["robustness"]
+        assert rb["samples"] == 3 and rb["reading"] == REFERENCE and 0 <= rb["p_holds"] <= 1
+        assert set(e["grade"].values()) <= {"robust", "knife_edge", "untestable", "fails"}
         if not (e["readings"][REFERENCE]["holds"] and e["readings"][DEFAULT]["holds"]):
             assert e["mechanism"], f"{e['id']} fails without a mechanism"
+            assert e["cause"] in {c["id"] for c in report["causes"]}
+            cf = e["counterfactual"]
+            if cf is not None:  # re-scored as claimed: its text is in the mechanism
+                assert {"set", "holds", "margin"} <= set(cf) and ("holds" if cf["holds"] else "still") in e["mechanism"]
+    assert sum(report["headline"][REFERENCE].values()) == len(FINDINGS)
+    assert {"choice", "key", "value"} <= set(report["literal_choices"][0])
+    assert "distinct causes" in text
     c = report["calibration"]
     assert {"method", "parameters", "in_sample", "held_out"} <= set(c)
     assert 0 <= c["held_out"] <= len(FINDINGS) and c["in_sample"] >= c["held_out"] - len(FINDINGS)
@@ -28,7 +40,7 @@ def test_quick_report_has_both_literal_readings_margins_calibration_and_conflict
 
 def _result(held: set[str]):
     """A fake evaluation: the findings in `held` hold with margin +0.5, the rest fail at -0.5."""
-    from mjfinger.study.findings import Condition, Verdict
+    from mjfinger.study.verdicts import Condition, Verdict
 
     def v(ok):
         return Verdict("x", (Condition("c", 1.0 if ok else 0.0, ">=", 0.5 if ok else 0.5, "", 1.0),))
@@ -63,3 +75,22 @@ def test_the_readings_document_is_the_studys_own_list():
     text = readings_text()
     assert all(f"`{name}`" in text for name in READINGS)
     assert body((REPO / "docs" / "readings.md").read_text()) == text
+
+
+def test_a_counterfactual_rescores_as_claimed():
+    """The counterfactual the study reports for es_about_8n (K = 0 on the reference) is
+    what `scorecard --set model.K_N_per_m=0` gives: the same verdict and margin."""
+    import subprocess
+    import sys
+
+    _, report = build(quick=True, samples=1, log=lambda s: None)
+    e = next(e for e in report["findings"] if e["id"] == "es_about_8n")
+    cf = e.get("counterfactual")
+    assert cf is not None and cf["set"] == {"model.K_N_per_m": "0"} and cf["reading"] == REFERENCE
+    p = subprocess.run([sys.executable, "-m", "mjfinger.scorecard", "--quick", "--samples", "1", "--json",
+                        "--set", "model.K_N_per_m=0"], capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, p.stderr[-2000:]
+    again = json.loads(p.stdout)
+    r = next(x for x in again["findings"] if x["id"] == "es_about_8n")["readings"][REFERENCE]
+    assert again["overrides"] == {"model.K_N_per_m": "0"}
+    assert r["holds"] == cf["holds"] and r["margin"] == cf["margin"]

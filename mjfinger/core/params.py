@@ -18,7 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from mjfinger.core.errors import InputFileError, ParameterError
+from mjfinger.core.errors import InputFileError, ParameterError, UserError
 
 STATUSES = ("paper", "public", "derived", "calibrated", "estimate")
 
@@ -355,3 +355,16 @@ def _load_defaults(path: str | Path | None) -> ParameterSet:
     params = ParameterSet({p.key: p for p in _flatten(tree, "", origin)}, domains)
     params.check_all(origin)
     return params
+
+
+def parse_sets(items: list[str] | None) -> dict[str, str]:
+    """`--set KEY=VALUE` options -> {KEY: VALUE} (the values as given; UserError on a malformed one)."""
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise UserError(f"--set {item!r}: expected KEY=VALUE, e.g. --set hand.palm_elevation_deg=40")
+        k, v = item.split("=", 1)
+        if not k.strip():
+            raise UserError(f"--set {item!r}: empty key")
+        out[k.strip()] = v
+    return out

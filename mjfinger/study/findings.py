@@ -12,9 +12,9 @@ does. Printed in docs/reproduction.md by mjfinger.study.scorecard.
 
 from __future__ import annotations
 
-import dataclasses
-from collections.abc import Callable
+import functools
 
+import mujoco
 import numpy as np
 
 from mjfinger import JOINTS, TENDON_INDEX, TENDONS
@@ -22,16 +22,19 @@ from mjfinger.core.params import load_defaults
 from mjfinger.io.frames import column_block
 from mjfinger.io.frames import frames_of as columns
 from mjfinger.model.excursion import ExcursionModel
+from mjfinger.model.finger import Finger
+from mjfinger.study.verdicts import Finding, Verdict, _cond
 
 SILENT_N = 0.05  # a tendon "silent" below this force [N] (~1% of the extensor forces at 1 N)
 ACTIVE_N = 0.1
 
 
 def study_columns(res) -> dict[str, np.ndarray]:
-    """The frames.csv columns of a RunResult, in memory (mjfinger.io.frames), plus the
-    run's K [N/m], which some findings need."""
+    """The frames.csv columns of a RunResult, in memory (mjfinger.io.frames), plus what
+    some findings need of the run's parameters: K [N/m] and alpha_LE's bounds."""
     fr = columns(res)
     fr["K_N_per_m"] = float(res.experiment.params.si("model.K_N_per_m"))
+    fr["alpha_bounds_LE"] = tuple(float(x) for x in res.experiment.params.si("model.alpha_bounds.LE"))
     return fr
 
 
@@ -61,81 +64,12 @@ def _mean(x, m):
     return float(np.mean(x[m])) if m.any() else float("nan")
 
 
-@dataclasses.dataclass(frozen=True)
-class Condition:
-    """One comparison: `value` `op` `threshold` (op '>=' or '<='), in `unit`. The margin
-    is signed (>= 0: the condition holds) and relative to max(|threshold|, floor)."""
-
-    name: str
-    value: float
-    op: str
-    threshold: float
-    unit: str = ""
-    floor: float = 1e-9
-
-    @property
-    def margin(self) -> float:
-        if not np.isfinite(self.value):
-            return float("-inf")
-        return self.value - self.threshold if self.op == ">=" else self.threshold - self.value
-
-    @property
-    def relative(self) -> float:
-        return self.margin / max(abs(self.threshold), self.floor)
-
-    @property
-    def holds(self) -> bool:
-        return bool(self.margin >= 0)
 
 
-@dataclasses.dataclass(frozen=True)
-class Verdict:
-    """What a run gives for a finding: a text with the numbers, and its conditions.
-    It holds when every condition does; its margin is that of the binding condition
-    (the smallest relative margin)."""
-
-    text: str
-    conditions: tuple[Condition, ...]
-
-    @property
-    def holds(self) -> bool:
-        return all(c.holds for c in self.conditions)
-
-    @property
-    def binding(self) -> Condition:
-        return min(self.conditions, key=lambda c: c.relative)
-
-    @property
-    def margin(self) -> float:
-        """Relative margin of the binding condition (>= 0 holds)."""
-        return float(self.binding.relative)
-
-    def margin_text(self) -> str:
-        b = self.binding
-        if not np.isfinite(b.margin):
-            return f"{b.name}: not defined"
-        return f"{b.name} {b.value:.3g} {b.op} {b.threshold:.3g}{(' ' + b.unit) if b.unit else ''}: margin {b.margin:+.3g}{(' ' + b.unit) if b.unit else ''} ({100 * b.relative:+.0f}%)"
 
 
-@dataclasses.dataclass(frozen=True)
-class Finding:
-    """key; experiment ('pinch', 'pinch-strong', 'disc', or 'force-sweep'); paper: the
-    sentence, verbatim; text: a short name; criterion and reason: how the words became
-    numbers; check(frames) -> Verdict; mechanism(frames) -> a sentence with numbers
-    on what decides the verdict (None where the verdict speaks for itself)."""
-
-    key: str
-    experiment: str
-    paper: str
-    text: str
-    criterion: str
-    reason: str
-    check: Callable[[dict], Verdict]
-    mechanism: Callable[[dict], str] | None = None
 
 
-def _cond(name, value, op, threshold, unit="", floor=1e-9):
-    return Condition(name, float(value), op, float(threshold), unit, floor)
 
 
 # --- excursions ---------------------------------------------------------------
@@ -261,10 +195,14 @@ def _bands_mechanism(fr):
 
 def _es_8n_mechanism(fr):
     k, es = _es_peak(fr)
-    ext = float(_ext(fr)[k])
-    return (f"at the ES peak the long extensors carry {ext:.2f} N and alpha_LE = {fr['alpha_LE'][k]:.2f}: eq. (14d) passes "
-            f"(1 - 2 alpha_LE) = {1 - 2 * fr['alpha_LE'][k]:.2f} of it to ES, so ES follows the extensors' braking force; its "
-            "size is set by the braking (moment arms and movement time), not by the elasticity")
+    F = lambda t: float(_f(fr, t)[k])
+    a_lu, a_ui, a_le = (float(fr[f"alpha_{x}"][k]) for x in ("LU", "UI", "LE"))
+    parts = {"the long extensors (1 - 2 alpha_LE) F_LE": (1 - 2 * a_le) * float(_ext(fr)[k]),
+             "the intrinsics (1 - alpha_LU) F_LU + (1 - alpha_UI) F_UI": (1 - a_lu) * F("LU") + (1 - a_ui) * F("UI"),
+             "the band elasticity K (eps_RB + eps_UB)": fr["K_N_per_m"] * (fr["eps_RB_mm"][k] + fr["eps_UB_mm"][k]) * 1e-3}
+    big = max(parts, key=lambda n: abs(parts[n]))
+    return (f"eq. (14d) splits the ES peak ({es:.2f} N at t = {1e3 * fr['t_s'][k]:.0f} ms) into "
+            + ", ".join(f"{n} {v:.2f} N" for n, v in parts.items()) + f"; the largest part is {big}")
 
 
 def _es_8n(fr):
@@ -285,14 +223,17 @@ def _rb_ub(fr):
 
 
 def _rb_ub_mechanism(fr):
-    d = float(np.max(np.abs(fr["eps_RB_mm"] - fr["eps_UB_mm"])))
-    return (f"Table 2 gives RB and UB different PIP coefficients (b 2.54 / 1.7, h -0.47 / 0.57 mm), so eps_RB - eps_UB "
-            f"reaches {d:.2f} mm and K = {fr['K_N_per_m']:.0f} N/m turns that into {fr['K_N_per_m'] * d * 1e-3:.2f} N "
-            "between the bands (eqs. 14b-c); only K = 0 makes them equal")
+    k = int(np.argmax(np.abs(_f(fr, "RB") - _f(fr, "UB"))))
+    intr = float(fr["alpha_LU"][k] * _f(fr, "LU")[k] - fr["alpha_UI"][k] * _f(fr, "UI")[k])
+    elastic = -fr["K_N_per_m"] * float(fr["eps_RB_mm"][k] - fr["eps_UB_mm"][k]) * 1e-3
+    return (f"eqs. (14b-c) give RB - UB = (alpha_LU F_LU - alpha_UI F_UI) - K (eps_RB - eps_UB); at the largest "
+            f"difference (t = {1e3 * fr['t_s'][k]:.0f} ms) the intrinsics' part is {intr:.2f} N and the elastic part "
+            f"{elastic:.2f} N (Table 2 gives RB and UB different PIP coefficients): the bands are equal only when both vanish")
 
 
 # --- alphas ---------------------------------------------------------------------------
 CARRIES_N = 0.05  # a muscle 'carries force' above this: its alpha is defined by the optimum there
+PINNED_SHARE = 0.5  # a value at a bound in more than half its frames is the bound's, not the model's
 
 
 def _alpha_over(fr, alpha, force, m):
@@ -303,7 +244,7 @@ def _alpha_over(fr, alpha, force, m):
 
 def _alpha_lu(fr):
     a, n, tot = _alpha_over(fr, "alpha_LU", _f(fr, "LU"), phase_masks(fr)["all"])
-    dev = float(np.max(np.abs(a - 0.67))) if n else 0.0
+    dev = float(np.max(np.abs(a - 0.67))) if n else float("nan")  # no frame with LU force: untestable
     return Verdict(f"alpha_LU within {dev:.3f} of 0.67 over the {n} of {tot} frames where LU carries force"
                    + ("" if n else " (LU carries no force: alpha_LU stays at its prior)"),
                    (_cond("max |alpha_LU - 0.67|", dev, "<=", 0.05),))
@@ -311,7 +252,7 @@ def _alpha_lu(fr):
 
 def _alpha_ui_free(fr):
     a, n, tot = _alpha_over(fr, "alpha_UI", _f(fr, "UI"), phase_masks(fr)["free"])
-    dev = float(np.max(np.abs(a - 0.333))) if n else 0.0
+    dev = float(np.max(np.abs(a - 0.333))) if n else float("nan")  # no free frame with UI force: untestable
     return Verdict(f"alpha_UI within {dev:.3f} of 0.333 in free motion ({n} of {tot} frames with UI force)",
                    (_cond("max |alpha_UI - 0.333| (free)", dev, "<=", 0.02),))
 
@@ -321,8 +262,8 @@ def _alpha_at_bound_mechanism(alpha, tendon, prior):
         a, n, tot = _alpha_over(fr, alpha, _f(fr, tendon), phase_masks(fr)["free"])
         at0 = float(np.mean(a <= 1e-6)) if n else float("nan")
         return (f"where {tendon} carries force ({n} of {tot} free-motion frames) the optimum puts {alpha} at its bound 0 in "
-                f"{100 * at0:.0f}% of them: the cost (eq. 17) is indifferent to how the force is shared, and only the 1e-6 "
-                f"tie-break pulls toward the prior {prior}, so the share that meets the moments best wins")
+                f"{100 * at0:.0f}% of them, away from the paper's initial {prior}: the share of {tendon}'s force the "
+                "band takes is chosen by the global optimum, not carried from a start value")
     return mech
 
 
@@ -352,14 +293,18 @@ def _alpha_le_mechanism(fr):
     a, n, _ = _alpha_over(fr, "alpha_LE", _ext(fr), phase_masks(fr)["all"])
     lo = float(np.mean(a <= 1e-6)) if n else float("nan")
     return (f"alpha_LE sits at its lower bound 0 in {100 * lo:.0f}% of the frames with long-extensor force: the optimum "
-            "sends the whole long-extensor force to ES (1 - 2 alpha_LE = 1) because the bands' share is not needed; "
-            "nothing in eqs. (14)-(17) pulls alpha_LE to 0.15")
+            "sends the whole long-extensor force to ES (1 - 2 alpha_LE = 1)")
 
 
 def _alpha_le_steady(fr):
     a, n, _ = _alpha_over(fr, "alpha_LE", _ext(fr), phase_masks(fr)["all"])
     sd = float(np.std(a)) if n else float("nan")
-    return Verdict(f"alpha_LE sd {sd:.3f} over the {n} frames with long-extensor force", (_cond("sd alpha_LE", sd, "<=", 0.05),))
+    lo, hi = fr["alpha_bounds_LE"]
+    at_bound = float(np.mean((a <= lo + 1e-6) | (a >= hi - 1e-6))) if n else 0.0
+    pinned = (f"alpha_LE sits at a bound of eq. (14) in {100 * at_bound:.0f}% of those frames: constant because held there, "
+              "not the paper's steady ~0.15") if at_bound > PINNED_SHARE else ""
+    return Verdict(f"alpha_LE sd {sd:.3f} over the {n} frames with long-extensor force", (_cond("sd alpha_LE", sd, "<=", 0.05),),
+                   pinned=pinned)
 
 
 def _ui_zero_load(fr):
@@ -400,13 +345,30 @@ def _dip_smallest(fr):
                    (_cond("smallest (min(MP, PIP) - DIP) / min(MP, PIP)", gap, ">=", 0.05),))
 
 
+@functools.cache
+def _distal_paths() -> tuple[str, ...]:
+    """The tendons whose MJCF path ends on the distal phalanx (models/index_finger.xml)."""
+    f = Finger.load("mujoco")
+    m, out = f.model, []
+    for t in TENDONS:
+        tid = m.tendon(t).id
+        sites = [w for w in range(m.tendon_adr[tid], m.tendon_adr[tid] + m.tendon_num[tid])
+                 if m.wrap_type[w] == mujoco.mjtWrap.mjWRAP_SITE]
+        if m.site_bodyid[m.wrap_objid[sites[-1]]] == m.body("distal").id:
+            out.append(t)
+    return tuple(out)
+
+
 def _dip_mechanism(fr):
     m = phase_masks(fr)["static"]
-    te, fdp = _mean(_f(fr, "TE"), m), _mean(_f(fr, "FDP"), m)
     dip, pip = _mean(fr["reaction_DIP_N"], m), _mean(fr["reaction_PIP_N"], m)
-    return (f"in the static pinch the DIP reaction ({dip:.2f} N) is about the PIP's ({pip:.2f} N): the tendons that cross "
-            f"the DIP (FDP {fdp:.2f} N, TE {te:.2f} N) press it as hard as the PIP is pressed, because the extra PIP "
-            "crossers (FDS, ES, the bands) carry little under load")
+    ends = {t: _mean(_f(fr, t), m) for t in _distal_paths()}
+    load = _mean(np.sqrt(fr["tip_fx_N"] ** 2 + fr["tip_fy_N"] ** 2 + fr["tip_fz_N"] ** 2), m)
+    return (f"in the static pinch the DIP reaction ({dip:.2f} N, PIP {pip:.2f} N) balances the load ({load:.2f} N) and "
+            "every tendon path that ends on the distal phalanx in the model: " + ", ".join(f"{t} {v:.2f} N" for t, v in
+                                                                                        ends.items())
+            + ("; FDP, TE and the load alone do not account for it" if ends.get("FDP", 0) + ends.get("TE", 0) + load < 0.9 * dip
+               else ""))
 
 
 def _joint_magnitude(fr):

@@ -25,12 +25,13 @@ import numpy as np
 from mjfinger import __version__
 from mjfinger.config.experiment import ineffective_reason, load_experiment
 from mjfinger.core.errors import UserError
-from mjfinger.core.params import load_defaults
+from mjfinger.core.params import load_defaults, parse_sets
 from mjfinger.core.status import SOLVED
 from mjfinger.dynamics.pipeline import run_pipeline
 from mjfinger.output.plots import finish_figure, pyplot, wrap_title
-from mjfinger.study import docgen
-from mjfinger.study.findings import FINDINGS, UNSCORED, Verdict, phase_masks, study_columns
+from mjfinger.study import docgen, grading
+from mjfinger.study.findings import FINDINGS, UNSCORED, phase_masks, study_columns
+from mjfinger.study.verdicts import Verdict
 
 NEG_ZERO = re.compile(r"-(0\.0+)(?!\d)")
 REFERENCE = "literal_analytic"
@@ -154,17 +155,18 @@ def estimate_ranges() -> dict[str, tuple[float, float]]:
     return dict(sorted(out.items()))
 
 
-def search(samples: int, seed: int, log) -> tuple[dict[str, tuple[float, float]], list[tuple[dict[str, str], dict]]]:
+def search(samples: int, seed: int, log, extra: dict[str, str] | None = None
+           ) -> tuple[dict[str, tuple[float, float]], list[tuple[dict[str, str], dict]]]:
     """Random settings of the estimate parameters within their ranges (on the reference
-    reading), each evaluated: [(overrides, result)]."""
-    ranges = estimate_ranges()
+    reading, with `extra` on top), each evaluated: [(overrides, result)]."""
+    ranges = {k: v for k, v in estimate_ranges().items() if k not in (extra or {})}
     rng = np.random.default_rng(seed)
     out = []
     for i in range(samples):
-        ov = dict(ANALYTIC)
+        ov = {**ANALYTIC, **(extra or {})}
         for k, (lo, hi) in ranges.items():
             ov[k] = repr(float(lo + (hi - lo) * rng.random()))
-        log(f"scorecard: calibration sample {i + 1}/{samples} ...")
+        log(f"scorecard: uncertainty sample {i + 1}/{samples} ...")
         try:
             out.append((ov, evaluate(ov)))
         except Exception as exc:  # an unsolvable corner of the ranges: recorded, not fatal
@@ -256,18 +258,45 @@ def margin_figure(results: dict[str, dict], path: Path) -> None:
     finish_figure(fig, Path(path))
 
 
+FULL_SAMPLES, QUICK_SAMPLES = 64, 20  # uncertainty samples of the full and the quick study
+
+
+def _counterfactual(f, reading: str, extra: dict[str, str], cache: dict, log) -> dict | None:
+    """The finding re-scored under its counterfactual change (grading.COUNTERFACTUALS) on
+    top of the reading where it fails; None when it has none."""
+    if f.key not in grading.COUNTERFACTUALS:
+        return None
+    change, what = grading.COUNTERFACTUALS[f.key]
+    ov = {**READINGS[reading][0], **extra, **change}
+    key = tuple(sorted(ov.items()))
+    if key not in cache:
+        log(f"scorecard: counterfactual {change} on '{reading}' ...")
+        try:
+            cache[key] = evaluate(ov)
+        except UserError as exc:  # a change the run refuses: reported as such
+            cache[key] = {k.key: (None, str(exc)) for k in FINDINGS}
+    v, _ = cache[key][f.key]
+    return {"set": change, "what": what, "reading": reading, "holds": v is not None and v.holds,
+            "status": "solve failed (infeasible under the change)" if v is None else v.status,
+            "margin": None if v is None else float(v.margin),
+            "margin_text": "" if v is None else NEG_ZERO.sub(r"\1", v.margin_text())}
+
+
 def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, figure: Path | None = None,
+          overrides: dict[str, str] | None = None,
           log=lambda s: print(s, file=sys.stderr, flush=True)) -> tuple[str, dict]:
     """(docs/reproduction.md text, the JSON report). quick: the two literal readings and
-    a 4-sample calibration (CI); the full study runs every reading and 40 samples."""
+    QUICK_SAMPLES uncertainty samples (CI); the full study runs every reading and
+    FULL_SAMPLES. overrides (`--set`): applied on top of every reading and sample."""
     t0 = time.perf_counter()
+    extra = dict(overrides or {})
     names = [REFERENCE, DEFAULT] if quick else list(READINGS)
     results = {}
     for name in names:
         log(f"scorecard: reading '{name}' ...")
-        results[name] = evaluate(READINGS[name][0])
-    n_samples = samples if samples is not None else (4 if quick else 40)
-    ranges, found = search(n_samples, seed, log)
+        results[name] = evaluate({**READINGS[name][0], **extra})
+    n_samples = samples if samples is not None else (QUICK_SAMPLES if quick else FULL_SAMPLES)
+    ranges, found = search(n_samples, seed, log, extra)
     calib = calibrate([(ov, r) for ov, r in found]) if found else None
     settings = [(n, results[n]) for n in names] + [(f"sample{i}", r) for i, (_, r) in enumerate(found)]
     conf = conflicts(settings)
@@ -293,22 +322,59 @@ def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, fig
         "conflicts": conf,
         "seconds": None,
     }
+    keys = [f.key for f in FINDINGS]
+    robust = grading.robustness([r for _, r in found], keys, _holds)
+    cf_cache: dict[tuple, dict] = {}
+    failing: set[str] = set()
     for f in FINDINGS:
         entry = {"id": f.key, "experiment": f.experiment, "paper": f.paper, "criterion": f.criterion, "reason": f.reason,
-                 "mechanism": "", "readings": {}}
+                 "mechanism": "", "readings": {}, "robustness": {**robust[f.key], "reading": REFERENCE}, "grade": {}}
         for n, res in results.items():
             v, mech = res[f.key]
+            status = "solve failed" if v is None else v.status
             entry["readings"][n] = {"value": "solve failed" if v is None else NEG_ZERO.sub(r"\1", v.text),
                                     "margin": None if v is None else float(v.margin),
                                     "margin_text": "" if v is None else NEG_ZERO.sub(r"\1", v.margin_text()),
-                                    "holds": _holds(res[f.key])}
+                                    "holds": _holds(res[f.key]), "status": status,
+                                    **({"pinned": v.pinned} if v is not None and v.pinned else {})}
             if n in (REFERENCE, DEFAULT) and mech and not entry["mechanism"]:
                 entry["mechanism"] = f"({n}) {mech}"  # the reference's when it fails there, else the default's
+        for n in (REFERENCE, DEFAULT):
+            e = entry["readings"][n]
+            entry["grade"][n] = grading.grade(e["holds"], e["status"], robust[f.key]["p_holds"])
+        fails_in = [n for n in (REFERENCE, DEFAULT) if not entry["readings"][n]["holds"]]
+        if fails_in:
+            failing.add(f.key)
+            entry["cause"] = next((c["id"] for c in grading.CAUSES if f.key in c["findings"]), f.key)
+            entry["counterfactual"] = _counterfactual(f, fails_in[0], extra, cf_cache, log)
+            cf = entry["counterfactual"]
+            if cf is not None:
+                said = (f" Counterfactual ({cf['what']}, `--set {' '.join(f'{k}={v}' for k, v in cf['set'].items())}` on "
+                        f"{cf['reading']}): {'holds' if cf['holds'] else 'still ' + cf['status']}"
+                        + (f" ({cf['margin_text']})" if cf["margin_text"] else "") + ".")
+                entry["mechanism"] = (entry["mechanism"] or entry["readings"][fails_in[0]]["margin_text"]) + said
         report["findings"].append(entry)
+    report["causes"] = grading.causes_of(failing)
+    report["literal_choices"] = grading.literal_choices()
+    report["headline"] = {n: {g: sum(e["grade"][n] == g for e in report["findings"])
+                              for g in ("robust", "knife_edge", "untestable", "fails")} for n in (REFERENCE, DEFAULT)}
+    report["overrides"] = extra
     report["seconds"] = round(time.perf_counter() - t0, 1)
     if figure is not None:
         margin_figure(results, figure)
     return markdown(report, results, figure), report
+
+
+def headline_text(report: dict) -> str:
+    """The graded counts of the two literal readings and the number of distinct causes."""
+    n_f = len(report["findings"])
+    parts = []
+    for n in (REFERENCE, DEFAULT):
+        h = report["headline"][n]
+        parts.append(f"under `{n}`: **{h['robust']} robust passes**, {h['knife_edge']} knife-edge passes, "
+                     f"{h['untestable']} untestable, {h['fails']} failures")
+    return (f"Of {n_f} findings, " + "; ".join(parts) + f". The failures have **{len(report['causes'])} distinct "
+            "causes** (below).")
 
 
 def markdown(report: dict, results: dict, figure: Path | None) -> str:
@@ -336,17 +402,35 @@ def markdown(report: dict, results: dict, figure: Path | None) -> str:
     for f, e in zip(FINDINGS, report["findings"]):
         a, b = e["readings"][REFERENCE], e["readings"][DEFAULT]
         L.append(f"| **{f.key}** ({f.experiment}) | \"{_md(f.paper)}\" | {_md(f.criterion)} | {_md(a['value'])}; "
-                 f"**{'holds' if a['holds'] else 'fails'}** ({_md(a['margin_text'])}) | {_md(b['value'])}; "
-                 f"**{'holds' if b['holds'] else 'fails'}** ({_md(b['margin_text'])}) |")
-    ra, rb = (sum(e["readings"][n]["holds"] for e in report["findings"]) for n in (REFERENCE, DEFAULT))
-    L += ["", f"**{ra} of {n_f}** findings hold under `{REFERENCE}`, **{rb} of {n_f}** under `{DEFAULT}`.", "",
-          "## Why the failing findings fail", "",
-          "One sentence per finding that fails under a literal reading, naming what decides it, with the number that shows it.", ""]
+                 f"**{a['status']}** ({_md(a['margin_text'])}) | {_md(b['value'])}; "
+                 f"**{b['status']}** ({_md(b['margin_text'])}) |")
+    L += ["", headline_text(report), "",
+          "A pass is *robust* when the finding holds in at least "
+          f"{100 * grading.ROBUST_P:.0f}% of the uncertainty samples (p_holds, the `estimate` parameters drawn within "
+          f"their ranges on `{REFERENCE}`), else a *knife edge*; *untestable* counts the findings whose condition was "
+          "tested on no frame or whose quantity sits at a bound of the optimisation (pinned).", "",
+          "| finding | p_holds | grade under " + REFERENCE + " | grade under " + DEFAULT + " |", "|---|---|---|---|"]
+    for e in report["findings"]:
+        ph = e["robustness"]["p_holds"]
+        L.append(f"| {e['id']} | {'-' if ph is None else f'{ph:.2f}'} ({e['robustness']['samples']}) | "
+                 f"{e['grade'][REFERENCE]} | {e['grade'][DEFAULT]} |")
+    L += ["", "## Why the failing findings fail", "",
+          "One sentence per finding that fails under a literal reading, naming what decides it, with the number that shows "
+          "it, and the counterfactual: one change that tests the mechanism, re-scored on the reading where it fails.", ""]
     for f, e in zip(FINDINGS, report["findings"]):
         fails = [n for n in (REFERENCE, DEFAULT) if not e["readings"][n]["holds"]]
         if fails:
             mech = e["mechanism"] or "the margin above is the whole story: " + e["readings"][fails[0]]["margin_text"]
             L.append(f"- **{f.key}** (fails under {', '.join(fails)}): {mech}")
+    L += ["", f"## Causes: {len(report['causes'])} behind the failing findings", "",
+          "The failing findings grouped by what produces them (mjfinger/study/grading.py); a finding alone in its group "
+          "has no shared cause identified.", ""]
+    for c in report["causes"]:
+        L.append(f"- **{c['id']}** ({len(c['findings'])}: {', '.join(c['findings'])}): {c['text']}")
+    L += ["", "## Choices the literal reading makes where the paper prints nothing", ""]
+    for c in report["literal_choices"]:
+        alt = f"; alternative: {c['alternative']}" if c.get("alternative") else ""
+        L.append(f"- {c['choice']}: `{c['key']}` = {_md(str(c['value']))} {c['unit']}{alt}")
     L += ["", "## Readings side by side", "", "Cells: verdict and relative margin of the binding condition.", ""]
     if figure is not None:
         L += [f"![finding x reading margins]({figure.name})", ""]
@@ -420,9 +504,12 @@ def main(argv=None) -> int:
     (--write: the full study only; a --quick or resized study never overwrites the doc);
     --readings: docs/readings.md (mjfinger.study.docgen)."""
     ap = docgen.parser("python -m mjfinger.scorecard", __doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="the two literal readings and a 4-sample calibration (about a "
-                    "minute); printed, never written over the doc")
-    ap.add_argument("--samples", type=int, help="calibration samples (default 40; 4 with --quick)")
+    ap.add_argument("--quick", action="store_true", help=f"the two literal readings and {QUICK_SAMPLES} uncertainty samples "
+                    "(a few minutes); printed, never written over the doc")
+    ap.add_argument("--samples", type=int, help=f"uncertainty (and calibration) samples (default {FULL_SAMPLES}; "
+                    f"{QUICK_SAMPLES} with --quick)")
+    ap.add_argument("--set", action="append", metavar="KEY=VALUE", help="re-score with this parameter or reading set on "
+                    "top of every reading and sample (repeatable); printed, never written over the doc")
     ap.add_argument("--seed", type=int, default=0, help="seed of the calibration search (default 0)")
     ap.add_argument("--json", action="store_true", help="print the JSON report on stdout instead of the markdown")
     ap.add_argument("--readings", action="store_true", help="docs/readings.md (the list of readings) instead of the study")
@@ -432,17 +519,20 @@ def main(argv=None) -> int:
                           lambda args, figure_dir: readings_text())
 
     def refuse(args):
-        if args.quick or (args.samples is not None and args.samples != 40) or args.seed != 0 or args.json:
-            return ("--write: docs/reproduction.md is the full study (every reading, 40 calibration samples, seed 0); "
-                    "--quick, --samples, --seed and --json print instead")
+        if args.quick or (args.samples is not None and args.samples != FULL_SAMPLES) or args.seed != 0 or args.json or args.set:
+            return (f"--write: docs/reproduction.md is the full study (every reading, {FULL_SAMPLES} uncertainty samples, "
+                    "seed 0, no --set); --quick, --samples, --seed, --set and --json print instead")
         return None
 
     def build_doc(args, figure_dir):
         if args.samples is not None and args.samples < 1:
-            raise UserError(f"--samples {args.samples}: expected a positive number of calibration samples (the "
-                            "calibration needs at least one)")
+            raise UserError(f"--samples {args.samples}: expected a positive number of uncertainty samples (the "
+                            "robustness and the calibration need at least one)")
         figure = None if figure_dir is None else figure_dir / "reproduction.png"
-        text, report = build(quick=args.quick, samples=args.samples, seed=args.seed, figure=figure)
+        overrides = parse_sets(args.set)
+        if overrides:
+            load_experiment("pinch", overrides)  # a key or value the run refuses: one error line, before the study
+        text, report = build(quick=args.quick, samples=args.samples, seed=args.seed, figure=figure, overrides=overrides)
         return json.dumps(report, indent=1, default=float) if args.json else text
 
     return docgen.run(argv, ap, "docs/reproduction.md", "python -m mjfinger.scorecard --write", build_doc,

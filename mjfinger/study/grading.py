@@ -1,0 +1,147 @@
+"""How the study grades its verdicts beyond holds/fails: robustness over the parameter
+uncertainty, counterfactual changes that make a failing finding hold, the root causes
+that group the failures, and the choices the literal reading makes where the paper
+prints nothing.
+
+- Robustness: `p_holds` of a finding is the share of the calibration search's samples
+  (the `estimate` parameters drawn uniformly within their ranges, on the reference
+  reading) in which it holds. A pass with p_holds >= ROBUST_P is robust, below it a
+  knife edge.
+- Counterfactuals: COUNTERFACTUALS names, for a finding, one change (a `--set` of a
+  parameter or reading) that tests its mechanism; the study re-scores the finding under
+  it, on top of the reading where it fails, and reports whether it then holds and by how
+  much. The mechanism text of a failing finding ends with that result, so the text says
+  only what a run showed.
+- Causes: CAUSES groups the findings whose failures one mechanism produces; the study
+  reports how many distinct causes the failing findings have.
+- literal_choices: what the literal reading fixes that the paper does not print, each
+  with its value (from the parameters) and the reading that tries the alternative.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mjfinger.config.experiment import load_experiment
+from mjfinger.core.params import load_defaults
+from mjfinger.dynamics.analysis_model import palm_elevation_from_horizontal
+from mjfinger.model.finger import Finger
+
+ROBUST_P = 0.8  # a pass that holds in at least this share of the uncertainty samples is robust
+
+COUNTERFACTUALS: dict[str, tuple[dict[str, str], str]] = {
+    # finding: (the change, what it tests)
+    "es_about_8n": ({"model.K_N_per_m": "0"}, "the band elasticity removed (K = 0)"),
+    "es_large_elastic": ({"model.epsilon_reading": "flipped"}, "eps of eq. (13b) with its sign reversed"),
+    "rb_equals_ub": ({"model.K_N_per_m": "0"}, "the band elasticity removed (K = 0)"),
+    "extensors_brake": ({"trajectory.move_end_s": "0.14"}, "the pinch in 90 ms (Cole & Abbs) instead of 150 ms"),
+    "fds_silent": ({"load.direction": "pad_normal"}, "the pinch force square to the pulp instead of vertical"),
+    "strong_fds_first": ({"load.direction": "pad_normal"}, "the pinch force square to the pulp instead of vertical"),
+    "intrinsics_silent": ({"model.alpha_bounds.UI": "[0.333, 0.333]"}, "alpha_UI fixed at the paper's initial 0.333"),
+    "ui_practically_zero": ({"model.alpha_bounds.UI": "[0.333, 0.333]"}, "alpha_UI fixed at the paper's initial 0.333"),
+    "alpha_ui_free": ({"model.alpha_bounds.UI": "[0.333, 0.333]"}, "alpha_UI fixed at the paper's initial 0.333"),
+    "alpha_ui_falls": ({"load.direction": "pad_normal"}, "the pinch force square to the pulp instead of vertical"),
+    "alpha_le": ({"model.alpha_bounds.LE": "[0.15, 0.5]"}, "alpha_LE held at or above the paper's 0.15"),
+    "alpha_le_steady": ({"model.alpha_bounds.LE": "[0.15, 0.5]"}, "alpha_LE held at or above the paper's 0.15"),
+    "bands_follow_extensor": ({"model.alpha_bounds.LE": "[0.15, 0.5]"}, "alpha_LE held at or above the paper's 0.15"),
+    "alpha_lu": ({"load.direction": "pad_normal"}, "the pinch force square to the pulp instead of vertical"),
+    "mp_pip_similar": ({"model.moment_arm_source": "analytic"}, "the paper's analytic moment arms instead of the routes"),
+    "dip_smallest": ({"model.lu_origin": "fixed"}, "the LU origin fixed to the hand (no -E_FDP in eq. 4i)"),
+    "joint_forces_6_9n": ({"model.lu_origin": "fixed"}, "the LU origin fixed to the hand (no -E_FDP in eq. 4i)"),
+    "disc_ec_large": ({"model.K_N_per_m": "0"}, "the band elasticity removed (K = 0)"),
+}
+
+CAUSES: list[dict] = [
+    {"id": "vertical_load_demand", "findings": ["fds_silent", "strong_fds_first", "intrinsics_silent", "alpha_lu"],
+     "text": "the vertical pinch load asks an MP:PIP moment ratio FDP's arms cannot give, so the cheap MP flexors "
+             "(FDS, RI, UI) join it"},
+    {"id": "ui_recruitment", "findings": ["ui_practically_zero", "alpha_ui_free", "alpha_ui_falls"],
+     "text": "UI is recruited already in free motion with alpha_UI at a bound, where the paper's UI is silent at 0.333"},
+    {"id": "alpha_le_bound", "findings": ["alpha_le", "alpha_le_steady", "bands_follow_extensor"],
+     "text": "alpha_LE held at its bound 0: the long extensors pass nothing to the bands"},
+    {"id": "band_elasticity", "findings": ["es_about_8n", "es_large_elastic", "rb_equals_ub"],
+     "text": "the band elasticity K (eps_RB + eps_UB) of eq. (14) with eps measured from the straight finger"},
+    {"id": "movement_time", "findings": ["extensors_brake"],
+     "text": "the 150 ms movement decelerates too gently for the extensors' braking to show"},
+    {"id": "route_placement", "findings": ["mp_pip_similar", "dip_smallest", "joint_forces_6_9n"],
+     "text": "where the tendon routes cross the joints sets the joint reactions' balance"},
+    {"id": "disc_load", "findings": ["disc_ec_large", "disc_fdp_grip", "disc_ui_adductor"],
+     "text": "the disc load is reconstructed (the paper's Fig. 4 was lost): its direction decides the disc findings"},
+]
+
+
+def robustness(samples: list[dict], keys: list[str], holds) -> dict[str, dict]:
+    """{finding: {p_holds, samples}} over the search's results (holds(result_entry) -> bool)."""
+    n = len(samples)
+    return {k: {"p_holds": (float(np.mean([holds(r[k]) for r in samples])) if n else None), "samples": n}
+            for k in keys}
+
+
+def grade(holds: bool, status: str, p_holds: float | None) -> str:
+    """One word a headline counts: robust | knife_edge | untestable | fails (pinned counts as untestable:
+    the quantity is the bound's)."""
+    if status in ("untestable", "pinned"):
+        return "untestable"
+    if not holds:
+        return "fails"
+    return "robust" if p_holds is not None and p_holds >= ROBUST_P else "knife_edge"
+
+
+def causes_of(failing: set[str]) -> list[dict]:
+    """The causes that account for the failing findings, each with those of its findings
+    that fail; a failing finding in no group is its own cause."""
+    out, seen = [], set()
+    for c in CAUSES:
+        hit = [f for f in c["findings"] if f in failing]
+        if hit:
+            out.append({"id": c["id"], "text": c["text"], "findings": hit})
+            seen |= set(hit)
+    out += [{"id": f, "text": "no shared cause identified", "findings": [f]} for f in sorted(failing - seen)]
+    return out
+
+
+def literal_choices() -> list[dict]:
+    """What the literal reading fixes where the paper prints nothing, with the value it
+    uses (from the parameters and the built-in pinch) and the reading that tries another."""
+
+    exp = load_experiment("pinch")
+    p, d = exp.params, load_defaults()
+    tip_drop = _fingertip_drop_mm(exp)
+
+    def val(key):
+        return {"key": key, "value": p.value(key), "unit": p[key].unit, "source": p[key].source}
+
+    return [
+        {"choice": "'completely abducted' read as MP ab/adduction 0 deg", **val("trajectory.mp_add_deg"),
+         "alternative": "abducted (-20 deg)"},
+        {"choice": "the pinch movement lasts 150 ms (the paper's source, Cole & Abbs, reports about 90 ms)",
+         "key": "trajectory.move_end_s", "value": [p.value("trajectory.move_start_s"), p.value("trajectory.move_end_s")],
+         "unit": "s", "alternative": "movement_90ms"},
+        {"choice": f"the end posture of the pinch: the fingertip site drops {tip_drop:.0f} mm from the start posture "
+                   "(the source's description says about 3 cm)",
+         "key": "trajectory.end_deg", "value": dict(zip(("mp_flex", "mp_add", "pip", "dip"),
+                                                        np.round(np.degrees(exp.trajectory.q[-1]), 2).tolist())),
+         "unit": "deg", "alternative": None},
+        {"choice": "the band stiffness K of eq. (14)", **val("model.K_N_per_m"), "alternative": "a sweep of K (docs/sensitivity.md)"},
+        {"choice": "the reference posture of eps in eq. (13b)", **val("model.epsilon_reading"),
+         "alternative": "eps_initial, eps_flipped, eps_band_es"},
+        {"choice": "the pulp centre's palmar offset, where the load acts", **val("model.pad.palmar_offset_mm"),
+         "alternative": "pad_palmar_2_5mm"},
+        {"choice": "the PCSAs of the seven muscles (the paper takes them from Chao & An)", "key": "model.pcsa_m2",
+         "value": {m: d.value(f"model.pcsa_m2.{m}") for m in ("FDS", "FDP", "EC", "EI", "RI", "UI", "LU")},
+         "unit": d["model.pcsa_m2.FDP"].unit, "source": d["model.pcsa_m2.FDP"].source, "alternative": None},
+        {"choice": "joint reactions computed along the MJCF tendon paths even under the analytic moment-arm source "
+                   "(the paper's reactions need a path's direction, which its excursion model does not give)",
+         "key": "model.moment_arm_source", "value": "analytic (moment arms) / MJCF routes (reaction directions)",
+         "unit": "-", "alternative": None},
+    ]
+
+
+def _fingertip_drop_mm(exp) -> float:
+    """How far the fingertip site falls [mm] (world z) from the pinch's first to its last frame."""
+    f = Finger.load("mujoco", palm_elevation_deg=palm_elevation_from_horizontal(exp.params))
+    z = []
+    for q in (exp.trajectory.q[0], exp.trajectory.q[-1]):
+        f.set_posture(q)
+        z.append(float(f.data.site_xpos[f.model.site("fingertip").id][2]))
+    return 1e3 * (z[0] - z[1])
