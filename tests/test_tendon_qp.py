@@ -308,3 +308,23 @@ def test_activations_and_the_strength_bound():
     np.testing.assert_allclose(bounded.F[fine], weak.F[fine], atol=1e-9)
     # and some frames the muscles cannot do at all (the demand exceeds their strength)
     assert any(s != FrameStatus.OK for s in bounded.status)
+
+
+def test_the_papers_sequential_local_solve_against_the_global_optimum():
+    """solver.method = paper_slsqp: the bilinear problem solved by SLSQP frame after frame
+    (each from the previous solution). Where it converges, its cost is never below the
+    convex QP's global optimum (to round-off), and its answer satisfies eqs. (14)-(15)."""
+    from mjfinger.dynamics.pipeline import run_pipeline
+
+    exp = load_experiment("pinch", {"trajectory.duration_s": "0.1", "trajectory.move_start_s": "0.01",
+                                    "trajectory.move_end_s": "0.09", "model.moment_arm_source": "analytic"})
+    glob = run_pipeline(exp)
+    local = run_pipeline(load_experiment("pinch", {"trajectory.duration_s": "0.1", "trajectory.move_start_s": "0.01",
+                                                   "trajectory.move_end_s": "0.09", "model.moment_arm_source": "analytic",
+                                                   "solver.method": "paper_slsqp"}))
+    mech = ExtensorMechanism.from_params(exp.params)
+    Jg, Jl = mech.muscle_cost(glob.F), mech.muscle_cost(local.F)
+    ok = np.array([s == "ok" for s in local.status])
+    assert ok.mean() > 0.9
+    assert np.all(Jl[ok] >= Jg[ok] * (1 - 1e-7) - 1e-12)  # a local optimum is never below the global one
+    assert local.residuals["torque_max_Nm"] < 1e-8 and local.residuals["constraint_max_N"] < 1e-6

@@ -12,7 +12,7 @@ from scipy.optimize import minimize
 
 from mjfinger import MUSCLES
 from mjfinger.core.status import FrameStatus
-from mjfinger.dynamics.extensor import ALPHAS, N_F, PCSA_REF_M2, ExtensorMechanism, FrameSolution, T
+from mjfinger.dynamics.extensor import ALPHAS, N_F, PCSA_REF_M2, ExtensorMechanism, FrameSolution, T, TendonForces
 
 
 class PaperSLSQP:
@@ -68,3 +68,29 @@ class PaperSLSQP:
         ok = res.success and np.max(np.abs(eq(res.x))) < 1e-6
         return FrameSolution(F.copy(), {k: float(v) for k, v in al.items()}, np.zeros(4), float(mech.muscle_cost(F)),
                              FrameStatus.OK if ok else FrameStatus.FAILED, int(res.nit))
+
+
+class PaperSequential:
+    """The paper's own computation, as its text implies it ("estimated together with the
+    forces using a non-linear optimization algorithm"; alpha_LU "remains approximately at
+    its initial value of 0.67"): the bilinear problem of eqs. (14)-(17) solved locally by
+    SLSQP frame after frame, the first frame from the paper's initial alphas
+    (model.alpha_prior: 0.67, 0.333, 0.33) and forces of 1 N, every later frame from the
+    previous frame's solution. A local optimum need not be the global one (TrajectoryQP):
+    the study reports the cost gap frame by frame. Chunks of a run continue the sequence."""
+
+    def __init__(self, mech: ExtensorMechanism):
+        self.mech, self.slsqp, self.start = mech, PaperSLSQP(mech), None
+
+    def solve_frames(self, W: np.ndarray, tau: np.ndarray, eps: np.ndarray) -> TendonForces:
+        """W (T, 11, 4) [m/rad], tau (T, 4) [N m], eps (T, 2) [m] -> TendonForces, in order."""
+        sols = []
+        for k in range(len(W)):
+            sol = self.slsqp.solve(W[k], tau[k], eps[k, 0], eps[k, 1], x0=self.start)
+            sols.append(sol)
+            if sol.status == FrameStatus.OK:  # the next frame starts where this one ended
+                self.start = np.concatenate([sol.F, [sol.alpha[a] for a in ALPHAS]])
+        n = len(sols)
+        return TendonForces(np.array([s_.F for s_ in sols]).reshape(n, N_F),
+                            np.array([[s_.alpha[a] for a in ALPHAS] for s_ in sols]).reshape(n, 3),
+                            np.zeros((n, 4)), [s_.status for s_ in sols], {"slsqp_frames": n})

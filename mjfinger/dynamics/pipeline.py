@@ -21,6 +21,7 @@ from mjfinger.dynamics.capability import CapabilityProblem
 from mjfinger.dynamics.extensor import ALPHAS, ExtensorMechanism
 from mjfinger.dynamics.inverse import InverseResult, inverse_dynamics
 from mjfinger.dynamics.muscles import MUSCLE_COLUMNS, MuscleArchitecture
+from mjfinger.dynamics.paper_slsqp import PaperSequential
 from mjfinger.dynamics.reactions import ReactionSolver
 from mjfinger.dynamics.tendon_qp import TendonForceQP, TrajectoryQP
 from mjfinger.io.trajectory import Kinematics, Trajectory, euler_consistent_derivatives
@@ -127,10 +128,17 @@ class _RunSetup:
         self.load, self.fixture = make_load(params, self.finger, traj)
         install_load(self.finger, self.fixture)
         self.mech = ExtensorMechanism.from_params(params)
-        per_frame = params.value("solver.method") == "osqp"
+        method = params.value("solver.method")
+        per_frame = method == "osqp"
         # reserves only where the muscles cannot: every frame is solved without them first
         # (the paper's problem), the frames that fail again with them
-        self.qp = TendonForceQP(self.mech) if per_frame else TrajectoryQP(self.mech)
+        if method == "paper_slsqp":  # the paper's local, sequential solve (no reserves: they are not the paper's)
+            if params.value("solver.reserves"):
+                raise UserError("solver.method = paper_slsqp solves the paper's problem as printed: it takes no "
+                                "solver.reserves")
+            self.qp = PaperSequential(self.mech)
+        else:
+            self.qp = TendonForceQP(self.mech) if per_frame else TrajectoryQP(self.mech)
         self.qp_reserve = None
         if bool(params.value("solver.reserves")):
             self.qp_reserve = TendonForceQP(self.mech, reserves=True) if per_frame else TrajectoryQP(self.mech, reserves=True)

@@ -22,9 +22,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from mjfinger import TENDONS
 from mjfinger.config.experiment import load_experiment
 from mjfinger.core.params import load_defaults
 from mjfinger.dynamics.analysis_model import palm_elevation_from_horizontal
+from mjfinger.dynamics.extensor import ExtensorMechanism
+from mjfinger.io.frames import column_block
 from mjfinger.model.finger import Finger
 
 ROBUST_P = 0.8  # a pass that holds in at least this share of the uncertainty samples is robust
@@ -145,3 +148,32 @@ def _fingertip_drop_mm(exp) -> float:
         f.set_posture(q)
         z.append(float(f.data.site_xpos[f.model.site("fingertip").id][2]))
     return 1e3 * (z[0] - z[1])
+
+
+def solver_gap(glob: dict, local: dict) -> dict:
+    """The paper's local, sequential solve beside the global optimum, frame by frame: the
+    relative cost gap (J_local - J_global) / J_global of eq. (17) per experiment (largest,
+    median), and the alphas of each where the muscle carries force."""
+    mech = ExtensorMechanism.from_params(load_defaults())
+    out = {}
+    for name in ("pinch", "pinch-strong", "disc"):
+        g, lo = glob.get(name), local.get(name)
+        if g is None or lo is None:
+            out[name] = None
+            continue
+        Jg, Jl = (mech.muscle_cost(column_block(fr, "F")) for fr in (g, lo))
+        gap = (Jl - Jg) / np.maximum(Jg, 1e-12)
+        out[name] = {"frames": len(gap), "cost_gap_relative_max": float(np.max(gap)),
+                     "cost_gap_relative_median": float(np.median(gap)),
+                     "alphas_median_where_carried": {
+                         a: {"global": _median_carried(g, a), "paper_solver": _median_carried(lo, a)}
+                         for a in ("LU", "UI", "LE")}}
+    return {"experiments": out, "note": "J of eq. (17) frame by frame: the local solve from the paper's initial alphas "
+            "against the global optimum of the same problem (TrajectoryQP); a gap near 0 means the local solver found "
+            "the global optimum, so it cannot be what keeps the paper's alphas at their initial values"}
+
+
+def _median_carried(fr: dict, a: str) -> float | None:
+    force = column_block(fr, "F")[:, [TENDONS.index(t) for t in ({"LE": ("EC", "EI")}.get(a, (a,)))]].sum(axis=1)
+    keep = force > 0.05
+    return float(np.median(fr[f"alpha_{a}"][keep])) if keep.any() else None

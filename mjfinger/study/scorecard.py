@@ -60,6 +60,9 @@ READINGS: dict[str, tuple[dict[str, str], str]] = {
                           "FDS/FDP moment arms on the measured means (Ketchum et al. 1978) where measured, Table 2 elsewhere"),
     "measured_mujoco": ({"model.moment_arm_data": "measured"},
                         "the same with the MJCF routes refitted to them (models/index_finger_measured.xml)"),
+    "paper_solver": ({**ANALYTIC, "solver.method": "paper_slsqp"},
+                     "the paper's own computation: the bilinear problem solved locally (SLSQP) frame after frame from the "
+                     "initial alphas 0.67 / 0.333 / 0.33, each frame from the previous one's solution"),
 }
 EXPERIMENTS = ("pinch", "pinch-strong", "disc", "force-sweep")
 FORCE_STEPS = tuple(float(x) for x in np.arange(1.0, 6.01, 0.5))  # the six-fold pinch reached in 0.5x steps
@@ -82,6 +85,10 @@ def _solved(res) -> bool:
     return all(s in SOLVED for s in res.status)
 
 
+
+
+
+
 def run_experiments(overrides: dict[str, str]) -> dict[str, dict | None]:
     """Frames of every experiment under `overrides` (None where a frame was not solved)."""
     out: dict[str, dict | None] = {}
@@ -102,9 +109,12 @@ def run_experiments(overrides: dict[str, str]) -> dict[str, dict | None]:
     return out
 
 
-def evaluate(overrides: dict[str, str]) -> dict[str, tuple[Verdict | None, str]]:
-    """Every finding under `overrides`: (verdict or None if the solve failed, mechanism text)."""
+def evaluate(overrides: dict[str, str], frames_out: dict | None = None) -> dict[str, tuple[Verdict | None, str]]:
+    """Every finding under `overrides`: (verdict or None if the solve failed, mechanism
+    text). frames_out: filled with the experiments' frames (run_experiments)."""
     frames = run_experiments(overrides)
+    if frames_out is not None:
+        frames_out.update(frames)
     out = {}
     for f in FINDINGS:
         fr = frames[f.experiment]
@@ -292,9 +302,11 @@ def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, fig
     extra = dict(overrides or {})
     names = [REFERENCE, DEFAULT] if quick else list(READINGS)
     results = {}
+    kept: dict[str, dict] = {}  # the frames of the reference and of the paper's solver: the cost gap
     for name in names:
         log(f"scorecard: reading '{name}' ...")
-        results[name] = evaluate({**READINGS[name][0], **extra})
+        kept[name] = {}
+        results[name] = evaluate({**READINGS[name][0], **extra}, kept[name] if name in (REFERENCE, "paper_solver") else None)
     n_samples = samples if samples is not None else (QUICK_SAMPLES if quick else FULL_SAMPLES)
     ranges, found = search(n_samples, seed, log, extra)
     calib = calibrate([(ov, r) for ov, r in found]) if found else None
@@ -359,6 +371,8 @@ def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, fig
     report["headline"] = {n: {g: sum(e["grade"][n] == g for e in report["findings"])
                               for g in ("robust", "knife_edge", "untestable", "fails")} for n in (REFERENCE, DEFAULT)}
     report["overrides"] = extra
+    if "paper_solver" in results:
+        report["paper_solver"] = grading.solver_gap(kept[REFERENCE], kept["paper_solver"])
     report["seconds"] = round(time.perf_counter() - t0, 1)
     if figure is not None:
         margin_figure(results, figure)
@@ -427,6 +441,24 @@ def markdown(report: dict, results: dict, figure: Path | None) -> str:
           "has no shared cause identified.", ""]
     for c in report["causes"]:
         L.append(f"- **{c['id']}** ({len(c['findings'])}: {', '.join(c['findings'])}): {c['text']}")
+    ps = report.get("paper_solver")
+    if ps:
+        L += ["", "## The paper's own solver beside the global optimum", "",
+              "The reading `paper_solver` solves the paper's bilinear problem locally (SLSQP), frame after frame from the "
+              "initial alphas, as the paper's text implies; its verdicts are in the table below. Its cost (eq. 17) beside "
+              "the global optimum of the same problem, frame by frame:", "",
+              "| experiment | frames | largest relative gap | median gap | alpha_UI / alpha_LE where carried (global, paper solver) |",
+              "|---|---|---|---|---|"]
+        for name, g in ps["experiments"].items():
+            if g is None:
+                L.append(f"| {name} | - | solve failed | | |")
+                continue
+            al = g["alphas_median_where_carried"]
+            fmt = lambda v: "-" if v is None else f"{v:.3f}"
+            L.append(f"| {name} | {g['frames']} | {g['cost_gap_relative_max']:.2g} | {g['cost_gap_relative_median']:.2g} | "
+                     f"{fmt(al['UI']['global'])}, {fmt(al['UI']['paper_solver'])} / {fmt(al['LE']['global'])}, "
+                     f"{fmt(al['LE']['paper_solver'])} |")
+        L += ["", ps["note"] + "."]
     L += ["", "## Choices the literal reading makes where the paper prints nothing", ""]
     for c in report["literal_choices"]:
         alt = f"; alternative: {c['alternative']}" if c.get("alternative") else ""
