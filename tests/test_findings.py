@@ -124,6 +124,7 @@ MECHANISMS = {
                       "to the excursions alone): the balance depends on where the routes run",
     "dip_smallest": "the DIP crossers (FDP, TE) press the DIP as hard as the PIP is pressed under load",
     "strong_fds_first": "FDS and the intrinsics are recruited together from the first load step",
+    "strong_fds_intrinsics": "the contrast with the 1 N pinch: FDS and the intrinsics already act at 1x (fds_silent)",
     "disc_ec_large": "the reconstructed disc load needs flexion at PIP/DIP, met by FDP: nothing calls on EC",
 }
 

@@ -388,11 +388,15 @@ def _joint_magnitude_mechanism(fr):
 
 # --- six-fold pinch ---------------------------------------------------------------------------
 def _strong(fr):
-    m = phase_masks(fr)["static"]
-    fds = _mean(_f(fr, "FDS"), m)
-    intr = max(_mean(_f(fr, t), m) for t in ("RI", "UI", "LU"))
-    return Verdict(f"static FDS {fds:.2f} N; largest intrinsic {intr:.2f} N",
-                   (_cond("FDS (static)", fds, ">=", ACTIVE_N, "N"), _cond("largest of RI/UI/LU (static)", intr, ">=", ACTIVE_N, "N")))
+    """fr: the force sweep {'scale', 'FDS', 'intrinsic'}: the contrast the paper draws, the
+    six-fold pinch recruiting what the 1 N pinch leaves silent."""
+    s, fds, intr = fr["scale"], fr["FDS"], fr["intrinsic"]
+    one, six = int(np.argmin(np.abs(s - 1.0))), int(np.argmin(np.abs(s - 6.0)))
+    return Verdict(f"FDS {fds[one]:.2f} N at 1x, {fds[six]:.2f} N at 6x; largest intrinsic {intr[one]:.2f} N at 1x, "
+                   f"{intr[six]:.2f} N at 6x (static means)",
+                   (_cond("FDS at 1x", fds[one], "<=", SILENT_N, "N"), _cond("FDS at 6x", fds[six], ">=", ACTIVE_N, "N"),
+                    _cond("largest of RI/UI/LU at 1x", intr[one], "<=", SILENT_N, "N"),
+                    _cond("largest of RI/UI/LU at 6x", intr[six], ">=", ACTIVE_N, "N")))
 
 
 def _fds_first(fr):
@@ -524,8 +528,10 @@ FINDINGS = [
             "'larger than that at the DIP' with a margin beyond round-off", _dip_smallest, _dip_mechanism),
     Finding("joint_forces_6_9n", "pinch", Q["joints_mag"], "MP and PIP 6-9 N in the static pinch",
             "static means of MP and PIP within 6-9 N", "the paper's own numbers", _joint_magnitude, _joint_magnitude_mechanism),
-    Finding("strong_fds_intrinsics", "pinch-strong", Q["strong"], "six-fold pinch recruits FDS and the intrinsics",
-            f"static FDS >= {ACTIVE_N} N and the largest of RI/UI/LU >= {ACTIVE_N} N", "'participation is evident'", _strong),
+    Finding("strong_fds_intrinsics", "force-sweep", Q["strong"], "six-fold pinch recruits FDS and the intrinsics",
+            f"static FDS and the largest of RI/UI/LU <= {SILENT_N} N at 1x and >= {ACTIVE_N} N at 6x the pinch force",
+            "'participation is evident' in the six-fold pinch, against their silence in the 1 N pinch: the contrast",
+            _strong, _fds_first_mechanism),
     Finding("strong_fds_first", "force-sweep", Q["strong"], "FDS joins at a smaller force than the intrinsics",
             "with the pinch force raised in steps of 0.5x, FDS exceeds 0.1 N at least one step before the intrinsics",
             "'for a slightly smaller force, only the additional force of the FDS was obtained'", _fds_first, _fds_first_mechanism),

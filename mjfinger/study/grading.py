@@ -40,6 +40,7 @@ COUNTERFACTUALS: dict[str, tuple[dict[str, str], str]] = {
     "extensors_brake": ({"trajectory.move_end_s": "0.14"}, "the pinch in 90 ms (Cole & Abbs) instead of 150 ms"),
     "fds_silent": ({"load.direction": "pad_normal"}, "the pinch force square to the pulp instead of vertical"),
     "strong_fds_first": ({"load.direction": "pad_normal"}, "the pinch force square to the pulp instead of vertical"),
+    "strong_fds_intrinsics": ({"load.direction": "pad_normal"}, "the pinch force square to the pulp instead of vertical"),
     "intrinsics_silent": ({"model.alpha_bounds.UI": "[0.333, 0.333]"}, "alpha_UI fixed at the paper's initial 0.333"),
     "ui_practically_zero": ({"model.alpha_bounds.UI": "[0.333, 0.333]"}, "alpha_UI fixed at the paper's initial 0.333"),
     "alpha_ui_free": ({"model.alpha_bounds.UI": "[0.333, 0.333]"}, "alpha_UI fixed at the paper's initial 0.333"),
@@ -55,7 +56,8 @@ COUNTERFACTUALS: dict[str, tuple[dict[str, str], str]] = {
 }
 
 CAUSES: list[dict] = [
-    {"id": "vertical_load_demand", "findings": ["fds_silent", "strong_fds_first", "intrinsics_silent", "alpha_lu"],
+    {"id": "vertical_load_demand", "findings": ["fds_silent", "strong_fds_first", "strong_fds_intrinsics", "intrinsics_silent",
+                                                "alpha_lu"],
      "text": "the vertical pinch load asks an MP:PIP moment ratio FDP's arms cannot give, so the cheap MP flexors "
              "(FDS, RI, UI) join it"},
     {"id": "ui_recruitment", "findings": ["ui_practically_zero", "alpha_ui_free", "alpha_ui_falls"],
@@ -156,7 +158,7 @@ def solver_gap(glob: dict, local: dict) -> dict:
     median), and the alphas of each where the muscle carries force."""
     mech = ExtensorMechanism.from_params(load_defaults())
     out = {}
-    for name in ("pinch", "pinch-strong", "disc"):
+    for name in ("pinch", "disc"):
         g, lo = glob.get(name), local.get(name)
         if g is None or lo is None:
             out[name] = None

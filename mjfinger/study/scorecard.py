@@ -92,7 +92,7 @@ def _solved(res) -> bool:
 def run_experiments(overrides: dict[str, str]) -> dict[str, dict | None]:
     """Frames of every experiment under `overrides` (None where a frame was not solved)."""
     out: dict[str, dict | None] = {}
-    for name in ("pinch", "pinch-strong", "disc"):
+    for name in [n for n in ("pinch", "pinch-strong", "disc") if n in {f.experiment for f in FINDINGS}]:
         res = run_pipeline(load_experiment(name, _for(name, overrides)))
         out[name] = study_columns(res) if _solved(res) else None
     fds, intr, ok = [], [], True
