@@ -37,7 +37,7 @@ from mjfinger.output import plots, render
 from mjfinger.output.opensim_export import export_opensim
 from mjfinger.output.results import write_replay, write_results
 from mjfinger.study.batch import MAX_CASES, run_batch
-from mjfinger.study.bench import main_text, run_bench
+from mjfinger.study.bench import compare, compare_text, main_text, run_bench
 from mjfinger.study.docgen import add_docs_arguments, docs_command
 
 M_TO_MM = 1e3
@@ -368,8 +368,19 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    old = None
+    if args.compare:  # read before the minutes of timing
+        old = read_json(Path(args.compare), "benchmark JSON", writer="mjfinger bench --json")
+        old = old.get("bench", old) if isinstance(old, dict) else old
+        if not isinstance(old, dict):
+            raise UserError(f"--compare {args.compare}: expected a JSON object of benchmark figures")
     r = run_bench(log=_say)
     print(json.dumps(r, indent=1) if args.json else main_text(r))
+    if old is not None:
+        rows = compare(r, old)
+        if not rows:
+            raise UserError(f"--compare {args.compare}: no timing figure in common with this run")
+        (_say if args.json else print)(compare_text(rows, args.compare))
     return 0
 
 
@@ -458,6 +469,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="time inverse dynamics, OSQP, the paper's SLSQP and replay on the same frames")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--compare", metavar="OLD.json", help="also print each timing's ratio against an earlier run's JSON "
+                   "(a benchmarks/results-*.json or a saved `mjfinger bench --json`)")
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("docs", help="the generated docs: which are stale against the code and data; --write regenerates")

@@ -22,3 +22,17 @@ def test_bench_json_prints_every_figure_and_the_open_loop_divergence_as_a_figure
     assert "open_loop_diverges_s" in r and "open_loop_muscles_diverges_s" in r
     assert r["open_loop_diverges_s"] is None or r["open_loop_timed_s"] < r["open_loop_diverges_s"] <= 0.4
     assert r["osqp_failed"] == 0 and r["slsqp_failed"] == 0
+
+
+def test_compare_reports_each_timing_as_a_speed_ratio():
+    """`mjfinger bench --compare OLD.json`: rates compare now/old, times old/now, so a
+    ratio below 1 is always a slowdown; counts and flags are not timings."""
+    from mjfinger.study.bench import compare, compare_text
+
+    old = {"id_frames_per_s": 20000.0, "capability_direction_ms": 2.0, "frames": 801, "slsqp_failed": 0,
+           "replay_realtime_factor": 1.0, "gone_frames_per_s": 5.0}
+    now = {"id_frames_per_s": 10000.0, "capability_direction_ms": 1.0, "frames": 801, "slsqp_failed": 0,
+           "replay_realtime_factor": 2.0}
+    rows = {k: r for k, _, _, r in compare(now, old)}
+    assert rows == {"id_frames_per_s": 0.5, "capability_direction_ms": 2.0, "replay_realtime_factor": 2.0}
+    assert "SLOWER" in compare_text(compare(now, old), "old.json").splitlines()[1]

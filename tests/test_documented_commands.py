@@ -97,7 +97,7 @@ SMOKE: list[tuple[str, str, list[str]]] = [
     ("python benchmarks/bench_sweep.py", "python benchmarks/bench_sweep.py --cases 3", []),
     ("python benchmarks/bench_memory.py", "python benchmarks/bench_memory.py --durations 0.3,0.6", []),
     ("python benchmarks/report.py", "python benchmarks/report.py --write", ["benchmarks/README.md"]),
-    ("mjfinger bench", "mjfinger bench", []),
+    ("mjfinger bench", "mjfinger bench --compare benchmarks/results-2026-12-17.json", []),
     ("mjfinger fit-tendons", "mjfinger fit-tendons --check", []),
     ("mjfinger fit-tendons", "mjfinger fit-tendons --check --moment-arm-data measured", []),
     # last: it rewrites the copy's models

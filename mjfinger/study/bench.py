@@ -250,3 +250,31 @@ def main_text(r: dict) -> str:
     lines.append(f"  optimum: max (J_osqp - J_slsqp)/J_slsqp = {r['cost_osqp_minus_slsqp_relative_max']:.2e} "
                  f"over {r['slsqp_frames']} frames ({r['slsqp_failed']} SLSQP failures)")
     return "\n".join(lines)
+
+
+# figures whose larger value is faster (rates, real-time factors) and whose smaller is (times)
+_FASTER_IF_LARGER = ("_frames_per_s", "_realtime_factor")
+_FASTER_IF_SMALLER = ("_ms", "capability_polytope_s", "stability_analysis_s")
+
+
+def compare(now: dict, old: dict) -> list[tuple[str, float, float, float]]:
+    """[(figure, old, now, speed ratio now/old)] for every timing figure both runs have; a
+    ratio below 1 is a slowdown (for a time, old / now)."""
+    out = []
+    for k, v in now.items():
+        o = old.get(k)
+        if not isinstance(v, (int, float)) or not isinstance(o, (int, float)) or isinstance(v, bool) or not o or not v:
+            continue
+        if k.endswith(_FASTER_IF_LARGER):
+            out.append((k, float(o), float(v), float(v) / float(o)))
+        elif k.endswith(_FASTER_IF_SMALLER):
+            out.append((k, float(o), float(v), float(o) / float(v)))
+    return out
+
+
+def compare_text(rows: list[tuple[str, float, float, float]], old_name: str) -> str:
+    lines = [f"against {old_name} (speed ratio: > 1 faster, < 1 slower):"]
+    for k, o, v, r in rows:
+        flag = "   SLOWER" if r < 0.9 else ""
+        lines.append(f"  {k:<48} {o:12.4g} -> {v:12.4g}   x{r:.2f}{flag}")
+    return "\n".join(lines)
