@@ -27,7 +27,7 @@ def test_quick_report_has_both_literal_readings_margins_calibration_and_conflict
             assert e["cause"] in {c["id"] for c in report["causes"]}
             cf = e["counterfactual"]
             if cf is not None:  # re-scored as claimed: its text is in the mechanism
-                assert {"set", "holds", "margin"} <= set(cf) and ("holds" if cf["holds"] else "still") in e["mechanism"]
+                assert {"set", "holds", "margin"} <= set(cf) and "Counterfactual (" in e["mechanism"]
     assert sum(report["headline"][REFERENCE].values()) == len(FINDINGS)
     assert {"choice", "key", "value"} <= set(report["literal_choices"][0])
     assert "distinct causes" in text

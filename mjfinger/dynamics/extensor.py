@@ -64,10 +64,10 @@ class ExtensorMechanism:
     K: float
     alpha_bounds: dict[str, tuple[float, float]]
     alpha_prior: dict[str, float]
-    max_stress: float | None = None
-    lu_fdp_tension: bool = False
-    specific_tension: float = 3.0e5  # [Pa]: F_max = PCSA x specific tension
-    max_activation: float | None = None  # bound F <= max_activation x F_max in the solve (None: no bound)
+    max_stress: float | None  # [Pa] or None
+    lu_fdp_tension: bool
+    specific_tension: float  # [Pa]: F_max = PCSA x specific tension (model.muscle.specific_tension_Pa)
+    max_activation: float | None  # bound F <= max_activation x F_max in the solve (None: no bound)
 
     @classmethod
     def from_params(cls, params: ParameterSet) -> ExtensorMechanism:

@@ -94,9 +94,9 @@ def write_marker(folder: Path, kind: str, files: Iterable[str] | None = None) ->
 
 def record_written(path: Path) -> None:
     """Add `path`, just written by mjfinger, to the manifest of the mjfinger folder that
-    holds it (its parent or grandparent: run/opensim/x.osim), if any."""
+    holds it (up to three levels up: run/opensim/id_results/x.sto), if any."""
     path = Path(path)
-    for folder in (path.parent, path.parent.parent):
+    for folder in list(path.parents)[:3]:
         marker = read_marker(folder)
         if marker is not None and isinstance(marker.get("files"), list):
             rel = path.relative_to(folder).as_posix()

@@ -54,7 +54,7 @@ from mjfinger.config.experiment import run_parameters
 from mjfinger.core.errors import UserError
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.io.frames import check_run_folder, column_block, read_run_frames
-from mjfinger.io.outdir import read_json, write_file_atomic
+from mjfinger.io.outdir import read_json, record_written, write_file_atomic
 from mjfinger.io.trajectory import Trajectory, euler_consistent_derivatives
 from mjfinger.model.contact import PlateFixture
 from mjfinger.model.finger import Finger, load_run_model
@@ -510,6 +510,9 @@ def run_tools(out: Path, fr: dict, model: mujoco.MjModel, f_opt: dict[str, float
         os.dup2(saved, 1)
         os.close(saved)
         os.chdir(here)
+    for f in sorted((out / "id_results").glob("*")) + sorted((out / "so_results").glob("*")):
+        if f.is_file() and not f.is_symlink():
+            record_written(f)  # OpenSim wrote them for mjfinger: part of the run folder's manifest
     names, rows = _read_sto(out / "id_results" / "inverse_dynamics.sto")
     t = fr["t_s"]
     tau_os = np.column_stack([rows[:, names.index(f"{j}_moment")] for j in JOINTS])

@@ -245,7 +245,8 @@ def _md(text: str) -> str:
 def _cell(r) -> str:
     if r[0] is None:
         return "solve failed"
-    return f"{'holds' if r[0].holds else 'fails'} ({100 * r[0].margin:+.0f}%)"
+    v = r[0]
+    return v.status if v.status == "untestable" else f"{v.status} ({100 * v.margin:+.0f}%)"
 
 
 def margin_figure(results: dict[str, dict], path: Path) -> None:
@@ -360,11 +361,16 @@ def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, fig
             entry["cause"] = next((c["id"] for c in grading.CAUSES if f.key in c["findings"]), f.key)
             entry["counterfactual"] = _counterfactual(f, fails_in[0], extra, cf_cache, log)
             cf = entry["counterfactual"]
+            first = entry["readings"][fails_in[0]]
+            base = entry["mechanism"] or first.get("pinned") or (
+                "tested on no frame: " + first["margin_text"] if first["status"] == "untestable" else first["margin_text"])
             if cf is not None:
-                said = (f" Counterfactual ({cf['what']}, `--set {' '.join(f'{k}={v}' for k, v in cf['set'].items())}` on "
-                        f"{cf['reading']}): {'holds' if cf['holds'] else 'still ' + cf['status']}"
+                outcome = ("holds" if cf["holds"] else cf["status"] if cf["status"].startswith("solve failed")
+                           else "still " + cf["status"])
+                base = (base.rstrip(". ") + f". Counterfactual ({cf['what']}, `--set "
+                        f"{' '.join(f'{k}={v}' for k, v in cf['set'].items())}` on {cf['reading']}): {outcome}"
                         + (f" ({cf['margin_text']})" if cf["margin_text"] else "") + ".")
-                entry["mechanism"] = (entry["mechanism"] or entry["readings"][fails_in[0]]["margin_text"]) + said
+            entry["mechanism"] = base
         report["findings"].append(entry)
     report["causes"] = grading.causes_of(failing)
     report["literal_choices"] = grading.literal_choices()
@@ -435,7 +441,7 @@ def markdown(report: dict, results: dict, figure: Path | None) -> str:
         fails = [n for n in (REFERENCE, DEFAULT) if not e["readings"][n]["holds"]]
         if fails:
             mech = e["mechanism"] or "the margin above is the whole story: " + e["readings"][fails[0]]["margin_text"]
-            L.append(f"- **{f.key}** (fails under {', '.join(fails)}): {mech}")
+            L.append(f"- **{f.key}** (does not hold under {', '.join(fails)}): {mech}")
     L += ["", f"## Causes: {len(report['causes'])} behind the failing findings", "",
           "The failing findings grouped by what produces them (mjfinger/study/grading.py); a finding alone in its group "
           "has no shared cause identified.", ""]
