@@ -245,15 +245,16 @@ def _alpha_over(fr, alpha, force, m):
 def _alpha_lu(fr):
     a, n, tot = _alpha_over(fr, "alpha_LU", _f(fr, "LU"), phase_masks(fr)["all"])
     dev = float(np.max(np.abs(a - 0.67))) if n else float("nan")  # no frame with LU force: untestable
-    return Verdict(f"alpha_LU within {dev:.3f} of 0.67 over the {n} of {tot} frames where LU carries force"
-                   + ("" if n else " (LU carries no force: alpha_LU stays at its prior)"),
+    return Verdict(f"alpha_LU within {dev:.3f} of 0.67 over the {n} of {tot} frames where LU carries force" if n else
+                   f"not tested: LU carries no force in any of the {tot} frames (alpha_LU is reported at its prior)",
                    (_cond("max |alpha_LU - 0.67|", dev, "<=", 0.05),))
 
 
 def _alpha_ui_free(fr):
     a, n, tot = _alpha_over(fr, "alpha_UI", _f(fr, "UI"), phase_masks(fr)["free"])
     dev = float(np.max(np.abs(a - 0.333))) if n else float("nan")  # no free frame with UI force: untestable
-    return Verdict(f"alpha_UI within {dev:.3f} of 0.333 in free motion ({n} of {tot} frames with UI force)",
+    return Verdict(f"alpha_UI within {dev:.3f} of 0.333 in free motion ({n} of {tot} frames with UI force)" if n else
+                   f"not tested: UI carries no force in any of the {tot} free-motion frames",
                    (_cond("max |alpha_UI - 0.333| (free)", dev, "<=", 0.02),))
 
 
