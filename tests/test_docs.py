@@ -43,7 +43,7 @@ def test_the_inputs_hash_sees_code_and_data_but_not_docstrings_or_comments(tmp_p
     root = _tree(tmp_path)
     h0 = docgen.inputs_hash(root)
     assert h0 == docgen.inputs_hash(REPO)
-    mod = root / "mjfinger" / "capability.py"
+    mod = root / "mjfinger" / "dynamics" / "capability.py"
     src = mod.read_text()
     mod.write_text(src.replace('"""What the finger can do:', '"""What the finger - reworded - can do:', 1)
                    .replace("T = TENDON_INDEX\n", "T = TENDON_INDEX  # a comment\n\n", 1))
