@@ -94,3 +94,13 @@ def test_a_counterfactual_rescores_as_claimed():
     r = next(x for x in again["findings"] if x["id"] == "es_about_8n")["readings"][REFERENCE]
     assert again["overrides"] == {"model.K_N_per_m": "0"}
     assert r["holds"] == cf["holds"] and r["margin"] == cf["margin"]
+
+
+def test_the_grading_tables_name_real_findings():
+    """A typo in COUNTERFACTUALS or CAUSES would silently drop a finding from the grading."""
+    from mjfinger.study import grading
+
+    keys = {f.key for f in FINDINGS}
+    assert set(grading.COUNTERFACTUALS) <= keys
+    grouped = [k for c in grading.CAUSES for k in c["findings"]]
+    assert set(grouped) <= keys and len(grouped) == len(set(grouped))  # each finding in one cause at most

@@ -292,6 +292,17 @@ BODY_SEGMENT = {"hand": "metacarpal", "mp_link": "proximal", "proximal": "proxim
 BAND_FEEDERS = ("LU", "UI", "EC", "EI")  # the muscles whose force reaches the bands (eq. 14)
 
 
+def path_moment_arms(model: mujoco.MjModel, q: np.ndarray) -> np.ndarray:
+    """Moment arms W = -dL/dq [m/rad] (T, 11, 4) of the MJCF paths themselves (what a .osim
+    path carries: no LU-on-FDP reading) at the postures q [rad] (T, 4)."""
+    finger = Finger(model)
+    W = np.zeros((len(q), len(TENDONS), 4))
+    for k, qk in enumerate(q):
+        finger.set_posture(qk)
+        W[k] = -finger.tendon_jacobian()
+    return W
+
+
 def optimal_forces(params) -> dict[str, float]:
     """optimal_force [N] of each PathActuator: F_max of a muscle; a band, the sum of its
     feeders' F_max (the module doc)."""
@@ -425,7 +436,7 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
     kin = euler_consistent_derivatives(Trajectory(t, q))
     pick = np.unique(np.linspace(0, len(q) - 1, min(len(q), MAX_CHECK_FRAMES)).astype(int))
     report = {"files": sorted(p.name for p in out.iterdir() if p.is_file() and p.name != "export.json"),
-              "lu_coupling": lu_coupling(model, fr, params)}
+              "lu_coupling": lu_coupling(model, fr, params, pick)}
     try:
         import opensim
     except ImportError:
@@ -442,20 +453,17 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
     return out, report
 
 
-def lu_coupling(model: mujoco.MjModel, fr: dict, params) -> dict:
+def lu_coupling(model: mujoco.MjModel, fr: dict, params, frames: np.ndarray) -> dict:
     """What the .osim paths cannot carry: with lu_origin = fdp (eq. 4i) the FDP tendon
     distal to the LU origin carries F_FDP - F_LU, so the paths played with the run's
-    forces leave the joint moment F_LU x W_FDP [N m]; its largest value over the frames."""
+    forces leave the joint moment F_LU x W_FDP [N m]; its largest value over `frames`
+    (indices of the frames the export checks)."""
     if params.value("model.lu_origin") != "fdp":
         return {"lu_origin": params.value("model.lu_origin"), "residual_max_Nm": 0.0}
-    finger = Finger(model)
-    F = column_block(fr, "F")
-    q = np.radians(column_block(fr, "q_deg"))
-    worst, scale = 0.0, max(float(np.max(np.abs(column_block(fr, "tau")))), 1e-12)
-    for k in np.unique(np.linspace(0, len(q) - 1, min(len(q), MAX_CHECK_FRAMES)).astype(int)):
-        finger.set_posture(q[k])
-        W_fdp = -finger.tendon_jacobian()[TENDONS.index("FDP")]
-        worst = max(worst, float(np.max(np.abs(F[k, TENDONS.index("LU")] * W_fdp))))
+    W_fdp = path_moment_arms(model, np.radians(column_block(fr, "q_deg"))[frames])[:, TENDONS.index("FDP")]
+    F_lu = column_block(fr, "F")[frames, TENDONS.index("LU")]
+    worst = float(np.max(np.abs(F_lu[:, None] * W_fdp)))
+    scale = max(float(np.max(np.abs(column_block(fr, "tau")))), 1e-12)
     return {"lu_origin": "fdp", "residual_max_Nm": worst, "residual_relative": worst / scale,
             "note": "the LU origin rides on FDP (eq. 4i): OpenSim's FDP path carries F_FDP, not F_FDP - F_LU, so "
                     "tendon_forces.sto played through the .osim paths misses F_LU x FDP's moment arm"}
@@ -521,12 +529,7 @@ def run_tools(out: Path, fr: dict, model: mujoco.MjModel, f_opt: dict[str, float
     id_rel = float(np.max(np.abs(tau_os - tau_run[: len(tau_os)])) / scale)
     names, rows = _read_sto(out / "so_results" / "mjfinger_so_StaticOptimization_force.sto")
     F_so = np.column_stack([rows[:, names.index(tn)] for tn in TENDONS])
-    finger = Finger(model)
-    q = np.radians(column_block(fr, "q_deg"))
-    W = np.zeros((len(F_so), len(TENDONS), 4))
-    for k in range(len(F_so)):
-        finger.set_posture(q[k])
-        W[k] = -finger.tendon_jacobian()
+    W = path_moment_arms(model, np.radians(column_block(fr, "q_deg"))[: len(F_so)])
     # the moments SO balanced (its accelerations come from its own spline of the motion)
     tau_so = np.einsum("tij,ti->tj", W, F_so)
     F_qp = plain_static_optimisation(W, tau_so, np.array([f_opt[tn] for tn in TENDONS]))
