@@ -131,7 +131,7 @@ MECHANISMS = {
 # the findings the default run cannot pass because they test nothing there
 NOT_TESTED = {
     "alpha_lu": ("untestable", "LU carries no force in any of the pinch's frames: alpha_LU is never the optimum's"),
-    "alpha_le_steady": ("pinned", "alpha_LE is held at its bound 0 wherever the long extensors pull: constant by the bound"),
+    "alpha_le_steady": ("untestable", "alpha_LE is held at its bound 0 wherever the long extensors pull: constant by the bound"),
 }
 
 
@@ -200,6 +200,6 @@ def test_a_value_held_at_a_bound_is_pinned_not_steady():
     fr = synthetic(EC=2.0, EI=2.0)
     fr["alpha_LE"] = np.zeros_like(fr["t_s"])
     v = next(f for f in FINDINGS if f.key == "alpha_le_steady").check(fr)
-    assert v.status == "pinned" and not v.holds and "bound" in v.pinned
+    assert v.status == "untestable" and not v.holds and "bound" in v.pinned  # pinned: untestable, with the reason
     fr["alpha_LE"] = np.full_like(fr["t_s"], 0.15)  # held near 0.15 by the optimum: a steady value, a pass
     assert next(f for f in FINDINGS if f.key == "alpha_le_steady").check(fr).status == "holds"

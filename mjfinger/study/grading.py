@@ -83,9 +83,9 @@ def robustness(samples: list[dict], keys: list[str], holds) -> dict[str, dict]:
 
 
 def grade(holds: bool, status: str, p_holds: float | None) -> str:
-    """One word a headline counts: robust | knife_edge | untestable | fails (pinned counts as untestable:
-    the quantity is the bound's)."""
-    if status in ("untestable", "pinned"):
+    """One word a headline counts: robust | knife_edge | untestable | fails (a pinned quantity is
+    untestable: it is the bound's)."""
+    if status == "untestable":
         return "untestable"
     if not holds:
         return "fails"

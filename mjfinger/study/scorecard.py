@@ -242,10 +242,17 @@ def _md(text: str) -> str:
     return str(text).replace("|", "\\|")
 
 
+def _status(reading: dict) -> str:
+    """A reading's status as the doc prints it: a pinned quantity named as such."""
+    return reading["status"] + (" (pinned at a bound)" if reading.get("pinned") else "")
+
+
 def _cell(r) -> str:
     if r[0] is None:
         return "solve failed"
     v = r[0]
+    if v.pinned:
+        return "untestable (pinned)"
     return v.status if v.status == "untestable" else f"{v.status} ({100 * v.margin:+.0f}%)"
 
 
@@ -344,7 +351,7 @@ def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, fig
                  "mechanism": "", "readings": {}, "robustness": {**robust[f.key], "reading": REFERENCE}, "grade": {}}
         for n, res in results.items():
             v, mech = res[f.key]
-            status = "solve failed" if v is None else v.status
+            status = "untestable" if v is None else v.status  # a failed solve tests nothing
             entry["readings"][n] = {"value": "solve failed" if v is None else NEG_ZERO.sub(r"\1", v.text),
                                     "margin": None if v is None else float(v.margin),
                                     "margin_text": "" if v is None else NEG_ZERO.sub(r"\1", v.margin_text()),
@@ -422,8 +429,8 @@ def markdown(report: dict, results: dict, figure: Path | None) -> str:
     for f, e in zip(FINDINGS, report["findings"]):
         a, b = e["readings"][REFERENCE], e["readings"][DEFAULT]
         L.append(f"| **{f.key}** ({f.experiment}) | \"{_md(f.paper)}\" | {_md(f.criterion)} | {_md(a['value'])}; "
-                 f"**{a['status']}** ({_md(a['margin_text'])}) | {_md(b['value'])}; "
-                 f"**{b['status']}** ({_md(b['margin_text'])}) |")
+                 f"**{_status(a)}** ({_md(a['margin_text'])}) | {_md(b['value'])}; "
+                 f"**{_status(b)}** ({_md(b['margin_text'])}) |")
     L += ["", headline_text(report), "",
           "A pass is *robust* when the finding holds in at least "
           f"{100 * grading.ROBUST_P:.0f}% of the uncertainty samples (p_holds, the `estimate` parameters drawn within "

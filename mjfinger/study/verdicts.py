@@ -49,13 +49,11 @@ class Verdict:
 
     @property
     def status(self) -> str:
-        """'holds', 'fails', 'untestable' (a condition on no frame: its value is undefined,
-        never a pass) or 'pinned' (the quantity is held at a bound, so its behaviour is the
-        bound's, not the model's)."""
-        if any(not np.isfinite(c.value) for c in self.conditions):
+        """'holds', 'fails' or 'untestable': a condition on no frame (its value is undefined,
+        never a pass), or a quantity pinned at a bound (its behaviour is the bound's, not the
+        model's; `pinned` says why)."""
+        if any(not np.isfinite(c.value) for c in self.conditions) or self.pinned:
             return "untestable"
-        if self.pinned:
-            return "pinned"
         return "holds" if all(c.holds for c in self.conditions) else "fails"
 
     @property
