@@ -14,13 +14,13 @@ from pathlib import Path
 from typing import Any
 
 from mjfinger import TENDONS
+from mjfinger.config.effects import experiment_key_reason, ineffective_reason
 from mjfinger.core.assets import EXPERIMENTS_DIR
 from mjfinger.core.errors import InputFileError, UserError
 from mjfinger.core.params import STATUSES, Param, ParameterSet, _coerce, load_defaults, read_toml
 from mjfinger.io.trajectory import GENERATORS, Trajectory, read_csv, read_mot
 from mjfinger.model import measured_arms
 from mjfinger.model.excursion import check_posture, range_of_motion
-from mjfinger.model.scaling import SEGMENTS as SCALED_SEGMENTS
 
 BUILTIN = {"pinch": "pinch.toml", "pinch-strong": "pinch_strong.toml", "disc": "disc.toml"}
 T = {t: i for i, t in enumerate(TENDONS)}
@@ -122,48 +122,34 @@ def _apply_entries(defaults: ParameterSet, entries: dict[str, Any], origin: str)
     return out.with_overrides(plain, origin=origin) if plain else out
 
 
-# Parameters that are compiled into models/index_finger.xml by `mjfinger fit-tendons`:
-# changing them at run time would silently do nothing, so it is refused.
-BAKED_PREFIXES = ("segment.", "range_deg.")
-# ... except the segment lengths, which scale the compiled model at run time (mjfinger.model.scaling)
-SCALED_KEYS = tuple(f"segment.{s}.length" for s in SCALED_SEGMENTS)
-# Parameters that act only through the analytic excursion model (the MJCF routing is
-# fitted to their defaults): refused unless model.moment_arm_source = analytic.
-ANALYTIC_ONLY_PREFIXES = ("excursion.", "model.beta_RB", "model.beta_UB", "model.hood_excursion")
-
-
-# Parameters of the Hill muscles (mjfinger.dynamics.muscles): they act only with model.muscles = hill
-# (the specific tension, which sets every muscle's strength, acts always).
-HILL_ONLY_PREFIXES = ("model.fibre_length_mm.", "model.muscle.optimal_posture_deg.", "model.muscle.activation_time_s",
-                      "model.muscle.deactivation_time_s", "model.muscle.max_velocity_L0_per_s", "model.muscle.fl_lmin",
-                      "model.muscle.fl_lmax", "model.muscle.fp_max", "model.muscle.fv_max")
-
-
-def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", trajectory: str = "mot") -> str | None:
-    """Why overriding `key` would have no effect (None if it acts), for this moment-arm
-    source, model.muscles setting and trajectory kind ('mot' for an OpenSim motion file,
-    else anything). The defaults of `muscles` and `trajectory` are where every key acts."""
-    if key.startswith(HILL_ONLY_PREFIXES) and muscles != "hill":
-        return (f"sets the Hill muscles, but model.muscles = {muscles}; add --set model.muscles=hill or drop it")
-    if key == "trajectory.column_map" and trajectory != "mot":
-        return "names the coordinates of an OpenSim .mot/.sto file; this run reads no such file"
-    if key.startswith(BAKED_PREFIXES) and key not in SCALED_KEYS:
-        return ("is compiled into models/index_finger.xml; change mjfinger/data/parameters.toml and run "
-                "`mjfinger fit-tendons` to rebuild the model")
-    if key.startswith(ANALYTIC_ONLY_PREFIXES) and moment_arm_source != "analytic":
-        return (f"acts only through the analytic excursion model, but model.moment_arm_source = {moment_arm_source} "
-                "(whose routing is fitted to the defaults); add --set model.moment_arm_source=analytic")
-    return None
-
-
 def _check_effective(params: ParameterSet, keys, origin: str, trajectory: str = "") -> None:
     """Refuse a key set here that would have no effect in this run (ineffective_reason)."""
     source = params.value("model.moment_arm_source")
     muscles = params.value("model.muscles")
     for key in keys:
-        why = ineffective_reason(key, source, muscles, trajectory)
+        why = ineffective_reason(key, source, muscles, trajectory, params)
         if why:
             raise UserError(f"{origin}: {key} {why}")
+
+
+def _check_experiment_keys(entries: dict[str, Any], defaults: ParameterSet, params: ParameterSet, traj: Trajectory,
+                           origin: str) -> None:
+    """Refuse an experiment file's key (one parameters.toml does not hold) that this
+    experiment does not read (mjfinger.config.effects); a key mjfinger reads nowhere may
+    be kept as a record only with new = true in its table (the explicit opt-in)."""
+    kind = params.value("trajectory.kind") if "trajectory.kind" in params else None
+    load = params.value("load.kind") if "load.kind" in params else None
+    for key, v in entries.items():
+        if key in defaults:
+            continue
+        why = experiment_key_reason(key, kind, load, prescribed_force=traj.tip_force is not None)
+        if why is None:
+            continue
+        if why == "is not a setting mjfinger reads" and isinstance(v, dict) and v.get("new") is True:
+            continue  # a record the user opted into: carried into summary.json's parameters, read by nothing
+        raise InputFileError(f"{origin}: '{key}' {why}" + ("; keep it as a record only with new = true in a table "
+                                                         "{value, unit, status, source, new = true}"
+                                                         if why == "is not a setting mjfinger reads" else ""))
 
 
 def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Experiment:
@@ -192,6 +178,7 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
             inputs.append(csv_path)
         else:
             raise InputFileError(f"{origin}: trajectory.kind = {kind!r}; expected one of {', '.join(list(GENERATORS) + ['csv'])}")
+        _check_experiment_keys(entries, defaults, params, traj, origin)
         name = params.value("experiment.name") if "experiment.name" in params else path.stem
     elif target.endswith((".csv", ".mot", ".sto")):
         params = defaults.with_overrides(overrides)

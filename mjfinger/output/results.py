@@ -82,7 +82,9 @@ class RunTotals:
         if res.excitation is not None:
             self.muscles = res.muscles
             u = res.excitation
-            self.u_min, self.u_max = np.fmin(self.u_min, np.nanmin(u, axis=0)), np.fmax(self.u_max, np.nanmax(u, axis=0))
+            finite = np.isfinite(u)  # unsolved frames carry NaN (np.nanmin would warn on an all-NaN chunk)
+            self.u_min = np.minimum(self.u_min, np.where(finite, u, np.inf).min(axis=0, initial=np.inf))
+            self.u_max = np.maximum(self.u_max, np.where(finite, u, -np.inf).max(axis=0, initial=-np.inf))
             self.u_outside += int(np.sum(np.any((u < -EXCITATION_TOL) | (u > 1.0 + EXCITATION_TOL), axis=1)))
 
 
@@ -154,8 +156,8 @@ def muscles_summary(tot: RunTotals) -> dict | None:
         "curves": {"lmin": arch.lmin, "lmax": arch.lmax, "vmax_L0_per_s": arch.vmax, "fpmax": arch.fpmax,
                    "fvmax": arch.fvmax},
         "time_constants_s": {"activation": arch.tau_act, "deactivation": arch.tau_deact},
-        "excitation_min": dict(zip(MUSCLES, tot.u_min.tolist())),
-        "excitation_max": dict(zip(MUSCLES, tot.u_max.tolist())),
+        "excitation_min": dict(zip(MUSCLES, [v if np.isfinite(v) else None for v in tot.u_min.tolist()])),
+        "excitation_max": dict(zip(MUSCLES, [v if np.isfinite(v) else None for v in tot.u_max.tolist()])),
         "excitation_outside_0_1_frames": tot.u_outside,
         "note": "a_<muscle> in frames.csv is the activation giving each frame's tendon force at its fibre length and "
                 "velocity; u_<muscle> the excitation reaching it through MuJoCo's activation dynamics. An excitation "

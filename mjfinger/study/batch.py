@@ -49,7 +49,8 @@ from pathlib import Path
 import numpy as np
 
 from mjfinger import TENDONS, __version__
-from mjfinger.config.experiment import ineffective_reason, load_experiment
+from mjfinger.config.effects import ineffective_reason
+from mjfinger.config.experiment import load_experiment
 from mjfinger.core.assets import EXPERIMENTS_DIR
 from mjfinger.core.errors import InputFileError, UserError
 from mjfinger.core.errors import UserError as _UE

@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from mjfinger import __version__
-from mjfinger.config.experiment import ineffective_reason, load_experiment
+from mjfinger.config.effects import ineffective_reason
+from mjfinger.config.experiment import load_experiment
 from mjfinger.core.errors import UserError
 from mjfinger.core.params import load_defaults, parse_sets
 from mjfinger.core.status import SOLVED
