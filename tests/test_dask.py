@@ -105,3 +105,31 @@ def test_ctrl_c_on_a_dask_sweep_leaves_no_workers(tmp_path):
     assert code == 130 and "interrupted" in err, err
     time.sleep(1.0)
     assert not [w for w in seen if alive(w)], "workers left behind"
+
+
+@pytest.mark.parametrize("engine", ["dask", "local"])
+def test_a_terminal_ctrl_c_is_quiet_and_leaves_no_residue(tmp_path, engine):
+    """A terminal's Ctrl-C reaches the whole foreground process group: the workers and
+    Dask's nanny get SIGINT too. Exit 130 with one error line, no worker tracebacks or
+    nanny log lines, and no half-written case folder or case lock left in the batch."""
+    import os
+
+    scales = ", ".join(f"{1 + 0.1 * k:.1f}" for k in range(60))
+    (tmp_path / "s.toml").write_text('[sweep]\ntarget = "pinch"\nmode = "grid"\nfigures = false\noutputs = "summary"\n'
+                                     f'[grid]\n"load.force_scale" = [{scales}]\n')
+    out = tmp_path / "b"
+    p = subprocess.Popen([sys.executable, "-m", "mjfinger", "batch", str(tmp_path / "s.toml"), "--out", str(out),
+                          "--jobs", "2", "--engine", engine], stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not list(out.glob("case0*")):  # cases are running
+        time.sleep(0.05)
+    assert list(out.glob("case0*")), "no case finished"
+    os.killpg(p.pid, signal.SIGINT)
+    code = p.wait(timeout=60)
+    err = p.stderr.read()
+    assert code == 130, err
+    assert [ln for ln in err.splitlines() if ln.startswith("error:")] == ["error: interrupted"], err
+    for noise in ("Traceback", "KeyboardInterrupt", "CancelledError", "ERROR", "WARNING"):
+        assert noise not in err, err
+    time.sleep(1.0)
+    assert sorted(q.name for q in out.iterdir() if q.name.startswith(".case")) == [], "residue left in the batch"

@@ -206,6 +206,15 @@ def clean_stale_cases(batch: Path) -> None:
     """Remove the half-written case folders (.caseNNNN.incomplete-PID-*) of a batch's
     workers that are gone (killed by Ctrl-C or SIGTERM)."""
     _clean_stale(Path(batch) / "case", "case*")
+    # ... and the case locks (.caseNNNN.lock, and one still being staged, .caseNNNN.lock-*)
+    # whose process is gone: each holds its writer's PID
+    for p in list(Path(batch).glob(".case*.lock")) + list(Path(batch).glob(".case*.lock-*")):
+        try:
+            pid = int(p.read_text().strip() or 0) if p.is_file() and not p.is_symlink() else None
+        except (OSError, ValueError):
+            pid = 0
+        if pid is not None and not _pid_alive(pid):
+            p.unlink(missing_ok=True)
 
 
 def _lock_path(out: Path) -> Path:

@@ -372,8 +372,16 @@ def _dask_cases(out: Path, todo: list[int], cases: list[dict], target: str, vide
         if scheduler:
             client = Client(scheduler, timeout="10s")
         else:
-            cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None,
-                                   silence_logs=logging.ERROR)
+            # The workers are spawned with SIGINT ignored (a disposition that survives exec):
+            # a terminal's Ctrl-C reaches the whole process group, and a worker that took it
+            # would die printing tracebacks, its nanny logging errors. This process alone
+            # takes Ctrl-C and closes the cluster.
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None,
+                                       silence_logs=logging.ERROR)
+            finally:
+                signal.signal(signal.SIGINT, previous)
             client = Client(cluster)
     except (OSError, TimeoutError) as exc:
         raise UserError(f"--scheduler {scheduler}: cannot reach a Dask scheduler there ({exc})") from None
