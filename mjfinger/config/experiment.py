@@ -126,7 +126,10 @@ def _check_effective(params: ParameterSet, keys, origin: str, trajectory: str = 
     """Refuse a key set here that would have no effect in this run (ineffective_reason)."""
     source = params.value("model.moment_arm_source")
     muscles = params.value("model.muscles")
+    defaults = load_defaults()
     for key in keys:
+        if key not in defaults:
+            continue  # an experiment key: _check_experiment_keys (or the unknown-key error) has it
         why = ineffective_reason(key, source, muscles, trajectory, params)
         if why:
             raise UserError(f"{origin}: {key} {why}")

@@ -150,8 +150,10 @@ def plan_cases(sweep: dict, origin: str, info: dict | None = None, *, max_cases:
         else:
             rng = np.random.default_rng(seed)
             u = rng.random((n, len(keys)))
-            X = np.array([[ranges[k][0] + (ranges[k][1] - ranges[k][0]) * u[i, j] for j, k in enumerate(keys)] for i in range(n)])
-        cases = [{k: repr(float(X[i, j])) for j, k in enumerate(keys)} for i in range(len(X))]
+            lo = np.array([float(ranges[k][0]) for k in keys]).reshape(1, -1)
+            hi = np.array([float(ranges[k][1]) for k in keys]).reshape(1, -1)
+            X = lo + (hi - lo) * u  # the same IEEE operations, element by element, as a Python loop
+        cases = [dict(zip(keys, map(repr, row))) for row in np.asarray(X, dtype=float).tolist()]
     else:
         raise InputFileError(f"{origin}: [sweep] mode = {mode!r}; expected one of {', '.join(MODES)}")
     for c in cases:
