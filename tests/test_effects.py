@@ -143,3 +143,10 @@ def test_experiment_key_reason_knows_every_builtin_key():
         for k in exp.params.keys():
             if k not in load_defaults():
                 assert experiment_key_reason(k, kind, load) is None, (name, k)
+
+
+def test_dropping_a_files_load_by_set_is_the_users_choice():
+    """--set load.kind=none on the pinch (a free motion, as the validation's active motion
+    runs it) leaves the file's plate keys unread: the user chose that, it is not refused."""
+    exp = load_experiment("pinch", {"load.kind": "none"})
+    assert exp.params.value("load.kind") == "none"

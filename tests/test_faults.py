@@ -295,14 +295,14 @@ def test_a_corrupt_batch_plan_is_a_clear_error(tmp_path, capsys):
 def test_a_non_finite_frame_is_marked_and_the_run_says_so(tmp_path, monkeypatch, capsys):
     from mjfinger.dynamics import reactions
 
-    real = reactions.ReactionSolver.reactions_over_frames
+    real = reactions.ReactionSolver.reactions_from_record
 
     def poisoned(self, *args, **kwargs):
         R = real(self, *args, **kwargs)
         R[5] = np.nan  # a reaction gone bad in one frame
         return R
 
-    monkeypatch.setattr(reactions.ReactionSolver, "reactions_over_frames", poisoned)
+    monkeypatch.setattr(reactions.ReactionSolver, "reactions_from_record", poisoned)
     out = tmp_path / "r"
     code, err = run_cli(capsys, "run", "pinch", "--out", out, "--no-video", *SHORT)
     assert code == 3 and "status 'nonfinite'" in err, err

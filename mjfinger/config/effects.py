@@ -61,6 +61,12 @@ LOAD_KEYS: dict[str, tuple[str, ...]] = {  # load.kind -> the keys mjfinger.dyna
 }
 
 
+def is_experiment_key(key: str) -> bool:
+    """Whether `key` is a setting some trajectory kind or load kind reads (not a parameter)."""
+    return (key in EXPERIMENT_KEYS or any(key in keys for keys in TRAJECTORY_KEYS.values())
+            or any(key in keys for keys in LOAD_KEYS.values()))
+
+
 def parameter_scope(key: str) -> str | None:
     """The scope of a parameters.toml key (PARAMETER_SCOPES), None if it is not declared."""
     for prefix, scope in PARAMETER_SCOPES:
@@ -77,6 +83,8 @@ def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", 
     conditions that depend on other values (a spring's rest posture needs its stiffness).
     The defaults are where every key acts."""
     scope = parameter_scope(key)
+    if scope is None and is_experiment_key(key):
+        return None  # read by its trajectory or load kind: experiment_key_reason's business
     if scope is None:
         return "is not declared in mjfinger.config.effects (a parameter must say where it acts)"
     if scope == "hill" and muscles != "hill":

@@ -8,13 +8,14 @@ reactions), mjfinger.output.results (the results folder).
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import difflib
 from pathlib import Path
 from typing import Any
 
 from mjfinger import TENDONS
-from mjfinger.config.effects import experiment_key_reason, ineffective_reason
+from mjfinger.config.effects import experiment_key_reason, ineffective_reason, is_experiment_key
 from mjfinger.core.assets import EXPERIMENTS_DIR
 from mjfinger.core.errors import InputFileError, UserError
 from mjfinger.core.params import STATUSES, Param, ParameterSet, _coerce, load_defaults, read_toml
@@ -82,6 +83,31 @@ def _experiment_entries(path: Path, seen: tuple[Path, ...] = (), read: list[Path
     return entries
 
 
+_ENTRIES_CACHE: dict[Path, tuple[tuple, dict[str, Any], list[Path]]] = {}
+
+
+def _file_stamp(path: Path) -> tuple:
+    try:
+        st = path.stat()
+    except OSError:
+        return (path, None)
+    return (path, st.st_mtime_ns, st.st_size, st.st_ino)
+
+
+def _cached_entries(path: Path, read: list[Path]) -> dict[str, Any]:
+    """_experiment_entries, parsed once per process while none of the files it read has
+    changed (a sweep's worker loads the same experiment for every case)."""
+    hit = _ENTRIES_CACHE.get(path)
+    if hit is not None and hit[0] == tuple(_file_stamp(f) for f in hit[2]):
+        read.extend(hit[2])
+        return copy.deepcopy(hit[1])
+    files: list[Path] = []
+    entries = _experiment_entries(path, read=files)
+    _ENTRIES_CACHE[path] = (tuple(_file_stamp(f) for f in files), copy.deepcopy(entries), list(files))
+    read.extend(files)
+    return entries
+
+
 def _apply_entries(defaults: ParameterSet, entries: dict[str, Any], origin: str) -> ParameterSet:
     params = dict((k, defaults[k]) for k in defaults.keys())
     plain = {}
@@ -99,7 +125,8 @@ def _apply_entries(defaults: ParameterSet, entries: dict[str, Any], origin: str)
             if unknown:
                 raise InputFileError(f"{origin}: '{key}' has the field {unknown[0]!r}; a table holds value, unit, status, "
                                      "source and optionally range, choices, interval (and new = true for a new key)")
-            near = difflib.get_close_matches(key, list(defaults.keys()), n=1, cutoff=0.85) if old is None else []
+            near = (difflib.get_close_matches(key, list(defaults.keys()), n=1, cutoff=0.85)
+                    if old is None and not is_experiment_key(key) else [])  # (difflib is slow: only for unknown keys)
             if near and v.get("new") is not True:  # a typo of a parameter must not become a new one unseen
                 raise InputFileError(f"{origin}: '{key}' is not a known parameter; did you mean '{near[0]}'? (a new key "
                                      "that close to a parameter needs new = true in its table)")
@@ -135,13 +162,14 @@ def _check_effective(params: ParameterSet, keys, origin: str, trajectory: str = 
             raise UserError(f"{origin}: {key} {why}")
 
 
-def _check_experiment_keys(entries: dict[str, Any], defaults: ParameterSet, params: ParameterSet, traj: Trajectory,
-                           origin: str) -> None:
+def _check_experiment_keys(entries: dict[str, Any], defaults: ParameterSet, traj: Trajectory, origin: str) -> None:
     """Refuse an experiment file's key (one parameters.toml does not hold) that this
     experiment does not read (mjfinger.config.effects); a key mjfinger reads nowhere may
     be kept as a record only with new = true in its table (the explicit opt-in)."""
-    kind = params.value("trajectory.kind") if "trajectory.kind" in params else None
-    load = params.value("load.kind") if "load.kind" in params else None
+    # the file's own kinds: its keys must be read by them (a --set load.kind=none that drops
+    # a file's fixture is the user's choice of this run, not a key of the file gone idle)
+    value = lambda k: (entries[k]["value"] if isinstance(entries[k], dict) else entries[k]) if k in entries else None
+    kind, load = value("trajectory.kind"), value("load.kind")
     for key, v in entries.items():
         if key in defaults:
             continue
@@ -164,7 +192,7 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
         path = (EXPERIMENTS_DIR / BUILTIN[target]) if target in BUILTIN else Path(target)
         origin = str(path)
         inputs: list[Path] = []
-        entries = _experiment_entries(path.resolve(), read=inputs)
+        entries = _cached_entries(path.resolve(), inputs)
         params = _apply_entries(defaults, entries, origin)
         params = params.with_overrides(overrides)
         _check_effective(params, [k for k in entries if k in defaults], origin)
@@ -181,7 +209,7 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
             inputs.append(csv_path)
         else:
             raise InputFileError(f"{origin}: trajectory.kind = {kind!r}; expected one of {', '.join(list(GENERATORS) + ['csv'])}")
-        _check_experiment_keys(entries, defaults, params, traj, origin)
+        _check_experiment_keys(entries, defaults, traj, origin)
         name = params.value("experiment.name") if "experiment.name" in params else path.stem
     elif target.endswith((".csv", ".mot", ".sto")):
         params = defaults.with_overrides(overrides)

@@ -61,10 +61,10 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
     finger = Finger(model)
     finger.muscles = arch
     set_load_elements(model, None)  # the pad-centre site on the pad as moved by apply_body_parameters
-    # the exact model simulated, saved now: mj_saveLastXML copies the compiled values
-    # (palm elevation, timestep, flags) back into the last XML parsed, which must be this
-    # one (and again by install_load once the load is known)
-    finger.model_xml = saved_xml(model)
+    # the exact model simulated is saved by install_load once the load is known:
+    # mj_saveLastXML copies the compiled values (palm elevation, timestep, flags) back into
+    # the last XML parsed, which must be this one (so no MJCF may be parsed in between)
+    finger.model_xml = None
     return finger
 
 

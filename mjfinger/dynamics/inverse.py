@@ -40,14 +40,44 @@ class InverseResult:
     ten_jacobian: np.ndarray | None = None  # dL/dq [m/rad] (T, 11, 4), JOINTS order
 
 
-def inverse_dynamics(finger, kin: Kinematics, load: FingertipLoad, *, first_frame: int = 0) -> InverseResult:
-    """Joint moments over all frames (see module doc). finger: mjfinger.model.finger.Finger;
-    first_frame: index of kin's first frame in the load's prescribed forces (chunks).
+@dataclasses.dataclass
+class MotionRecord:
+    """What mj_inverse gives over T frames of one model and one motion, before any load
+    is applied: everything the load-free motion determines. The load enters only
+    afterwards and linearly, tau = qfrc_inverse - J_point^T f (superposition), so a
+    record is reused exactly for every load and solver option on the same model and
+    kinematics. Arrays in MuJoCo's DOF order: qfrc_inverse, passive [N m] (T, nv);
+    ten_length [m] (T, ntendon); ten_J (T, nnz) the sparse tendon Jacobian's values;
+    point [m] (T, 3) the load's point (the pad centre with a plate, else the fingertip
+    site) and point_J (T, 3, nv) its Jacobian (None with no load); paths: the
+    reactions' path record (mjfinger.dynamics.reactions.PathRecord) or None."""
 
-    The tendon lengths and Jacobians MuJoCo computes inside mj_inverse are kept too
-    (they are the moment arms of the 'mujoco' source at the same postures). The loop
-    does only what must be per frame: whole-array copies in MuJoCo's own DOF order;
-    the sparse tendon Jacobian is densified for all frames at once afterwards."""
+    qfrc_inverse: np.ndarray
+    passive: np.ndarray
+    ten_length: np.ndarray
+    ten_J: np.ndarray
+    point: np.ndarray
+    point_J: np.ndarray | None
+    paths: object | None = None
+
+    def nbytes(self) -> int:
+        arrays = [self.qfrc_inverse, self.passive, self.ten_length, self.ten_J, self.point, self.point_J]
+        if self.paths is not None:
+            arrays += [self.paths.obj, self.paths.pts, self.paths.num, self.paths.acc, self.paths.pulls]
+        return sum(x.nbytes for x in arrays if x is not None)
+
+
+def load_mode(load: FingertipLoad) -> str:
+    """'plate' (a spring-dashpot at the pad centre), 'prescribed' (a force at the
+    fingertip site) or 'none': what record_motion must capture for this load."""
+    return "plate" if load.fixture is not None else "prescribed" if load.prescribed is not None else "none"
+
+
+def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=None) -> MotionRecord:
+    """One mj_inverse per frame and what it leaves in mjData (MotionRecord); with a
+    reaction_solver (mjfinger.dynamics.reactions.ReactionSolver), the tendon paths and
+    segment accelerations the joint reactions need, from the same pass. The loop does
+    only what must be per frame: whole-array copies in MuJoCo's own DOF order."""
     m, d = finger.model, finger.data
     n = len(kin.t)
     if not (m.nq == m.nv == 4):
@@ -57,23 +87,19 @@ def inverse_dynamics(finger, kin: Kinematics, load: FingertipLoad, *, first_fram
     q = np.ascontiguousarray(kin.q[:, inv_perm])
     v = np.ascontiguousarray(kin.v[:, inv_perm])
     a = np.ascontiguousarray(kin.a[:, inv_perm])
+    mode = load_mode(load)
     qfrc = np.zeros((n, m.nv))
     passive = np.zeros((n, m.nv))
     lengths = np.zeros((n, m.ntendon))
     jdata = np.zeros((n, len(d.ten_J)))
-    tip_f = np.zeros((n, 3))
-    tip_p = np.zeros((n, 3))
-    pen = np.zeros(n)
-    plate = load.fixture is not None
-    prescribed = load.prescribed is not None
-    pad_c = np.zeros((n, 3))
-    pad_J = np.zeros((n, 3, m.nv))
+    point = np.zeros((n, 3))
+    point_J = np.zeros((n, 3, m.nv)) if mode != "none" else None
     jacr = np.zeros((3, m.nv))
+    paths = reaction_solver.new_record(n) if reaction_solver is not None else None
     # views into mjData bound once: attribute access builds a new array view each time
     d_qpos, d_qvel, d_qacc = d.qpos, d.qvel, d.qacc
     d_qfrc, d_passive, d_len, d_J = d.qfrc_inverse, d.qfrc_passive, d.ten_length, d.ten_J
-    d_pad = d.geom_xpos[load.pad_geom]
-    d_tip = d.site_xpos[load.tip_site]
+    d_point = d.geom_xpos[load.pad_geom] if mode == "plate" else d.site_xpos[load.tip_site]
     has_passive = bool(np.any(m.dof_damping) or np.any(m.jnt_stiffness) or np.any(m.tendon_stiffness)
                        or np.any(m.tendon_damping) or np.any(m.dof_frictionloss))
     mj_inverse, mj_jac, body = mujoco.mj_inverse, mujoco.mj_jac, load.distal_body
@@ -87,23 +113,41 @@ def inverse_dynamics(finger, kin: Kinematics, load: FingertipLoad, *, first_fram
             passive[k] = d_passive
         lengths[k] = d_len
         jdata[k] = d_J
-        if plate:  # the spring-dashpot needs the pad centre and its Jacobian; the law is applied below
-            pad_c[k] = d_pad
-            mj_jac(m, d, pad_J[k], jacr, d_pad, body)
-        elif prescribed:  # the force's point and its Jacobian; J^T f below
-            tip_p[k] = d_tip
-            mj_jac(m, d, pad_J[k], jacr, d_tip, body)
-        else:
-            tip_p[k] = d_tip
-    if plate:
-        tip_f, tip_p, pen, gen = load.plate_forces(pad_c, pad_J, v)
+        point[k] = d_point
+        if point_J is not None:  # the load's point and its Jacobian: J^T f once the load is known
+            mj_jac(m, d, point_J[k], jacr, d_point, body)
+        if paths is not None:
+            reaction_solver.record_frame(paths, k)
+    return MotionRecord(qfrc, passive, lengths, jdata, point, point_J, paths)
+
+
+def inverse_dynamics(finger, kin: Kinematics, load: FingertipLoad, *, first_frame: int = 0,
+                     motion: MotionRecord | None = None) -> InverseResult:
+    """Joint moments over all frames (see module doc). finger: mjfinger.model.finger.Finger;
+    first_frame: index of kin's first frame in the load's prescribed forces (chunks);
+    motion: the load-free record of these very frames (record_motion), reused as it is.
+
+    The tendon lengths and Jacobians MuJoCo computes inside mj_inverse are kept too
+    (they are the moment arms of the 'mujoco' source at the same postures); the sparse
+    tendon Jacobian is densified for all frames at once."""
+    m = finger.model
+    if motion is None:
+        motion = record_motion(finger, kin, load)
+    n = len(kin.t)
+    qfrc = motion.qfrc_inverse.copy()
+    tip_p = motion.point.copy()
+    tip_f = np.zeros((n, 3))
+    pen = np.zeros(n)
+    mode = load_mode(load)
+    if mode == "plate":  # the spring-dashpot law at the pad centre
+        tip_f, tip_p, pen, gen = load.plate_forces(motion.point, motion.point_J, kin.v[:, np.argsort(finger.dofadr)])
         qfrc -= gen
-    elif prescribed:
+    elif mode == "prescribed":
         tip_f = np.array(load.prescribed[first_frame : first_frame + n], dtype=float)
-        qfrc -= np.einsum("tij,ti->tj", pad_J, tip_f)
+        qfrc -= np.einsum("tij,ti->tj", motion.point_J, tip_f)
     dof = finger.dofadr
-    J = dense_tendon_jacobians(m, jdata)[:, finger.tendon_ids][:, :, dof]
-    return InverseResult(qfrc[:, dof], passive[:, dof], tip_f, tip_p, pen, lengths[:, finger.tendon_ids], J)
+    J = dense_tendon_jacobians(m, motion.ten_J)[:, finger.tendon_ids][:, :, dof]
+    return InverseResult(qfrc[:, dof], motion.passive[:, dof], tip_f, tip_p, pen, motion.ten_length[:, finger.tendon_ids], J)
 
 
 def disable_limits(model: mujoco.MjModel) -> mujoco.MjModel:

@@ -6,7 +6,9 @@ yields one RunResult per chunk; mjfinger.output.results writes them to a results
 
 from __future__ import annotations
 
+import collections
 import dataclasses
+import hashlib
 import time
 from collections.abc import Callable, Iterator
 
@@ -19,7 +21,7 @@ from mjfinger.core.status import SOLVED, FrameStatus
 from mjfinger.dynamics.analysis_model import build_analysis_finger, install_load, model_binary
 from mjfinger.dynamics.capability import CapabilityProblem
 from mjfinger.dynamics.extensor import ALPHAS, ExtensorMechanism
-from mjfinger.dynamics.inverse import InverseResult, inverse_dynamics
+from mjfinger.dynamics.inverse import InverseResult, MotionRecord, inverse_dynamics, load_mode, record_motion
 from mjfinger.dynamics.muscles import MUSCLE_COLUMNS, MuscleArchitecture
 from mjfinger.dynamics.paper_slsqp import PaperSequential
 from mjfinger.dynamics.reactions import ReactionSolver
@@ -54,6 +56,7 @@ class RunResult:
     excitation: np.ndarray | None = None  # (T, 7) the excitations that give `activation` (model.muscles = hill)
     muscles: MuscleArchitecture | None = None  # the Hill muscles of the run's model (model.muscles = hill)
     capability: np.ndarray | None = None  # (T, 2): largest force along the load [N], the task's share (output.capability)
+    motion_digest: str = ""  # sha256 of what the inverse-dynamics pass depends on (_RunSetup.motion): equal = the same pass
 
 
 
@@ -114,6 +117,8 @@ def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[F
 
 
 CHUNK_FRAMES = 4096  # frames per pass through the pipeline: memory is one chunk, not the run
+MOTION_CACHE_BYTES = 64 * 2**20  # load-free inverse-dynamics records kept for reuse in one process (_RunSetup.motion)
+_MOTION_CACHE: collections.OrderedDict[str, MotionRecord] = collections.OrderedDict()
 
 
 class _RunSetup:
@@ -126,6 +131,9 @@ class _RunSetup:
         self.exp, self.params, self.traj = exp, params, traj
         self.finger = build_analysis_finger(params, traj.dt, "mujoco")
         self.load, self.fixture = make_load(params, self.finger, traj)
+        # the compiled model before its load elements (which mj_inverse never reads): the
+        # motion records of two runs with the same digest and kinematics are the same
+        self.model_digest = hashlib.sha256(model_binary(self.finger.model)).hexdigest()
         install_load(self.finger, self.fixture)
         self.mech = ExtensorMechanism.from_params(params)
         method = params.value("solver.method")
@@ -157,7 +165,8 @@ class _RunSetup:
         params, finger = self.params, self.finger
         t0 = time.perf_counter()
         kc = euler_consistent_derivatives(self.traj, a, b)  # the same numbers as for the whole run
-        inv = inverse_dynamics(finger, kc, self.load, first_frame=a)
+        motion, reused, digest = self.motion(kc)
+        inv = inverse_dynamics(finger, kc, self.load, first_frame=a, motion=motion)
         seconds["inverse_dynamics"] = seconds.get("inverse_dynamics", 0.0) + time.perf_counter() - t0
         bad = np.nonzero(~np.all(np.isfinite(inv.tau), axis=1))[0]
         if len(bad):
@@ -179,7 +188,35 @@ class _RunSetup:
         if self.qp_reserve is not None and len(redo):
             forces.replace(redo, self.qp_reserve.solve_frames(W[redo], inv.tau[redo], eps[redo]))
         seconds["tendon_forces"] = seconds.get("tendon_forces", 0.0) + time.perf_counter() - t1
-        return kc, inv, E, W, eps, forces
+        forces.info["motion_reused_frames"] = len(kc.t) if reused else 0
+        self.last_digest = digest
+        return kc, inv, E, W, eps, forces, motion
+
+    def motion(self, kc: Kinematics) -> tuple[MotionRecord, bool, str]:
+        """The load-free record of these frames (mjfinger.dynamics.inverse.record_motion)
+        whether it was reused, and its digest: a sweep's cases that differ only in the load or the
+        solver options share the model and the kinematics, so their inverse-dynamics pass
+        is the same; it is kept in memory (MOTION_CACHE_BYTES) under a digest of exactly
+        what it depends on (the compiled model, the load's kind, the states)."""
+        paths = self.reaction_solver if self.with_reactions else None
+        h = hashlib.sha256(self.model_digest.encode())
+        h.update(f"{load_mode(self.load)}|{paths is not None}|{kc.q.shape}".encode())
+        for x in (kc.q, kc.v, kc.a):
+            h.update(np.ascontiguousarray(x, dtype=float).tobytes())
+        key = h.hexdigest()
+        if key in _MOTION_CACHE:
+            _MOTION_CACHE.move_to_end(key)
+            return _MOTION_CACHE[key], True, key
+        motion = record_motion(self.finger, kc, self.load, paths)
+        size = motion.nbytes()
+        if size <= MOTION_CACHE_BYTES:
+            for x in (motion.qfrc_inverse, motion.passive, motion.ten_length, motion.ten_J, motion.point, motion.point_J):
+                if x is not None:
+                    x.setflags(write=False)  # shared between runs: read only
+            _MOTION_CACHE[key] = motion
+            while sum(m.nbytes() for m in _MOTION_CACHE.values()) > MOTION_CACHE_BYTES:
+                _MOTION_CACHE.popitem(last=False)
+        return motion, False, key
 
     def hill_activation(self, kc, inv, F: np.ndarray) -> np.ndarray:
         """The Hill activations (T, 7) giving F at the frames' tendon lengths and velocities."""
@@ -187,11 +224,12 @@ class _RunSetup:
         Ldot = np.einsum("tij,tj->ti", inv.ten_jacobian[:, MUSCLE_COLUMNS], kc.v)
         return self.muscles.activation(F[:, MUSCLE_COLUMNS], L, Ldot)
 
-    def reactions(self, kc, inv, F: np.ndarray) -> np.ndarray:
-        """Joint reaction magnitudes [N] (T, 3) MP, PIP, DIP; nan with output.reactions = false."""
+    def reactions(self, kc, inv, F: np.ndarray, motion: MotionRecord) -> np.ndarray:
+        """Joint reaction magnitudes [N] (T, 3) MP, PIP, DIP, from the paths recorded in the
+        inverse-dynamics pass; nan with output.reactions = false."""
         if not self.with_reactions:  # not computed (nan), and not part of the finite check
             return np.full((len(kc.t), 3), np.nan)
-        R = self.reaction_solver.reactions_over_frames(kc.q, kc.v, kc.a, F, inv.tip_force, lu_origin=self.lu_origin)
+        R = self.reaction_solver.reactions_from_record(motion.paths, F, inv.tip_force, lu_origin=self.lu_origin)
         return np.linalg.norm(R[:, ::-1], axis=2)  # DIP, PIP, MP -> MP, PIP, DIP
 
     def muscle_states(self, kc, inv, F: np.ndarray, b: int, seconds: dict[str, float]):
@@ -204,7 +242,7 @@ class _RunSetup:
         # the excitation of the last frame needs the next frame's activation: solved
         # once more as the first frame of the next chunk (the same numbers)
         if b < len(self.traj):
-            k1, i1, _, _, _, f1 = self.solve(b, b + 1, {})
+            k1, i1, _, _, _, f1, _ = self.solve(b, b + 1, {})
             a_next = self.hill_activation(k1, i1, f1.F)
         else:
             a_next = activation[-1:]
@@ -260,10 +298,11 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
     for a in range(0, n, chunk_frames):
         b = min(a + chunk_frames, n)
         seconds = {"setup": setup_s} if a == 0 else {}
-        kc, inv, E, W, eps, forces = run.solve(a, b, seconds)
+        kc, inv, E, W, eps, forces, motion = run.solve(a, b, seconds)
+        digest = run.last_digest  # (muscle_states may solve the next frame: read it now)
         F, alpha, reserve, status = forces.F, forces.alpha, forces.reserve, forces.status
         t2 = time.perf_counter()
-        reactions = run.reactions(kc, inv, F)
+        reactions = run.reactions(kc, inv, F, motion)
         seconds["reactions"] = time.perf_counter() - t2
         # a frame whose numbers are not all finite is never a solution
         finite = (np.all(np.isfinite(F), axis=1) & np.all(np.isfinite(alpha), axis=1)
@@ -283,7 +322,7 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
             seconds["capability"] = time.perf_counter() - t3
         yield RunResult(exp, kc, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, run.xml,
                         run.fixture, run.mjb, forces.info, first_frame=a, activation=activation, capability=capability,
-                        excitation=excitation, muscles=run.muscles)
+                        excitation=excitation, muscles=run.muscles, motion_digest=digest)
 
 
 def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = None,
@@ -291,6 +330,11 @@ def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = No
     """The whole run in memory (iter_pipeline's chunks joined): for analyses of a
     run's arrays. `mjfinger run` streams the chunks to disk instead."""
     return join_chunks(list(iter_pipeline(exp, chunk_frames=chunk_frames, progress=progress)))
+
+
+def combined_digest(digests: list[str]) -> str:
+    """One digest for a run's chunks (its own digest for a one-chunk run)."""
+    return digests[0] if len(digests) == 1 else hashlib.sha256("|".join(digests).encode()).hexdigest()
 
 
 def join_chunks(chunks: list[RunResult]) -> RunResult:
@@ -315,7 +359,8 @@ def join_chunks(chunks: list[RunResult]) -> RunResult:
                         {k: max(c.residuals[k] for c in chunks) for k in c0.residuals}, seconds, c0.model_xml,
                         c0.fixture, c0.model_mjb, info, activation=cat(lambda c: c.activation),
                         capability=None if c0.capability is None else cat(lambda c: c.capability),
-                        excitation=None if c0.excitation is None else cat(lambda c: c.excitation), muscles=c0.muscles)
+                        excitation=None if c0.excitation is None else cat(lambda c: c.excitation), muscles=c0.muscles,
+                        motion_digest=combined_digest([c.motion_digest for c in chunks]))
     res.residuals = dict(res.residuals)
     res.residuals["torque_max_relative"] = res.residuals["torque_max_Nm"] / max(res.residuals["tau_max_Nm"], 1e-12)
     return res

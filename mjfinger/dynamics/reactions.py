@@ -19,6 +19,8 @@ carries F_FDP - F_LU, consistent with the moment arms of eq. (4i).
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
 
@@ -26,6 +28,20 @@ from mjfinger import TENDONS
 
 SEGMENTS = ("distal", "middle", "proximal")
 REACTION_NAMES = ("DIP", "PIP", "MP")
+
+
+@dataclasses.dataclass
+class PathRecord:
+    """What the reactions need of T frames, recorded from MuJoCo: the tendon paths
+    (wrap_obj (T, P), wrap_xpos [m] (T, P, 3), points per tendon (T, ntendon), padded to
+    the model's capacity) and the accelerations of the distal, middle, proximal and link
+    bodies (T, 4, 6) (angular, linear; they include -g)."""
+
+    obj: np.ndarray
+    pts: np.ndarray
+    num: np.ndarray
+    acc: np.ndarray
+    pulls: np.ndarray | None = None  # (T, ntendon, 3, 3) net force per unit tension (ReactionSolver._unit_pulls), once computed
 
 
 class ReactionSolver:
@@ -75,39 +91,44 @@ class ReactionSolver:
     def _net_forces(self, obj: np.ndarray, pts: np.ndarray, num: np.ndarray, tension: np.ndarray) -> np.ndarray:
         """Net tendon force [N] on each segment group (B, 3, 3) (distal, middle,
         proximal; world frame) from B recorded paths: obj (B, P), pts [m] (B, P, 3),
-        num (B, ntendon), tension [N] (B, ntendon). Each path point is pulled toward its
-        neighbours by the tension; a piece i -> i + 1 pulls its first point forward and
-        its second back, so only pieces that leave a group move its net force (points of
-        one body carry the wrap arcs between them)."""
+        num (B, ntendon), tension [N] (B, ntendon) (see _unit_pulls)."""
+        return np.einsum("bn,bngc->bgc", tension, self._unit_pulls(obj, pts, num))
+
+    def _unit_pulls(self, obj: np.ndarray, pts: np.ndarray, num: np.ndarray) -> np.ndarray:
+        """Net force on each segment group per newton of each tendon's tension (B,
+        ntendon, 3, 3) (model tendon order; distal, middle, proximal; world frame) from B
+        recorded paths. Each path point is pulled toward its neighbours by the tension; a
+        piece i -> i + 1 pulls its first point forward and its second back, so only pieces
+        that leave a group move its net force (points of one body carry the wrap arcs
+        between them). It depends on the motion alone: the tensions enter linearly."""
+        nt = num.shape[1]
+        used = int(np.max(np.sum(num, axis=1), initial=0))  # the paths are packed: the rest is padding
+        obj, pts = obj[:, :used], pts[:, :used]
         B, P = obj.shape
         end = np.cumsum(num, axis=1)  # (B, nt): one past each tendon's last point
-        marks = np.zeros((B, P + 1), dtype=np.int64)
-        np.add.at(marks, (np.repeat(np.arange(B), end.shape[1]), end.ravel()), 1)
-        tendon = np.cumsum(marks, axis=1)[:, :P]  # (B, P): tendon of each point; ntendon = padding
+        # (B, P): tendon of each point (the number of tendons ending at or before it); nt = padding
+        tendon = np.sum(np.arange(P)[None, :, None] >= end[:, None, :], axis=2)
         body = np.full((B, P), -1, dtype=np.int64)
-        is_site = (obj == -1) & (tendon < num.shape[1])
+        is_site = (obj == -1) & (tendon < nt)
         if not np.all(is_site.sum(axis=1) == len(self._site_bodies)):
             raise RuntimeError("tendon path layout differs from the model's sites")
         body[is_site] = np.tile(self._site_bodies, B)
-        on_geom = (obj >= 0) & (tendon < num.shape[1])
+        on_geom = (obj >= 0) & (tendon < nt)
         body[on_geom] = self._geom_body[obj[on_geom]]
         group = np.where(body >= 0, self._group_index[np.maximum(body, 0)], len(SEGMENTS))
         group[group < 0] = len(SEGMENTS)
-        same = (tendon[:, :-1] == tendon[:, 1:]) & (tendon[:, :-1] < num.shape[1])  # (B, P-1)
+        same = (tendon[:, :-1] == tendon[:, 1:]) & (tendon[:, :-1] < nt)  # (B, P-1)
         e = pts[:, 1:] - pts[:, :-1]
         L = np.sqrt(np.einsum("bpi,bpi->bp", e, e))
         live = same & (L > 1e-12)
-        t_piece = np.take_along_axis(np.concatenate([tension, np.zeros((B, 1))], axis=1),
-                                     np.minimum(tendon[:, :-1], num.shape[1]), axis=1)
-        scale = np.where(live, t_piece / np.where(live, L, 1.0), 0.0)
-        pull = e * scale[..., None]  # (B, P-1, 3)
+        pull = (e * np.where(live, 1.0 / np.where(live, L, 1.0), 0.0)[..., None]).reshape(-1, 3)  # unit vectors
         G = len(SEGMENTS) + 1
-        first = (group[:, :-1] + G * np.arange(B)[:, None]).ravel()  # (frame, group) of each piece's ends
-        second = (group[:, 1:] + G * np.arange(B)[:, None]).ravel()
-        pull = pull.reshape(-1, 3)
-        net = np.stack([np.bincount(first, pull[:, c], minlength=B * G) - np.bincount(second, pull[:, c], minlength=B * G)
-                        for c in range(3)], axis=1).reshape(B, G, 3)
-        return net[:, : len(SEGMENTS)]
+        base = (np.arange(B)[:, None] * (nt + 1) + np.minimum(tendon[:, :-1], nt)) * G  # (frame, tendon) of each piece
+        first, second = (base + group[:, :-1]).ravel(), (base + group[:, 1:]).ravel()  # ... and the groups of its ends
+        size = B * (nt + 1) * G
+        net = np.stack([np.bincount(first, pull[:, c], minlength=size) - np.bincount(second, pull[:, c], minlength=size)
+                        for c in range(3)], axis=1).reshape(B, nt + 1, G, 3)
+        return net[:, :nt, : len(SEGMENTS)]
 
     def path_point_forces(self, F: np.ndarray, *, lu_origin: str = "fdp") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Forces of the tensions F [N] (11,) on the points of every tendon path, current
@@ -181,34 +202,51 @@ class ReactionSolver:
         R = self._chain(inertial[None], tendon[None], np.asarray(tip_force, dtype=float)[None])[0]
         return {name: R[i] for i, name in enumerate(REACTION_NAMES)}
 
+    def new_record(self, n: int) -> PathRecord:
+        """Room for n frames of paths and body accelerations (record_frame fills them)."""
+        obj0, pts0, num0 = self._paths_now()
+        return PathRecord(np.zeros((n, len(obj0)), dtype=obj0.dtype), np.zeros((n,) + pts0.shape),
+                          np.zeros((n, len(num0)), dtype=num0.dtype), np.zeros((n, 4, 6)))
+
+    def record_frame(self, rec: PathRecord, k: int) -> None:
+        """Frame k of rec from the current state (right after mj_inverse): the tendon
+        paths MuJoCo computed and the segments' accelerations."""
+        d = self.finger.data
+        self._accelerations_now(rec.acc[k])
+        rec.obj[k], rec.pts[k], rec.num[k] = d.wrap_obj.reshape(-1), d.wrap_xpos.reshape(-1, 3), d.ten_wrapnum
+
+    def reactions_from_record(self, rec: PathRecord, F: np.ndarray, tip_force: np.ndarray, *,
+                              lu_origin: str = "fdp") -> np.ndarray:
+        """Reactions [N] (T, 3, 3) (DIP, PIP, MP; world frame) from T recorded frames, the
+        tendon forces F [N] (T, 11) and the tip force [N] (T, 3); the geometry is done for
+        all frames at once. Frames with a non-finite force give NaN."""
+        n = len(F)
+        good = np.all(np.isfinite(F), axis=1)
+        tension = self._tensions(np.where(good[:, None], F, 0.0), lu_origin)
+        if rec.pulls is None:  # once per record: a reused motion record brings its pulls along
+            pulls = np.zeros((n, self.finger.model.ntendon, 3, 3))
+            for s in range(0, n, self.GEOMETRY_BATCH):  # bounded temporaries whatever the chunk
+                e = slice(s, s + self.GEOMETRY_BATCH)
+                pulls[e] = self._unit_pulls(rec.obj[e], rec.pts[e], rec.num[e])
+            rec.pulls = pulls
+        net = np.einsum("bn,bngc->bgc", tension, rec.pulls)
+        R = self._chain(self._inertial(rec.acc), net, tip_force)
+        R[~good] = np.nan
+        return R
+
     def reactions_over_frames(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, F: np.ndarray,
                               tip_force: np.ndarray, *, lu_origin: str = "fdp") -> np.ndarray:
         """Reactions [N] (T, 3, 3) (DIP, PIP, MP; world frame) for T frames: q [rad],
         v [rad/s], a [rad/s^2] (T, 4) in JOINTS order, F [N] (T, 11), tip_force [N]
-        (T, 3). Per frame MuJoCo gives the state and the paths; the geometry is done for
-        all frames at once. Frames with a non-finite force give NaN."""
+        (T, 3). Per frame MuJoCo gives the state and the paths (record_frame); the run
+        records them in its inverse-dynamics pass instead (mjfinger.dynamics.inverse)."""
         f = self.finger
         m, d = f.model, f.data
-        n = len(q)
-        obj0, pts0, num0 = self._paths_now()
-        obj = np.zeros((n, len(obj0)), dtype=obj0.dtype)
-        pts = np.zeros((n,) + pts0.shape)
-        num = np.zeros((n, len(num0)), dtype=num0.dtype)
-        acc = np.zeros((n, 4, 6))
-        d_obj, d_pts, d_num = d.wrap_obj.reshape(-1), d.wrap_xpos.reshape(-1, 3), d.ten_wrapnum
+        rec = self.new_record(len(q))
         d_qpos, d_qvel, d_qacc = d.qpos, d.qvel, d.qacc
         qadr, dof = f.qadr, f.dofadr
-        for k in range(n):
+        for k in range(len(q)):
             d_qpos[qadr], d_qvel[dof], d_qacc[dof] = q[k], v[k], a[k]
             mujoco.mj_inverse(m, d)
-            self._accelerations_now(acc[k])
-            obj[k], pts[k], num[k] = d_obj, d_pts, d_num
-        good = np.all(np.isfinite(F), axis=1)
-        tension = self._tensions(np.where(good[:, None], F, 0.0), lu_origin)
-        net = np.zeros((n, 3, 3))
-        for s in range(0, n, self.GEOMETRY_BATCH):  # bounded temporaries whatever the chunk
-            e = slice(s, s + self.GEOMETRY_BATCH)
-            net[e] = self._net_forces(obj[e], pts[e], num[e], tension[e])
-        R = self._chain(self._inertial(acc), net, tip_force)
-        R[~good] = np.nan
-        return R
+            self.record_frame(rec, k)
+        return self.reactions_from_record(rec, F, tip_force, lu_origin=lu_origin)

@@ -20,7 +20,7 @@ from mjfinger.config.experiment import Experiment
 from mjfinger.core.progress import StageProgress
 from mjfinger.core.status import SOLVED
 from mjfinger.dynamics.extensor import ExtensorMechanism
-from mjfinger.dynamics.pipeline import RunResult
+from mjfinger.dynamics.pipeline import RunResult, combined_digest
 from mjfinger.io import frames as frames_mod
 from mjfinger.io.outdir import claimed_out_dir, read_json, write_file_atomic
 from mjfinger.model.contact import PlateFixture
@@ -42,6 +42,8 @@ class RunTotals:
         self.counts: dict[str, int] = {}
         self.seconds: dict[str, float] = {}
         self.osqp_frames = 0
+        self.motion_reused = 0  # frames whose inverse-dynamics pass was reused (superposition)
+        self.motion_digests: list[str] = []
         self.torque_max, self.tau_max, self.constraint_max = 0.0, 0.0, 0.0
         self.passive_max = 0.0
         self.peak = np.full(len(TENDONS), np.nan)
@@ -65,6 +67,8 @@ class RunTotals:
         for k, v in res.seconds.items():
             self.seconds[k] = self.seconds.get(k, 0.0) + v
         self.osqp_frames += int(res.solver_info.get("osqp_frames") or 0)
+        self.motion_reused += int(res.solver_info.get("motion_reused_frames") or 0)
+        self.motion_digests.append(res.motion_digest)
         r = res.residuals
         self.torque_max = max(self.torque_max, r["torque_max_Nm"])
         self.tau_max = max(self.tau_max, r.get("tau_max_Nm", 0.0))
@@ -126,6 +130,13 @@ def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixt
                    "frames": n, "failed_frames": failed, "first_failed_frame": tot.first_failed, "status_counts": counts,
                    "reserve_frames": counts.get("reserve", 0), "seconds": round(sum(tot.seconds.values()), 3),
                    "stage_seconds": {k: round(v, 4) for k, v in tot.seconds.items()}},
+        "inverse_dynamics": {
+            "motion_digest": combined_digest(tot.motion_digests) if tot.motion_digests else "",
+            "frames_reused": tot.motion_reused,
+            "reuse": "the load-free inverse-dynamics pass (mj_inverse per frame: joint moments of the motion, tendon "
+                     "lengths and Jacobians, the load point's Jacobian, the reactions' paths) depends only on the "
+                     "compiled model and the states; a run with the same motion_digest earlier in this process reuses it "
+                     "and applies its own load, tau = tau_motion - J^T f (exact: the same arithmetic)"},
         "fixture": None if fixture is None else {"type": "plate", "point_m": fixture.point.tolist(),
                                                  "normal": fixture.normal.tolist(),
                                                  "stiffness_N_per_m": fixture.stiffness, "damping_Ns_per_m": fixture.damping},
@@ -215,7 +226,9 @@ def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: boo
             msg = render.render_run(tmp, tmp / "video.mp4", summary=summary, show_progress=show_progress)
             summary["video"] = msg
             summary["solver"]["stage_seconds"]["video"] = round(time.perf_counter() - t0, 4)
-        (tmp / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+        # a lean sweep case's summary is read by programs: compact (json's C encoder; an
+        # indented dump is encoded in Python, several ms a case)
+        (tmp / "summary.json").write_text((json.dumps(summary, indent=1) if frames else json.dumps(summary)) + "\n")
     return summary
 
 

@@ -197,6 +197,8 @@ def run_case(target: str, overrides: dict[str, str], out: str, video: bool, figu
         failed = summary["solver"]["failed_frames"]
         return {"status": "ok" if not failed else f"{failed} failed frames", "peaks": summary["peak_forces_N"],
                 "means": summary["mean_forces_N"], "findings": findings, "margins": margins,
+                "motion_digest": summary["inverse_dynamics"]["motion_digest"],
+                "motion_reused": summary["inverse_dynamics"]["frames_reused"] > 0,
                 "seconds": time.perf_counter() - t0, "error": ""}
     except _UE as exc:
         return {"status": "error", "error": str(exc), "peaks": {}, "findings": {}, "seconds": time.perf_counter() - t0}
@@ -218,8 +220,10 @@ def _done(case_dir: Path) -> dict | None:
     except (json.JSONDecodeError, OSError, KeyError, TypeError):
         return None  # damaged: run it again
     findings, margins = found.get("holds", {}), found.get("margins", {})
+    motion = summary.get("inverse_dynamics") if isinstance(summary.get("inverse_dynamics"), dict) else {}
     return {"status": "ok" if not failed else f"{failed} failed frames", "peaks": peaks,
-            "means": summary.get("mean_forces_N", {}), "findings": findings, "margins": margins, "seconds": 0.0, "error": ""}
+            "means": summary.get("mean_forces_N", {}), "findings": findings, "margins": margins, "seconds": 0.0, "error": "",
+            "motion_digest": str(motion.get("motion_digest", "")), "motion_reused": bool(motion.get("frames_reused"))}
 
 
 class Progress:
@@ -524,6 +528,20 @@ def _terminate(pool: cf.ProcessPoolExecutor) -> None:
                 p.kill()
 
 
+def same_motion_as(records: dict[int, dict]) -> dict[int, str]:
+    """case index -> 'caseNNNN', the first case with the same inverse-dynamics pass
+    (summary.json's inverse_dynamics.motion_digest): the cases a worker may serve from one
+    pass (tau = tau_motion - J^T f). A property of the cases, not of which worker ran
+    them, so cases.csv stays the same whatever the engine or the order."""
+    first: dict[str, int] = {}
+    out = {}
+    for i in sorted(records):
+        digest = records[i].get("motion_digest") or ""
+        if digest:
+            out[i] = f"case{first.setdefault(digest, i):04d}"
+    return out
+
+
 def write_cases_parquet(out: Path, keys: list[str], cases: list[dict], records: dict[int, dict]) -> bool:
     """DIR/cases.parquet (pyarrow, written atomically): a row per finished case with its
     swept values (float), status, peak and mean tendon forces, findings' verdicts and
@@ -551,6 +569,8 @@ def write_cases_parquet(out: Path, keys: list[str], cases: list[dict], records: 
     for k in finding_keys:
         cols[f"finding_{k}"] = [records[i]["findings"].get(k) for i in done]
         cols[f"margin_{k}"] = [float(records[i].get("margins", {}).get(k, np.nan)) for i in done]
+    shared = same_motion_as(records)
+    cols["same_motion_as"] = [shared.get(i, "") for i in done]
     with atomic_path(out / "cases.parquet") as tmp:  # a fresh temporary name, never a link
         pq.write_table(pa.table(cols), tmp)
     return True
@@ -559,8 +579,9 @@ def write_cases_parquet(out: Path, keys: list[str], cases: list[dict], records: 
 def write_cases_csv(out: Path, keys: list[str], cases: list[dict], records: dict[int, dict]) -> None:
     """DIR/cases.csv (rewritten atomically): a row per case, 'pending' until it has run."""
     finding_keys = sorted({k for r in records.values() for k in r.get("findings", {})})
+    shared = same_motion_as(records)
     cols = (["case"] + keys + ["status"] + [f"peak_F_{t}_N" for t in TENDONS] + [f"finding_{k}" for k in finding_keys]
-            + [f"margin_{k}" for k in finding_keys] + ["error"])
+            + [f"margin_{k}" for k in finding_keys] + ["same_motion_as", "error"])
     with atomic_path(out / "cases.csv") as tmp, open(tmp, "w", newline="") as f:  # never through a link
         w = csv.writer(f)
         w.writerow(cols)
@@ -568,9 +589,10 @@ def write_cases_csv(out: Path, keys: list[str], cases: list[dict], records: dict
             r = records.get(i)
             row = [f"case{i:04d}"] + [c.get(k, "") for k in keys]
             if r is None:
-                row += ["pending"] + [""] * (len(TENDONS) + 2 * len(finding_keys)) + [""]
+                row += ["pending"] + [""] * (len(TENDONS) + 2 * len(finding_keys)) + ["", ""]
             else:
                 row += [r["status"]] + [repr(float(r["peaks"][t])) if t in r["peaks"] else "" for t in TENDONS]
                 row += [str(r["findings"].get(k, "")) for k in finding_keys]
-                row += [repr(float(r["margins"][k])) if k in r.get("margins", {}) else "" for k in finding_keys] + [r["error"]]
+                row += [repr(float(r["margins"][k])) if k in r.get("margins", {}) else "" for k in finding_keys]
+                row += [shared.get(i, ""), r["error"]]
             w.writerow(row)

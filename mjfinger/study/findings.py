@@ -38,9 +38,24 @@ def study_columns(res) -> dict[str, np.ndarray]:
     return fr
 
 
+_PHASES = "__phase_masks__"  # where phase_masks keeps its result in the frames dict
+
+
 def phase_masks(fr: dict) -> dict[str, np.ndarray]:
     """free (moving, no load), decel (second half of free motion, after peak speed),
-    loaded_motion, static (loaded, not moving), all (every frame)."""
+    loaded_motion, static (loaded, not moving), all (every frame). Computed once per
+    frames dict and shared by every finding (kept in fr, tied to its time column)."""
+    cached = fr.get(_PHASES)
+    if cached is not None and cached[0] is fr["t_s"]:
+        return cached[1]
+    masks = _phase_masks(fr)
+    for mask in masks.values():
+        mask.setflags(write=False)  # shared: no finding may change another's phases
+    fr[_PHASES] = (fr["t_s"], masks)
+    return masks
+
+
+def _phase_masks(fr: dict) -> dict[str, np.ndarray]:
     t = fr["t_s"]
     q = column_block(fr, "q_deg")
     speed = np.max(np.abs(np.gradient(q, t, axis=0)), axis=1)
