@@ -3,7 +3,8 @@
     python benchmarks/report.py [--write]
 
 Reads the newest results-<date>.json (bench_pipeline.py: `mjfinger bench`),
-sweep-<date>.json (bench_sweep.py) and memory-<date>.json (bench_memory.py) beside this
+sweep-<date>.json (bench_sweep.py), peers-<date>.json (bench_peers.py) and
+memory-<date>.json (bench_memory.py) beside this
 file and prints the tables, each headed by the JSON it came from; --write puts them
 between the `<!-- bench:current -->` markers of benchmarks/README.md. No figure is typed
 in by hand.
@@ -59,6 +60,31 @@ def tables() -> str:
         L += [f"| {r['outputs']} | {'on' if r['reactions'] else 'off'} | {r['jobs']} | {r['cases_per_s']:.1f} | "
               f"{r['cases_per_s_per_core']:.1f} | {r['ms_per_case_per_core']:.0f} | {r['vs_first_row']:.2f}x |" for r in s["rows"]]
         L += ["", f"Wall clock of `mjfinger batch` on {s['cases']} cases, start-up included.", ""]
+    p = newest("peers")
+    if p is not None:
+        r = json.loads(p.read_text())
+        L += [f"### Against the peers and the engine's floor ({p.name}, `python benchmarks/bench_peers.py`)", "",
+              f"The built-in pinch, {r['frames']} frames, one process, every row measured in the same run "
+              f"(mujoco {r['mujoco_version']}" + (f", OpenSim {r['opensim']['opensim_version']}" if "opensim" in r else "")
+              + ").", "", "| what | frames/s | ratio |", "|---|---|---|"]
+        if "compiled_mj_inverse_frames_per_s" in r:
+            L += [f"| mj_inverse in a compiled C loop (the engine's floor) | {r['compiled_mj_inverse_frames_per_s']:,.0f} | 1 |",
+                  f"| mjfinger ID stage (mj_inverse, tendon lengths and Jacobians, the load) | "
+                  f"{r['id_stage_frames_per_s']:,.0f} | {r['ratio_id_stage_vs_compiled_loop']:.2f} of the C loop |",
+                  f"| **mjfinger pipeline (ID + moment arms + tendon forces)** | **{r['pipeline_frames_per_s']:,.0f}** | "
+                  f"**{r['ratio_pipeline_vs_compiled_loop']:.2f} of the C loop** |"]
+        if "opensim" in r:
+            o = r["opensim"]
+            L += [f"| OpenSim InverseDynamicsSolver, per state from Python (no load) | {o['id_solver_frames_per_s']:,.0f} | "
+                  f"mjfinger's load-free ID stage {r['ratio_id_stage_vs_opensim_solver']:.1f}x faster |",
+                  f"| OpenSim InverseDynamicsTool (files, tip load) | {o['id_tool_frames_per_s']:,.0f} | mjfinger's ID stage "
+                  f"{r['ratio_id_stage_vs_opensim_tool']:.1f}x faster |",
+                  f"| OpenSim StaticOptimization (plain problem) | {o['static_optimization_frames_per_s']:,.0f} | mjfinger's "
+                  f"tendon forces (with the extensor mechanism) {r['ratio_tendon_forces_vs_static_optimization']:.0f}x faster |",
+                  f"| the same plain problem by OSQP per frame | {o['plain_qp_osqp_frames_per_s']:,.0f} | "
+                  f"{r['ratio_plain_qp_vs_static_optimization']:.1f}x StaticOptimization |", "",
+                  f"OpenSim's and MuJoCo's moments on identical states differ by at most {o['moments_max_difference_Nm']:.1e} N m."]
+        L += [""]
     p = newest("memory")
     if p is not None:
         m = json.loads(p.read_text())

@@ -20,10 +20,10 @@ from mjfinger import JOINTS, TENDONS, __version__
 from mjfinger.config.experiment import load_experiment
 from mjfinger.core.assets import source_root
 from mjfinger.core.errors import ArgumentParser, UserError
-from mjfinger.core.params import load_defaults, parse_sets, plain_float
+from mjfinger.core.params import load_defaults, parse_sets, plain_float, plain_int
 from mjfinger.core.progress import StageProgress
 from mjfinger.dynamics import capability
-from mjfinger.dynamics.pipeline import iter_pipeline
+from mjfinger.dynamics.pipeline import MAX_THREADS, default_threads, iter_pipeline
 from mjfinger.dynamics.replay import replay
 from mjfinger.fitting import anatomy, fit
 from mjfinger.fitting import report as fit_checks
@@ -189,6 +189,9 @@ def _say(msg: str) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    if args.threads is not None and not 1 <= args.threads <= MAX_THREADS:
+        raise UserError(f"--threads {args.threads}: expected 1 to {MAX_THREADS} threads")
+    threads = default_threads() if args.threads is None else args.threads
     check_out_dir(args.out, args.force, inputs=[args.target] if Path(args.target).is_file() else [])  # before any work
     exp = load_experiment(args.target, parse_sets(args.set))
     for w in exp.trajectory.warnings:
@@ -204,7 +207,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             bar.close()  # before the figures and the video report theirs
 
     try:
-        summary = write_results(iter_pipeline(exp, tick=tick), Path(args.out), force=args.force,
+        summary = write_results(iter_pipeline(exp, tick=tick, threads=threads), Path(args.out), force=args.force,
                                 video=not args.no_video, progress=_say, inputs=exp.inputs, show_progress=True)
     finally:
         bar.close()
@@ -403,7 +406,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--check", action="store_true", help="only report the fit error per tendon and joint (JSON)")
     p.add_argument("--source", choices=("mujoco", "fixed"), default="mujoco",
                    help="with --check: which MJCF model to report on (default: the spatial tendons)")
-    p.add_argument("--starts", type=int, default=None, help="random starts per fitted crossing (default 3 after the "
+    p.add_argument("--starts", type=plain_int, default=None, help="random starts per fitted crossing (default 3 after the "
                    "first start from the current routing, 48 with --excursions-only or without a routing; the hard "
                    "crossings get 4x)")
     p.add_argument("--anatomical", action="store_true",
@@ -413,7 +416,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--excursions-only", action="store_true",
                    help="fit to the excursions alone, without the anatomy (the routes of an excursion fit alone; "
                         "`--check` then fails the anatomy targets)")
-    p.add_argument("--seed", type=int, default=0, help="random seed of the multi-start fit (default 0)")
+    p.add_argument("--seed", type=plain_int, default=0, help="random seed of the multi-start fit (default 0)")
     p.add_argument("--only", metavar="CROSSINGS", help="refit only these crossings (comma-separated, e.g. UI.mp_flex), keep the rest")
     p.add_argument("--moment-arm-data", choices=("table2", "measured"), default="table2",
                    help="fit (or check) the routes against Table 2 (models/index_finger.xml) or against "
@@ -428,6 +431,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (repeatable)")
     p.add_argument("--no-video", action="store_true", help="skip video.mp4")
     p.add_argument("--force", action="store_true", help="replace an existing results folder")
+    p.add_argument("--threads", type=plain_int, default=None, metavar="N",
+                   help="threads computing a long trial's chunks of 4,096 frames (default: the cores; the frames are "
+                        "the same, byte for byte, with any number)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("replay", help="forward simulation driven by a run's tendon forces (open loop)")
@@ -446,12 +452,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("batch", help="many runs over a grid or random samples of parameters, in parallel, resumable")
     p.add_argument("sweep", help="SWEEP.toml, or a built-in sweep: force-scale, palm-elevation, uncertainty")
     p.add_argument("--out", required=True, metavar="DIR", help="batch folder (rerun with the same DIR to resume)")
-    p.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1; with --engine dask: LocalCluster workers)")
+    p.add_argument("--jobs", type=plain_int, default=1, help="parallel processes (default 1; with --engine dask: LocalCluster workers)")
     p.add_argument("--engine", choices=("local", "dask"), default="local",
                    help="local: a process pool; dask: Dask distributed (a LocalCluster, or --scheduler)")
-    p.add_argument("--samples", type=int, metavar="N", help="the sweep's `samples` (random, uncertainty, sobol, morris) "
+    p.add_argument("--samples", type=plain_int, metavar="N", help="the sweep's `samples` (random, uncertainty, sobol, morris) "
                    "at another size, e.g. --samples 8 for a smoke run of the 4096-case Sobol sweep (a power of two for sobol)")
-    p.add_argument("--max-cases", type=int, default=MAX_CASES, metavar="N",
+    p.add_argument("--max-cases", type=plain_int, default=MAX_CASES, metavar="N",
                    help=f"refuse a sweep of more than N cases, counted before any is built (default {MAX_CASES:,})")
     p.add_argument("--scheduler", metavar="ADDRESS", help="with --engine dask: a running scheduler, e.g. tcp://10.0.0.5:8786 "
                    "(its workers must see --out)")

@@ -8,6 +8,7 @@ a paper table is copied); :meth:`ParameterSet.si` converts to SI at the point of
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import difflib
 import math
@@ -276,6 +277,14 @@ def plain_float(text: str) -> float | None:
     refuse), else None. Python's float() also reads 4_5 and Arabic-Indic digits as 45."""
     text = text.strip()
     return float(text) if _PLAIN_NUMBER.fullmatch(text) else None
+
+
+def plain_int(text: str) -> int:
+    """An argparse type: a whole number typed as plain ASCII digits with an optional sign
+    (int() also reads 4_5 and Arabic-Indic digits as 45, and ' 7 ')."""
+    if not re.fullmatch(r"[+-]?[0-9]+", text):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number (ASCII digits)")
+    return int(text)
 
 
 def _parse_text(text: str) -> Any:

@@ -7,8 +7,13 @@ yields one RunResult per chunk; mjfinger.output.results writes them to a results
 from __future__ import annotations
 
 import collections
+import concurrent.futures as cf
 import dataclasses
 import hashlib
+import itertools
+import os
+import queue
+import threading
 import time
 from collections.abc import Callable, Iterator
 
@@ -119,6 +124,8 @@ def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[F
 CHUNK_FRAMES = 4096  # frames per pass through the pipeline: memory is one chunk, not the run
 MOTION_CACHE_BYTES = 64 * 2**20  # load-free inverse-dynamics records kept for reuse in one process (_RunSetup.motion)
 _MOTION_CACHE: collections.OrderedDict[str, MotionRecord] = collections.OrderedDict()
+_MOTION_LOCK = threading.Lock()
+MAX_THREADS = 64  # `mjfinger run --threads`: each holds a model, its data and a chunk
 
 
 class _RunSetup:
@@ -192,6 +199,11 @@ class _RunSetup:
         self.last_digest = digest
         return kc, inv, E, W, eps, forces, motion
 
+    def first_frame_epsilons(self) -> None:
+        """The run's first-frame band epsilons (the 'initial' reading), before any chunk."""
+        if self.eps_first is None:
+            self.solve(0, 1, {})
+
     def motion(self, kc: Kinematics) -> tuple[MotionRecord, bool, str]:
         """The load-free record of these frames (mjfinger.dynamics.inverse.record_motion)
         whether it was reused, and its digest: a sweep's cases that differ only in the load or the
@@ -204,18 +216,20 @@ class _RunSetup:
         for x in (kc.q, kc.v, kc.a):
             h.update(np.ascontiguousarray(x, dtype=float).tobytes())
         key = h.hexdigest()
-        if key in _MOTION_CACHE:
-            _MOTION_CACHE.move_to_end(key)
-            return _MOTION_CACHE[key], True, key
+        with _MOTION_LOCK:  # (the chunks of one run may be computed on several threads)
+            hit = _MOTION_CACHE.get(key)
+            if hit is not None:
+                _MOTION_CACHE.move_to_end(key)
+                return hit, True, key
         motion = record_motion(self.finger, kc, self.load, paths)
-        size = motion.nbytes()
-        if size <= MOTION_CACHE_BYTES:
+        if motion.nbytes() <= MOTION_CACHE_BYTES:
             for x in (motion.qfrc_inverse, motion.passive, motion.ten_length, motion.ten_J, motion.point, motion.point_J):
                 if x is not None:
                     x.setflags(write=False)  # shared between runs: read only
-            _MOTION_CACHE[key] = motion
-            while sum(m.nbytes() for m in _MOTION_CACHE.values()) > MOTION_CACHE_BYTES:
-                _MOTION_CACHE.popitem(last=False)
+            with _MOTION_LOCK:
+                _MOTION_CACHE[key] = motion
+                while sum(m.nbytes() for m in _MOTION_CACHE.values()) > MOTION_CACHE_BYTES:
+                    _MOTION_CACHE.popitem(last=False)
         return motion, False, key
 
     def hill_activation(self, kc, inv, F: np.ndarray) -> np.ndarray:
@@ -281,55 +295,116 @@ def _residuals(mech: ExtensorMechanism, status, W, F, alpha, reserve, tau, eps) 
     return {"torque_max_Nm": torque_res, "tau_max_Nm": float(np.max(np.abs(tau))), "constraint_max_N": cons_res}
 
 
+def _chunk(run: _RunSetup, a: int, b: int, setup_s: float) -> RunResult:
+    """Frames a..b-1 through every stage on one _RunSetup (its own MuJoCo data and solvers)."""
+    seconds = {"setup": setup_s} if a == 0 else {}
+    kc, inv, E, W, eps, forces, motion = run.solve(a, b, seconds)
+    digest = run.last_digest  # (muscle_states may solve the next frame: read it now)
+    F, alpha, reserve, status = forces.F, forces.alpha, forces.reserve, forces.status
+    t2 = time.perf_counter()
+    reactions = run.reactions(kc, inv, F, motion)
+    seconds["reactions"] = time.perf_counter() - t2
+    # a frame whose numbers are not all finite is never a solution
+    finite = (np.all(np.isfinite(F), axis=1) & np.all(np.isfinite(alpha), axis=1)
+              & (np.all(np.isfinite(reactions), axis=1) if run.with_reactions else True)
+              & np.all(np.isfinite(inv.tau), axis=1))
+    activation, excitation = run.muscle_states(kc, inv, F, b, seconds)
+    _flag_frames(status, finite=finite, activation=activation, hill=run.muscles is not None)
+    residuals = _residuals(run.mech, status, W, F, alpha, reserve, inv.tau, eps)
+    capability = None
+    if run.capability_problem is not None:
+        t3 = time.perf_counter()
+        capability = np.column_stack(run.capability_problem.along_trajectory(kc.q, inv.tip_force))
+        seconds["capability"] = time.perf_counter() - t3
+    return RunResult(run.exp, kc, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, run.xml,
+                     run.fixture, run.mjb, forces.info, first_frame=a, activation=activation, capability=capability,
+                     excitation=excitation, muscles=run.muscles, motion_digest=digest)
+
+
+def default_threads() -> int:
+    """The cores this process may use (the default of `mjfinger run --threads`)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
 def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
                   progress: Callable[[str], None] | None = None,
-                  tick: Callable[[int, int], None] | None = None) -> Iterator[RunResult]:
+                  tick: Callable[[int, int], None] | None = None, threads: int = 1) -> Iterator[RunResult]:
     """The pipeline in consecutive chunks of at most `chunk_frames` frames, each a
     RunResult over its frames (`first_frame` says where it starts; residuals, seconds
-    and solver_info are the chunk's). Memory is the trajectory (t, q) plus one chunk,
-    whatever the number of frames; write_results streams the chunks to disk. tick(done,
-    total) is called after each chunk (a progress bar's update)."""
+    and solver_info are the chunk's). Memory is the trajectory (t, q) plus a chunk per
+    thread, whatever the number of frames; write_results streams the chunks to disk.
+    tick(done, total) is called after each chunk (a progress bar's update).
+
+    threads > 1: the chunks are computed on a pool of that many threads, each with its
+    own model data and solvers (MuJoCo and numpy release the GIL in their loops), and
+    yielded in order. A chunk's numbers do not depend on which thread computed it or on
+    the chunks before it (the run's first-frame band epsilons are computed first), so
+    the frames are the same, byte for byte, as with one thread."""
     if chunk_frames < 1:
         raise ValueError("chunk_frames must be >= 1")
+    if threads < 1:
+        raise ValueError("threads must be >= 1")
     t0 = time.perf_counter()
     run = _RunSetup(exp)
     setup_s = time.perf_counter() - t0
     n = len(exp.trajectory)
-    for a in range(0, n, chunk_frames):
-        b = min(a + chunk_frames, n)
-        seconds = {"setup": setup_s} if a == 0 else {}
-        kc, inv, E, W, eps, forces, motion = run.solve(a, b, seconds)
-        digest = run.last_digest  # (muscle_states may solve the next frame: read it now)
-        F, alpha, reserve, status = forces.F, forces.alpha, forces.reserve, forces.status
-        t2 = time.perf_counter()
-        reactions = run.reactions(kc, inv, F, motion)
-        seconds["reactions"] = time.perf_counter() - t2
-        # a frame whose numbers are not all finite is never a solution
-        finite = (np.all(np.isfinite(F), axis=1) & np.all(np.isfinite(alpha), axis=1)
-                  & (np.all(np.isfinite(reactions), axis=1) if run.with_reactions else True)
-                  & np.all(np.isfinite(inv.tau), axis=1))
-        activation, excitation = run.muscle_states(kc, inv, F, b, seconds)
-        _flag_frames(status, finite=finite, activation=activation, hill=run.muscles is not None)
-        residuals = _residuals(run.mech, status, W, F, alpha, reserve, inv.tau, eps)
+    bounds = [(a, min(a + chunk_frames, n)) for a in range(0, n, chunk_frames)]
+
+    def report(b: int) -> None:
         if tick is not None:
             tick(b, n)
         elif progress and n > chunk_frames:
             progress(f"  frames {b}/{n}")
-        capability = None
-        if run.capability_problem is not None:
-            t3 = time.perf_counter()
-            capability = np.column_stack(run.capability_problem.along_trajectory(kc.q, inv.tip_force))
-            seconds["capability"] = time.perf_counter() - t3
-        yield RunResult(exp, kc, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, run.xml,
-                        run.fixture, run.mjb, forces.info, first_frame=a, activation=activation, capability=capability,
-                        excitation=excitation, muscles=run.muscles, motion_digest=digest)
+
+    threads = min(threads, len(bounds))
+    if threads == 1:
+        for a, b in bounds:
+            res = _chunk(run, a, b, setup_s)
+            report(b)
+            yield res
+        return
+    run.first_frame_epsilons()
+    runs = [run] + [_RunSetup(exp) for _ in range(threads - 1)]
+    for other in runs[1:]:
+        other.eps_first = run.eps_first
+    free: queue.SimpleQueue[_RunSetup] = queue.SimpleQueue()
+    for r in runs:
+        free.put(r)
+
+    def on_a_free_setup(a: int, b: int) -> RunResult:
+        r = free.get()
+        try:
+            return _chunk(r, a, b, setup_s)
+        finally:
+            free.put(r)
+
+    with cf.ThreadPoolExecutor(max_workers=threads, thread_name_prefix="mjfinger-chunk") as pool:
+        pending: collections.deque = collections.deque()
+        todo = iter(bounds)
+        try:
+            for a, b in itertools.islice(todo, threads + 1):  # a chunk ahead of the threads: no thread waits
+                pending.append((b, pool.submit(on_a_free_setup, a, b)))
+            while pending:
+                b, fut = pending.popleft()
+                res = fut.result()
+                nxt = next(todo, None)
+                if nxt is not None:
+                    pending.append((nxt[1], pool.submit(on_a_free_setup, *nxt)))
+                report(b)
+                yield res
+        finally:
+            for _, fut in pending:
+                fut.cancel()
 
 
 def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = None,
-                 chunk_frames: int = CHUNK_FRAMES) -> RunResult:
+                 chunk_frames: int = CHUNK_FRAMES, threads: int = 1) -> RunResult:
     """The whole run in memory (iter_pipeline's chunks joined): for analyses of a
     run's arrays. `mjfinger run` streams the chunks to disk instead."""
-    return join_chunks(list(iter_pipeline(exp, chunk_frames=chunk_frames, progress=progress)))
+    return join_chunks(list(iter_pipeline(exp, chunk_frames=chunk_frames, progress=progress, threads=threads)))
 
 
 def combined_digest(digests: list[str]) -> str:

@@ -26,7 +26,7 @@ from mjfinger import __version__
 from mjfinger.config.effects import ineffective_reason
 from mjfinger.config.experiment import load_experiment
 from mjfinger.core.errors import UserError
-from mjfinger.core.params import load_defaults, parse_sets
+from mjfinger.core.params import load_defaults, parse_sets, plain_int
 from mjfinger.core.status import SOLVED
 from mjfinger.dynamics.pipeline import run_pipeline
 from mjfinger.output.plots import finish_figure, pyplot, wrap_title
@@ -552,11 +552,11 @@ def main(argv=None) -> int:
     ap = docgen.parser("python -m mjfinger.scorecard", __doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help=f"the two literal readings and {QUICK_SAMPLES} uncertainty samples "
                     "(a few minutes); printed, never written over the doc")
-    ap.add_argument("--samples", type=int, help=f"uncertainty (and calibration) samples (default {FULL_SAMPLES}; "
+    ap.add_argument("--samples", type=plain_int, help=f"uncertainty (and calibration) samples (default {FULL_SAMPLES}; "
                     f"{QUICK_SAMPLES} with --quick)")
     ap.add_argument("--set", action="append", metavar="KEY=VALUE", help="re-score with this parameter or reading set on "
                     "top of every reading and sample (repeatable); printed, never written over the doc")
-    ap.add_argument("--seed", type=int, default=0, help="seed of the calibration search (default 0)")
+    ap.add_argument("--seed", type=plain_int, default=0, help="seed of the calibration search (default 0)")
     ap.add_argument("--json", action="store_true", help="print the JSON report on stdout instead of the markdown")
     ap.add_argument("--readings", action="store_true", help="docs/readings.md (the list of readings) instead of the study")
     probe = _peek(ap, argv)

@@ -1,0 +1,257 @@
+"""mjfinger against its peers, on the same frames, in one process: OpenSim 4.6's inverse
+dynamics (InverseDynamicsSolver per state, and InverseDynamicsTool on the exported
+files) and its StaticOptimization (AnalyzeTool) against mjfinger's inverse-dynamics stage
+and tendon-force solve; and MuJoCo's own floor, a compiled loop of mj_inverse (the
+bench's C loop, built here with the system C compiler against the installed mujoco)
+against the pipeline. Prints the figures with their ratios and saves them as
+benchmarks/peers-<date>.json.
+
+    python benchmarks/bench_peers.py
+
+Without the opensim package the OpenSim rows are skipped with a message (pip install
+'mjfinger[opensim]'); without a C compiler the compiled-loop row is.
+"""
+
+import datetime
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from mjfinger import JOINTS, TENDONS
+from mjfinger.config.experiment import load_experiment
+from mjfinger.dynamics.analysis_model import build_analysis_finger
+from mjfinger.dynamics.extensor import ExtensorMechanism
+from mjfinger.dynamics.inverse import inverse_dynamics, record_motion
+from mjfinger.dynamics.pipeline import make_load, run_pipeline
+from mjfinger.dynamics.tendon_qp import TrajectoryQP
+from mjfinger.io.trajectory import euler_consistent_derivatives
+from mjfinger.model.readings import band_epsilons, compose_moment_arms
+from mjfinger.output.opensim_export import _read_sto, export_opensim, optimal_forces, path_moment_arms, plain_static_optimisation
+from mjfinger.output.results import write_results
+
+HERE = Path(__file__).resolve().parent
+REPEAT = 3  # best of
+
+C_LOOP = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include <mujoco/mujoco.h>
+/* mj_inverse over the frames of states.bin (n x 3 x nv doubles: qpos, qvel, qacc), best of 5 */
+int main(int argc, char** argv) {
+  char err[1000];
+  mjModel* m = mj_loadModel(argv[1], NULL);
+  if (!m) { fprintf(stderr, "load failed\n"); return 1; }
+  mjData* d = mj_makeData(m);
+  FILE* f = fopen(argv[2], "rb"); int n = atoi(argv[3]); int nv = m->nv;
+  double* s = (double*)malloc(sizeof(double) * n * 3 * nv);
+  if (fread(s, sizeof(double), n * 3 * nv, f) != (size_t)(n * 3 * nv)) return 2;
+  double best = 1e30, sum = 0;
+  for (int r = 0; r < 5; r++) {
+    struct timespec a, b; clock_gettime(CLOCK_MONOTONIC, &a);
+    for (int k = 0; k < n; k++) {
+      mju_copy(d->qpos, s + (3 * k) * nv, nv); mju_copy(d->qvel, s + (3 * k + 1) * nv, nv);
+      mju_copy(d->qacc, s + (3 * k + 2) * nv, nv);
+      mj_inverse(m, d); sum += d->qfrc_inverse[0];
+    }
+    clock_gettime(CLOCK_MONOTONIC, &b);
+    double t = (b.tv_sec - a.tv_sec) + 1e-9 * (b.tv_nsec - a.tv_nsec); if (t < best) best = t;
+  }
+  printf("%.9f %.17g\n", best, sum);
+  return 0;
+}
+"""
+
+
+def best_of(fn, repeat=REPEAT):
+    out, best = None, float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def compiled_loop(finger, kin, tmp: Path) -> dict | None:
+    """The C loop's frames/s of mj_inverse on the run's model and states, or None (why printed)."""
+    cc = shutil.which("cc") or shutil.which("gcc")
+    root = Path(mujoco.__file__).parent
+    header = root / "include" / "mujoco" / "mujoco.h"
+    libs = sorted(root.glob("libmujoco.so*"))
+    if cc is None or not header.exists() or not libs:
+        print("compiled loop: skipped (no C compiler, or the mujoco wheel has no headers/library)")
+        return None
+    (tmp / "loop.c").write_text(C_LOOP)
+    lib = libs[0]
+    build = subprocess.run([cc, "-O2", "-o", str(tmp / "loop"), str(tmp / "loop.c"), f"-I{root / 'include'}", str(lib),
+                            f"-Wl,-rpath,{root}"], capture_output=True, text=True)
+    if build.returncode != 0:
+        print(f"compiled loop: skipped (build failed: {build.stderr.strip()[:200]})")
+        return None
+    perm = np.argsort(finger.dofadr)
+    states = np.stack([kin.q[:, perm], kin.v[:, perm], kin.a[:, perm]], axis=1)  # (n, 3, nv), MuJoCo order
+    (tmp / "states.bin").write_bytes(np.ascontiguousarray(states).tobytes())
+    mujoco.mj_saveModel(finger.model, str(tmp / "model.mjb"), None)
+    out = subprocess.run([str(tmp / "loop"), str(tmp / "model.mjb"), str(tmp / "states.bin"), str(len(kin.t))],
+                         capture_output=True, text=True, check=True)
+    seconds = float(out.stdout.split()[0])
+    return {"frames_per_s": len(kin.t) / seconds, "compiler": Path(cc).name}
+
+
+def opensim_rows(run_dir: Path, finger, kin, tau_mj_noload: np.ndarray, f_max: dict[str, float]) -> dict | None:
+    try:
+        import opensim as osim
+    except ImportError:
+        print("OpenSim: skipped - the opensim package is not installed (pip install 'mjfinger[opensim]')")
+        return None
+    print("OpenSim: exporting the run ...", file=sys.stderr, flush=True)
+    out, _ = export_opensim(run_dir)
+    osim.Logger.removeFileSink()
+    osim.Logger.setLevelString("warn")
+    om = osim.Model(str(out / "index_finger.osim"))
+    state = om.initSystem()
+    cs = om.getCoordinateSet()
+    names = [cs.get(i).getName() for i in range(cs.getSize())]
+    joints = JOINTS
+    order = [joints.index(nm) for nm in names]
+    coords = [cs.get(j) for j in joints]
+    solver = osim.InverseDynamicsSolver(om)
+    n = len(kin.t)
+
+    def solver_loop():
+        tau = np.zeros((n, 4))
+        udot = osim.Vector(4, 0.0)
+        for k in range(n):
+            for c, qj, vj in zip(coords, kin.q[k], kin.v[k]):
+                c.setValue(state, float(qj), False)
+                c.setSpeedValue(state, float(vj))
+            om.realizeVelocity(state)
+            for i, jj in enumerate(order):
+                udot.set(i, float(kin.a[k, jj]))
+            g = solver.solve(state, udot)
+            for i, jj in enumerate(order):
+                tau[k, jj] = g.get(i)
+        return tau
+
+    print("OpenSim: InverseDynamicsSolver ...", file=sys.stderr, flush=True)
+    t_solver, tau_os = best_of(solver_loop)
+    here = os.getcwd()
+    saved = os.dup(1)
+
+    def tool(name):
+        def go():
+            os.chdir(out)
+            try:
+                with open(os.devnull, "w") as null:
+                    os.dup2(null.fileno(), 1)  # the tools print a model summary on stdout
+                    (osim.InverseDynamicsTool if name == "id" else osim.AnalyzeTool)(f"setup_{name}.xml").run()
+            finally:
+                os.dup2(saved, 1)
+                os.chdir(here)
+        return go
+
+    print("OpenSim: InverseDynamicsTool, StaticOptimization ...", file=sys.stderr, flush=True)
+    t_tool, _ = best_of(tool("id"))
+    t_so, _ = best_of(tool("so"), repeat=1)  # seconds a run: once is enough
+    cols, rows = _read_sto(out / "so_results" / "mjfinger_so_StaticOptimization_force.sto")
+    so_frames = len(rows)
+    f_opt = np.array([f_max[t] for t in TENDONS])
+    W = path_moment_arms(finger.model, kin.q[:so_frames])
+    tau_so = np.einsum("tij,ti->tj", W, np.column_stack([rows[:, cols.index(t)] for t in TENDONS]))
+    t_plain, _ = best_of(lambda: plain_static_optimisation(W, tau_so, f_opt), repeat=1)
+    return {
+        "opensim_version": osim.GetVersion(),
+        "id_solver_frames_per_s": n / t_solver,
+        "id_tool_frames_per_s": n / t_tool,
+        "static_optimization_frames_per_s": so_frames / t_so,
+        "plain_qp_osqp_frames_per_s": so_frames / t_plain,
+        "moments_max_difference_Nm": float(np.max(np.abs(tau_os - tau_mj_noload))),
+        "note": "the solver loop sets each state through the Python API (as a user's script would) and is given no "
+                "load (mjfinger's row compared with it is the load-free pass); the tool reads the exported "
+                "kinematics.mot and external_loads.xml (with the tip load) and writes its .sto; StaticOptimization "
+                "solves the plain problem (sum of squared activations, no extensor mechanism) with its own "
+                "optimiser, once over the whole motion",
+    }
+
+
+def main() -> dict:
+    exp = load_experiment("pinch")
+    kin = euler_consistent_derivatives(exp.trajectory)
+    n = len(kin.t)
+    finger = build_analysis_finger(exp.params, kin.h)
+    load, _ = make_load(exp.params, finger, exp.trajectory)
+    mech = ExtensorMechanism.from_params(exp.params)
+    reading = dict(lu_origin=exp.params.value("model.lu_origin"),
+                   network=exp.params.value("model.force_transmission") == "network")
+    print(f"bench_peers: the built-in pinch, {n} frames at {kin.h * 1e3:g} ms, one process ({platform.processor() or platform.machine()})")
+
+    def bare_loop():  # mj_inverse from Python with nothing else: the Python floor
+        d = finger.data
+        perm = np.argsort(finger.dofadr)
+        q, v, a = kin.q[:, perm].copy(), kin.v[:, perm].copy(), kin.a[:, perm].copy()
+        for k in range(n):
+            d.qpos[:], d.qvel[:], d.qacc[:] = q[k], v[k], a[k]
+            mujoco.mj_inverse(finger.model, d)
+
+    t_bare, _ = best_of(bare_loop)
+    free = type(load)(finger)  # no load: the pass OpenSim's solver loop is compared with
+    t_id_free, inv_free = best_of(lambda: inverse_dynamics(finger, kin, free))
+    t_id, inv = best_of(lambda: inverse_dynamics(finger, kin, load, motion=record_motion(finger, kin, load)))
+
+    def pipeline():
+        i2 = inverse_dynamics(finger, kin, load)
+        E, W = compose_moment_arms(-(i2.ten_length - finger.L0), -i2.ten_jacobian, **reading)
+        return TrajectoryQP(mech).solve(W, i2.tau, band_epsilons(E, exp.params.value("model.epsilon_reading")))
+
+    t_pipe, _ = best_of(pipeline)
+    E, W = compose_moment_arms(-(inv.ten_length - finger.L0), -inv.ten_jacobian, **reading)
+    eps = band_epsilons(E, exp.params.value("model.epsilon_reading"))
+    t_qp, _ = best_of(lambda: TrajectoryQP(mech).solve(W, inv.tau, eps))
+    result = {"date": datetime.date.today().isoformat(), "machine": platform.platform(), "frames": n,
+              "mujoco_version": mujoco.__version__,
+              "python_mj_inverse_frames_per_s": n / t_bare,
+              "id_stage_frames_per_s": n / t_id, "id_stage_no_load_frames_per_s": n / t_id_free,
+              "tendon_forces_frames_per_s": n / t_qp, "pipeline_frames_per_s": n / t_pipe}
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        c = compiled_loop(finger, kin, tmp)
+        if c is not None:
+            result["compiled_mj_inverse_frames_per_s"] = c["frames_per_s"]
+            result["ratio_pipeline_vs_compiled_loop"] = result["pipeline_frames_per_s"] / c["frames_per_s"]
+            result["ratio_id_stage_vs_compiled_loop"] = result["id_stage_frames_per_s"] / c["frames_per_s"]
+        run_dir = tmp / "run"
+        write_results(run_pipeline(exp), run_dir, video=False, figures=False)
+        tau_noload = inv_free.tau
+        os_rows = opensim_rows(run_dir, finger, kin, tau_noload, optimal_forces(exp.params))
+    if os_rows is not None:
+        result["opensim"] = os_rows
+        result["ratio_id_stage_vs_opensim_solver"] = result["id_stage_no_load_frames_per_s"] / os_rows["id_solver_frames_per_s"]
+        result["ratio_id_stage_vs_opensim_tool"] = result["id_stage_frames_per_s"] / os_rows["id_tool_frames_per_s"]
+        result["ratio_tendon_forces_vs_static_optimization"] = (result["tendon_forces_frames_per_s"]
+                                                                / os_rows["static_optimization_frames_per_s"])
+        result["ratio_plain_qp_vs_static_optimization"] = (os_rows["plain_qp_osqp_frames_per_s"]
+                                                           / os_rows["static_optimization_frames_per_s"])
+    for k, v in result.items():
+        if isinstance(v, float):
+            print(f"  {k:48s} {v:,.6g}")
+    if os_rows is not None:
+        for k, v in os_rows.items():
+            if isinstance(v, float):
+                print(f"  opensim.{k:41s} {v:,.6g}")
+    path = HERE / f"peers-{result['date']}.json"
+    path.write_text(json.dumps(result, indent=1) + "\n")
+    print(f"wrote {path}")
+    return result
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,106 @@
+"""A long trial on one and on two threads (`mjfinger run --threads N`): the pipeline's
+chunks in-process (the stages that run on the threads), and the whole command with its
+frames.csv, whose bytes must not change with the threads. Prints the times and the
+speed-up measured in the same run and saves benchmarks/threads-<date>.json.
+
+    python benchmarks/bench_threads.py [--seconds 50]
+"""
+
+import argparse
+import datetime
+import filecmp
+import json
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+
+from mjfinger.config.experiment import load_experiment
+from mjfinger.dynamics import pipeline
+from mjfinger.dynamics.pipeline import default_threads, iter_pipeline
+
+HERE = Path(__file__).resolve().parent
+
+
+def gil_probe(n: int = 20000) -> float:
+    """Speed-up of bare mj_inverse calls on two threads (separate MjData) over one: near 2
+    if the bindings release the GIL during the call."""
+    import concurrent.futures as cf
+
+    from mjfinger.dynamics.analysis_model import build_analysis_finger
+
+    exp = load_experiment("pinch")
+    m = build_analysis_finger(exp.params, exp.trajectory.dt).model
+    datas = [mujoco.MjData(m) for _ in range(2)]
+
+    def loop(d):
+        for _ in range(n):
+            mujoco.mj_inverse(m, d)
+
+    t0 = time.perf_counter()
+    loop(datas[0])
+    loop(datas[1])
+    serial = time.perf_counter() - t0
+    with cf.ThreadPoolExecutor(2) as pool:
+        t0 = time.perf_counter()
+        list(pool.map(loop, datas))
+        both = time.perf_counter() - t0
+    return serial / both
+
+
+def pipeline_seconds(exp, threads: int) -> float:
+    best = float("inf")
+    for _ in range(2):
+        pipeline._MOTION_CACHE.clear()
+        t0 = time.perf_counter()
+        for _chunk in iter_pipeline(exp, threads=threads):
+            pass
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def command_seconds(tmp: Path, seconds: float, threads: int) -> tuple[float, Path]:
+    out = tmp / f"run{threads}"
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "mjfinger", "run", "pinch", "--set", f"trajectory.duration_s={seconds}",
+                    "--out", str(out), "--no-video", "--threads", str(threads)], check=True, capture_output=True)
+    return time.perf_counter() - t0, out
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seconds", type=float, default=50.0, help="trial length [s] at 0.5 ms frames (default 50: 100,001 frames)")
+    args = ap.parse_args()
+    exp = load_experiment("pinch", {"trajectory.duration_s": repr(args.seconds)})
+    n = len(exp.trajectory)
+    print(f"bench_threads: the pinch held for {args.seconds:g} s, {n:,} frames, {default_threads()} cores")
+    probe = gil_probe()
+    print(f"  bare mj_inverse, 2 threads vs 1: {probe:.2f}x")
+    one, two = pipeline_seconds(exp, 1), pipeline_seconds(exp, 2)
+    print(f"  pipeline (ID, moment arms, tendon forces, reactions): 1 thread {one:.2f} s, 2 threads {two:.2f} s, "
+          f"{one / two:.2f}x")
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        c1, o1 = command_seconds(tmp, args.seconds, 1)
+        c2, o2 = command_seconds(tmp, args.seconds, 2)
+        same = filecmp.cmp(o1 / "frames.csv", o2 / "frames.csv", shallow=False)
+        stages = {t: json.loads((o / "summary.json").read_text())["solver"]["stage_seconds"] for t, o in ((1, o1), (2, o2))}
+    print(f"  mjfinger run --no-video: 1 thread {c1:.1f} s, 2 threads {c2:.1f} s, {c1 / c2:.2f}x; frames.csv identical: {same}")
+    result = {"date": datetime.date.today().isoformat(), "machine": platform.platform(), "cores": default_threads(),
+              "frames": n, "mujoco_version": mujoco.__version__,
+              "gil_probe_speedup_2_threads": probe,
+              "pipeline_s": {"1": one, "2": two}, "pipeline_speedup_2_threads": one / two,
+              "command_s": {"1": c1, "2": c2}, "command_speedup_2_threads": c1 / c2,
+              "frames_csv_identical": bool(same), "stage_seconds": {str(k): v for k, v in stages.items()},
+              "note": "frames.csv is formatted on the main thread (shortest round-trip text, Python's float repr: "
+                      "GIL-bound) and the figures too; the threads run the chunks' computation"}
+    path = HERE / f"threads-{result['date']}.json"
+    path.write_text(json.dumps(result, indent=1) + "\n")
+    print(f"wrote {path}")
+    if not same:
+        sys.exit("frames.csv differs between 1 and 2 threads")
+
