@@ -57,7 +57,8 @@ def test_missing_trajectory_and_out_is_a_file(tmp_path):
     (["replay", "NODIR", "--feedback", "fast"], "expected a bandwidth in Hz"),
     (["batch", "nosuch.toml", "--out", "OUT"], "no such sweep file"),
     (["batch", "force-scale", "--out", "OUT", "--jobs", "0"], "expected a positive number of processes"),
-    (["batch", "force-scale", "--out", "OUT", "--jobs", "two"], "invalid int value"),
+    (["batch", "force-scale", "--out", "OUT", "--jobs", "two"], "is not a whole number"),
+    (["batch", "force-scale", "--out", "OUT", "--jobs", "4_5"], "is not a whole number"),  # int() reads it as 45
     (["fit-tendons", "--only", "XX.pip"], "unknown crossing 'XX.pip'"),
     (["fit-tendons", "--anatomical", "--excursions-only"], "exclude each other"),
     (["frobnicate"], "invalid choice"),
