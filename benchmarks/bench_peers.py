@@ -6,7 +6,9 @@ bench's C loop, built here with the system C compiler against the installed mujo
 against the pipeline. Prints the figures with their ratios and saves them as
 benchmarks/peers-<date>.json.
 
-    python benchmarks/bench_peers.py
+    python benchmarks/bench_peers.py [--duration S]
+
+--duration S: the pinch's trial length [s] instead of the built-in's (a smoke run).
 
 Without the opensim package the OpenSim rows are skipped with a message (pip install
 'mjfinger[opensim]'); without a C compiler the compiled-loop row is.
@@ -183,8 +185,8 @@ def opensim_rows(run_dir: Path, finger, kin, tau_mj_noload: np.ndarray, f_max: d
     }
 
 
-def main() -> dict:
-    exp = load_experiment("pinch")
+def main(duration: float | None = None) -> dict:
+    exp = load_experiment("pinch", {} if duration is None else {"trajectory.duration_s": repr(duration)})
     kin = euler_consistent_derivatives(exp.trajectory)
     n = len(kin.t)
     finger = build_analysis_finger(exp.params, kin.h)
@@ -254,4 +256,8 @@ def main() -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    import argparse
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--duration", type=float, default=None, help="the pinch's trial length [s] (default: the built-in's)")
+    main(ap.parse_args().duration)

@@ -1,6 +1,8 @@
 """Sweep throughput, measured the way users run sweeps: `mjfinger batch` as a command,
 lean outputs, N cases on 1 and 2 processes, so that start-up, the process pool and
-scheduling are counted. Prints cases per second and per core, and the ratio to one
+scheduling are counted; a sweep of loads (one model and motion: the inverse-dynamics
+pass shared) and an uncertainty sweep (every case its own model); the marginal case and
+the start-up. Prints cases per second and per core, and the ratio to one
 process in the same run, and saves them as benchmarks/sweep-<date>.json.
 
     python benchmarks/bench_sweep.py [--cases 200]
@@ -18,14 +20,27 @@ import time
 from pathlib import Path
 
 
-def run(cases: int, jobs: int, tmp: Path, outputs: str, reactions: bool = True) -> float:
-    sweep = tmp / f"s_{jobs}_{outputs}_{reactions}.toml"
-    scales = ", ".join(f"{1 + 0.01 * k:.2f}" for k in range(cases))
-    sweep.write_text(f'[sweep]\ntarget = "pinch"\nmode = "grid"\nfigures = false\noutputs = "{outputs}"\n'
-                     f'[grid]\n"load.force_scale" = [{scales}]\n[set]\n"output.reactions" = {str(reactions).lower()}\n')
+def sweep_file(tmp: Path, kind: str, cases: int, outputs: str, reactions: bool) -> Path:
+    """A sweep of `cases` pinch cases: 'load' (a grid of load scales: one model and motion,
+    the inverse-dynamics pass shared) or 'uncertainty' (every estimate sampled: every case
+    its own model)."""
+    path = tmp / f"s_{kind}_{cases}_{outputs}_{reactions}.toml"
+    head = f'[sweep]\ntarget = "pinch"\nfigures = false\noutputs = "{outputs}"\n'
+    if kind == "load":
+        scales = ", ".join(f"{1 + 0.01 * k:.2f}" for k in range(cases))
+        body = f'mode = "grid"\n[grid]\n"load.force_scale" = [{scales}]\n'
+    else:
+        body = f'mode = "uncertainty"\nsamples = {cases}\nseed = 1\n'
+    path.write_text(head + body + f'[set]\n"output.reactions" = {str(reactions).lower()}\n')
+    return path
+
+
+def run(tmp: Path, kind: str, cases: int, jobs: int, outputs: str, reactions: bool) -> float:
+    sweep = sweep_file(tmp, kind, cases, outputs, reactions)
+    out = tmp / f"b_{sweep.stem}_{jobs}"
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "mjfinger", "batch", str(sweep), "--out", str(tmp / f"b_{jobs}_{outputs}_{reactions}"),
-                    "--jobs", str(jobs)], check=True, capture_output=True)
+    subprocess.run([sys.executable, "-m", "mjfinger", "batch", str(sweep), "--out", str(out), "--jobs", str(jobs)],
+                   check=True, capture_output=True)
     return time.perf_counter() - t0
 
 
@@ -36,21 +51,35 @@ if __name__ == "__main__":
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         print(f"mjfinger batch, {args.cases} pinch cases (801 frames each), wall clock including start-up")
+        startup = run(tmp, "load", 1, 1, "summary", False)
+        print(f"  start-up and one lean case: {startup:.2f} s")
         base = None
-        rows = []
-        for outputs, reactions in (("full", True), ("summary", True), ("summary", False)):
-            for jobs in (1, 2):
-                t = run(args.cases, jobs, tmp, outputs, reactions)
-                rate = args.cases / t
-                base = base or rate
-                rows.append({"outputs": outputs, "reactions": reactions, "jobs": jobs, "wall_s": t, "cases_per_s": rate,
-                             "cases_per_s_per_core": rate / jobs, "ms_per_case_per_core": 1e3 * jobs / rate,
-                             "vs_first_row": rate / base})
-                print(f"  outputs={outputs:<8} reactions={str(reactions):<5} jobs={jobs}: {t:6.1f} s, {rate:5.1f} cases/s, "
-                      f"{rate / jobs:5.1f} per core, {rate / base:4.2f}x the first row")
+        rows, marginal = [], {}
+        for kind in ("load", "uncertainty"):
+            for outputs, reactions in (("full", True), ("summary", True), ("summary", False)):
+                for jobs in (1, 2):
+                    t = run(tmp, kind, args.cases, jobs, outputs, reactions)
+                    rate = args.cases / t
+                    base = base or rate
+                    rows.append({"sweep": kind, "outputs": outputs, "reactions": reactions, "jobs": jobs, "wall_s": t,
+                                 "cases_per_s": rate, "cases_per_s_per_core": rate / jobs,
+                                 "ms_per_case_per_core": 1e3 * jobs / rate, "vs_first_row": rate / base})
+                    print(f"  {kind:<11} outputs={outputs:<8} reactions={str(reactions):<5} jobs={jobs}: {t:6.1f} s, "
+                          f"{rate:5.1f} cases/s, {rate / jobs:5.1f} per core, {rate / base:4.2f}x the first row")
+                    if outputs == "summary" and jobs == 1 and args.cases > 1:
+                        # the marginal case: start-up and the first case taken off
+                        one = run(tmp, kind, 1, 1, outputs, reactions)
+                        per = (t - one) / (args.cases - 1)
+                        marginal[f"{kind}_reactions_{'on' if reactions else 'off'}"] = {
+                            "ms_per_case": 1e3 * per, "cases_per_s_per_core": 1.0 / per}
+                        print(f"    marginal: {1e3 * per:.0f} ms a case, {1 / per:.1f} cases/s per core")
     out = Path(__file__).parent / f"sweep-{datetime.date.today().isoformat()}.json"
     out.write_text(json.dumps({"command": f"python benchmarks/bench_sweep.py --cases {args.cases}", "cases": args.cases,
-                               "frames_per_case": 801, "rows": rows,
+                               "frames_per_case": 801, "rows": rows, "startup_and_one_case_s": startup,
+                               "marginal": marginal,
                                "machine": {"python": platform.python_version(), "cores": os.cpu_count()},
-                               "note": "wall clock of `mjfinger batch` as a command, start-up included"}, indent=1) + "\n")
+                               "note": "wall clock of `mjfinger batch` as a command, start-up included; 'load' sweeps "
+                                       "share one inverse-dynamics pass per worker, 'uncertainty' sweeps give every "
+                                       "case its own model; marginal = (N cases - 1 case) / (N - 1), one process"},
+                              indent=1) + "\n")
     print(f"wrote {out}")

@@ -3,7 +3,8 @@
     python benchmarks/report.py [--write]
 
 Reads the newest results-<date>.json (bench_pipeline.py: `mjfinger bench`),
-sweep-<date>.json (bench_sweep.py), peers-<date>.json (bench_peers.py) and
+sweep-<date>.json (bench_sweep.py), peers-<date>.json (bench_peers.py), threads-<date>.json
+(bench_threads.py) and
 memory-<date>.json (bench_memory.py) beside this
 file and prints the tables, each headed by the JSON it came from; --write puts them
 between the `<!-- bench:current -->` markers of benchmarks/README.md. No figure is typed
@@ -55,11 +56,19 @@ def tables() -> str:
     if p is not None:
         s = json.loads(p.read_text())
         L += [f"### Sweep throughput ({p.name}, `{s['command']}`)", "",
-              "| outputs | reactions | processes | cases/s | per core | ms a case per core | vs first row |",
-              "|---|---|---|---|---|---|---|"]
-        L += [f"| {r['outputs']} | {'on' if r['reactions'] else 'off'} | {r['jobs']} | {r['cases_per_s']:.1f} | "
-              f"{r['cases_per_s_per_core']:.1f} | {r['ms_per_case_per_core']:.0f} | {r['vs_first_row']:.2f}x |" for r in s["rows"]]
-        L += ["", f"Wall clock of `mjfinger batch` on {s['cases']} cases, start-up included.", ""]
+              "| sweep | outputs | reactions | processes | cases/s | per core | ms a case per core | vs first row |",
+              "|---|---|---|---|---|---|---|---|"]
+        L += [f"| {r.get('sweep', 'load')} | {r['outputs']} | {'on' if r['reactions'] else 'off'} | {r['jobs']} | "
+              f"{r['cases_per_s']:.1f} | {r['cases_per_s_per_core']:.1f} | {r['ms_per_case_per_core']:.0f} | "
+              f"{r['vs_first_row']:.2f}x |" for r in s["rows"]]
+        L += ["", f"Wall clock of `mjfinger batch` on {s['cases']} cases, start-up included ('load': a grid of load "
+              "scales, one inverse-dynamics pass shared; 'uncertainty': every case its own model)."]
+        if "marginal" in s:
+            L += ["", "| marginal lean case, one process | ms a case | cases/s per core |", "|---|---|---|"]
+            L += [f"| {k.replace('_', ' ')} | {v['ms_per_case']:.0f} | {v['cases_per_s_per_core']:.1f} |"
+                  for k, v in s["marginal"].items()]
+            L += ["", f"Start-up and one lean case: {s['startup_and_one_case_s']:.2f} s."]
+        L += [""]
     p = newest("peers")
     if p is not None:
         r = json.loads(p.read_text())
@@ -85,6 +94,18 @@ def tables() -> str:
                   f"{r['ratio_plain_qp_vs_static_optimization']:.1f}x StaticOptimization |", "",
                   f"OpenSim's and MuJoCo's moments on identical states differ by at most {o['moments_max_difference_Nm']:.1e} N m."]
         L += [""]
+    p = newest("threads")
+    if p is not None:
+        r = json.loads(p.read_text())
+        L += [f"### A long trial on two threads ({p.name}, `python benchmarks/bench_threads.py`)", "",
+              f"The pinch held to {r['frames']:,} frames, {r['cores']} cores, `mjfinger run --threads N` in the same run.", "",
+              "| what | 1 thread | 2 threads | speed-up |", "|---|---|---|---|",
+              f"| pipeline (ID, moment arms, tendon forces, reactions) | {r['pipeline_s']['1']:.2f} s | "
+              f"{r['pipeline_s']['2']:.2f} s | {r['pipeline_speedup_2_threads']:.2f}x |",
+              f"| `mjfinger run --no-video` (frames.csv and figures included) | {r['command_s']['1']:.1f} s | "
+              f"{r['command_s']['2']:.1f} s | {r['command_speedup_2_threads']:.2f}x |", "",
+              f"Bare mj_inverse calls on two threads: {r['gil_probe_speedup_2_threads']:.2f}x one thread (the bindings "
+              f"release the GIL during the call). frames.csv identical: {'yes' if r['frames_csv_identical'] else 'NO'}.", ""]
     p = newest("memory")
     if p is not None:
         m = json.loads(p.read_text())

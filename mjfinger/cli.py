@@ -23,7 +23,7 @@ from mjfinger.core.errors import ArgumentParser, UserError
 from mjfinger.core.params import load_defaults, parse_sets, plain_float, plain_int
 from mjfinger.core.progress import StageProgress
 from mjfinger.dynamics import capability
-from mjfinger.dynamics.pipeline import MAX_THREADS, default_threads, iter_pipeline
+from mjfinger.dynamics.pipeline import MAX_THREADS, iter_pipeline
 from mjfinger.dynamics.replay import replay
 from mjfinger.fitting import anatomy, fit
 from mjfinger.fitting import report as fit_checks
@@ -189,9 +189,9 @@ def _say(msg: str) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    if args.threads is not None and not 1 <= args.threads <= MAX_THREADS:
+    if not 1 <= args.threads <= MAX_THREADS:
         raise UserError(f"--threads {args.threads}: expected 1 to {MAX_THREADS} threads")
-    threads = default_threads() if args.threads is None else args.threads
+    threads = args.threads
     check_out_dir(args.out, args.force, inputs=[args.target] if Path(args.target).is_file() else [])  # before any work
     exp = load_experiment(args.target, parse_sets(args.set))
     for w in exp.trajectory.warnings:
@@ -431,9 +431,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (repeatable)")
     p.add_argument("--no-video", action="store_true", help="skip video.mp4")
     p.add_argument("--force", action="store_true", help="replace an existing results folder")
-    p.add_argument("--threads", type=plain_int, default=None, metavar="N",
-                   help="threads computing a long trial's chunks of 4,096 frames (default: the cores; the frames are "
-                        "the same, byte for byte, with any number)")
+    p.add_argument("--threads", type=plain_int, default=1, metavar="N",
+                   help="threads computing a long trial's chunks of 4,096 frames (default 1: measured, two threads "
+                        "gain nothing on this pipeline, benchmarks/README.md; the frames are the same, byte for byte)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("replay", help="forward simulation driven by a run's tendon forces (open loop)")

@@ -96,6 +96,8 @@ SMOKE: list[tuple[str, str, list[str]]] = [
     ("python benchmarks/bench_pipeline.py", "python benchmarks/bench_pipeline.py", []),
     ("python benchmarks/bench_sweep.py", "python benchmarks/bench_sweep.py --cases 3", []),
     ("python benchmarks/bench_memory.py", "python benchmarks/bench_memory.py --durations 0.3,0.6", []),
+    ("python benchmarks/bench_peers.py", "python benchmarks/bench_peers.py --duration 0.25", []),
+    ("python benchmarks/bench_threads.py", "python benchmarks/bench_threads.py --seconds 2.5", []),
     ("python benchmarks/report.py", "python benchmarks/report.py --write", ["benchmarks/README.md"]),
     ("mjfinger bench", "mjfinger bench --compare benchmarks/results-2026-12-17.json", []),
     ("mjfinger fit-tendons", "mjfinger fit-tendons --check", []),

@@ -30,8 +30,6 @@ import dataclasses
 
 import mujoco
 import numpy as np
-from scipy.optimize import linprog
-from scipy.spatial import ConvexHull
 
 from mjfinger import JOINTS, MUSCLES, TENDON_INDEX, TENDONS
 from mjfinger.core.errors import UserError
@@ -172,6 +170,7 @@ class CapabilityProblem:
             rows[:, -3:] = plane
             A_eq, b_eq = np.vstack([A_eq, rows]), np.concatenate([b_eq, np.zeros(2)])
         self.lp_count += 1
+        from scipy.optimize import linprog  # (lazy: scipy.optimize is a second of start-up)
         res = linprog(c, A_ub=self.A_ub, b_ub=self.b_ub, A_eq=A_eq, b_eq=b_eq, bounds=self.bounds, method="highs")
         if res.status == 2 and along is not None:
             raise UserError(f"capability: no feasible fingertip force points along {np.round(along, 4).tolist()} at this "
@@ -240,6 +239,8 @@ class CapabilityProblem:
         scale = float(np.max(np.abs(P))) if len(P) else 1.0
         tol = rel_tol * max(scale, 1.0)
         confirmed: set[tuple] = set()
+        from scipy.spatial import ConvexHull  # (lazy: scipy.optimize and scipy.spatial are a second of start-up)
+
         while True:
             try:
                 hull = ConvexHull(P)
@@ -269,7 +270,7 @@ class CapabilityProblem:
                 "volume_N3": float(hull.volume), "lps": self.lp_count}
 
 
-def _merge_coplanar(hull: ConvexHull, index: dict[int, int]):
+def _merge_coplanar(hull, index: dict[int, int]):  # hull: scipy.spatial.ConvexHull
     """Qhull's triangles merged into polygonal facets (triangles sharing a plane)."""
     groups: dict[tuple, list[int]] = {}
     planes: dict[tuple, np.ndarray] = {}

@@ -8,7 +8,6 @@ converges, its cost is never below the QP's global optimum (benchmarks, tests).
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import minimize
 
 from mjfinger import MUSCLES
 from mjfinger.core.status import FrameStatus
@@ -62,6 +61,7 @@ class PaperSLSQP:
                          "jac": lambda y: np.eye(N_F + 3)[[T["FDP"]]] - np.eye(N_F + 3)[[T["LU"]]]})
         if x0 is None:
             x0 = np.concatenate([np.ones(N_F), prior])
+        from scipy.optimize import minimize  # (lazy: scipy.optimize is a second of start-up)
         res = minimize(lambda y: float(np.sum(w * y[:N_F] ** 2)), x0, jac=lambda y: np.concatenate([2 * w * y[:N_F], np.zeros(3)]),
                        method="SLSQP", bounds=bounds, constraints=cons, options={"ftol": self.tol, "maxiter": self.max_iter})
         F, al = unpack(res.x)

@@ -322,7 +322,7 @@ def _chunk(run: _RunSetup, a: int, b: int, setup_s: float) -> RunResult:
 
 
 def default_threads() -> int:
-    """The cores this process may use (the default of `mjfinger run --threads`)."""
+    """The cores this process may use (benchmarks/bench_threads.py reports it)."""
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not Linux
@@ -339,8 +339,9 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
     tick(done, total) is called after each chunk (a progress bar's update).
 
     threads > 1: the chunks are computed on a pool of that many threads, each with its
-    own model data and solvers (MuJoCo and numpy release the GIL in their loops), and
-    yielded in order. A chunk's numbers do not depend on which thread computed it or on
+    own model data and solvers, and yielded in order. MuJoCo releases the GIL inside
+    mj_inverse, but the per-frame and per-round Python work of the pipeline holds it:
+    measured, two threads run this pipeline no faster than one (benchmarks/bench_threads.py). A chunk's numbers do not depend on which thread computed it or on
     the chunks before it (the run's first-frame band epsilons are computed first), so
     the frames are the same, byte for byte, as with one thread."""
     if chunk_frames < 1:

@@ -29,7 +29,6 @@ from collections.abc import Callable
 
 import mujoco
 import numpy as np
-from scipy.optimize import least_squares
 
 from mjfinger.core.params import ParameterSet
 from mjfinger.fitting.anatomy import bone_demands_mm
@@ -380,6 +379,7 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
         x0, lo, hi, psi = _start_point(rng, env, lo_b, hi_b, w0, wrap_body, previous if warm else None)
         x0 = np.clip(x0, np.array(lo) + 1e-6, np.array(hi) - 1e-6)
         try:
+            from scipy.optimize import least_squares  # (lazy: scipy.optimize is a second of start-up)
             sol = least_squares(residuals, x0, args=(wrap_body, psi), bounds=(lo, hi), x_scale=1e-3,
                                 diff_step=1e-4, max_nfev=400)
         except Exception as exc:  # a degenerate start (e.g. MuJoCo wrap failure): skip it

@@ -26,7 +26,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from mjfinger import JOINTS
 from mjfinger.core.errors import InputFileError
@@ -110,6 +109,8 @@ def resample_uniform(t: np.ndarray, values: np.ndarray, dt: float) -> tuple[np.n
     """Cubic-spline resampling of values (T, k) onto t0, t0 + dt, ... <= t_end."""
     n = int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1
     tu = t[0] + dt * np.arange(n)
+    from scipy.interpolate import CubicSpline  # (a second of start-up, for the rare non-uniform file)
+
     return tu, CubicSpline(t, values, axis=0)(tu)
 
 

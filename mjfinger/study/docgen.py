@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import contextlib
 import datetime
 import hashlib
 import json
@@ -80,13 +81,46 @@ def _inputs(root: Path | None) -> list[tuple[str, Path]]:
     return sorted((n, p) for n, p in files if "__pycache__" not in p.parts and p.is_file())
 
 
+def _digest_cache_file() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "mjfinger" / "code-digests.json"
+
+
+def _cached_digests(items: list[tuple[str, bytes]]) -> list[str]:
+    """sha256 of _code_digest of each module's text, through a content-addressed cache in
+    the user's cache folder (the same bytes always give the same digest; parsing every
+    module costs a second of each batch's start-up). An unreadable or unwritable cache is
+    simply not used."""
+    path = _digest_cache_file()
+    try:
+        cache = json.loads(path.read_text())
+        if not isinstance(cache, dict):
+            cache = {}
+    except (OSError, ValueError):
+        cache = {}
+    out, fresh = [], {}
+    for _name, data in items:
+        key = hashlib.sha256(data).hexdigest()
+        value = cache.get(key)
+        if not (isinstance(value, str) and len(value) == 64):
+            value = hashlib.sha256(_code_digest(data.decode())).hexdigest()
+        fresh[key] = value
+        out.append(value)
+    if fresh != cache:
+        with contextlib.suppress(OSError):
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_file_atomic(path, json.dumps(fresh) + "\n")  # only the current modules: the cache stays small
+    return out
+
+
 def inputs_hash(root: Path | None = None) -> str:
     """sha256 over the code and data that decide a generated doc's numbers (module doc),
     of this package or of the source checkout at `root`."""
+    files = [(name, p.suffix, p.read_bytes()) for name, p in _inputs(root)]
+    digests = iter(_cached_digests([(name, data) for name, suffix, data in files if suffix == ".py"]))
     h = hashlib.sha256()
-    for name, p in _inputs(root):
-        data = p.read_bytes()
-        h.update(name.encode() + b"\0" + (_code_digest(data.decode()) if p.suffix == ".py" else data) + b"\0")
+    for name, suffix, data in files:
+        h.update(name.encode() + b"\0" + (next(digests).encode() if suffix == ".py" else data) + b"\0")
     return h.hexdigest()
 
 

@@ -20,7 +20,6 @@ from importlib import resources
 
 import mujoco
 import numpy as np
-from scipy.optimize import fsolve
 
 from mjfinger import JOINTS, MUSCLES, TENDON_INDEX
 from mjfinger.config.experiment import load_experiment
@@ -345,6 +344,7 @@ class SinglePull:
         self.last_slowest = q_sim
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # "not making good progress": already at the root
+            from scipy.optimize import fsolve  # (lazy: scipy.optimize is a second of start-up)
             q_eq = fsolve(lambda q: self.residual(tendon, F, q), q_sim, xtol=1e-13)
         res = float(np.max(np.abs(self.residual(tendon, F, q_eq))))
         if not settled and (res > 1e-9 or np.max(np.abs(q_eq - self.rest)) > np.pi):
