@@ -123,6 +123,7 @@ def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[F
 
 CHUNK_FRAMES = 4096  # frames per pass through the pipeline: memory is one chunk, not the run
 MOTION_CACHE_BYTES = 64 * 2**20  # load-free inverse-dynamics records kept for reuse in one process (_RunSetup.motion)
+MOTION_RECORD_MAX_BYTES = 16 * 2**20  # ... each at most this (~2,000 frames): a long trial's chunks stream, not cached
 _MOTION_CACHE: collections.OrderedDict[str, MotionRecord] = collections.OrderedDict()
 _MOTION_LOCK = threading.Lock()
 MAX_THREADS = 64  # `mjfinger run --threads`: each holds a model, its data and a chunk
@@ -205,11 +206,12 @@ class _RunSetup:
             self.solve(0, 1, {})
 
     def motion(self, kc: Kinematics) -> tuple[MotionRecord, bool, str]:
-        """The load-free record of these frames (mjfinger.dynamics.inverse.record_motion)
-        whether it was reused, and its digest: a sweep's cases that differ only in the load or the
-        solver options share the model and the kinematics, so their inverse-dynamics pass
-        is the same; it is kept in memory (MOTION_CACHE_BYTES) under a digest of exactly
-        what it depends on (the compiled model, the load's kind, the states)."""
+        """The load-free record of these frames (mjfinger.dynamics.inverse.record_motion),
+        whether it was reused, and its digest. A sweep's cases that differ only in the load
+        or the solver options share the model and the kinematics, so their inverse-dynamics
+        pass is the same: it is kept in memory (MOTION_CACHE_BYTES, records up to
+        MOTION_RECORD_MAX_BYTES) under a digest of exactly what it depends on (the compiled
+        model, the load's kind, the states)."""
         paths = self.reaction_solver if self.with_reactions else None
         h = hashlib.sha256(self.model_digest.encode())
         h.update(f"{load_mode(self.load)}|{paths is not None}|{kc.q.shape}".encode())
@@ -222,7 +224,7 @@ class _RunSetup:
                 _MOTION_CACHE.move_to_end(key)
                 return hit, True, key
         motion = record_motion(self.finger, kc, self.load, paths)
-        if motion.nbytes() <= MOTION_CACHE_BYTES:
+        if motion.nbytes() <= MOTION_RECORD_MAX_BYTES:
             for x in (motion.qfrc_inverse, motion.passive, motion.ten_length, motion.ten_J, motion.point, motion.point_J):
                 if x is not None:
                     x.setflags(write=False)  # shared between runs: read only
