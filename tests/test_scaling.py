@@ -8,7 +8,7 @@ import pytest
 from mjfinger import TENDON_INDEX as T
 from mjfinger.core.errors import UserError
 from mjfinger.core.params import load_defaults
-from mjfinger.dynamics.analysis_model import build_analysis_finger
+from mjfinger.dynamics.analysis_model import build_analysis_finger, install_load
 from mjfinger.model.finger import Finger
 from mjfinger.model.readings import moment_arm_function
 
@@ -71,6 +71,7 @@ def test_analytic_arms_scale_with_the_hand_and_the_fixed_source_refuses_a_size()
 def test_the_run_model_is_the_scaled_one():
     """No refit: the run's model.xml (what users reload) holds the scaled geometry."""
     f = _finger({"hand.length_mm": 171.0})
+    install_load(f, None)  # as a run does: the model text is saved once its load is known
     m = mujoco.MjModel.from_xml_string(f.model_xml)
     mid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "middle")
     assert m.body_pos[mid][0] == pytest.approx(0.9 * 0.0436, rel=1e-6)  # model.xml keeps ~7 digits

@@ -384,8 +384,10 @@ def _dask_cases(out: Path, todo: list[int], cases: list[dict], target: str, vide
             # takes Ctrl-C and closes the cluster.
             previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
             try:
+                # the workers log nothing below CRITICAL: a case's error comes back in its record, and a
+                # heartbeat that meets the closed scheduler while Ctrl-C closes the cluster is not news
                 cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None,
-                                       silence_logs=logging.ERROR)
+                                       silence_logs=logging.CRITICAL)
             finally:
                 signal.signal(signal.SIGINT, previous)
             client = Client(cluster)

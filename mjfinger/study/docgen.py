@@ -82,7 +82,7 @@ def _inputs(root: Path | None) -> list[tuple[str, Path]]:
 
 
 def _digest_cache_file() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")  # (never raises)
     return Path(base) / "mjfinger" / "code-digests.json"
 
 
