@@ -44,6 +44,22 @@ def run(tmp: Path, kind: str, cases: int, jobs: int, outputs: str, reactions: bo
     return time.perf_counter() - t0
 
 
+def time_to_first_case(tmp: Path) -> float:
+    """Seconds from launching `mjfinger batch` to its line announcing the cases (imports,
+    sweep plan, checks and the batch folder done; the first case starts next)."""
+    sweep = sweep_file(tmp, "load", 1, "summary", False)
+    t0 = time.perf_counter()
+    p = subprocess.Popen([sys.executable, "-m", "mjfinger", "batch", str(sweep), "--out", str(tmp / "b_first"), "--jobs", "1"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    seen = None
+    for line in p.stderr:
+        if seen is None and line.startswith("batch: ") and "to run" in line:
+            seen = time.perf_counter() - t0
+    if p.wait() != 0 or seen is None:
+        raise SystemExit("bench_sweep: the one-case batch failed")
+    return seen
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--cases", type=int, default=200)
@@ -51,6 +67,8 @@ if __name__ == "__main__":
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         print(f"mjfinger batch, {args.cases} pinch cases (801 frames each), wall clock including start-up")
+        first = time_to_first_case(tmp)
+        print(f"  start-up to the first case: {first:.2f} s")
         startup = run(tmp, "load", 1, 1, "summary", False)
         print(f"  start-up and one lean case: {startup:.2f} s")
         base = None
@@ -75,7 +93,7 @@ if __name__ == "__main__":
                         print(f"    marginal: {1e3 * per:.0f} ms a case, {1 / per:.1f} cases/s per core")
     out = Path(__file__).parent / f"sweep-{datetime.date.today().isoformat()}.json"
     out.write_text(json.dumps({"command": f"python benchmarks/bench_sweep.py --cases {args.cases}", "cases": args.cases,
-                               "frames_per_case": 801, "rows": rows, "startup_and_one_case_s": startup,
+                               "frames_per_case": 801, "rows": rows, "startup_to_first_case_s": first, "startup_and_one_case_s": startup,
                                "marginal": marginal,
                                "machine": {"python": platform.python_version(), "cores": os.cpu_count()},
                                "note": "wall clock of `mjfinger batch` as a command, start-up included; 'load' sweeps "

@@ -67,7 +67,9 @@ def tables() -> str:
             L += ["", "| marginal lean case, one process | ms a case | cases/s per core |", "|---|---|---|"]
             L += [f"| {k.replace('_', ' ')} | {v['ms_per_case']:.0f} | {v['cases_per_s_per_core']:.1f} |"
                   for k, v in s["marginal"].items()]
-            L += ["", f"Start-up and one lean case: {s['startup_and_one_case_s']:.2f} s."]
+            first = (f"Start-up to the first case: {s['startup_to_first_case_s']:.2f} s; "
+                     if "startup_to_first_case_s" in s else "")
+            L += ["", first + f"start-up, one lean case, cases.csv and sweep.png: {s['startup_and_one_case_s']:.2f} s."]
         L += [""]
     p = newest("peers")
     if p is not None:
