@@ -191,7 +191,6 @@ def _say(msg: str) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     if not 1 <= args.threads <= MAX_THREADS:
         raise UserError(f"--threads {args.threads}: expected 1 to {MAX_THREADS} threads")
-    threads = args.threads
     check_out_dir(args.out, args.force, inputs=[args.target] if Path(args.target).is_file() else [])  # before any work
     exp = load_experiment(args.target, parse_sets(args.set))
     for w in exp.trajectory.warnings:
@@ -207,7 +206,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             bar.close()  # before the figures and the video report theirs
 
     try:
-        summary = write_results(iter_pipeline(exp, tick=tick, threads=threads), Path(args.out), force=args.force,
+        summary = write_results(iter_pipeline(exp, tick=tick, threads=args.threads), Path(args.out), force=args.force,
                                 video=not args.no_video, progress=_say, inputs=exp.inputs, show_progress=True)
     finally:
         bar.close()

@@ -61,6 +61,9 @@ LOAD_KEYS: dict[str, tuple[str, ...]] = {  # load.kind -> the keys mjfinger.dyna
 }
 
 
+UNREAD = "is not a setting mjfinger reads"  # experiment_key_reason's answer for a key no kind reads
+
+
 def is_experiment_key(key: str) -> bool:
     """Whether `key` is a setting some trajectory kind or load kind reads (not a parameter)."""
     return (key in EXPERIMENT_KEYS or any(key in keys for keys in TRAJECTORY_KEYS.values())
@@ -131,4 +134,4 @@ def experiment_key_reason(key: str, trajectory_kind: str | None, load_kind: str 
             return None
         if kinds:
             return f"is read only with load.kind = {' or '.join(kinds)}, but this experiment's load.kind = {load_kind or 'none'}"
-    return "is not a setting mjfinger reads"
+    return UNREAD

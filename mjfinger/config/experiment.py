@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from mjfinger import TENDONS
-from mjfinger.config.effects import experiment_key_reason, ineffective_reason, is_experiment_key
+from mjfinger.config.effects import UNREAD, experiment_key_reason, ineffective_reason, is_experiment_key
 from mjfinger.core.assets import EXPERIMENTS_DIR
 from mjfinger.core.errors import InputFileError, UserError
 from mjfinger.core.params import STATUSES, Param, ParameterSet, _coerce, load_defaults, read_toml
@@ -176,11 +176,11 @@ def _check_experiment_keys(entries: dict[str, Any], defaults: ParameterSet, traj
         why = experiment_key_reason(key, kind, load, prescribed_force=traj.tip_force is not None)
         if why is None:
             continue
-        if why == "is not a setting mjfinger reads" and isinstance(v, dict) and v.get("new") is True:
+        if why == UNREAD and isinstance(v, dict) and v.get("new") is True:
             continue  # a record the user opted into: carried into summary.json's parameters, read by nothing
         raise InputFileError(f"{origin}: '{key}' {why}" + ("; keep it as a record only with new = true in a table "
                                                          "{value, unit, status, source, new = true}"
-                                                         if why == "is not a setting mjfinger reads" else ""))
+                                                         if why == UNREAD else ""))
 
 
 def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Experiment:

@@ -59,6 +59,7 @@ class MotionRecord:
     point: np.ndarray
     point_J: np.ndarray | None
     paths: object | None = None
+    digest: str = ""  # what the record depends on (mjfinger.dynamics.pipeline._RunSetup.motion); "" if not computed
 
     def nbytes(self) -> int:
         arrays = [self.qfrc_inverse, self.passive, self.ten_length, self.ten_J, self.point, self.point_J]

@@ -11,7 +11,6 @@ import concurrent.futures as cf
 import dataclasses
 import hashlib
 import itertools
-import os
 import queue
 import threading
 import time
@@ -173,7 +172,7 @@ class _RunSetup:
         params, finger = self.params, self.finger
         t0 = time.perf_counter()
         kc = euler_consistent_derivatives(self.traj, a, b)  # the same numbers as for the whole run
-        motion, reused, digest = self.motion(kc)
+        motion, reused = self.motion(kc)
         inv = inverse_dynamics(finger, kc, self.load, first_frame=a, motion=motion)
         seconds["inverse_dynamics"] = seconds.get("inverse_dynamics", 0.0) + time.perf_counter() - t0
         bad = np.nonzero(~np.all(np.isfinite(inv.tau), axis=1))[0]
@@ -197,7 +196,6 @@ class _RunSetup:
             forces.replace(redo, self.qp_reserve.solve_frames(W[redo], inv.tau[redo], eps[redo]))
         seconds["tendon_forces"] = seconds.get("tendon_forces", 0.0) + time.perf_counter() - t1
         forces.info["motion_reused_frames"] = len(kc.t) if reused else 0
-        self.last_digest = digest
         return kc, inv, E, W, eps, forces, motion
 
     def first_frame_epsilons(self) -> None:
@@ -205,9 +203,9 @@ class _RunSetup:
         if self.eps_first is None:
             self.solve(0, 1, {})
 
-    def motion(self, kc: Kinematics) -> tuple[MotionRecord, bool, str]:
-        """The load-free record of these frames (mjfinger.dynamics.inverse.record_motion),
-        whether it was reused, and its digest. A sweep's cases that differ only in the load
+    def motion(self, kc: Kinematics) -> tuple[MotionRecord, bool]:
+        """The load-free record of these frames (mjfinger.dynamics.inverse.record_motion,
+        its `digest` set) and whether it was reused. A sweep's cases that differ only in the load
         or the solver options share the model and the kinematics, so their inverse-dynamics
         pass is the same: it is kept in memory (MOTION_CACHE_BYTES, records up to
         MOTION_RECORD_MAX_BYTES) under a digest of exactly what it depends on (the compiled
@@ -222,8 +220,9 @@ class _RunSetup:
             hit = _MOTION_CACHE.get(key)
             if hit is not None:
                 _MOTION_CACHE.move_to_end(key)
-                return hit, True, key
+                return hit, True
         motion = record_motion(self.finger, kc, self.load, paths)
+        motion.digest = key
         if motion.nbytes() <= MOTION_RECORD_MAX_BYTES:
             for x in (motion.qfrc_inverse, motion.passive, motion.ten_length, motion.ten_J, motion.point, motion.point_J):
                 if x is not None:
@@ -232,7 +231,7 @@ class _RunSetup:
                 _MOTION_CACHE[key] = motion
                 while sum(m.nbytes() for m in _MOTION_CACHE.values()) > MOTION_CACHE_BYTES:
                     _MOTION_CACHE.popitem(last=False)
-        return motion, False, key
+        return motion, False
 
     def hill_activation(self, kc, inv, F: np.ndarray) -> np.ndarray:
         """The Hill activations (T, 7) giving F at the frames' tendon lengths and velocities."""
@@ -301,7 +300,6 @@ def _chunk(run: _RunSetup, a: int, b: int, setup_s: float) -> RunResult:
     """Frames a..b-1 through every stage on one _RunSetup (its own MuJoCo data and solvers)."""
     seconds = {"setup": setup_s} if a == 0 else {}
     kc, inv, E, W, eps, forces, motion = run.solve(a, b, seconds)
-    digest = run.last_digest  # (muscle_states may solve the next frame: read it now)
     F, alpha, reserve, status = forces.F, forces.alpha, forces.reserve, forces.status
     t2 = time.perf_counter()
     reactions = run.reactions(kc, inv, F, motion)
@@ -320,15 +318,7 @@ def _chunk(run: _RunSetup, a: int, b: int, setup_s: float) -> RunResult:
         seconds["capability"] = time.perf_counter() - t3
     return RunResult(run.exp, kc, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, run.xml,
                      run.fixture, run.mjb, forces.info, first_frame=a, activation=activation, capability=capability,
-                     excitation=excitation, muscles=run.muscles, motion_digest=digest)
-
-
-def default_threads() -> int:
-    """The cores this process may use (benchmarks/bench_threads.py reports it)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not Linux
-        return max(1, os.cpu_count() or 1)
+                     excitation=excitation, muscles=run.muscles, motion_digest=motion.digest)
 
 
 def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
@@ -343,9 +333,10 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
     threads > 1: the chunks are computed on a pool of that many threads, each with its
     own model data and solvers, and yielded in order. MuJoCo releases the GIL inside
     mj_inverse, but the per-frame and per-round Python work of the pipeline holds it:
-    measured, two threads run this pipeline no faster than one (benchmarks/bench_threads.py). A chunk's numbers do not depend on which thread computed it or on
-    the chunks before it (the run's first-frame band epsilons are computed first), so
-    the frames are the same, byte for byte, as with one thread."""
+    measured, two threads run this pipeline no faster than one (benchmarks/bench_threads.py).
+    A chunk's numbers do not depend on which thread computed it or on the chunks before
+    it (the run's first-frame band epsilons are computed first), so the frames are the
+    same, byte for byte, as with one thread."""
     if chunk_frames < 1:
         raise ValueError("chunk_frames must be >= 1")
     if threads < 1:

@@ -198,7 +198,6 @@ def run_case(target: str, overrides: dict[str, str], out: str, video: bool, figu
         return {"status": "ok" if not failed else f"{failed} failed frames", "peaks": summary["peak_forces_N"],
                 "means": summary["mean_forces_N"], "findings": findings, "margins": margins,
                 "motion_digest": summary["inverse_dynamics"]["motion_digest"],
-                "motion_reused": summary["inverse_dynamics"]["frames_reused"] > 0,
                 "seconds": time.perf_counter() - t0, "error": ""}
     except _UE as exc:
         return {"status": "error", "error": str(exc), "peaks": {}, "findings": {}, "seconds": time.perf_counter() - t0}
@@ -223,7 +222,7 @@ def _done(case_dir: Path) -> dict | None:
     motion = summary.get("inverse_dynamics") if isinstance(summary.get("inverse_dynamics"), dict) else {}
     return {"status": "ok" if not failed else f"{failed} failed frames", "peaks": peaks,
             "means": summary.get("mean_forces_N", {}), "findings": findings, "margins": margins, "seconds": 0.0, "error": "",
-            "motion_digest": str(motion.get("motion_digest", "")), "motion_reused": bool(motion.get("frames_reused"))}
+            "motion_digest": str(motion.get("motion_digest", ""))}
 
 
 class Progress:
