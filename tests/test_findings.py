@@ -126,6 +126,9 @@ MECHANISMS = {
     "strong_fds_first": "FDS and the intrinsics are recruited together from the first load step",
     "strong_fds_intrinsics": "the contrast with the 1 N pinch: FDS and the intrinsics already act at 1x (fds_silent)",
     "disc_ec_large": "the reconstructed disc load needs flexion at PIP/DIP, met by FDP: nothing calls on EC",
+    "extensors_differ": "with the adduction free EC and EI still differ by 52% of the constrained difference (knife "
+                        "edge): the PCSAs and the MP flexion arms split them too",
+    "alpha_ui_minor": "UI is not practically zero (0.9 N at the change): fixing alpha_UI moves FDP by 0.76 N (18%)",
 }
 
 # the findings the default run cannot pass because they test nothing there
@@ -137,7 +140,7 @@ NOT_TESTED = {
 
 @pytest.fixture(scope="module")
 def frames():
-    from mjfinger.study.scorecard import run_experiments
+    from mjfinger.study.scoring import run_experiments
 
     return run_experiments({})
 

@@ -2,12 +2,29 @@
 
 import json
 
+import pytest
+
 from mjfinger.study.findings import FINDINGS
 from mjfinger.study.scorecard import DEFAULT, REFERENCE, build, calibrate, conflicts
 
 
-def test_quick_report_has_both_literal_readings_margins_calibration_and_conflicts(tmp_path):
-    text, report = build(quick=True, samples=3, figure=tmp_path / "r.png", log=lambda s: None)
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    figure = tmp_path_factory.mktemp("scorecard") / "r.png"
+    return (*build(quick=True, samples=3, figure=figure, log=lambda s: None), figure)
+
+
+def test_the_study_is_the_same_on_two_processes(quick):
+    """The readings and samples on the batch engine's pool (--jobs 2) give the report of
+    one process, key for key (only the time taken differs)."""
+    _, report, _ = quick
+    _, pooled = build(quick=True, samples=3, jobs=2, log=lambda s: None)
+    strip = lambda r: json.loads(json.dumps({k: v for k, v in r.items() if k != "seconds"}, default=float))
+    assert strip(pooled) == strip(report)
+
+
+def test_quick_report_has_both_literal_readings_margins_calibration_and_conflicts(quick):
+    text, report, figure = quick
     json.dumps(report, default=float)  # serialisable
     assert report["default_reading"] == DEFAULT and report["reference_reading"] == REFERENCE
     assert len(report["findings"]) == len(FINDINGS) >= 18
@@ -35,7 +52,7 @@ def test_quick_report_has_both_literal_readings_margins_calibration_and_conflict
     assert {"method", "parameters", "in_sample", "held_out"} <= set(c)
     assert 0 <= c["held_out"] <= len(FINDINGS) and c["in_sample"] >= c["held_out"] - len(FINDINGS)
     assert isinstance(report["conflicts"], list)
-    assert "literal_analytic" in text and (tmp_path / "r.png").stat().st_size > 1000
+    assert "literal_analytic" in text and figure.stat().st_size > 1000
 
 
 def _result(held: set[str]):

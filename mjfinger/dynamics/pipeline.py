@@ -18,6 +18,7 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
+from mjfinger import JOINTS
 from mjfinger.config.experiment import Experiment
 from mjfinger.core.errors import InputFileError, UserError
 from mjfinger.core.params import ParameterSet
@@ -133,8 +134,12 @@ class _RunSetup:
     the optimisers (the active-set solver keeps its factorisations across chunks), the
     reaction solver, the moment-arm function and the readings."""
 
-    def __init__(self, exp: Experiment):
+    def __init__(self, exp: Experiment, free_dofs: tuple[str, ...] = ()):
         params, traj = exp.params, exp.trajectory
+        unknown = [d for d in free_dofs if d not in JOINTS]
+        if unknown:
+            raise ValueError(f"free_dofs: {unknown} are not joints {JOINTS}")
+        self.free_columns = [JOINTS.index(d) for d in free_dofs]
         self.exp, self.params, self.traj = exp, params, traj
         self.finger = build_analysis_finger(params, traj.dt, "mujoco")
         self.load, self.fixture = make_load(params, self.finger, traj)
@@ -189,11 +194,16 @@ class _RunSetup:
         if self.eps_first is None:  # 'initial' is relative to the run's first frame, not the chunk's
             self.eps_first = band_epsilons(E[:1], "literal")[0]
         eps = band_epsilons(E, self.reading, first=self.eps_first)
+        W_qp, tau_qp = W, inv.tau
+        if self.free_columns:  # a study counterfactual: these joints' moment equations left out (the motion free there)
+            W_qp, tau_qp = W.copy(), inv.tau.copy()
+            W_qp[:, :, self.free_columns] = 0.0
+            tau_qp[:, self.free_columns] = 0.0
         # the paper's problem first; reserves only for the frames the muscles cannot do
-        forces = self.qp.solve_frames(W, inv.tau, eps)
+        forces = self.qp.solve_frames(W_qp, tau_qp, eps)
         redo = np.array([k for k, s_ in enumerate(forces.status) if s_ != FrameStatus.OK], dtype=int)
         if self.qp_reserve is not None and len(redo):
-            forces.replace(redo, self.qp_reserve.solve_frames(W[redo], inv.tau[redo], eps[redo]))
+            forces.replace(redo, self.qp_reserve.solve_frames(W_qp[redo], tau_qp[redo], eps[redo]))
         seconds["tendon_forces"] = seconds.get("tendon_forces", 0.0) + time.perf_counter() - t1
         forces.info["motion_reused_frames"] = len(kc.t) if reused else 0
         return kc, inv, E, W, eps, forces, motion
@@ -323,7 +333,8 @@ def _chunk(run: _RunSetup, a: int, b: int, setup_s: float) -> RunResult:
 
 def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
                   progress: Callable[[str], None] | None = None,
-                  tick: Callable[[int, int], None] | None = None, threads: int = 1) -> Iterator[RunResult]:
+                  tick: Callable[[int, int], None] | None = None, threads: int = 1,
+                  free_dofs: tuple[str, ...] = ()) -> Iterator[RunResult]:
     """The pipeline in consecutive chunks of at most `chunk_frames` frames, each a
     RunResult over its frames (`first_frame` says where it starts; residuals, seconds
     and solver_info are the chunk's). Memory is the trajectory (t, q) plus a chunk per
@@ -336,13 +347,17 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
     measured, two threads run this pipeline no faster than one (benchmarks/bench_threads.py).
     A chunk's numbers do not depend on which thread computed it or on the chunks before
     it (the run's first-frame band epsilons are computed first), so the frames are the
-    same, byte for byte, as with one thread."""
+    same, byte for byte, as with one thread.
+
+    free_dofs: joints (names of JOINTS) whose moment equations the tendon forces need not
+    meet - the study's test of a cause the paper names ("the constraint of no adduction
+    motion"); the residuals then report the unbalanced moment. Not a user setting."""
     if chunk_frames < 1:
         raise ValueError("chunk_frames must be >= 1")
     if threads < 1:
         raise ValueError("threads must be >= 1")
     t0 = time.perf_counter()
-    run = _RunSetup(exp)
+    run = _RunSetup(exp, free_dofs)
     setup_s = time.perf_counter() - t0
     n = len(exp.trajectory)
     bounds = [(a, min(a + chunk_frames, n)) for a in range(0, n, chunk_frames)]
@@ -361,7 +376,7 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
             yield res
         return
     run.first_frame_epsilons()
-    runs = [run] + [_RunSetup(exp) for _ in range(threads - 1)]
+    runs = [run] + [_RunSetup(exp, free_dofs) for _ in range(threads - 1)]
     for other in runs[1:]:
         other.eps_first = run.eps_first
     free: queue.SimpleQueue[_RunSetup] = queue.SimpleQueue()
@@ -395,10 +410,11 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
 
 
 def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = None,
-                 chunk_frames: int = CHUNK_FRAMES, threads: int = 1) -> RunResult:
+                 chunk_frames: int = CHUNK_FRAMES, threads: int = 1, free_dofs: tuple[str, ...] = ()) -> RunResult:
     """The whole run in memory (iter_pipeline's chunks joined): for analyses of a
     run's arrays. `mjfinger run` streams the chunks to disk instead."""
-    return join_chunks(list(iter_pipeline(exp, chunk_frames=chunk_frames, progress=progress, threads=threads)))
+    return join_chunks(list(iter_pipeline(exp, chunk_frames=chunk_frames, progress=progress, threads=threads,
+                                          free_dofs=free_dofs)))
 
 
 def combined_digest(digests: list[str]) -> str:

@@ -31,14 +31,12 @@ target's experiment (1 holds / 0 fails) and the error of a failed case.
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import contextlib
 import csv
 import itertools
 import json
 import logging
 import math
-import multiprocessing
 import re
 import signal
 import sys
@@ -61,6 +59,7 @@ from mjfinger.output.plots import write_sweep_figure
 from mjfinger.output.results import write_results
 from mjfinger.study.docgen import inputs_hash
 from mjfinger.study.findings import FINDINGS, study_columns
+from mjfinger.study.processes import ignore_interrupts, map_processes, sigterm_as_interrupt
 
 CASES_CSV_EVERY_S = 2.0  # cases.csv is rewritten at most this often while a batch runs (and at its end)
 BUILTIN_SWEEPS = {"force-scale": "sweep_force_scale.toml", "palm-elevation": "sweep_palm_elevation.toml",
@@ -403,7 +402,7 @@ def _dask_cases(out: Path, todo: list[int], cases: list[dict], target: str, vide
             for i, rec in fut.result():
                 on_record(i, rec)
     except BaseException:
-        _ignore_interrupts()  # first: a second Ctrl-C must not cut the clean-up short
+        ignore_interrupts()  # first: a second Ctrl-C must not cut the clean-up short
         with contextlib.suppress(Exception):
             client.cancel(futures)
         raise
@@ -417,20 +416,9 @@ def _dask_cases(out: Path, todo: list[int], cases: list[dict], target: str, vide
 
 def _local_cases(out: Path, todo: list[int], cases: list[dict], target: str, video: bool, figures: bool, outputs: str,
                  jobs: int, on_record) -> None:
-    """Run `todo` on a local process pool of `jobs`; on_record(i, record) as each case
-    finishes. Interrupted: pending cases cancelled, the workers stopped at once."""
-    ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_worker_init)
-    try:
-        futures = {pool.submit(run_case, target, cases[i], str(out / f"case{i:04d}"), video, figures, outputs): i
-                   for i in todo}
-        for fut in cf.as_completed(futures):
-            on_record(futures[fut], fut.result())
-    except BaseException:
-        _ignore_interrupts()  # first: a second Ctrl-C must not cut the clean-up short
-        _terminate(pool)
-        raise
-    pool.shutdown(wait=True)
+    """Run `todo` on a local process pool of `jobs`; on_record(i, record) as each case finishes."""
+    map_processes(run_case, [(target, cases[i], str(out / f"case{i:04d}"), video, figures, outputs) for i in todo], jobs,
+                  lambda k, record: on_record(todo[k], record))
 
 
 def _run_cases(out: Path, plan: dict, meta: dict, jobs: int, *, engine: str = "local", scheduler: str | None = None) -> dict:
@@ -463,7 +451,7 @@ def _run_cases(out: Path, plan: dict, meta: dict, jobs: int, *, engine: str = "l
 
     if todo:
         try:
-            with _sigterm_as_interrupt():
+            with sigterm_as_interrupt():
                 if engine == "dask":
                     _dask_cases(out, todo, cases, target, video, figures, outputs, jobs, scheduler, on_record)
                 else:
@@ -472,7 +460,7 @@ def _run_cases(out: Path, plan: dict, meta: dict, jobs: int, *, engine: str = "l
             # Ctrl-C (once or twice) or SIGTERM: the engine has stopped its workers; write
             # cases.csv as it stands - a rerun resumes (half-written cases are temporary
             # folders, removed by the next run)
-            _ignore_interrupts()
+            ignore_interrupts()
             bar.close()
             with contextlib.suppress(Exception):
                 write_cases_csv(out, keys, cases, records)
@@ -485,48 +473,6 @@ def _run_cases(out: Path, plan: dict, meta: dict, jobs: int, *, engine: str = "l
     write_sweep_figure(out, keys, cases, records)  # DIR/sweep.png: peak forces against the swept parameters
     n_ok = sum(r["status"] == "ok" for r in records.values())
     return {"cases": len(cases), "ok": n_ok, "failed": len(cases) - n_ok, "ran": len(todo)}
-
-
-def _worker_init() -> None:
-    """Workers leave Ctrl-C to the parent, which stops them (else each prints a traceback)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
-@contextlib.contextmanager
-def _sigterm_as_interrupt():
-    """SIGTERM stops the batch the way Ctrl-C does; a second signal while stopping is ignored."""
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    old_term = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, old_term)
-
-
-def _ignore_interrupts() -> None:
-    """From the first interrupt on, further Ctrl-C and SIGTERM are ignored until
-    run_batch returns (it restores the handlers): a second one must not cut the clean-up
-    - workers, the lock, cases.csv - short."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
-
-
-def _terminate(pool: cf.ProcessPoolExecutor) -> None:
-    """Cancel pending cases and kill the workers without waiting for them."""
-    _ignore_interrupts()
-    procs = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for p in procs:
-        with contextlib.suppress(Exception):
-            p.terminate()
-    for p in procs:
-        with contextlib.suppress(Exception):
-            p.join(timeout=5)
-            if p.is_alive():
-                p.kill()
 
 
 def same_motion_as(records: dict[int, dict]) -> dict[int, str]:

@@ -19,72 +19,26 @@ import numpy as np
 
 from mjfinger import JOINTS, TENDON_INDEX, TENDONS
 from mjfinger.core.params import load_defaults
-from mjfinger.io.frames import column_block
 from mjfinger.io.frames import frames_of as columns
 from mjfinger.model.excursion import ExcursionModel
 from mjfinger.model.finger import Finger
+from mjfinger.study import stated_causes as causes
+from mjfinger.study.phases import ACTIVE_N, SILENT_N, phase_masks
+from mjfinger.study.phases import force as _f
+from mjfinger.study.phases import mean_over as _mean
 from mjfinger.study.verdicts import Finding, Verdict, _cond
-
-SILENT_N = 0.05  # a tendon "silent" below this force [N] (~1% of the extensor forces at 1 N)
-ACTIVE_N = 0.1
 
 
 def study_columns(res) -> dict[str, np.ndarray]:
     """The frames.csv columns of a RunResult, in memory (mjfinger.io.frames), plus what
-    some findings need of the run's parameters: K [N/m] and alpha_LE's bounds."""
+    some findings need of the run's parameters: K [N/m] and alpha_LE's bounds, and its
+    moment arms W_m [m] (frames, tendons, joints) and the long extensors' PCSAs [m^2]."""
     fr = columns(res)
+    fr["W_m"] = res.W
+    fr["pcsa_m2"] = {m: float(res.experiment.params.si(f"model.pcsa_m2.{m}")) for m in ("EC", "EI")}
     fr["K_N_per_m"] = float(res.experiment.params.si("model.K_N_per_m"))
     fr["alpha_bounds_LE"] = tuple(float(x) for x in res.experiment.params.si("model.alpha_bounds.LE"))
     return fr
-
-
-_PHASES = "__phase_masks__"  # where phase_masks keeps its result in the frames dict
-
-
-def phase_masks(fr: dict) -> dict[str, np.ndarray]:
-    """free (moving, no load), decel (second half of free motion, after peak speed),
-    loaded_motion, static (loaded, not moving), all (every frame). Computed once per
-    frames dict and shared by every finding (kept in fr, tied to its time column)."""
-    cached = fr.get(_PHASES)
-    if cached is not None and cached[0] is fr["t_s"]:
-        return cached[1]
-    masks = _phase_masks(fr)
-    for mask in masks.values():
-        mask.setflags(write=False)  # shared: no finding may change another's phases
-    fr[_PHASES] = (fr["t_s"], masks)
-    return masks
-
-
-def _phase_masks(fr: dict) -> dict[str, np.ndarray]:
-    t = fr["t_s"]
-    q = column_block(fr, "q_deg")
-    speed = np.max(np.abs(np.gradient(q, t, axis=0)), axis=1)
-    F = np.sqrt(fr["tip_fx_N"] ** 2 + fr["tip_fy_N"] ** 2 + fr["tip_fz_N"] ** 2)
-    moving, loaded = speed > 1.0, F > 1e-3
-    free = moving & ~loaded
-    decel = np.zeros_like(free)
-    if free.any():
-        peak = int(np.argmax(np.where(free, speed, -1)))
-        decel = free & (np.arange(len(t)) >= peak)
-    onset = free & (np.arange(len(t)) <= (np.argmax(free) + 5))
-    return {"free": free, "decel": decel, "onset": onset, "loaded_motion": moving & loaded,
-            "static": loaded & ~moving, "all": np.ones(len(t), bool)}
-
-
-def _f(fr, t):
-    return fr[f"F_{t}_N"]
-
-
-def _mean(x, m):
-    return float(np.mean(x[m])) if m.any() else float("nan")
-
-
-
-
-
-
-
-
 
 
 # --- excursions ---------------------------------------------------------------
@@ -124,15 +78,6 @@ def _ext_fall(fr):
     st = _mean(ext, m["static"])
     return Verdict(f"EC+EI peak {peak:.2f} N in free motion, {st:.2f} N under static load",
                    (_cond("static / free peak", st / peak if peak > 0 else float("nan"), "<=", 0.7),))
-
-
-def _ext_differ(fr):
-    m = phase_masks(fr)["all"]
-    ec, ei = _f(fr, "EC")[m], _f(fr, "EI")[m]
-    d = float(np.max(np.abs(ec - ei)))
-    ref = max(float(np.max(ec)), float(np.max(ei)), 1e-9)
-    return Verdict(f"max |EC - EI| = {d:.2f} N ({100 * d / ref:.0f}% of the larger peak)",
-                   (_cond("max |EC - EI| / larger peak", d / ref, ">=", 0.10),))
 
 
 # --- silent muscles ---------------------------------------------------------------
@@ -503,8 +448,11 @@ FINDINGS = [
             _ext_rise, _ext_rise_mechanism),
     Finding("extensors_fall", "pinch", Q["fall"], "extensors fall under the external force",
             "mean EC+EI under static load <= 0.7 x its free-motion peak", "'reduce' read as a fall of 30% or more", _ext_fall),
-    Finding("extensors_differ", "pinch", Q["differ"], "EC and EI forces differ",
-            "max |EC - EI| >= 10% of the larger peak", "the paper explains a difference, so one must exist", _ext_differ),
+    Finding("extensors_differ", "pinch-contrast", Q["differ"], "the no-adduction constraint makes EC and EI differ",
+            "max |EC - EI| >= 10% of the larger peak, and with the MP ab/adduction equation left out (the adduction free) "
+            "at most half of that difference remains",
+            "the paper names the cause, so the test removes it: 'can account for' read as the constraint accounting for "
+            "most of the difference", causes.extensors_differ, causes.extensors_differ_mechanism),
     Finding("fds_silent", "pinch", Q["fds"], "FDS silent in the 1 N pinch", f"FDS <= {SILENT_N} N in every frame",
             f"'silent' read as below {SILENT_N} N, ~1% of the extensor forces at 1 N", _silent(["FDS"]), _load_demand_mechanism),
     Finding("intrinsics_silent", "pinch", Q["intr"], "RI, UI and LU silent in all phases",
@@ -514,6 +462,12 @@ FINDINGS = [
             _bands_follow, _bands_mechanism),
     Finding("es_large_elastic", "pinch", Q["es"], "ES force mainly from the elasticity",
             "K(eps_RB + eps_UB) >= 50% of the peak ES force", "'mainly' read as more than half", _es_elastic, _es_elastic_mechanism),
+    Finding("es_largest", "pinch", Q["es"], "ES bears the largest force", "peak ES >= the peak of every other tendon",
+            "'particularly large forces' read against the other tendons of the pinch", causes.es_largest,
+            causes.es_largest_mechanism),
+    Finding("es_small_arm", "pinch", Q["es8"], "ES's PIP moment arm relatively small",
+            "at the ES peak, ES's PIP arm below the PIP arms of FDS and FDP",
+            "'relatively small' read against the flexors whose PIP moment the slip balances", causes.es_small_arm),
     Finding("es_about_8n", "pinch", Q["es8"], "ES peak about 8 N", "peak ES within 4-12 N",
             "a figure read off a plot: within a factor of 2 below and 1.5 above", _es_8n, _es_8n_mechanism),
     Finding("te_active", "pinch", Q["te"], "TE active", f"mean TE >= {ACTIVE_N} N", f"'active' read as above {ACTIVE_N} N", _te_active),
@@ -531,6 +485,10 @@ FINDINGS = [
             _alpha_ui_falls, _alpha_ui_mechanism),
     Finding("ui_practically_zero", "pinch", Q["uizero"], "UI force practically zero under load",
             f"UI <= {SILENT_N} N in the static pinch", "as fds_silent", _ui_zero_load, _load_demand_mechanism),
+    Finding("alpha_ui_minor", "pinch-contrast", Q["uizero"], "alpha_UI's decrease changes the muscle forces little",
+            f"with alpha_UI held at 0.333 no muscle force changes by more than {100 * causes.MINOR_SHARE:.0f}% of the "
+            "largest muscle force", "the counterfactual the sentence states: 'minor changes' read as under a tenth",
+            causes.alpha_ui_minor, causes.alpha_ui_minor_mechanism),
     Finding("alpha_le", "pinch", Q["ale"], "alpha_LE about 0.15",
             "mean alpha_LE within 0.10-0.20 over the frames where EC+EI carry force (> 0.05 N)",
             "the frames with a silent long extensor report the prior 0.33, which the paper's curve does not show; "
@@ -554,8 +512,14 @@ FINDINGS = [
     Finding("disc_ec_large", "disc", Q["disc_ec"], "EC rather large in the disc rotation",
             "mean EC >= 0.3 x the largest mean muscle force", "'rather large' read against the other muscles",
             _disc_ec, _disc_ec_mechanism),
+    Finding("disc_ec_not_adductor", "disc", Q["disc_ec"], "EC is not an adductor",
+            "EC's MP adduction moment arm <= 0 in every frame of the rotation", "the anatomy the sentence states",
+            causes.ec_not_adductor),
     Finding("disc_fdp_grip", "disc", Q["disc_fdp"], "FDP the main grip flexor",
             "mean FDP above FDS and every intrinsic", "'the main producer of the grip force'", _disc_fdp),
+    Finding("disc_fdp_adduction", "disc", Q["disc_fdp"], "FDP contributes somewhat to the adduction",
+            "FDP's mean MP adduction moment >= 10% of what the adducting tendons make",
+            "'may contribute somewhat' read as a tenth or more", causes.fdp_adduction, causes.fdp_adduction_mechanism),
     Finding("disc_ui_adductor", "disc", Q["disc_ui"], "UI the main adductor (most active intrinsic)",
             f"mean UI above RI and LU and >= {ACTIVE_N} N", "'most likely produced by the UI'; Long et al.'s EMG: UI most active",
             _disc_ui),

@@ -15,7 +15,6 @@ in the output is written by hand; `--json` prints the machine-readable form.
 from __future__ import annotations
 
 import json
-import re
 import sys
 import time
 from pathlib import Path
@@ -23,21 +22,16 @@ from pathlib import Path
 import numpy as np
 
 from mjfinger import __version__
-from mjfinger.config.effects import ineffective_reason
 from mjfinger.config.experiment import load_experiment
 from mjfinger.core.errors import UserError
 from mjfinger.core.params import load_defaults, parse_sets, plain_int
-from mjfinger.core.status import SOLVED
-from mjfinger.dynamics.pipeline import run_pipeline
 from mjfinger.output.plots import finish_figure, pyplot, wrap_title
 from mjfinger.study import docgen, grading
-from mjfinger.study.findings import FINDINGS, UNSCORED, phase_masks, study_columns
-from mjfinger.study.verdicts import Verdict
+from mjfinger.study.findings import FINDINGS, UNSCORED
+from mjfinger.study.scoring import ANALYTIC, NEG_ZERO, count_held, evaluate, evaluate_all, held, margin_of, sample_settings, score_of
 
-NEG_ZERO = re.compile(r"-(0\.0+)(?!\d)")
 REFERENCE = "literal_analytic"
 DEFAULT = "literal_mujoco"
-ANALYTIC = {"model.moment_arm_source": "analytic"}
 
 # name: (overrides on top of the reference, what changes). Each is a reading of
 # docs/model.md, where the paper's sentence is quoted and the alternatives argued.
@@ -61,143 +55,26 @@ READINGS: dict[str, tuple[dict[str, str], str]] = {
                           "FDS/FDP moment arms on the measured means (Ketchum et al. 1978) where measured, Table 2 elsewhere"),
     "measured_mujoco": ({"model.moment_arm_data": "measured"},
                         "the same with the MJCF routes refitted to them (models/index_finger_measured.xml)"),
+    "disc_tangential_reversed": ({**ANALYTIC, "load.tangential_N": "-0.5"},
+                                 "the disc's tangential force on the pad along the pad's travel (a disc that drives the "
+                                 "finger, which restrains it) instead of against it"),
     "paper_solver": ({**ANALYTIC, "solver.method": "paper_slsqp"},
                      "the paper's own computation: the bilinear problem solved locally (SLSQP) frame after frame from the "
                      "initial alphas 0.67 / 0.333 / 0.33, each frame from the previous one's solution"),
 }
-EXPERIMENTS = ("pinch", "pinch-strong", "disc", "force-sweep")
-FORCE_STEPS = tuple(float(x) for x in np.arange(1.0, 6.01, 0.5))  # the six-fold pinch reached in 0.5x steps
-PINCH_ONLY = ("trajectory.", "load.stiffness", "load.damping", "load.direction", "load.target")
-
-
-_KEYS: dict[str, set[str]] = {}
-
-
-def _for(experiment: str, overrides: dict[str, str]) -> dict[str, str]:
-    """The overrides that apply to an experiment: the pinch's trajectory and plate do not
-    exist in the disc rotation, nor the disc's load in the pinch."""
-    if experiment not in _KEYS:
-        _KEYS[experiment] = set(load_experiment(experiment).params.keys())
-    keys = _KEYS[experiment]
-    return {k: v for k, v in overrides.items() if k in keys and not (experiment == "disc" and k.startswith(PINCH_ONLY))}
-
-
-def _solved(res) -> bool:
-    return all(s in SOLVED for s in res.status)
-
-
-
-
-
-
-def run_experiments(overrides: dict[str, str]) -> dict[str, dict | None]:
-    """Frames of every experiment under `overrides` (None where a frame was not solved)."""
-    out: dict[str, dict | None] = {}
-    for name in [n for n in ("pinch", "pinch-strong", "disc") if n in {f.experiment for f in FINDINGS}]:
-        res = run_pipeline(load_experiment(name, _for(name, overrides)))
-        out[name] = study_columns(res) if _solved(res) else None
-    fds, intr, ok = [], [], True
-    for s in FORCE_STEPS:
-        res = run_pipeline(load_experiment("pinch", {**_for("pinch", overrides), "load.force_scale": repr(s)}))
-        if not _solved(res):
-            ok = False
-            break
-        fr = study_columns(res)
-        m = phase_masks(fr)["static"]
-        fds.append(float(np.mean(fr["F_FDS_N"][m])))
-        intr.append(max(float(np.mean(fr[f"F_{t}_N"][m])) for t in ("RI", "UI", "LU")))
-    out["force-sweep"] = {"scale": np.array(FORCE_STEPS), "FDS": np.array(fds), "intrinsic": np.array(intr)} if ok else None
-    return out
-
-
-def evaluate(overrides: dict[str, str], frames_out: dict | None = None) -> dict[str, tuple[Verdict | None, str]]:
-    """Every finding under `overrides`: (verdict or None if the solve failed, mechanism
-    text). frames_out: filled with the experiments' frames (run_experiments)."""
-    frames = run_experiments(overrides)
-    if frames_out is not None:
-        frames_out.update(frames)
-    out = {}
-    for f in FINDINGS:
-        fr = frames[f.experiment]
-        if fr is None:
-            out[f.key] = (None, "some frames of the experiment could not be solved")
-            continue
-        v = f.check(fr)
-        mech = f.mechanism(fr) if (f.mechanism is not None and not v.holds) else ""
-        out[f.key] = (v, NEG_ZERO.sub(r"\1", mech))
-    return out
-
-
-def _holds(r: tuple[Verdict | None, str]) -> bool:
-    return r[0] is not None and r[0].holds
-
-
-def _margin(r) -> float:
-    return float("-inf") if r[0] is None else r[0].margin
-
-
-def _count(result: dict, keys=None) -> int:
-    return sum(_holds(result[f.key]) for f in FINDINGS if keys is None or f.key in keys)
-
-
-def _score(result: dict, keys=None) -> tuple[int, float]:
-    """(findings held, sum of margins clipped to [-1, 1]): the count decides, margins break ties."""
-    keys = keys or [f.key for f in FINDINGS]
-    return _count(result, keys), float(sum(np.clip(_margin(result[k]), -1, 1) for k in keys))
-
-
-# ----------------------------------------------------------------------------
-# Calibration and conflicts: a search over the estimate parameters
-# ----------------------------------------------------------------------------
-def estimate_ranges() -> dict[str, tuple[float, float]]:
-    """The `estimate` parameters with a range that act on the reference reading."""
-    out = {}
-    for name in ("pinch", "disc"):
-        params = load_experiment(name, ANALYTIC).params
-        for k in params.keys():
-            p = params[k]
-            if (p.status == "estimate" and p.range is not None and isinstance(p.value, float)
-                    and not k.startswith("solver.") and not k.endswith("dt_s") and p.sweep  # numerics and options: not physiology
-                    and ineffective_reason(k, "analytic", params.value("model.muscles")) is None):
-                if name == "disc" and k.startswith(PINCH_ONLY):
-                    continue
-                if name == "pinch" or k not in out:
-                    out[k] = (float(p.range[0]), float(p.range[1]))
-    return dict(sorted(out.items()))
-
-
-def search(samples: int, seed: int, log, extra: dict[str, str] | None = None
-           ) -> tuple[dict[str, tuple[float, float]], list[tuple[dict[str, str], dict]]]:
-    """Random settings of the estimate parameters within their ranges (on the reference
-    reading, with `extra` on top), each evaluated: [(overrides, result)]."""
-    ranges = {k: v for k, v in estimate_ranges().items() if k not in (extra or {})}
-    rng = np.random.default_rng(seed)
-    out = []
-    for i in range(samples):
-        ov = {**ANALYTIC, **(extra or {})}
-        for k, (lo, hi) in ranges.items():
-            ov[k] = repr(float(lo + (hi - lo) * rng.random()))
-        log(f"scorecard: uncertainty sample {i + 1}/{samples} ...")
-        try:
-            out.append((ov, evaluate(ov)))
-        except Exception as exc:  # an unsolvable corner of the ranges: recorded, not fatal
-            log(f"scorecard: sample {i + 1} failed ({type(exc).__name__}: {exc})")
-    return ranges, out
-
-
 def calibrate(settings: list[tuple[dict[str, str], dict]]) -> dict:
     """The best setting on all findings (in-sample) and leave-one-finding-out: for each
     finding, the best setting chosen on the others, tested on it (held-out)."""
     keys = [f.key for f in FINDINGS]
-    best_ov, best = max(settings, key=lambda s: _score(s[1]))
+    best_ov, best = max(settings, key=lambda s: score_of(s[1]))
     held_out, per = 0, {}
     for k in keys:
         others = [x for x in keys if x != k]
-        ov, r = max(settings, key=lambda s: _score(s[1], others))
-        ok = _holds(r[k])
+        ov, r = max(settings, key=lambda s: score_of(s[1], others))
+        ok = held(r[k])
         held_out += ok
         per[k] = ok
-    return {"overrides": best_ov, "result": best, "in_sample": _count(best), "held_out": held_out, "held_out_per_finding": per}
+    return {"overrides": best_ov, "result": best, "in_sample": count_held(best), "held_out": held_out, "held_out_per_finding": per}
 
 
 CONFLICT_REASONS = {
@@ -224,9 +101,9 @@ def conflicts(settings: list[tuple[str, dict]], *, min_support: int = MIN_SUPPOR
         for b in keys[i + 1:]:
             if family[a] != family[b]:
                 continue  # the disc's load and the pinch's are set independently: never-together is chance there
-            held_a = [n for n, r in settings if _holds(r[a])]
-            held_b = [n for n, r in settings if _holds(r[b])]
-            both = [n for n, r in settings if _holds(r[a]) and _holds(r[b])]
+            held_a = [n for n, r in settings if held(r[a])]
+            held_b = [n for n, r in settings if held(r[b])]
+            both = [n for n, r in settings if held(r[a]) and held(r[b])]
             if len(held_a) >= min_support and len(held_b) >= min_support and not both:
                 reason = CONFLICT_REASONS.get(frozenset({a, b}),
                                               f"{a} holds in {len(held_a)} and {b} in {len(held_b)} of the "
@@ -262,13 +139,13 @@ def margin_figure(results: dict[str, dict], path: Path) -> None:
     plt = pyplot()
 
     names = list(results)
-    M = np.array([[np.clip(_margin(results[n][f.key]), -1, 1) for n in names] for f in FINDINGS])
+    M = np.array([[np.clip(margin_of(results[n][f.key]), -1, 1) for n in names] for f in FINDINGS])
     fig, ax = plt.subplots(figsize=(max(6.0, 2.5 + 0.55 * len(names)), 1.2 + 0.32 * len(FINDINGS)))
     im = ax.imshow(M, cmap="RdYlGn", vmin=-1, vmax=1, aspect="auto")
     for i in range(len(FINDINGS)):
         for j in range(len(names)):
-            held = _holds(results[names[j]][FINDINGS[i].key])
-            ax.text(j, i, "✓" if held else "·", ha="center", va="center", fontsize=8, color="k")
+            ok = held(results[names[j]][FINDINGS[i].key])
+            ax.text(j, i, "✓" if ok else "·", ha="center", va="center", fontsize=8, color="k")
     ax.set_xticks(range(len(names)), names, rotation=60, ha="right", fontsize=8)
     ax.set_yticks(range(len(FINDINGS)), [f.key for f in FINDINGS], fontsize=8)
     ax.set_title(wrap_title("findings x readings: relative margin to the criterion (green holds, red fails)", fig, 9),
@@ -302,22 +179,33 @@ def _counterfactual(f, reading: str, extra: dict[str, str], cache: dict, log) ->
 
 
 def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, figure: Path | None = None,
-          overrides: dict[str, str] | None = None,
+          overrides: dict[str, str] | None = None, jobs: int = 1,
           log=lambda s: print(s, file=sys.stderr, flush=True)) -> tuple[str, dict]:
     """(docs/reproduction.md text, the JSON report). quick: the two literal readings and
     QUICK_SAMPLES uncertainty samples (CI); the full study runs every reading and
-    FULL_SAMPLES. overrides (`--set`): applied on top of every reading and sample."""
+    FULL_SAMPLES. overrides (`--set`): applied on top of every reading and sample. jobs:
+    processes for the readings and samples (the report is the same for any number)."""
     t0 = time.perf_counter()
     extra = dict(overrides or {})
     names = [REFERENCE, DEFAULT] if quick else list(READINGS)
-    results = {}
-    kept: dict[str, dict] = {}  # the frames of the reference and of the paper's solver: the cost gap
-    for name in names:
-        log(f"scorecard: reading '{name}' ...")
-        kept[name] = {}
-        results[name] = evaluate({**READINGS[name][0], **extra}, kept[name] if name in (REFERENCE, "paper_solver") else None)
     n_samples = samples if samples is not None else (QUICK_SAMPLES if quick else FULL_SAMPLES)
-    ranges, found = search(n_samples, seed, log, extra)
+    ranges, drawn = sample_settings(n_samples, seed, extra)
+    answers = evaluate_all([({**READINGS[n][0], **extra}, n in (REFERENCE, "paper_solver")) for n in names]
+                           + [(ov, False) for ov in drawn],
+                           [f"reading '{n}'" for n in names] + [f"uncertainty sample {i + 1}/{n_samples}" for i in range(n_samples)],
+                           jobs, log)
+    results: dict[str, dict] = {}
+    kept: dict[str, dict] = {}  # the frames of the reference and of the paper's solver: the cost gap
+    for name, (result, frames, error) in zip(names, answers):
+        if result is None:
+            raise UserError(f"scorecard: reading '{name}': {error}")
+        results[name], kept[name] = result, frames or {}
+    found = []
+    for i, (ov, (result, _, error)) in enumerate(zip(drawn, answers[len(names):])):
+        if result is None:  # an unsolvable corner of the ranges: recorded, not fatal
+            log(f"scorecard: sample {i + 1} failed ({error})")
+        else:
+            found.append((ov, result))
     calib = calibrate([(ov, r) for ov, r in found]) if found else None
     settings = [(n, results[n]) for n in names] + [(f"sample{i}", r) for i, (_, r) in enumerate(found)]
     conf = conflicts(settings)
@@ -344,7 +232,7 @@ def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, fig
         "seconds": None,
     }
     keys = [f.key for f in FINDINGS]
-    robust = grading.robustness([r for _, r in found], keys, _holds)
+    robust = grading.robustness([r for _, r in found], keys, held)
     cf_cache: dict[tuple, dict] = {}
     failing: set[str] = set()
     for f in FINDINGS:
@@ -356,7 +244,7 @@ def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, fig
             entry["readings"][n] = {"value": "solve failed" if v is None else NEG_ZERO.sub(r"\1", v.text),
                                     "margin": None if v is None else float(v.margin),
                                     "margin_text": "" if v is None else NEG_ZERO.sub(r"\1", v.margin_text()),
-                                    "holds": _holds(res[f.key]), "status": status,
+                                    "holds": held(res[f.key]), "status": status,
                                     **({"pinned": v.pinned} if v is not None and v.pinned else {})}
             if n in (REFERENCE, DEFAULT) and mech and not entry["mechanism"]:
                 entry["mechanism"] = f"({n}) {mech}"  # the reference's when it fails there, else the default's
@@ -484,7 +372,7 @@ def markdown(report: dict, results: dict, figure: Path | None) -> str:
     L.append("|---|" + "---|" * len(names))
     for f in FINDINGS:
         L.append(f"| {f.key} | " + " | ".join(_cell(results[n][f.key]) for n in names) + " |")
-    L.append("| **holds** | " + " | ".join(f"**{_count(results[n])}/{n_f}**" for n in names) + " |")
+    L.append("| **holds** | " + " | ".join(f"**{count_held(results[n])}/{n_f}**" for n in names) + " |")
     L += ["", "| reading | what changes |", "|---|---|"]
     for n, desc in report["readings"].items():
         L.append(f"| {n} | {desc} |")
@@ -557,6 +445,8 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", metavar="KEY=VALUE", help="re-score with this parameter or reading set on "
                     "top of every reading and sample (repeatable); printed, never written over the doc")
     ap.add_argument("--seed", type=plain_int, default=0, help="seed of the calibration search (default 0)")
+    ap.add_argument("--jobs", type=plain_int, default=1, help="processes for the readings and the uncertainty samples "
+                    "(default 1; the report is the same for any number)")
     ap.add_argument("--json", action="store_true", help="print the JSON report on stdout instead of the markdown")
     ap.add_argument("--readings", action="store_true", help="docs/readings.md (the list of readings) instead of the study")
     probe = _peek(ap, argv)
@@ -571,6 +461,8 @@ def main(argv=None) -> int:
         return None
 
     def build_doc(args, figure_dir):
+        if args.jobs < 1:
+            raise UserError(f"--jobs {args.jobs}: expected a positive number of processes")
         if args.samples is not None and args.samples < 1:
             raise UserError(f"--samples {args.samples}: expected a positive number of uncertainty samples (the "
                             "robustness and the calibration need at least one)")
@@ -578,7 +470,8 @@ def main(argv=None) -> int:
         overrides = parse_sets(args.set)
         if overrides:
             load_experiment("pinch", overrides)  # a key or value the run refuses: one error line, before the study
-        text, report = build(quick=args.quick, samples=args.samples, seed=args.seed, figure=figure, overrides=overrides)
+        text, report = build(quick=args.quick, samples=args.samples, seed=args.seed, figure=figure, overrides=overrides,
+                             jobs=args.jobs)
         return json.dumps(report, indent=1, default=float) if args.json else text
 
     return docgen.run(argv, ap, "docs/reproduction.md", "python -m mjfinger.scorecard --write", build_doc,

@@ -1,0 +1,71 @@
+"""The local process pool of the batch engine, with a quiet Ctrl-C: workers leave the
+signal to the parent, which cancels what is pending and stops them at once. Used by
+`mjfinger batch` (mjfinger.study.batch) and the reproduction study's samples."""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import multiprocessing
+import signal
+import sys
+
+
+def map_processes(fn, items: list[tuple], jobs: int, on_result) -> None:
+    """fn(*item) for every item on a local process pool of `jobs` (forked on Linux: the
+    workers start with the parent's imports); on_result(index into items, result) as each
+    finishes. Interrupted: pending items cancelled, the workers stopped at once. The batch
+    engine's pool, also used by the reproduction study for its samples."""
+    ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=worker_init)
+    try:
+        futures = {pool.submit(fn, *item): k for k, item in enumerate(items)}
+        for fut in cf.as_completed(futures):
+            on_result(futures[fut], fut.result())
+    except BaseException:
+        ignore_interrupts()  # first: a second Ctrl-C must not cut the clean-up short
+        terminate(pool)
+        raise
+    pool.shutdown(wait=True)
+
+
+def worker_init() -> None:
+    """Workers leave Ctrl-C to the parent, which stops them (else each prints a traceback)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt():
+    """SIGTERM stops the batch the way Ctrl-C does; a second signal while stopping is ignored."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    old_term = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
+
+
+def ignore_interrupts() -> None:
+    """From the first interrupt on, further Ctrl-C and SIGTERM are ignored until
+    run_batch returns (it restores the handlers): a second one must not cut the clean-up
+    - workers, the lock, cases.csv - short."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
+def terminate(pool: cf.ProcessPoolExecutor) -> None:
+    """Cancel pending cases and kill the workers without waiting for them."""
+    ignore_interrupts()
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.terminate()
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.join(timeout=5)
+            if p.is_alive():
+                p.kill()
