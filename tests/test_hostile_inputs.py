@@ -82,8 +82,8 @@ def test_a_base_cycle_is_refused(tmp_path, capsys):
     ("pinch", ["model.fibre_length_mm.FDS=100"], "sets the Hill muscles, but model.muscles = none"),
     ("pinch", ["model.muscle.fp_max=0.5"], "sets the Hill muscles"),
     ("pinch", ["model.muscle.optimal_posture_deg.pip=30"], "sets the Hill muscles"),
-    ("pinch", ["trajectory.column_map=mp_flex=MCP"], "names the coordinates of an OpenSim .mot/.sto file"),
-    ("CSV", ["trajectory.column_map=mp_flex=MCP"], "names the coordinates of an OpenSim .mot/.sto file"),
+    ("pinch", ["trajectory.column_map=mp_flex=MCP"], "is read with an OpenSim .mot/.sto trajectory"),
+    ("CSV", ["trajectory.column_map=mp_flex=MCP"], "is read with an OpenSim .mot/.sto trajectory"),
 ])
 def test_a_setting_that_would_be_ignored_is_refused(tmp_path, capsys, target, sets, fragment):
     """Every key with no effect in the run is refused, as the compiled and analytic-only

@@ -194,9 +194,34 @@ def test_the_model_a_gui_user_opens(loaded):
     assert lu["lu_origin"] == "fdp" and lu["residual_max_Nm"] > 0  # reported, not hidden
 
 
-@pytest.mark.xfail(reason="RI differs by ~1.1 mm near MP 73 / abduction 20 deg, where MuJoCo's side site forces a wrap "
-                          "OpenSim does not make; a refit without forced wraps (issue: moment-arm parity) is open",
-                   strict=True)
 def test_moment_arms_agree_over_the_whole_range_of_motion(loaded):
-    _, _, report = loaded
+    """Over the export's own 7^4 grid, and over 500 random postures it never saw (the
+    wraps' quadrants face the arcs MuJoCo wraps on the grid: an independent sample shows
+    that this is the MuJoCo path, not a fit to the grid's nodes)."""
+    import opensim as osim
+
+    from mjfinger.model.finger import load_run_model
+    from mjfinger.output.opensim_export import rom_agreement
+
+    run, out, report = loaded
     assert max(report["rom_grid"]["moment_arm_max_difference_mm"].values()) < TOL_MM
+    model = load_run_model(run)
+    lo, hi = model.jnt_range[[model.joint(j).id for j in JOINTS]].T
+    unseen = lo + (hi - lo) * np.random.default_rng(7).random((500, 4))
+    fresh = rom_agreement(osim.Model(str(out / "index_finger.osim")), model, unseen)
+    assert max(fresh["moment_arm_max_difference_mm"].values()) < TOL_MM
+
+
+def test_a_round_trip_through_the_export_gives_the_same_moments(loaded, tmp_path):
+    """OpenSim in, too: the exported kinematics.mot run with the exported ExternalLoads
+    (`--set load.external_loads=`) reproduces the original run's joint moments, the
+    plate's force now arriving as a force at its point in ground (1e-10 N m: the same
+    rigid-body arithmetic; 5.8e-14 N m measured), and so its tendon forces."""
+    run, out, _ = loaded
+    exp = load_experiment(str(out / "kinematics.mot"), {"load.external_loads": str(out / "external_loads.xml")})
+    again = run_pipeline(exp)
+    before = read_frames(run / "frames.csv")
+    tau = np.column_stack([before[f"tau_{j}_Nm"] for j in JOINTS])
+    assert np.max(np.abs(again.inverse.tau - tau)) <= 1e-10
+    for t in TENDONS:
+        np.testing.assert_allclose(again.F[:, TENDONS.index(t)], before[f"F_{t}_N"], rtol=0, atol=1e-6, err_msg=t)

@@ -116,8 +116,10 @@ def test_rollout_engine_steps_as_the_python_engine(pinch_dir):
 
 def test_rollout_applies_a_prescribed_force_as_the_python_engine_does(tmp_path):
     """A prescribed fingertip force (CSV tip_f* columns) is the controls of the model's
-    fingertip motors under rollout and J^T f in Python: the replays agree to 1e-10 deg
-    over a 50 ms trial (round-off of two summation orders, amplified open loop)."""
+    fingertip motors under rollout and J^T f in Python: the replays agree to 1e-9 deg
+    over a 50 ms trial (round-off of two summation orders, amplified open loop: 7.9e-11
+    deg measured under MuJoCo 4.0.1, 1.6e-10 under 4.1.0; the same replay with the tip
+    force halved ends 240 deg away, open loop)."""
     t = np.arange(0, 0.05, 0.0005)
     rows = "".join(f"{ti:.4f},{30 + 50 * ti:.6f},0,{30 + 40 * ti:.6f},20,0.1,0.05,0.5\n" for ti in t)
     csv = tmp_path / "pf.csv"
@@ -126,7 +128,7 @@ def test_rollout_applies_a_prescribed_force_as_the_python_engine_does(tmp_path):
     write_results(run_pipeline(load_experiment(str(csv))), out, video=False, figures=False)
     py = replay(out, engine="python", stability=False)
     ro = replay(out, engine="rollout", stability=False)
-    assert np.max(np.abs(np.degrees(py.q - ro.q))) < 1e-10
+    assert np.max(np.abs(np.degrees(py.q - ro.q))) < 1e-9
     np.testing.assert_array_equal(py.tip_force, ro.tip_force)
 
 

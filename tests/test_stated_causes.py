@@ -5,12 +5,12 @@ that leaves a joint's moment equation out, against a second solver.
 
 import numpy as np
 import pytest
+from test_findings import synthetic
 
 from mjfinger import JOINTS, TENDON_INDEX, TENDONS
 from mjfinger.config.experiment import load_experiment
 from mjfinger.dynamics.pipeline import run_pipeline
 from mjfinger.study.findings import FINDINGS
-from test_findings import synthetic
 
 BY_KEY = {f.key: f for f in FINDINGS}
 SHORT = {"trajectory.duration_s": "0.12", "trajectory.move_end_s": "0.1"}

@@ -19,7 +19,7 @@ from mjfinger.model.scaling import SEGMENTS as SCALED_SEGMENTS
 # compiled  compiled into models/index_finger.xml by `mjfinger fit-tendons`: a run cannot change it
 # analytic  acts only through the analytic excursion model (model.moment_arm_source = analytic)
 # hill      a Hill-muscle constant (model.muscles = hill)
-# mot       names the coordinates of an OpenSim .mot/.sto file
+# mot       read with an OpenSim .mot/.sto trajectory (its coordinates, its ExternalLoads)
 # springs   the rest posture of a joint's passive spring: acts only with that joint's stiffness > 0
 PARAMETER_SCOPES: tuple[tuple[str, str], ...] = (
     *((f"segment.{s}.length", "scaled") for s in SCALED_SEGMENTS),
@@ -35,6 +35,7 @@ PARAMETER_SCOPES: tuple[tuple[str, str], ...] = (
     ("model.muscle.", "hill"),
     ("model.joint.rest_deg.", "springs"),
     ("trajectory.column_map", "mot"),
+    ("load.external_loads", "mot"),
     ("model.", "run"),
     ("hand.", "run"),
     ("load.force_scale", "run"),
@@ -93,7 +94,7 @@ def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", 
     if scope == "hill" and muscles != "hill":
         return f"sets the Hill muscles, but model.muscles = {muscles}; add --set model.muscles=hill or drop it"
     if scope == "mot" and trajectory != "mot":
-        return "names the coordinates of an OpenSim .mot/.sto file; this run reads no such file"
+        return "is read with an OpenSim .mot/.sto trajectory; this run reads no such file"
     if scope == "compiled":
         return ("is compiled into models/index_finger.xml; change mjfinger/data/parameters.toml and run "
                 "`mjfinger fit-tendons` to rebuild the model")

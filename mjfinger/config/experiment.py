@@ -19,6 +19,7 @@ from mjfinger.config.effects import UNREAD, experiment_key_reason, ineffective_r
 from mjfinger.core.assets import EXPERIMENTS_DIR
 from mjfinger.core.errors import InputFileError, UserError
 from mjfinger.core.params import STATUSES, Param, ParameterSet, _coerce, load_defaults, read_toml
+from mjfinger.io.external_loads import read_external_loads
 from mjfinger.io.trajectory import GENERATORS, Trajectory, read_csv, read_mot
 from mjfinger.model import measured_arms
 from mjfinger.model.excursion import check_posture, range_of_motion
@@ -221,6 +222,12 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
             traj = read_mot(target, rom_rad=range_of_motion(params), column_map=params.value("trajectory.column_map"))
         origin, name = target, Path(target).stem
         inputs = [Path(target)]
+        loads_file = params.value("load.external_loads")
+        if loads_file:  # an OpenSim user's fingertip force (only with a .mot/.sto: mjfinger.config.effects)
+            force, files = read_external_loads(loads_file, traj.t)
+            traj = dataclasses.replace(traj, external=force, note=traj.note + f"; fingertip load {force.name!r} from "
+                                       f"{loads_file} (force in {force.force_frame}, point in {force.point_frame})")
+            inputs += files
     else:
         raise UserError(f"run: target {target!r} is not a built-in experiment ({', '.join(BUILTIN)}), a .toml experiment file, "
                         "a .csv trajectory or an OpenSim .mot/.sto motion")

@@ -49,7 +49,8 @@ class MotionRecord:
     kinematics. Arrays in MuJoCo's DOF order: qfrc_inverse, passive [N m] (T, nv);
     ten_length [m] (T, ntendon); ten_J (T, nnz) the sparse tendon Jacobian's values;
     point [m] (T, 3) the load's point (the pad centre with a plate, else the fingertip
-    site) and point_J (T, 3, nv) its Jacobian (None with no load); paths: the
+    site) and point_J (T, 3, nv) its Jacobian (None with no load), with a prescribed
+    force also point_Jr (the rotational one: J^T f at another point of the phalanx); paths: the
     reactions' path record (mjfinger.dynamics.reactions.PathRecord) or None."""
 
     qfrc_inverse: np.ndarray
@@ -59,10 +60,11 @@ class MotionRecord:
     point: np.ndarray
     point_J: np.ndarray | None
     paths: object | None = None
+    point_Jr: np.ndarray | None = None  # the distal phalanx's rotational Jacobian (T, 3, nv), with a prescribed load
     digest: str = ""  # what the record depends on (mjfinger.dynamics.pipeline._RunSetup.motion); "" if not computed
 
     def nbytes(self) -> int:
-        arrays = [self.qfrc_inverse, self.passive, self.ten_length, self.ten_J, self.point, self.point_J]
+        arrays = [self.qfrc_inverse, self.passive, self.ten_length, self.ten_J, self.point, self.point_J, self.point_Jr]
         if self.paths is not None:
             arrays += [self.paths.obj, self.paths.pts, self.paths.num, self.paths.acc, self.paths.pulls]
         return sum(x.nbytes for x in arrays if x is not None)
@@ -95,7 +97,7 @@ def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=
     jdata = np.zeros((n, len(d.ten_J)))
     point = np.zeros((n, 3))
     point_J = np.zeros((n, 3, m.nv)) if mode != "none" else None
-    jacr = np.zeros((3, m.nv))
+    point_Jr = np.zeros((n, 3, m.nv)) if mode == "prescribed" else None
     paths = reaction_solver.new_record(n) if reaction_solver is not None else None
     # views into mjData bound once: attribute access builds a new array view each time
     d_qpos, d_qvel, d_qacc = d.qpos, d.qvel, d.qacc
@@ -104,6 +106,7 @@ def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=
     has_passive = bool(np.any(m.dof_damping) or np.any(m.jnt_stiffness) or np.any(m.tendon_stiffness)
                        or np.any(m.tendon_damping) or np.any(m.dof_frictionloss))
     mj_inverse, mj_jac, body = mujoco.mj_inverse, mujoco.mj_jac, load.distal_body
+    jacr = np.zeros((3, m.nv))
     for k in range(n):
         d_qpos[:] = q[k]
         d_qvel[:] = v[k]
@@ -116,10 +119,10 @@ def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=
         jdata[k] = d_J
         point[k] = d_point
         if point_J is not None:  # the load's point and its Jacobian: J^T f once the load is known
-            mj_jac(m, d, point_J[k], jacr, d_point, body)
+            mj_jac(m, d, point_J[k], point_Jr[k] if point_Jr is not None else jacr, d_point, body)
         if paths is not None:
             reaction_solver.record_frame(paths, k)
-    return MotionRecord(qfrc, passive, lengths, jdata, point, point_J, paths)
+    return MotionRecord(qfrc, passive, lengths, jdata, point, point_J, paths, point_Jr=point_Jr)
 
 
 def inverse_dynamics(finger, kin: Kinematics, load: FingertipLoad, *, first_frame: int = 0,
@@ -146,6 +149,9 @@ def inverse_dynamics(finger, kin: Kinematics, load: FingertipLoad, *, first_fram
     elif mode == "prescribed":
         tip_f = np.array(load.prescribed[first_frame : first_frame + n], dtype=float)
         qfrc -= np.einsum("tij,ti->tj", motion.point_J, tip_f)
+        if load.prescribed_point is not None:  # at another point p of the phalanx: f at the site plus (p - site) x f
+            tip_p = np.array(load.prescribed_point[first_frame : first_frame + n], dtype=float)
+            qfrc -= np.einsum("tij,ti->tj", motion.point_Jr, np.cross(tip_p - motion.point, tip_f))
     dof = finger.dofadr
     J = dense_tendon_jacobians(m, motion.ten_J)[:, finger.tendon_ids][:, :, dof]
     return InverseResult(qfrc[:, dof], motion.passive[:, dof], tip_f, tip_p, pen, motion.ten_length[:, finger.tendon_ids], J)

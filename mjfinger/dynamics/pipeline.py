@@ -32,7 +32,7 @@ from mjfinger.dynamics.paper_slsqp import PaperSequential
 from mjfinger.dynamics.reactions import ReactionSolver
 from mjfinger.dynamics.tendon_qp import TendonForceQP, TrajectoryQP
 from mjfinger.io.trajectory import Kinematics, Trajectory, euler_consistent_derivatives
-from mjfinger.model.contact import FingertipLoad, PlateFixture
+from mjfinger.model.contact import FingertipLoad, PlateFixture, external_load_in_world
 from mjfinger.model.finger import Finger
 from mjfinger.model.readings import band_epsilons, compose_moment_arms, moment_arm_function
 
@@ -79,6 +79,9 @@ class RunResult:
 def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[FingertipLoad, PlateFixture | None]:
     """The fingertip load of the experiment: plate fixture, finger-frame force, CSV force or none."""
     scale = float(params.value("load.force_scale"))
+    if traj.external is not None:  # an OpenSim ExternalForce: its own point on the distal phalanx
+        force, point = external_load_in_world(finger, traj.q, traj.external)
+        return FingertipLoad(finger, prescribed=force * scale, prescribed_point=point), None
     if traj.tip_force is not None:
         return FingertipLoad(finger, prescribed=traj.tip_force * scale), None
     kind = params.value("load.kind") if "load.kind" in params else "none"
@@ -234,7 +237,8 @@ class _RunSetup:
         motion = record_motion(self.finger, kc, self.load, paths)
         motion.digest = key
         if motion.nbytes() <= MOTION_RECORD_MAX_BYTES:
-            for x in (motion.qfrc_inverse, motion.passive, motion.ten_length, motion.ten_J, motion.point, motion.point_J):
+            for x in (motion.qfrc_inverse, motion.passive, motion.ten_length, motion.ten_J, motion.point, motion.point_J,
+                      motion.point_Jr):
                 if x is not None:
                     x.setflags(write=False)  # shared between runs: read only
             with _MOTION_LOCK:

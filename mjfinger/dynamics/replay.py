@@ -135,12 +135,23 @@ def _run_finger(run_dir: Path, t: np.ndarray) -> Finger:
     return finger
 
 
+def external_loads_of(summary: dict) -> str:
+    """The ExternalLoads file a run's fingertip force came from (summary.json), '' if none."""
+    entry = summary.get("parameters", {}).get("load.external_loads")
+    return entry.get("value", "") if isinstance(entry, dict) else ""
+
+
 def _run_load(finger: Finger, run: _RunFrames, where: Path) -> FingertipLoad:
     """The run's fingertip load, re-evaluated from the replayed state: its plate, or the
     prescribed force of each frame, or none."""
     fixture = PlateFixture.from_summary(run.summary.get("fixture"), str(where))
     if fixture is not None:
         return FingertipLoad(finger, fixture=fixture)
+    external = external_loads_of(run.summary)
+    if external:
+        raise UserError(f"{where}: the run's fingertip force came from load.external_loads = {external}, applied at its "
+                        "own point of the distal phalanx; the replay applies a prescribed force at the fingertip site "
+                        "only, so it would not replay this run")
     if np.any(run.tip_ref):
         return FingertipLoad(finger, prescribed=run.tip_ref)
     return FingertipLoad(finger)

@@ -30,6 +30,7 @@ import numpy as np
 from mjfinger import JOINTS
 from mjfinger.core.errors import InputFileError
 from mjfinger.core.params import load_defaults, plain_float
+from mjfinger.io.storage import read_storage
 
 ANGLE_COLUMNS = tuple(f"{j}_deg" for j in JOINTS)
 FORCE_COLUMNS = ("tip_fx_N", "tip_fy_N", "tip_fz_N")
@@ -39,7 +40,9 @@ FORCE_COLUMNS = ("tip_fx_N", "tip_fy_N", "tip_fz_N")
 class Trajectory:
     """t [s] (T,), q [rad] (T, 4), tip_force [N] (T, 3) world frame or None,
     phases: list of (name, t_start, t_end) [s] for plots; note: how it was made;
-    warnings: things the user should know (printed by the CLI)."""
+    warnings: things the user should know (printed by the CLI); external: the fingertip
+    load of an OpenSim ExternalLoads file (load.external_loads), force and point in their
+    own frames, or None."""
 
     t: np.ndarray
     q: np.ndarray
@@ -47,6 +50,7 @@ class Trajectory:
     phases: tuple[tuple[str, float, float], ...] = ()
     note: str = ""
     warnings: tuple[str, ...] = ()
+    external: object | None = None  # an OpenSim ExternalForce at these frames (mjfinger.io.external_loads), or None
 
     @property
     def dt(self) -> float:
@@ -175,34 +179,14 @@ def read_mot(path: str | Path, *, rom_rad: dict[str, tuple[float, float]], colum
     abduction-positive coordinate for mjfinger's adduction-positive mp_add). The rows
     then pass every check of read_csv (time, range of motion, resampling bounds)."""
     path = str(path)
-    try:
-        with open(path) as f:
-            lines = f.read().splitlines()
-    except FileNotFoundError:
-        raise InputFileError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputFileError(f"{path}: cannot be read as text ({exc.__class__.__name__})") from None
-    end = next((i for i, ln in enumerate(lines) if ln.strip().lower() == "endheader"), None)
-    if end is None:
-        raise InputFileError(f"{path}: no 'endheader' line; expected an OpenSim .mot/.sto file")
+    st = read_storage(path)
     in_degrees = True
-    for ln in lines[:end]:
-        key, _, value = ln.partition("=")
-        if key.strip().lower() == "indegrees":
-            if value.strip().lower() not in ("yes", "no"):
-                raise InputFileError(f"{path}: inDegrees={value.strip()!r}; expected yes or no")
-            in_degrees = value.strip().lower() == "yes"
-    body = [(i + 1, ln) for i, ln in enumerate(lines) if i > end and ln.strip()]
-    if not body:
-        raise InputFileError(f"{path}: no column labels after 'endheader'")
-    labels_line, labels_text = body[0]
-    labels = labels_text.split("\t") if "\t" in labels_text else labels_text.split()
-    labels = [x.strip() for x in labels]
-    if "time" not in labels:
-        raise InputFileError(f"{path}: line {labels_line}: no 'time' column")
-    dup = sorted({x for x in labels if labels.count(x) > 1})
-    if dup:  # as in a CSV: which of the two is meant cannot be told
-        raise InputFileError(f"{path}: line {labels_line}: column '{dup[0]}' appears twice")
+    if "indegrees" in st.header:
+        value = st.header["indegrees"]
+        if value.lower() not in ("yes", "no"):
+            raise InputFileError(f"{path}: inDegrees={value!r}; expected yes or no")
+        in_degrees = value.lower() == "yes"
+    labels, labels_line = st.labels, st.labels_line
     mapping = {j: (j, 1.0) for j in JOINTS}
     for item in filter(None, (x.strip() for x in column_map.split(","))):
         joint, eq, col = item.partition("=")
@@ -219,14 +203,11 @@ def read_mot(path: str | Path, *, rom_rad: dict[str, tuple[float, float]], colum
                                  "--set trajectory.column_map=joint=column,...)")
     idx = {c: labels.index(c) for c in labels}
     rows = [(labels_line, "t_s," + ",".join(ANGLE_COLUMNS))]
-    for ln_no, text in body[1:]:
-        cells = text.split("\t") if "\t" in text else text.split()
-        if len(cells) != len(labels):
-            raise InputFileError(f"{path}: line {ln_no}: {len(cells)} values, expected {len(labels)} (one per column)")
-        out = [cells[idx["time"]].strip()]
+    for ln_no, cells in st.rows:
+        out = [cells[idx["time"]]]
         for joint in JOINTS:
             col, sign = mapping[joint]
-            v = _num(cells[idx[col]].strip(), path, ln_no, col)
+            v = _num(cells[idx[col]], path, ln_no, col)
             out.append(repr(sign * (v if in_degrees else math.degrees(v))))
         rows.append((ln_no, ",".join(out)))
     return _trajectory_from_rows(rows, path, rom_rad=rom_rad, dt=dt)
@@ -299,7 +280,7 @@ def _trajectory_from_rows(numbered: list[tuple[int, str]], path: str, *, rom_rad
                              f"trajectory.dt_s [{lo:g}, {hi:g}] s" + ("; it looks like milliseconds - give seconds"
                                                                      if 1e-4 <= step / 1e3 <= hi else ""))
     if force is not None:
-        f_max = _tip_force_max()
+        f_max = tip_force_max()
         norm = np.hypot(np.hypot(force[:, 0], force[:, 1]), force[:, 2])  # no overflow at 1e300 N
         if np.any(norm > f_max):
             i = int(np.argmax(norm > f_max))
@@ -342,7 +323,7 @@ def _dt_domain() -> tuple[float, float]:
     return load_defaults().domain_of("trajectory.dt_s")
 
 
-def _tip_force_max() -> float:
+def tip_force_max() -> float:
     """The largest fingertip force a trajectory may prescribe [N] (load.target_force_N's domain)."""
     return load_defaults().domain_of("load.target_force_N")[1]
 

@@ -81,13 +81,19 @@ class FingertipLoad:
     """Evaluates the external fingertip force and its generalized force for a finger.
 
     fixture: a PlateFixture or None; prescribed: (T, 3) world-frame force [N] at the
-    `fingertip` site, or None. At most one of the two.
+    `fingertip` site, or None. At most one of the two. prescribed_point: (T, 3) the
+    world point [m] on the distal phalanx where the prescribed force acts instead of the
+    fingertip site (an OpenSim ExternalForce), or None.
     """
 
-    def __init__(self, finger, *, fixture: PlateFixture | None = None, prescribed: np.ndarray | None = None):
+    def __init__(self, finger, *, fixture: PlateFixture | None = None, prescribed: np.ndarray | None = None,
+                 prescribed_point: np.ndarray | None = None):
         if fixture is not None and prescribed is not None:
             raise ValueError("give either a fixture or a prescribed force, not both")
+        if prescribed_point is not None and (prescribed is None or np.shape(prescribed_point) != np.shape(prescribed)):
+            raise ValueError("prescribed_point needs a prescribed force of the same shape (T, 3)")
         self.finger, self.fixture, self.prescribed = finger, fixture, prescribed
+        self.prescribed_point = prescribed_point
         m = finger.model
         self.pad_geom = m.geom("fingertip_pad").id
         self.tip_site = m.site("fingertip").id
@@ -105,7 +111,8 @@ class FingertipLoad:
         at the finger's current state (kinematics must be up to date; qvel set)."""
         d = self.finger.data
         if self.prescribed is not None:
-            return self.prescribed[frame].copy(), d.site_xpos[self.tip_site].copy(), 0.0
+            point = d.site_xpos[self.tip_site] if self.prescribed_point is None else self.prescribed_point[frame]
+            return self.prescribed[frame].copy(), point.copy(), 0.0
         if self.fixture is None:
             return np.zeros(3), d.site_xpos[self.tip_site].copy(), 0.0
         fx = self.fixture
@@ -138,6 +145,23 @@ class FingertipLoad:
         """J^T f [N m] (nv,) for a force at a point of the distal phalanx."""
         mujoco.mj_jac(self.finger.model, self.finger.data, self._jacp, self._jacr, point, self.distal_body)
         return self._jacp.T @ force
+
+
+def external_load_in_world(finger, q: np.ndarray, ext) -> tuple[np.ndarray, np.ndarray]:
+    """An OpenSim ExternalForce (mjfinger.io.external_loads) in the world frame at the
+    postures q [rad] (T, 4): force [N] and point [m] (T, 3). A vector in `distal` turns
+    with the distal phalanx; a point in `distal` moves with it."""
+    dist = finger.model.body("distal").id
+    force, point = np.array(ext.force, dtype=float), np.array(ext.point, dtype=float)
+    if "distal" in (ext.force_frame, ext.point_frame):
+        for k, qk in enumerate(q):
+            finger.set_posture(qk)
+            R, x = finger.data.xmat[dist].reshape(3, 3), finger.data.xpos[dist]
+            if ext.force_frame == "distal":
+                force[k] = R @ ext.force[k]
+            if ext.point_frame == "distal":
+                point[k] = x + R @ ext.point[k]
+    return force, point
 
 
 # ---------------------------------------------------------------------------

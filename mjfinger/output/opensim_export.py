@@ -14,9 +14,10 @@ Writes RUN_DIR/opensim/:
   theirs; a band (TE, ES, RB, UB: no muscle of its own) gets the sum of the F_max of the
   muscles that feed it through eq. (14) (LU, UI, EC, EI), the most the hood could pass.
   A WrapCylinder for every wrap geom, as long as the finger is thick there
-  (2 x anatomy.envelope_radius_mm of its segment), its x axis turned toward the MuJoCo
-  side site and restricted to that quadrant ("+x"), so the path wraps on the side
-  MuJoCo's does.
+  (2 x anatomy.envelope_radius_mm of its segment), its x axis turned toward the centre
+  of the arc MuJoCo's path wraps on it over the range of motion (measured from the side
+  site, wrap_arc_centres) and wrapping restricted to that quadrant ("+x"), so the path
+  wraps where MuJoCo's does, anywhere in the range.
 - kinematics.mot - the run's joint angles (degrees, inDegrees=yes).
 - tendon_forces.sto - the run's tendon forces [N], one column per actuator.
 - external_loads.xml and external_loads.mot - the fingertip load (an ExternalForce on
@@ -53,10 +54,12 @@ from mjfinger import JOINTS, MUSCLES, TENDONS
 from mjfinger.config.experiment import run_parameters
 from mjfinger.core.errors import UserError
 from mjfinger.dynamics.extensor import ExtensorMechanism
+from mjfinger.dynamics.replay import external_loads_of
+from mjfinger.io.external_loads import read_external_loads
 from mjfinger.io.frames import check_run_folder, column_block, read_run_frames
 from mjfinger.io.outdir import read_json, record_written, write_file_atomic
 from mjfinger.io.trajectory import Trajectory, euler_consistent_derivatives
-from mjfinger.model.contact import PlateFixture
+from mjfinger.model.contact import PlateFixture, external_load_in_world
 from mjfinger.model.finger import Finger, load_run_model
 
 WRAP_LENGTH_M = 0.1  # MuJoCo wraps around an infinite cylinder; OpenSim's has a length: make it long
@@ -91,11 +94,13 @@ def _v(x) -> str:
 
 
 def osim_xml(model: mujoco.MjModel, *, q0: np.ndarray | None = None, optimal_force: dict[str, float] | None = None,
-             wrap_length: dict[str, float] | None = None) -> str:
+             wrap_length: dict[str, float] | None = None, arc_centres: dict[int, float] | None = None) -> str:
     """The OpenSim model file (.osim, OpenSim 4 format) of the compiled MuJoCo finger (see
     the module doc), written directly: no OpenSim installation is needed to export.
     q0 [rad] (4,): the coordinates' defaults (the run's first frame); optimal_force [N]
-    per tendon (default 1); wrap_length [m] per body (default WRAP_LENGTH_M)."""
+    per tendon (default 1); wrap_length [m] per body (default WRAP_LENGTH_M); arc_centres
+    [rad] per cylinder geom id (wrap_arc_centres; default: the side site's direction)."""
+    arc_centres = arc_centres or {}
     q0 = np.zeros(4) if q0 is None else np.asarray(q0, dtype=float)
     optimal_force = optimal_force or {}
     wrap_length = wrap_length or {}
@@ -129,7 +134,8 @@ def osim_xml(model: mujoco.MjModel, *, q0: np.ndarray | None = None, optimal_for
                 if g not in seen:
                     seen.add(g)
                     body = body_name(m.geom_bodyid[obj])
-                    wraps[body].append(_wrap_cylinder_xml(m, obj, int(m.wrap_prm[w]), wrap_length.get(body, WRAP_LENGTH_M)))
+                    wraps[body].append(_wrap_cylinder_xml(m, obj, int(m.wrap_prm[w]), wrap_length.get(body, WRAP_LENGTH_M),
+                                                          arc_centres.get(int(obj), 0.0)))
                 pending.append(g)
             else:
                 raise UserError(f"export opensim: tendon {t} wraps a geom type OpenSim export does not handle")
@@ -208,13 +214,46 @@ def _display_geometry(m: mujoco.MjModel, b: int, body: str) -> str:
     return "".join(out)
 
 
-def _wrap_cylinder_xml(m: mujoco.MjModel, g: int, side: int, length: float = 0.1) -> str:
+def wrap_arc_centres(model: mujoco.MjModel, grid: np.ndarray) -> dict[int, float]:
+    """Per cylinder geom that MuJoCo's paths wrap over the postures grid [rad] (N, 4): the
+    angle [rad] about its axis, in the geom's frame and measured from its side site, of
+    the centre of the arc its tangent points span (MuJoCo's own wraps, no OpenSim). The
+    export turns OpenSim's "+x" quadrant there: a quadrant toward the side site itself
+    cut RI's MP flexion wrap above ~50 deg of flexion (1.1 mm of moment arm)."""
+    finger = Finger(model)
+    m, d = model, finger.data
+    side_angle = {}
+    for w in range(m.nwrap):
+        if m.wrap_type[w] == mujoco.mjtWrap.mjWRAP_CYLINDER and m.wrap_prm[w] >= 0:
+            g = int(m.wrap_objid[w])
+            rel = _quat_to_mat(m.geom_quat[g]).T @ (m.site_pos[int(m.wrap_prm[w])] - m.geom_pos[g])
+            side_angle[g] = math.atan2(rel[1], rel[0])
+    angles: dict[int, list[float]] = {g: [] for g in side_angle}
+    for q in grid:
+        finger.set_posture(q)
+        obj, xpos = d.wrap_obj.reshape(-1), d.wrap_xpos.reshape(-1, 3)
+        for t in range(m.ntendon):
+            for k in range(d.ten_wrapadr[t], d.ten_wrapadr[t] + d.ten_wrapnum[t]):
+                g = int(obj[k])
+                if g in angles:  # a tangent point on this cylinder, in its own frame
+                    loc = d.geom_xmat[g].reshape(3, 3).T @ (xpos[k] - d.geom_xpos[g])
+                    angles[g].append(math.atan2(loc[1], loc[0]))
+    out = {}
+    for g, a in angles.items():
+        if a:
+            rel = (np.array(a) - side_angle[g] + math.pi) % (2 * math.pi) - math.pi
+            out[g] = 0.5 * float(rel.min() + rel.max())
+    return out
+
+
+def _wrap_cylinder_xml(m: mujoco.MjModel, g: int, side: int, length: float = 0.1, arc_centre: float = 0.0) -> str:
     """An OpenSim WrapCylinder for MuJoCo cylinder geom g: the same axis (local z) and
-    radius, its local x turned toward the side site and wrapping restricted to +x."""
+    radius, its local x turned toward the side site, then by arc_centre [rad] to the
+    centre of the arc MuJoCo's path wraps (wrap_arc_centres), wrapping restricted to +x."""
     R = _quat_to_mat(m.geom_quat[g])
     if side >= 0:
         d = R.T @ (m.site_pos[side] - m.geom_pos[g])
-        phi = math.atan2(d[1], d[0])
+        phi = math.atan2(d[1], d[0]) + arc_centre
         c, s = math.cos(phi), math.sin(phi)
         R = R @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     gname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g)
@@ -311,11 +350,16 @@ def optimal_forces(params) -> dict[str, float]:
     return {t: f_max.get(t, band) for t in TENDONS}
 
 
-def load_points(model: mujoco.MjModel, summary: dict, q: np.ndarray) -> np.ndarray:
+def load_points(model: mujoco.MjModel, summary: dict, q: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Where the run's fingertip load acts [m] (T, 3), in ground, at the frames' angles q
-    [rad] (T, 4): the fingertip site for a prescribed force, the pad's lowest point along
-    the plate normal for a plate (mjfinger.model.contact.FingertipLoad)."""
+    [rad] (T, 4) and times t [s] (T,): the fingertip site for a prescribed force, the
+    pad's lowest point along the plate normal for a plate (mjfinger.model.contact.FingertipLoad),
+    the ExternalForce's own point for a force from load.external_loads (its file read again)."""
     finger = Finger(model)
+    external = external_loads_of(summary)
+    if external:
+        force, _ = read_external_loads(external, t)
+        return external_load_in_world(finger, q, force)[1]
     fixture = PlateFixture.from_summary(summary.get("fixture"), "summary.json")
     pad, site = model.geom("fingertip_pad").id, model.site("fingertip").id
     r = float(model.geom_size[pad][0])
@@ -419,14 +463,16 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
     f_opt = optimal_forces(params)
     lengths = {b: 2 * float(params.si(f"anatomy.envelope_radius_mm.{s}")) for b, s in BODY_SEGMENT.items()}
     out.mkdir(exist_ok=True)
-    write_file_atomic(out / "index_finger.osim", osim_xml(model, q0=q[0], optimal_force=f_opt, wrap_length=lengths))
+    grid = rom_grid(model)
+    write_file_atomic(out / "index_finger.osim", osim_xml(model, q0=q[0], optimal_force=f_opt, wrap_length=lengths,
+                                                          arc_centres=wrap_arc_centres(model, grid)))
     write_file_atomic(out / "kinematics.mot", _storage_text(
         "kinematics", t, {j: fr[f"{j}_deg"] for j in JOINTS}, in_degrees=True))
     write_file_atomic(out / "tendon_forces.sto", _storage_text(
         "tendon_forces", t, {tn: fr[f"F_{tn}_N"] for tn in TENDONS}, in_degrees=None))
     loads = bool(np.any(tip))
     if loads:
-        pts = load_points(model, summary, q)
+        pts = load_points(model, summary, q, t)
         cols = {f"tip_v{a}": tip[:, i] for i, a in enumerate("xyz")} | {f"tip_p{a}": pts[:, i] for i, a in enumerate("xyz")}
         write_file_atomic(out / "external_loads.mot", _storage_text("external_loads", t, cols, in_degrees=False))
         write_file_atomic(out / "external_loads.xml", _external_loads_xml("external_loads.mot"))
@@ -447,7 +493,7 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
         opensim.Logger.setLevelString("warn")  # and print its model summary
         om = opensim.Model(str(out / "index_finger.osim"))  # the file as written, read back by OpenSim
         report |= {"checked": True, **agreement(om, model, q[pick], kin.v[pick], kin.a[pick])}
-        report["rom_grid"] = rom_agreement(om, model, rom_grid(model))
+        report["rom_grid"] = rom_agreement(om, model, grid)
         report["tools"] = run_tools(out, fr, model, f_opt, loads)
     write_file_atomic(out / "export.json", json.dumps(report, indent=1) + "\n")
     return out, report
@@ -493,8 +539,8 @@ def rom_agreement(om, model: mujoco.MjModel, grid: np.ndarray) -> dict:
     return {"postures": len(grid), "points_per_joint": ROM_GRID_POINTS,
             "moment_arm_max_difference_mm": {t: 1e3 * w for t, (w, _) in worst.items()},
             "at_posture_deg": {t: None if qk is None else np.round(np.degrees(qk), 1).tolist() for t, (_, qk) in worst.items()},
-            "note": "over a grid spanning every joint's range, not only the run's frames: where MuJoCo's side site forces "
-                    "a wrap that OpenSim's quadrant does not make, the paths part (a refit without forced wraps is open)"}
+            "note": "over a grid spanning every joint's range, not only the run's frames; each WrapCylinder's quadrant "
+                    "faces the centre of the arc MuJoCo's path wraps on it over this grid"}
 
 
 def run_tools(out: Path, fr: dict, model: mujoco.MjModel, f_opt: dict[str, float], loads: bool) -> dict:
