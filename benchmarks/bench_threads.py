@@ -1,7 +1,9 @@
-"""A long trial on one and on two threads (`mjfinger run --threads N`): the pipeline's
-chunks in-process (the stages that run on the threads), and the whole command with its
-frames.csv, whose bytes must not change with the threads. Prints the times and the
-speed-up measured in the same run and saves benchmarks/threads-<date>.json.
+"""A long trial on one and on two workers (`mjfinger run --threads N`: on Linux processes
+forked from the run, which compute the chunks and format their frames.csv rows; the
+figures drawn by as many): the pipeline's chunks in-process, and the whole command with
+its frames.csv, whose bytes must not change with the workers. Also the GIL probe (bare
+mj_inverse on two threads), which says why threads would not do. Prints the times and
+the speed-up measured in the same run and saves benchmarks/threads-<date>.json.
 
     python benchmarks/bench_threads.py [--seconds 50]
 """
@@ -90,7 +92,7 @@ if __name__ == "__main__":
     probe = gil_probe()
     print(f"  bare mj_inverse, 2 threads vs 1: {probe:.2f}x")
     one, two = pipeline_seconds(exp, 1), pipeline_seconds(exp, 2)
-    print(f"  pipeline (ID, moment arms, tendon forces, reactions): 1 thread {one:.2f} s, 2 threads {two:.2f} s, "
+    print(f"  pipeline (ID, moment arms, tendon forces, reactions): 1 worker {one:.2f} s, 2 workers {two:.2f} s, "
           f"{one / two:.2f}x")
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
@@ -98,15 +100,16 @@ if __name__ == "__main__":
         c2, o2 = command_seconds(tmp, args.seconds, 2)
         same = filecmp.cmp(o1 / "frames.csv", o2 / "frames.csv", shallow=False)
         stages = {t: json.loads((o / "summary.json").read_text())["solver"]["stage_seconds"] for t, o in ((1, o1), (2, o2))}
-    print(f"  mjfinger run --no-video: 1 thread {c1:.1f} s, 2 threads {c2:.1f} s, {c1 / c2:.2f}x; frames.csv identical: {same}")
+    print(f"  mjfinger run --no-video: 1 worker {c1:.1f} s, 2 workers {c2:.1f} s, {c1 / c2:.2f}x; frames.csv identical: {same}")
     result = {"date": datetime.date.today().isoformat(), "machine": platform.platform(), "cores": cores(),
               "frames": n, "mujoco_version": mujoco.__version__,
               "gil_probe_speedup_2_threads": probe,
               "pipeline_s": {"1": one, "2": two}, "pipeline_speedup_2_threads": one / two,
               "command_s": {"1": c1, "2": c2}, "command_speedup_2_threads": c1 / c2,
               "frames_csv_identical": bool(same), "stage_seconds": {str(k): v for k, v in stages.items()},
-              "note": "frames.csv is formatted on the main thread (shortest round-trip text, Python's float repr: "
-                      "GIL-bound) and the figures too; the threads run the chunks' computation"}
+              "note": "workers are processes forked from the run (the pipeline's per-frame Python holds the GIL: "
+                      "threads ran it at 0.97x on 2026-12-18); they compute the chunks and format their frames.csv "
+                      "rows, and the figures are drawn by as many processes; the parent writes in order"}
     path = HERE / f"threads-{result['date']}.json"
     path.write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {path}")

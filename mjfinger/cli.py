@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import sys
 import threading
@@ -188,7 +189,17 @@ def _say(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity on Linux)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
+    if args.threads is None:
+        args.threads = min(usable_cores(), MAX_THREADS)
     if not 1 <= args.threads <= MAX_THREADS:
         raise UserError(f"--threads {args.threads}: expected 1 to {MAX_THREADS} threads")
     check_out_dir(args.out, args.force, inputs=[args.target] if Path(args.target).is_file() else [])  # before any work
@@ -206,8 +217,10 @@ def cmd_run(args: argparse.Namespace) -> int:
             bar.close()  # before the figures and the video report theirs
 
     try:
-        summary = write_results(iter_pipeline(exp, tick=tick, threads=args.threads), Path(args.out), force=args.force,
-                                video=not args.no_video, progress=_say, inputs=exp.inputs, show_progress=True)
+        summary = write_results(iter_pipeline(exp, tick=tick, threads=args.threads, format_frames=True), Path(args.out),
+                                force=args.force,
+                                video=not args.no_video, progress=_say, inputs=exp.inputs, show_progress=True,
+                                workers=args.threads)
     finally:
         bar.close()
     solver = summary["solver"]
@@ -430,9 +443,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (repeatable)")
     p.add_argument("--no-video", action="store_true", help="skip video.mp4")
     p.add_argument("--force", action="store_true", help="replace an existing results folder")
-    p.add_argument("--threads", type=plain_int, default=1, metavar="N",
-                   help="threads computing a long trial's chunks of 4,096 frames (default 1: measured, two threads "
-                        "gain nothing on this pipeline, benchmarks/README.md; the frames are the same, byte for byte)")
+    p.add_argument("--threads", type=plain_int, default=None, metavar="N",
+                   help="workers computing a long trial's chunks of 4,096 frames and formatting their rows, and drawing "
+                        "the figures (processes forked from the run on Linux; default: the usable cores; "
+                        "benchmarks/README.md); the files are the same, byte for byte, for any N")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("replay", help="forward simulation driven by a run's tendon forces (open loop)")

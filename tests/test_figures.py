@@ -64,3 +64,25 @@ def test_run_and_sweep_figures_are_print_sized(tmp_path):
     path = plots.write_sweep_figure(tmp_path, ["k"], cases, records)
     w, h = Image.open(path).size
     assert w >= 1200 and h >= 650, (w, h)
+
+
+@pytest.mark.parametrize("overrides", [{}, {"model.muscles": "hill"}])
+def test_figures_drawn_by_forked_workers_are_the_same_files(tmp_path, overrides):
+    """write_run_figures(workers=3) on Linux forks two workers and draws a share itself:
+    the same figures, byte for byte, in the same order, as one process (the Hill run has
+    the sixth, muscles.png)."""
+    import sys
+
+    from mjfinger.config.experiment import load_experiment
+    from mjfinger.dynamics.pipeline import run_pipeline
+    from mjfinger.output.results import write_results
+
+    run = tmp_path / "run"
+    write_results(run_pipeline(load_experiment("pinch", overrides)), run, video=False, figures=False)
+    (tmp_path / "one").mkdir()
+    (tmp_path / "three").mkdir()
+    one = plots.write_run_figures(run / "frames.csv", tmp_path / "one", title="pinch")
+    three = plots.write_run_figures(run / "frames.csv", tmp_path / "three", title="pinch", workers=3)
+    assert [p.name for p in one] == [p.name for p in three] and len(one) == 5 + bool(overrides)
+    assert all(a.read_bytes() == b.read_bytes() for a, b in zip(one, three))
+    assert sys.platform.startswith("linux")  # where the workers are forked (elsewhere one process draws them all)

@@ -1,5 +1,6 @@
-"""A long trial's chunks on several threads: the frames are the same, byte for byte, as
-on one thread (every chunk-dependent quantity checked: the 'initial' epsilon reading,
+"""A long trial's chunks on several workers (processes forked from the run, on Linux):
+the frames are the same, byte for byte, as on one (every chunk-dependent quantity
+checked, with the workers formatting the rows or the parent: the 'initial' epsilon reading,
 which refers to the run's first frame; the Hill excitations, which need the next chunk's
 first frame; a prescribed tip force)."""
 
@@ -24,7 +25,8 @@ def test_threads_give_the_same_frames_byte_for_byte(tmp_path, target, overrides)
     for threads in (1, 2, 3):
         pipeline._MOTION_CACHE.clear()  # every run computes its own passes
         out = tmp_path / f"t{threads}"
-        write_results(iter_pipeline(exp, chunk_frames=157, threads=threads), out, video=False, figures=False)
+        chunks = iter_pipeline(exp, chunk_frames=157, threads=threads, format_frames=threads == 3)  # 3: workers format
+        write_results(chunks, out, video=False, figures=False)
         texts.append((out / "frames.csv").read_bytes())
     assert texts[0] == texts[1] == texts[2]
 

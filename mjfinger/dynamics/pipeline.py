@@ -11,7 +11,10 @@ import concurrent.futures as cf
 import dataclasses
 import hashlib
 import itertools
+import multiprocessing
 import queue
+import signal
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -31,6 +34,7 @@ from mjfinger.dynamics.muscles import MUSCLE_COLUMNS, MuscleArchitecture
 from mjfinger.dynamics.paper_slsqp import PaperSequential
 from mjfinger.dynamics.reactions import ReactionSolver
 from mjfinger.dynamics.tendon_qp import TendonForceQP, TrajectoryQP
+from mjfinger.io.frames import rows_text
 from mjfinger.io.trajectory import Kinematics, Trajectory, euler_consistent_derivatives
 from mjfinger.model.contact import FingertipLoad, PlateFixture, external_load_in_world
 from mjfinger.model.finger import Finger
@@ -62,6 +66,7 @@ class RunResult:
     muscles: MuscleArchitecture | None = None  # the Hill muscles of the run's model (model.muscles = hill)
     capability: np.ndarray | None = None  # (T, 2): largest force along the load [N], the task's share (output.capability)
     motion_digest: str = ""  # sha256 of what the inverse-dynamics pass depends on (_RunSetup.motion): equal = the same pass
+    frames_text: str | None = None  # the chunk's frames.csv rows, formatted by a chunk worker (iter_pipeline), else None
 
 
 
@@ -338,20 +343,22 @@ def _chunk(run: _RunSetup, a: int, b: int, setup_s: float) -> RunResult:
 def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
                   progress: Callable[[str], None] | None = None,
                   tick: Callable[[int, int], None] | None = None, threads: int = 1,
-                  free_dofs: tuple[str, ...] = ()) -> Iterator[RunResult]:
+                  free_dofs: tuple[str, ...] = (), format_frames: bool = False) -> Iterator[RunResult]:
     """The pipeline in consecutive chunks of at most `chunk_frames` frames, each a
     RunResult over its frames (`first_frame` says where it starts; residuals, seconds
     and solver_info are the chunk's). Memory is the trajectory (t, q) plus a chunk per
-    thread, whatever the number of frames; write_results streams the chunks to disk.
+    worker, whatever the number of frames; write_results streams the chunks to disk.
     tick(done, total) is called after each chunk (a progress bar's update).
 
-    threads > 1: the chunks are computed on a pool of that many threads, each with its
-    own model data and solvers, and yielded in order. MuJoCo releases the GIL inside
-    mj_inverse, but the per-frame and per-round Python work of the pipeline holds it:
-    measured, two threads run this pipeline no faster than one (benchmarks/bench_threads.py).
-    A chunk's numbers do not depend on which thread computed it or on the chunks before
-    it (the run's first-frame band epsilons are computed first), so the frames are the
-    same, byte for byte, as with one thread.
+    threads > 1: the chunks are computed by that many workers and yielded in order. On
+    Linux they are processes forked from this one once the run is set up (each inherits
+    the model, its data and the solvers): the per-frame and per-round Python of the
+    pipeline holds the GIL, so threads run it no faster than one (benchmarks/bench_threads.py).
+    format_frames: the workers also format each chunk's frames.csv rows (frames_text),
+    half the time of a long run. Elsewhere (no fork) a thread pool. A chunk's numbers do
+    not depend on which worker computed it or on the chunks before it (the run's
+    first-frame band epsilons are computed first), so the frames are the same, byte for
+    byte, as with one worker.
 
     free_dofs: joints (names of JOINTS) whose moment equations the tendon forces need not
     meet - the study's test of a cause the paper names ("the constraint of no adduction
@@ -380,6 +387,9 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
             yield res
         return
     run.first_frame_epsilons()
+    if "fork" in multiprocessing.get_all_start_methods() and sys.platform.startswith("linux"):
+        yield from _forked_chunks(run, bounds, threads, setup_s, report, format_frames)
+        return
     runs = [run] + [_RunSetup(exp, free_dofs) for _ in range(threads - 1)]
     for other in runs[1:]:
         other.eps_first = run.eps_first
@@ -395,22 +405,57 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
             free.put(r)
 
     with cf.ThreadPoolExecutor(max_workers=threads, thread_name_prefix="mjfinger-chunk") as pool:
-        pending: collections.deque = collections.deque()
-        todo = iter(bounds)
-        try:
-            for a, b in itertools.islice(todo, threads + 1):  # a chunk ahead of the threads: no thread waits
-                pending.append((b, pool.submit(on_a_free_setup, a, b)))
-            while pending:
-                b, fut = pending.popleft()
-                res = fut.result()
-                nxt = next(todo, None)
-                if nxt is not None:
-                    pending.append((nxt[1], pool.submit(on_a_free_setup, *nxt)))
-                report(b)
-                yield res
-        finally:
-            for _, fut in pending:
-                fut.cancel()
+        yield from _in_order(pool, on_a_free_setup, (), bounds, threads, report, lambda res: res)
+
+
+def _in_order(pool, fn, args: tuple, bounds, workers: int, report, finish) -> Iterator[RunResult]:
+    """fn(a, b, *args) of every chunk on the pool, a chunk ahead of the workers (none
+    waits), yielded in order as finish(result); pending chunks cancelled if the caller stops."""
+    pending: collections.deque = collections.deque()
+    todo = iter(bounds)
+    try:
+        for a, b in itertools.islice(todo, workers + 1):
+            pending.append((b, pool.submit(fn, a, b, *args)))
+        while pending:
+            b, fut = pending.popleft()
+            res = fut.result()
+            nxt = next(todo, None)
+            if nxt is not None:
+                pending.append((nxt[1], pool.submit(fn, *nxt, *args)))
+            report(b)
+            yield finish(res)
+    finally:
+        for _, fut in pending:
+            fut.cancel()
+
+
+_FORKED: dict[str, _RunSetup] = {}  # the run a forked chunk worker inherits (_forked_chunks)
+
+
+def _quiet_worker() -> None:
+    """A chunk worker leaves Ctrl-C to the parent, which stops the pool."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _forked_chunk(a: int, b: int, setup_s: float, format_frames: bool) -> RunResult:
+    """One chunk in a forked worker, sent back without what the parent holds already
+    (the experiment, the model, the fixture) and, if asked, with its frames.csv rows."""
+    res = _chunk(_FORKED["run"], a, b, setup_s)
+    text = rows_text(res) if format_frames else None
+    return dataclasses.replace(res, experiment=None, model_xml="", model_mjb=b"", fixture=None, frames_text=text)
+
+
+def _forked_chunks(run: _RunSetup, bounds, workers: int, setup_s: float, report, format_frames: bool) -> Iterator[RunResult]:
+    """The chunks on `workers` processes forked from this one after the set-up."""
+    _FORKED["run"] = run
+    ctx = multiprocessing.get_context("fork")
+    try:
+        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_quiet_worker) as pool:
+            yield from _in_order(pool, _forked_chunk, (setup_s, format_frames), bounds, workers, report,
+                                 lambda res: dataclasses.replace(res, experiment=run.exp, model_xml=run.xml,
+                                                                 model_mjb=run.mjb, fixture=run.fixture))
+    finally:
+        _FORKED.clear()
 
 
 def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = None,

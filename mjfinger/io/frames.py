@@ -53,6 +53,12 @@ def write_rows(f, head: list[list[float]], status: list[str], tail: list[list[fl
     f.writelines(f"{format_row(h)},{st},{format_row(t)}\n" for h, st, t in zip(head, status, tail))
 
 
+def rows_text(res) -> str:
+    """The frames.csv rows of a RunResult (or a chunk of one) as text, as write_rows writes them."""
+    head, status, tail = table_of(res)
+    return "".join(f"{format_row(h)},{st},{format_row(t)}\n" for h, st, t in zip(head.tolist(), status, tail.tolist()))
+
+
 def table_of(res) -> tuple[np.ndarray, list[str], np.ndarray]:
     """The frames.csv content of a RunResult (mjfinger.dynamics.pipeline): the numbers before
     `status` (T, n), the status words (T,), the numbers after it (T, m), in COLUMNS

@@ -169,30 +169,8 @@ def run_figure_count(res) -> int:
     return 6 if res.muscles is not None else 5
 
 
-def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: str = "png", tick=None) -> list[Path]:
-    """The run's figures in out_dir as fmt (png, or svg / pdf for papers: vector, no dpi).
-    Legends stand to the right of the curves with a key to the phase shading; long titles
-    wrap; every figure is checked by finish_figure before it is saved."""
-    plt = pyplot()
-    if fmt not in FIGURE_FORMATS:
-        raise ValueError(f"figure format {fmt!r}: expected one of {FIGURE_FORMATS}")
-    n = count_frames(Path(frames_csv))
-    stride = max(1, -(-n // PLOT_MAX_POINTS))
-    fr = read_frames(Path(frames_csv), stride=stride)
-    if stride > 1:
-        title = f"{title} (every {stride}th of {n} frames)".strip()
-    t = fr["t_s"]
-    ph = phases(fr)
-    out_dir = Path(out_dir)
-    paths = []
-    named = lambda what: f"{title}: {what}" if title else what
-
-    def save(fig, name):
-        paths.append(finish_figure(fig, out_dir / Path(name).with_suffix("." + fmt)))
-        if tick is not None:
-            tick()
-
-    # inputs (Fig. 3)
+def _inputs_figure(plt, t, fr, ph, named):
+    """inputs (Fig. 3): joint angles and the fingertip force."""
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8.5, 5.5), sharex=True)
     _shade(a1, ph)
     for j, ls in zip(JOINTS, ["-", ":", "--", "-."]):
@@ -208,9 +186,11 @@ def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: 
     a2.set_ylabel("fingertip force [N]")
     a2.set_xlabel("time [s]")
     legend_outside(a2)
-    save(fig, "inputs.png")
+    return fig
 
-    # excursions (Fig. 5)
+
+def _excursions_figure(plt, t, fr, ph, named):
+    """excursions (Fig. 5)."""
     fig, ax = plt.subplots(figsize=(8.5, 4.5))
     _shade(ax, ph)
     for tn in TENDONS:
@@ -219,9 +199,11 @@ def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: 
     ax.set_xlabel("time [s]")
     legend_outside(ax, ph)
     ax.set_title(wrap_title(named("tendon excursions"), fig))
-    save(fig, "excursions.png")
+    return fig
 
-    # tendon forces (Figs. 6, 9, 10)
+
+def _forces_figure(plt, t, fr, ph, named):
+    """tendon forces (Figs. 6, 9, 10)."""
     fig, axes = plt.subplots(2, 1, figsize=(8.5, 6.5), sharex=True)
     groups = [("extrinsic muscles", ("FDS", "FDP", "EC", "EI")), ("intrinsics and bands", ("RI", "UI", "LU", "ES", "TE", "RB", "UB"))]
     for k, (ax, (name, ts)) in enumerate(zip(axes, groups)):
@@ -233,9 +215,11 @@ def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: 
         legend_outside(ax, ph if k == 0 else None)
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(wrap_title(named("tendon forces"), fig))
-    save(fig, "tendon_forces.png")
+    return fig
 
-    # alphas (Fig. 7)
+
+def _alphas_figure(plt, t, fr, ph, named):
+    """alphas (Fig. 7)."""
     fig, ax = plt.subplots(figsize=(8.5, 3.8))
     _shade(ax, ph)
     for a, c in zip(("LU", "UI", "LE"), (_colour("LU"), _colour("UI"), _colour("EC"))):
@@ -245,9 +229,11 @@ def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: 
     ax.set_ylim(-0.05, 1.05)
     legend_outside(ax, ph)
     ax.set_title(wrap_title(named("alpha coefficients (eq. 14)"), fig))
-    save(fig, "alphas.png")
+    return fig
 
-    # joint forces (Fig. 8)
+
+def _joint_forces_figure(plt, t, fr, ph, named):
+    """joint forces (Fig. 8)."""
     fig, ax = plt.subplots(figsize=(8.5, 3.8))
     _shade(ax, ph)
     for r, ls in zip(("MP", "PIP", "DIP"), ("-", "--", ":")):
@@ -256,23 +242,85 @@ def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: 
     ax.set_xlabel("time [s]")
     legend_outside(ax, ph)
     ax.set_title(wrap_title(named("joint forces"), fig))
-    save(fig, "joint_forces.png")
+    return fig
 
-    # muscles (model.muscles = hill): activation, and the excitation that reaches it
-    if np.any(np.isfinite(fr[f"u_{MUSCLES[0]}"])):
-        fig, (a1, a2) = plt.subplots(2, 1, figsize=(8.5, 6), sharex=True)
-        a2.axhspan(0, 1, color="0.9", zorder=0, label="realisable 0..1")
-        for ax, col, label in ((a1, "a", "activation a [-]"), (a2, "u", "excitation u [-]")):
-            _shade(ax, ph)
-            for mu in MUSCLES:
-                ax.plot(t, fr[f"{col}_{mu}"], color=_colour(mu), label=mu)
-            ax.set_ylabel(label)
-            legend_outside(ax, ph if ax is a1 else None)
-        a2.set_xlabel("time [s]")
-        a1.set_title(wrap_title(named("Hill muscles (outside the grey band: faster than the activation dynamics allow)"),
-                                fig, 9), fontsize=9)
-        save(fig, "muscles.png")
-    return paths
+
+def _muscles_figure(plt, t, fr, ph, named):
+    """muscles (model.muscles = hill): activation, and the excitation that reaches it."""
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8.5, 6), sharex=True)
+    a2.axhspan(0, 1, color="0.9", zorder=0, label="realisable 0..1")
+    for ax, col, label in ((a1, "a", "activation a [-]"), (a2, "u", "excitation u [-]")):
+        _shade(ax, ph)
+        for mu in MUSCLES:
+            ax.plot(t, fr[f"{col}_{mu}"], color=_colour(mu), label=mu)
+        ax.set_ylabel(label)
+        legend_outside(ax, ph if ax is a1 else None)
+    a2.set_xlabel("time [s]")
+    a1.set_title(wrap_title(named("Hill muscles (outside the grey band: faster than the activation dynamics allow)"),
+                            fig, 9), fontsize=9)
+    return fig
+
+
+RUN_FIGURES = (("inputs", _inputs_figure), ("excursions", _excursions_figure), ("tendon_forces", _forces_figure),
+               ("alphas", _alphas_figure), ("joint_forces", _joint_forces_figure), ("muscles", _muscles_figure))
+_FIGURE_JOB: dict = {}  # what forked figure workers inherit (write_run_figures)
+
+
+def _draw_figures(names: list[str]) -> list[Path]:
+    """Draw and save the named run figures from _FIGURE_JOB (in this process or a forked one)."""
+    job = _FIGURE_JOB
+    plt, draw = pyplot(), dict(RUN_FIGURES)
+    out = []
+    for name in names:
+        fig = draw[name](plt, job["t"], job["fr"], job["ph"], job["named"])
+        out.append(finish_figure(fig, job["out_dir"] / f"{name}.{job['fmt']}"))
+    return out
+
+
+def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: str = "png", tick=None,
+                      workers: int = 1) -> list[Path]:
+    """The run's figures in out_dir as fmt (png, or svg / pdf for papers: vector, no dpi).
+    Legends stand to the right of the curves with a key to the phase shading; long titles
+    wrap; every figure is checked by finish_figure before it is saved. workers > 1 (on
+    Linux): the figures are drawn by that many processes forked from this one (matplotlib
+    holds the GIL; each figure is about a second), the same files."""
+    if fmt not in FIGURE_FORMATS:
+        raise ValueError(f"figure format {fmt!r}: expected one of {FIGURE_FORMATS}")
+    pyplot()  # imported (a second) before any worker is forked: they inherit it
+    n = count_frames(Path(frames_csv))
+    stride = max(1, -(-n // PLOT_MAX_POINTS))
+    fr = read_frames(Path(frames_csv), stride=stride)
+    if stride > 1:
+        title = f"{title} (every {stride}th of {n} frames)".strip()
+    names = [name for name, _ in RUN_FIGURES if name != "muscles" or np.any(np.isfinite(fr[f"u_{MUSCLES[0]}"]))]
+    _FIGURE_JOB.update(t=fr["t_s"], fr=fr, ph=phases(fr), out_dir=Path(out_dir), fmt=fmt,
+                       named=lambda what: f"{title}: {what}" if title else what)
+    workers = min(workers, len(names)) if sys.platform.startswith("linux") else 1
+    try:
+        if workers <= 1:
+            paths = []
+            for name in names:
+                paths += _draw_figures([name])
+                if tick is not None:
+                    tick()
+            return paths
+        import concurrent.futures as cf
+        import multiprocessing
+
+        groups = [names[k::workers] for k in range(workers)]  # round-robin: the heavy figures spread
+        with cf.ProcessPoolExecutor(max_workers=workers - 1, mp_context=multiprocessing.get_context("fork")) as pool:
+            futures = [pool.submit(_draw_figures, g) for g in groups[1:]]
+            mine = _draw_figures(groups[0])  # this process draws a share too
+            done = {0: mine}
+            for k, fut in enumerate(futures, start=1):
+                done[k] = fut.result()
+        if tick is not None:
+            for _ in names:
+                tick()
+        by_name = {p.stem: p for paths in done.values() for p in paths}
+        return [by_name[name] for name in names]
+    finally:
+        _FIGURE_JOB.clear()
 
 
 def write_replay_figure(res, path: Path) -> Path:

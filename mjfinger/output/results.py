@@ -29,7 +29,11 @@ from mjfinger.output.plots import write_replay_figure
 
 
 def write_frame_rows(res: RunResult, f) -> None:
-    """Append the frames of a run (or of one chunk of it) to an open frames.csv."""
+    """Append the frames of a run (or of one chunk of it) to an open frames.csv (the text
+    a chunk worker formatted already, mjfinger.dynamics.pipeline, when it has one)."""
+    if res.frames_text is not None:
+        f.write(res.frames_text)
+        return
     head, status, tail = frames_mod.table_of(res)
     frames_mod.write_rows(f, head.tolist(), status, tail.tolist())
 
@@ -180,7 +184,7 @@ def muscles_summary(tot: RunTotals) -> dict | None:
 def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: bool = False, video: bool = True,
                   figures: bool = True, progress: Callable[[str], None] | None = None,
                   inputs: Iterable[Path | str] = (), frames: bool = True, extra_files: dict[str, str] | None = None,
-                  show_progress: bool = False) -> dict:
+                  show_progress: bool = False, workers: int = 1) -> dict:
     """Write the results folder atomically; returns the summary. `res` is a run or the
     chunks of one (iter_pipeline): chunks are written as they come, so memory stays
     one chunk. Nothing appears at `out` unless everything was written; the folder rules
@@ -188,7 +192,8 @@ def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: boo
     figures=False and video=False leave out the PNGs and the video (batches); frames=False
     writes only summary.json (lean sweeps: no frames.csv, models, figures or video);
     extra_files: name -> text written beside them. show_progress: the figures and the video
-    report their progress (mjfinger.core.progress) on stderr."""
+    report their progress (mjfinger.core.progress) on stderr. workers: processes drawing
+    the figures (plots.write_run_figures)."""
     chunks = [res] if isinstance(res, RunResult) else res
     with claimed_out_dir(out, force, kind="run", inputs=inputs) as tmp:
         tot, first, csv_s = RunTotals(), None, 0.0
@@ -217,9 +222,10 @@ def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: boo
             fmt = first.experiment.params.value("output.figure_format")
             if show_progress:
                 with StageProgress("figures", plots.run_figure_count(first), "figure") as bar:
-                    plots.write_run_figures(tmp / "frames.csv", tmp, title=first.experiment.name, fmt=fmt, tick=bar.update)
+                    plots.write_run_figures(tmp / "frames.csv", tmp, title=first.experiment.name, fmt=fmt, tick=bar.update,
+                                            workers=workers)
             else:
-                plots.write_run_figures(tmp / "frames.csv", tmp, title=first.experiment.name, fmt=fmt)
+                plots.write_run_figures(tmp / "frames.csv", tmp, title=first.experiment.name, fmt=fmt, workers=workers)
             summary["solver"]["stage_seconds"]["figures"] = round(time.perf_counter() - t0, 4)
         if video and frames:
             t0 = time.perf_counter()
