@@ -1,7 +1,7 @@
 """Every command the docs name runs, as a user runs it, in a smoke form.
 
 The README's command table, its examples and quick start, and every `mjfinger ...`,
-`python -m mjfinger.<module>` and `python experiments|benchmarks/<script>.py` named in
+`python -m mjfinger.<module>` and `python experiments|benchmarks|models/<script>.py` named in
 README.md, docs/*.md, models/README.md and benchmarks/README.md are collected by family
 (the command and subcommand). Each family must have a smoke form below (small inputs, a
 short trial, `--samples N` for a sweep, `--no-video` where the video is not the point)
@@ -28,7 +28,7 @@ from mjfinger.study.docgen import REPO
 DOCS = ["README.md", *sorted(str(p.relative_to(REPO)) for p in (REPO / "docs").glob("*.md")), "models/README.md",
         "benchmarks/README.md"]
 FAMILY = re.compile(r"\bmjfinger(?: --debug)? (?P<sub>[a-z][a-z-]+)|\bpython3? -m mjfinger\.(?P<mod>[a-z_]+(?:\.[a-z_]+)?)"
-                    r"|\bpython3? (?P<script>(?:experiments|benchmarks)/[a-z_]+\.py)")
+                    r"|\bpython3? (?P<script>(?:experiments|benchmarks|models)/[a-z_]+\.py)")
 
 SHORT = "--set trajectory.duration_s=0.06 --set trajectory.move_start_s=0.01 --set trajectory.move_end_s=0.05"
 
@@ -99,6 +99,8 @@ SMOKE: list[tuple[str, str, list[str]]] = [
     ("python benchmarks/bench_peers.py", "python benchmarks/bench_peers.py --duration 0.25", []),
     ("python benchmarks/bench_threads.py", "python benchmarks/bench_threads.py --seconds 2.5", []),
     ("python benchmarks/report.py", "python benchmarks/report.py --write", ["benchmarks/README.md"]),
+    ("python models/engine_check.py", "python models/engine_check.py save results/grid.npz && python models/engine_check.py "
+     "compare results/grid.npz results/grid.npz --json results/engine.json", ["results/engine.json"]),
     ("mjfinger bench", "mjfinger bench --compare benchmarks/results-2026-12-17.json", []),
     ("mjfinger fit-tendons", "mjfinger fit-tendons --check", []),
     ("mjfinger fit-tendons", "mjfinger fit-tendons --check --moment-arm-data measured", []),

@@ -7,6 +7,8 @@ from the data (free motion, motion with external force, force without motion).
 
 from __future__ import annotations
 
+import concurrent.futures as cf
+import multiprocessing
 import os
 import sys
 import textwrap
@@ -304,9 +306,6 @@ def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: 
                 if tick is not None:
                     tick()
             return paths
-        import concurrent.futures as cf
-        import multiprocessing
-
         groups = [names[k::workers] for k in range(workers)]  # round-robin: the heavy figures spread
         with cf.ProcessPoolExecutor(max_workers=workers - 1, mp_context=multiprocessing.get_context("fork")) as pool:
             futures = [pool.submit(_draw_figures, g) for g in groups[1:]]
