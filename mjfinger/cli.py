@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import signal
 import sys
 import threading
@@ -40,6 +39,7 @@ from mjfinger.output.results import write_replay, write_results
 from mjfinger.study.batch import MAX_CASES, run_batch
 from mjfinger.study.bench import compare, compare_text, main_text, run_bench
 from mjfinger.study.docgen import add_docs_arguments, docs_command
+from mjfinger.study.processes import usable_cores
 
 M_TO_MM = 1e3
 
@@ -187,14 +187,6 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
 def _say(msg: str) -> None:
     sys.stdout.flush()  # what was printed before comes first, in a terminal or a log
     print(msg, file=sys.stderr, flush=True)
-
-
-def usable_cores() -> int:
-    """The cores this process may run on (its affinity on Linux)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not Linux
-        return max(1, os.cpu_count() or 1)
 
 
 def cmd_run(args: argparse.Namespace) -> int:

@@ -50,7 +50,7 @@ GENERATED: dict[str, str] = {  # doc (repository path) -> the command that regen
     "docs/capability.md": "python -m mjfinger.study.capability_doc --write",
     "docs/validation.md": "python -m mjfinger.study.validation --write",
     "docs/forward_validation.md": "python experiments/forward_validation.py --write",
-    "docs/reproduction.md": "python -m mjfinger.scorecard --write --jobs 2",
+    "docs/reproduction.md": "python -m mjfinger.scorecard --write",
     "docs/sensitivity.md": "python -m mjfinger.sensitivity results/sobol --write",
 }
 SENSITIVITY_BATCH = "mjfinger batch experiments/sweep_sobol.toml --out results/sobol --jobs 2"  # the batch it reads

@@ -7,8 +7,17 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import multiprocessing
+import os
 import signal
 import sys
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity on Linux)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
 
 
 def map_processes(fn, items: list[tuple], jobs: int, on_result) -> None:

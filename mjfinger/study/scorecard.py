@@ -28,6 +28,7 @@ from mjfinger.core.params import load_defaults, parse_sets, plain_int
 from mjfinger.output.plots import finish_figure, pyplot, wrap_title
 from mjfinger.study import docgen, grading
 from mjfinger.study.findings import FINDINGS, UNSCORED
+from mjfinger.study.processes import usable_cores
 from mjfinger.study.scoring import ANALYTIC, NEG_ZERO, count_held, evaluate, evaluate_all, held, margin_of, sample_settings, score_of
 
 REFERENCE = "literal_analytic"
@@ -445,8 +446,8 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", metavar="KEY=VALUE", help="re-score with this parameter or reading set on "
                     "top of every reading and sample (repeatable); printed, never written over the doc")
     ap.add_argument("--seed", type=plain_int, default=0, help="seed of the calibration search (default 0)")
-    ap.add_argument("--jobs", type=plain_int, default=1, help="processes for the readings and the uncertainty samples "
-                    "(default 1; the report is the same for any number)")
+    ap.add_argument("--jobs", type=plain_int, default=None, help="processes for the readings and the uncertainty samples "
+                    "(default: the usable cores; the report is the same for any number)")
     ap.add_argument("--json", action="store_true", help="print the JSON report on stdout instead of the markdown")
     ap.add_argument("--readings", action="store_true", help="docs/readings.md (the list of readings) instead of the study")
     probe = _peek(ap, argv)
@@ -461,6 +462,8 @@ def main(argv=None) -> int:
         return None
 
     def build_doc(args, figure_dir):
+        if args.jobs is None:
+            args.jobs = usable_cores()
         if args.jobs < 1:
             raise UserError(f"--jobs {args.jobs}: expected a positive number of processes")
         if args.samples is not None and args.samples < 1:
