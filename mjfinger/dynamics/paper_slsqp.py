@@ -31,26 +31,32 @@ class PaperSLSQP:
         def unpack(y):
             return y[:N_F], {"LU": y[N_F], "UI": y[N_F + 1], "LE": y[N_F + 2]}
 
+        # a moment equation with no arm and no moment constrains nothing (a joint the study
+        # leaves free, pipeline free_dofs): SLSQP is given only the others, or its LSQ
+        # subproblem is singular
+        rows = np.nonzero(np.any(W != 0.0, axis=0) | (tau != 0.0))[0]
+        Wk, tk, e = W[:, rows], tau[rows], len(rows)
+
         def eq(y):
             F, al = unpack(y)
-            return np.concatenate([W.T @ F - tau, mech.constraint_residuals(F, al, eps_RB, eps_UB)])
+            return np.concatenate([Wk.T @ F - tk, mech.constraint_residuals(F, al, eps_RB, eps_UB)])
 
         def eq_jac(y):
             F, al = unpack(y)
-            J = np.zeros((8, N_F + 3))
-            J[:4, :N_F] = W.T
+            J = np.zeros((e + 4, N_F + 3))
+            J[:e, :N_F] = Wk.T
             F_LE = F[T["EC"]] + F[T["EI"]]
             a_lu, a_ui, a_le = al["LU"], al["UI"], al["LE"]
-            J[4, [T["TE"], T["RB"], T["UB"]]] = [1, -mech.chi_RB, -mech.chi_UB]
-            J[5, T["RB"]], J[5, T["LU"]] = 1, -a_lu
-            J[5, T["EC"]] = J[5, T["EI"]] = -a_le
-            J[5, N_F], J[5, N_F + 2] = -F[T["LU"]], -F_LE
-            J[6, T["UB"]], J[6, T["UI"]] = 1, -a_ui
-            J[6, T["EC"]] = J[6, T["EI"]] = -a_le
-            J[6, N_F + 1], J[6, N_F + 2] = -F[T["UI"]], -F_LE
-            J[7, T["ES"]], J[7, T["LU"]], J[7, T["UI"]] = 1, -(1 - a_lu), -(1 - a_ui)
-            J[7, T["EC"]] = J[7, T["EI"]] = -(1 - 2 * a_le)
-            J[7, N_F], J[7, N_F + 1], J[7, N_F + 2] = F[T["LU"]], F[T["UI"]], 2 * F_LE
+            J[e, [T["TE"], T["RB"], T["UB"]]] = [1, -mech.chi_RB, -mech.chi_UB]
+            J[e + 1, T["RB"]], J[e + 1, T["LU"]] = 1, -a_lu
+            J[e + 1, T["EC"]] = J[e + 1, T["EI"]] = -a_le
+            J[e + 1, N_F], J[e + 1, N_F + 2] = -F[T["LU"]], -F_LE
+            J[e + 2, T["UB"]], J[e + 2, T["UI"]] = 1, -a_ui
+            J[e + 2, T["EC"]] = J[e + 2, T["EI"]] = -a_le
+            J[e + 2, N_F + 1], J[e + 2, N_F + 2] = -F[T["UI"]], -F_LE
+            J[e + 3, T["ES"]], J[e + 3, T["LU"]], J[e + 3, T["UI"]] = 1, -(1 - a_lu), -(1 - a_ui)
+            J[e + 3, T["EC"]] = J[e + 3, T["EI"]] = -(1 - 2 * a_le)
+            J[e + 3, N_F], J[e + 3, N_F + 1], J[e + 3, N_F + 2] = F[T["LU"]], F[T["UI"]], 2 * F_LE
             return J
 
         ub = mech.upper_forces()
