@@ -1,9 +1,10 @@
 """The reproduction study: the paper's findings against the model, reading by reading.
 
-    python -m mjfinger.scorecard [--out docs/reproduction.md] [--quick] [--json]
+    python -m mjfinger.scorecard [--out docs/reproduction.md] [--quick] [--json] [--jobs N]
 
-Runs the paper's experiments (pinch, six-fold pinch, disc rotation, and the pinch at
-raised forces) under every named reading of docs/model.md - `literal_analytic` (the
+Runs the paper's experiments (pinch, six-fold pinch, disc rotation, the pinch at raised
+forces, and the pinch with a cause the paper names taken away) under every named
+reading of docs/model.md - `literal_analytic` (the
 paper as printed, its own analytic moment arms: the reference), `literal_mujoco` (the
 same with this project's MJCF tendons) and one alternative at a time - and evaluates
 every finding of mjfinger.study.findings with its margin. Then it searches the `estimate`

@@ -78,7 +78,8 @@ class Verdict:
 
 @dataclasses.dataclass(frozen=True)
 class Finding:
-    """key; experiment ('pinch', 'pinch-strong', 'disc', or 'force-sweep'); paper: the
+    """key; experiment ('pinch', 'pinch-strong', 'disc', 'force-sweep', or 'pinch-contrast':
+    the pinch beside its contrast runs, mjfinger.study.stated_causes); paper: the
     sentence, verbatim; text: a short name; criterion and reason: how the words became
     numbers; check(frames) -> Verdict; mechanism(frames) -> a sentence with numbers
     on what decides the verdict (None where the verdict speaks for itself)."""
