@@ -12,7 +12,6 @@ import argparse
 import datetime
 import filecmp
 import json
-import os
 import platform
 import subprocess
 import sys
@@ -25,16 +24,9 @@ import mujoco
 from mjfinger.config.experiment import load_experiment
 from mjfinger.dynamics import pipeline
 from mjfinger.dynamics.pipeline import iter_pipeline
+from mjfinger.study.processes import usable_cores
 
 HERE = Path(__file__).resolve().parent
-
-
-def cores() -> int:
-    """The cores this process may use."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not Linux
-        return max(1, os.cpu_count() or 1)
 
 
 def gil_probe(n: int = 20000) -> float:
@@ -88,7 +80,7 @@ if __name__ == "__main__":
     args = ap.parse_args()
     exp = load_experiment("pinch", {"trajectory.duration_s": repr(args.seconds)})
     n = len(exp.trajectory)
-    print(f"bench_threads: the pinch held for {args.seconds:g} s, {n:,} frames, {cores()} cores")
+    print(f"bench_threads: the pinch held for {args.seconds:g} s, {n:,} frames, {usable_cores()} cores")
     probe = gil_probe()
     print(f"  bare mj_inverse, 2 threads vs 1: {probe:.2f}x")
     one, two = pipeline_seconds(exp, 1), pipeline_seconds(exp, 2)
@@ -101,7 +93,7 @@ if __name__ == "__main__":
         same = filecmp.cmp(o1 / "frames.csv", o2 / "frames.csv", shallow=False)
         stages = {t: json.loads((o / "summary.json").read_text())["solver"]["stage_seconds"] for t, o in ((1, o1), (2, o2))}
     print(f"  mjfinger run --no-video: 1 worker {c1:.1f} s, 2 workers {c2:.1f} s, {c1 / c2:.2f}x; frames.csv identical: {same}")
-    result = {"date": datetime.date.today().isoformat(), "machine": platform.platform(), "cores": cores(),
+    result = {"date": datetime.date.today().isoformat(), "machine": platform.platform(), "cores": usable_cores(),
               "frames": n, "mujoco_version": mujoco.__version__,
               "gil_probe_speedup_2_threads": probe,
               "pipeline_s": {"1": one, "2": two}, "pipeline_speedup_2_threads": one / two,

@@ -198,12 +198,12 @@ def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, fig
                            jobs, log)
     results: dict[str, dict] = {}
     kept: dict[str, dict] = {}  # the frames of the reference and of the paper's solver: the cost gap
-    for name, (result, frames, error) in zip(names, answers):
-        if result is None:
-            raise UserError(f"scorecard: reading '{name}': {error}")
+    for name, (result, frames, error, refused) in zip(names, answers):
+        if result is None:  # a reading that cannot run: the user's change (exit 2) or a bug (exit 1)
+            raise (UserError if refused else RuntimeError)(f"scorecard: reading '{name}': {error}")
         results[name], kept[name] = result, frames or {}
     found = []
-    for i, (ov, (result, _, error)) in enumerate(zip(drawn, answers[len(names):])):
+    for i, (ov, (result, _, error, _refused)) in enumerate(zip(drawn, answers[len(names):])):
         if result is None:  # an unsolvable corner of the ranges: recorded, not fatal
             log(f"scorecard: sample {i + 1} failed ({error})")
         else:

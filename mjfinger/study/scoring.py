@@ -42,10 +42,6 @@ def _solved(res) -> bool:
     return all(s in SOLVED for s in res.status)
 
 
-
-
-
-
 def run_experiments(overrides: dict[str, str]) -> dict[str, dict | None]:
     """Frames of every experiment under `overrides` (None where a frame was not solved)."""
     out: dict[str, dict | None] = {}
@@ -152,14 +148,17 @@ def sample_settings(samples: int, seed: int, extra: dict[str, str] | None = None
     return ranges, out
 
 
-def _evaluate_one(overrides: dict[str, str], keep_frames: bool) -> tuple[dict | None, dict | None, str]:
-    """evaluate() where a pool worker can run it: (result, the frames if asked, '') or
-    (None, None, what went wrong)."""
+def _evaluate_one(overrides: dict[str, str], keep_frames: bool) -> tuple[dict | None, dict | None, str, bool]:
+    """evaluate() where a pool worker can run it: (result, the frames if asked, '', False)
+    or (None, None, what went wrong, whether it was a UserError - a change the run
+    refuses - rather than a numerical or internal failure)."""
     frames: dict | None = {} if keep_frames else None
     try:
-        return evaluate(overrides, frames), frames, ""
-    except Exception as exc:  # an unsolvable corner of the ranges, or a change the run refuses
-        return None, None, (str(exc) if isinstance(exc, UserError) else f"{type(exc).__name__}: {exc}")
+        return evaluate(overrides, frames), frames, "", False
+    except UserError as exc:
+        return None, None, str(exc), True
+    except Exception as exc:  # an unsolvable corner of the ranges (a sample), or a bug (a reading: re-raised)
+        return None, None, f"{type(exc).__name__}: {exc}", False
 
 
 def evaluate_all(items: list[tuple[dict[str, str], bool]], labels: list[str], jobs: int, log) -> list[tuple]:

@@ -13,11 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from mjfinger import JOINTS, TENDON_INDEX, TENDONS
+from mjfinger import JOINTS, MUSCLES, TENDON_INDEX, TENDONS
 from mjfinger.study.phases import force, mean_over, phase_masks
 from mjfinger.study.verdicts import Verdict, _cond
 
-MUSCLES = ("FDS", "FDP", "EC", "EI", "RI", "UI", "LU")
 # contrast name: (what changes, the overrides or pipeline option of the contrast run)
 CONTRASTS: dict[str, tuple[str, dict[str, str], tuple[str, ...]]] = {
     "free_mp_add": ("the MP ab/adduction moment equation left out (the adduction free)", {}, ("mp_add",)),
@@ -74,8 +73,10 @@ def es_largest(fr):
 
 def es_largest_mechanism(fr):
     k = int(np.argmax(force(fr, "ES")))
-    return (f"at the ES peak (t = {1e3 * fr['t_s'][k]:.0f} ms) the PIP moment is {1e3 * fr['tau_pip_Nm'][k]:.1f} N mm; "
-            "the tendon with the larger peak carries the pinch load itself")
+    other = max((t for t in TENDONS if t != "ES"), key=lambda t: float(np.max(force(fr, t))))
+    j = int(np.argmax(force(fr, other)))
+    return (f"ES peaks at t = {1e3 * fr['t_s'][k]:.0f} ms (PIP moment {1e3 * fr['tau_pip_Nm'][k]:.1f} N mm), {other} at "
+            f"t = {1e3 * fr['t_s'][j]:.0f} ms (PIP moment {1e3 * fr['tau_pip_Nm'][j]:.1f} N mm)")
 
 
 def es_small_arm(fr):
@@ -117,26 +118,25 @@ def extensors_differ_mechanism(fr):
             f"(adduction arms EC {arms[('EC', 'mp_add')]:.2f}, EI {arms[('EI', 'mp_add')]:.2f} mm)")
 
 
-def _largest_change(fr) -> tuple[float, str, float, float]:
-    """(largest |dF| of a muscle [N], that muscle, its time [s], the base's largest muscle force [N])."""
+def _largest_change(fr) -> tuple[float, str, int, float]:
+    """(largest |dF| of a muscle [N], that muscle, its frame, the base's largest muscle force [N])."""
     a, b = fr["base"], fr["alpha_ui_fixed"]
     dF = np.column_stack([np.abs(force(b, t) - force(a, t)) for t in MUSCLES])
     k, j = np.unravel_index(int(np.argmax(dF)), dF.shape)
     top = max(float(np.max(force(a, t))) for t in MUSCLES)
-    return float(dF[k, j]), MUSCLES[j], float(a["t_s"][k]), top
+    return float(dF[k, j]), MUSCLES[j], int(k), top
 
 
 def alpha_ui_minor(fr):
-    d, muscle, t, top = _largest_change(fr)
+    d, muscle, k, top = _largest_change(fr)
     share = d / top if top > 0 else float("nan")
     return Verdict(f"with alpha_UI held at 0.333 the largest change of a muscle force is {d:.2f} N ({muscle} at t = "
-                   f"{1e3 * t:.0f} ms), {100 * share:.0f}% of the largest muscle force {top:.2f} N",
+                   f"{1e3 * fr['base']['t_s'][k]:.0f} ms), {100 * share:.0f}% of the largest muscle force {top:.2f} N",
                    (_cond("largest change / largest muscle force", share, "<=", MINOR_SHARE),))
 
 
 def alpha_ui_minor_mechanism(fr):
-    d, muscle, t, _ = _largest_change(fr)
-    k = int(np.argmin(np.abs(fr["base"]["t_s"] - t)))
+    d, muscle, k, _ = _largest_change(fr)
     ui, ui_fixed = float(force(fr["base"], "UI")[k]), float(force(fr["alpha_ui_fixed"], "UI")[k])
     return (f"UI carries {ui:.2f} N there at the optimum ({ui_fixed:.2f} N with alpha_UI fixed): UI is not practically "
             f"zero, so the share of it the ulnar band takes moves the other forces ({muscle} by {d:.2f} N)")
