@@ -27,12 +27,13 @@ from mjfinger.dynamics.pipeline import MAX_THREADS, iter_pipeline
 from mjfinger.dynamics.replay import replay
 from mjfinger.fitting import anatomy, fit
 from mjfinger.fitting import report as fit_checks
+from mjfinger.fitting.targets import changed_crossings
 from mjfinger.io.frames import check_run_folder, significant
 from mjfinger.io.outdir import check_out_dir, claimed_out_dir, read_json
-from mjfinger.model import measured_arms
+from mjfinger.model import moment_arm_data
 from mjfinger.model.excursion import ExcursionModel, check_posture
-from mjfinger.model.finger import load_model, tendon_excursions_and_moment_arms
-from mjfinger.model.routing import ROUTING_FILE, crossing_names, load_routing
+from mjfinger.model.finger import load_model, spatial_key, tendon_excursions_and_moment_arms
+from mjfinger.model.routing import ROUTING_FILE, ROUTING_FILES, crossing_names, load_routing
 from mjfinger.output import plots, render
 from mjfinger.output.opensim_export import export_opensim
 from mjfinger.output.results import write_replay, write_results
@@ -72,17 +73,21 @@ def parse_posture(text: str, option: str = "--posture") -> np.ndarray:
 # ----------------------------------------------------------------------------
 # moment-arms
 # ----------------------------------------------------------------------------
-def _moment_arm_report(posture: np.ndarray, source: str) -> dict:
+def _moment_arm_report(posture: np.ndarray, source: str, data: str = "table2") -> dict:
     params = load_defaults()
     check_posture(posture, params, what="--posture")
+    params = moment_arm_data.apply(params.with_overrides({"model.moment_arm_data": data,
+                                                         "model.moment_arm_source": source}, origin="--moment-arm-data"))
     excursion_model = ExcursionModel.from_params(params)
     if source == "analytic":
         E, W = excursion_model.evaluate(posture)
     else:
-        E, W = tendon_excursions_and_moment_arms(posture, source=source)
+        E, W = tendon_excursions_and_moment_arms(posture, source=spatial_key(data) if source == "mujoco" else source)
     return {
         "posture_deg": {j: float(np.degrees(a)) for j, a in zip(JOINTS, posture)},
         "source": source,
+        "moment_arm_data": data,
+        "pair_sources": moment_arm_data.pair_sources(params),
         "excursion_mm": {t: float(E[i] * M_TO_MM) for i, t in enumerate(TENDONS)},
         "moment_arm_mm": {t: {j: float(W[i, k] * M_TO_MM) for k, j in enumerate(JOINTS)} for i, t in enumerate(TENDONS)},
         "beta": {"RB": excursion_model.beta_RB, "UB": excursion_model.beta_UB},
@@ -90,12 +95,12 @@ def _moment_arm_report(posture: np.ndarray, source: str) -> dict:
 
 
 def cmd_moment_arms(args: argparse.Namespace) -> int:
-    report = _moment_arm_report(parse_posture(args.posture), args.source)
+    report = _moment_arm_report(parse_posture(args.posture), args.source, args.moment_arm_data)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
     p = report["posture_deg"]
-    print(f"source: {report['source']}   posture (deg): " + ", ".join(f"{j} {p[j]:g}" for j in JOINTS))
+    print(f"source: {report['source']}, data: {report['moment_arm_data']}   posture (deg): " + ", ".join(f"{j} {p[j]:g}" for j in JOINTS))
     print(f"{'tendon':<7}{'E [mm]':>9}" + "".join(f"{'W ' + j + ' [mm]':>16}" for j in JOINTS))
     for t in TENDONS:
         row = report["moment_arm_mm"][t]
@@ -109,12 +114,13 @@ def cmd_moment_arms(args: argparse.Namespace) -> int:
 # ----------------------------------------------------------------------------
 def cmd_fit_tendons(args: argparse.Namespace) -> int:
     params = load_defaults()
-    measured = args.moment_arm_data == "measured"
-    if measured:
+    data = args.moment_arm_data
+    derived = data != "table2"  # routes fitted to other arms than Table 2's
+    if derived:
         if args.source == "fixed":
-            raise UserError("--moment-arm-data measured: the fixed-tendon model has no measured variant; drop --source fixed")
-        params = measured_arms.apply(params.with_overrides({"model.moment_arm_data": "measured"}, origin="fit-tendons"))
-    spatial = "mujoco_measured" if measured else "mujoco"
+            raise UserError(f"--moment-arm-data {data}: the fixed-tendon model has no {data} variant; drop --source fixed")
+        params = moment_arm_data.apply(params.with_overrides({"model.moment_arm_data": data}, origin="fit-tendons"))
+    spatial = spatial_key(data)
     if not args.check:
         source_root("fit-tendons (a refit)")  # it rewrites models/: a source checkout's, never an installed package's
 
@@ -124,8 +130,8 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
             unknown = [c for c in only if c not in crossing_names()]
             if unknown:
                 raise UserError(f"--only: unknown crossing {unknown[0]!r}; expected names like {', '.join(crossing_names()[:4])}")
-        elif measured:
-            only = measured_arms.crossings()  # the crossings whose target the measurements change
+        elif derived:
+            only = changed_crossings(load_defaults(), params)  # the crossings whose target the data change
         if args.anatomical and args.excursions_only:
             raise UserError("fit-tendons: --anatomical and --excursions-only exclude each other; the anatomy is the default")
         anatomical = not args.excursions_only
@@ -136,17 +142,19 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
         fit.progress(f"fitting the tendon routing ({starts} starts per crossing, seed {args.seed}"
                      f"{', anatomical' if anatomical else ', excursions only'}) ...")
         # the routing as it stands: kept for the crossings not --only, and with --anatomical the
-        # first start of every crossing; the measured routes are always the Table 2 routes with
-        # the measured crossings refitted, so a Table 2 refit is followed by a measured one
-        previous = load_routing(ROUTING_FILE) if (only or anatomical) and ROUTING_FILE.exists() else None
+        # first start of every crossing; the measured and evidence routes are always the Table 2
+        # routes with the crossings their data change refitted, so a Table 2 refit is followed by
+        # theirs. Under evidence no crossing is exempt from the anatomy and none has a bone demand.
+        start_from = ROUTING_FILES[data] if derived and args.only and ROUTING_FILES[data].exists() else ROUTING_FILE
+        previous = load_routing(start_from) if (only or anatomical) and start_from.exists() else None
         routing = fit.fit_all(params, seed=args.seed, starts=starts, log=fit.progress, only=only,
-                              previous=previous, anatomical=anatomical)
-        fit_checks.write_models(params, routing, measured=measured)  # the report is computed on the written model
+                              previous=previous, anatomical=anatomical, exemptions=data != "evidence")
+        fit_checks.write_models(params, routing, moment_arm_data=data)  # the report is computed on the written model
         report = fit_checks.fit_report(params, source=spatial)
-        fit_checks.write_models(params, routing, report, measured=measured)
-        if not measured:
+        fit_checks.write_models(params, routing, report, moment_arm_data=data)
+        if not derived:
             fit_checks.update_readme_table(report, fit_checks.fit_report(params, source="fixed"))
-        for path in (fit_checks.MEASURED_OUTPUTS if measured else fit_checks.MODEL_OUTPUTS):
+        for path in fit_checks.outputs(data):
             fit.progress(f"wrote {path}")
     report = fit_checks.fit_report(params, source=spatial if args.source == "mujoco" else args.source)
     verdict = fit_checks.verdict(report)
@@ -155,19 +163,28 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
         # where the routes run: off the bones, outside the finger, inside a bone,
         # with the targets of mjfinger.fitting.anatomy
 
-        report["anatomy"] = anatomy.anatomy_report(load_model(spatial), params)
+        report["anatomy"] = anatomy.anatomy_report(load_model(spatial), params, demands=data != "evidence")
     print(json.dumps(report, indent=1))
     failing = list(verdict["failing"]) if args.source == "mujoco" else []
     if "anatomy" in report:
         a = report["anatomy"]
         w, tg = a["worst"], a["targets"]
-        _say(f"routes: up to {w['off_bone_mm'][0]:.1f} mm off the bones ({w['off_bone_mm'][1]}), "
-             f"{w['beyond_envelope_mm'][0]:.1f} mm outside the soft-tissue envelope ({w['beyond_envelope_mm'][1]}; "
-             f"{w['beyond_table2_demand_mm'][0]:.2f} mm beyond what Table 2's arms demand, target "
-             f"<= {tg['beyond_table2_demand_mm']}), {w['inside_bone_mm'][0]:.2f} mm inside a bone "
-             f"({w['inside_bone_mm'][1]}; {w['inside_bone_beyond_table2_demand_mm'][0]:.2f} mm beyond what "
-             f"Table 2's arms demand ({w['inside_bone_beyond_table2_demand_mm'][1]}), target "
-             f"<= {tg['inside_bone_beyond_table2_demand_mm']}) over {a['postures']} postures")
+        if data != "evidence":
+            _say(f"routes: up to {w['off_bone_mm'][0]:.1f} mm off the bones ({w['off_bone_mm'][1]}), "
+                 f"{w['beyond_envelope_mm'][0]:.1f} mm outside the soft-tissue envelope ({w['beyond_envelope_mm'][1]}; "
+                 f"{w['beyond_table2_demand_mm'][0]:.2f} mm beyond what Table 2's arms demand, target "
+                 f"<= {tg['beyond_table2_demand_mm']}), {w['inside_bone_mm'][0]:.2f} mm inside a bone "
+                 f"({w['inside_bone_mm'][1]}; {w['inside_bone_beyond_table2_demand_mm'][0]:.2f} mm beyond what "
+                 f"Table 2's arms demand ({w['inside_bone_beyond_table2_demand_mm'][1]}), target "
+                 f"<= {tg['inside_bone_beyond_table2_demand_mm']}) over {a['postures']} postures")
+        else:  # no demands, no exemptions: the plain measures are the targets
+            _say(f"routes: up to {w['off_bone_mm'][0]:.1f} mm off the bones ({w['off_bone_mm'][1]}), "
+                 f"{w['beyond_table2_demand_mm'][0]:.2f} mm outside the soft-tissue envelope "
+                 f"({w['beyond_table2_demand_mm'][1]}; target <= {tg['beyond_table2_demand_mm']}), "
+                 f"{w['inside_bone_beyond_table2_demand_mm'][0]:.2f} mm inside a bone "
+                 f"({w['inside_bone_beyond_table2_demand_mm'][1]}, the Landsmeer I crossings included; target "
+                 f"<= {tg['inside_bone_beyond_table2_demand_mm']}), {w['backtrack_mm'][0]:.2f} mm back toward the wrist "
+                 f"(target <= {tg['backtrack_mm']}) over {a['postures']} postures")
     if failing:
         print(f"error: fit-tendons --check: {', '.join(failing)} worse than the documented tolerance "
               "(models/README.md)", file=sys.stderr)
@@ -303,7 +320,7 @@ def cmd_capability(args: argparse.Namespace) -> int:
     params.check_all("--set")
     if args.source:
         params = params.with_overrides({"model.moment_arm_source": args.source}, origin="--source")
-    params = measured_arms.apply(params, set(sets))  # model.moment_arm_data = measured
+    params = moment_arm_data.apply(params, set(sets))  # model.moment_arm_data = measured / evidence
     check_posture(posture, params, what="--posture")
     problem = capability.CapabilityProblem(params, posture, source=args.source)
     rep = capability.report(problem, direction=direction)
@@ -403,6 +420,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--posture", required=True, metavar="MP_FLEX,MP_ADD,PIP,DIP", help="joint angles in degrees")
     p.add_argument("--source", choices=("analytic", "mujoco", "fixed"), default="analytic",
                    help="analytic: eqs. (4a)-(4k); mujoco: the spatial tendons of models/index_finger.xml; fixed: constant moment arms")
+    p.add_argument("--moment-arm-data", choices=moment_arm_data.CHOICES, default="table2",
+                   help="model.moment_arm_data: Table 2 (default), measured or evidence (docs/moment_arms.md); "
+                        "with --source mujoco, the routes fitted to them")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_moment_arms)
 
@@ -422,10 +442,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "`--check` then fails the anatomy targets)")
     p.add_argument("--seed", type=plain_int, default=0, help="random seed of the multi-start fit (default 0)")
     p.add_argument("--only", metavar="CROSSINGS", help="refit only these crossings (comma-separated, e.g. UI.mp_flex), keep the rest")
-    p.add_argument("--moment-arm-data", choices=("table2", "measured"), default="table2",
-                   help="fit (or check) the routes against Table 2 (models/index_finger.xml) or against "
+    p.add_argument("--moment-arm-data", choices=moment_arm_data.CHOICES, default="table2",
+                   help="fit (or check) the routes against Table 2 (models/index_finger.xml), against "
                         "model.moment_arm_data = measured (models/index_finger_measured.xml: the measured "
-                        "flexor crossings refitted, the rest kept)")
+                        "flexor crossings refitted, the rest kept) or evidence (models/index_finger_evidence.xml: "
+                        "every crossing the evidence arms change refitted, no anatomy exemption or bone demand)")
     p.set_defaults(func=cmd_fit_tendons)
 
     p = sub.add_parser("run", help="inverse dynamics and tendon forces for an experiment or trajectory")

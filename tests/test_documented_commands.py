@@ -104,6 +104,10 @@ SMOKE: list[tuple[str, str, list[str]]] = [
     ("mjfinger bench", "mjfinger bench --compare benchmarks/results-2026-12-17.json", []),
     ("mjfinger fit-tendons", "mjfinger fit-tendons --check", []),
     ("mjfinger fit-tendons", "mjfinger fit-tendons --check --moment-arm-data measured", []),
+    # the evidence routes miss targets they are held to (docs/moment_arms.md): the check says so with exit 3
+    ("mjfinger fit-tendons", "mjfinger fit-tendons --check --moment-arm-data evidence > results/evidence_check.json "
+     "|| test $? -eq 3", ["results/evidence_check.json"]),
+    ("python models/myohand_arms.py", "python models/myohand_arms.py > results/myohand.toml", ["results/myohand.toml"]),
     # last: it rewrites the copy's models
     ("mjfinger fit-tendons", "mjfinger fit-tendons --only UI.mp_flex --starts 1", ["models/index_finger.xml"]),
 ]

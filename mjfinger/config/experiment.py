@@ -21,7 +21,7 @@ from mjfinger.core.errors import InputFileError, UserError
 from mjfinger.core.params import STATUSES, Param, ParameterSet, _coerce, load_defaults, read_toml
 from mjfinger.io.external_loads import read_external_loads
 from mjfinger.io.trajectory import GENERATORS, Trajectory, read_csv, read_mot
-from mjfinger.model import measured_arms
+from mjfinger.model import moment_arm_data
 from mjfinger.model.excursion import check_posture, range_of_motion
 
 BUILTIN = {"pinch": "pinch.toml", "pinch-strong": "pinch_strong.toml", "disc": "disc.toml"}
@@ -232,7 +232,7 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
         raise UserError(f"run: target {target!r} is not a built-in experiment ({', '.join(BUILTIN)}), a .toml experiment file, "
                         "a .csv trajectory or an OpenSim .mot/.sto motion")
 
-    params = measured_arms.apply(params, set(overrides) | set(entries))  # model.moment_arm_data = measured: measured d as overrides
+    params = moment_arm_data.apply(params, set(overrides) | set(entries))  # measured / evidence coefficients as overrides
     check_posture(traj.q, params, what=origin)
     return Experiment(name=name, params=params, trajectory=traj, origin=origin, inputs=tuple(inputs))
 

@@ -21,7 +21,7 @@ from typing import Any
 
 from mjfinger.core.errors import InputFileError, ParameterError, UserError
 
-STATUSES = ("paper", "public", "derived", "calibrated", "estimate")
+STATUSES = ("paper", "public", "model", "derived", "calibrated", "estimate")
 
 # Factor from the stored unit to SI. Units not listed are already SI or dimensionless.
 _TO_SI = {

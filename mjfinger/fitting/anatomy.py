@@ -206,21 +206,24 @@ def backtrack_mm(finger, elements: dict) -> dict[str, tuple[float, float]]:
     return out
 
 
-def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
+def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5, demands: bool = True) -> dict:
     """The route measures of the module doc, per tendon: the worst value over a grid of
     `points` angles per joint spanning range_deg, and the posture [deg] where it occurs;
-    and the targets of the module doc with their verdict."""
+    and the targets of the module doc with their verdict. demands=False: no crossing has an
+    envelope or bone demand (the *_beyond_table2_demand measures are then the plain depth
+    and excess of every path point, the Landsmeer I crossings' included: the evidence
+    routes' targets)."""
     seg_t = np.arange(1, SEGMENT_SAMPLES + 1) / (SEGMENT_SAMPLES + 1)  # as the fit samples a segment
 
     finger = Finger(model)
     m, d = finger.model, finger.data
     radii = {s: float(params.si(f"anatomy.envelope_radius_mm.{s}")) for s in SEGMENT_BODIES}
-    by_group = envelope_demands_mm(params)
+    by_group = envelope_demands_mm(params) if demands else {}
     elements = {ti: _tendon_elements(m, finger.tendon_ids[ti]) for ti in range(len(TENDONS))}
     wrap_obj = d.wrap_obj.ravel()
     layout: dict = {}
     grids = [np.linspace(*params.si(f"range_deg.{j}"), points) for j in JOINTS]
-    bone_by_crossing = bone_demands_mm(params)
+    bone_by_crossing = bone_demands_mm(params) if demands else {}
     keys = ("off_bone_mm", "beyond_envelope_mm", "inside_bone_mm", "beyond_table2_demand_mm",
             "inside_bone_landsmeer1_mm", "inside_bone_beyond_table2_demand_mm")
     worst = {t: {k: (0.0, None) for k in keys} for t in TENDONS}
@@ -289,6 +292,7 @@ def anatomy_report(model: mujoco.MjModel, params, *, points: int = 5) -> dict:
     within = {verdict: top[measure][0] <= tol for measure, verdict, tol in TARGETS}
     return {
         "postures": int(np.prod([len(g) for g in grids])),
+        "demands": "Table 2's (table2_*_demand_mm)" if demands else "none: every path point against the plain target",
         "envelope_radius_mm": {s: r * 1e3 for s, r in radii.items()},
         "per_tendon": per,
         "worst": top,

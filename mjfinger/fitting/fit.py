@@ -44,6 +44,7 @@ from mjfinger.fitting.geometry import (
     _depth,
     _envelope_excess,
     _side_point,
+    capsule_distance,
     joint_anatomy,
     retreat,
 )
@@ -283,7 +284,8 @@ def _start_point(rng: np.random.Generator, env: dict, lo_b: list[float], hi_b: l
     [rad] the side of the cylinder the path passes. `previous`: start from that route."""
     v0 = float(np.clip(-w0, -0.012, 0.012))
     x0 = [rng.uniform(env["P"][0][0], -0.002), v0 + rng.normal(0, 0.002),
-          rng.uniform(0.002, env["D"][0][1]), v0 + rng.normal(0, 0.002)]
+          rng.uniform(env["D"][0][0], env["D"][0][1]), v0 + rng.normal(0, 0.002)]  # (the MP ab/adduction
+    # box reaches behind the joint: a site there clears the proximal phalanx at every MP flexion)
     if previous is not None:
         x0 = [*previous.P, *previous.D]
     lo, hi = list(lo_b), list(hi_b)
@@ -306,7 +308,7 @@ def _start_point(rng: np.random.Generator, env: dict, lo_b: list[float], hi_b: l
 def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, starts: int = 40,
                  log: Callable[[str], None] = lambda s: None, anatomy: JointAnatomy | None = None,
                  previous: Crossing | None = None, bone_demand: float = 0.0,
-                 u_bounds: tuple[float, float] = (-math.inf, math.inf)) -> FitResult:
+                 u_bounds: tuple[float, float] = (-math.inf, math.inf), exempt: bool = True) -> FitResult:
     """Least-squares routing of one crossing against its target, multi-start (the first
     start from `previous` when given). With `anatomy`, the sites stay inside the
     soft-tissue envelope (their bounds) and every path point outside the bones and
@@ -317,14 +319,15 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
     surface, no further). With anatomy the path also runs distally: its points in the
     straight finger keep their order along the bone (a penalty on any step back), and
     u_bounds [m] - (lowest u of P, highest u of D), from the neighbouring crossings of
-    its tendons (`_join_bounds`) - keep the joins from running back."""
+    its tendons (`_join_bounds`) - keep the joins from running back. exempt=False: the
+    ENVELOPE_EXEMPT crossings are held to the anatomy as well (the evidence routes)."""
     joint = target.joint
     angles = fit_angles(joint, rom)
     E_t, W_t = target.fn(angles)
     env = ENVELOPE[joint]
     axial = AXIAL[name]
     body_pt = lambda uv: plane_to_body(joint, tuple(uv), axial, np.zeros(3))
-    use_anatomy = anatomy is not None and name not in ENVELOPE_EXEMPT
+    use_anatomy = anatomy is not None and not (exempt and name in ENVELOPE_EXEMPT)
     # _depth counts the clearance in: a depth of (clearance + demand) is the demand itself
     allowed_depth = bone_demand + BONE_CLEARANCE_M if bone_demand > 0 else 0.0
     lo_b, hi_b = _site_bounds(joint, W_t, axial, anatomy if use_anatomy else None, u_bounds)
@@ -342,8 +345,9 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
 
     def anatomy_penalties(P, D, ev) -> list[float]:
         """Bone depth of the sites, and of the tangent points and the straight segments'
-        interior points; envelope excess of those points (the sites' is in their bounds);
-        and the miss of a wrap MuJoCo forces (CrossingEvaluator.forced_wrap_miss)
+        interior points; envelope excess of those points and of the sites (their bounds
+        hold them in the envelope of their own body; this, at every pose of the other MP
+        hinge); and the miss of a wrap MuJoCo forces (CrossingEvaluator.forced_wrap_miss)
         [1e-5 m units]."""
         if not use_anatomy:
             return [0.0] * 5
@@ -351,13 +355,15 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
         site_depth = max(_depth(p_site, anatomy.prox_bone, anatomy.prox_moving),
                          _depth(d_site, anatomy.dist_bone, anatomy.dist_moving))
         tp, td = ev.tangent_points(samples=SEGMENT_SAMPLES)
-        tan_depth = tan_out = 0.0
+        tan_depth = 0.0
+        tan_out = max(max(float(capsule_distance(p_site, *c)[0]) for c in anatomy.prox_envelope_caps),
+                      max(float(capsule_distance(d_site, *c)[0]) for c in anatomy.dist_envelope_caps))
         if len(tp):
             shift = np.array([0.0, axial, 0.0]) if joint != "mp_add" else np.array([0.0, 0.0, axial])
             tp, td = tp + shift, td + shift  # the plane evaluator has no axial offset
             tan_depth = max(_depth(tp, anatomy.prox_bone, anatomy.prox_moving),
                             _depth(td, anatomy.dist_bone, anatomy.dist_moving))
-            tan_out = _envelope_excess(tp, td, anatomy)
+            tan_out = max(tan_out, _envelope_excess(tp, td, anatomy))
         forced = ev.forced_wrap_miss() if ev.wrap_body is not None else 0.0  # a wrap OpenSim would not make
         return [max(0.0, site_depth - allowed_depth) / 1e-5, max(0.0, tan_depth - allowed_depth) / 1e-5,
                 max(0.0, tan_out) / 1e-5, forced / 1e-5, ev.backtrack() / 1e-5]
@@ -406,11 +412,13 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
 
 def fit_all(params: ParameterSet, *, seed: int = 0, starts: int = 40, log: Callable[[str], None] = print,
             only: list[str] | None = None, previous: dict[str, Crossing] | None = None,
-            anatomical: bool = False) -> dict[str, Crossing]:
+            anatomical: bool = False, exemptions: bool = True) -> dict[str, Crossing]:
     """Fit every crossing (or only those named, keeping `previous` for the rest);
     returns the routing (name -> Crossing). anatomical: keep the routes inside the
     soft-tissue envelope and outside the bones (`joint_anatomy`), each crossing's first
-    start from `previous` (`mjfinger fit-tendons` does, as the committed models were)."""
+    start from `previous` (`mjfinger fit-tendons` does, as the committed models were).
+    exemptions=False: no crossing is exempt from the envelope and none may go deeper into a
+    bone than BONE_CLEARANCE_M allows, whatever its arm (the evidence routes)."""
     rng = np.random.default_rng(seed)
     rom = range_of_motion(params)
     targets = crossing_targets(params)
@@ -421,7 +429,7 @@ def fit_all(params: ParameterSet, *, seed: int = 0, starts: int = 40, log: Calla
     r["UB.dip"] = em.beta_UB * params.si("excursion.TE.dip_r")
     anatomy = joint_anatomy(params) if anatomical else None
     bone_demand: dict[str, float] = {}
-    if anatomical:
+    if anatomical and exemptions:
         bone_demand = {c: v * 1e-3 for c, v in bone_demands_mm(params).items()}
     routing: dict[str, Crossing] = {}
     lengths = {j: params.si(f"segment.{s}.length") for j, s in (("pip", "proximal"), ("dip", "middle"))}
@@ -438,7 +446,8 @@ def fit_all(params: ParameterSet, *, seed: int = 0, starts: int = 40, log: Calla
             routing[name] = fit_crossing(name, targets[name], rom, rng=rng, starts=n, log=log,
                                          anatomy=anatomy[crossing_joint(name)] if anatomy else None,
                                          previous=warm, bone_demand=bone_demand.get(name, 0.0),
-                                         u_bounds=_join_bounds(name, routing, lengths)).crossing  # used with anatomy
+                                         u_bounds=_join_bounds(name, routing, lengths),  # used with anatomy
+                                         exempt=exemptions).crossing
     return routing
 
 

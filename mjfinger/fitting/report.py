@@ -14,9 +14,9 @@ from mjfinger.core.params import ParameterSet
 from mjfinger.fitting.targets import crossing_targets
 from mjfinger.io.outdir import write_file_atomic
 from mjfinger.model.excursion import ExcursionModel, range_of_motion
-from mjfinger.model.finger import FINGERPRINT_FILE, MODEL_FILES, Finger, write_fingerprint
+from mjfinger.model.finger import FINGERPRINT_FILE, MODEL_FILES, Finger, spatial_key, write_fingerprint
 from mjfinger.model.mjcf_builder import build_finger_xml
-from mjfinger.model.routing import ROUTING_FILE, ROUTING_MEASURED_FILE, Crossing, save_routing
+from mjfinger.model.routing import ROUTING_FILE, ROUTING_FILES, Crossing, save_routing
 
 README_BEGIN, README_END = "<!-- fit-table:begin -->", "<!-- fit-table:end -->"
 # Fit and check tolerances (mm): the excursion fit of every crossing must meet them.
@@ -144,29 +144,30 @@ def fixed_coefficients(params: ParameterSet, *, grid_n: int = 9) -> dict[str, di
     return {t: {j: float(-w[i, k]) for k, j in enumerate(JOINTS)} for i, t in enumerate(TENDONS)}
 
 
-def _model_outputs():
-    return [ROUTING_FILE, MODEL_FILES["mujoco"], MODEL_FILES["fixed"], FINGERPRINT_FILE]
+def outputs(moment_arm_data: str = "table2") -> list:
+    """The files `fit-tendons --moment-arm-data X` writes: under table2 the routing, the
+    spatial and the fixed model; under measured or evidence their routing and spatial model
+    (no fixed variant); always the engine fingerprint."""
+    if moment_arm_data == "table2":
+        return [ROUTING_FILE, MODEL_FILES["mujoco"], MODEL_FILES["fixed"], FINGERPRINT_FILE]
+    return [ROUTING_FILES[moment_arm_data], MODEL_FILES[spatial_key(moment_arm_data)], FINGERPRINT_FILE]
 
 
-def _measured_outputs():
-    return [ROUTING_MEASURED_FILE, MODEL_FILES["mujoco_measured"], FINGERPRINT_FILE]
+MODEL_OUTPUTS = outputs("table2")
 
 
-MODEL_OUTPUTS = _model_outputs()
-
-
-MEASURED_OUTPUTS = _measured_outputs()
+MEASURED_OUTPUTS = outputs("measured")
 
 
 def write_models(params: ParameterSet, routing: dict[str, Crossing], report: dict | None = None, *,
-                 measured: bool = False) -> list[str]:
+                 moment_arm_data: str = "table2") -> list[str]:
     """Write models/routing.json, models/index_finger.xml and models/index_finger_fixed.xml;
-    measured: models/routing_measured.json and models/index_finger_measured.xml (the routes
-    fitted to model.moment_arm_data = measured; no fixed variant)."""
-    if measured:
-        save_routing(routing, report or {}, ROUTING_MEASURED_FILE)
-        write_file_atomic(MODEL_FILES["mujoco_measured"], build_finger_xml(params, routing, tendon_kind="spatial",
-                                                                   model_name="index_finger_measured"))
+    under measured or evidence their routing JSON and spatial model (outputs())."""
+    if moment_arm_data != "table2":
+        key = spatial_key(moment_arm_data)
+        save_routing(routing, report or {}, ROUTING_FILES[moment_arm_data])
+        write_file_atomic(MODEL_FILES[key], build_finger_xml(params, routing, tendon_kind="spatial",
+                                                             model_name=MODEL_FILES[key].stem))
     else:
         save_routing(routing, report or {})  # report: the fit error of the previous write (see cmd_fit_tendons)
         write_file_atomic(MODEL_FILES["mujoco"], build_finger_xml(params, routing, tendon_kind="spatial"))

@@ -80,3 +80,16 @@ def crossing_targets(params: ParameterSet, *, n_avg: int = 181) -> dict[str, Tar
         fn, arm = hood(joint) if owner == "hood" else (sweep(owner, joint), None)
         out[name] = Target(name, joint, fn, arm)
     return out
+
+
+def changed_crossings(base: ParameterSet, params: ParameterSet, *, n: int = 49) -> list[str]:
+    """The crossings whose fit target differs (moment arm, more than 1e-9 m/rad anywhere on
+    n angles over the range) between two parameter sets: what a refit to params changes."""
+    rom = range_of_motion(base)
+    a, b = crossing_targets(base), crossing_targets(params)
+    out = []
+    for name, target in a.items():
+        phi = np.linspace(*rom[target.joint], n)
+        if np.max(np.abs(target.moment_arm(phi) - b[name].moment_arm(phi))) > 1e-9:
+            out.append(name)
+    return out

@@ -28,14 +28,20 @@ MODEL_FILES = {
     "fixed": MODELS_DIR / "index_finger_fixed.xml",
     # the spatial routes refitted to model.moment_arm_data = measured (mjfinger.model.measured_arms)
     "mujoco_measured": MODELS_DIR / "index_finger_measured.xml",
+    # ... and to model.moment_arm_data = evidence (mjfinger.model.moment_arm_data)
+    "mujoco_evidence": MODELS_DIR / "index_finger_evidence.xml",
 }
+
+
+def spatial_key(moment_arm_data: str) -> str:
+    """The MODEL_FILES key of the spatial routes fitted to a model.moment_arm_data choice."""
+    return "mujoco" if moment_arm_data == "table2" else f"mujoco_{moment_arm_data}"
 
 
 def spatial_model(params) -> str:
     """The MODEL_FILES key of the spatial model a run uses: the routes fitted to Table 2,
-    or with model.moment_arm_data = measured those fitted to the measured moment arms."""
-    measured = params.value("model.moment_arm_data") == "measured"
-    return "mujoco_measured" if measured else "mujoco"
+    or those fitted to the run's model.moment_arm_data (measured, evidence)."""
+    return spatial_key(params.value("model.moment_arm_data"))
 
 
 FINGERPRINT_FILE = MODELS_DIR / "fingerprint.json"
@@ -63,7 +69,7 @@ def write_fingerprint() -> None:
            "mujoco_version": mujoco.__version__, "postures_deg": [list(q) for q in FINGERPRINT_POSTURES_DEG],
            "tendons": list(TENDONS), "tolerance_m": FINGERPRINT_TOL_M, "lengths_m": {}}
     for source, path in MODEL_FILES.items():
-        if path.exists():  # the measured routes exist once `fit-tendons --moment-arm-data measured` has run
+        if path.exists():  # the measured/evidence routes exist once `fit-tendons --moment-arm-data ...` has run
             out["lengths_m"][source] = tendon_length_fingerprint(mujoco.MjModel.from_xml_path(str(path))).tolist()
     text = json.dumps(out, indent=1)
     # one posture per line: readable diffs after a refit

@@ -53,29 +53,38 @@ def measured_d(y: float, W_mean: float, lo: float, hi: float) -> float:
     return float(W_mean - (E_hi[0] - E_lo[0]) / (hi - lo))
 
 
-def apply(params: ParameterSet, explicit: set[str] | frozenset[str] = frozenset()) -> ParameterSet:
-    """params with model.moment_arm_data applied: unchanged under table2; under measured,
-    the measured d as overrides. explicit: keys the user set (a measured coefficient set
-    by hand as well is ambiguous: a UserError)."""
-    if params.value("model.moment_arm_data") == "table2":
-        return params
-    if params.value("model.moment_arm_source") == "fixed":
-        raise UserError("model.moment_arm_data=measured: the fixed-tendon model is fitted to Table 2; use "
-                        "--set model.moment_arm_source=mujoco (the routes refitted to the measured arms, "
-                        "models/index_finger_measured.xml) or analytic")
+def d_overrides(params: ParameterSet, explicit: set[str] | frozenset[str] = frozenset(),
+                choice: str = "measured") -> dict[str, float]:
+    """The measured d [mm, the parameter's unit] by parameter key (module doc). explicit:
+    keys the user set (a measured coefficient set by hand as well is ambiguous: a
+    UserError naming `choice`, the model.moment_arm_data that sets it)."""
     overrides = {}
-    measured = measured_values()
-    for (tendon, joint), (W, _) in measured.items():
+    for (tendon, joint), (W, _) in measured_values().items():
         key = f"excursion.{tendon}.{JOINT_PREFIX[joint]}_d"
         if key in explicit:
-            raise UserError(f"--set {key}: model.moment_arm_data=measured sets it from the measured moment arm; "
+            raise UserError(f"--set {key}: model.moment_arm_data={choice} sets it from the measured moment arm; "
                             "drop one of the two")
         lo, hi = params.si(f"range_deg.{joint}")
         d = measured_d(params.si(f"excursion.{tendon}.{JOINT_PREFIX[joint]}_y"), W, lo, hi)
         overrides[key] = d * 1e3  # the parameter's unit, mm
-    return params.with_overrides(overrides, origin="model.moment_arm_data=measured: d for the measured mean arm "
-                                                   f"({'; '.join(sorted({s for _, s in measured.values()}))})",
-                                status="derived")
+    return overrides
+
+
+def source_names() -> str:
+    """The sources of the measured values, for a provenance line."""
+    return "; ".join(sorted({s for _, s in measured_values().values()}))
+
+
+def apply(params: ParameterSet, explicit: set[str] | frozenset[str] = frozenset()) -> ParameterSet:
+    """params with model.moment_arm_data = measured applied: the measured d as overrides
+    (mjfinger.model.moment_arm_data.apply dispatches every choice)."""
+    if params.value("model.moment_arm_source") == "fixed":
+        raise UserError("model.moment_arm_data=measured: the fixed-tendon model is fitted to Table 2; use "
+                        "--set model.moment_arm_source=mujoco (the routes refitted to the measured arms, "
+                        "models/index_finger_measured.xml) or analytic")
+    return params.with_overrides(d_overrides(params, explicit),
+                                 origin=f"model.moment_arm_data=measured: d for the measured mean arm ({source_names()})",
+                                 status="derived")
 
 
 def crossings() -> list[str]:

@@ -30,6 +30,8 @@ from mjfinger.io.outdir import write_file_atomic
 
 ROUTING_FILE = MODELS_DIR / "routing.json"
 ROUTING_MEASURED_FILE = MODELS_DIR / "routing_measured.json"  # fitted to model.moment_arm_data = measured
+ROUTING_FILES = {"table2": ROUTING_FILE, "measured": ROUTING_MEASURED_FILE,
+                 "evidence": MODELS_DIR / "routing_evidence.json"}  # per model.moment_arm_data
 
 # joint -> (body proximal to it, body distal to it)
 JOINT_BODIES = {

@@ -13,6 +13,7 @@ import numpy as np
 from mjfinger import MUSCLES
 from mjfinger.core.params import load_defaults
 from mjfinger.dynamics.capability import CapabilityProblem, report
+from mjfinger.model import moment_arm_data
 from mjfinger.output.plots import capability_figure
 from mjfinger.study import docgen
 
@@ -22,10 +23,12 @@ def build_report(figure_dir=None) -> str:
     force set at the report postures, for each moment-arm source, its anatomical maxima
     (largest force along each direction, and the support value beside it) and binding muscles."""
     params = load_defaults()
+    evidence = moment_arm_data.apply(params.with_overrides({"model.moment_arm_data": "evidence"}, origin="capability doc"))
     reps = {}
     for label, q in REPORT_POSTURES_DEG.items():
-        for source in ("analytic", "mujoco"):
-            reps[(label, source)] = report(CapabilityProblem(params, np.radians(q), source=source), direction=None)
+        for source, (p, s) in MODELS.items():
+            reps[(label, source)] = report(CapabilityProblem(evidence if p == "evidence" else params, np.radians(q),
+                                                             source=s), direction=None)
     first = next(iter(REPORT_POSTURES_DEG))
     if figure_dir is not None:
         capability_figure(reps[(first, "mujoco")], figure_dir / "capability.png")
@@ -45,16 +48,23 @@ def build_report(figure_dir=None) -> str:
          "  force points off d in general, so it is an upper bound on the force along d, not such a force.", "",
          "| muscle | " + " | ".join(MUSCLES) + " |", "|---|" + "---|" * len(MUSCLES),
          "| F_max [N] | " + " | ".join(f"{v:.1f}" for v in reps[(first, 'mujoco')]["muscle_max_N"].values()) + " |", ""]
+    L += ["Three models side by side: Table 2's analytic arms, the MJCF tendons fitted to them (the default), and the",
+          "evidence model (`model.moment_arm_data = evidence`: every tendon x joint pair from a measurement, then MyoHand,",
+          "then Table 2; docs/moment_arms.md) on its MJCF routes. *At strength*: the muscles at F_max in the force along d.", ""]
     for label in REPORT_POSTURES_DEG:
-        L += [f"## {label}", "", "| direction | along, analytic arms [N] | support, analytic [N] | at strength (analytic) | "
-              "along, MJCF tendons [N] | support, MJCF [N] | at strength (MJCF) |", "|---|---|---|---|---|---|---|"]
-        a, m = reps[(label, "analytic")], reps[(label, "mujoco")]
-        for name in a["directions"]:
-            ra, rm = a["directions"][name], m["directions"][name]
-            L.append(f"| {name} | {ra['max_force_N']:.1f} | {ra['support_N']:.1f} | {', '.join(ra['binding']) or '-'} | "
-                     f"{rm['max_force_N']:.1f} | {rm['support_N']:.1f} | {', '.join(rm['binding']) or '-'} |")
-        L += ["", f"Polytope: analytic {a['n_vertices']} vertices, volume {a['volume_N3']:.3g} N^3; MJCF {m['n_vertices']} "
-              f"vertices, volume {m['volume_N3']:.3g} N^3.", ""]
+        L += [f"## {label}", "", "| direction | " + " | ".join(f"along, {MODEL_LABELS[s]} [N] | support [N] | at strength"
+                                                               for s in MODELS) + " |",
+              "|---|" + "---|---|---|" * len(MODELS)]
+        first_rep = reps[(label, next(iter(MODELS)))]
+        for name in first_rep["directions"]:
+            cells = []
+            for s in MODELS:
+                r = reps[(label, s)]["directions"][name]
+                cells.append(f"{r['max_force_N']:.1f} | {r['support_N']:.1f} | {', '.join(r['binding']) or '-'}")
+            L.append(f"| {name} | " + " | ".join(cells) + " |")
+        L += ["", "Polytope: " + "; ".join(f"{MODEL_LABELS[s]} {reps[(label, s)]['n_vertices']} vertices, volume "
+                                          f"{reps[(label, s)]['volume_N3']:.3g} N^3" for s in MODELS) + ".", ""]
+        L += evidence_differences(reps[(label, "mujoco")], reps[(label, "evidence")]) + [""]
     d0 = reps[(first, "mujoco")]["directions"]
     L += [f"![feasible force set, MJCF tendons, {first}](capability.png)", "",
           "## Against measurements", "",
@@ -70,6 +80,21 @@ def build_report(figure_dir=None) -> str:
     return "\n".join(L)
 
 
+def evidence_differences(table2: dict, evidence: dict) -> list[str]:
+    """Where the evidence model's largest force along a direction differs from Table 2's
+    (MJCF both) by more than 10%, and which muscles bind in each: the mechanism is the
+    change of the binding set (a muscle reaching its strength sooner or later)."""
+    out = []
+    for name, a in table2["directions"].items():
+        b = evidence["directions"][name]
+        if name == "pad_normal" or abs(b["max_force_N"] - a["max_force_N"]) <= 0.1 * max(a["max_force_N"], 1e-9):
+            continue
+        out.append(f"- **{name}**: {a['max_force_N']:.1f} N (Table 2) -> {b['max_force_N']:.1f} N (evidence); at strength "
+                   f"{', '.join(a['binding']) or 'none'} -> {', '.join(b['binding']) or 'none'}.")
+    return (["Where the evidence model differs by more than 10% (MJCF routes both):", ""] + out) if out else \
+        ["The evidence model's largest force along every direction is within 10% of Table 2's (MJCF routes both)."]
+
+
 def main(argv=None) -> int:
     """`python -m mjfinger.study.capability_doc [--write] [--out FILE.md]`: docs/capability.md (mjfinger.study.docgen)."""
     ap = docgen.parser("python -m mjfinger.study.capability_doc", "docs/capability.md: the fingertip force capability")
@@ -80,6 +105,9 @@ def main(argv=None) -> int:
 # ----------------------------------------------------------------------------
 # docs/capability.md
 # ----------------------------------------------------------------------------
+# column -> (parameters: table2 | evidence, moment-arm source)
+MODELS = {"analytic": ("table2", "analytic"), "mujoco": ("table2", "mujoco"), "evidence": ("evidence", "mujoco")}
+MODEL_LABELS = {"analytic": "Table 2 analytic", "mujoco": "Table 2 MJCF", "evidence": "evidence MJCF"}
 REPORT_POSTURES_DEG = {
     "pinch posture (MP 45, PIP 50, DIP 20)": (45.0, 0.0, 50.0, 20.0),
     "tapping posture (MP 45, PIP 45, DIP 10)": (45.0, 0.0, 45.0, 10.0),

@@ -22,9 +22,12 @@ import numpy as np
 
 from mjfinger import JOINTS, TENDON_INDEX, TENDONS
 from mjfinger.core.params import load_defaults
-from mjfinger.model import measured_arms
+from mjfinger.fitting.anatomy import anatomy_report
+from mjfinger.fitting.report import fit_report, verdict
+from mjfinger.model import measured_arms, moment_arm_data
 from mjfinger.model.excursion import ExcursionModel
-from mjfinger.model.finger import Finger
+from mjfinger.model.finger import Finger, load_model, spatial_key
+from mjfinger.model.mjcf_builder import BONE_RADII
 from mjfinger.model.readings import moment_arm_function
 from mjfinger.output.plots import _colour, finish_figure, pyplot
 from mjfinger.study import docgen
@@ -38,11 +41,13 @@ def published() -> dict:
     return tomllib.loads(resources.files("mjfinger.data").joinpath("moment_arms.toml").read_text())
 
 
-def sweeps(lu_origin: str = "fdp") -> dict[str, dict[str, np.ndarray]]:
-    """{joint: {"angle_deg": (S,), "analytic": (S, 11), "mujoco": (S, 11)}} moment arms [mm]."""
-    p = load_defaults().with_overrides({"model.lu_origin": lu_origin})
-    an = moment_arm_function(p.with_overrides({"model.moment_arm_source": "analytic"}))
-    finger = Finger.load("mujoco")
+def sweeps(lu_origin: str = "fdp", data: str = "table2") -> dict[str, dict[str, np.ndarray]]:
+    """{joint: {"angle_deg": (S,), "analytic": (S, 11), "mujoco": (S, 11)}} moment arms [mm]
+    under model.moment_arm_data = data (the MJCF routes fitted to it)."""
+    p = load_defaults().with_overrides({"model.lu_origin": lu_origin, "model.moment_arm_source": "analytic",
+                                        "model.moment_arm_data": data})
+    an = moment_arm_function(moment_arm_data.apply(p))
+    finger = Finger.load(spatial_key(data))
     out = {}
     for k, j in enumerate(JOINTS):
         ang = np.linspace(*SWEEP_DEG[j], STEPS)
@@ -162,6 +167,112 @@ def _measured_option_section() -> list[str]:
     return L
 
 
+def _source_fit(t: str, j: str, data: str, ev_sweep: dict, pub: dict) -> str:
+    """The evidence arm against its source's own values: the measured mean, or the RMS
+    difference from MyoHand's table at MyoHand's angles (the fit residual of Table 2's form)."""
+    if data.startswith("measurement"):
+        return f"mean {ev_sweep.mean():.2f} over the sweep; Ketchum 1978 {pub['ketchum1978'][t][j]:.1f} (mean over range_deg)"
+    if data.startswith("model"):
+        myo = pub["myohand"][j]
+        ang = np.radians(np.asarray(myo["angle_deg"], dtype=float))
+        k = JOINTS.index(j)
+        q = np.zeros((len(ang), 4))
+        q[:, k] = ang
+        ev = moment_arm_data.apply(load_defaults().with_overrides({"model.moment_arm_source": "analytic",
+                                                                  "model.moment_arm_data": "evidence",
+                                                                  "model.lu_origin": "fixed"}))
+        W = ExcursionModel.from_params(ev).moment_arms(q)[:, T[t], k] * 1e3
+        ref = np.asarray(myo[t], dtype=float)
+        keep = ang >= np.radians(moment_arm_data.RI_FLEXION_FROM_DEG) if (t, j) == ("RI", "mp_flex") else np.ones(len(ang), bool)
+        return (f"MyoHand {ref[keep].mean():.2f} ({ref[keep].min():.2f}..{ref[keep].max():.2f}); RMS residual "
+                f"{np.sqrt(np.mean((W[keep] - ref[keep]) ** 2)):.2f}, largest {np.max(np.abs(W[keep] - ref[keep])):.2f}")
+    return "-"
+
+
+def _evidence_section(sw: dict, pub: dict) -> list[str]:
+    """`model.moment_arm_data = evidence` (mjfinger.model.moment_arm_data): per pair its source,
+    the arm beside Table 2's, its residual against the source; what the held ab/adduction arms
+    leave out; the MJCF routes fitted to it."""
+    ev = sweeps("fdp", "evidence")
+    ev_own = sweeps("fixed", "evidence")  # LU on its own path, as MyoHand's LU (origin on the metacarpal)
+    params = moment_arm_data.apply(load_defaults().with_overrides({"model.moment_arm_data": "evidence"}))
+    L = ["", "## The `evidence` model", "",
+         "`--set model.moment_arm_data=evidence` (mjfinger/model/moment_arm_data.py) takes every tendon x joint pair from "
+         "the best reachable source, in this order: a measurement (Ketchum et al. 1978: the flexors, as `measured`); "
+         "then a published model computed by this project (MyoHand, status `model`: `python models/myohand_arms.py "
+         "--myo-sim PATH` recomputes mjfinger/data/moment_arms.toml's tables), each fitted with Table 2's own form for "
+         "that crossing; then Table 2 (TE, ES and the bands: MyoHand's EDC2 is one path, with no slip or bands). "
+         "Means over the single-joint sweeps above; LU on its own path (no eq. 4i term) where it is set beside MyoHand.", "",
+         "| pair | source (status) | Table 2 mean | evidence mean (analytic) | evidence against its source [mm] | "
+         "evidence MJCF vs analytic, RMS [mm] |", "|---|---|---|---|---|---|"]
+    for pair, src in moment_arm_data.pair_sources(params).items():
+        t, j = pair.split(".")
+        table = sw[j]["analytic"][:, T[t]] if t != "LU" else sweeps("fixed")[j]["analytic"][:, T[t]]
+        a = (ev_own if t == "LU" else ev)[j]
+        kind = src["source"].split(":")[0]
+        L.append(f"| {pair} | {kind} ({src['status']}) | {table.mean():.2f} | {a['analytic'][:, T[t]].mean():.2f} | "
+                 f"{_source_fit(t, j, src['source'], a['analytic'][:, T[t]], pub)} | "
+                 f"{np.sqrt(np.mean((a['mujoco'][:, T[t]] - a['analytic'][:, T[t]]) ** 2)):.2f} |")
+    held = pub["myohand"]["mp_add_flexed"]
+    L += ["", "**What the held ab/adduction arms leave out.** The evidence model takes MyoHand's MP ab/adduction arms at "
+          "the straight finger and holds them over MP flexion, as Table 2 holds its own. About mjfinger's ab/adduction "
+          "axis (held in the metacarpal, proximal to the flexion hinge) MyoHand's arms change with MP flexion "
+          "(moment_arms.toml `mp_add_flexed`); the largest change from the straight finger over 0-90 deg:", "",
+          "| tendon | at 0 deg | at 90 deg | largest change |", "|---|---|---|---|"]
+    for t in moment_arm_data.ADDUCTION_SIGN:
+        v = np.asarray(held[t], dtype=float)
+        L.append(f"| {t} | {v[0]:.2f} | {v[-1]:.2f} | {np.max(np.abs(v - v[0])):.2f} |")
+    L += ["", "mjfinger's routes cross one joint each (models/README.md), so no route carries an arm about the "
+          "ab/adduction axis that changes with flexion; the analytic model could, but then the two sources would "
+          "differ by these amounts. Those changes are as large as the arms (FDS -0.7 to +6.2 mm, UI 6.7 to 0.5 mm): "
+          "a future kinematic reading with the ab/adduction hinge distal to the flexion hinge, as MyoHand's, "
+          "would carry them."]
+    return L + _evidence_routes(params)
+
+
+def _evidence_routes(params) -> list[str]:
+    """The MJCF routes fitted to the evidence arms (`fit-tendons --check --moment-arm-data
+    evidence`): the fit per pair, the anatomy with no demand and no exemption, and why a
+    target is missed, from the numbers of the arms and the bones."""
+    rep = fit_report(params, source="mujoco_evidence")
+    failing = verdict(rep)["failing"]
+    an = anatomy_report(load_model("mujoco_evidence"), params, demands=False)
+    w, tg = an["worst"], an["targets"]
+    L = ["", "### Its MJCF routes", "",
+         "models/index_finger_evidence.xml: the Table 2 routes with every crossing whose target the evidence arms change "
+         "refitted with the anatomy and without any exemption or bone demand (`mjfinger fit-tendons --moment-arm-data "
+         f"evidence`). `mjfinger fit-tendons --check --moment-arm-data evidence`: {len(rep['pairs']) - len(failing)} of "
+         f"{len(rep['pairs'])} tendon x joint pairs within the fit tolerance (W rms <= {rep['tolerance']['W_rms_mm']}, "
+         f"max <= {rep['tolerance']['W_max_mm']}, E rms <= {rep['tolerance']['E_rms_mm']} mm)"
+         + ("; outside it: " + ", ".join(f"{k} (W max {rep['pairs'][k]['W_max_mm']:.2f} mm)" for k in failing) if failing else "")
+         + ". Anatomy over the 625-posture grid, every path point against the plain target: "
+         f"{w['beyond_table2_demand_mm'][0]:.2f} mm outside the soft-tissue envelope ({w['beyond_table2_demand_mm'][1]}), "
+         f"{w['inside_bone_beyond_table2_demand_mm'][0]:.2f} mm inside a bone ({w['inside_bone_beyond_table2_demand_mm'][1]}), "
+         f"{w['backtrack_mm'][0]:.2f} mm back toward the wrist ({w['backtrack_mm'][1]}); target {tg['inside_bone_beyond_table2_demand_mm']} "
+         f"mm each: {'met' if tg['pass'] else 'missed'}.", "", "| tendon | inside a bone [mm] (posture, deg) | of it, at "
+         "a Landsmeer I crossing [mm] | outside the envelope [mm] |", "|---|---|---|---|"]
+    for t, v in an["per_tendon"].items():
+        L.append(f"| {t} | {v['inside_bone_beyond_table2_demand_mm']:.2f} ({v['inside_bone_beyond_table2_demand_mm_posture_deg']}) | "
+                 f"{v['inside_bone_landsmeer1_mm']:.2f} | {v['beyond_table2_demand_mm']:.2f} |")
+    r = {c: params.si(k) * 1e3 for c, k in (("ES at the PIP", "excursion.ES.pip_r"), ("TE at the DIP", "excursion.TE.dip_r"))}
+    r["RB/UB at the DIP"] = params.si("model.beta_RB") * r["TE at the DIP"]
+    L += ["", "Why: the trochleae of the hood's elements, Table 2's in the evidence model too (no reachable source "
+          "separates them), have radii " + ", ".join(f"{k} {v:.2f} mm" for k, v in r.items()) + ", under the model's round "
+          "bone radii (" + ", ".join(f"{s} {1e3 * v:.1f} mm" for s, v in BONE_RADII.items()) + ", estimates): a tendon "
+          "that wraps a trochlea of radius r on the joint axis from the straight finger on runs r from the axis beside "
+          "the joint, inside a round bone of larger radius."]
+    for t in ("FDS", "FDP"):
+        key = f"{t}.mp_add"
+        if key in failing:
+            L.append(f"- {key}: MyoHand's arm changes with adduction at 2 h_a = "
+                     f"{2 * params.si(f'excursion.{t}.mp_ha') * 1e3:.1f} mm/rad (Table 2: "
+                     f"{2 * load_defaults().si(f'excursion.{t}.mp_ha') * 1e3:.1f}). A crossing of the MP ab/adduction "
+                     "hinge, proximal to the flexion hinge, reaches a slope of that sign only with its distal site ahead "
+                     "of the joint, where the proximal phalanx sweeps as the MP flexes; held outside the bones, the fit "
+                     f"misses the arm by up to {rep['pairs'][key]['W_max_mm']:.2f} mm.")
+    return L
+
+
 def build(*, figure: Path | None = None) -> str:
     sw, sw_fixed, pub = sweeps("fdp"), sweeps("fixed"), published()
     L = ["# Moment arms: Table 2, the MJCF routes and published data", "",
@@ -191,6 +302,7 @@ def build(*, figure: Path | None = None) -> str:
     for e in pub.values():
         L.append(f"- {e['source']} - read: {e['text']}; {e['uncertainty']}.")
     L += _measured_option_section()
+    L += _evidence_section(sw, pub)
     trends = _trends(sw, pub["myohand"]) if "myohand" in pub else []
     if trends:
         L += ["", "## Trend over flexion, Table 2 against MyoHand", "",

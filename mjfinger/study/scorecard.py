@@ -57,6 +57,11 @@ READINGS: dict[str, tuple[dict[str, str], str]] = {
                           "FDS/FDP moment arms on the measured means (Ketchum et al. 1978) where measured, Table 2 elsewhere"),
     "measured_mujoco": ({"model.moment_arm_data": "measured"},
                         "the same with the MJCF routes refitted to them (models/index_finger_measured.xml)"),
+    "evidence_analytic": ({**ANALYTIC, "model.moment_arm_data": "evidence"},
+                          "every tendon x joint pair from the best reachable source: a measurement (Ketchum et al. 1978), "
+                          "then MyoHand (a model), then Table 2 (docs/moment_arms.md)"),
+    "evidence_mujoco": ({"model.moment_arm_data": "evidence"},
+                        "the same with the MJCF routes refitted to them (models/index_finger_evidence.xml)"),
     "disc_tangential_reversed": ({**ANALYTIC, "load.tangential_N": "-0.5"},
                                  "the disc's tangential force on the pad along the pad's travel (a disc that drives the "
                                  "finger, which restrains it) instead of against it"),

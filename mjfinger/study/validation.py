@@ -30,6 +30,7 @@ from mjfinger.dynamics.capability import CapabilityProblem
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.pipeline import run_pipeline
 from mjfinger.dynamics.tendon_qp import TendonForceQP
+from mjfinger.model import moment_arm_data
 from mjfinger.model.excursion import ExcursionModel
 from mjfinger.model.finger import Finger, mujoco_warnings, spatial_model
 from mjfinger.model.readings import band_epsilons, moment_arm_function
@@ -37,7 +38,10 @@ from mjfinger.study import docgen
 
 T = TENDON_INDEX
 KGF_N = 9.80665
-SOURCES = ("mujoco", "analytic")
+SOURCES = ("mujoco", "analytic", "evidence")
+# the models set beside each measurement: the MJCF tendons and the analytic arms of Table 2, and
+# the evidence model (model.moment_arm_data = evidence) on its MJCF routes
+SOURCE_LABELS = {"mujoco": "Table 2, MJCF", "analytic": "Table 2, analytic", "evidence": "evidence, MJCF"}
 
 
 VALIDATION_DIR = EXPERIMENTS_DIR / "validation"
@@ -110,6 +114,10 @@ def _posture(st: dict) -> tuple[float, ...]:
 
 
 def _params(source: str) -> ParameterSet:
+    """The parameters of a SOURCES column: evidence = the MJCF routes with model.moment_arm_data = evidence."""
+    if source == "evidence":
+        return moment_arm_data.apply(load_defaults().with_overrides(
+            {"model.moment_arm_source": "mujoco", "model.moment_arm_data": "evidence"}, origin="validation"))
     return load_defaults().with_overrides({"model.moment_arm_source": source}, origin="validation")
 
 
@@ -171,8 +179,9 @@ def tapping(m: dict) -> Comparison:
 
 def _free_flexion(source: str):
     st = setup("active_motion")
-    return run_pipeline(load_experiment(st["experiment.target"], {"load.kind": st["experiment.load_kind"],
-                                                                   "model.moment_arm_source": source}))
+    data = {"model.moment_arm_source": "mujoco", "model.moment_arm_data": "evidence"} if source == "evidence" else \
+        {"model.moment_arm_source": source}
+    return run_pipeline(load_experiment(st["experiment.target"], {"load.kind": st["experiment.load_kind"], **data}))
 
 
 def active_motion(m: dict) -> list[Comparison]:
@@ -219,30 +228,31 @@ def extensor_mechanism(m: dict) -> Comparison:
     """An extensor pull alone: eq. (14) with the paper's initial alphas (no optimisation:
     one tendon loaded, the hood shares are its constants) gives the slip forces."""
     e = m["lee2008_extensor"]
-    p = load_defaults()
-    mech = ExtensorMechanism.from_params(p)
-    a_le, chi = mech.alpha_prior["LE"], (mech.chi_RB + mech.chi_UB) / 2
     st = setup("extensor_slips")
     F_LE, mcp, tol = st["pull.force_N"], st["pull.mcp_flexed_deg"], st["criterion.ratio_tolerance"]
 
-    def slips(q_deg):
+    def slips(p, q_deg):
         E, _ = ExcursionModel.from_params(p).evaluate(np.radians(q_deg)[None])
-        sh = extensor_pull_shares(mech, F_LE, band_epsilons(E, "literal")[0])
+        sh = extensor_pull_shares(ExtensorMechanism.from_params(p), F_LE, band_epsilons(E, "literal")[0])
         return sh["TE"], sh["ES"]
 
-    te0, es0 = slips((0, 0, 0, 0))
-    te9, es9 = slips((mcp, 0, 0, 0))
-    ratio = te0 / es0
-    drop = 1 - (te9 + es9) / (te0 + es0)
+    ratios, drops = {}, {}
+    for s in SOURCES:  # eq. (14) and (13b) with each source's excursions (the hood's are Table 2's in all three)
+        p = _params(s)
+        (te0, es0), (te9, es9) = slips(p, (0, 0, 0, 0)), slips(p, (mcp, 0, 0, 0))
+        ratios[s], drops[s] = te0 / es0, 1 - (te9 + es9) / (te0 + es0)
+    mech = ExtensorMechanism.from_params(load_defaults())
+    a_le, chi = mech.alpha_prior["LE"], (mech.chi_RB + mech.chi_UB) / 2
+    ratio, drop = ratios["mujoco"], drops["mujoco"]
     c = Comparison("extensor_slips", "extensor mechanism, cadaver", e["quantity"],
                    f"an extensor pull of {F_LE:g} N shared by eq. (14) with the paper's initial alpha_LE {a_le}, "
                    f"finger extended, then MCP flexed {mcp:g} deg (experiments/validation/extensor_slips.toml)",
                    f"TE:ES {e['ratio']}:1; MCP flexion lowers both by > {100 * e['mcp_flexion_drop']:.0f}%", e["source"],
                    e["text"], f"TE:ES within {100 * tol:.0f}% of {e['ratio']}, and MCP flexion lowers the slip forces by "
                    f"{100 * e['mcp_flexion_drop']:.0f}% or more",
-                   {s: f"TE:ES {ratio:.2f}:1; MCP flexion changes them by {-100 * drop:+.0f}%" for s in SOURCES},
-                   {s: ratio / e["ratio"] for s in SOURCES},
-                   {s: bool(abs(ratio / e["ratio"] - 1) <= tol and drop >= e["mcp_flexion_drop"]) for s in SOURCES})
+                   {s: f"TE:ES {ratios[s]:.2f}:1; MCP flexion changes them by {-100 * drops[s]:+.0f}%" for s in SOURCES},
+                   {s: ratios[s] / e["ratio"] for s in SOURCES},
+                   {s: bool(abs(ratios[s] / e["ratio"] - 1) <= tol and drops[s] >= e["mcp_flexion_drop"]) for s in SOURCES})
     c.mechanism = (f"TE:ES = chi 2 alpha_LE / (1 - 2 alpha_LE) = {chi:.3f} x {2 * a_le:.2f} / {1 - 2 * a_le:.2f} = {ratio:.2f} "
                    "with the paper's initial alpha_LE; and in eqs. (4c)-(4f) the bands and slips do not cross the MP, so MP "
                    f"flexion leaves eps, and so the slip forces, unchanged ({-100 * drop:+.0f}%): the measured drop must come "
@@ -287,7 +297,8 @@ class SinglePull:
             ov[f"model.joint.rest_deg.{j}"] = setup[f"rest_deg.{j}"]
         self.params = _params(source).with_overrides(ov, origin="experiments/validation/single_pulls.toml")
         self.mech = ExtensorMechanism.from_params(self.params)
-        self.arms = moment_arm_function(self.params, Finger.load(spatial_model(self.params)) if source == "mujoco" else None)
+        mjcf = self.params.value("model.moment_arm_source") == "mujoco"
+        self.arms = moment_arm_function(self.params, Finger.load(spatial_model(self.params)) if mjcf else None)
         self.rest = np.array([self.params.si(f"model.joint.rest_deg.{j}") for j in JOINTS])
         self.K = np.array([self.params.si(f"model.joint.stiffness_Nm_per_rad.{j}") for j in JOINTS])
         self.setup = setup
@@ -502,13 +513,16 @@ def build(*, quick: bool = False) -> tuple[str, list[Comparison]]:
          "Generated by `python -m mjfinger.study.validation --write`; do not edit by hand.", "",
          "Each measurement (mjfinger/data/measurements.toml: value, source, and what was read - an abstract, a full",
          "text, or a secondary quotation not yet checked against the original) is reproduced by the experiment named,",
-         "under the default model (`mujoco`: the MJCF tendons) and the paper's analytic moment arms (`analytic`).",
+         "under the default model (`mujoco`: the MJCF tendons fitted to Table 2), the paper's analytic moment arms",
+         "(`analytic`), and the evidence model (`evidence`: `model.moment_arm_data = evidence`, every tendon x joint pair",
+         "from a measurement, then MyoHand, then Table 2 - docs/moment_arms.md - on its MJCF routes).",
          "Verdicts on secondary quotations are provisional. Each experiment's numbers (posture, load, passive springs,",
          "criterion), each with its source and status, are in its file in experiments/validation/. The `measured`",
-         "moment-arm option (`model.moment_arm_data = measured`) is not compared here yet; docs/reproduction.md",
+         "moment-arm option (`model.moment_arm_data = measured`) is not compared here; docs/reproduction.md",
          "scores it against the paper's findings.", "",
-         "| group | quantity | measured (source; text read) | experiment | criterion | mujoco | analytic |",
-         "|---|---|---|---|---|---|---|"]
+         "| group | quantity | measured (source; text read) | experiment | criterion | "
+         + " | ".join(f"{s} ({SOURCE_LABELS[s]})" for s in SOURCES) + " |",
+         "|---|---|---|---|---|" + "---|" * len(SOURCES)]
     for c in comps:
         cells = []
         for s in SOURCES:
@@ -517,14 +531,14 @@ def build(*, quick: bool = False) -> tuple[str, list[Comparison]]:
             r = f", ratio {c.ratio[s]:.2f}" if c.ratio[s] is not None else ""
             cells.append(f"{c.model[s]}{r}; {verdict}")
         L.append(f"| {c.group} | {c.quantity} | {c.measured} ({c.source.split('(')[0].strip()}; {c.text}) | {c.experiment} | "
-                 f"{c.criterion} | {cells[0]} | {cells[1]} |")
+                 f"{c.criterion} | " + " | ".join(cells) + " |")
     L += ["", "## Disagreements and what drives them", ""]
     for c in comps:
         if c.mechanism:
             L.append(f"- **{c.id}**: {c.mechanism}")
     agree = {s: sum(1 for c in comps if c.holds[s]) for s in SOURCES}
     scored = sum(1 for c in comps if c.holds[SOURCES[0]] is not None)
-    L += ["", f"Scored: {scored} comparisons; agreeing: {agree['mujoco']} (MJCF tendons), {agree['analytic']} (analytic).",
+    L += ["", f"Scored: {scored} comparisons; agreeing: " + ", ".join(f"{agree[s]} ({SOURCE_LABELS[s]})" for s in SOURCES) + ".",
           "", "## Sources", ""]
     for c in comps:
         L.append(f"- {c.source} - read: {c.text}.")

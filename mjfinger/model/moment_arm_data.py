@@ -1,0 +1,134 @@
+"""`model.moment_arm_data`: where the excursion coefficients come from.
+
+- `table2`: the paper's Table 2 as printed (the reference, and the study's default).
+- `measured`: the flexors' Landsmeer d set from Ketchum et al. (1978)
+  (mjfinger.model.measured_arms); every other pair Table 2's.
+- `evidence`: every tendon x joint pair takes the best reachable source, in this order:
+  1. a measurement: Ketchum et al. (1978), FDS at MP and PIP, FDP at MP, PIP and DIP
+     (the `measured` d, Table 2's y kept for the shape);
+  2. a published model computed by this project: MyoHand (MyoHub/myo_sim, Apache-2.0;
+     mjfinger/data/moment_arms.toml, `python models/myohand_arms.py`), status `model`:
+     the MP flexion arms of EC, EI, RI, UI, LU and the MP ab/adduction arms of all seven
+     muscles, each fitted (least squares) with Table 2's own form for that crossing;
+  3. Table 2: TE, ES and the bands (no measurement or model separates the hood's elements:
+     MyoHand's EDC2 is one path with no central slip or bands).
+  MyoHand's RI MP flexion arm changes sign between 10 and 20 deg (-6.0 to +5.0 mm in 10
+  deg: its RI2 path jumping across a wrap), so RI is fitted on 20-90 deg only.
+  The MP ab/adduction arms are MyoHand's at the straight finger, held over flexion as
+  Table 2 holds its own: there MyoHand's abduction axis and mjfinger's coincide; at MP
+  flexion they do not (mjfinger's ab/adduction hinge is proximal to its flexion hinge,
+  MyoHand's distal), and mjfinger's routes cross one joint each, so an arm about
+  mjfinger's axis that changes with flexion (moment_arms.toml `mp_add_flexed`) has no
+  route that carries it. docs/moment_arms.md shows what that leaves out.
+
+`apply(params, explicit)` returns the parameters with the choice applied (its
+coefficients as overrides, so summary.json records each value, its source and status);
+`pair_sources(params)` says where every tendon x joint pair's arm came from.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from importlib import resources
+
+import numpy as np
+
+from mjfinger.core.errors import UserError
+from mjfinger.core.params import ParameterSet
+from mjfinger.model import measured_arms
+
+CHOICES = ("table2", "measured", "evidence")
+MYOHAND_FLEXION = {"EC": "landsmeer1", "EI": "landsmeer1", "RI": "quadratic", "UI": "quadratic", "LU": "quadratic"}
+# the sign each tendon's ab/adduction term enters its excursion with (eqs. 4a-4k: RI, LU
+# and EC abduct, "- E_a"; FDS, FDP, EI and UI "+ E_a")
+ADDUCTION_SIGN = {"FDS": 1.0, "FDP": 1.0, "EC": -1.0, "EI": 1.0, "RI": -1.0, "UI": 1.0, "LU": -1.0}
+RI_FLEXION_FROM_DEG = 20.0  # MyoHand's RI MP flexion arm jumps across a wrap below this (module doc)
+TABLE2_ONLY = {"TE": ("dip",), "ES": ("pip",), "RB": ("pip",), "UB": ("pip",)}
+MYOHAND_SOURCE = ("MyoHand 0.1.7 (MyoHub/myo_sim, Apache-2.0, commit 2cef885), computed by mjfinger "
+                  "(mjfinger/data/moment_arms.toml, models/myohand_arms.py)")
+
+
+def _myohand() -> dict:
+    data = tomllib.loads(resources.files("mjfinger.data").joinpath("moment_arms.toml").read_text())
+    entry = data["myohand"]
+    assert entry["unit"] == "mm"
+    return entry
+
+
+def myohand_coefficients() -> dict[str, tuple[float, str]]:
+    """Parameter key -> (value in the parameter's unit: mm, mm/rad or mm/rad^2, how it was
+    fitted) of every coefficient the evidence model takes from MyoHand (module doc)."""
+    myo = _myohand()
+    out: dict[str, tuple[float, str]] = {}
+    flex = myo["mp_flex"]
+    phi_deg = np.asarray(flex["angle_deg"], dtype=float)
+    for tendon, form in MYOHAND_FLEXION.items():
+        W = np.asarray(flex[tendon], dtype=float)
+        keep = phi_deg >= (RI_FLEXION_FROM_DEG if tendon == "RI" else phi_deg.min())
+        span = f"{phi_deg[keep].min():.0f}-{phi_deg[keep].max():.0f} deg"
+        if form == "landsmeer1":  # E = -r phi: the least-squares constant arm is the mean
+            out[f"excursion.{tendon}.mp_r"] = (float(-W[keep].mean()), f"-(mean MP flexion arm over {span})")
+        else:  # E = (b + h phi) phi: W = b + 2 h phi
+            A = np.stack([np.ones(keep.sum()), 2.0 * np.radians(phi_deg[keep])], axis=1)
+            (b, h), *_ = np.linalg.lstsq(A, W[keep], rcond=None)
+            how = f"least squares W = b + 2 h phi over {span}"
+            out[f"excursion.{tendon}.mp_b"], out[f"excursion.{tendon}.mp_h"] = (float(b), how), (float(h), how)
+    add = myo["mp_add"]
+    theta = np.radians(np.asarray(add["angle_deg"], dtype=float))
+    A = np.stack([np.ones(len(theta)), 2.0 * theta], axis=1)
+    for tendon, sign in ADDUCTION_SIGN.items():
+        (ba, ha), *_ = np.linalg.lstsq(A, sign * np.asarray(add[tendon], dtype=float), rcond=None)
+        how = (f"least squares {'-' if sign < 0 else ''}(b_a + 2 h_a theta) over {add['angle_deg'][0]} to "
+               f"{add['angle_deg'][-1]} deg at the straight finger")
+        out[f"excursion.{tendon}.mp_ba"], out[f"excursion.{tendon}.mp_ha"] = (float(ba), how), (float(ha), how)
+    return out
+
+
+def apply(params: ParameterSet, explicit: set[str] | frozenset[str] = frozenset()) -> ParameterSet:
+    """params with model.moment_arm_data applied (module doc). explicit: the keys the user
+    set; setting by hand a coefficient the choice sets is ambiguous (a UserError)."""
+    choice = params.value("model.moment_arm_data")
+    if choice == "table2":
+        return params
+    if choice == "measured":
+        return measured_arms.apply(params, explicit)
+    if params.value("model.moment_arm_source") == "fixed":
+        raise UserError("model.moment_arm_data=evidence: the fixed-tendon model is fitted to Table 2; use "
+                        "--set model.moment_arm_source=mujoco (the routes refitted to the evidence arms, "
+                        "models/index_finger_evidence.xml) or analytic")
+    myo = myohand_coefficients()
+    clash = sorted(set(myo) & set(explicit))
+    if clash:
+        raise UserError(f"--set {clash[0]}: model.moment_arm_data=evidence sets it from MyoHand's moment arms; "
+                        "drop one of the two")
+    out = params.with_overrides(measured_arms.d_overrides(params, explicit, "evidence"),
+                                origin="model.moment_arm_data=evidence: a measurement, d for the measured mean arm "
+                                       f"({measured_arms.source_names()})", status="derived")
+    for key, (value, how) in sorted(myo.items()):
+        out = out.with_overrides({key: value}, origin=f"model.moment_arm_data=evidence: {MYOHAND_SOURCE}; {how}",
+                                 status="model")
+    return out
+
+
+def pair_sources(params: ParameterSet) -> dict[str, dict[str, str]]:
+    """Per tendon x joint crossing with coefficients ("FDS.mp_flex", ..., "TE.dip"), where
+    its arm came from under the run's model.moment_arm_data: {"source", "status"}."""
+    choice = params.value("model.moment_arm_data")
+    measured = {f"{t}.{j}" for t, j in measured_arms.measured_values()} if choice != "table2" else set()
+    from_model = set()
+    if choice == "evidence":
+        from_model = {f"{t}.mp_flex" for t in MYOHAND_FLEXION} | {f"{t}.mp_add" for t in ADDUCTION_SIGN}
+    out = {}
+    pairs = [f"{t}.{j}" for t, joints in TABLE2_ONLY.items() for j in joints]
+    pairs += [f"{t}.{j}" for t in ("FDS", "FDP") for j in ("mp_flex", "mp_add", "pip", "dip")
+              if not (t == "FDS" and j == "dip")]
+    pairs += [f"{t}.{j}" for t in ("EC", "EI", "RI", "UI", "LU") for j in ("mp_flex", "mp_add")]
+    for pair in sorted(pairs):
+        if pair in measured:
+            out[pair] = {"source": "measurement: Ketchum et al. (1978), mean moment arm over the joint's range",
+                         "status": "derived"}
+        elif pair in from_model:
+            out[pair] = {"source": f"model: {MYOHAND_SOURCE}", "status": "model"}
+        else:
+            out[pair] = {"source": "Table 2 (Brook et al. 1995)", "status": "paper"}
+    return out
