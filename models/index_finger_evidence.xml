@@ -96,15 +96,15 @@
           <geom class="wrap" name="LU.mp_flex-wrap" pos="0.0004611289 0.005 -0.001900369" size="0.001843903 0.003" zaxis="0 1 0" />
           <site class="route" name="LU.mp_flex-side" pos="0.002933523 0.005 -0.004843641" />
         </body>
-        <site class="route" name="FDS.mp_add-D" pos="-0.004546561 0.001964266 -0.009" />
+        <site class="route" name="FDS.mp_add-D" pos="-0.00444789 0.00194085 -0.009" />
         <site class="route" name="FDS.mp_flex-P" pos="-0.01287024 0.001 -0.00867267" />
-        <site class="route" name="FDP.mp_add-D" pos="-0.004402455 0.002062362 -0.008" />
+        <site class="route" name="FDP.mp_add-D" pos="-0.004402455 0.002062361 -0.008" />
         <site class="route" name="FDP.mp_flex-P" pos="-0.01209681 -0.001 -0.005982517" />
         <site class="route" name="EC.mp_add-D" pos="-0.001974622 -0.000928263 0.009" />
         <site class="route" name="EC.mp_flex-P" pos="-0.008523986 0.0008 0.00461622" />
         <geom class="wrap" name="EC.mp_flex-wrap" pos="0 0.0008 0" size="0.0076937 0.003" zaxis="0 1 0" />
         <site class="route" name="EC.mp_flex-side" pos="0 0.0008 0.0096937" />
-        <site class="route" name="EI.mp_add-D" pos="0.002805592 0.00038338 0.0095" />
+        <site class="route" name="EI.mp_add-D" pos="0.002365988 0.002037672 0.0095" />
         <site class="route" name="EI.mp_flex-P" pos="-0.008253034 -0.0012 0.00441618" />
         <geom class="wrap" name="EI.mp_flex-wrap" pos="0 -0.0012 0" size="0.0073603 0.003" zaxis="0 1 0" />
         <site class="route" name="EI.mp_flex-side" pos="0 -0.0012 0.0093603" />
@@ -114,24 +114,24 @@
         <site class="route" name="RI.mp_flex-P" pos="-0.006216934 0.007 -0.005318648" />
         <geom class="wrap" name="RI.mp_flex-wrap" pos="-0.002538902 0.007 -0.001864493" size="0.004045907 0.003" zaxis="0 1 0" />
         <site class="route" name="RI.mp_flex-side" pos="0.000474706 0.007 -0.007105786" />
-        <site class="route" name="UI.mp_add-D" pos="0.009728944 -0.005184763 -0.003" />
-        <geom class="wrap" name="UI.mp_add-wrap" pos="1.299491e-05 -0.0003062248 -0.003" size="0.006341477 0.003" zaxis="0 0 -1" />
-        <site class="route" name="UI.mp_add-side" pos="0.002892679 -0.008134868 -0.003" />
+        <site class="route" name="UI.mp_add-D" pos="0.008484358 -0.005292982 -0.003" />
+        <geom class="wrap" name="UI.mp_add-wrap" pos="7.209872e-05 -1.428755e-05 -0.003" size="0.006632914 0.003" zaxis="0 0 -1" />
+        <site class="route" name="UI.mp_add-side" pos="0.003052394 -0.00811645 -0.003" />
         <site class="route" name="UI.mp_flex-P" pos="-0.002 -0.007 -0.001825573" />
-        <geom class="wrap" name="UI.mp_flex-wrap" pos="0.000563792 -0.007 -0.002858856" size="0.001765933 0.003" zaxis="0 1 0" />
-        <site class="route" name="UI.mp_flex-side" pos="0.001834744 -0.007 -0.006403842" />
-        <site class="route" name="LU.mp_add-D" pos="-0.001875534 0.006342549 -0.006" />
+        <geom class="wrap" name="UI.mp_flex-wrap" pos="0.0005637921 -0.007 -0.002858856" size="0.001765933 0.003" zaxis="0 1 0" />
+        <site class="route" name="UI.mp_flex-side" pos="0.002972098 -0.007 -0.005754078" />
+        <site class="route" name="LU.mp_add-D" pos="-0.005415054 0.003795065 -0.006" />
         <site class="route" name="LU.mp_flex-P" pos="-0.007888647 0.005 -0.007606763" />
       </body>
       <site class="route" name="FDS.mp_add-P" pos="-0.03 0.007937254 -0.009" />
       <site class="route" name="FDP.mp_add-P" pos="-0.03 0.008944272 -0.008" />
       <site class="route" name="EC.mp_add-P" pos="-0.03 -0.007937254 0.009" />
-      <site class="route" name="EI.mp_add-P" pos="-0.008821719 0.007238586 0.0095" />
-      <geom class="wrap" name="EI.mp_add-wrap" pos="-0.001182085 0.003246326 0.0095" size="0.001001155 0.003" zaxis="0 0 -1" />
-      <site class="route" name="EI.mp_add-side" pos="-0.002297193 0.000460026 0.0095" />
+      <site class="route" name="EI.mp_add-P" pos="-0.006277691 -0.0006876318 0.0095" />
+      <geom class="wrap" name="EI.mp_add-wrap" pos="-0.001943104 -0.001100669 0.0095" size="0.002130463 0.003" zaxis="0 0 -1" />
+      <site class="route" name="EI.mp_add-side" pos="-0.002678519 0.002963797 0.0095" />
       <site class="route" name="RI.mp_add-P" pos="-0.01966592 0.006519379 -0.002" />
-      <site class="route" name="UI.mp_add-P" pos="-0.004984564 -0.005769022 -0.003" />
-      <site class="route" name="LU.mp_add-P" pos="-0.004028215 0.005245923 -0.006" />
+      <site class="route" name="UI.mp_add-P" pos="-0.004931097 -0.005812267 -0.003" />
+      <site class="route" name="LU.mp_add-P" pos="-0.006416852 0.001597251 -0.006" />
     </body>
   </worldbody>
   <tendon>

@@ -169,3 +169,18 @@ def test_evidence_routes_check_reports_without_demands_or_exemptions():
     assert proc.returncode == (3 if missed else 0), proc.stderr
     if missed:
         assert proc.stderr.count("error:") == 1
+
+
+def test_a_refit_changes_only_the_crossings_the_data_change():
+    """changed_crossings (targets compared numerically) against what each choice says it sets:
+    measured, the five measured flexor crossings; evidence, those and every MP crossing of the
+    seven muscles MyoHand supplies (the Landsmeer I ones among them refitted exactly)."""
+    from mjfinger.fitting.targets import changed_crossings
+
+    base = load_defaults()
+    measured = moment_arm_data.apply(base.with_overrides({"model.moment_arm_data": "measured"}))
+    assert sorted(changed_crossings(base, measured)) == measured_arms.crossings()
+    ev = moment_arm_data.apply(base.with_overrides({"model.moment_arm_data": "evidence"}))
+    expected = set(measured_arms.crossings()) | {f"{t}.mp_flex" for t in moment_arm_data.MYOHAND_FLEXION} | \
+        {f"{t}.mp_add" for t in moment_arm_data.ADDUCTION_SIGN}
+    assert set(changed_crossings(base, ev)) == expected

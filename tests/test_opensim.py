@@ -225,3 +225,27 @@ def test_a_round_trip_through_the_export_gives_the_same_moments(loaded, tmp_path
     assert np.max(np.abs(again.inverse.tau - tau)) <= 1e-10
     for t in TENDONS:
         np.testing.assert_allclose(again.F[:, TENDONS.index(t)], before[f"F_{t}_N"], rtol=0, atol=1e-6, err_msg=t)
+
+
+def test_the_evidence_routes_export_with_the_same_moment_arms(tmp_path):
+    """The evidence routes (models/index_finger_evidence.xml, refitted without exemptions)
+    in OpenSim: the same moment arms over the export's 7^4 grid and 200 random postures it
+    never saw - OpenSim wraps them as MuJoCo does, so no wrap of theirs is forced by a side
+    site (the fit's own penalty, checked here by the second engine)."""
+    import opensim as osim
+
+    from mjfinger.model.finger import load_run_model
+    from mjfinger.output.opensim_export import export_opensim, rom_agreement
+
+    run = tmp_path / "evidence"
+    exp = load_experiment("pinch", {"load.kind": "none", "model.moment_arm_data": "evidence",
+                                    "trajectory.duration_s": "0.2", "trajectory.move_end_s": "0.15"})
+    write_results(run_pipeline(exp), run, video=False, figures=False)
+    out, report = export_opensim(run)
+    assert max(report["rom_grid"]["moment_arm_max_difference_mm"].values()) < TOL_MM
+    model = load_run_model(run)
+    assert model.nbody > 0 and 'index_finger_evidence' in (run / "model.xml").read_text()
+    lo, hi = model.jnt_range[[model.joint(j).id for j in JOINTS]].T
+    unseen = lo + (hi - lo) * np.random.default_rng(11).random((200, 4))
+    fresh = rom_agreement(osim.Model(str(out / "index_finger.osim")), model, unseen)
+    assert max(fresh["moment_arm_max_difference_mm"].values()) < TOL_MM

@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 
-from mjfinger import MUSCLES
+from mjfinger import JOINTS, MUSCLES, TENDON_INDEX
 from mjfinger.core.params import load_defaults
 from mjfinger.dynamics.capability import CapabilityProblem, report
 from mjfinger.model import moment_arm_data
@@ -24,11 +24,12 @@ def build_report(figure_dir=None) -> str:
     (largest force along each direction, and the support value beside it) and binding muscles."""
     params = load_defaults()
     evidence = moment_arm_data.apply(params.with_overrides({"model.moment_arm_data": "evidence"}, origin="capability doc"))
-    reps = {}
+    reps, arms = {}, {}
     for label, q in REPORT_POSTURES_DEG.items():
         for source, (p, s) in MODELS.items():
-            reps[(label, source)] = report(CapabilityProblem(evidence if p == "evidence" else params, np.radians(q),
-                                                             source=s), direction=None)
+            prob = CapabilityProblem(evidence if p == "evidence" else params, np.radians(q), source=s)
+            reps[(label, source)] = report(prob, direction=None)
+            arms[(label, source)] = prob.W.copy()
     first = next(iter(REPORT_POSTURES_DEG))
     if figure_dir is not None:
         capability_figure(reps[(first, "mujoco")], figure_dir / "capability.png")
@@ -64,7 +65,8 @@ def build_report(figure_dir=None) -> str:
             L.append(f"| {name} | " + " | ".join(cells) + " |")
         L += ["", "Polytope: " + "; ".join(f"{MODEL_LABELS[s]} {reps[(label, s)]['n_vertices']} vertices, volume "
                                           f"{reps[(label, s)]['volume_N3']:.3g} N^3" for s in MODELS) + ".", ""]
-        L += evidence_differences(reps[(label, "mujoco")], reps[(label, "evidence")]) + [""]
+        L += evidence_differences(reps[(label, "mujoco")], reps[(label, "evidence")],
+                                  arms[(label, "mujoco")], arms[(label, "evidence")]) + [""]
     d0 = reps[(first, "mujoco")]["directions"]
     L += [f"![feasible force set, MJCF tendons, {first}](capability.png)", "",
           "## Against measurements", "",
@@ -80,17 +82,26 @@ def build_report(figure_dir=None) -> str:
     return "\n".join(L)
 
 
-def evidence_differences(table2: dict, evidence: dict) -> list[str]:
+def evidence_differences(table2: dict, evidence: dict, W_table2: np.ndarray, W_evidence: np.ndarray) -> list[str]:
     """Where the evidence model's largest force along a direction differs from Table 2's
-    (MJCF both) by more than 10%, and which muscles bind in each: the mechanism is the
-    change of the binding set (a muscle reaching its strength sooner or later)."""
+    (MJCF both) by more than 10%, with the mechanism in numbers: which muscles reach their
+    strength in each, and how those muscles' moment arms at the posture differ (W [m]
+    (11, 4), the changes over 0.5 mm). A force along d is limited by the first muscles that
+    reach F_max: a longer arm of theirs raises it, a shorter one lowers it."""
     out = []
     for name, a in table2["directions"].items():
         b = evidence["directions"][name]
         if name == "pad_normal" or abs(b["max_force_N"] - a["max_force_N"]) <= 0.1 * max(a["max_force_N"], 1e-9):
             continue
+        changed = []
+        for m in dict.fromkeys([*a["binding"], *b["binding"]]):
+            for k, j in enumerate(JOINTS):
+                wa, wb = 1e3 * W_table2[TENDON_INDEX[m], k], 1e3 * W_evidence[TENDON_INDEX[m], k]
+                if abs(wb - wa) > 0.5:
+                    changed.append(f"{m} {j} {wa:+.1f} -> {wb:+.1f} mm")
         out.append(f"- **{name}**: {a['max_force_N']:.1f} N (Table 2) -> {b['max_force_N']:.1f} N (evidence); at strength "
-                   f"{', '.join(a['binding']) or 'none'} -> {', '.join(b['binding']) or 'none'}.")
+                   f"{', '.join(a['binding']) or 'none'} -> {', '.join(b['binding']) or 'none'}; their arms at the posture "
+                   + ("(+ = flexion / adduction): " + "; ".join(changed) if changed else "differ by under 0.5 mm") + ".")
     return (["Where the evidence model differs by more than 10% (MJCF routes both):", ""] + out) if out else \
         ["The evidence model's largest force along every direction is within 10% of Table 2's (MJCF routes both)."]
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from mjfinger import JOINTS, TENDON_INDEX, TENDONS
 from mjfinger.core.params import load_defaults
-from mjfinger.fitting.anatomy import anatomy_report
+from mjfinger.fitting.anatomy import anatomy_report, bone_demands_mm
 from mjfinger.fitting.report import fit_report, verdict
 from mjfinger.model import measured_arms, moment_arm_data
 from mjfinger.model.excursion import ExcursionModel
@@ -199,8 +199,8 @@ def _evidence_section(sw: dict, pub: dict) -> list[str]:
     L = ["", "## The `evidence` model", "",
          "`--set model.moment_arm_data=evidence` (mjfinger/model/moment_arm_data.py) takes every tendon x joint pair from "
          "the best reachable source, in this order: a measurement (Ketchum et al. 1978: the flexors, as `measured`); "
-         "then a published model computed by this project (MyoHand, status `model`: `python models/myohand_arms.py "
-         "--myo-sim PATH` recomputes mjfinger/data/moment_arms.toml's tables), each fitted with Table 2's own form for "
+         "then a published model computed by this project (MyoHand, status `model`: `python models/myohand_arms.py` "
+         "recomputes mjfinger/data/moment_arms.toml's tables from MyoHand's own files), each fitted with Table 2's own form for "
          "that crossing; then Table 2 (TE, ES and the bands: MyoHand's EDC2 is one path, with no slip or bands). "
          "Means over the single-joint sweeps above; LU on its own path (no eq. 4i term) where it is set beside MyoHand.", "",
          "| pair | source (status) | Table 2 mean | evidence mean (analytic) | evidence against its source [mm] | "
@@ -209,7 +209,7 @@ def _evidence_section(sw: dict, pub: dict) -> list[str]:
         t, j = pair.split(".")
         table = sw[j]["analytic"][:, T[t]] if t != "LU" else sweeps("fixed")[j]["analytic"][:, T[t]]
         a = (ev_own if t == "LU" else ev)[j]
-        kind = src["source"].split(":")[0]
+        kind = {"derived": "Ketchum 1978, a measurement", "model": "MyoHand, a model", "paper": "Table 2"}[src["status"]]
         L.append(f"| {pair} | {kind} ({src['status']}) | {table.mean():.2f} | {a['analytic'][:, T[t]].mean():.2f} | "
                  f"{_source_fit(t, j, src['source'], a['analytic'][:, T[t]], pub)} | "
                  f"{np.sqrt(np.mean((a['mujoco'][:, T[t]] - a['analytic'][:, T[t]]) ** 2)):.2f} |")
@@ -228,6 +228,13 @@ def _evidence_section(sw: dict, pub: dict) -> list[str]:
           "a future kinematic reading with the ab/adduction hinge distal to the flexion hinge, as MyoHand's, "
           "would carry them."]
     return L + _evidence_routes(params)
+
+
+def fit_report_pair_own(params, tendon: str, joint: str) -> float:
+    """RMS [mm] of the evidence MJCF routes' arm against the evidence analytic one, for a
+    tendon on its own path (LU without the eq. 4i term) over the single-joint sweep."""
+    own = sweeps("fixed", "evidence")[joint]
+    return float(np.sqrt(np.mean((own["mujoco"][:, T[tendon]] - own["analytic"][:, T[tendon]]) ** 2)))
 
 
 def _evidence_routes(params) -> list[str]:
@@ -252,7 +259,8 @@ def _evidence_routes(params) -> list[str]:
          f"mm each: {'met' if tg['pass'] else 'missed'}.", "", "| tendon | inside a bone [mm] (posture, deg) | of it, at "
          "a Landsmeer I crossing [mm] | outside the envelope [mm] |", "|---|---|---|---|"]
     for t, v in an["per_tendon"].items():
-        L.append(f"| {t} | {v['inside_bone_beyond_table2_demand_mm']:.2f} ({v['inside_bone_beyond_table2_demand_mm_posture_deg']}) | "
+        where = v["inside_bone_beyond_table2_demand_mm_posture_deg"]
+        L.append(f"| {t} | {v['inside_bone_beyond_table2_demand_mm']:.2f} ({'-' if where is None else where}) | "
                  f"{v['inside_bone_landsmeer1_mm']:.2f} | {v['beyond_table2_demand_mm']:.2f} |")
     r = {c: params.si(k) * 1e3 for c, k in (("ES at the PIP", "excursion.ES.pip_r"), ("TE at the DIP", "excursion.TE.dip_r"))}
     r["RB/UB at the DIP"] = params.si("model.beta_RB") * r["TE at the DIP"]
@@ -260,7 +268,13 @@ def _evidence_routes(params) -> list[str]:
           "separates them), have radii " + ", ".join(f"{k} {v:.2f} mm" for k, v in r.items()) + ", under the model's round "
           "bone radii (" + ", ".join(f"{s} {1e3 * v:.1f} mm" for s, v in BONE_RADII.items()) + ", estimates): a tendon "
           "that wraps a trochlea of radius r on the joint axis from the straight finger on runs r from the axis beside "
-          "the joint, inside a round bone of larger radius."]
+          "the joint, inside a round bone of larger radius. The hood's fitted crossings (EC and EI beyond the MP), "
+          "whose targets the evidence arms do not change, keep the Table 2 routes, fitted with the depth Table 2's "
+          "arms demand (" + ", ".join(f"{c} {v:.2f} mm" for c, v in bone_demands_mm(load_defaults()).items()
+                                      if c.startswith("hood.")) + "): the EC and EI depths above are theirs."]
+    if "LU.mp_add" in failing:
+        L.append(f"- LU.mp_add: FDP's miss, carried by eq. (4i)'s -E_FDP term (LU's own crossing: W rms "
+                 f"{fit_report_pair_own(params, 'LU', 'mp_add'):.2f} mm against its own target).")
     for t in ("FDS", "FDP"):
         key = f"{t}.mp_add"
         if key in failing:

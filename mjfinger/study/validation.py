@@ -153,7 +153,25 @@ def tip_pinch(m: dict) -> Comparison:
                    model, ratio, holds)
     if not all(holds.values()):
         c.mechanism = "(mujoco) " + _dip_mechanism(*runs["mujoco"])
+    c.mechanism += ("; " if c.mechanism else "") + _evidence_flexors(runs)
     return c
+
+
+def _evidence_flexors(runs: dict) -> str:
+    """Why the evidence model's flexor forces differ from Table 2's (MJCF both), in numbers:
+    FDP's floor from the DIP, and what FDS carries at the PIP beyond FDP's share."""
+    parts = []
+    for s in ("mujoco", "evidence"):
+        F, prob, f_world = runs[s]
+        tau = prob.J.T @ f_world / np.linalg.norm(f_world)  # joint moments of the load per N [N m / N]
+        W = prob.W
+        f = float(np.linalg.norm(f_world))
+        fdp, fds = F[T["FDP"]] / f, F[T["FDS"]] / f
+        parts.append(f"{SOURCE_LABELS[s]}: FDP DIP arm {1e3 * W[T['FDP'], 3]:.2f} mm for a load DIP moment of "
+                     f"{1e3 * tau[3]:.1f} N mm per N, so FDP >= {tau[3] / W[T['FDP'], 3]:.2f} N/N (gives {fdp:.2f}); at the "
+                     f"PIP FDP's {fdp:.2f} N/N x {1e3 * W[T['FDP'], 2]:.2f} mm = {1e3 * fdp * W[T['FDP'], 2]:.1f} N mm against "
+                     f"the load's {1e3 * tau[2]:.1f}, FDS ({1e3 * W[T['FDS'], 2]:.2f} mm) adding {fds:.2f} N/N")
+    return "(evidence against Table 2) " + "; ".join(parts)
 
 
 def tapping(m: dict) -> Comparison:
@@ -174,6 +192,7 @@ def tapping(m: dict) -> Comparison:
                    e["text"], f"both ratios within {100 * tol:.0f}% of the published ones", model, ratio, holds)
     if not all(holds.values()):
         c.mechanism = "(mujoco) " + _dip_mechanism(*runs["mujoco"])
+    c.mechanism += ("; " if c.mechanism else "") + _evidence_flexors(runs)
     return c
 
 
@@ -254,6 +273,7 @@ def extensor_mechanism(m: dict) -> Comparison:
                    {s: ratios[s] / e["ratio"] for s in SOURCES},
                    {s: bool(abs(ratios[s] / e["ratio"] - 1) <= tol and drops[s] >= e["mcp_flexion_drop"]) for s in SOURCES})
     c.mechanism = (f"TE:ES = chi 2 alpha_LE / (1 - 2 alpha_LE) = {chi:.3f} x {2 * a_le:.2f} / {1 - 2 * a_le:.2f} = {ratio:.2f} "
+                   "under every model (the evidence model keeps Table 2's hood: no reachable source separates its elements) "
                    "with the paper's initial alpha_LE; and in eqs. (4c)-(4f) the bands and slips do not cross the MP, so MP "
                    f"flexion leaves eps, and so the slip forces, unchanged ({-100 * drop:+.0f}%): the measured drop must come "
                    "from structures the model lacks (sagittal bands, the EDC's MP moment)")
@@ -439,6 +459,8 @@ def single_pulls(m: dict, *, quick: bool = False) -> Comparison:
         holds[s] = ok
         self_implied[s] = implied
     lines.insert(0, _implied_text(self_implied["mujoco"], st))
+    lines.insert(1, "(evidence) the same, on the evidence arms (longer flexor arms at the PIP and DIP, so a pull of the same "
+                 "force turns them further): " + "; ".join(_implied_parts(self_implied["evidence"], st)))
     c = Comparison("single_tendon_pulls", "single tendon pulls, cadaver", e["quantity"],
                    f"forward simulation to static equilibrium, no gravity: each tendon alone at {100 * frac:.0f}% of its "
                    "F0 = PCSA x specific tension (extensors shared by eq. 14 with the initial alphas), passive joint springs "
@@ -464,6 +486,17 @@ def _implied_text(implied: dict[str, np.ndarray], st: dict) -> str:
     pull would need to stop there. A joint property should come out the same for every
     tendon; where the flexor and extensor pulls disagree, one linear spring about the rest
     posture cannot serve both, or the model's flexor/extensor moment-arm ratio is off."""
+    return ("(mujoco) the stiffness each joint would need for the model to stop at the measured rotations - a property "
+            "of the joint, so it should not depend on which tendon pulls - " + "; ".join(_implied_parts(implied, st))
+            + ". Where flexor and extensor pulls ask for different stiffness of the same joint, one linear spring about "
+            "the rest posture cannot serve both: either the passive joint is stiffer one way than the other (passive "
+            "finger-joint moments are not symmetric) or the model's flexor-to-extensor moment-arm ratio differs from "
+            "the cadaver's. The springs are estimates, not sourced, and set the size of every rotation (the ranges in "
+            "brackets)")
+
+
+def _implied_parts(implied: dict[str, np.ndarray], st: dict) -> list[str]:
+    """Per joint, the implied stiffness of each pull (_implied_text)."""
     parts = []
     flex, ext = ("FDP", "FDS"), ("EC", "EI")
     for i, j in ((0, "mp_flex"), (2, "pip"), (3, "dip")):
@@ -477,13 +510,7 @@ def _implied_text(implied: dict[str, np.ndarray], st: dict) -> str:
         neg = [STUDY_NAMES[t] for t, v in vals.items() if v <= 0]
         parts.append(f"{j.replace('_flex', '')}: {txt} N m/rad (estimate {st[f'stiffness_Nm_per_rad.{j}']:g}{ratio}"
                      + (f"; {', '.join(neg)} turn the joint the other way in the model" if neg else "") + ")")
-    return ("(mujoco) the stiffness each joint would need for the model to stop at the measured rotations - a property "
-            "of the joint, so it should not depend on which tendon pulls - " + "; ".join(parts)
-            + ". Where flexor and extensor pulls ask for different stiffness of the same joint, one linear spring about "
-            "the rest posture cannot serve both: either the passive joint is stiffer one way than the other (passive "
-            "finger-joint moments are not symmetric) or the model's flexor-to-extensor moment-arm ratio differs from "
-            "the cadaver's. The springs are estimates, not sourced, and set the size of every rotation (the ranges in "
-            "brackets)")
+    return parts
 
 
 def maximal_forces(m: dict) -> Comparison:
