@@ -74,6 +74,9 @@ def parse_posture(text: str, option: str = "--posture") -> np.ndarray:
 # moment-arms
 # ----------------------------------------------------------------------------
 def _moment_arm_report(posture: np.ndarray, source: str, data: str = "table2") -> dict:
+    if source == "fixed" and data != "table2":
+        raise UserError(f"--source fixed --moment-arm-data {data}: the fixed-tendon model is fitted to Table 2 only; "
+                        "use --source mujoco (its routes fitted to these arms) or analytic")
     params = load_defaults()
     check_posture(posture, params, what="--posture")
     params = moment_arm_data.apply(params.with_overrides({"model.moment_arm_data": data,

@@ -153,12 +153,6 @@ def outputs(moment_arm_data: str = "table2") -> list:
     return [ROUTING_FILES[moment_arm_data], MODEL_FILES[spatial_key(moment_arm_data)], FINGERPRINT_FILE]
 
 
-MODEL_OUTPUTS = outputs("table2")
-
-
-MEASURED_OUTPUTS = outputs("measured")
-
-
 def write_models(params: ParameterSet, routing: dict[str, Crossing], report: dict | None = None, *,
                  moment_arm_data: str = "table2") -> list[str]:
     """Write models/routing.json, models/index_finger.xml and models/index_finger_fixed.xml;

@@ -205,14 +205,21 @@ def _evidence_section(sw: dict, pub: dict) -> list[str]:
          "Means over the single-joint sweeps above; LU on its own path (no eq. 4i term) where it is set beside MyoHand.", "",
          "| pair | source (status) | Table 2 mean | evidence mean (analytic) | evidence against its source [mm] | "
          "evidence MJCF vs analytic, RMS [mm] |", "|---|---|---|---|---|---|"]
+    flipped = []
     for pair, src in moment_arm_data.pair_sources(params).items():
         t, j = pair.split(".")
         table = sw[j]["analytic"][:, T[t]] if t != "LU" else sweeps("fixed")[j]["analytic"][:, T[t]]
         a = (ev_own if t == "LU" else ev)[j]
+        if table.mean() * a["analytic"][:, T[t]].mean() < 0:
+            flipped.append(f"{pair} {table.mean():+.2f} -> {a['analytic'][:, T[t]].mean():+.2f} mm")
         kind = {"derived": "Ketchum 1978, a measurement", "model": "MyoHand, a model", "paper": "Table 2"}[src["status"]]
         L.append(f"| {pair} | {kind} ({src['status']}) | {table.mean():.2f} | {a['analytic'][:, T[t]].mean():.2f} | "
                  f"{_source_fit(t, j, src['source'], a['analytic'][:, T[t]], pub)} | "
                  f"{np.sqrt(np.mean((a['mujoco'][:, T[t]] - a['analytic'][:, T[t]]) ** 2)):.2f} |")
+    if flipped:
+        L += ["", "**Sign changes against Table 2** (mean arm over the sweep, Table 2 -> evidence): " + "; ".join(flipped)
+              + ". The paper states that EC is not an adductor, and the study scores it (reading `evidence_mujoco`, "
+              "docs/reproduction.md)."]
     held = pub["myohand"]["mp_add_flexed"]
     L += ["", "**What the held ab/adduction arms leave out.** The evidence model takes MyoHand's MP ab/adduction arms at "
           "the straight finger and holds them over MP flexion, as Table 2 holds its own. About mjfinger's ab/adduction "

@@ -300,6 +300,27 @@ def headline_text(report: dict) -> str:
             "causes** (below).")
 
 
+def _evidence_flips(results: dict) -> list[str]:
+    """The findings whose verdict differs between Table 2 and the evidence model (MJCF
+    routes both, `literal_mujoco` / `evidence_mujoco`), each with the mechanism the finding
+    computes under the reading where it fails (its numbers)."""
+    a, b = DEFAULT, "evidence_mujoco"
+    if a not in results or b not in results:
+        return []
+    flips = [f for f in FINDINGS if held(results[a][f.key]) != held(results[b][f.key])]
+    L = ["", "## The evidence model beside Table 2", "",
+         f"`{b}` (every tendon x joint pair from a measurement, then MyoHand, then Table 2; docs/moment_arms.md) against "
+         f"`{a}`: {count_held(results[b])} of {len(FINDINGS)} findings hold against {count_held(results[a])}; "
+         f"{len(flips)} change verdict" + (":" if flips else "."), ""]
+    for f in flips:
+        fails_under = a if held(results[b][f.key]) else b
+        said = "; ".join(f"`{n}`: {results[n][f.key][0].text}" for n in (a, b) if results[n][f.key][0] is not None)
+        mech = results[fails_under][f.key][1]
+        L.append(f"- **{f.key}**: {_cell(results[a][f.key])} -> {_cell(results[b][f.key])}. {said}"
+                 + (f". Why it fails under `{fails_under}`: {mech}" if mech else ""))
+    return L
+
+
 def markdown(report: dict, results: dict, figure: Path | None) -> str:
     names = list(results)
     n_f = len(FINDINGS)
@@ -383,6 +404,7 @@ def markdown(report: dict, results: dict, figure: Path | None) -> str:
     L += ["", "| reading | what changes |", "|---|---|"]
     for n, desc in report["readings"].items():
         L.append(f"| {n} | {desc} |")
+    L += _evidence_flips(results)
     c = report["calibration"]
     if c:
         L += ["", "## Calibration, honestly counted", "", c["method"] + ".", "",
