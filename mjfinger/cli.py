@@ -188,15 +188,16 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
                  f"({w['inside_bone_beyond_table2_demand_mm'][1]}, the Landsmeer I crossings included; target "
                  f"<= {tg['inside_bone_beyond_table2_demand_mm']}), {w['backtrack_mm'][0]:.2f} mm back toward the wrist "
                  f"(target <= {tg['backtrack_mm']}) over {a['postures']} postures")
+    misses = []  # one error line with everything the check misses
     if failing:
-        print(f"error: fit-tendons --check: {', '.join(failing)} worse than the documented tolerance "
-              "(models/README.md)", file=sys.stderr)
-        return EXIT_NOT_OBTAINED
+        misses.append(f"{', '.join(failing)} worse than the documented tolerance (models/README.md)")
     if "anatomy" in report and not report["anatomy"]["targets"]["pass"]:
-        tg = report["anatomy"]["targets"]
-        missed = [f"{measure} > {tol} mm" for measure, verdict, tol in anatomy.TARGETS if not tg[verdict]]
-        print(f"error: fit-tendons --check: the routes miss the anatomy target ({', '.join(missed)}; "
-              "models/README.md, 'Where the routes run')", file=sys.stderr)
+        tg, w = report["anatomy"]["targets"], report["anatomy"]["worst"]
+        missed = [f"{measure} {w[measure][0]:.2f} > {tol} mm ({w[measure][1]})"
+                  for measure, verdict, tol in anatomy.TARGETS if not tg[verdict]]
+        misses.append(f"the routes miss the anatomy target ({', '.join(missed)}; models/README.md, 'Where the routes run')")
+    if misses:
+        print(f"error: fit-tendons --check: {'; '.join(misses)}", file=sys.stderr)
         return EXIT_NOT_OBTAINED
     return 0
 
@@ -338,7 +339,7 @@ def cmd_capability(args: argparse.Namespace) -> int:
         print(json.dumps(shown, indent=1))
         return 0
     p = rep["posture_deg"]
-    print(f"source: {rep['source']}   posture (deg): " + ", ".join(f"{j} {p[j]:g}" for j in JOINTS))
+    print(f"source: {rep['source']}, moment-arm data: {rep['moment_arm_data']}   posture (deg): " + ", ".join(f"{j} {p[j]:g}" for j in JOINTS))
     if direction is not None:
         d = rep["direction_world"]
         print(f"largest force along ({d[0]:.3f}, {d[1]:.3f}, {d[2]:.3f}): {rep['max_force_N']:.2f} N; "

@@ -114,4 +114,4 @@ def test_fit_check_passes_on_the_committed_model_and_fails_a_missed_anatomy_targ
 
     monkeypatch.setattr(anatomy, "anatomy_report", order_fails)
     assert main(["fit-tendons", "--check"]) == 3
-    assert "the routes miss the anatomy target (backtrack_mm > 0.5 mm;" in capsys.readouterr().err
+    assert "the routes miss the anatomy target (backtrack_mm " in capsys.readouterr().err

@@ -184,3 +184,20 @@ def test_a_refit_changes_only_the_crossings_the_data_change():
     expected = set(measured_arms.crossings()) | {f"{t}.mp_flex" for t in moment_arm_data.MYOHAND_FLEXION} | \
         {f"{t}.mp_add" for t in moment_arm_data.ADDUCTION_SIGN}
     assert set(changed_crossings(base, ev)) == expected
+
+
+def test_a_coefficient_the_run_sets_is_named_as_the_pairs_source():
+    """--set excursion.TE.dip_r=2 under the evidence model: TE.dip is the run's own, not Table 2's."""
+    p = moment_arm_data.apply(load_defaults().with_overrides({"model.moment_arm_data": "evidence",
+                                                             "excursion.TE.dip_r": "2"}), {"excursion.TE.dip_r"})
+    s = moment_arm_data.pair_sources(p)
+    assert s["TE.dip"]["status"] == "set by the run" and "excursion.TE.dip_r = 2.0" in s["TE.dip"]["source"]
+    assert s["ES.pip"]["status"] == "paper" and s["UI.mp_flex"]["status"] == "model"
+
+
+def test_capability_says_which_moment_arms_it_used(capsys):
+    from mjfinger.cli import main
+
+    assert main(["capability", "--posture", "45,0,50,20", "--set", "model.moment_arm_data=evidence", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["moment_arm_data"] == "evidence" and "index_finger_evidence.xml" in rep["frame"]

@@ -37,6 +37,7 @@ from mjfinger.core.params import ParameterSet
 from mjfinger.dynamics.analysis_model import static_finger
 from mjfinger.dynamics.extensor import ALPHAS, N_F, ExtensorMechanism
 from mjfinger.dynamics.tendon_qp import qp_matrices
+from mjfinger.model.finger import MODEL_FILES, spatial_model
 from mjfinger.model.readings import band_epsilons, moment_arm_function
 
 T = TENDON_INDEX
@@ -291,7 +292,9 @@ def report(problem: CapabilityProblem, *, direction: np.ndarray | None) -> dict:
     base = {
         "posture_deg": dict(zip(JOINTS, np.degrees(problem.q).tolist())),
         "source": problem.source,
-        "frame": "world frame of models/index_finger.xml (palm elevation from hand.*); force of the finger on the environment",
+        "moment_arm_data": problem.params.value("model.moment_arm_data"),
+        "frame": f"world frame of models/{MODEL_FILES[spatial_model(problem.params)].name} (palm elevation from hand.*); "
+                 "force of the finger on the environment",
         "fingertip_world_m": problem.tip_world.tolist(),
         "muscle_max_N": dict(zip(MUSCLES, problem.F_max.tolist())),
         "specific_tension_Pa": problem.mech.specific_tension,

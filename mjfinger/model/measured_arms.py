@@ -19,6 +19,7 @@ routes refitted to them (models/index_finger_measured.xml, `mjfinger fit-tendons
 
 from __future__ import annotations
 
+import functools
 import tomllib
 from importlib import resources
 
@@ -32,6 +33,7 @@ MEASURED_SETS = ("ketchum1978",)  # the numeric sets of moment_arms.toml that ar
 JOINT_PREFIX = {"mp_flex": "mp", "pip": "pip", "dip": "dip"}
 
 
+@functools.lru_cache(maxsize=1)
 def measured_values() -> dict[tuple[str, str], tuple[float, str]]:
     """(tendon, joint) -> (moment arm [m], source) of every measured value."""
     data = tomllib.loads(resources.files("mjfinger.data").joinpath("moment_arms.toml").read_text())

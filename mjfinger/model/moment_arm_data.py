@@ -28,13 +28,14 @@ coefficients as overrides, so summary.json records each value, its source and st
 
 from __future__ import annotations
 
+import functools
 import tomllib
 from importlib import resources
 
 import numpy as np
 
 from mjfinger.core.errors import UserError
-from mjfinger.core.params import ParameterSet
+from mjfinger.core.params import ParameterSet, load_defaults
 from mjfinger.model import measured_arms
 
 CHOICES = ("table2", "measured", "evidence")
@@ -110,10 +111,29 @@ def apply(params: ParameterSet, explicit: set[str] | frozenset[str] = frozenset(
     return out
 
 
+@functools.lru_cache(maxsize=1)
+def _table2_coefficients() -> dict[str, float]:
+    """Every excursion coefficient's Table 2 value (parameter key -> value, its unit)."""
+    params = load_defaults()
+    return {k: params.value(k) for k in params.keys() if k.startswith("excursion.")}
+
+
+def pair_keys(pair: str) -> list[str]:
+    """The excursion coefficients [parameter keys] of a tendon x joint pair: "UI.mp_flex" ->
+    excursion.UI.mp_b, mp_h; "UI.mp_add" -> mp_ba, mp_ha; "TE.dip" -> dip_r."""
+    tendon, joint = pair.split(".")
+    prefix = {"mp_flex": "mp", "mp_add": "mp"}.get(joint, joint)
+    names = {"mp_flex": ("d", "y", "r", "b", "h"), "mp_add": ("ba", "ha")}.get(joint, ("d", "y", "r", "b", "h"))
+    return [f"excursion.{tendon}.{prefix}_{n}" for n in names]
+
+
 def pair_sources(params: ParameterSet) -> dict[str, dict[str, str]]:
     """Per tendon x joint crossing with coefficients ("FDS.mp_flex", ..., "TE.dip"), where
-    its arm came from under the run's model.moment_arm_data: {"source", "status"}."""
+    its arm came from under the run's model.moment_arm_data: {"source", "status"}. A pair
+    with a coefficient the run set itself (--set, an experiment file) says so, with that
+    coefficient's source."""
     choice = params.value("model.moment_arm_data")
+    defaults = _table2_coefficients()
     measured = {f"{t}.{j}" for t, j in measured_arms.measured_values()} if choice != "table2" else set()
     from_model = set()
     if choice == "evidence":
@@ -124,7 +144,12 @@ def pair_sources(params: ParameterSet) -> dict[str, dict[str, str]]:
               if not (t == "FDS" and j == "dip")]
     pairs += [f"{t}.{j}" for t in ("EC", "EI", "RI", "UI", "LU") for j in ("mp_flex", "mp_add")]
     for pair in sorted(pairs):
-        if pair in measured:
+        own = [k for k in pair_keys(pair) if k in defaults and params.value(k) != defaults[k]
+               and not params[k].source.startswith("model.moment_arm_data=")]
+        if own:
+            out[pair] = {"source": f"set by the run: {own[0]} = {params.value(own[0])} ({params[own[0]].source})",
+                         "status": "set by the run"}
+        elif pair in measured:
             out[pair] = {"source": "measurement: Ketchum et al. (1978), mean moment arm over the joint's range",
                          "status": "derived"}
         elif pair in from_model:

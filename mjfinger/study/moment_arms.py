@@ -216,6 +216,14 @@ def _evidence_section(sw: dict, pub: dict) -> list[str]:
         L.append(f"| {pair} | {kind} ({src['status']}) | {table.mean():.2f} | {a['analytic'][:, T[t]].mean():.2f} | "
                  f"{_source_fit(t, j, src['source'], a['analytic'][:, T[t]], pub)} | "
                  f"{np.sqrt(np.mean((a['mujoco'][:, T[t]] - a['analytic'][:, T[t]]) ** 2)):.2f} |")
+    lu, fdp = T["LU"], T["FDP"]
+    own_t2, own_ev = sweeps("fixed")["mp_flex"]["analytic"][:, lu].mean(), ev_own["mp_flex"]["analytic"][:, lu].mean()
+    fdp_t2, fdp_ev = sw["mp_flex"]["analytic"][:, fdp].mean(), ev["mp_flex"]["analytic"][:, fdp].mean()
+    L += ["", f"**LU under eq. (4i) as printed** (`model.lu_origin = fdp`, the default): LU's MP flexion arm is its own "
+          f"less FDP's, mean over the sweep {own_ev:.2f} - {fdp_ev:.2f} = {own_ev - fdp_ev:.2f} mm under the evidence "
+          f"model ({own_t2:.2f} - {fdp_t2:.2f} = {own_t2 - fdp_t2:.2f} mm under Table 2): with MyoHand's short own arm the "
+          "lumbrical's net MP arm is an extensor's, and a longer one. MyoHand's lumbrical starts on the metacarpal; `--set model.lu_origin=fixed` "
+          "(reading `lu_fixed`) keeps its own arm."]
     if flipped:
         L += ["", "**Sign changes against Table 2** (mean arm over the sweep, Table 2 -> evidence): " + "; ".join(flipped)
               + ". The paper states that EC is not an adductor, and the study scores it (reading `evidence_mujoco`, "
