@@ -126,7 +126,6 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
     spatial = spatial_key(data)
     if not args.check:
         source_root("fit-tendons (a refit)")  # it rewrites models/: a source checkout's, never an installed package's
-
         only = None
         if args.only:
             only = [c.strip() for c in args.only.split(",") if c.strip()]
@@ -144,10 +143,9 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
         starts = args.starts if args.starts is not None else (3 if warm else 48)
         fit.progress(f"fitting the tendon routing ({starts} starts per crossing, seed {args.seed}"
                      f"{', anatomical' if anatomical else ', excursions only'}) ...")
-        # the routing as it stands: kept for the crossings not --only, and with --anatomical the
-        # first start of every crossing; the measured and evidence routes are always the Table 2
-        # routes with the crossings their data change refitted, so a Table 2 refit is followed by
-        # theirs. Under evidence no crossing is exempt from the anatomy and none has a bone demand.
+        # the routing as it stands: kept for the crossings not --only, and with --anatomical the first start
+        # of every crossing; the measured/evidence routes are the Table 2 routes with the crossings their data
+        # change refitted (a Table 2 refit is followed by theirs); under evidence no exemption, no bone demand
         start_from = ROUTING_FILES[data] if derived and args.only and ROUTING_FILES[data].exists() else ROUTING_FILE
         previous = load_routing(start_from) if (only or anatomical) and start_from.exists() else None
         routing = fit.fit_all(params, seed=args.seed, starts=starts, log=fit.progress, only=only,
@@ -163,9 +161,7 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
     verdict = fit_checks.verdict(report)
     report["verdict"] = verdict
     if args.source == "mujoco":
-        # where the routes run: off the bones, outside the finger, inside a bone,
-        # with the targets of mjfinger.fitting.anatomy
-
+        # where the routes run: off the bones, outside the finger, inside a bone (mjfinger.fitting.anatomy)
         report["anatomy"] = anatomy.anatomy_report(load_model(spatial), params, demands=data != "evidence")
     print(json.dumps(report, indent=1))
     failing = list(verdict["failing"]) if args.source == "mujoco" else []
