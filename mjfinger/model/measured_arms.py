@@ -79,11 +79,7 @@ def source_names() -> str:
 
 def apply(params: ParameterSet, explicit: set[str] | frozenset[str] = frozenset()) -> ParameterSet:
     """params with model.moment_arm_data = measured applied: the measured d as overrides
-    (mjfinger.model.moment_arm_data.apply dispatches every choice)."""
-    if params.value("model.moment_arm_source") == "fixed":
-        raise UserError("model.moment_arm_data=measured: the fixed-tendon model is fitted to Table 2; use "
-                        "--set model.moment_arm_source=mujoco (the routes refitted to the measured arms, "
-                        "models/index_finger_measured.xml) or analytic")
+    (mjfinger.model.moment_arm_data.apply dispatches every choice and refuses the fixed source)."""
     return params.with_overrides(d_overrides(params, explicit),
                                  origin=f"model.moment_arm_data=measured: d for the measured mean arm ({source_names()})",
                                  status="derived")

@@ -44,7 +44,6 @@ MYOHAND_FLEXION = {"EC": "landsmeer1", "EI": "landsmeer1", "RI": "quadratic", "U
 # and EC abduct, "- E_a"; FDS, FDP, EI and UI "+ E_a")
 ADDUCTION_SIGN = {"FDS": 1.0, "FDP": 1.0, "EC": -1.0, "EI": 1.0, "RI": -1.0, "UI": 1.0, "LU": -1.0}
 RI_FLEXION_FROM_DEG = 20.0  # MyoHand's RI MP flexion arm jumps across a wrap below this (module doc)
-TABLE2_ONLY = {"TE": ("dip",), "ES": ("pip",), "RB": ("pip",), "UB": ("pip",)}
 MYOHAND_SOURCE = ("MyoHand 0.1.7 (MyoHub/myo_sim, Apache-2.0, commit 2cef885), computed by mjfinger "
                   "(mjfinger/data/moment_arms.toml, models/myohand_arms.py)")
 
@@ -56,6 +55,7 @@ def _myohand() -> dict:
     return entry
 
 
+@functools.lru_cache(maxsize=1)
 def myohand_coefficients() -> dict[str, tuple[float, str]]:
     """Parameter key -> (value in the parameter's unit: mm, mm/rad or mm/rad^2, how it was
     fitted) of every coefficient the evidence model takes from MyoHand (module doc)."""
@@ -91,12 +91,12 @@ def apply(params: ParameterSet, explicit: set[str] | frozenset[str] = frozenset(
     choice = params.value("model.moment_arm_data")
     if choice == "table2":
         return params
+    if params.value("model.moment_arm_source") == "fixed":
+        raise UserError(f"model.moment_arm_data={choice}: the fixed-tendon model is fitted to Table 2; use "
+                        f"--set model.moment_arm_source=mujoco (the routes refitted to the {choice} arms, "
+                        f"models/index_finger_{choice}.xml) or analytic")
     if choice == "measured":
         return measured_arms.apply(params, explicit)
-    if params.value("model.moment_arm_source") == "fixed":
-        raise UserError("model.moment_arm_data=evidence: the fixed-tendon model is fitted to Table 2; use "
-                        "--set model.moment_arm_source=mujoco (the routes refitted to the evidence arms, "
-                        "models/index_finger_evidence.xml) or analytic")
     myo = myohand_coefficients()
     clash = sorted(set(myo) & set(explicit))
     if clash:
@@ -118,33 +118,30 @@ def _table2_coefficients() -> dict[str, float]:
     return {k: params.value(k) for k in params.keys() if k.startswith("excursion.")}
 
 
-def pair_keys(pair: str) -> list[str]:
-    """The excursion coefficients [parameter keys] of a tendon x joint pair: "UI.mp_flex" ->
-    excursion.UI.mp_b, mp_h; "UI.mp_add" -> mp_ba, mp_ha; "TE.dip" -> dip_r."""
-    tendon, joint = pair.split(".")
-    prefix = {"mp_flex": "mp", "mp_add": "mp"}.get(joint, joint)
-    names = {"mp_flex": ("d", "y", "r", "b", "h"), "mp_add": ("ba", "ha")}.get(joint, ("d", "y", "r", "b", "h"))
-    return [f"excursion.{tendon}.{prefix}_{n}" for n in names]
+def pair_of(key: str) -> str:
+    """The tendon x joint pair an excursion coefficient belongs to: excursion.UI.mp_b ->
+    "UI.mp_flex", excursion.UI.mp_ba -> "UI.mp_add", excursion.TE.dip_r -> "TE.dip"."""
+    _, tendon, name = key.split(".")
+    prefix, coef = name.split("_", 1)
+    joint = ("mp_add" if coef in ("ba", "ha") else "mp_flex") if prefix == "mp" else prefix
+    return f"{tendon}.{joint}"
 
 
 def pair_sources(params: ParameterSet) -> dict[str, dict[str, str]]:
-    """Per tendon x joint crossing with coefficients ("FDS.mp_flex", ..., "TE.dip"), where
-    its arm came from under the run's model.moment_arm_data: {"source", "status"}. A pair
-    with a coefficient the run set itself (--set, an experiment file) says so, with that
+    """Per tendon x joint pair with coefficients ("FDS.mp_flex", ..., "TE.dip"), where its
+    arm came from under the run's model.moment_arm_data: {"source", "status"}. A pair with a
+    coefficient the run set itself (--set, an experiment file) says so, with that
     coefficient's source."""
     choice = params.value("model.moment_arm_data")
     defaults = _table2_coefficients()
     measured = {f"{t}.{j}" for t, j in measured_arms.measured_values()} if choice != "table2" else set()
-    from_model = set()
-    if choice == "evidence":
-        from_model = {f"{t}.mp_flex" for t in MYOHAND_FLEXION} | {f"{t}.mp_add" for t in ADDUCTION_SIGN}
+    from_model = {pair_of(k) for k in myohand_coefficients()} if choice == "evidence" else set()
+    keys_of: dict[str, list[str]] = {}
+    for key in defaults:
+        keys_of.setdefault(pair_of(key), []).append(key)
     out = {}
-    pairs = [f"{t}.{j}" for t, joints in TABLE2_ONLY.items() for j in joints]
-    pairs += [f"{t}.{j}" for t in ("FDS", "FDP") for j in ("mp_flex", "mp_add", "pip", "dip")
-              if not (t == "FDS" and j == "dip")]
-    pairs += [f"{t}.{j}" for t in ("EC", "EI", "RI", "UI", "LU") for j in ("mp_flex", "mp_add")]
-    for pair in sorted(pairs):
-        own = [k for k in pair_keys(pair) if k in defaults and params.value(k) != defaults[k]
+    for pair in sorted(keys_of):
+        own = [k for k in keys_of[pair] if params.value(k) != defaults[k]
                and not params[k].source.startswith("model.moment_arm_data=")]
         if own:
             out[pair] = {"source": f"set by the run: {own[0]} = {params.value(own[0])} ({params[own[0]].source})",

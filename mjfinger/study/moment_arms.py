@@ -167,21 +167,19 @@ def _measured_option_section() -> list[str]:
     return L
 
 
-def _source_fit(t: str, j: str, data: str, ev_sweep: dict, pub: dict) -> str:
+def _source_fit(t: str, j: str, status: str, ev_sweep: np.ndarray, em_own: ExcursionModel, pub: dict) -> str:
     """The evidence arm against its source's own values: the measured mean, or the RMS
-    difference from MyoHand's table at MyoHand's angles (the fit residual of Table 2's form)."""
-    if data.startswith("measurement"):
+    difference from MyoHand's table at MyoHand's angles (the fit residual of Table 2's form;
+    em_own: the evidence model with LU on its own path, as MyoHand's)."""
+    if status == "derived":
         return f"mean {ev_sweep.mean():.2f} over the sweep; Ketchum 1978 {pub['ketchum1978'][t][j]:.1f} (mean over range_deg)"
-    if data.startswith("model"):
+    if status == "model":
         myo = pub["myohand"][j]
         ang = np.radians(np.asarray(myo["angle_deg"], dtype=float))
         k = JOINTS.index(j)
         q = np.zeros((len(ang), 4))
         q[:, k] = ang
-        ev = moment_arm_data.apply(load_defaults().with_overrides({"model.moment_arm_source": "analytic",
-                                                                  "model.moment_arm_data": "evidence",
-                                                                  "model.lu_origin": "fixed"}))
-        W = ExcursionModel.from_params(ev).moment_arms(q)[:, T[t], k] * 1e3
+        W = em_own.moment_arms(q)[:, T[t], k] * 1e3
         ref = np.asarray(myo[t], dtype=float)
         keep = ang >= np.radians(moment_arm_data.RI_FLEXION_FROM_DEG) if (t, j) == ("RI", "mp_flex") else np.ones(len(ang), bool)
         return (f"MyoHand {ref[keep].mean():.2f} ({ref[keep].min():.2f}..{ref[keep].max():.2f}); RMS residual "
@@ -189,13 +187,14 @@ def _source_fit(t: str, j: str, data: str, ev_sweep: dict, pub: dict) -> str:
     return "-"
 
 
-def _evidence_section(sw: dict, pub: dict) -> list[str]:
+def _evidence_section(sw: dict, sw_fixed: dict, pub: dict) -> list[str]:
     """`model.moment_arm_data = evidence` (mjfinger.model.moment_arm_data): per pair its source,
     the arm beside Table 2's, its residual against the source; what the held ab/adduction arms
     leave out; the MJCF routes fitted to it."""
     ev = sweeps("fdp", "evidence")
     ev_own = sweeps("fixed", "evidence")  # LU on its own path, as MyoHand's LU (origin on the metacarpal)
     params = moment_arm_data.apply(load_defaults().with_overrides({"model.moment_arm_data": "evidence"}))
+    em_own = ExcursionModel.from_params(params.with_overrides({"model.lu_origin": "fixed"}, origin="moment_arms"))
     L = ["", "## The `evidence` model", "",
          "`--set model.moment_arm_data=evidence` (mjfinger/model/moment_arm_data.py) takes every tendon x joint pair from "
          "the best reachable source, in this order: a measurement (Ketchum et al. 1978: the flexors, as `measured`); "
@@ -208,16 +207,16 @@ def _evidence_section(sw: dict, pub: dict) -> list[str]:
     flipped = []
     for pair, src in moment_arm_data.pair_sources(params).items():
         t, j = pair.split(".")
-        table = sw[j]["analytic"][:, T[t]] if t != "LU" else sweeps("fixed")[j]["analytic"][:, T[t]]
+        table = (sw_fixed if t == "LU" else sw)[j]["analytic"][:, T[t]]
         a = (ev_own if t == "LU" else ev)[j]
         if table.mean() * a["analytic"][:, T[t]].mean() < 0:
             flipped.append(f"{pair} {table.mean():+.2f} -> {a['analytic'][:, T[t]].mean():+.2f} mm")
         kind = {"derived": "Ketchum 1978, a measurement", "model": "MyoHand, a model", "paper": "Table 2"}[src["status"]]
         L.append(f"| {pair} | {kind} ({src['status']}) | {table.mean():.2f} | {a['analytic'][:, T[t]].mean():.2f} | "
-                 f"{_source_fit(t, j, src['source'], a['analytic'][:, T[t]], pub)} | "
+                 f"{_source_fit(t, j, src['status'], a['analytic'][:, T[t]], em_own, pub)} | "
                  f"{np.sqrt(np.mean((a['mujoco'][:, T[t]] - a['analytic'][:, T[t]]) ** 2)):.2f} |")
     lu, fdp = T["LU"], T["FDP"]
-    own_t2, own_ev = sweeps("fixed")["mp_flex"]["analytic"][:, lu].mean(), ev_own["mp_flex"]["analytic"][:, lu].mean()
+    own_t2, own_ev = sw_fixed["mp_flex"]["analytic"][:, lu].mean(), ev_own["mp_flex"]["analytic"][:, lu].mean()
     fdp_t2, fdp_ev = sw["mp_flex"]["analytic"][:, fdp].mean(), ev["mp_flex"]["analytic"][:, fdp].mean()
     L += ["", f"**LU under eq. (4i) as printed** (`model.lu_origin = fdp`, the default): LU's MP flexion arm is its own "
           f"less FDP's, mean over the sweep {own_ev:.2f} - {fdp_ev:.2f} = {own_ev - fdp_ev:.2f} mm under the evidence "
@@ -242,20 +241,14 @@ def _evidence_section(sw: dict, pub: dict) -> list[str]:
           "differ by these amounts. Those changes are as large as the arms (FDS -0.7 to +6.2 mm, UI 6.7 to 0.5 mm): "
           "a future kinematic reading with the ab/adduction hinge distal to the flexion hinge, as MyoHand's, "
           "would carry them."]
-    return L + _evidence_routes(params)
+    return L + _evidence_routes(params, ev_own)
 
 
-def fit_report_pair_own(params, tendon: str, joint: str) -> float:
-    """RMS [mm] of the evidence MJCF routes' arm against the evidence analytic one, for a
-    tendon on its own path (LU without the eq. 4i term) over the single-joint sweep."""
-    own = sweeps("fixed", "evidence")[joint]
-    return float(np.sqrt(np.mean((own["mujoco"][:, T[tendon]] - own["analytic"][:, T[tendon]]) ** 2)))
-
-
-def _evidence_routes(params) -> list[str]:
+def _evidence_routes(params, ev_own: dict) -> list[str]:
     """The MJCF routes fitted to the evidence arms (`fit-tendons --check --moment-arm-data
     evidence`): the fit per pair, the anatomy with no demand and no exemption, and why a
-    target is missed, from the numbers of the arms and the bones."""
+    target is missed, from the numbers of the arms and the bones. ev_own: the evidence
+    sweeps with LU on its own path (sweeps("fixed", "evidence"))."""
     rep = fit_report(params, source="mujoco_evidence")
     failing = verdict(rep)["failing"]
     an = anatomy_report(load_model("mujoco_evidence"), params, demands=False)
@@ -288,8 +281,10 @@ def _evidence_routes(params) -> list[str]:
           "arms demand (" + ", ".join(f"{c} {v:.2f} mm" for c, v in bone_demands_mm(load_defaults()).items()
                                       if c.startswith("hood.")) + "): the EC and EI depths above are theirs."]
     if "LU.mp_add" in failing:
+        own = ev_own["mp_add"]
+        rms = np.sqrt(np.mean((own["mujoco"][:, T["LU"]] - own["analytic"][:, T["LU"]]) ** 2))
         L.append(f"- LU.mp_add: FDP's miss, carried by eq. (4i)'s -E_FDP term (LU's own crossing: W rms "
-                 f"{fit_report_pair_own(params, 'LU', 'mp_add'):.2f} mm against its own target).")
+                 f"{rms:.2f} mm against its own target).")
     for t in ("FDS", "FDP"):
         key = f"{t}.mp_add"
         if key in failing:
@@ -331,7 +326,7 @@ def build(*, figure: Path | None = None) -> str:
     for e in pub.values():
         L.append(f"- {e['source']} - read: {e['text']}; {e['uncertainty']}.")
     L += _measured_option_section()
-    L += _evidence_section(sw, pub)
+    L += _evidence_section(sw, sw_fixed, pub)
     trends = _trends(sw, pub["myohand"]) if "myohand" in pub else []
     if trends:
         L += ["", "## Trend over flexion, Table 2 against MyoHand", "",

@@ -44,6 +44,14 @@ SOURCES = ("mujoco", "analytic", "evidence")
 SOURCE_LABELS = {"mujoco": "Table 2, MJCF", "analytic": "Table 2, analytic", "evidence": "evidence, MJCF"}
 
 
+def _settings(source: str) -> dict[str, str]:
+    """The parameter settings of a column: a moment-arm source (mujoco, analytic, fixed), or
+    evidence = model.moment_arm_data = evidence on its MJCF routes."""
+    if source == "evidence":
+        return {"model.moment_arm_source": "mujoco", "model.moment_arm_data": "evidence"}
+    return {"model.moment_arm_source": source}
+
+
 VALIDATION_DIR = EXPERIMENTS_DIR / "validation"
 
 
@@ -114,11 +122,8 @@ def _posture(st: dict) -> tuple[float, ...]:
 
 
 def _params(source: str) -> ParameterSet:
-    """The parameters of a SOURCES column: evidence = the MJCF routes with model.moment_arm_data = evidence."""
-    if source == "evidence":
-        return moment_arm_data.apply(load_defaults().with_overrides(
-            {"model.moment_arm_source": "mujoco", "model.moment_arm_data": "evidence"}, origin="validation"))
-    return load_defaults().with_overrides({"model.moment_arm_source": source}, origin="validation")
+    """The parameters of a column (_settings applied)."""
+    return moment_arm_data.apply(load_defaults().with_overrides(_settings(source), origin="validation"))
 
 
 def _dip_mechanism(F: np.ndarray, prob, f_world: np.ndarray) -> str:
@@ -198,9 +203,8 @@ def tapping(m: dict) -> Comparison:
 
 def _free_flexion(source: str):
     st = setup("active_motion")
-    data = {"model.moment_arm_source": "mujoco", "model.moment_arm_data": "evidence"} if source == "evidence" else \
-        {"model.moment_arm_source": source}
-    return run_pipeline(load_experiment(st["experiment.target"], {"load.kind": st["experiment.load_kind"], **data}))
+    return run_pipeline(load_experiment(st["experiment.target"], {"load.kind": st["experiment.load_kind"],
+                                                                   **_settings(source)}))
 
 
 def active_motion(m: dict) -> list[Comparison]:
