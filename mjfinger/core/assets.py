@@ -9,6 +9,7 @@ so that every command runs from any folder. One definition; every module asks he
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from mjfinger.core.errors import UserError
@@ -21,6 +22,14 @@ SOURCE_ROOT: Path | None = _ROOT if (_ROOT / "pyproject.toml").is_file() and (_R
 MODELS_DIR = (SOURCE_ROOT or PACKAGE_DIR) / "models"
 EXPERIMENTS_DIR = (SOURCE_ROOT or PACKAGE_DIR) / "experiments"
 DATA_DIR = PACKAGE_DIR / "data"
+
+
+def cache_dir() -> Path:
+    """mjfinger's folder in the user's cache ($XDG_CACHE_HOME or ~/.cache): what can be
+    rebuilt at any time (code digests, the compiled inverse-dynamics loop). Never
+    created here; a user may delete it."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")  # (never raises)
+    return Path(base) / "mjfinger"
 
 
 def source_root(what: str) -> Path:

@@ -20,6 +20,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
+from mjfinger.dynamics import compiled
 from mjfinger.io.trajectory import Kinematics
 from mjfinger.model.contact import FingertipLoad
 from mjfinger.model.finger import dense_tendon_jacobians
@@ -76,38 +77,56 @@ def load_mode(load: FingertipLoad) -> str:
     return "plate" if load.fixture is not None else "prescribed" if load.prescribed is not None else "none"
 
 
-def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=None) -> MotionRecord:
+def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=None, *,
+                  compiled_loop: bool = True) -> MotionRecord:
     """One mj_inverse per frame and what it leaves in mjData (MotionRecord); with a
     reaction_solver (mjfinger.dynamics.reactions.ReactionSolver), the tendon paths and
-    segment accelerations the joint reactions need, from the same pass. The loop does
-    only what must be per frame: whole-array copies in MuJoCo's own DOF order."""
+    segment accelerations the joint reactions need, from the same pass. The frames run
+    in C where the compiled loop is available (mjfinger.dynamics.compiled: the same calls,
+    bit-identical arrays), else in Python; compiled_loop=False forces the Python loop."""
     m, d = finger.model, finger.data
     n = len(kin.t)
     if not (m.nq == m.nv == 4):
         raise ValueError("inverse_dynamics expects the 4-DOF finger model")
     # MuJoCo's qpos/dof order (mp_add first) from our JOINTS order, once for all frames
     inv_perm = np.argsort(finger.dofadr)
-    q = np.ascontiguousarray(kin.q[:, inv_perm])
-    v = np.ascontiguousarray(kin.v[:, inv_perm])
-    a = np.ascontiguousarray(kin.a[:, inv_perm])
+    q = np.ascontiguousarray(kin.q[:, inv_perm], dtype=float)
+    v = np.ascontiguousarray(kin.v[:, inv_perm], dtype=float)
+    a = np.ascontiguousarray(kin.a[:, inv_perm], dtype=float)
     mode = load_mode(load)
-    qfrc = np.zeros((n, m.nv))
-    passive = np.zeros((n, m.nv))
-    lengths = np.zeros((n, m.ntendon))
-    jdata = np.zeros((n, len(d.ten_J)))
-    point = np.zeros((n, 3))
-    point_J = np.zeros((n, 3, m.nv)) if mode != "none" else None
-    point_Jr = np.zeros((n, 3, m.nv)) if mode == "prescribed" else None
+    has_passive = bool(np.any(m.dof_damping) or np.any(m.jnt_stiffness) or np.any(m.tendon_stiffness)
+                       or np.any(m.tendon_damping) or np.any(m.dof_frictionloss))
+    out = {"qfrc": np.zeros((n, m.nv)), "passive": np.zeros((n, m.nv)), "len": np.zeros((n, m.ntendon)),
+           "tenJ": np.zeros((n, len(d.ten_J))), "point": np.zeros((n, 3)),
+           "jacp": np.zeros((n, 3, m.nv)) if mode != "none" else None,
+           "jacr": np.zeros((n, 3, m.nv)) if mode == "prescribed" else None}
     paths = reaction_solver.new_record(n) if reaction_solver is not None else None
+    if paths is not None:
+        out |= {"acc": paths.acc, "wobj": paths.obj, "wxpos": paths.pts, "wnum": paths.num}
+    point_id = load.pad_geom if mode == "plate" else load.tip_site
+    done = compiled_loop and compiled.record(
+        m, d, q, v, a, out if has_passive else {**out, "passive": None}, point_is_geom=mode == "plate",
+        point_id=point_id, body=load.distal_body, acc_bodies=reaction_solver.acc_bodies if paths is not None else None)
+    if not done:
+        _python_loop(finger, q, v, a, out, has_passive, mode, point_id, load.distal_body, reaction_solver, paths)
+    return MotionRecord(out["qfrc"], out["passive"], out["len"], out["tenJ"], out["point"], out["jacp"], paths,
+                        point_Jr=out["jacr"])
+
+
+def _python_loop(finger, q, v, a, out: dict, has_passive: bool, mode: str, point_id: int, body: int,
+                 reaction_solver, paths) -> None:
+    """record_motion's frames in Python, into out (the arrays compiled.record fills). The
+    loop does only what must be per frame: whole-array copies in MuJoCo's own DOF order."""
+    m, d = finger.model, finger.data
+    qfrc, passive, lengths, jdata, point = out["qfrc"], out["passive"], out["len"], out["tenJ"], out["point"]
+    point_J, point_Jr = out["jacp"], out["jacr"]
     # views into mjData bound once: attribute access builds a new array view each time
     d_qpos, d_qvel, d_qacc = d.qpos, d.qvel, d.qacc
     d_qfrc, d_passive, d_len, d_J = d.qfrc_inverse, d.qfrc_passive, d.ten_length, d.ten_J
-    d_point = d.geom_xpos[load.pad_geom] if mode == "plate" else d.site_xpos[load.tip_site]
-    has_passive = bool(np.any(m.dof_damping) or np.any(m.jnt_stiffness) or np.any(m.tendon_stiffness)
-                       or np.any(m.tendon_damping) or np.any(m.dof_frictionloss))
-    mj_inverse, mj_jac, body = mujoco.mj_inverse, mujoco.mj_jac, load.distal_body
+    d_point = d.geom_xpos[point_id] if mode == "plate" else d.site_xpos[point_id]
+    mj_inverse, mj_jac = mujoco.mj_inverse, mujoco.mj_jac
     jacr = np.zeros((3, m.nv))
-    for k in range(n):
+    for k in range(len(q)):
         d_qpos[:] = q[k]
         d_qvel[:] = v[k]
         d_qacc[:] = a[k]
@@ -122,7 +141,6 @@ def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=
             mj_jac(m, d, point_J[k], point_Jr[k] if point_Jr is not None else jacr, d_point, body)
         if paths is not None:
             reaction_solver.record_frame(paths, k)
-    return MotionRecord(qfrc, passive, lengths, jdata, point, point_J, paths, point_Jr=point_Jr)
 
 
 def inverse_dynamics(finger, kin: Kinematics, load: FingertipLoad, *, first_frame: int = 0,

@@ -70,8 +70,8 @@ class ReactionSolver:
         for b, g in self.group_of.items():
             self._group_index[b] = SEGMENTS.index(g)
         self._order = np.asarray(finger.tendon_ids)  # TENDONS order -> model tendon id
-        self._acc_bodies = [self.body[s] for s in SEGMENTS] + [self.link]
-        self._acc_mass = np.array([m.body_mass[b] for b in self._acc_bodies])
+        self.acc_bodies = [self.body[s] for s in SEGMENTS] + [self.link]
+        self._acc_mass = np.array([m.body_mass[b] for b in self.acc_bodies])
 
     def _tensions(self, F: np.ndarray, lu_origin: str) -> np.ndarray:
         """Path tensions in model tendon order (..., ntendon) from F (..., 11): FDP
@@ -165,7 +165,7 @@ class ReactionSolver:
         m, d = self.finger.model, self.finger.data
         mujoco.mj_rnePostConstraint(m, d)  # fills cacc (which includes -gravity)
         acc, body_obj = mujoco.mj_objectAcceleration, mujoco.mjtObj.mjOBJ_BODY
-        for i, b in enumerate(self._acc_bodies):
+        for i, b in enumerate(self.acc_bodies):
             acc(m, d, body_obj, b, out[i], 0)
 
     def _inertial(self, acc: np.ndarray) -> np.ndarray:

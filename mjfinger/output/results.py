@@ -19,6 +19,7 @@ from mjfinger import JOINTS, MUSCLES, TENDONS, __version__
 from mjfinger.config.experiment import Experiment
 from mjfinger.core.progress import StageProgress
 from mjfinger.core.status import SOLVED
+from mjfinger.dynamics.compiled import loop_status
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.pipeline import RunResult, combined_digest
 from mjfinger.io import frames as frames_mod
@@ -139,6 +140,7 @@ def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixt
         "inverse_dynamics": {
             "motion_digest": combined_digest(tot.motion_digests) if tot.motion_digests else "",
             "frames_reused": tot.motion_reused,
+            "loop": loop_status(),
             "reuse": "the load-free inverse-dynamics pass (mj_inverse per frame: joint moments of the motion, tendon "
                      "lengths and Jacobians, the load point's Jacobian, the reactions' paths) depends only on the "
                      "compiled model and the states; a run with the same motion_digest earlier in this process reuses it "

@@ -38,7 +38,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from mjfinger import __version__
-from mjfinger.core.assets import DATA_DIR, EXPERIMENTS_DIR, MODELS_DIR, PACKAGE_DIR, SOURCE_ROOT, source_root
+from mjfinger.core.assets import DATA_DIR, EXPERIMENTS_DIR, MODELS_DIR, PACKAGE_DIR, SOURCE_ROOT, cache_dir, source_root
 from mjfinger.core.errors import ArgumentParser, UserError
 from mjfinger.io.outdir import write_file_atomic
 
@@ -82,8 +82,7 @@ def _inputs(root: Path | None) -> list[tuple[str, Path]]:
 
 
 def _digest_cache_file() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")  # (never raises)
-    return Path(base) / "mjfinger" / "code-digests.json"
+    return cache_dir() / "code-digests.json"
 
 
 def _cached_digests(items: list[tuple[str, bytes]]) -> list[str]:

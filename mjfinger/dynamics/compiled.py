@@ -1,0 +1,165 @@
+"""The inverse-dynamics pass's frame loop in C: the same MuJoCo calls as the Python loop
+of mjfinger.dynamics.inverse.record_motion, without Python between them.
+
+Per frame the Python loop spends about as long setting the state and copying the
+results as mj_inverse itself takes (benchmarks/README.md). This loop makes the very
+calls in the very order - set qpos, qvel, qacc; mj_inverse; copy qfrc_inverse,
+qfrc_passive, the tendon lengths and sparse Jacobian values, the load point and its
+mj_jac; for the joint reactions mj_rnePostConstraint, mj_objectAcceleration of the four
+segment bodies and the wrap paths - so its arrays are bit-identical to the Python
+loop's (tests/test_compiled_loop.py compares them with np.array_equal).
+
+It is built on first use with the system C compiler against the headers and library
+of the installed mujoco wheel, into the user's cache folder (keyed by mujoco's version
+and this source), and loaded with ctypes, which releases the GIL during the call.
+Without a compiler, headers or a writable cache - or with MJFINGER_COMPILED_LOOP=0 -
+the Python loop runs instead; `loop_status()` says which, and why, and summary.json
+records it (inverse_dynamics.loop).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from mjfinger.core.assets import cache_dir
+
+ENV_SWITCH = "MJFINGER_COMPILED_LOOP"
+"""Environment variable: '0' runs the Python loop (for comparison and debugging)."""
+
+_SOURCE = r"""
+#include <string.h>
+#include <mujoco/mujoco.h>
+
+/* n frames of mj_inverse; every output pointer may be NULL (not recorded) except
+   qfrc, len, tenJ and point. States (n, nv) in MuJoCo's DOF order (nq == nv). */
+int mjf_record(const mjModel* m, mjData* d, int n,
+               const mjtNum* q, const mjtNum* v, const mjtNum* a,
+               mjtNum* qfrc, mjtNum* passive, mjtNum* len, mjtNum* tenJ, int nJ,
+               mjtNum* point, int point_is_geom, int point_id,
+               mjtNum* jacp, mjtNum* jacr, mjtNum* jacr_scratch, int body,
+               mjtNum* acc, const int* acc_bodies, int nacc,
+               int* wobj, mjtNum* wxpos, int* wnum) {
+  int nv = m->nv, nt = m->ntendon, nw = m->nwrap;
+  for (int k = 0; k < n; k++) {
+    mju_copy(d->qpos, q + (size_t)k * nv, nv);
+    mju_copy(d->qvel, v + (size_t)k * nv, nv);
+    mju_copy(d->qacc, a + (size_t)k * nv, nv);
+    mj_inverse(m, d);
+    mju_copy(qfrc + (size_t)k * nv, d->qfrc_inverse, nv);
+    if (passive) mju_copy(passive + (size_t)k * nv, d->qfrc_passive, nv);
+    mju_copy(len + (size_t)k * nt, d->ten_length, nt);
+    mju_copy(tenJ + (size_t)k * nJ, d->ten_J, nJ);
+    const mjtNum* p = point_is_geom ? d->geom_xpos + 3 * point_id : d->site_xpos + 3 * point_id;
+    mju_copy(point + (size_t)k * 3, p, 3);
+    if (jacp)
+      mj_jac(m, d, jacp + (size_t)k * 3 * nv, jacr ? jacr + (size_t)k * 3 * nv : jacr_scratch, p, body);
+    if (acc) {
+      mj_rnePostConstraint(m, d);
+      for (int i = 0; i < nacc; i++)
+        mj_objectAcceleration(m, d, mjOBJ_BODY, acc_bodies[i], acc + ((size_t)k * nacc + i) * 6, 0);
+      memcpy(wobj + (size_t)k * 2 * nw, d->wrap_obj, sizeof(int) * 2 * nw);
+      mju_copy(wxpos + (size_t)k * 6 * nw, d->wrap_xpos, 6 * nw);
+      memcpy(wnum + (size_t)k * nt, d->ten_wrapnum, sizeof(int) * nt);
+    }
+  }
+  return 0;
+}
+"""
+
+_state: dict[str, str] = {}
+
+
+def _build() -> tuple[ctypes.CDLL | None, str]:
+    """(the loaded library, 'compiled') or (None, why the Python loop runs)."""
+    if os.environ.get(ENV_SWITCH, "1") == "0":
+        return None, f"python ({ENV_SWITCH}=0)"
+    root = Path(mujoco.__file__).parent
+    header = root / "include" / "mujoco" / "mujoco.h"
+    libs = sorted(root.glob("libmujoco.so*")) or sorted(root.glob("libmujoco*.dylib"))
+    cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+    if cc is None:
+        return None, "python (no C compiler found)"
+    if not header.is_file() or not libs:
+        return None, "python (the mujoco wheel has no C headers or library)"
+    key = hashlib.sha256((mujoco.__version__ + _SOURCE).encode()).hexdigest()[:16]
+    folder = cache_dir()
+    lib = folder / f"inverse-loop-{mujoco.__version__}-{key}.so"
+    if not lib.is_file():
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            src = folder / f"inverse-loop-{key}.{os.getpid()}.c"
+            tmp = lib.with_name(f"{lib.name}.{os.getpid()}.tmp")
+            src.write_text(_SOURCE)
+            built = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(tmp), str(src), f"-I{root / 'include'}",
+                                    str(libs[0]), f"-Wl,-rpath,{root}"], capture_output=True, text=True)
+            src.unlink(missing_ok=True)
+            if built.returncode != 0:
+                tmp.unlink(missing_ok=True)
+                return None, f"python (the C loop did not build: {built.stderr.strip().splitlines()[-1][:160]})"
+            os.replace(tmp, lib)  # atomic: a process beside this one sees the whole library or none
+        except OSError as exc:
+            return None, f"python (the cache folder {folder} is not writable: {exc.strerror})"
+    try:
+        loaded = ctypes.CDLL(str(lib))
+    except OSError as exc:
+        return None, f"python (the built C loop does not load: {exc})"
+    fn = loaded.mjf_record
+    fn.restype = ctypes.c_int
+    P, I = ctypes.c_void_p, ctypes.c_int
+    fn.argtypes = [P, P, I, P, P, P, P, P, P, P, I, P, I, I, P, P, P, I, P, P, I, P, P, P]
+    return loaded, "compiled"
+
+
+@functools.cache
+def _library() -> ctypes.CDLL | None:
+    lib, why = _build()
+    _state["status"] = why
+    return lib
+
+
+def loop_status() -> str:
+    """'compiled', or 'python (why)': which frame loop record_motion runs."""
+    _library()
+    return _state["status"]
+
+
+def _ptr(x: np.ndarray | None) -> int | None:
+    return None if x is None else x.ctypes.data
+
+
+def record(model: mujoco.MjModel, data: mujoco.MjData, q: np.ndarray, v: np.ndarray, a: np.ndarray, out: dict,
+           *, point_is_geom: bool, point_id: int, body: int, acc_bodies: list[int] | None = None) -> bool:
+    """Run the C loop over the frames of q, v, a [(T, nv) C-contiguous float64, MuJoCo's
+    DOF order] into the preallocated C-contiguous arrays of `out`: 'qfrc', 'len', 'tenJ',
+    'point' (required), 'passive', 'jacp', 'jacr', and with acc_bodies 'acc', 'wobj' (int32),
+    'wxpos', 'wnum' (int32) - shapes as MotionRecord and PathRecord give them. False
+    (nothing written) when the C loop is unavailable or an array does not have the layout it
+    writes: the caller then runs the Python loop."""
+    lib = _library()
+    if lib is None:
+        return False
+    n = len(q)
+    arrays = [q, v, a] + [x for x in out.values() if x is not None]
+    if not all(x.flags.c_contiguous for x in arrays) or not all(x.dtype == np.float64 for x in (q, v, a)):
+        return False
+    if any(out.get(k) is not None and out[k].dtype != np.int32 for k in ("wobj", "wnum")):
+        return False
+    if acc_bodies is not None and (out["wobj"].size != n * 2 * model.nwrap or out["wxpos"].size != n * 6 * model.nwrap):
+        return False
+    bodies = np.asarray(acc_bodies or [], dtype=np.int32)
+    scratch = np.zeros(3 * model.nv)
+    lib.mjf_record(model._address, data._address, n, _ptr(q), _ptr(v), _ptr(a), _ptr(out["qfrc"]), _ptr(out.get("passive")),
+                   _ptr(out["len"]), _ptr(out["tenJ"]), out["tenJ"].shape[1], _ptr(out["point"]), int(point_is_geom),
+                   point_id, _ptr(out.get("jacp")), _ptr(out.get("jacr")), _ptr(scratch), body,
+                   _ptr(out.get("acc")) if acc_bodies is not None else None, _ptr(bodies), len(bodies),
+                   _ptr(out.get("wobj")), _ptr(out.get("wxpos")), _ptr(out.get("wnum")))
+    return True

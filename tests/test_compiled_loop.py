@@ -1,0 +1,65 @@
+"""The inverse-dynamics frame loop in C (mjfinger.dynamics.compiled) against the Python
+loop it replaces: the same MuJoCo calls in the same order, so every array must be equal
+bit for bit (np.array_equal, no tolerance), for each kind of load and with the joint
+reactions' paths and accelerations."""
+
+import numpy as np
+import pytest
+
+from mjfinger.config.experiment import load_experiment
+from mjfinger.dynamics import compiled, pipeline
+from mjfinger.dynamics.inverse import record_motion
+from mjfinger.dynamics.reactions import ReactionSolver
+from mjfinger.io.trajectory import euler_consistent_derivatives
+
+needs_c = pytest.mark.skipif(compiled.loop_status() != "compiled",
+                             reason=f"the compiled loop is not available here: {compiled.loop_status()}")
+
+
+def _setup(target, overrides):
+    exp = load_experiment(target, {"trajectory.duration_s": "0.25", **overrides} if target == "pinch" else overrides)
+    return pipeline._RunSetup(exp), exp
+
+
+@needs_c
+@pytest.mark.parametrize("target,overrides", [
+    ("pinch", {}),  # the plate: the pad's geom and its Jacobian
+    ("disc", {}),  # a prescribed force: the rotational Jacobian too
+    ("pinch", {"load.force_scale": "0", "model.joint.stiffness_Nm_per_rad.pip": "0.1"}),  # passive moments recorded
+])
+def test_the_c_loop_equals_the_python_loop_bit_for_bit(target, overrides):
+    setup, exp = _setup(target, overrides)
+    kin = euler_consistent_derivatives(exp.trajectory, 0, len(exp.trajectory.t))
+    solver = ReactionSolver(setup.finger)
+    c = record_motion(setup.finger, kin, setup.load, solver)
+    py = record_motion(setup.finger, kin, setup.load, ReactionSolver(setup.finger), compiled_loop=False)
+    for name in ("qfrc_inverse", "passive", "ten_length", "ten_J", "point", "point_J", "point_Jr"):
+        a, b = getattr(c, name), getattr(py, name)
+        assert (a is None) == (b is None), name
+        if a is not None:
+            assert np.array_equal(a, b), name
+    for name in ("obj", "pts", "num", "acc"):
+        assert np.array_equal(getattr(c.paths, name), getattr(py.paths, name)), name
+    assert np.any(c.qfrc_inverse != 0) and np.any(c.paths.acc != 0)  # something was written
+
+
+def test_the_switch_and_the_fallback_are_reported(monkeypatch):
+    """MJFINGER_COMPILED_LOOP=0 runs the Python loop and says so; the status always names
+    the loop that runs."""
+    status = compiled.loop_status()
+    assert status == "compiled" or status.startswith("python (")
+    monkeypatch.setenv(compiled.ENV_SWITCH, "0")
+    lib, why = compiled._build()
+    assert lib is None and why == f"python ({compiled.ENV_SWITCH}=0)"
+
+
+def test_an_array_of_another_layout_falls_back_to_python():
+    """A non-contiguous or wrongly typed array is never handed to C: record() declines."""
+    setup, exp = _setup("pinch", {})
+    m, d = setup.finger.model, setup.finger.data
+    q = np.zeros((3, 8))[:, ::2]  # not contiguous
+    out = {"qfrc": np.zeros((3, 4)), "len": np.zeros((3, m.ntendon)), "tenJ": np.zeros((3, len(d.ten_J))),
+           "point": np.zeros((3, 3))}
+    assert not compiled.record(m, d, q, q.copy(), q.copy(), out, point_is_geom=False, point_id=0, body=1)
+    qi = np.zeros((3, 4), dtype=np.int64)
+    assert not compiled.record(m, d, qi, qi, qi, out, point_is_geom=False, point_id=0, body=1)
