@@ -205,6 +205,32 @@ def test_trajectory_qp_reused_across_chunks_with_a_bounded_cache():
     assert cached[0] < cached[10**6]  # emptied: only the last call's sets remain
 
 
+def test_solvers_with_the_same_matrices_share_their_factorised_sets_and_others_do_not():
+    """A second solver of the same mechanism starts from the first one's table of
+    factorised active sets and gives the same answer bit for bit (the table holds the
+    same numbers a cold solver computes); a solver of another mechanism (another K, so
+    another block) never reads it; OSQP's optimum is the oracle for both."""
+    from mjfinger.dynamics.active_sets import ActiveSetTable
+    from mjfinger.dynamics.tendon_qp import TrajectoryQP
+
+    mech, frames = random_feasible_frames(40, seed=3)
+    W, tau, eps = (np.array([f[i] for f in frames]) for i in (1, 2, 3))
+    ActiveSetTable._shared.clear()
+    first = TrajectoryQP(mech)
+    F1, _, s1, _ = first.solve(W, tau, eps)
+    second = TrajectoryQP(mech)
+    assert second._table is first._table and len(second._set_index) > 0
+    F2, _, s2, _ = second.solve(W, tau, eps)
+    ActiveSetTable._shared.clear()
+    F0, _, s0, _ = TrajectoryQP(mech).solve(W, tau, eps)  # cold
+    assert s0 == s1 == s2 and np.array_equal(F1, F2) and np.array_equal(F0, F2)
+    other = TrajectoryQP(ExtensorMechanism(**{**mech.__dict__, "K": 2 * mech.K}))
+    assert other._table is not second._table
+    qp = TendonForceQP(mech)
+    ref = np.array([qp.solve(W[k], tau[k], *eps[k]).cost for k in range(len(W))])
+    np.testing.assert_allclose(mech.muscle_cost(F2), ref, rtol=1e-6, atol=1e-10)
+
+
 EDGE_FRAMES = [  # (posture as a fraction of the range, tau [N m], K [N/m]): found exploring
     ([0.9065575108285355, 0.6736451694162736, 1.0, 0.31637673536031197],
      [0.0, 0.07267313192855424, -0.01551351097976203, 0.1239299192394202], 0.001),

@@ -30,6 +30,7 @@ minimiser is unchanged.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 
 import numpy as np
 import osqp
@@ -37,6 +38,7 @@ import scipy.sparse as sp
 
 from mjfinger import MUSCLES
 from mjfinger.core.status import FrameStatus
+from mjfinger.dynamics.active_sets import ActiveSetTable
 from mjfinger.dynamics.extensor import (
     ALPHAS,
     N_F,
@@ -307,7 +309,8 @@ class TrajectoryQP:
     least 1 N; a degenerate active set meets its own constraints to DELTA times its
     multipliers, seen up to ~1e-8 of the force), so these counts change the time
     taken, never the answer; they were chosen by timing the built-in experiments. The
-    cache outlives a call: iter_pipeline's chunks reuse it. With reserves=True the
+    cache outlives a call and the solver: iter_pipeline's chunks, and every solver
+    with the same constant matrices in the process (a sweep's load cases), reuse it. With reserves=True the
     four reserve moments join w (their cost in Hw, an identity in At; no inequality).
     """
 
@@ -373,21 +376,28 @@ class TrajectoryQP:
         self._base = base
         self._bits = 1 << np.arange(m, dtype=np.int64)
         self._GX0 = G @ X0  # hz = h - GX0 eps
-        self._set_index: dict[int, int] = {}
-        # per cached active set: rows of the constant block's inverse that give w,
-        # [P | Q] (nw, nw + m), and its response to ha = h - GX0 eps on the active rows
-        self._PQ = np.zeros((64, nw, nw + m))
-        self._U0 = np.zeros((64, nw + m, 3))  # u0 = U0 (1, eps_RB, eps_UB)
+        # the factorised active sets depend only on these constant matrices: solvers with
+        # the same ones (a sweep's cases that change the load, a run's chunks) share them
+        self._key = hashlib.sha256(b"".join(np.ascontiguousarray(x).tobytes()
+                                            for x in (base, self.h, self._GX0, np.array([self.DELTA])))).hexdigest()
+        self._table = ActiveSetTable.shared(self._key, nw, m)
         self._delta4 = self.DELTA * np.eye(4)
 
+    @property
+    def _set_index(self) -> dict[int, int]:
+        return self._table.index
+
     # --- active sets -------------------------------------------------------------
-    def _sets(self, act: np.ndarray) -> np.ndarray:
-        """Cache index of each row's active set, act (B, m) bool -> (B,) int;
-        new sets are factorised together."""
+    def _sets(self, act: np.ndarray) -> tuple[np.ndarray, ActiveSetTable]:
+        """Cache index of each row's active set, act (B, m) bool -> ((B,) int, the table
+        they index); new sets are factorised together."""
         keys = (act @ self._bits).tolist()
-        index = self._set_index
-        ids = [index.get(k, -1) for k in keys]
-        if -1 in ids:
+        table = self._table
+        with table.lock:
+            index = table.index
+            ids = [index.get(k, -1) for k in keys]
+            if -1 not in ids:
+                return np.array(ids), table
             new_keys, first, seen = [], [], set()
             for j, (k, i) in enumerate(zip(keys, ids)):
                 if i < 0 and k not in seen:
@@ -395,9 +405,8 @@ class TrajectoryQP:
                     new_keys.append(k)
                     first.append(j)
             a = act[first]
-            new = first
             m, nw = self.m, self.nw
-            Kc = np.repeat(self._base[None], len(new), axis=0)
+            Kc = np.repeat(self._base[None], len(first), axis=0)
             fa = a.astype(float)
             Kc[:, :nw, nw:] *= fa[:, None, :]
             Kc[:, nw:, :nw] *= fa[:, :, None]
@@ -407,30 +416,23 @@ class TrajectoryQP:
                 Kinv = np.linalg.inv(Kc)
             except np.linalg.LinAlgError:  # an exactly singular set (never seen): least squares
                 Kinv = np.linalg.pinv(Kc)
-            start = len(index)
-            while start + len(new) > len(self._PQ):  # grow the cache
-                self._PQ = np.concatenate([self._PQ, np.zeros_like(self._PQ)])
-                self._U0 = np.concatenate([self._U0, np.zeros_like(self._U0)])
-            sl = slice(start, start + len(new))
-            self._PQ[sl] = Kinv[:, :nw, :]
             KA = Kinv[:, :, nw:] * fa[:, None, :]
-            self._U0[sl, :, 0] = KA @ self.h
-            self._U0[sl, :, 1:] = -KA @ self._GX0
-            for j, k in enumerate(new_keys):
-                index[k] = start + j
-            ids = [index[k] for k in keys]
-        return np.array(ids)
+            U0 = np.zeros((len(first), nw + m, 3))
+            U0[:, :, 0] = KA @ self.h
+            U0[:, :, 1:] = -KA @ self._GX0
+            table.add(new_keys, Kinv[:, :nw, :], U0)
+            return np.array([index[k] for k in keys]), table
 
     def _round(self, At, ct, hz, e1, act):
         """Solve B frames for their active sets: At (B, 4, nw), ct (B, 4), hz (B, m),
         e1 (B, 3, 1) = (1, eps_RB, eps_UB), act (B, m) -> w (B, nw), ok (B,) whether
         the KKT conditions hold, add (B, m) / drop (B, m): the violations (0 where none)."""
         nw = self.nw
-        g = self._sets(act)
-        APQ = At @ self._PQ[g]  # (B, 4, nw + m): At [P | Q]
+        g, table = self._sets(act)
+        APQ = At @ table.PQ[g]  # (B, 4, nw + m): At [P | Q]
         M = APQ[:, :, :nw] @ np.transpose(At, (0, 2, 1))
         M += self._delta4
-        u0 = (self._U0[g] @ e1)[..., 0]  # (Q ha, -C^-1 ha)
+        u0 = (table.U0[g] @ e1)[..., 0]  # (Q ha, -C^-1 ha)
         rhs = At @ u0[:, :nw, None] - ct[..., None]
         try:
             lam = np.linalg.solve(M, rhs)[..., 0]
@@ -528,7 +530,7 @@ class TrajectoryQP:
         T_ = len(W)
         m = self.m
         if len(self._set_index) > self.MAX_CACHED_SETS:  # a long, restless run: start the cache afresh
-            self._set_index.clear()
+            self._table = ActiveSetTable.shared(self._key, self.nw, self.m, fresh=True)  # (another solver keeps its own)
         At = np.einsum("tji,jk->tik", W, self.Z[:N_F]) + self._At_reserve  # (T, 4, nw): W^T Z (+ reserves)
         x0 = eps @ self.X0.T  # (T, n): the bands' elastic part
         ct = tau - np.einsum("tji,tj->ti", W, x0[:, :N_F])
