@@ -14,6 +14,10 @@ Without the opensim package the OpenSim rows are skipped with a message (pip ins
 'mjfinger[opensim]'); without a C compiler the compiled-loop row is.
 """
 
+from mjfinger.core.blas import blas_threads_setting, hold_blas_to_one_thread
+
+hold_blas_to_one_thread()  # as the mjfinger command does, before numpy loads
+
 import datetime
 import json
 import os
@@ -30,7 +34,9 @@ import numpy as np
 
 from mjfinger import JOINTS, TENDONS
 from mjfinger.config.experiment import load_experiment
+from mjfinger.dynamics.active_sets import ActiveSetTable
 from mjfinger.dynamics.analysis_model import build_analysis_finger
+from mjfinger.dynamics.compiled import loop_status
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.inverse import inverse_dynamics, record_motion
 from mjfinger.dynamics.pipeline import make_load, run_pipeline
@@ -42,6 +48,7 @@ from mjfinger.output.results import write_results
 
 HERE = Path(__file__).resolve().parent
 REPEAT = 3  # best of
+FLOOR_REPEAT = 9  # best of, for the rows set against the compiled loop (this machine's speed varies from second to second)
 
 C_LOOP = r"""
 #include <stdio.h>
@@ -207,29 +214,44 @@ def main(duration: float | None = None) -> dict:
     t_bare, _ = best_of(bare_loop)
     free = type(load)(finger)  # no load: the pass OpenSim's solver loop is compared with
     t_id_free, inv_free = best_of(lambda: inverse_dynamics(finger, kin, free))
-    t_id, inv = best_of(lambda: inverse_dynamics(finger, kin, load, motion=record_motion(finger, kin, load)))
+    t_id, inv = best_of(lambda: inverse_dynamics(finger, kin, load, motion=record_motion(finger, kin, load)), FLOOR_REPEAT)
 
     def pipeline():
         i2 = inverse_dynamics(finger, kin, load)
         E, W = compose_moment_arms(-(i2.ten_length - finger.L0), -i2.ten_jacobian, **reading)
         return TrajectoryQP(mech).solve(W, i2.tau, band_epsilons(E, exp.params.value("model.epsilon_reading")))
 
-    t_pipe, _ = best_of(pipeline)
+    def cold(fn):  # as a run's first solve: no factorised active set in the process yet
+        def run():
+            ActiveSetTable.clear_shared()
+            return fn()
+        return run
+
     E, W = compose_moment_arms(-(inv.ten_length - finger.L0), -inv.ten_jacobian, **reading)
     eps = band_epsilons(E, exp.params.value("model.epsilon_reading"))
-    t_qp, _ = best_of(lambda: TrajectoryQP(mech).solve(W, inv.tau, eps))
+    with tempfile.TemporaryDirectory() as d:
+        c_before = compiled_loop(finger, kin, Path(d))
+    t_pipe, _ = best_of(cold(pipeline), FLOOR_REPEAT)
+    t_pipe_shared, _ = best_of(pipeline, FLOOR_REPEAT)
+    t_qp, _ = best_of(cold(lambda: TrajectoryQP(mech).solve(W, inv.tau, eps)), FLOOR_REPEAT)
+    t_qp_shared, _ = best_of(lambda: TrajectoryQP(mech).solve(W, inv.tau, eps), FLOOR_REPEAT)
     result = {"date": datetime.date.today().isoformat(), "machine": platform.platform(), "frames": n,
-              "mujoco_version": mujoco.__version__,
+              "mujoco_version": mujoco.__version__, "inverse_dynamics_loop": loop_status(), "blas_threads": blas_threads_setting(),
               "python_mj_inverse_frames_per_s": n / t_bare,
               "id_stage_frames_per_s": n / t_id, "id_stage_no_load_frames_per_s": n / t_id_free,
-              "tendon_forces_frames_per_s": n / t_qp, "pipeline_frames_per_s": n / t_pipe}
+              "tendon_forces_frames_per_s": n / t_qp, "tendon_forces_shared_sets_frames_per_s": n / t_qp_shared,
+              "pipeline_frames_per_s": n / t_pipe, "pipeline_shared_sets_frames_per_s": n / t_pipe_shared}
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         c = compiled_loop(finger, kin, tmp)
-        if c is not None:
-            result["compiled_mj_inverse_frames_per_s"] = c["frames_per_s"]
-            result["ratio_pipeline_vs_compiled_loop"] = result["pipeline_frames_per_s"] / c["frames_per_s"]
-            result["ratio_id_stage_vs_compiled_loop"] = result["id_stage_frames_per_s"] / c["frames_per_s"]
+        if c is not None and c_before is not None:
+            # the floor at its fastest of the two measurements (before and after the pipeline's): the ratios are
+            # conservative when the machine's speed drifts during the run
+            floor = max(c["frames_per_s"], c_before["frames_per_s"])
+            result["compiled_mj_inverse_frames_per_s"] = floor
+            result["ratio_pipeline_vs_compiled_loop"] = result["pipeline_frames_per_s"] / floor
+            result["ratio_pipeline_shared_sets_vs_compiled_loop"] = result["pipeline_shared_sets_frames_per_s"] / floor
+            result["ratio_id_stage_vs_compiled_loop"] = result["id_stage_frames_per_s"] / floor
         run_dir = tmp / "run"
         write_results(run_pipeline(exp), run_dir, video=False, figures=False)
         tau_noload = inv_free.tau

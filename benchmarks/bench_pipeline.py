@@ -1,5 +1,9 @@
 """Run `mjfinger bench` and save its JSON as benchmarks/results-<date>.json."""
 
+from mjfinger.core.blas import hold_blas_to_one_thread
+
+hold_blas_to_one_thread()  # as the mjfinger command does, before numpy loads
+
 import datetime
 import json
 import sys

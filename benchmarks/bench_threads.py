@@ -8,6 +8,10 @@ the speed-up measured in the same run and saves benchmarks/threads-<date>.json.
     python benchmarks/bench_threads.py [--seconds 50]
 """
 
+from mjfinger.core.blas import blas_threads_setting, hold_blas_to_one_thread
+
+hold_blas_to_one_thread()  # as the mjfinger command does, before numpy loads
+
 import argparse
 import datetime
 import filecmp
@@ -94,7 +98,7 @@ if __name__ == "__main__":
         stages = {t: json.loads((o / "summary.json").read_text())["solver"]["stage_seconds"] for t, o in ((1, o1), (2, o2))}
     print(f"  mjfinger run --no-video: 1 worker {c1:.1f} s, 2 workers {c2:.1f} s, {c1 / c2:.2f}x; frames.csv identical: {same}")
     result = {"date": datetime.date.today().isoformat(), "machine": platform.platform(), "cores": usable_cores(),
-              "frames": n, "mujoco_version": mujoco.__version__,
+              "frames": n, "mujoco_version": mujoco.__version__, "blas_threads": blas_threads_setting(),
               "gil_probe_speedup_2_threads": probe,
               "pipeline_s": {"1": one, "2": two}, "pipeline_speedup_2_threads": one / two,
               "command_s": {"1": c1, "2": c2}, "command_speedup_2_threads": c1 / c2,

@@ -77,13 +77,20 @@ def tables() -> str:
         L += [f"### Against the peers and the engine's floor ({p.name}, `python benchmarks/bench_peers.py`)", "",
               f"The built-in pinch, {r['frames']} frames, one process, every row measured in the same run "
               f"(mujoco {r['mujoco_version']}" + (f", OpenSim {r['opensim']['opensim_version']}" if "opensim" in r else "")
-              + ").", "", "| what | frames/s | ratio |", "|---|---|---|"]
+              + ")" + (f"; mjfinger's frame loop: {r['inverse_dynamics_loop']}" if "inverse_dynamics_loop" in r else "")
+              + ".", "", "| what | frames/s | ratio |", "|---|---|---|"]
         if "compiled_mj_inverse_frames_per_s" in r:
             L += [f"| mj_inverse in a compiled C loop (the engine's floor) | {r['compiled_mj_inverse_frames_per_s']:,.0f} | 1 |",
                   f"| mjfinger ID stage (mj_inverse, tendon lengths and Jacobians, the load) | "
                   f"{r['id_stage_frames_per_s']:,.0f} | {r['ratio_id_stage_vs_compiled_loop']:.2f} of the C loop |",
-                  f"| **mjfinger pipeline (ID + moment arms + tendon forces)** | **{r['pipeline_frames_per_s']:,.0f}** | "
-                  f"**{r['ratio_pipeline_vs_compiled_loop']:.2f} of the C loop** |"]
+                  f"| **mjfinger pipeline (ID + moment arms + tendon forces), a run's first solve** | "
+                  f"**{r['pipeline_frames_per_s']:,.0f}** | **{r['ratio_pipeline_vs_compiled_loop']:.2f} of the C loop** |"]
+            if "pipeline_shared_sets_frames_per_s" in r:
+                L += [f"| mjfinger pipeline, the active sets factorised by an earlier solver (a sweep's later cases, "
+                      f"a run's later chunks) | {r['pipeline_shared_sets_frames_per_s']:,.0f} | "
+                      f"{r['ratio_pipeline_shared_sets_vs_compiled_loop']:.2f} of the C loop |",
+                      f"| tendon forces alone, first solve / sets shared | {r['tendon_forces_frames_per_s']:,.0f} / "
+                      f"{r['tendon_forces_shared_sets_frames_per_s']:,.0f} | |"]
         if "opensim" in r:
             o = r["opensim"]
             L += [f"| OpenSim InverseDynamicsSolver, per state from Python (no load) | {o['id_solver_frames_per_s']:,.0f} | "
@@ -99,15 +106,23 @@ def tables() -> str:
     p = newest("threads")
     if p is not None:
         r = json.loads(p.read_text())
-        L += [f"### A long trial on two threads ({p.name}, `python benchmarks/bench_threads.py`)", "",
-              f"The pinch held to {r['frames']:,} frames, {r['cores']} cores, `mjfinger run --threads N` in the same run.", "",
-              "| what | 1 thread | 2 threads | speed-up |", "|---|---|---|---|",
+        L += [f"### A long trial on two workers ({p.name}, `python benchmarks/bench_threads.py`)", "",
+              f"The pinch held to {r['frames']:,} frames, {r['cores']} cores, `mjfinger run --threads N` in the same run. "
+              "The workers are processes forked from the run: they compute the chunks and format their frames.csv "
+              "rows, and the figures are drawn by as many processes.", "",
+              "| what | 1 worker | 2 workers | speed-up |", "|---|---|---|---|",
               f"| pipeline (ID, moment arms, tendon forces, reactions) | {r['pipeline_s']['1']:.2f} s | "
               f"{r['pipeline_s']['2']:.2f} s | {r['pipeline_speedup_2_threads']:.2f}x |",
               f"| `mjfinger run --no-video` (frames.csv and figures included) | {r['command_s']['1']:.1f} s | "
               f"{r['command_s']['2']:.1f} s | {r['command_speedup_2_threads']:.2f}x |", "",
-              f"Bare mj_inverse calls on two threads: {r['gil_probe_speedup_2_threads']:.2f}x one thread (the bindings "
-              f"release the GIL during the call). frames.csv identical: {'yes' if r['frames_csv_identical'] else 'NO'}.", ""]
+              f"frames.csv identical: {'yes' if r['frames_csv_identical'] else 'NO'}."]
+        if "stage_seconds" in r:
+            one, two = r["stage_seconds"]["1"], r["stage_seconds"]["2"]
+            L[-1] += (" Per stage (seconds, summed over the workers: summary.json `stage_seconds`), one worker / two: "
+                      + ", ".join(f"{k.replace('_', ' ')} {one[k]:.2f} / {two[k]:.2f}" for k in one if k in two) + ".")
+        L[-1] += (f" Bare mj_inverse calls on two threads: {r['gil_probe_speedup_2_threads']:.2f}x one thread (the "
+                  "bindings release the GIL during the call).")
+        L += [""]
     p = newest("memory")
     if p is not None:
         m = json.loads(p.read_text())

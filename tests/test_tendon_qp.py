@@ -215,13 +215,13 @@ def test_solvers_with_the_same_matrices_share_their_factorised_sets_and_others_d
 
     mech, frames = random_feasible_frames(40, seed=3)
     W, tau, eps = (np.array([f[i] for f in frames]) for i in (1, 2, 3))
-    ActiveSetTable._shared.clear()
+    ActiveSetTable.clear_shared()
     first = TrajectoryQP(mech)
     F1, _, s1, _ = first.solve(W, tau, eps)
     second = TrajectoryQP(mech)
     assert second._table is first._table and len(second._set_index) > 0
     F2, _, s2, _ = second.solve(W, tau, eps)
-    ActiveSetTable._shared.clear()
+    ActiveSetTable.clear_shared()
     F0, _, s0, _ = TrajectoryQP(mech).solve(W, tau, eps)  # cold
     assert s0 == s1 == s2 and np.array_equal(F1, F2) and np.array_equal(F0, F2)
     other = TrajectoryQP(ExtensorMechanism(**{**mech.__dict__, "K": 2 * mech.K}))

@@ -42,6 +42,12 @@ class ActiveSetTable:
                 cls._shared.popitem(last=False)
             return table
 
+    @classmethod
+    def clear_shared(cls) -> None:
+        """Forget every shared table (the next solver starts cold, as a run's first does)."""
+        with cls._shared_lock:
+            cls._shared.clear()
+
     def add(self, keys: list[int], PQ: np.ndarray, U0: np.ndarray) -> None:
         """Append factorised sets (under self.lock)."""
         start = len(self.index)

@@ -14,6 +14,7 @@ import tempfile
 from pathlib import Path
 
 import mujoco
+import numpy as np
 
 from mjfinger import JOINTS
 from mjfinger.core.errors import UserError
@@ -103,14 +104,10 @@ def apply_body_parameters(model: mujoco.MjModel, params: ParameterSet) -> None:
 
 
 def model_binary(model: mujoco.MjModel) -> bytes:
-    fd, name = tempfile.mkstemp(suffix=".mjb")
-    os.close(fd)
-    path = Path(name)
-    try:
-        mujoco.mj_saveModel(model, str(path), None)
-        return path.read_bytes()
-    finally:
-        path.unlink(missing_ok=True)
+    """The compiled model as MuJoCo's binary (.mjb) bytes, written to memory."""
+    buf = np.empty(mujoco.mj_sizeModel(model), dtype=np.uint8)
+    mujoco.mj_saveModel(model, None, buf)
+    return buf.tobytes()
 
 
 def saved_xml(model: mujoco.MjModel) -> str:

@@ -28,9 +28,12 @@ import numpy as np
 from mujoco import rollout
 
 from mjfinger.config.experiment import load_experiment
+from mjfinger.core.blas import blas_threads_setting
 from mjfinger.core.errors import ReplayDiverged
+from mjfinger.dynamics.active_sets import ActiveSetTable
 from mjfinger.dynamics.analysis_model import build_analysis_finger
 from mjfinger.dynamics.capability import CapabilityProblem
+from mjfinger.dynamics.compiled import loop_status
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.inverse import inverse_dynamics
 from mjfinger.dynamics.paper_slsqp import PaperSLSQP
@@ -54,6 +57,13 @@ def _best_of(fn, repeat=3):
         out = fn()
         best = min(best, time.perf_counter() - t0)
     return best, out
+
+
+def _cold_solver(mech: ExtensorMechanism) -> TrajectoryQP:
+    """A solver as a run's first: no factorised active set shared from an earlier one
+    (the figures are a single run's, comparable with earlier benchmark JSON)."""
+    ActiveSetTable.clear_shared()
+    return TrajectoryQP(mech)
 
 
 def _bench_capability(params) -> tuple[float, float, dict]:
@@ -146,7 +156,7 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
     t_qp_each, forces_each = _best_of(lambda: TendonForceQP(mech).solve_frames(W, inv.tau, eps))
     t_qp_raw, _ = _best_of(lambda: TendonForceQP(mech, certify=False).solve_frames(W, inv.tau, eps))
     sols = [forces_each.frame(k, mech) for k in range(n)]
-    t_qp, (F_tr, _, st_tr, info) = _best_of(lambda: TrajectoryQP(mech).solve(W, inv.tau, eps))
+    t_qp, (F_tr, _, st_tr, info) = _best_of(lambda: _cold_solver(mech).solve(W, inv.tau, eps))
 
     log("bench: SLSQP (the paper's formulation) ...")
     sl = PaperSLSQP(mech)
@@ -163,7 +173,7 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
     def pipeline():
         inv2, (E2, W2) = id_and_arms()
         e2 = band_epsilons(E2, params.value("model.epsilon_reading"))
-        return TrajectoryQP(mech).solve(W2, inv2.tau, e2)
+        return _cold_solver(mech).solve(W2, inv2.tau, e2)
 
     t_pipe, _ = _best_of(pipeline, repeat=2)
 
@@ -213,7 +223,8 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
         "cost_batched_vs_osqp_every_frame_relative_max": rel_osqp,
         "targets": {"pipeline_frames_per_s": 20000, "ratio_osqp_vs_slsqp": 30, "capability_direction_ms": 5,
                     "capability_polytope_s": 0.5},
-        "machine": {"python": sys.version.split()[0], "mujoco": mujoco.__version__, "cores_used": 1},
+        "machine": {"python": sys.version.split()[0], "mujoco": mujoco.__version__, "cores_used": 1,
+                    "blas_threads": blas_threads_setting(), "inverse_dynamics_loop": loop_status()},
         "note": "replay_realtime_factor = simulated seconds per wall-clock second of the 60 Hz feedback replay (Python "
                 "steps), including the stability analysis; the open-loop factors time the simulation alone on the first "
                 "open_loop_timed_s of the pinch, beside bare mujoco.rollout of the same model, controls and initial state; "
