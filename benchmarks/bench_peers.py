@@ -2,7 +2,8 @@
 dynamics (InverseDynamicsSolver per state, and InverseDynamicsTool on the exported
 files) and its StaticOptimization (AnalyzeTool) against mjfinger's inverse-dynamics stage
 and tendon-force solve; and MuJoCo's own floor, a compiled loop of mj_inverse (the
-bench's C loop, built here with the system C compiler against the installed mujoco)
+bench's C loop, built here with the system C compiler against the installed mujoco and
+called in this process, interleaved with the stages it is compared with)
 against the pipeline. Prints the figures with their ratios and saves them as
 benchmarks/peers-<date>.json.
 
@@ -18,6 +19,7 @@ from mjfinger.core.blas import blas_threads_setting, hold_blas_to_one_thread
 
 hold_blas_to_one_thread()  # as the mjfinger command does, before numpy loads
 
+import ctypes
 import datetime
 import json
 import os
@@ -48,35 +50,19 @@ from mjfinger.output.results import write_results
 
 HERE = Path(__file__).resolve().parent
 REPEAT = 3  # best of
-FLOOR_REPEAT = 9  # best of, for the rows set against the compiled loop (this machine's speed varies from second to second)
+FLOOR_REPEAT = 15  # rounds of the rows set against the compiled loop, interleaved (interleaved_best)
 
 C_LOOP = r"""
-#include <stdio.h>
-#include <stdlib.h>
-#include <time.h>
 #include <mujoco/mujoco.h>
-/* mj_inverse over the frames of states.bin (n x 3 x nv doubles: qpos, qvel, qacc), best of 5 */
-int main(int argc, char** argv) {
-  char err[1000];
-  mjModel* m = mj_loadModel(argv[1], NULL);
-  if (!m) { fprintf(stderr, "load failed\n"); return 1; }
-  mjData* d = mj_makeData(m);
-  FILE* f = fopen(argv[2], "rb"); int n = atoi(argv[3]); int nv = m->nv;
-  double* s = (double*)malloc(sizeof(double) * n * 3 * nv);
-  if (fread(s, sizeof(double), n * 3 * nv, f) != (size_t)(n * 3 * nv)) return 2;
-  double best = 1e30, sum = 0;
-  for (int r = 0; r < 5; r++) {
-    struct timespec a, b; clock_gettime(CLOCK_MONOTONIC, &a);
-    for (int k = 0; k < n; k++) {
-      mju_copy(d->qpos, s + (3 * k) * nv, nv); mju_copy(d->qvel, s + (3 * k + 1) * nv, nv);
-      mju_copy(d->qacc, s + (3 * k + 2) * nv, nv);
-      mj_inverse(m, d); sum += d->qfrc_inverse[0];
-    }
-    clock_gettime(CLOCK_MONOTONIC, &b);
-    double t = (b.tv_sec - a.tv_sec) + 1e-9 * (b.tv_nsec - a.tv_nsec); if (t < best) best = t;
+/* bare mj_inverse over n states (n x 3 x nv doubles: qpos, qvel, qacc), nothing recorded */
+double mjb_inverse_loop(const mjModel* m, mjData* d, const double* s, int n) {
+  int nv = m->nv; double sum = 0;
+  for (int k = 0; k < n; k++) {
+    mju_copy(d->qpos, s + (3 * k) * nv, nv); mju_copy(d->qvel, s + (3 * k + 1) * nv, nv);
+    mju_copy(d->qacc, s + (3 * k + 2) * nv, nv);
+    mj_inverse(m, d); sum += d->qfrc_inverse[0];
   }
-  printf("%.9f %.17g\n", best, sum);
-  return 0;
+  return sum;
 }
 """
 
@@ -90,8 +76,10 @@ def best_of(fn, repeat=REPEAT):
     return best, out
 
 
-def compiled_loop(finger, kin, tmp: Path) -> dict | None:
-    """The C loop's frames/s of mj_inverse on the run's model and states, or None (why printed)."""
+def compiled_loop(finger, kin, tmp: Path):
+    """A function running one pass of the C loop of bare mj_inverse over the run's states
+    on the run's model, built here as a library and called in this process (ctypes), so it
+    is timed interleaved with mjfinger's stages; or None (why printed)."""
     cc = shutil.which("cc") or shutil.which("gcc")
     root = Path(mujoco.__file__).parent
     header = root / "include" / "mujoco" / "mujoco.h"
@@ -100,20 +88,29 @@ def compiled_loop(finger, kin, tmp: Path) -> dict | None:
         print("compiled loop: skipped (no C compiler, or the mujoco wheel has no headers/library)")
         return None
     (tmp / "loop.c").write_text(C_LOOP)
-    lib = libs[0]
-    build = subprocess.run([cc, "-O2", "-o", str(tmp / "loop"), str(tmp / "loop.c"), f"-I{root / 'include'}", str(lib),
-                            f"-Wl,-rpath,{root}"], capture_output=True, text=True)
+    build = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(tmp / "loop.so"), str(tmp / "loop.c"),
+                            f"-I{root / 'include'}", str(libs[0]), f"-Wl,-rpath,{root}"], capture_output=True, text=True)
     if build.returncode != 0:
         print(f"compiled loop: skipped (build failed: {build.stderr.strip()[:200]})")
         return None
+    fn = ctypes.CDLL(str(tmp / "loop.so")).mjb_inverse_loop
+    fn.restype, fn.argtypes = ctypes.c_double, [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
     perm = np.argsort(finger.dofadr)
-    states = np.stack([kin.q[:, perm], kin.v[:, perm], kin.a[:, perm]], axis=1)  # (n, 3, nv), MuJoCo order
-    (tmp / "states.bin").write_bytes(np.ascontiguousarray(states).tobytes())
-    mujoco.mj_saveModel(finger.model, str(tmp / "model.mjb"), None)
-    out = subprocess.run([str(tmp / "loop"), str(tmp / "model.mjb"), str(tmp / "states.bin"), str(len(kin.t))],
-                         capture_output=True, text=True, check=True)
-    seconds = float(out.stdout.split()[0])
-    return {"frames_per_s": len(kin.t) / seconds, "compiler": Path(cc).name}
+    states = np.ascontiguousarray(np.stack([kin.q[:, perm], kin.v[:, perm], kin.a[:, perm]], axis=1))  # (n, 3, nv)
+    data = mujoco.MjData(finger.model)
+    return lambda: fn(finger.model._address, data._address, states.ctypes.data, len(kin.t))
+
+
+def interleaved_best(fns: dict, repeat: int) -> dict:
+    """Best time of each function over `repeat` rounds, one call of each per round: the
+    machine's speed drifts from second to second, and each round sees it alike."""
+    best = dict.fromkeys(fns, float("inf"))
+    for _ in range(repeat):
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            best[k] = min(best[k], time.perf_counter() - t0)
+    return best
 
 
 def opensim_rows(run_dir: Path, finger, kin, tau_mj_noload: np.ndarray, f_max: dict[str, float]) -> dict | None:
@@ -214,7 +211,7 @@ def main(duration: float | None = None) -> dict:
     t_bare, _ = best_of(bare_loop)
     free = type(load)(finger)  # no load: the pass OpenSim's solver loop is compared with
     t_id_free, inv_free = best_of(lambda: inverse_dynamics(finger, kin, free))
-    t_id, inv = best_of(lambda: inverse_dynamics(finger, kin, load, motion=record_motion(finger, kin, load)), FLOOR_REPEAT)
+    inv = inverse_dynamics(finger, kin, load)
 
     def pipeline():
         i2 = inverse_dynamics(finger, kin, load)
@@ -230,24 +227,23 @@ def main(duration: float | None = None) -> dict:
     E, W = compose_moment_arms(-(inv.ten_length - finger.L0), -inv.ten_jacobian, **reading)
     eps = band_epsilons(E, exp.params.value("model.epsilon_reading"))
     with tempfile.TemporaryDirectory() as d:
-        c_before = compiled_loop(finger, kin, Path(d))
-    t_pipe, _ = best_of(cold(pipeline), FLOOR_REPEAT)
-    t_pipe_shared, _ = best_of(pipeline, FLOOR_REPEAT)
-    t_qp, _ = best_of(cold(lambda: TrajectoryQP(mech).solve(W, inv.tau, eps)), FLOOR_REPEAT)
-    t_qp_shared, _ = best_of(lambda: TrajectoryQP(mech).solve(W, inv.tau, eps), FLOOR_REPEAT)
-    result = {"date": datetime.date.today().isoformat(), "machine": platform.platform(), "frames": n,
-              "mujoco_version": mujoco.__version__, "inverse_dynamics_loop": loop_status(), "blas_threads": blas_threads_setting(),
-              "python_mj_inverse_frames_per_s": n / t_bare,
-              "id_stage_frames_per_s": n / t_id, "id_stage_no_load_frames_per_s": n / t_id_free,
-              "tendon_forces_frames_per_s": n / t_qp, "tendon_forces_shared_sets_frames_per_s": n / t_qp_shared,
-              "pipeline_frames_per_s": n / t_pipe, "pipeline_shared_sets_frames_per_s": n / t_pipe_shared}
-    with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        c = compiled_loop(finger, kin, tmp)
-        if c is not None and c_before is not None:
-            # the floor at its fastest of the two measurements (before and after the pipeline's): the ratios are
-            # conservative when the machine's speed drifts during the run
-            floor = max(c["frames_per_s"], c_before["frames_per_s"])
+        c_loop = compiled_loop(finger, kin, tmp)
+        stages = {"id": lambda: inverse_dynamics(finger, kin, load, motion=record_motion(finger, kin, load)),
+                  "pipeline": cold(pipeline), "pipeline_shared": pipeline,
+                  "qp": cold(lambda: TrajectoryQP(mech).solve(W, inv.tau, eps)),
+                  "qp_shared": lambda: TrajectoryQP(mech).solve(W, inv.tau, eps)}
+        if c_loop is not None:
+            stages["c_loop"] = c_loop
+        t = interleaved_best(stages, FLOOR_REPEAT)
+        result = {"date": datetime.date.today().isoformat(), "machine": platform.platform(), "frames": n,
+                  "mujoco_version": mujoco.__version__, "inverse_dynamics_loop": loop_status(),
+                  "blas_threads": blas_threads_setting(), "python_mj_inverse_frames_per_s": n / t_bare,
+                  "id_stage_frames_per_s": n / t["id"], "id_stage_no_load_frames_per_s": n / t_id_free,
+                  "tendon_forces_frames_per_s": n / t["qp"], "tendon_forces_shared_sets_frames_per_s": n / t["qp_shared"],
+                  "pipeline_frames_per_s": n / t["pipeline"], "pipeline_shared_sets_frames_per_s": n / t["pipeline_shared"]}
+        if c_loop is not None:
+            floor = n / t["c_loop"]
             result["compiled_mj_inverse_frames_per_s"] = floor
             result["ratio_pipeline_vs_compiled_loop"] = result["pipeline_frames_per_s"] / floor
             result["ratio_pipeline_shared_sets_vs_compiled_loop"] = result["pipeline_shared_sets_frames_per_s"] / floor
