@@ -5,7 +5,7 @@ pass shared) and an uncertainty sweep (every case its own model); the marginal c
 the start-up. Prints cases per second and per core, and the ratio to one
 process in the same run, and saves them as benchmarks/sweep-<date>.json.
 
-    python benchmarks/bench_sweep.py [--cases 200]
+    python benchmarks/bench_sweep.py [--cases 200] [--repeat 2]
 """
 
 import argparse
@@ -37,7 +37,7 @@ def sweep_file(tmp: Path, kind: str, cases: int, outputs: str, reactions: bool) 
 
 def run(tmp: Path, kind: str, cases: int, jobs: int, outputs: str, reactions: bool) -> float:
     sweep = sweep_file(tmp, kind, cases, outputs, reactions)
-    out = tmp / f"b_{sweep.stem}_{jobs}"
+    out = Path(tempfile.mkdtemp(dir=tmp)) / f"b_{sweep.stem}_{jobs}"  # a fresh folder: a batch resumes into an old one
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-m", "mjfinger", "batch", str(sweep), "--out", str(out), "--jobs", str(jobs)],
                    check=True, capture_output=True)
@@ -63,6 +63,7 @@ def time_to_first_case(tmp: Path) -> float:
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--cases", type=int, default=200)
+    ap.add_argument("--repeat", type=int, default=2, help="runs of each batch, the best kept (default 2)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
@@ -76,7 +77,12 @@ if __name__ == "__main__":
         for kind in ("load", "uncertainty"):
             for outputs, reactions in (("full", True), ("summary", True), ("summary", False)):
                 for jobs in (1, 2):
-                    t = run(tmp, kind, args.cases, jobs, outputs, reactions)
+                    marginal_row = outputs == "summary" and jobs == 1 and args.cases > 1
+                    t, one = float("inf"), float("inf")
+                    for _ in range(args.repeat):  # best of: the machine's speed drifts; the N-case and 1-case runs alternate
+                        t = min(t, run(tmp, kind, args.cases, jobs, outputs, reactions))
+                        if marginal_row:
+                            one = min(one, run(tmp, kind, 1, 1, outputs, reactions))
                     rate = args.cases / t
                     base = base or rate
                     rows.append({"sweep": kind, "outputs": outputs, "reactions": reactions, "jobs": jobs, "wall_s": t,
@@ -84,20 +90,20 @@ if __name__ == "__main__":
                                  "ms_per_case_per_core": 1e3 * jobs / rate, "vs_first_row": rate / base})
                     print(f"  {kind:<11} outputs={outputs:<8} reactions={str(reactions):<5} jobs={jobs}: {t:6.1f} s, "
                           f"{rate:5.1f} cases/s, {rate / jobs:5.1f} per core, {rate / base:4.2f}x the first row")
-                    if outputs == "summary" and jobs == 1 and args.cases > 1:
-                        # the marginal case: start-up and the first case taken off
-                        one = run(tmp, kind, 1, 1, outputs, reactions)
+                    if marginal_row:  # the marginal case: start-up and the first case taken off
                         per = (t - one) / (args.cases - 1)
                         marginal[f"{kind}_reactions_{'on' if reactions else 'off'}"] = {
                             "ms_per_case": 1e3 * per, "cases_per_s_per_core": 1.0 / per}
                         print(f"    marginal: {1e3 * per:.0f} ms a case, {1 / per:.1f} cases/s per core")
     out = Path(__file__).parent / f"sweep-{datetime.date.today().isoformat()}.json"
     out.write_text(json.dumps({"command": f"python benchmarks/bench_sweep.py --cases {args.cases}", "cases": args.cases,
+                               "repeat": args.repeat,
                                "frames_per_case": 801, "rows": rows, "startup_to_first_case_s": first, "startup_and_one_case_s": startup,
                                "marginal": marginal,
                                "machine": {"python": platform.python_version(), "cores": os.cpu_count()},
                                "note": "wall clock of `mjfinger batch` as a command, start-up included; 'load' sweeps "
                                        "share one inverse-dynamics pass per worker, 'uncertainty' sweeps give every "
-                                       "case its own model; marginal = (N cases - 1 case) / (N - 1), one process"},
+                                       "case its own model; marginal = (N cases - 1 case) / (N - 1), one process; each time the best of "
+                                       "`repeat` runs"},
                               indent=1) + "\n")
     print(f"wrote {out}")

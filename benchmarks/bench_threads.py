@@ -5,7 +5,7 @@ its frames.csv, whose bytes must not change with the workers. Also the GIL probe
 mj_inverse on two threads), which says why threads would not do. Prints the times and
 the speed-up measured in the same run and saves benchmarks/threads-<date>.json.
 
-    python benchmarks/bench_threads.py [--seconds 50]
+    python benchmarks/bench_threads.py [--seconds 50] [--repeat 3]
 """
 
 from mjfinger.core.blas import blas_threads_setting, hold_blas_to_one_thread
@@ -17,6 +17,7 @@ import datetime
 import filecmp
 import json
 import platform
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -59,41 +60,55 @@ def gil_probe(n: int = 20000) -> float:
     return serial / both
 
 
-def pipeline_seconds(exp, threads: int) -> float:
-    best = float("inf")
-    for _ in range(2):
-        pipeline._MOTION_CACHE.clear()
-        t0 = time.perf_counter()
-        for _chunk in iter_pipeline(exp, threads=threads):
-            pass
-        best = min(best, time.perf_counter() - t0)
-    return best
+REPEAT = 3  # rounds, one and two workers alternating in each: this machine's speed drifts from minute to minute
 
 
-def command_seconds(tmp: Path, seconds: float, threads: int) -> tuple[float, Path]:
+def pipeline_pass(exp, threads: int) -> float:
+    pipeline._MOTION_CACHE.clear()
+    t0 = time.perf_counter()
+    for _chunk in iter_pipeline(exp, threads=threads):
+        pass
+    return time.perf_counter() - t0
+
+
+def command_pass(tmp: Path, seconds: float, threads: int) -> tuple[float, Path]:
     out = tmp / f"run{threads}"
+    shutil.rmtree(out, ignore_errors=True)
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-m", "mjfinger", "run", "pinch", "--set", f"trajectory.duration_s={seconds}",
                     "--out", str(out), "--no-video", "--threads", str(threads)], check=True, capture_output=True)
     return time.perf_counter() - t0, out
 
 
+def alternating_best(fn, repeat: int = REPEAT) -> dict[int, float]:
+    """Best seconds of fn(threads) for 1 and 2 workers over `repeat` rounds, the two
+    alternating within each round (so both see the machine alike)."""
+    best = {1: float("inf"), 2: float("inf")}
+    for _ in range(repeat):
+        for threads in (1, 2):
+            best[threads] = min(best[threads], fn(threads))
+    return best
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=50.0, help="trial length [s] at 0.5 ms frames (default 50: 100,001 frames)")
+    ap.add_argument("--repeat", type=int, default=REPEAT, help=f"rounds, the best kept (default {REPEAT})")
     args = ap.parse_args()
     exp = load_experiment("pinch", {"trajectory.duration_s": repr(args.seconds)})
     n = len(exp.trajectory)
     print(f"bench_threads: the pinch held for {args.seconds:g} s, {n:,} frames, {usable_cores()} cores")
     probe = gil_probe()
     print(f"  bare mj_inverse, 2 threads vs 1: {probe:.2f}x")
-    one, two = pipeline_seconds(exp, 1), pipeline_seconds(exp, 2)
+    p = alternating_best(lambda k: pipeline_pass(exp, k), args.repeat)
+    one, two = p[1], p[2]
     print(f"  pipeline (ID, moment arms, tendon forces, reactions): 1 worker {one:.2f} s, 2 workers {two:.2f} s, "
           f"{one / two:.2f}x")
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        c1, o1 = command_seconds(tmp, args.seconds, 1)
-        c2, o2 = command_seconds(tmp, args.seconds, 2)
+        c = alternating_best(lambda k: command_pass(tmp, args.seconds, k)[0], args.repeat)
+        c1, c2 = c[1], c[2]
+        o1, o2 = tmp / "run1", tmp / "run2"  # the last round's (its stage_seconds below)
         same = filecmp.cmp(o1 / "frames.csv", o2 / "frames.csv", shallow=False)
         stages = {t: json.loads((o / "summary.json").read_text())["solver"]["stage_seconds"] for t, o in ((1, o1), (2, o2))}
     print(f"  mjfinger run --no-video: 1 worker {c1:.1f} s, 2 workers {c2:.1f} s, {c1 / c2:.2f}x; frames.csv identical: {same}")
@@ -105,7 +120,8 @@ if __name__ == "__main__":
               "frames_csv_identical": bool(same), "stage_seconds": {str(k): v for k, v in stages.items()},
               "note": "workers are processes forked from the run (the pipeline's per-frame Python holds the GIL: "
                       "threads ran it at 0.97x on 2026-12-18); they compute the chunks and format their frames.csv "
-                      "rows, and the figures are drawn by as many processes; the parent writes in order"}
+                      "rows, and the figures are drawn by as many processes; the parent writes in order; times: best of "
+                      f"{args.repeat} rounds, 1 and 2 workers alternating; stage_seconds: the last round's runs"}
     path = HERE / f"threads-{result['date']}.json"
     path.write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {path}")

@@ -1,6 +1,7 @@
 """The command line: output format of INTERFACE.md and `error:` lines for bad input."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -115,3 +116,19 @@ def test_fit_check_passes_on_the_committed_model_and_fails_a_missed_anatomy_targ
     monkeypatch.setattr(anatomy, "anatomy_report", order_fails)
     assert main(["fit-tendons", "--check"]) == 3
     assert "the routes miss the anatomy target (backtrack_mm " in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("user_setting", [None, "2"])
+def test_the_command_holds_blas_to_one_thread_before_numpy_loads_unless_the_user_set_it(user_setting):
+    """mjfinger.core.blas loads no numpy (so its setting can come first), and the command's
+    entry sets each BLAS thread variable before numpy loads, keeping a user's own value."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    if user_setting is not None:
+        env["OPENBLAS_NUM_THREADS"] = user_setting
+    probe = ("import sys, os; import mjfinger.core.blas; assert 'numpy' not in sys.modules; "
+             "import mjfinger.__main__; assert 'numpy' in sys.modules; "
+             "print(os.environ['OPENBLAS_NUM_THREADS'], os.environ['OMP_NUM_THREADS'])")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == [user_setting or "1", "1"]

@@ -94,10 +94,10 @@ SMOKE: list[tuple[str, str, list[str]]] = [
     ("python -m mjfinger.docgen", "python -m mjfinger.docgen", []),  # every generated doc current (exit 0)
     ("mjfinger docs", "mjfinger docs capability reproduction", []),
     ("python benchmarks/bench_pipeline.py", "python benchmarks/bench_pipeline.py", []),
-    ("python benchmarks/bench_sweep.py", "python benchmarks/bench_sweep.py --cases 3", []),
+    ("python benchmarks/bench_sweep.py", "python benchmarks/bench_sweep.py --cases 3 --repeat 1", []),
     ("python benchmarks/bench_memory.py", "python benchmarks/bench_memory.py --durations 0.3,0.6", []),
     ("python benchmarks/bench_peers.py", "python benchmarks/bench_peers.py --duration 0.25", []),
-    ("python benchmarks/bench_threads.py", "python benchmarks/bench_threads.py --seconds 2.5", []),
+    ("python benchmarks/bench_threads.py", "python benchmarks/bench_threads.py --seconds 2.5 --repeat 1", []),
     ("python benchmarks/report.py", "python benchmarks/report.py --write", ["benchmarks/README.md"]),
     ("python models/engine_check.py", "python models/engine_check.py save results/grid.npz && python models/engine_check.py "
      "compare results/grid.npz results/grid.npz --json results/engine.json", ["results/engine.json"]),
