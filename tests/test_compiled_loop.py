@@ -1,7 +1,8 @@
 """The inverse-dynamics frame loop in C (mjfinger.dynamics.compiled) against the Python
 loop it replaces: the same MuJoCo calls in the same order, so every array must be equal
 bit for bit (np.array_equal, no tolerance), for each kind of load and with the joint
-reactions' paths and accelerations."""
+reactions' paths and accelerations; and the paths' unit pulls it sums against the
+vectorised Python reduction (ReactionSolver._unit_pulls) of the same paths."""
 
 import numpy as np
 import pytest
@@ -40,6 +41,11 @@ def test_the_c_loop_equals_the_python_loop_bit_for_bit(target, overrides):
             assert np.array_equal(a, b), name
     for name in ("obj", "pts", "num", "acc"):
         assert np.array_equal(getattr(c.paths, name), getattr(py.paths, name)), name
+    # the pulls per newton the C loop reduced the paths to, against the vectorised reduction
+    # of the same paths in Python (summed in the same order: equal bit for bit)
+    assert py.paths.pulls is None and c.paths.pulls is not None
+    assert np.array_equal(c.paths.pulls, solver._unit_pulls(py.paths.obj, py.paths.pts, py.paths.num))
+    assert np.abs(c.paths.pulls).max() > 0.5  # unit vectors were summed
     assert np.any(c.qfrc_inverse != 0) and np.any(c.paths.acc != 0)  # something was written
 
 

@@ -101,12 +101,18 @@ def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=
            "jacp": np.zeros((n, 3, m.nv)) if mode != "none" else None,
            "jacr": np.zeros((n, 3, m.nv)) if mode == "prescribed" else None}
     paths = reaction_solver.new_record(n) if reaction_solver is not None else None
-    if paths is not None:
-        out |= {"acc": paths.acc, "wobj": paths.obj, "wxpos": paths.pts, "wnum": paths.num}
+    layout = {}
+    if paths is not None:  # the C loop also reduces the paths to the reactions' unit pulls
+        out |= {"acc": paths.acc, "wobj": paths.obj, "wxpos": paths.pts, "wnum": paths.num,
+                "pulls": np.zeros((n, m.ntendon, 3, 3))}
+        sites, groups = reaction_solver.path_layout()
+        layout = {"acc_bodies": reaction_solver.acc_bodies, "site_bodies": sites, "group_index": groups}
     point_id = load.pad_geom if mode == "plate" else load.tip_site
-    done = compiled_loop and compiled.record(
-        m, d, q, v, a, out if has_passive else {**out, "passive": None}, point_is_geom=mode == "plate",
-        point_id=point_id, body=load.distal_body, acc_bodies=reaction_solver.acc_bodies if paths is not None else None)
+    done = compiled_loop and compiled.record(m, d, q, v, a, out if has_passive else {**out, "passive": None},
+                                             point_is_geom=mode == "plate", point_id=point_id, body=load.distal_body,
+                                             **layout)
+    if done and paths is not None:
+        paths.pulls = out["pulls"]
     if not done:
         _python_loop(finger, q, v, a, out, has_passive, mode, point_id, load.distal_body, reaction_solver, paths)
     return MotionRecord(out["qfrc"], out["passive"], out["len"], out["tenJ"], out["point"], out["jacp"], paths,

@@ -73,6 +73,12 @@ class ReactionSolver:
         self.acc_bodies = [self.body[s] for s in SEGMENTS] + [self.link]
         self._acc_mass = np.array([m.body_mass[b] for b in self.acc_bodies])
 
+    def path_layout(self) -> tuple[np.ndarray, np.ndarray]:
+        """(the body of each site point of the paths, in path order; each body's segment
+        group, 0 distal, 1 middle, 2 proximal or -1 none), int32: what the compiled loop
+        needs to reduce the paths to unit pulls as _unit_pulls does."""
+        return self._site_bodies.astype(np.int32), self._group_index.astype(np.int32)
+
     def _tensions(self, F: np.ndarray, lu_origin: str) -> np.ndarray:
         """Path tensions in model tendon order (..., ntendon) from F (..., 11): FDP
         distal to the LU origin carries F_FDP - F_LU when LU rides on FDP."""
@@ -119,7 +125,7 @@ class ReactionSolver:
         group[group < 0] = len(SEGMENTS)
         same = (tendon[:, :-1] == tendon[:, 1:]) & (tendon[:, :-1] < nt)  # (B, P-1)
         e = pts[:, 1:] - pts[:, :-1]
-        L = np.sqrt(np.einsum("bpi,bpi->bp", e, e))
+        L = np.sqrt(e[..., 0] * e[..., 0] + e[..., 1] * e[..., 1] + e[..., 2] * e[..., 2])  # in order, as the C loop sums
         live = same & (L > 1e-12)
         pull = (e * np.where(live, 1.0 / np.where(live, L, 1.0), 0.0)[..., None]).reshape(-1, 3)  # unit vectors
         G = len(SEGMENTS) + 1

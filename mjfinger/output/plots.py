@@ -67,8 +67,10 @@ def _drawn_texts(fig) -> list:
 
 def layout_problems(fig) -> list[str]:
     """What a reader would see wrong in a drawn figure: a text (title, label, legend entry)
-    reaching outside the canvas, or a legend lying over a point of a curve."""
-    fig.canvas.draw()
+    reaching outside the canvas, or a legend lying over a point of a curve. The figure is
+    laid out, not rasterised (draw_without_rendering: the text extents are the renderer's
+    own), so the check costs no extra render of the figure that is then saved."""
+    fig.draw_without_rendering()
     renderer = fig.canvas.get_renderer()
     W, H = fig.bbox.width, fig.bbox.height
     out = []
