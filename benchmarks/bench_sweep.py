@@ -21,9 +21,9 @@ from pathlib import Path
 
 
 def sweep_file(tmp: Path, kind: str, cases: int, outputs: str, reactions: bool) -> Path:
-    """A sweep of `cases` pinch cases: 'load' (a grid of load scales: one model and motion,
-    the inverse-dynamics pass shared) or 'uncertainty' (every estimate sampled: every case
-    its own model)."""
+    """A sweep of `cases` pinch cases of 801 frames: 'load' (a grid of load scales: one model
+    and motion, the inverse-dynamics pass shared) or 'uncertainty' (every estimate sampled
+    but the frame interval: every case its own model)."""
     path = tmp / f"s_{kind}_{cases}_{outputs}_{reactions}.toml"
     head = f'[sweep]\ntarget = "pinch"\nfigures = false\noutputs = "{outputs}"\n'
     if kind == "load":
@@ -31,7 +31,9 @@ def sweep_file(tmp: Path, kind: str, cases: int, outputs: str, reactions: bool) 
         body = f'mode = "grid"\n[grid]\n"load.force_scale" = [{scales}]\n'
     else:
         body = f'mode = "uncertainty"\nsamples = {cases}\nseed = 1\n'
-    path.write_text(head + body + f'[set]\n"output.reactions" = {str(reactions).lower()}\n')
+    # the frame interval held at the pinch's 0.5 ms (uncertainty would sample it): 801 frames a case
+    fixed = '"trajectory.dt_s" = 0.0005\n' if kind == "uncertainty" else ""
+    path.write_text(head + body + f'[set]\n"output.reactions" = {str(reactions).lower()}\n' + fixed)
     return path
 
 

@@ -1,6 +1,7 @@
 """Batch planner and resume logic (no timings)."""
 
 import csv
+import tomllib
 
 import pytest
 
@@ -155,3 +156,19 @@ def test_a_scheduler_address_that_is_not_one_is_a_clear_error(tmp_path, capsys, 
     lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("error:")]
     assert len(lines) == 1 and "expected a Dask scheduler address" in lines[0]
     assert not (tmp_path / "b").exists()
+
+
+def test_a_key_the_set_table_fixes_is_fixed_in_every_case():
+    """[set] means fixed: an uncertainty sweep does not sample a key [set] names (it used
+    to, silently, keeping the sampled value), and a key both swept in [grid] or [random]
+    and fixed in [set] is refused with the key named."""
+    base = '[sweep]\ntarget = "pinch"\nmode = "uncertainty"\nsamples = 3\nseed = 1\n'
+    keys, _ = plan_cases(tomllib.loads(base), "s.toml")
+    assert "trajectory.dt_s" in keys  # sampled unless fixed
+    keys, cases = plan_cases(tomllib.loads(base + '[set]\n"trajectory.dt_s" = 0.0005\n'), "s.toml")
+    assert "trajectory.dt_s" not in keys and {c["trajectory.dt_s"] for c in cases} == {"0.0005"}
+    for table in ('[grid]\n"load.force_scale" = [1.0, 2.0]\n', '[random]\n"load.force_scale" = [1.0, 2.0]\n'):
+        mode = "grid" if "grid" in table else "random"
+        text = f'[sweep]\ntarget = "pinch"\nmode = "{mode}"\nsamples = 2\n{table}[set]\n"load.force_scale" = 1.5\n'
+        with pytest.raises(InputFileError, match=r"s.toml: load.force_scale is both swept .* and fixed \(\[set\]\)"):
+            plan_cases(tomllib.loads(text), "s.toml")

@@ -20,7 +20,9 @@ Sweep file (TOML):
     "solver.reserves" = true
 
 `uncertainty` samples every parameter of the target whose status is `estimate` or
-`calibrated` and which has a numeric `range`, uniformly within it.
+`calibrated` and which has a numeric `range`, uniformly within it - except those the
+[set] table fixes. A key both swept in [grid] or [random] and fixed in [set] is an
+error.
 
 Each case is a complete run folder DIR/caseNNNN (written atomically by
 mjfinger.config.experiment); a case whose folder holds summary.json is done and skipped on
@@ -135,7 +137,8 @@ def plan_cases(sweep: dict, origin: str, info: dict | None = None, *, max_cases:
             ranges = {k: list(params[k].range) for k in params.keys()
                       if params[k].status in ("estimate", "calibrated") and params[k].range is not None
                       and isinstance(params[k].value, float) and not k.startswith("solver.") and params[k].sweep
-                      and ineffective_reason(k, source, params.value("model.muscles")) is None}
+                      and ineffective_reason(k, source, params.value("model.muscles")) is None
+                      and k not in fixed}  # a key the [set] table fixes is not sampled
         for k, r in ranges.items():
             if not (isinstance(r, list) and len(r) == 2 and all(isinstance(x, (int, float)) for x in r) and r[0] <= r[1]):
                 raise InputFileError(f"{origin}: range of {k} must be [low, high] numbers with low <= high, got {r!r}")
@@ -155,9 +158,12 @@ def plan_cases(sweep: dict, origin: str, info: dict | None = None, *, max_cases:
         cases = [dict(zip(keys, map(repr, row))) for row in np.asarray(X, dtype=float).tolist()]
     else:
         raise InputFileError(f"{origin}: [sweep] mode = {mode!r}; expected one of {', '.join(MODES)}")
+    both = sorted(set(keys) & set(fixed))
+    if both:
+        raise InputFileError(f"{origin}: {both[0]} is both swept ([{'grid' if mode == 'grid' else 'random'}]) and "
+                             "fixed ([set]); keep it in one of the two tables")
     for c in cases:
-        for k, v in fixed.items():
-            c.setdefault(k, v)
+        c.update(fixed)
     return keys, cases
 
 
