@@ -69,3 +69,22 @@ def test_an_array_of_another_layout_falls_back_to_python():
     assert not compiled.record(m, d, q, q.copy(), q.copy(), out, point_is_geom=False, point_id=0, body=1)
     qi = np.zeros((3, 4), dtype=np.int64)
     assert not compiled.record(m, d, qi, qi, qi, out, point_is_geom=False, point_id=0, body=1)
+
+
+def test_without_a_working_compiler_the_python_loop_runs_and_says_why(monkeypatch, tmp_path):
+    """No compiler, a compiler that fails, an unwritable cache: _build() returns no library
+    and a reason, never an exception (the run then takes the Python loop)."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))  # nothing built there yet
+    monkeypatch.setattr(compiled.shutil, "which", lambda name: None)
+    assert compiled._build() == (None, "python (no C compiler found)")
+    monkeypatch.undo()
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "false")  # exits 1 and says nothing
+    lib, why = compiled._build()
+    assert lib is None and why == "python (the C loop did not build: exit 1)"
+    blocked = tmp_path / "file"
+    blocked.write_text("a file where the cache folder would go")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(blocked))
+    monkeypatch.setenv("CC", "true")  # a compiler is found; the cache folder cannot be made
+    lib, why = compiled._build()
+    assert lib is None and why.startswith("python (the cache folder ") and "is not writable" in why

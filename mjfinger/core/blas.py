@@ -2,7 +2,8 @@
 
 A command's linear algebra is small (4 x 4 solves, 25 x 25 inverses): BLAS threads only
 add overhead, and beside --jobs / --threads workers they oversubscribe the cores
-(benchmarks/README.md, a long trial: 1.45x on two workers with them, 1.78x without).
+(benchmarks/blas-2026-12-18.json: a 100,001-frame pipeline on one worker 10.0 s with
+them, 7.8 s without; on two workers 1.45x and 1.78x faster than on one).
 The `mjfinger` command (mjfinger/__main__.py) and the benchmarks that time in-process
 call this first; a user's own setting of these variables wins. This module imports
 nothing that loads numpy.

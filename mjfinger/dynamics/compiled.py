@@ -148,12 +148,17 @@ def _build() -> tuple[ctypes.CDLL | None, str]:
             src = folder / f"inverse-loop-{key}.{os.getpid()}.c"
             tmp = lib.with_name(f"{lib.name}.{os.getpid()}.tmp")
             src.write_text(_SOURCE)
-            built = subprocess.run([cc, *_FLAGS, "-o", str(tmp), str(src), f"-I{root / 'include'}", str(libs[0]),
-                                    f"-Wl,-rpath,{root}"], capture_output=True, text=True)
-            src.unlink(missing_ok=True)
+            try:
+                built = subprocess.run([cc, *_FLAGS, "-o", str(tmp), str(src), f"-I{root / 'include'}", str(libs[0]),
+                                        f"-Wl,-rpath,{root}"], capture_output=True, text=True, timeout=120)
+            except subprocess.TimeoutExpired:
+                return None, "python (the C compiler did not finish in 120 s)"
+            finally:
+                src.unlink(missing_ok=True)
             if built.returncode != 0:
                 tmp.unlink(missing_ok=True)
-                return None, f"python (the C loop did not build: {built.stderr.strip().splitlines()[-1][:160]})"
+                last = (built.stderr.strip().splitlines() or [f"exit {built.returncode}"])[-1]
+                return None, f"python (the C loop did not build: {last[:160]})"
             os.replace(tmp, lib)  # atomic: a process beside this one sees the whole library or none
         except OSError as exc:
             return None, f"python (the cache folder {folder} is not writable: {exc.strerror})"
