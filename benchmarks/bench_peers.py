@@ -42,6 +42,7 @@ from mjfinger.dynamics.compiled import loop_status
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.inverse import inverse_dynamics, record_motion
 from mjfinger.dynamics.pipeline import make_load, run_pipeline
+from mjfinger.dynamics.reactions import ReactionSolver
 from mjfinger.dynamics.tendon_qp import TrajectoryQP
 from mjfinger.io.trajectory import euler_consistent_derivatives
 from mjfinger.model.readings import band_epsilons, compose_moment_arms
@@ -99,6 +100,11 @@ def compiled_loop(finger, kin, tmp: Path):
     states = np.ascontiguousarray(np.stack([kin.q[:, perm], kin.v[:, perm], kin.a[:, perm]], axis=1))  # (n, 3, nv)
     data = mujoco.MjData(finger.model)
     return lambda: fn(finger.model._address, data._address, states.ctypes.data, len(kin.t))
+
+
+def _paths_of(motion):
+    """The recorded paths (obj, pts, num) of a motion record, for ReactionSolver._unit_pulls."""
+    return motion.paths.obj, motion.paths.pts, motion.paths.num
 
 
 def interleaved_best(fns: dict, repeat: int) -> dict:
@@ -210,7 +216,7 @@ def main(duration: float | None = None) -> dict:
 
     t_bare, _ = best_of(bare_loop)
     free = type(load)(finger)  # no load: the pass OpenSim's solver loop is compared with
-    t_id_free, inv_free = best_of(lambda: inverse_dynamics(finger, kin, free))
+    inv_free = inverse_dynamics(finger, kin, free)
     inv = inverse_dynamics(finger, kin, load)
 
     def pipeline():
@@ -226,10 +232,17 @@ def main(duration: float | None = None) -> dict:
 
     E, W = compose_moment_arms(-(inv.ten_length - finger.L0), -inv.ten_jacobian, **reading)
     eps = band_epsilons(E, exp.params.value("model.epsilon_reading"))
+    paths = ReactionSolver(finger)  # the joint reactions' paths, recorded in the same pass: C loop and Python loop
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         c_loop = compiled_loop(finger, kin, tmp)
         stages = {"id": lambda: inverse_dynamics(finger, kin, load, motion=record_motion(finger, kin, load)),
+                  "id_free": lambda: inverse_dynamics(finger, kin, free),
+                  "id_python": lambda: inverse_dynamics(finger, kin, load, motion=record_motion(finger, kin, load,
+                                                                                                compiled_loop=False)),
+                  "record_paths": lambda: record_motion(finger, kin, load, paths),
+                  "record_paths_python": lambda: paths._unit_pulls(*_paths_of(record_motion(finger, kin, load, paths,
+                                                                                             compiled_loop=False))),
                   "pipeline": cold(pipeline), "pipeline_shared": pipeline,
                   "qp": cold(lambda: TrajectoryQP(mech).solve(W, inv.tau, eps)),
                   "qp_shared": lambda: TrajectoryQP(mech).solve(W, inv.tau, eps)}
@@ -239,9 +252,12 @@ def main(duration: float | None = None) -> dict:
         result = {"date": datetime.date.today().isoformat(), "machine": platform.platform(), "frames": n,
                   "mujoco_version": mujoco.__version__, "inverse_dynamics_loop": loop_status(),
                   "blas_threads": blas_threads_setting(), "python_mj_inverse_frames_per_s": n / t_bare,
-                  "id_stage_frames_per_s": n / t["id"], "id_stage_no_load_frames_per_s": n / t_id_free,
+                  "id_stage_frames_per_s": n / t["id"], "id_stage_no_load_frames_per_s": n / t["id_free"],
                   "tendon_forces_frames_per_s": n / t["qp"], "tendon_forces_shared_sets_frames_per_s": n / t["qp_shared"],
-                  "pipeline_frames_per_s": n / t["pipeline"], "pipeline_shared_sets_frames_per_s": n / t["pipeline_shared"]}
+                  "pipeline_frames_per_s": n / t["pipeline"], "pipeline_shared_sets_frames_per_s": n / t["pipeline_shared"],
+                  "id_stage_python_loop_frames_per_s": n / t["id_python"],
+                  "record_with_reaction_paths_frames_per_s": n / t["record_paths"],
+                  "record_with_reaction_paths_python_loop_frames_per_s": n / t["record_paths_python"]}
         if c_loop is not None:
             floor = n / t["c_loop"]
             result["compiled_mj_inverse_frames_per_s"] = floor

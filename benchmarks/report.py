@@ -85,6 +85,14 @@ def tables() -> str:
                   f"{r['id_stage_frames_per_s']:,.0f} | {r['ratio_id_stage_vs_compiled_loop']:.2f} of the C loop |",
                   f"| **mjfinger pipeline (ID + moment arms + tendon forces), a run's first solve** | "
                   f"**{r['pipeline_frames_per_s']:,.0f}** | **{r['ratio_pipeline_vs_compiled_loop']:.2f} of the C loop** |"]
+            if "id_stage_python_loop_frames_per_s" in r:
+                L += [f"| the ID stage with the Python frame loop (`MJFINGER_COMPILED_LOOP=0`) | "
+                      f"{r['id_stage_python_loop_frames_per_s']:,.0f} | "
+                      f"{r['id_stage_python_loop_frames_per_s'] / r['compiled_mj_inverse_frames_per_s']:.2f} of the C loop |",
+                      f"| the frame loop with the joint reactions' paths and pulls, C / Python | "
+                      f"{r['record_with_reaction_paths_frames_per_s']:,.0f} / "
+                      f"{r['record_with_reaction_paths_python_loop_frames_per_s']:,.0f} | "
+                      f"C {r['record_with_reaction_paths_frames_per_s'] / r['record_with_reaction_paths_python_loop_frames_per_s']:.1f}x |"]
             if "pipeline_shared_sets_frames_per_s" in r:
                 L += [f"| mjfinger pipeline, the active sets factorised by an earlier solver (a sweep's later cases, "
                       f"a run's later chunks) | {r['pipeline_shared_sets_frames_per_s']:,.0f} | "

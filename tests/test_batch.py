@@ -54,6 +54,18 @@ def test_uncertainty_covers_every_estimate_with_a_range():
     ({"sweep": {"target": "pinch", "outputs": "lean"}, "grid": {"load.force_scale": [1]}}, "expected 'full'"),
     ({"sweep": {"target": "pinch", "vidoe": True}, "grid": {"load.force_scale": [1]}}, "vidoe is not a sweep setting"),
     ({"sweep": {"target": "pinch", "figures": "no"}, "grid": {"load.force_scale": [1]}}, "expected true or false"),
+    # a section that is a value, not a table (was an internal error)
+    ({"sweep": {"target": "pinch"}, "grid": {"load.force_scale": [1]}, "set": 5}, "set = 5 is a value, not a table"),
+    ({"sweep": "x"}, "sweep = 'x' is a value, not a table"),
+    ({"sweep": {"target": "pinch", "mode": "random", "samples": 2}, "random": [1]}, "random = [1] is a value"),
+    # a table the mode never reads (was ignored without a word)
+    ({"sweep": {"target": "pinch", "mode": "uncertainty", "samples": 2}, "random": {"load.force_scale": [1, 6]}},
+     "mode = 'uncertainty' does not read a [random] table"),
+    ({"sweep": {"target": "pinch", "mode": "grid"}, "grid": {"load.force_scale": [1]}, "random": {"model.K_N_per_m": [0, 1]}},
+     "mode = 'grid' does not read a [random] table"),
+    ({"sweep": {"target": "pinch", "mode": "random", "samples": 2}, "random": {"model.K_N_per_m": [0, 1]},
+      "grid": {"trajectory.duration_s": [0.3]}}, "mode = 'random' does not read a [grid] table"),
+    ({"sweep": {"target": "pinch"}, "griddle": {}}, "unknown section [griddle]"),
 ])
 def test_bad_sweeps(sweep, fragment):
     with pytest.raises(InputFileError, match=None) as e:

@@ -4,6 +4,10 @@ bit for bit (np.array_equal, no tolerance), for each kind of load and with the j
 reactions' paths and accelerations; and the paths' unit pulls it sums against the
 vectorised Python reduction (ReactionSolver._unit_pulls) of the same paths."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -88,3 +92,19 @@ def test_without_a_working_compiler_the_python_loop_runs_and_says_why(monkeypatc
     monkeypatch.setenv("CC", "true")  # a compiler is found; the cache folder cannot be made
     lib, why = compiled._build()
     assert lib is None and why.startswith("python (the cache folder ") and "is not writable" in why
+
+
+@needs_c
+def test_a_damaged_library_in_the_cache_is_built_again(tmp_path):
+    """A truncated .so in the cache (an interrupted copy, a full disk) does not load: the
+    next process builds it again rather than running the Python loop for good. (Fresh
+    processes: a library once loaded is never read from its file again in the same one.)"""
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
+    probe = [sys.executable, "-c", "from mjfinger.dynamics import compiled; print(compiled.loop_status())"]
+    assert subprocess.run(probe, env=env, capture_output=True, text=True, check=True).stdout.strip() == "compiled"
+    built = next((tmp_path / "mjfinger").glob("inverse-loop-*.so"))
+    head = built.read_bytes()[:100]
+    built.unlink()
+    built.write_bytes(head)  # damaged
+    assert subprocess.run(probe, env=env, capture_output=True, text=True, check=True).stdout.strip() == "compiled"
+    assert built.stat().st_size > 1000

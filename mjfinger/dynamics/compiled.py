@@ -21,6 +21,7 @@ records it (inverse_dynamics.loop).
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import functools
 import hashlib
@@ -127,8 +128,9 @@ _FLAGS = ("-O2", "-ffp-contract=off", "-shared", "-fPIC")  # no fused multiply-a
 _state: dict[str, str] = {}
 
 
-def _build() -> tuple[ctypes.CDLL | None, str]:
-    """(the loaded library, 'compiled') or (None, why the Python loop runs)."""
+def _build(*, retry: bool = True) -> tuple[ctypes.CDLL | None, str]:
+    """(the loaded library, 'compiled') or (None, why the Python loop runs). A cached
+    library that does not load (damaged) is built again, once."""
     if os.environ.get(ENV_SWITCH, "1") == "0":
         return None, f"python ({ENV_SWITCH}=0)"
     root = Path(mujoco.__file__).parent
@@ -142,7 +144,8 @@ def _build() -> tuple[ctypes.CDLL | None, str]:
     key = hashlib.sha256((mujoco.__version__ + " ".join(_FLAGS) + _SOURCE).encode()).hexdigest()[:16]
     folder = cache_dir()
     lib = folder / f"inverse-loop-{mujoco.__version__}-{key}.so"
-    if not lib.is_file():
+    cached = lib.is_file()
+    if not cached:
         try:
             folder.mkdir(parents=True, exist_ok=True)
             src = folder / f"inverse-loop-{key}.{os.getpid()}.c"
@@ -165,6 +168,10 @@ def _build() -> tuple[ctypes.CDLL | None, str]:
     try:
         loaded = ctypes.CDLL(str(lib))
     except OSError as exc:
+        if cached and retry:  # a damaged library in the cache: build it again
+            with contextlib.suppress(OSError):
+                lib.unlink()
+            return _build(retry=False)
         return None, f"python (the built C loop does not load: {exc})"
     fn = loaded.mjf_record
     fn.restype = ctypes.c_int

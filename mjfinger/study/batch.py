@@ -77,6 +77,7 @@ def _fmt_value(v) -> str:
 
 
 SWEEP_KEYS = ("target", "mode", "samples", "seed", "video", "figures", "outputs")
+SECTIONS = ("sweep", "grid", "random", "set")
 MODES = ("grid", "random", "uncertainty", "sobol", "morris")
 
 
@@ -90,11 +91,25 @@ def _too_many(n: int, max_cases: int, origin: str, what: str) -> None:
                              f"raise the limit with --max-cases {n}")
 
 
+TABLE_MODES = {"grid": ("grid",), "random": ("random", "sobol", "morris")}
+"""The modes that read each table of values ([set] is read by every mode)."""
+
+
+def check_tables(sweep: dict, origin: str) -> None:
+    """Every section of a sweep file is one of its tables, and a table (not a value)."""
+    for sec, value in sweep.items():
+        if sec not in SECTIONS:
+            raise InputFileError(f"{origin}: unknown section [{sec}]; expected {', '.join(SECTIONS)}")
+        if not isinstance(value, dict):
+            raise InputFileError(f"{origin}: {sec} = {value!r} is a value, not a table; expected a [{sec}] section")
+
+
 def plan_cases(sweep: dict, origin: str, info: dict | None = None, *, max_cases: int = MAX_CASES
                ) -> tuple[list[str], list[dict[str, str]]]:
     """(swept keys, one {key: value-text} per case) from a parsed sweep file; `info`, if
     given, receives the sampled ranges {key: [low, high]} (the Sobol/Morris problem).
     The cases are counted first: more than max_cases is an error, before any is built."""
+    check_tables(sweep, origin)
     meta = sweep.get("sweep", {})
     for k, v in meta.items():
         if k not in SWEEP_KEYS:
@@ -109,6 +124,10 @@ def plan_cases(sweep: dict, origin: str, info: dict | None = None, *, max_cases:
     if not isinstance(target, str):
         raise InputFileError(f"{origin}: [sweep] target is missing; expected a built-in experiment, .toml or .csv")
     fixed = {k: _fmt_value(v) for k, v in sweep.get("set", {}).items()}
+    for table, modes in TABLE_MODES.items():  # a table the mode never reads would be ignored without a word
+        if table in sweep and mode in MODES and mode not in modes:
+            raise InputFileError(f"{origin}: mode = '{mode}' does not read a [{table}] table (it is read by mode = "
+                                 + " | ".join(f"'{m}'" for m in modes) + "); remove it or change the mode")
     if mode == "grid":
         grid = sweep.get("grid", {})
         if not grid:
@@ -276,9 +295,7 @@ def run_batch(sweep_path: str, out: Path, *, jobs: int = 1, engine: str = "local
                         "(tcp:// or tls://, a host and a port)")
     path = Path(EXPERIMENTS_DIR / BUILTIN_SWEEPS[sweep_path]) if sweep_path in BUILTIN_SWEEPS else Path(sweep_path)
     sweep = read_toml(path, "sweep file")
-    for sec in sweep:
-        if sec not in ("sweep", "grid", "random", "set"):
-            raise InputFileError(f"{path}: unknown section [{sec}]; expected sweep, grid, random, set")
+    check_tables(sweep, str(path))
     if jobs < 1:
         raise UserError(f"--jobs {jobs}: expected a positive number of processes")
     meta = sweep.setdefault("sweep", {})
