@@ -1,8 +1,10 @@
 """The inverse-dynamics pass's frame loop in C: the same MuJoCo calls as the Python loop
 of mjfinger.dynamics.inverse.record_motion, without Python between them.
 
-Per frame the Python loop spends about as long setting the state and copying the
-results as mj_inverse itself takes (benchmarks/README.md). This loop makes the very
+Per frame the Python loop adds setting the state and copying the results - the ID
+stage runs at 0.72 of a bare C loop of mj_inverse with it, 0.89 with this one - and for
+the joint reactions five more MuJoCo calls and a numpy reduction of the paths, 2.3x
+slower than here (benchmarks/peers-2026-12-18.json). This loop makes the very
 calls in the very order - set qpos, qvel, qacc; mj_inverse; copy qfrc_inverse,
 qfrc_passive, the tendon lengths and sparse Jacobian values, the load point and its
 mj_jac; for the joint reactions mj_rnePostConstraint, mj_objectAcceleration of the four
