@@ -86,7 +86,8 @@ def test_an_unreachable_scheduler_is_a_clear_error(tmp_path):
 
 @pytest.mark.skipif(not HAVE_PROC, reason="needs Linux /proc to see the workers")
 def test_ctrl_c_on_a_dask_sweep_leaves_no_workers(tmp_path):
-    scales = ", ".join(f"{1 + 0.1 * k:.1f}" for k in range(60))
+    # enough cases that the sweep is still running when the interrupt comes, however fast a case is
+    scales = ", ".join(f"{1 + 0.01 * k:.2f}" for k in range(400))
     (tmp_path / "s.toml").write_text('[sweep]\ntarget = "pinch"\nmode = "grid"\nfigures = false\noutputs = "summary"\n'
                                      f'[grid]\n"load.force_scale" = [{scales}]\n[set]\n"trajectory.duration_s" = 1.5\n')
     p = subprocess.Popen([sys.executable, "-m", "mjfinger", "batch", str(tmp_path / "s.toml"), "--out", str(tmp_path / "b"),
@@ -114,7 +115,8 @@ def test_a_terminal_ctrl_c_is_quiet_and_leaves_no_residue(tmp_path, engine):
     nanny log lines, and no half-written case folder or case lock left in the batch."""
     import os
 
-    scales = ", ".join(f"{1 + 0.1 * k:.1f}" for k in range(60))
+    # enough cases that the sweep is still running when the interrupt comes, however fast a case is
+    scales = ", ".join(f"{1 + 0.01 * k:.2f}" for k in range(400))
     (tmp_path / "s.toml").write_text('[sweep]\ntarget = "pinch"\nmode = "grid"\nfigures = false\noutputs = "summary"\n'
                                      f'[grid]\n"load.force_scale" = [{scales}]\n')
     out = tmp_path / "b"
