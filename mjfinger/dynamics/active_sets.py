@@ -1,8 +1,9 @@
 """The factorised active sets of mjfinger.dynamics.tendon_qp.TrajectoryQP, shared by
 every solver with the same constant matrices in a process.
 
-A solver factorises the KKT block of each distinct active set once (a 25 x 25 inverse,
-~50 us here: a third of a fresh solve of the pinch). The block depends only on the
+A solver factorises the KKT block of each distinct active set once (a 25 x 25 inverse):
+about a third of a first solve of the pinch (benchmarks/peers-2026-12-18.json: tendon
+forces at 32,679 frames/s on a first solve, 50,706 with the sets shared). The block depends only on the
 solver's constant matrices (the mechanism's parameters), not on the frames, so a sweep's
 cases that change the load or the motion, and a run's chunks, use one table.
 """
