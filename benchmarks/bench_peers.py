@@ -24,8 +24,6 @@ import datetime
 import json
 import os
 import platform
-import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -38,7 +36,7 @@ from mjfinger import JOINTS, TENDONS
 from mjfinger.config.experiment import load_experiment
 from mjfinger.dynamics.active_sets import ActiveSetTable
 from mjfinger.dynamics.analysis_model import build_analysis_finger
-from mjfinger.dynamics.compiled import loop_status
+from mjfinger.dynamics.compiled import build_library, loop_status
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.inverse import inverse_dynamics, record_motion
 from mjfinger.dynamics.pipeline import make_load, run_pipeline
@@ -81,18 +79,9 @@ def compiled_loop(finger, kin, tmp: Path):
     """A function running one pass of the C loop of bare mj_inverse over the run's states
     on the run's model, built here as a library and called in this process (ctypes), so it
     is timed interleaved with mjfinger's stages; or None (why printed)."""
-    cc = shutil.which("cc") or shutil.which("gcc")
-    root = Path(mujoco.__file__).parent
-    header = root / "include" / "mujoco" / "mujoco.h"
-    libs = sorted(root.glob("libmujoco.so*"))
-    if cc is None or not header.exists() or not libs:
-        print("compiled loop: skipped (no C compiler, or the mujoco wheel has no headers/library)")
-        return None
-    (tmp / "loop.c").write_text(C_LOOP)
-    build = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(tmp / "loop.so"), str(tmp / "loop.c"),
-                            f"-I{root / 'include'}", str(libs[0]), f"-Wl,-rpath,{root}"], capture_output=True, text=True)
-    if build.returncode != 0:
-        print(f"compiled loop: skipped (build failed: {build.stderr.strip()[:200]})")
+    why = build_library(C_LOOP, tmp / "loop.so")  # as mjfinger builds its own loop: the same compiler and flags
+    if why is not None:
+        print(f"compiled loop: skipped ({why})")
         return None
     fn = ctypes.CDLL(str(tmp / "loop.so")).mjb_inverse_loop
     fn.restype, fn.argtypes = ctypes.c_double, [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]

@@ -130,19 +130,55 @@ _FLAGS = ("-O2", "-ffp-contract=off", "-shared", "-fPIC")  # no fused multiply-a
 _state: dict[str, str] = {}
 
 
-def _build(*, retry: bool = True) -> tuple[ctypes.CDLL | None, str]:
-    """(the loaded library, 'compiled') or (None, why the Python loop runs). A cached
-    library that does not load (damaged) is built again, once."""
-    if os.environ.get(ENV_SWITCH, "1") == "0":
-        return None, f"python ({ENV_SWITCH}=0)"
+def _toolchain() -> tuple[str, Path, Path] | str:
+    """(the C compiler, the mujoco wheel's folder, its library) to build against, or why
+    there is none."""
     root = Path(mujoco.__file__).parent
     header = root / "include" / "mujoco" / "mujoco.h"
     libs = sorted(root.glob("libmujoco.so*")) or sorted(root.glob("libmujoco*.dylib"))
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
     if cc is None:
-        return None, "python (no C compiler found)"
+        return "no C compiler found"
     if not header.is_file() or not libs:
-        return None, "python (the mujoco wheel has no C headers or library)"
+        return "the mujoco wheel has no C headers or library"
+    return cc, root, libs[0]
+
+
+def build_library(source: str, lib: Path) -> str | None:
+    """Compile the C `source` against the installed mujoco (its headers and library, the
+    flags above) into the shared library `lib`, atomically: a process beside this one sees
+    the whole library or none. None when built, else why not; OSError when lib's folder
+    cannot be written. (benchmarks/bench_peers.py builds its C loop here too.)"""
+    tools = _toolchain()
+    if isinstance(tools, str):
+        return tools
+    cc, root, libmujoco = tools
+    src = lib.with_name(f"{lib.stem}.{os.getpid()}.c")
+    tmp = lib.with_name(f"{lib.name}.{os.getpid()}.tmp")
+    src.write_text(source)
+    try:
+        built = subprocess.run([cc, *_FLAGS, "-o", str(tmp), str(src), f"-I{root / 'include'}", str(libmujoco),
+                                f"-Wl,-rpath,{root}"], capture_output=True, text=True, timeout=120)
+    except subprocess.TimeoutExpired:
+        return "the C compiler did not finish in 120 s"
+    finally:
+        src.unlink(missing_ok=True)
+    if built.returncode != 0:
+        tmp.unlink(missing_ok=True)
+        last = (built.stderr.strip().splitlines() or [f"exit {built.returncode}"])[-1]
+        return f"the C loop did not build: {last[:160]}"
+    os.replace(tmp, lib)
+    return None
+
+
+def _build(*, retry: bool = True) -> tuple[ctypes.CDLL | None, str]:
+    """(the loaded library, 'compiled') or (None, why the Python loop runs). A cached
+    library that does not load (damaged) is built again, once."""
+    if os.environ.get(ENV_SWITCH, "1") == "0":
+        return None, f"python ({ENV_SWITCH}=0)"
+    tools = _toolchain()
+    if isinstance(tools, str):
+        return None, f"python ({tools})"
     key = hashlib.sha256((mujoco.__version__ + " ".join(_FLAGS) + _SOURCE).encode()).hexdigest()[:16]
     folder = cache_dir()
     lib = folder / f"inverse-loop-{mujoco.__version__}-{key}.so"
@@ -150,23 +186,11 @@ def _build(*, retry: bool = True) -> tuple[ctypes.CDLL | None, str]:
     if not cached:
         try:
             folder.mkdir(parents=True, exist_ok=True)
-            src = folder / f"inverse-loop-{key}.{os.getpid()}.c"
-            tmp = lib.with_name(f"{lib.name}.{os.getpid()}.tmp")
-            src.write_text(_SOURCE)
-            try:
-                built = subprocess.run([cc, *_FLAGS, "-o", str(tmp), str(src), f"-I{root / 'include'}", str(libs[0]),
-                                        f"-Wl,-rpath,{root}"], capture_output=True, text=True, timeout=120)
-            except subprocess.TimeoutExpired:
-                return None, "python (the C compiler did not finish in 120 s)"
-            finally:
-                src.unlink(missing_ok=True)
-            if built.returncode != 0:
-                tmp.unlink(missing_ok=True)
-                last = (built.stderr.strip().splitlines() or [f"exit {built.returncode}"])[-1]
-                return None, f"python (the C loop did not build: {last[:160]})"
-            os.replace(tmp, lib)  # atomic: a process beside this one sees the whole library or none
+            why = build_library(_SOURCE, lib)
         except OSError as exc:
             return None, f"python (the cache folder {folder} is not writable: {exc.strerror})"
+        if why is not None:
+            return None, f"python ({why})"
     try:
         loaded = ctypes.CDLL(str(lib))
     except OSError as exc:
