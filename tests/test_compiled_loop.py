@@ -108,3 +108,96 @@ def test_a_damaged_library_in_the_cache_is_built_again(tmp_path):
     built.write_bytes(head)  # damaged
     assert subprocess.run(probe, env=env, capture_output=True, text=True, check=True).stdout.strip() == "compiled"
     assert built.stat().st_size > 1000
+
+
+def _qp_frames(target, overrides):
+    """A run's moment arms, joint moments and band epsilons: the tendon-force QP's input."""
+    setup, exp = _setup(target, overrides)
+    captured = {}
+    real = setup.qp.solve_frames
+
+    def capture(W, tau, eps):
+        captured["args"] = (W, tau, eps)
+        return real(W, tau, eps)
+
+    setup.qp.solve_frames = capture
+    setup.solve(0, len(exp.trajectory.t), {})
+    return setup.mech, captured["args"]
+
+
+@needs_c
+@pytest.mark.parametrize("target,overrides,reserves,scale", [
+    ("pinch", {}, False, 1.0),
+    ("disc", {}, False, 1.0),
+    ("pinch", {"model.K_N_per_m": "50"}, False, 1.0),  # another mechanism: other active sets
+    ("pinch", {"solver.max_stress_Pa": "3e4"}, True, 30.0),  # out of the muscles' reach: reserves
+])
+def test_the_c_active_set_rounds_agree_with_the_numpy_rounds(target, overrides, reserves, scale):
+    """TrajectoryQP's rounds in C against the numpy rounds (the second formulation: the
+    same KKT algebra as batched array operations), each from a cold table: the same
+    status on every frame, and forces equal to the solver's own tolerance. The two sum in
+    different orders, and a degenerate active set (regularised by DELTA = 1e-14) is met
+    by either to TOL_MOMENT = 1e-9 N m per N of the frame's largest force, so the forces
+    may differ by about that much - 1e-7 of the largest force is 100x its margin."""
+    from mjfinger.dynamics.active_sets import ActiveSetTable
+    from mjfinger.dynamics.extensor import ExtensorMechanism
+    from mjfinger.dynamics.tendon_qp import TrajectoryQP
+
+    mech, (W, tau, eps) = _qp_frames(target, overrides)
+    if overrides.get("solver.max_stress_Pa"):
+        mech = ExtensorMechanism(**{**mech.__dict__, "max_stress": 3e4})
+    tau = tau * scale
+    out = {}
+    for in_c in (True, False):
+        ActiveSetTable.clear_shared()
+        qp = TrajectoryQP(mech, reserves=reserves)
+        qp.compiled_rounds = in_c
+        F, alpha, status, info = qp.solve(W, tau, eps)
+        out[in_c] = (F, alpha, status, info.get("reserve"))
+    (Fc, ac, sc, rc), (Fn, an, sn, rn) = out[True], out[False]
+    assert sc == sn
+    assert sc.count("ok") + sc.count("reserve") > len(sc) // 2  # most frames solved by the rounds themselves
+    big = max(1.0, np.nanmax(np.abs(Fn)))
+    np.testing.assert_allclose(Fc, Fn, rtol=0, atol=1e-7 * big)
+    np.testing.assert_allclose(ac, an, rtol=0, atol=1e-6)
+    if reserves:
+        assert "reserve" in sc
+        np.testing.assert_allclose(rc, rn, rtol=0, atol=1e-7 * big)
+
+
+@needs_c
+def test_the_c_rounds_factorise_the_sets_as_numpy_inverts_them():
+    """The sets the C rounds factorised (Gauss-Jordan), against numpy's inverse (LAPACK) of
+    the same KKT blocks, written here from their definition: the Hessian block and the
+    active rows of the inequalities, -DELTA on their diagonal, an identity for the
+    inactive ones. Compared where the block is well conditioned (cond < 1e8; there the
+    two inverses agree to cond x 1e-15 relative); an ill-conditioned block (a degenerate
+    set, regularised by DELTA) has no accurate inverse at all, and its frames are accepted
+    only by the KKT check of the solution they give."""
+    from mjfinger.dynamics.active_sets import ActiveSetTable
+    from mjfinger.dynamics.tendon_qp import TrajectoryQP
+
+    mech, (W, tau, eps) = _qp_frames("pinch", {})
+    ActiveSetTable.clear_shared()
+    qp = TrajectoryQP(mech)
+    qp.solve(W, tau, eps)
+    table, nw, m = qp._table, qp.nw, qp.m
+    assert len(table.index) >= 5
+    checked = 0
+    for key, row in table.index.items():
+        active = np.array([(key >> i) & 1 for i in range(m)], dtype=bool)
+        K = qp._base.copy()
+        K[:nw, nw:] *= active[None, :]
+        K[nw:, :nw] *= active[:, None]
+        K[nw + np.arange(m), nw + np.arange(m)] = np.where(active, -qp.DELTA, 1.0)
+        cond = np.linalg.cond(K)
+        if cond > 1e8:
+            continue
+        Kinv = np.linalg.inv(K)
+        KA = Kinv[:, nw:] * active[None, :]
+        U0 = np.column_stack([KA @ qp.h, -KA @ qp._GX0])
+        tol = cond * 1e-15
+        assert np.abs(table.PQ[row] - Kinv[:nw]).max() <= tol * np.abs(Kinv).max(), key
+        assert np.abs(table.U0[row] - U0).max() <= tol * max(1e-12, np.abs(U0).max()), key
+        checked += 1
+    assert checked >= 3

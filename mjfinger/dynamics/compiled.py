@@ -19,6 +19,16 @@ and this source), and loaded with ctypes, which releases the GIL during the call
 Without a compiler, headers or a writable cache - or with MJFINGER_COMPILED_LOOP=0 -
 the Python loop runs instead; `loop_status()` says which, and why, and summary.json
 records it (inverse_dynamics.loop).
+
+The same library holds the tendon-force QP's active-set rounds
+(mjfinger.dynamics.tendon_qp.TrajectoryQP; `iterate_active_sets` below): per frame the
+KKT solution for its active set and the checks and set changes of the numpy rounds,
+and the factorisation of a set not yet factorised - in numpy each round of a batch of
+frames is a dozen array operations, each a Python call, and each new set another batch.
+Floating-point order differs from numpy's, so the forces agree with the numpy rounds to
+the solver's tolerance, not bit for bit (tests/test_compiled_loop.py); both are checked
+against OSQP's optimum (tests/test_tendon_qp.py). Where the library is not built the
+numpy rounds run; summary.json records which (solver.active_set_rounds).
 """
 
 from __future__ import annotations
@@ -123,11 +133,213 @@ int mjf_record(const mjModel* m, mjData* d, int n,
   }
   return 0;
 }
+
+/* The active-set iterations of TrajectoryQP._iterate (mjfinger.dynamics.tendon_qp) for
+   each frame of `frames` in turn: the same round (the KKT solution for the frame's set,
+   from the set's [P | Q] and U0) and the same rules for changing the set. A set not in
+   the table (keys sorted, rows) is factorised here, as TrajectoryQP._sets does, into the
+   caller's buffers (new_keys, new_PQ, new_U0: at most cap sets; *n_new counts them), which
+   the caller adds to the table. State per frame, kept between calls: act (the set's
+   bits), changes, rounds. status out: 0 converged (w written); 1 the buffers are full
+   (call again once they are in the table); 2 not converged in max_rounds rounds, or an
+   exactly singular system (OSQP takes the frame). */
+static int find_set(const long long* keys, const int* rows, int ns, long long key) {
+  int lo = 0, hi = ns - 1;
+  while (lo <= hi) {
+    int mid = (lo + hi) / 2;
+    if (keys[mid] == key) return rows[mid];
+    if (keys[mid] < key) lo = mid + 1; else hi = mid - 1;
+  }
+  return -1;
+}
+
+/* The inverse of the KKT block of active set `set` (the rows and columns of the inactive
+   inequalities cut to z_i = 0), as TrajectoryQP._sets: [P | Q] = its first nw rows
+   (nw, nu) and U0 (nu, 3) = KA [h, -GX0], KA its last m columns on the active rows.
+   Gauss-Jordan with partial pivoting; 1 when exactly singular. */
+static int factorise(int nw, int m, const double* base, const double* h, const double* GX0, double delta,
+                     long long set, double* pq, double* U) {
+  int nu = nw + m;
+  static __thread double K[64][64], Kinv[64][64];
+  double fa[64];
+  for (int j = 0; j < m; j++) fa[j] = (double)((set >> j) & 1LL);
+  for (int i = 0; i < nu; i++)
+    for (int j = 0; j < nu; j++) {
+      double x = base[i * nu + j];
+      if (i < nw && j >= nw) x *= fa[j - nw];
+      if (i >= nw && j < nw) x *= fa[i - nw];
+      K[i][j] = x;
+      Kinv[i][j] = i == j ? 1.0 : 0.0;
+    }
+  for (int j = 0; j < m; j++) K[nw + j][nw + j] = fa[j] > 0.0 ? -delta : 1.0;
+  for (int c = 0; c < nu; c++) {
+    int p = c;
+    for (int r = c + 1; r < nu; r++) if (fabs(K[r][c]) > fabs(K[p][c])) p = r;
+    if (K[p][c] == 0.0) return 1;
+    if (p != c)
+      for (int j = 0; j < nu; j++) {
+        double t = K[c][j]; K[c][j] = K[p][j]; K[p][j] = t;
+        t = Kinv[c][j]; Kinv[c][j] = Kinv[p][j]; Kinv[p][j] = t;
+      }
+    double inv = 1.0 / K[c][c];
+    for (int j = 0; j < nu; j++) { K[c][j] *= inv; Kinv[c][j] *= inv; }
+    for (int r = 0; r < nu; r++) {
+      if (r == c || K[r][c] == 0.0) continue;
+      double f = K[r][c];
+      for (int j = 0; j < nu; j++) { K[r][j] -= f * K[c][j]; Kinv[r][j] -= f * Kinv[c][j]; }
+    }
+  }
+  for (int k = 0; k < nw; k++)
+    for (int j = 0; j < nu; j++) pq[k * nu + j] = Kinv[k][j];
+  for (int i = 0; i < nu; i++) {
+    double a = 0.0, b = 0.0, c = 0.0;
+    for (int j = 0; j < m; j++) {
+      double ka = Kinv[i][nw + j] * fa[j];
+      a += ka * h[j];
+      b += ka * GX0[j * 2];
+      c += ka * GX0[j * 2 + 1];
+    }
+    U[i * 3] = a;
+    U[i * 3 + 1] = -b;
+    U[i * 3 + 2] = -c;
+  }
+  return 0;
+}
+
+static int solve4(double M[4][4], double b[4]) { /* Gaussian elimination, partial pivoting */
+  for (int c = 0; c < 4; c++) {
+    int p = c;
+    for (int r = c + 1; r < 4; r++) if (fabs(M[r][c]) > fabs(M[p][c])) p = r;
+    if (M[p][c] == 0.0) return 1;
+    if (p != c) {
+      for (int j = 0; j < 4; j++) { double t = M[c][j]; M[c][j] = M[p][j]; M[p][j] = t; }
+      double t = b[c]; b[c] = b[p]; b[p] = t;
+    }
+    for (int r = c + 1; r < 4; r++) {
+      double f = M[r][c] / M[c][c];
+      for (int j = c; j < 4; j++) M[r][j] -= f * M[c][j];
+      b[r] -= f * b[c];
+    }
+  }
+  for (int c = 3; c >= 0; c--) {
+    for (int j = c + 1; j < 4; j++) b[c] -= M[c][j] * b[j];
+    b[c] /= M[c][c];
+  }
+  return 0;
+}
+
+void mjf_active_sets(int n, const long long* frames, int nw, int m,
+                     const double* At, const double* ct, const double* hz, const double* e1,
+                     const double* Gz, const long long* keys, const int* rows, int ns,
+                     const double* PQ, const double* U0, long long* act, long long* changes,
+                     long long* rounds, const long long* alt, int multi_rounds, int max_rounds,
+                     double tol, double tol_moment, double delta, double* w_out, int* status,
+                     const double* base, const double* h, const double* GX0, long long* new_keys,
+                     double* new_PQ, double* new_U0, int* n_new, int cap) {
+  int nu = nw + m;
+  double APQ[4][64], u0[64], u[64], add[64], drop[64], viol[64];
+  for (int i = 0; i < n; i++) {
+    long long f = frames[i];
+    const double* A = At + (size_t)f * 4 * nw;
+    const double* c = ct + (size_t)f * 4;
+    const double* hf = hz + (size_t)f * m;
+    const double* e = e1 + (size_t)f * 3;
+    status[i] = 2;
+    while (rounds[i] < max_rounds) {
+      int g = find_set(keys, rows, ns, act[i]);
+      const double *pq, *U;
+      if (g >= 0) {
+        pq = PQ + (size_t)g * nw * nu;
+        U = U0 + (size_t)g * nu * 3;
+      } else {
+        int j = 0;
+        while (j < *n_new && new_keys[j] != act[i]) j++;
+        if (j == *n_new) {
+          if (j == cap) { status[i] = 1; break; }
+          if (factorise(nw, m, base, h, GX0, delta, act[i], new_PQ + (size_t)j * nw * nu, new_U0 + (size_t)j * nu * 3))
+            break; /* exactly singular (never seen): OSQP */
+          new_keys[j] = act[i];
+          (*n_new)++;
+        }
+        pq = new_PQ + (size_t)j * nw * nu;
+        U = new_U0 + (size_t)j * nu * 3;
+      }
+      rounds[i]++;
+      for (int r = 0; r < 4; r++)
+        for (int j = 0; j < nu; j++) {
+          double s = 0.0;
+          for (int k = 0; k < nw; k++) s += A[r * nw + k] * pq[k * nu + j];
+          APQ[r][j] = s;
+        }
+      double M[4][4], lam[4];
+      for (int r = 0; r < 4; r++)
+        for (int s_ = 0; s_ < 4; s_++) {
+          double s = 0.0;
+          for (int k = 0; k < nw; k++) s += APQ[r][k] * A[s_ * nw + k];
+          M[r][s_] = s + (r == s_ ? delta : 0.0);
+        }
+      for (int j = 0; j < nu; j++) u0[j] = U[j * 3] * e[0] + U[j * 3 + 1] * e[1] + U[j * 3 + 2] * e[2];
+      for (int r = 0; r < 4; r++) {
+        double s = 0.0;
+        for (int k = 0; k < nw; k++) s += A[r * nw + k] * u0[k];
+        lam[r] = s - c[r];
+      }
+      if (solve4(M, lam)) break; /* exactly singular: OSQP */
+      double scale = 1.0;
+      for (int j = 0; j < nu; j++) {
+        u[j] = u0[j] - (lam[0] * APQ[0][j] + lam[1] * APQ[1][j] + lam[2] * APQ[2][j] + lam[3] * APQ[3][j]);
+        if (j < nw && fabs(u[j]) > scale) scale = fabs(u[j]);
+      }
+      int any = 0, ok_active = 1;
+      double tol_s = tol * scale, tol_m = tol_moment * scale, best_add = 0.0, best_drop = 0.0;
+      int arg_add = -1, arg_drop = -1;
+      for (int r = 0; r < m; r++) {
+        double s = 0.0;
+        for (int k = 0; k < nw; k++) s += Gz[r * nw + k] * u[k];
+        viol[r] = s - hf[r];
+        int on = (int)((act[i] >> r) & 1LL);
+        add[r] = on ? 0.0 : viol[r];
+        if (add[r] <= tol_s) add[r] = 0.0;
+        drop[r] = on ? -u[nw + r] : 0.0;
+        if (drop[r] <= tol_s) drop[r] = 0.0;
+        if (on && fabs(viol[r]) > tol_m) ok_active = 0;
+        if (add[r] > 0.0 || drop[r] > 0.0) any = 1;
+        if (add[r] > best_add) { best_add = add[r]; arg_add = r; }
+        if (drop[r] > best_drop) { best_drop = drop[r]; arg_drop = r; }
+      }
+      int ok_moment = 1;
+      for (int r = 0; r < 4; r++) {
+        double s = 0.0;
+        for (int k = 0; k < nw; k++) s += A[r * nw + k] * u[k];
+        if (fabs(s - c[r]) > tol_m) ok_moment = 0;
+      }
+      if (ok_moment && ok_active && !any) {
+        for (int k = 0; k < nw; k++) w_out[(size_t)f * nw + k] = u[k];
+        status[i] = 0;
+        break;
+      }
+      long long tried = act[i], next = tried;
+      if (changes[i] < multi_rounds) {
+        for (int r = 0; r < m; r++) if (add[r] > 0.0 || drop[r] > 0.0) next ^= (1LL << r);
+      } else if (arg_add >= 0) {
+        next |= (1LL << arg_add);
+      } else if (arg_drop >= 0) {
+        next &= ~(1LL << arg_drop);
+      } else {
+        next = 0; /* only the moment equations failed: start afresh */
+      }
+      changes[i]++;
+      if (rounds[i] == 1 && alt && alt[i] != tried) { next = alt[i]; changes[i]--; }
+      act[i] = next;
+    }
+  }
+}
 """
 
 _FLAGS = ("-O2", "-ffp-contract=off", "-shared", "-fPIC")  # no fused multiply-add: sums round as numpy's elementwise ones
 
 _state: dict[str, str] = {}
+NEW_SETS_PER_CALL = 64  # active sets one call of the C rounds may factorise before the table takes them
 
 
 def _toolchain() -> tuple[str, Path, Path] | str:
@@ -203,6 +415,10 @@ def _build(*, retry: bool = True) -> tuple[ctypes.CDLL | None, str]:
     fn.restype = ctypes.c_int
     P, I = ctypes.c_void_p, ctypes.c_int
     fn.argtypes = [P, P, I, P, P, P, P, P, P, P, I, P, I, I, P, P, P, I, P, P, I, P, P, P, P, P, I, P]
+    sets = loaded.mjf_active_sets
+    sets.restype = None
+    D = ctypes.c_double
+    sets.argtypes = [I, P, I, I, P, P, P, P, P, P, P, I, P, P, P, P, P, P, I, I, D, D, D, P, P, P, P, P, P, P, P, P, I]
     return loaded, "compiled"
 
 
@@ -217,6 +433,12 @@ def loop_status() -> str:
     """'compiled', or 'python (why)': which frame loop record_motion runs."""
     _library()
     return _state["status"]
+
+
+def rounds_status() -> str:
+    """'compiled', or 'numpy (why)': where TrajectoryQP's active-set rounds run."""
+    status = loop_status()
+    return status if status == "compiled" else "numpy" + status[len("python"):]
 
 
 def _ptr(x: np.ndarray | None) -> int | None:
@@ -261,3 +483,56 @@ def record(model: mujoco.MjModel, data: mujoco.MjData, q: np.ndarray, v: np.ndar
     if bad:
         raise RuntimeError("tendon path layout differs from the model's sites")
     return True
+
+
+def iterate_active_sets(qp, frames: np.ndarray, act: np.ndarray, At: np.ndarray, ct: np.ndarray, hz: np.ndarray,
+                        e1: np.ndarray, w_out: np.ndarray, *, multi_rounds: int, max_rounds: int,
+                        alt: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, int] | None:
+    """TrajectoryQP._iterate (mjfinger.dynamics.tendon_qp) with its rounds in C: each frame
+    iterated on its own, by the same round and the same rules for changing its set, until
+    it converges or runs out of rounds; a set the solver's table lacks is factorised in C
+    (as TrajectoryQP._sets does in numpy) and added to the table. Shapes as _iterate's:
+    frames (B,) int, act (B, m) bool, At (T, 4, nw), ct (T, 4), hz (T, m), e1 (T, 3, 1),
+    w_out (T, nw) written for the converged frames. Returns (final sets (B, m) bool, frames
+    not converged, rounds: the most any frame took), or None when the C library is
+    unavailable or the problem is larger than the C round's buffers (nw + m <= 64)."""
+    lib = _library()
+    m, nw = qp.m, qp.nw
+    nu = nw + m
+    if lib is None or nu > 64 or m > 62:
+        return None
+    arrays = [np.ascontiguousarray(x, dtype=np.float64) for x in (At, ct, hz, e1, qp.Gz)]
+    consts = [np.ascontiguousarray(x, dtype=np.float64) for x in (qp._base, qp.h, qp._GX0)]
+    bits = qp._bits
+    n, cap = len(frames), NEW_SETS_PER_CALL
+    state = {"frames": np.ascontiguousarray(frames, dtype=np.int64), "act": act.astype(np.int64) @ bits,
+             "changes": np.zeros(n, np.int64), "rounds": np.zeros(n, np.int64), "status": np.zeros(n, np.int32),
+             "alt": None if alt is None else np.ascontiguousarray(alt.astype(np.int64) @ bits)}
+    new_keys, new_PQ, new_U0 = np.zeros(cap, np.int64), np.zeros((cap, nw, nu)), np.zeros((cap, nu, 3))
+    n_new = np.zeros(1, np.int32)
+    todo = np.arange(n)
+    while len(todo):
+        sub = {k: (None if v is None else np.ascontiguousarray(v[todo])) for k, v in state.items()}
+        table = qp._table
+        with table.lock:  # a consistent snapshot of the table (rows are only ever appended)
+            keys = np.fromiter(table.index.keys(), np.int64, len(table.index))
+            rows = np.fromiter(table.index.values(), np.int32, len(table.index))
+            PQ, U0 = table.PQ, table.U0
+        order = np.argsort(keys)
+        keys, rows = np.ascontiguousarray(keys[order]), np.ascontiguousarray(rows[order])
+        n_new[0] = 0
+        lib.mjf_active_sets(len(todo), _ptr(sub["frames"]), nw, m, *(_ptr(x) for x in arrays), _ptr(keys), _ptr(rows),
+                            len(keys), _ptr(PQ), _ptr(U0), _ptr(sub["act"]), _ptr(sub["changes"]), _ptr(sub["rounds"]),
+                            _ptr(sub["alt"]), multi_rounds, max_rounds, qp.TOL, qp.TOL_MOMENT, qp.DELTA, _ptr(w_out),
+                            _ptr(sub["status"]), *(_ptr(x) for x in consts), _ptr(new_keys), _ptr(new_PQ),
+                            _ptr(new_U0), _ptr(n_new), cap)
+        for k in ("act", "changes", "rounds", "status"):
+            state[k][todo] = sub[k]
+        if n_new[0]:
+            with table.lock:  # another thread may have added some of them meanwhile
+                fresh = [j for j in range(int(n_new[0])) if int(new_keys[j]) not in table.index]
+                if fresh:
+                    table.add(new_keys[fresh].tolist(), new_PQ[fresh], new_U0[fresh])
+        todo = todo[sub["status"] == 1]
+    final = ((state["act"][:, None] >> np.arange(m)) & 1).astype(bool)
+    return final, frames[state["status"] != 0], int(state["rounds"].max(initial=0))

@@ -38,6 +38,7 @@ import scipy.sparse as sp
 
 from mjfinger import MUSCLES
 from mjfinger.core.status import FrameStatus
+from mjfinger.dynamics import compiled
 from mjfinger.dynamics.active_sets import ActiveSetTable
 from mjfinger.dynamics.extensor import (
     ALPHAS,
@@ -291,8 +292,8 @@ class TrajectoryQP:
     is [[P, Q], [Q^T, -C^-1]] (P the inverse reduced Hessian, d = 1e-14 keeps
     degenerate active sets solvable); it is computed once per distinct active set
     and cached. Per frame: lambda = (At P At^T + d I)^-1 (At Q ha - c),
-    w = Q ha - P At^T lambda, z = -C^-1 ha - Q^T At^T lambda - a batched 4 x 4 solve
-    and a few batched products for all frames that share a round.
+    w = Q ha - P At^T lambda, z = -C^-1 ha - Q^T At^T lambda: a 4 x 4 solve and a few
+    products per frame (in C where built, mjfinger.dynamics.compiled; else numpy, batched).
 
     A motion has few distinct active sets (the pinch: 7 over 801 frames). First every
     SAMPLE-th frame (and the last) is solved from an empty active set, for at most
@@ -322,6 +323,7 @@ class TrajectoryQP:
     TOL = 1e-10  # [N] per N of the frame's largest force (at least 1 N)
     TOL_MOMENT = 1e-9  # [N m] moment-equation residual of an accepted frame, per N likewise
     DELTA = 1e-14
+    compiled_rounds = True  # the rounds in C where built (False: numpy, as a second formulation in tests)
     MAX_CACHED_SETS = 4096  # ~2.6 kB each; the cache is emptied between calls beyond this
 
     def __init__(self, mech: ExtensorMechanism, *, reserves: bool = False):
@@ -460,7 +462,12 @@ class TrajectoryQP:
         """Active-set iterations for `frames` from guesses act (len(frames), m), writing
         converged w into w_out; the first multi_rounds changes of a frame flip every
         violated condition; alt: a second guess per frame, tried after the first round.
-        Returns (final sets, frames not converged, rounds)."""
+        Returns (final sets, frames not converged, rounds); in C where built (compiled.iterate_active_sets)"""
+        if self.compiled_rounds:
+            out = compiled.iterate_active_sets(self, frames, act, At, ct, hz, e1, w_out, multi_rounds=multi_rounds,
+                                               max_rounds=max_rounds, alt=alt)
+            if out is not None:
+                return out
         act = act.copy()
         todo = np.arange(len(frames))
         changes = np.zeros(len(frames), dtype=np.int64)

@@ -19,7 +19,7 @@ from mjfinger import JOINTS, MUSCLES, TENDONS, __version__
 from mjfinger.config.experiment import Experiment
 from mjfinger.core.progress import StageProgress
 from mjfinger.core.status import SOLVED
-from mjfinger.dynamics.compiled import loop_status
+from mjfinger.dynamics.compiled import loop_status, rounds_status
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.pipeline import RunResult, combined_digest
 from mjfinger.io import frames as frames_mod
@@ -133,6 +133,8 @@ def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixt
                               "(mjfinger.dynamics.tendon_qp.TrajectoryQP; KKT-certified, same optimum as OSQP, OSQP fallback)")
                              + ("; reserve moments where the muscles alone cannot meet the joint moments"
                                 if exp.params.value("solver.reserves") else ""),
+                   "active_set_rounds": (rounds_status() if exp.params.value("solver.method") not in ("osqp", "paper_slsqp")
+                                         else f"not used (solver.method = {exp.params.value('solver.method')})"),
                    "osqp_frames": tot.osqp_frames,
                    "frames": n, "failed_frames": failed, "first_failed_frame": tot.first_failed, "status_counts": counts,
                    "reserve_frames": counts.get("reserve", 0), "seconds": round(sum(tot.seconds.values()), 3),
