@@ -36,7 +36,7 @@ from mjfinger import JOINTS, TENDONS
 from mjfinger.config.experiment import load_experiment
 from mjfinger.dynamics.active_sets import ActiveSetTable
 from mjfinger.dynamics.analysis_model import build_analysis_finger
-from mjfinger.dynamics.compiled import build_library, loop_status
+from mjfinger.dynamics.compiled import build_library, loop_status, rounds_status
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.inverse import inverse_dynamics, record_motion
 from mjfinger.dynamics.pipeline import make_load, run_pipeline
@@ -94,6 +94,13 @@ def compiled_loop(finger, kin, tmp: Path):
 def _paths_of(motion):
     """The recorded paths (obj, pts, num) of a motion record, for ReactionSolver._unit_pulls."""
     return motion.paths.obj, motion.paths.pts, motion.paths.num
+
+
+def numpy_rounds(mech) -> TrajectoryQP:
+    """A solver whose active-set rounds run in numpy (as where the C library is not built)."""
+    qp = TrajectoryQP(mech)
+    qp.compiled_rounds = False
+    return qp
 
 
 def interleaved_best(fns: dict, repeat: int) -> dict:
@@ -234,7 +241,8 @@ def main(duration: float | None = None) -> dict:
                                                                                              compiled_loop=False))),
                   "pipeline": cold(pipeline), "pipeline_shared": pipeline,
                   "qp": cold(lambda: TrajectoryQP(mech).solve(W, inv.tau, eps)),
-                  "qp_shared": lambda: TrajectoryQP(mech).solve(W, inv.tau, eps)}
+                  "qp_shared": lambda: TrajectoryQP(mech).solve(W, inv.tau, eps),
+                  "qp_numpy": cold(lambda: numpy_rounds(mech).solve(W, inv.tau, eps))}
         if c_loop is not None:
             stages["c_loop"] = c_loop
         t = interleaved_best(stages, FLOOR_REPEAT)
@@ -243,6 +251,7 @@ def main(duration: float | None = None) -> dict:
                   "blas_threads": blas_threads_setting(), "python_mj_inverse_frames_per_s": n / t_bare,
                   "id_stage_frames_per_s": n / t["id"], "id_stage_no_load_frames_per_s": n / t["id_free"],
                   "tendon_forces_frames_per_s": n / t["qp"], "tendon_forces_shared_sets_frames_per_s": n / t["qp_shared"],
+                  "tendon_forces_numpy_rounds_frames_per_s": n / t["qp_numpy"], "active_set_rounds": rounds_status(),
                   "pipeline_frames_per_s": n / t["pipeline"], "pipeline_shared_sets_frames_per_s": n / t["pipeline_shared"],
                   "id_stage_python_loop_frames_per_s": n / t["id_python"],
                   "record_with_reaction_paths_frames_per_s": n / t["record_paths"],

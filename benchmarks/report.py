@@ -99,6 +99,10 @@ def tables() -> str:
                       f"{r['ratio_pipeline_shared_sets_vs_compiled_loop']:.2f} of the C loop |",
                       f"| tendon forces alone, first solve / sets shared | {r['tendon_forces_frames_per_s']:,.0f} / "
                       f"{r['tendon_forces_shared_sets_frames_per_s']:,.0f} | |"]
+            if "tendon_forces_numpy_rounds_frames_per_s" in r:
+                L += [f"| tendon forces alone, first solve, the active-set rounds in numpy (where the C library is not "
+                      f"built) | {r['tendon_forces_numpy_rounds_frames_per_s']:,.0f} | rounds in {r['active_set_rounds']} "
+                      f"{r['tendon_forces_frames_per_s'] / r['tendon_forces_numpy_rounds_frames_per_s']:.1f}x faster |"]
         if "opensim" in r:
             o = r["opensim"]
             L += [f"| OpenSim InverseDynamicsSolver, per state from Python (no load) | {o['id_solver_frames_per_s']:,.0f} | "

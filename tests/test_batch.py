@@ -127,6 +127,27 @@ def test_the_parquet_file_holds_what_cases_csv_holds(tmp_path):
     assert all(v > 0 for v in table["mean_F_FDP_N"])
 
 
+def test_a_lean_case_skips_the_model_text_and_a_full_write_refuses_it(tmp_path):
+    """A lean sweep case computes no model.xml text (run_pipeline model_text=False); its
+    numbers are the same as a run's with the text, and writing a full run folder from it
+    is refused, never a folder with an empty model.xml."""
+    import numpy as np
+
+    from mjfinger.config.experiment import load_experiment
+    from mjfinger.dynamics.pipeline import run_pipeline
+    from mjfinger.output.results import write_results
+
+    exp = load_experiment("pinch", {"trajectory.duration_s": "0.12", "trajectory.move_end_s": "0.1"})
+    lean, full = run_pipeline(exp, model_text=False), run_pipeline(exp)
+    assert lean.model_xml == "" and full.model_xml.startswith("<mujoco")
+    assert np.array_equal(lean.F, full.F) and np.array_equal(lean.inverse.tau, full.inverse.tau)
+    write_results(lean, tmp_path / "lean", video=False, figures=False, frames=False)
+    assert (tmp_path / "lean" / "summary.json").is_file()
+    with pytest.raises(ValueError, match="without its model text"):
+        write_results(lean, tmp_path / "full", video=False, figures=False)
+    assert not (tmp_path / "full").exists()
+
+
 @pytest.mark.parametrize("sweep,count", [
     ({"mode": "grid"}, 1_000_000_000),  # three lists of 1,000: counted, never built
     ({"mode": "random", "samples": 1_000_000}, 1_000_000),

@@ -69,11 +69,12 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
     return finger
 
 
-def install_load(finger: Finger, fixture: PlateFixture | None) -> None:
+def install_load(finger: Finger, fixture: PlateFixture | None, *, save_xml: bool = True) -> None:
     """Give the run model's load elements the run's fixture and save the model text again
-    (call before any other MJCF is parsed: mj_saveLastXML writes the last one parsed)."""
+    (call before any other MJCF is parsed: mj_saveLastXML writes the last one parsed);
+    save_xml=False leaves finger.model_xml '' (a run that writes no model files)."""
     set_load_elements(finger.model, fixture)
-    finger.model_xml = saved_xml(finger.model)
+    finger.model_xml = saved_xml(finger.model) if save_xml else ""
 
 
 def palm_elevation_from_horizontal(params: ParameterSet) -> float:

@@ -96,15 +96,17 @@ def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=
     mode = load_mode(load)
     has_passive = bool(np.any(m.dof_damping) or np.any(m.jnt_stiffness) or np.any(m.tendon_stiffness)
                        or np.any(m.tendon_damping) or np.any(m.dof_frictionloss))
-    out = {"qfrc": np.zeros((n, m.nv)), "passive": np.zeros((n, m.nv)), "len": np.zeros((n, m.ntendon)),
-           "tenJ": np.zeros((n, len(d.ten_J))), "point": np.zeros((n, 3)),
-           "jacp": np.zeros((n, 3, m.nv)) if mode != "none" else None,
-           "jacr": np.zeros((n, 3, m.nv)) if mode == "prescribed" else None}
+    # np.empty: either loop writes every element of these for every frame (no zeroing of
+    # megabytes a case); the passive moments stay zeros where the model has none to record
+    out = {"qfrc": np.empty((n, m.nv)), "passive": np.zeros((n, m.nv)), "len": np.empty((n, m.ntendon)),
+           "tenJ": np.empty((n, len(d.ten_J))), "point": np.empty((n, 3)),
+           "jacp": np.empty((n, 3, m.nv)) if mode != "none" else None,
+           "jacr": np.empty((n, 3, m.nv)) if mode == "prescribed" else None}
     paths = reaction_solver.new_record(n) if reaction_solver is not None else None
     layout = {}
     if paths is not None:  # the C loop also reduces the paths to the reactions' unit pulls
         out |= {"acc": paths.acc, "wobj": paths.obj, "wxpos": paths.pts, "wnum": paths.num,
-                "pulls": np.zeros((n, m.ntendon, 3, 3))}
+                "pulls": np.empty((n, m.ntendon, 3, 3))}
         sites, groups = reaction_solver.path_layout()
         layout = {"acc_bodies": reaction_solver.acc_bodies, "site_bodies": sites, "group_index": groups}
     point_id = load.pad_geom if mode == "plate" else load.tip_site

@@ -142,7 +142,7 @@ class _RunSetup:
     the optimisers (the active-set solver keeps its factorisations across chunks), the
     reaction solver, the moment-arm function and the readings."""
 
-    def __init__(self, exp: Experiment, free_dofs: tuple[str, ...] = ()):
+    def __init__(self, exp: Experiment, free_dofs: tuple[str, ...] = (), model_text: bool = True):
         params, traj = exp.params, exp.trajectory
         unknown = [d for d in free_dofs if d not in JOINTS]
         if unknown:
@@ -154,7 +154,7 @@ class _RunSetup:
         # the compiled model before its load elements (which mj_inverse never reads): the
         # motion records of two runs with the same digest and kinematics are the same
         self.model_digest = hashlib.sha256(model_binary(self.finger.model)).hexdigest()
-        install_load(self.finger, self.fixture)
+        install_load(self.finger, self.fixture, save_xml=model_text)
         self.mech = ExtensorMechanism.from_params(params)
         method = params.value("solver.method")
         per_frame = method == "osqp"
@@ -343,7 +343,8 @@ def _chunk(run: _RunSetup, a: int, b: int, setup_s: float) -> RunResult:
 def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
                   progress: Callable[[str], None] | None = None,
                   tick: Callable[[int, int], None] | None = None, threads: int = 1,
-                  free_dofs: tuple[str, ...] = (), format_frames: bool = False) -> Iterator[RunResult]:
+                  free_dofs: tuple[str, ...] = (), format_frames: bool = False,
+                  model_text: bool = True) -> Iterator[RunResult]:
     """The pipeline in consecutive chunks of at most `chunk_frames` frames, each a
     RunResult over its frames (`first_frame` says where it starts; residuals, seconds
     and solver_info are the chunk's). Memory is the trajectory (t, q) plus a chunk per
@@ -362,13 +363,17 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
 
     free_dofs: joints (names of JOINTS) whose moment equations the tendon forces need not
     meet - the study's test of a cause the paper names ("the constraint of no adduction
-    motion"); the residuals then report the unbalanced moment. Not a user setting."""
+    motion"); the residuals then report the unbalanced moment. Not a user setting.
+
+    model_text=False: the run's model.xml text is not made (RunResult.model_xml is ''), for a
+    run whose folder holds no model files (a lean sweep case): mj_saveLastXML writes the
+    model to a file and reads it back, a few ms a run."""
     if chunk_frames < 1:
         raise ValueError("chunk_frames must be >= 1")
     if threads < 1:
         raise ValueError("threads must be >= 1")
     t0 = time.perf_counter()
-    run = _RunSetup(exp, free_dofs)
+    run = _RunSetup(exp, free_dofs, model_text)
     setup_s = time.perf_counter() - t0
     n = len(exp.trajectory)
     bounds = [(a, min(a + chunk_frames, n)) for a in range(0, n, chunk_frames)]
@@ -390,7 +395,7 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
     if "fork" in multiprocessing.get_all_start_methods() and sys.platform.startswith("linux"):
         yield from _forked_chunks(run, bounds, threads, setup_s, report, format_frames)
         return
-    runs = [run] + [_RunSetup(exp, free_dofs) for _ in range(threads - 1)]
+    runs = [run] + [_RunSetup(exp, free_dofs, model_text) for _ in range(threads - 1)]
     for other in runs[1:]:
         other.eps_first = run.eps_first
     free: queue.SimpleQueue[_RunSetup] = queue.SimpleQueue()
@@ -459,11 +464,12 @@ def _forked_chunks(run: _RunSetup, bounds, workers: int, setup_s: float, report,
 
 
 def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = None,
-                 chunk_frames: int = CHUNK_FRAMES, threads: int = 1, free_dofs: tuple[str, ...] = ()) -> RunResult:
+                 chunk_frames: int = CHUNK_FRAMES, threads: int = 1, free_dofs: tuple[str, ...] = (),
+                 model_text: bool = True) -> RunResult:
     """The whole run in memory (iter_pipeline's chunks joined): for analyses of a
     run's arrays. `mjfinger run` streams the chunks to disk instead."""
     return join_chunks(list(iter_pipeline(exp, chunk_frames=chunk_frames, progress=progress, threads=threads,
-                                          free_dofs=free_dofs)))
+                                          free_dofs=free_dofs, model_text=model_text)))
 
 
 def combined_digest(digests: list[str]) -> str:

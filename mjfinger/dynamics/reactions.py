@@ -209,10 +209,11 @@ class ReactionSolver:
         return {name: R[i] for i, name in enumerate(REACTION_NAMES)}
 
     def new_record(self, n: int) -> PathRecord:
-        """Room for n frames of paths and body accelerations (record_frame fills them)."""
+        """Room for n frames of paths and body accelerations (uninitialised: record_frame, or
+        the C loop, fills every element of every frame)."""
         obj0, pts0, num0 = self._paths_now()
-        return PathRecord(np.zeros((n, len(obj0)), dtype=obj0.dtype), np.zeros((n,) + pts0.shape),
-                          np.zeros((n, len(num0)), dtype=num0.dtype), np.zeros((n, 4, 6)))
+        return PathRecord(np.empty((n, len(obj0)), dtype=obj0.dtype), np.empty((n,) + pts0.shape),
+                          np.empty((n, len(num0)), dtype=num0.dtype), np.empty((n, 4, 6)))
 
     def record_frame(self, rec: PathRecord, k: int) -> None:
         """Frame k of rec from the current state (right after mj_inverse): the tendon

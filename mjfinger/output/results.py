@@ -210,6 +210,9 @@ def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: boo
                 if first is None:
                     first = chunk
                     if frames:
+                        if not chunk.model_xml:
+                            raise ValueError("write_results: the run was computed without its model text "
+                                             "(run_pipeline model_text=False) and cannot write model.xml")
                         (tmp / "model.xml").write_text(chunk.model_xml)
                         (tmp / "model.mjb").write_bytes(chunk.model_mjb)  # the same model, every double exact (replay)
                 t0 = time.perf_counter()

@@ -210,12 +210,12 @@ def run_case(target: str, overrides: dict[str, str], out: str, video: bool, figu
     t0 = time.perf_counter()
     try:
         exp = load_experiment(target, overrides)
-        res = run_pipeline(exp)  # one case in memory: its findings are read from it, not from a file
+        lean = outputs == "summary"
+        res = run_pipeline(exp, model_text=not lean)  # one case in memory: its findings are read from it, not a file
         fr = study_columns(res)
         verdicts = {f.key: f.check(fr) for f in FINDINGS if f.experiment == exp.name}
         findings = {k: int(v.holds) for k, v in verdicts.items()}
         margins = {k: float(v.margin) for k, v in verdicts.items()}
-        lean = outputs == "summary"
         summary = write_results(res, Path(out), force=True, video=video and not lean, figures=figures and not lean,
                                 frames=not lean, extra_files={"findings.json": json.dumps({"holds": findings, "margins": margins}) + "\n"})
         failed = summary["solver"]["failed_frames"]
