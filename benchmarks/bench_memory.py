@@ -13,12 +13,13 @@ to a fixed cap); saves the JSON beside this file.
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from report import dated_json  # benchmarks/report.py: where each benchmark's JSON goes
 
 CHILD = r"""
 import resource, sys, json
@@ -66,7 +67,7 @@ def main() -> None:
         print(f"growth, {mode}: {slopes[mode]:.2f} MB per 10,000 frames ({a['frames']} to {b['frames']} frames)")
     ratio = slopes["in memory"] / slopes["streamed"] if slopes["streamed"] > 0 else float("inf")
     print(f"streaming grows {ratio:.1f}x less than the in-memory baseline")
-    out = Path(__file__).parent / f"memory-{datetime.date.today().isoformat()}.json"
+    out = dated_json("memory")
     out.write_text(json.dumps({"rows": rows, "MB_per_10k_frames": slopes, "chunk_frames": 4096,
                                "note": "peak RSS of a fresh process; the trajectory itself (t, q, v, a: 104 bytes "
                                        "a frame) stays in memory in both modes"}, indent=1) + "\n")

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+from report import dated_json  # benchmarks/report.py: where each benchmark's JSON goes
 
 from mjfinger import JOINTS, TENDONS
 from mjfinger.config.experiment import load_experiment
@@ -281,7 +282,7 @@ def main(duration: float | None = None) -> dict:
         for k, v in os_rows.items():
             if isinstance(v, float):
                 print(f"  opensim.{k:41s} {v:,.6g}")
-    path = HERE / f"peers-{result['date']}.json"
+    path = dated_json("peers")
     path.write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {path}")
     return result

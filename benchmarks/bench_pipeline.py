@@ -4,16 +4,16 @@ from mjfinger.core.blas import hold_blas_to_one_thread
 
 hold_blas_to_one_thread()  # as the mjfinger command does, before numpy loads
 
-import datetime
 import json
 import sys
-from pathlib import Path
+
+from report import dated_json  # benchmarks/report.py: where each benchmark's JSON goes
 
 from mjfinger.study.bench import main_text, run_bench
 
 if __name__ == "__main__":
     r = run_bench(log=lambda s: print(s, file=sys.stderr))
     print(main_text(r))
-    out = Path(__file__).parent / f"results-{datetime.date.today().isoformat()}.json"
+    out = dated_json("results")
     out.write_text(json.dumps(r, indent=1) + "\n")
     print(f"wrote {out}")

@@ -9,7 +9,6 @@ process in the same run, and saves them as benchmarks/sweep-<date>.json.
 """
 
 import argparse
-import datetime
 import json
 import os
 import platform
@@ -18,6 +17,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from report import dated_json  # benchmarks/report.py: where each benchmark's JSON goes
 
 
 def sweep_file(tmp: Path, kind: str, cases: int, outputs: str, reactions: bool) -> Path:
@@ -97,7 +98,7 @@ if __name__ == "__main__":
                         marginal[f"{kind}_reactions_{'on' if reactions else 'off'}"] = {
                             "ms_per_case": 1e3 * per, "cases_per_s_per_core": 1.0 / per}
                         print(f"    marginal: {1e3 * per:.0f} ms a case, {1 / per:.1f} cases/s per core")
-    out = Path(__file__).parent / f"sweep-{datetime.date.today().isoformat()}.json"
+    out = dated_json("sweep")
     out.write_text(json.dumps({"command": f"python benchmarks/bench_sweep.py --cases {args.cases}", "cases": args.cases,
                                "repeat": args.repeat,
                                "frames_per_case": 801, "rows": rows, "startup_to_first_case_s": first, "startup_and_one_case_s": startup,

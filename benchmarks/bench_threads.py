@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 import mujoco
+from report import dated_json  # benchmarks/report.py: where each benchmark's JSON goes
 
 from mjfinger.config.experiment import load_experiment
 from mjfinger.dynamics import pipeline
@@ -122,7 +123,7 @@ if __name__ == "__main__":
                       "threads ran it at 0.97x on 2026-12-18); they compute the chunks and format their frames.csv "
                       "rows, and the figures are drawn by as many processes; the parent writes in order; times: best of "
                       f"{args.repeat} rounds, 1 and 2 workers alternating; stage_seconds: the last round's runs"}
-    path = HERE / f"threads-{result['date']}.json"
+    path = dated_json("threads")
     path.write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {path}")
     if not same:

@@ -1,23 +1,38 @@
-"""The current figures of benchmarks/README.md, from the newest dated JSON of each benchmark.
+"""The current figures of benchmarks/README.md and README.md's speed paragraph, from the
+newest dated JSON of each benchmark.
 
     python benchmarks/report.py [--write]
 
 Reads the newest results-<date>.json (bench_pipeline.py: `mjfinger bench`),
 sweep-<date>.json (bench_sweep.py), peers-<date>.json (bench_peers.py), threads-<date>.json
-(bench_threads.py) and
-memory-<date>.json (bench_memory.py) beside this
-file and prints the tables, each headed by the JSON it came from; --write puts them
-between the `<!-- bench:current -->` markers of benchmarks/README.md. No figure is typed
-in by hand.
+(bench_threads.py) and memory-<date>.json (bench_memory.py) beside this file and prints
+the tables, each headed by the JSON it came from, the speed targets against their
+measurements, and the README's paragraph; --write puts the tables between the
+`<!-- bench:current -->` markers of benchmarks/README.md and the paragraph between the
+`<!-- bench:readme -->` markers of README.md. No figure is typed in by hand
+(tests/test_benchmark_report.py checks that both files hold what this prints).
 """
 
 import argparse
+import datetime
 import json
 import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 MARK = "<!-- bench:current -->"
+README_MARK = "<!-- bench:readme -->"
+README = HERE.parent / "README.md"
+
+
+def dated_json(kind: str, when: datetime.datetime | None = None) -> Path:
+    """Where a benchmark saves its JSON: benchmarks/<kind>-YYYY-MM-DD.json, or, when an
+    earlier run of the day has that name (perhaps committed, perhaps quoted),
+    <kind>-YYYY-MM-DDTHHMMSS.json beside it: a rerun never overwrites a figure a doc
+    quotes, and the names sort in time order (newest() takes the last)."""
+    when = when or datetime.datetime.now()
+    path = HERE / f"{kind}-{when.date().isoformat()}.json"
+    return path if not path.exists() else HERE / f"{kind}-{when.strftime('%Y-%m-%dT%H%M%S')}.json"
 
 
 def newest(prefix: str) -> Path | None:
@@ -115,6 +130,7 @@ def tables() -> str:
                   f"{r['ratio_plain_qp_vs_static_optimization']:.1f}x StaticOptimization |", "",
                   f"OpenSim's and MuJoCo's moments on identical states differ by at most {o['moments_max_difference_Nm']:.1e} N m."]
         L += [""]
+    L += targets()
     p = newest("threads")
     if p is not None:
         r = json.loads(p.read_text())
@@ -145,22 +161,141 @@ def tables() -> str:
     return "\n".join(L)
 
 
+TARGETS = {  # the speed targets the project set itself: (what, the figure, at least / at most, value)
+    "uncertainty_reactions_on": ("a lean uncertainty case (801 frames), reactions on", "cases/s per core", ">=", 20.0),
+    "uncertainty_reactions_off": ("a lean uncertainty case (801 frames), reactions off", "cases/s per core", ">=", 40.0),
+    "startup": ("`mjfinger batch` from launch to its first case", "s", "<=", 3.0),
+    "pipeline_vs_floor": ("the pipeline, a run's first solve", "of a C loop of bare mj_inverse", ">=", 0.5),
+    "pipeline_2_cores": ("a 100,001-frame trial's pipeline, 2 workers", "x 1 worker", ">=", 1.7),
+    "command_2_cores": ("`mjfinger run` of that trial, 2 workers", "x 1 worker", ">=", 1.7),
+}
+
+
+def targets() -> list[str]:
+    """The speed targets against their newest measurements, and what the engine alone
+    costs an uncertainty case (the bound the first two meet)."""
+    s, p, t = (json.loads(x.read_text()) if x is not None else None for x in (newest("sweep"), newest("peers"),
+                                                                             newest("threads")))
+    if None in (s, p, t) or "compiled_mj_inverse_frames_per_s" not in p:
+        return []
+    got = {"uncertainty_reactions_on": (s["marginal"]["uncertainty_reactions_on"]["cases_per_s_per_core"], "sweep"),
+           "uncertainty_reactions_off": (s["marginal"]["uncertainty_reactions_off"]["cases_per_s_per_core"], "sweep"),
+           "startup": (s["startup_to_first_case_s"], "sweep"),
+           "pipeline_vs_floor": (p["ratio_pipeline_vs_compiled_loop"], "peers"),
+           "pipeline_2_cores": (t["pipeline_speedup_2_threads"], "threads"),
+           "command_2_cores": (t["command_speedup_2_threads"], "threads")}
+    L = ["### Speed targets", "", "| what | target | measured | from | met |", "|---|---|---|---|---|"]
+    for key, (what, unit, op, value) in TARGETS.items():
+        x, src = got[key]
+        met = x >= value if op == ">=" else x <= value
+        L.append(f"| {what} | {'at least' if op == '>=' else 'at most'} {value:g} {unit} | {x:.2f} | "
+                 f"{newest(src).name} | {'yes' if met else '**no**'} |")
+    n = p["frames"]
+    ms = {"bare mj_inverse in C": n / p["compiled_mj_inverse_frames_per_s"],
+          "the frame loop with the reactions' paths (C)": n / p["record_with_reaction_paths_frames_per_s"],
+          "the tendon forces, first solve": n / p["tendon_forces_frames_per_s"]}
+    with_reactions = ms["the frame loop with the reactions' paths (C)"] + ms["the tendon forces, first solve"]
+    without = n / p["id_stage_frames_per_s"] + ms["the tendon forces, first solve"]
+    L += ["", f"What the engine alone costs an {n}-frame case ({newest('peers').name}, the same run): "
+          + "; ".join(f"{k} {v * 1e3:.1f} ms" for k, v in ms.items())
+          + f". An uncertainty case computes its own inverse dynamics and its first solve, so even with nothing else "
+          f"(no model to build, no file to write) it runs at most {1 / with_reactions:.0f} cases/s with the reactions "
+          f"and {1 / without:.0f} without (the ID stage and the first solve), against the targets of 20 and 40. "
+          f"Two workers ({newest('threads').name}): in the same run bare mj_inverse calls on two threads, which share "
+          f"nothing, ran {t['gil_probe_speedup_2_threads']:.2f}x one thread - what this machine's second core gave "
+          f"then; the pipeline reached {t['pipeline_speedup_2_threads'] / t['gil_probe_speedup_2_threads']:.2f} of "
+          "that.", ""]
+    return L
+
+
+def readme_paragraph() -> str:
+    """README.md's speed paragraph, every figure from the newest JSON it names."""
+    r, p, s, t, m = (json.loads(x.read_text()) if x is not None else None
+                     for x in (newest("results"), newest("peers"), newest("sweep"), newest("threads"), newest("memory")))
+    names = {k: newest(k).name for k in ("results", "peers", "sweep", "threads", "memory") if newest(k) is not None}
+    if None in (r, p, s, t, m):
+        return "Run the benchmarks (benchmarks/README.md) for this machine's figures."
+    o = p.get("opensim")
+    div = r.get("open_loop_diverges_s")
+    mu = s["marginal"]
+    bytes_streamed = m["MB_per_10k_frames"]["streamed"] * 2**20 / 1e4
+    bytes_memory = m["MB_per_10k_frames"]["in memory"] * 2**20 / 1e4
+    text = (
+        "Measured on the 2-core development machine, one process, figures from dated JSON "
+        "(benchmarks/README.md's current tables and this paragraph are generated from the same files by "
+        "`python benchmarks/report.py --write`; this machine's speed varies with the day and its load, so only "
+        f"ratios within one run are compared). From `mjfinger bench` (benchmarks/{names['results']}, "
+        f"`python benchmarks/bench_pipeline.py`): inverse dynamics with the spatial moment arms "
+        f"{r['id_frames_per_s']:,.0f} frames/s, tendon forces {r['so_osqp_frames_per_s']:,.0f} frames/s, the two "
+        f"together {r['pipeline_frames_per_s']:,.0f} frames/s - {r['ratio_osqp_vs_slsqp']:.0f} times the paper's "
+        "nonlinear formulation solved with SLSQP in the same run, with the same optimum (cost difference "
+        f"{r['cost_osqp_minus_slsqp_relative_max']:.1e}). The tendon-force solver is exact, not approximate: a "
+        "batched active-set method on the convex QP, each frame's answer certified by the KKT conditions and put "
+        "exactly onto its active bounds, OSQP for any frame it cannot certify (mjfinger/dynamics/tendon_qp.py, "
+        "`TrajectoryQP`); `--set solver.method=osqp` runs OSQP on every frame instead, each point polished onto "
+        "its active set. Inverse dynamics runs its frame loop in C, and the solver its active-set rounds "
+        "(mjfinger/dynamics/compiled.py, built on first use with the system compiler; the frame loop makes the "
+        "same MuJoCo calls as the Python loop it falls back to, with bit-identical results, and the rounds agree "
+        f"with their numpy form to the solver's tolerance). Joint reactions alone run at "
+        f"{r['reactions_frames_per_s']:,.0f} frames/s. The feasible force set of a posture takes "
+        f"{r['capability_polytope_s']:.2f} s, one direction of it {r['capability_direction_ms']:.1f} ms "
+        "(`mjfinger capability`). An open-loop replay steps in compiled code (`mujoco.rollout`, the load as the "
+        f"model's own actuators): {r['replay_open_loop_rollout_realtime_factor']:.1f}x real time on the first "
+        f"{r['open_loop_timed_s']:g} s of the pinch against bare rollout's {r['bare_rollout_realtime_factor']:.1f}x "
+        "in the same run; open loop the whole pinch "
+        + (f"leaves every posture at t = {div:.3f} s. " if div is not None else "holds every posture. ")
+        + f"Against the peers, on the same {p['frames']} frames in one run (benchmarks/{names['peers']}, "
+        "`python benchmarks/bench_peers.py`): "
+        + ((f"the tendon-force solve (with the extensor mechanism) runs "
+            f"{p['ratio_tendon_forces_vs_static_optimization']:.0f} times OpenSim 4.6's StaticOptimization of the "
+            f"plain problem; the inverse-dynamics stage runs {p['ratio_id_stage_vs_opensim_tool']:.1f} times "
+            f"OpenSim's InverseDynamicsTool and {p['ratio_id_stage_vs_opensim_solver']:.1f} times its "
+            f"InverseDynamicsSolver driven from Python, their moments differing by at most "
+            f"{o['moments_max_difference_Nm']:.0e} N m; ") if o else "")
+        + f"the inverse-dynamics stage runs at {p['ratio_id_stage_vs_compiled_loop']:.2f} of a compiled C loop of "
+        f"bare mj_inverse ({p['id_stage_python_loop_frames_per_s'] / p['compiled_mj_inverse_frames_per_s']:.2f} "
+        f"with the Python frame loop) and the whole pipeline at {p['ratio_pipeline_vs_compiled_loop']:.2f} "
+        f"({p['ratio_pipeline_shared_sets_vs_compiled_loop']:.2f} once the solver's active sets are factorised, "
+        f"as in a sweep's later cases). Sweeps (benchmarks/{names['sweep']}, `{s['command']}`): cases that differ "
+        "only in the load share one inverse-dynamics pass (summary.json `inverse_dynamics`), "
+        f"{mu['load_reactions_on']['ms_per_case']:.0f} ms a lean case with joint reactions; an uncertainty sweep, "
+        f"every case its own model, takes {mu['uncertainty_reactions_on']['ms_per_case']:.0f} ms a case with "
+        f"reactions and {mu['uncertainty_reactions_off']['ms_per_case']:.0f} ms without; a batch starts its first "
+        f"case {s['startup_to_first_case_s']:.1f} s after it is launched. `mjfinger run` uses the cores: a long "
+        "trial's chunks are computed and formatted by worker processes, and the figures drawn by as many "
+        "(`--threads N`; frames.csv and the figures byte for byte the same for any N): "
+        f"{t['command_speedup_2_threads']:.2f}x on {t['cores']} cores for a {t['frames']:,}-frame trial, its "
+        f"pipeline {t['pipeline_speedup_2_threads']:.2f}x (benchmarks/{names['threads']}, "
+        "`python benchmarks/bench_threads.py`). `mjfinger run` solves and writes in chunks of "
+        f"{m['chunk_frames']:,} frames, so a run holds the trajectory (t, q) and one chunk, not the whole run: peak "
+        f"memory grows ~{bytes_streamed:,.0f} bytes a frame instead of ~{bytes_memory:,.0f} "
+        f"(benchmarks/{names['memory']}, `python benchmarks/bench_memory.py`); figures and videos of runs over "
+        "20,000 frames are drawn from every k-th frame (said in the figure titles), and videos are streamed to "
+        "ffmpeg a frame at a time.")
+    return text.replace(". ", ".\n")  # a sentence a line
+
+
+def _put(path: Path, mark: str, text: str) -> bool:
+    parts = path.read_text().split(mark)
+    if len(parts) != 3:
+        print(f"error: {path}: expected two {mark} markers", file=sys.stderr)
+        return False
+    path.write_text(parts[0] + mark + "\n\n" + text + "\n" + mark + parts[2])
+    print(f"wrote {path}", file=sys.stderr)
+    return True
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python benchmarks/report.py", description=__doc__.splitlines()[0])
-    ap.add_argument("--write", action="store_true", help="write the tables into benchmarks/README.md")
+    ap.add_argument("--write", action="store_true", help="write the tables into benchmarks/README.md and the "
+                                                         "speed paragraph into README.md")
     args = ap.parse_args(argv)
-    text = tables()
+    text, paragraph = tables(), readme_paragraph()
     if not args.write:
-        print(text)
+        print(text + "\n\n" + paragraph)
         return 0
-    readme = HERE / "README.md"
-    parts = readme.read_text().split(MARK)
-    if len(parts) != 3:
-        print(f"error: {readme}: expected two {MARK} markers", file=sys.stderr)
-        return 2
-    readme.write_text(parts[0] + MARK + "\n\n" + text + "\n" + MARK + parts[2])
-    print(f"wrote {readme}", file=sys.stderr)
-    return 0
+    ok = _put(HERE / "README.md", MARK, text) and _put(README, README_MARK, paragraph)
+    return 0 if ok else 2
 
 
 if __name__ == "__main__":

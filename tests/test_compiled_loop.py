@@ -201,3 +201,28 @@ def test_the_c_rounds_factorise_the_sets_as_numpy_inverts_them():
         assert np.abs(table.U0[row] - U0).max() <= tol * max(1e-12, np.abs(U0).max()), key
         checked += 1
     assert checked >= 3
+
+
+def test_without_the_library_the_numpy_rounds_solve_and_the_summary_says_so(monkeypatch, tmp_path):
+    """Where the C library cannot be built, iterate_active_sets declines, TrajectoryQP runs
+    its numpy rounds (OSQP's optimum the oracle, as for the C rounds), and summary.json
+    solver.active_set_rounds names them with the reason."""
+    from mjfinger.dynamics.active_sets import ActiveSetTable
+    from mjfinger.dynamics.pipeline import run_pipeline
+    from mjfinger.dynamics.tendon_qp import TendonForceQP, TrajectoryQP
+    from mjfinger.output.results import write_results
+
+    mech, (W, tau, eps) = _qp_frames("pinch", {})
+    monkeypatch.setattr(compiled, "_library", lambda: None)
+    monkeypatch.setitem(compiled._state, "status", "python (no C compiler found)")
+    assert compiled.iterate_active_sets(TrajectoryQP(mech), np.arange(3), np.zeros((3, 1), bool), None, None, None,
+                                        None, None, multi_rounds=1, max_rounds=1) is None
+    ActiveSetTable.clear_shared()
+    F, _, status, _ = TrajectoryQP(mech).solve(W, tau, eps)
+    ref = TendonForceQP(mech)
+    cost_ref = np.array([ref.solve(W[k], tau[k], *eps[k]).cost for k in range(0, len(W), 10)])
+    np.testing.assert_allclose(mech.muscle_cost(F[::10]), cost_ref, rtol=1e-6, atol=1e-12)
+    assert compiled.rounds_status() == "numpy (no C compiler found)"
+    exp = load_experiment("pinch", {"trajectory.duration_s": "0.12", "trajectory.move_end_s": "0.1"})
+    summary = write_results(run_pipeline(exp), tmp_path / "run", video=False, figures=False, frames=False)
+    assert summary["solver"]["active_set_rounds"] == "numpy (no C compiler found)"
