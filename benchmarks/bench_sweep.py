@@ -63,6 +63,34 @@ def time_to_first_case(tmp: Path) -> float:
     return seen
 
 
+def engine_floor(tmp: Path):
+    """A function giving the ms of one pass of a C loop of bare mj_inverse over the pinch's
+    801 frames in this process (bench_peers.compiled_loop), best of 5: the machine's speed
+    at that moment, so that a case's time reads in passes of the engine itself, measured
+    beside it (this machine's speed drifts up to 2x within minutes). None without a compiler."""
+    from bench_peers import compiled_loop
+
+    from mjfinger.config.experiment import load_experiment
+    from mjfinger.dynamics.analysis_model import build_analysis_finger
+    from mjfinger.io.trajectory import euler_consistent_derivatives
+
+    exp = load_experiment("pinch")
+    kin = euler_consistent_derivatives(exp.trajectory)
+    loop = compiled_loop(build_analysis_finger(exp.params, kin.h), kin, tmp)
+    if loop is None:
+        return None
+
+    def timed() -> float:
+        best = float("inf")
+        for _ in range(5):
+            t0 = time.perf_counter()
+            loop()
+            best = min(best, time.perf_counter() - t0)
+        return 1e3 * best
+
+    return timed
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--cases", type=int, default=200)
@@ -75,6 +103,7 @@ if __name__ == "__main__":
         print(f"  start-up to the first case: {first:.2f} s")
         startup = run(tmp, "load", 1, 1, "summary", False)
         print(f"  start-up and one lean case: {startup:.2f} s")
+        floor = engine_floor(tmp)
         base = None
         rows, marginal = [], {}
         for kind in ("load", "uncertainty"):
@@ -82,6 +111,7 @@ if __name__ == "__main__":
                 for jobs in (1, 2):
                     marginal_row = outputs == "summary" and jobs == 1 and args.cases > 1
                     t, one = float("inf"), float("inf")
+                    floor_ms = [floor()] if marginal_row and floor else []
                     for _ in range(args.repeat):  # best of: the machine's speed drifts; the N-case and 1-case runs alternate
                         t = min(t, run(tmp, kind, args.cases, jobs, outputs, reactions))
                         if marginal_row:
@@ -95,11 +125,17 @@ if __name__ == "__main__":
                           f"{rate:5.1f} cases/s, {rate / jobs:5.1f} per core, {rate / base:4.2f}x the first row")
                     if marginal_row:  # the marginal case: start-up and the first case taken off
                         per = (t - one) / (args.cases - 1)
-                        marginal[f"{kind}_reactions_{'on' if reactions else 'off'}"] = {
-                            "ms_per_case": 1e3 * per, "cases_per_s_per_core": 1.0 / per}
-                        print(f"    marginal: {1e3 * per:.0f} ms a case, {1 / per:.1f} cases/s per core")
+                        row = {"ms_per_case": 1e3 * per, "cases_per_s_per_core": 1.0 / per}
+                        if floor_ms:  # the engine's own pass, timed just before and just after: the faster kept
+                            floor_ms.append(floor())
+                            row |= {"engine_pass_ms": min(floor_ms), "engine_passes_per_case": 1e3 * per / min(floor_ms)}
+                        marginal[f"{kind}_reactions_{'on' if reactions else 'off'}"] = row
+                        print(f"    marginal: {1e3 * per:.0f} ms a case, {1 / per:.1f} cases/s per core"
+                              + (f", {row['engine_passes_per_case']:.1f} passes of bare mj_inverse ({row['engine_pass_ms']:.1f} "
+                                 "ms each, timed beside it)" if floor_ms else ""))
     out = dated_json("sweep")
-    out.write_text(json.dumps({"command": f"python benchmarks/bench_sweep.py --cases {args.cases}", "cases": args.cases,
+    command = f"python benchmarks/bench_sweep.py --cases {args.cases}" + (f" --repeat {args.repeat}" if args.repeat != 2 else "")
+    out.write_text(json.dumps({"command": command, "cases": args.cases,
                                "repeat": args.repeat,
                                "frames_per_case": 801, "rows": rows, "startup_to_first_case_s": first, "startup_and_one_case_s": startup,
                                "marginal": marginal,
@@ -107,6 +143,7 @@ if __name__ == "__main__":
                                "note": "wall clock of `mjfinger batch` as a command, start-up included; 'load' sweeps "
                                        "share one inverse-dynamics pass per worker, 'uncertainty' sweeps give every "
                                        "case its own model; marginal = (N cases - 1 case) / (N - 1), one process; each time the best of "
-                                       "`repeat` runs"},
+                                       "`repeat` runs; engine_pass_ms: a C loop of bare mj_inverse over the same 801 "
+                                       "frames, timed in the bench's process just before and after the marginal row"},
                               indent=1) + "\n")
     print(f"wrote {out}")

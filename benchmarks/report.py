@@ -79,8 +79,12 @@ def tables() -> str:
         L += ["", f"Wall clock of `mjfinger batch` on {s['cases']} cases, start-up included ('load': a grid of load "
               "scales, one inverse-dynamics pass shared; 'uncertainty': every case its own model)."]
         if "marginal" in s:
-            L += ["", "| marginal lean case, one process | ms a case | cases/s per core |", "|---|---|---|"]
+            passes = all("engine_passes_per_case" in v for v in s["marginal"].values())
+            L += ["", "| marginal lean case, one process | ms a case | cases/s per core |"
+                  + (" in passes of bare mj_inverse, timed beside it |" if passes else ""),
+                  "|---|---|---|" + ("---|" if passes else "")]
             L += [f"| {k.replace('_', ' ')} | {v['ms_per_case']:.0f} | {v['cases_per_s_per_core']:.1f} |"
+                  + (f" {v['engine_passes_per_case']:.1f} ({v['engine_pass_ms']:.1f} ms a pass) |" if passes else "")
                   for k, v in s["marginal"].items()]
             first = (f"Start-up to the first case: {s['startup_to_first_case_s']:.2f} s; "
                      if "startup_to_first_case_s" in s else "")
@@ -196,15 +200,19 @@ def targets() -> list[str]:
           "the tendon forces, first solve": n / p["tendon_forces_frames_per_s"]}
     with_reactions = ms["the frame loop with the reactions' paths (C)"] + ms["the tendon forces, first solve"]
     without = n / p["id_stage_frames_per_s"] + ms["the tendon forces, first solve"]
+    um = s["marginal"].get("uncertainty_reactions_on", {})
+    if "engine_passes_per_case" in um:
+        L += ["", f"In the sweep's run a pass of bare mj_inverse over the {n} frames took "
+              f"{um['engine_pass_ms']:.1f} ms (timed beside the marginal row), against "
+              f"{1e3 * n / p['compiled_mj_inverse_frames_per_s']:.1f} ms in the peers' run: a lean uncertainty case "
+              f"cost {um['engine_passes_per_case']:.1f} such passes with the reactions and "
+              f"{s['marginal']['uncertainty_reactions_off']['engine_passes_per_case']:.1f} without (a figure that "
+              "moves less with the machine's speed than the milliseconds)."]
     L += ["", f"What the engine alone costs an {n}-frame case ({newest('peers').name}, the same run): "
           + "; ".join(f"{k} {v * 1e3:.1f} ms" for k, v in ms.items())
           + f". An uncertainty case computes its own inverse dynamics and its first solve, so even with nothing else "
           f"(no model to build, no file to write) it runs at most {1 / with_reactions:.0f} cases/s with the reactions "
-          f"and {1 / without:.0f} without (the ID stage and the first solve), against the targets of 20 and 40. "
-          f"Two workers ({newest('threads').name}): in the same run bare mj_inverse calls on two threads, which share "
-          f"nothing, ran {t['gil_probe_speedup_2_threads']:.2f}x one thread - what this machine's second core gave "
-          f"then; the pipeline reached {t['pipeline_speedup_2_threads'] / t['gil_probe_speedup_2_threads']:.2f} of "
-          "that.", ""]
+          f"and {1 / without:.0f} without (the ID stage and the first solve), against the targets of 20 and 40.", ""]
     return L
 
 
