@@ -255,7 +255,7 @@ def readme_paragraph() -> str:
         + f"Against the peers, on the same {p['frames']} frames in one run (benchmarks/{names['peers']}, "
         "`python benchmarks/bench_peers.py`): "
         + ((f"the tendon-force solve (with the extensor mechanism) runs "
-            f"{p['ratio_tendon_forces_vs_static_optimization']:.0f} times OpenSim 4.6's StaticOptimization of the "
+            f"{p['ratio_tendon_forces_vs_static_optimization']:,.0f} times OpenSim 4.6's StaticOptimization of the "
             f"plain problem; the inverse-dynamics stage runs {p['ratio_id_stage_vs_opensim_tool']:.1f} times "
             f"OpenSim's InverseDynamicsTool and {p['ratio_id_stage_vs_opensim_solver']:.1f} times its "
             f"InverseDynamicsSolver driven from Python, their moments differing by at most "
