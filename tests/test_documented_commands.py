@@ -33,16 +33,6 @@ FAMILY = re.compile(r"\bmjfinger(?: --debug)? (?P<sub>[a-z][a-z-]+)|\bpython3? -
 SHORT = "--set trajectory.duration_s=0.06 --set trajectory.move_start_s=0.01 --set trajectory.move_end_s=0.05"
 
 
-def _min_jerk(s: float) -> float:
-    s = min(max(s, 0.0), 1.0)
-    return 10 * s**3 - 15 * s**4 + 6 * s**5
-
-
-TRIAL_CSV = "\n".join(["# a short trial typed by hand: MP 0 -> 20, PIP 0 -> 10 deg in 60 ms (minimum jerk)",
-                       "t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg",
-                       *(f"{k * 0.0005:.4f},{20 * _min_jerk(k / 120):.4f},0,{10 * _min_jerk(k / 120):.4f},5"
-                         for k in range(201))]) + "\n"
-
 # the README's quick start and examples: line -> the smoke form run for it (None: run as written)
 README_LINES = {
     "bash install.sh && mjfinger run pinch --out results/pinch": "mjfinger run pinch --out results/pinch --no-video",
@@ -50,8 +40,8 @@ README_LINES = {
     "mjfinger run pinch-strong --out results/strong --no-video": None,
     "mjfinger run pinch --out results/k0 --set model.K_N_per_m=0 --set load.direction=pad_normal":
         "mjfinger run pinch --out results/k0 --set model.K_N_per_m=0 --set load.direction=pad_normal --no-video",
-    "mjfinger run my_trial.csv --out results/trial --set hand.palm_elevation_deg=40":
-        "mjfinger run my_trial.csv --out results/trial --set hand.palm_elevation_deg=40 --no-video",
+    "mjfinger run examples/my_trial.csv --out results/trial --set hand.palm_elevation_deg=40":
+        "mjfinger run examples/my_trial.csv --out results/trial --set hand.palm_elevation_deg=40 --no-video",
     "mjfinger replay results/pinch --feedback 60": None,
     "mjfinger batch uncertainty --out results/unc --jobs 2 && python -m mjfinger.sensitivity results/unc":
         "mjfinger batch uncertainty --out results/unc --jobs 2 --samples 4 && python -m mjfinger.sensitivity results/unc",
@@ -170,7 +160,6 @@ def copy(tmp_path_factory):
         if src.is_file():
             (root / f.decode()).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, root / f.decode())
-    (root / "my_trial.csv").write_text(TRIAL_CSV)
     return root
 
 
