@@ -120,7 +120,7 @@ def tables() -> str:
                       f"{r['tendon_forces_shared_sets_frames_per_s']:,.0f} | |"]
             if "tendon_forces_numpy_rounds_frames_per_s" in r:
                 L += [f"| tendon forces alone, first solve, the active-set rounds in numpy (where the C library is not "
-                      f"built) | {r['tendon_forces_numpy_rounds_frames_per_s']:,.0f} | rounds in {r['active_set_rounds']} "
+                      f"built) | {r['tendon_forces_numpy_rounds_frames_per_s']:,.0f} | the {r['active_set_rounds']} rounds "
                       f"{r['tendon_forces_frames_per_s'] / r['tendon_forces_numpy_rounds_frames_per_s']:.1f}x faster |"]
         if "opensim" in r:
             o = r["opensim"]
@@ -129,7 +129,7 @@ def tables() -> str:
                   f"| OpenSim InverseDynamicsTool (files, tip load) | {o['id_tool_frames_per_s']:,.0f} | mjfinger's ID stage "
                   f"{r['ratio_id_stage_vs_opensim_tool']:.1f}x faster |",
                   f"| OpenSim StaticOptimization (plain problem) | {o['static_optimization_frames_per_s']:,.0f} | mjfinger's "
-                  f"tendon forces (with the extensor mechanism) {r['ratio_tendon_forces_vs_static_optimization']:.0f}x faster |",
+                  f"tendon forces (with the extensor mechanism) {r['ratio_tendon_forces_vs_static_optimization']:,.0f}x faster |",
                   f"| the same plain problem by OSQP per frame | {o['plain_qp_osqp_frames_per_s']:,.0f} | "
                   f"{r['ratio_plain_qp_vs_static_optimization']:.1f}x StaticOptimization |", "",
                   f"OpenSim's and MuJoCo's moments on identical states differ by at most {o['moments_max_difference_Nm']:.1e} N m."]
