@@ -40,6 +40,14 @@ def newest(prefix: str) -> Path | None:
     return files[-1] if files else None
 
 
+def latest(*kinds: str) -> tuple[dict, dict] | None:
+    """({kind: the newest JSON's content}, {kind: its file name}), or None if a kind has none."""
+    paths = {k: newest(k) for k in kinds}
+    if None in paths.values():
+        return None
+    return {k: json.loads(v.read_text()) for k, v in paths.items()}, {k: v.name for k, v in paths.items()}
+
+
 def tables() -> str:
     L = []
     p = newest("results")
@@ -178,10 +186,10 @@ TARGETS = {  # the speed targets the project set itself: (what, the figure, at l
 def targets() -> list[str]:
     """The speed targets against their newest measurements, and what the engine alone
     costs an uncertainty case (the bound the first two meet)."""
-    s, p, t = (json.loads(x.read_text()) if x is not None else None for x in (newest("sweep"), newest("peers"),
-                                                                             newest("threads")))
-    if None in (s, p, t) or "compiled_mj_inverse_frames_per_s" not in p:
+    found = latest("sweep", "peers", "threads")
+    if found is None or "compiled_mj_inverse_frames_per_s" not in found[0]["peers"]:
         return []
+    (s, p, t), names = (found[0][k] for k in ("sweep", "peers", "threads")), found[1]
     got = {"uncertainty_reactions_on": (s["marginal"]["uncertainty_reactions_on"]["cases_per_s_per_core"], "sweep"),
            "uncertainty_reactions_off": (s["marginal"]["uncertainty_reactions_off"]["cases_per_s_per_core"], "sweep"),
            "startup": (s["startup_to_first_case_s"], "sweep"),
@@ -193,7 +201,7 @@ def targets() -> list[str]:
         x, src = got[key]
         met = x >= value if op == ">=" else x <= value
         L.append(f"| {what} | {'at least' if op == '>=' else 'at most'} {value:g} {unit} | {x:.2f} | "
-                 f"{newest(src).name} | {'yes' if met else '**no**'} |")
+                 f"{names[src]} | {'yes' if met else '**no**'} |")
     n = p["frames"]
     ms = {"bare mj_inverse in C": n / p["compiled_mj_inverse_frames_per_s"],
           "the frame loop with the reactions' paths (C)": n / p["record_with_reaction_paths_frames_per_s"],
@@ -204,25 +212,25 @@ def targets() -> list[str]:
     if "engine_passes_per_case" in um:
         L += ["", f"In the sweep's run a pass of bare mj_inverse over the {n} frames took "
               f"{um['engine_pass_ms']:.1f} ms (timed beside the marginal row), against "
-              f"{1e3 * n / p['compiled_mj_inverse_frames_per_s']:.1f} ms in the peers' run: a lean uncertainty case "
+              f"{1e3 * ms['bare mj_inverse in C']:.1f} ms in the peers' run: a lean uncertainty case "
               f"cost {um['engine_passes_per_case']:.1f} such passes with the reactions and "
               f"{s['marginal']['uncertainty_reactions_off']['engine_passes_per_case']:.1f} without (a figure that "
               "moves less with the machine's speed than the milliseconds)."]
-    L += ["", f"What the engine alone costs an {n}-frame case ({newest('peers').name}, the same run): "
+    goals = " and ".join(f"{TARGETS[k][3]:g}" for k in ("uncertainty_reactions_on", "uncertainty_reactions_off"))
+    L += ["", f"What the engine alone costs an {n}-frame case ({names['peers']}, the same run): "
           + "; ".join(f"{k} {v * 1e3:.1f} ms" for k, v in ms.items())
           + f". An uncertainty case computes its own inverse dynamics and its first solve, so even with nothing else "
           f"(no model to build, no file to write) it runs at most {1 / with_reactions:.0f} cases/s with the reactions "
-          f"and {1 / without:.0f} without (the ID stage and the first solve), against the targets of 20 and 40.", ""]
+          f"and {1 / without:.0f} without (the ID stage and the first solve), against the targets of {goals}.", ""]
     return L
 
 
 def readme_paragraph() -> str:
     """README.md's speed paragraph, every figure from the newest JSON it names."""
-    r, p, s, t, m = (json.loads(x.read_text()) if x is not None else None
-                     for x in (newest("results"), newest("peers"), newest("sweep"), newest("threads"), newest("memory")))
-    names = {k: newest(k).name for k in ("results", "peers", "sweep", "threads", "memory") if newest(k) is not None}
-    if None in (r, p, s, t, m):
+    found = latest("results", "peers", "sweep", "threads", "memory")
+    if found is None:
         return "Run the benchmarks (benchmarks/README.md) for this machine's figures."
+    (r, p, s, t, m), names = (found[0][k] for k in ("results", "peers", "sweep", "threads", "memory")), found[1]
     o = p.get("opensim")
     div = r.get("open_loop_diverges_s")
     mu = s["marginal"]
