@@ -21,10 +21,10 @@
       <geom class="bone" name="metacarpal_bone" fromto="-0.068 0 0 -0.006 0 0" size="0.0055" />
       <body name="mp_link" pos="0 0 0">
         <inertial pos="0 0 0" mass="1e-07" diaginertia="1e-13 1e-13 1e-13" />
-        <joint name="mp_add" type="hinge" axis="0 0 -1" range="-0.3490659 0.3490659" />
+        <joint name="mp_flex" type="hinge" axis="0 1 0" range="-0.1745329 1.570796" />
         <body name="proximal" pos="0 0 0">
           <inertial pos="0.0218 0 0" mass="0.0155" diaginertia="6.48e-07 2.86e-06 2.83e-06" />
-          <joint name="mp_flex" type="hinge" axis="0 1 0" range="-0.1745329 1.570796" />
+          <joint name="mp_add" type="hinge" axis="0 0 -1" range="-0.3490659 0.3490659" />
           <geom class="bone" name="proximal_bone" fromto="0.004 0 0 0.0396 0 0" size="0.0048" />
           <body name="middle" pos="0.0436 0 0">
             <inertial pos="0.01235 0 0" mass="0.00679" diaginertia="2.32e-07 4.84e-07 4.51e-07" />
@@ -60,9 +60,7 @@
             <site class="route" name="UB.dip-P" pos="0.0207 -0.0025 0.0009024" />
             <geom class="wrap" name="UB.dip-wrap" pos="0.0247 -0.0025 0" size="0.001504 0.003" zaxis="0 1 0" />
             <site class="route" name="UB.dip-side" pos="0.0247 -0.0025 0.003504" />
-            <site class="route" name="FDS.pip-D" pos="0.009509024 0.001 -0.004380144" />
-            <geom class="wrap" name="FDS.pip-wrap" pos="0.003369065 0.001 -0.001030223" size="0.005557546 0.003" zaxis="0 1 0" />
-            <site class="route" name="FDS.pip-side" pos="0.005658945 0.001 -0.008232511" />
+            <site class="route" name="FDS.pip-D" pos="0.00944264 0.001 -0.004377058" />
             <site class="route" name="FDP.pip-D" pos="0.01204689 -0.001 -0.004386122" />
             <geom class="wrap" name="FDP.pip-wrap" pos="0.003865358 -0.001 -0.001308899" size="0.006899626 0.003" zaxis="0 1 0" />
             <site class="route" name="FDP.pip-side" pos="0.005709614 -0.001 -0.01001534" />
@@ -79,59 +77,65 @@
           <geom class="wrap" name="RB.pip-wrap" pos="0.04219709 0.0035 0.00111358" size="0.002162482 0.003" zaxis="0 1 0" />
           <site class="route" name="RB.pip-side" pos="0.04140191 0.0035 0.005199402" />
           <site class="route" name="UB.pip-P" pos="0.03100386 -0.0035 0.003991184" />
-          <site class="route" name="FDS.mp_flex-D" pos="0.01365413 0.001 -0.006275458" />
-          <geom class="wrap" name="FDS.mp_flex-wrap" pos="0.003015255 0.001 -0.000489128" size="0.01015421 0.003" zaxis="0 1 0" />
-          <site class="route" name="FDS.mp_flex-side" pos="0.001410774 0.001 -0.01253697" />
-          <site class="route" name="FDS.pip-P" pos="0.03456777 0.001 -0.005197514" />
-          <site class="route" name="FDP.mp_flex-D" pos="0.0127384 -0.001 -0.005201441" />
-          <geom class="wrap" name="FDP.mp_flex-wrap" pos="0.003930364 -0.001 0.001008035" size="0.009777636 0.003" zaxis="0 1 0" />
-          <site class="route" name="FDP.mp_flex-side" pos="-0.00105332 -0.001 -0.009663217" />
+          <site class="route" name="FDS.mp_add-D" pos="0.03 -0.004358899 -0.009" />
+          <site class="route" name="FDS.pip-P" pos="0.03447311 0.001 -0.005194485" />
+          <geom class="wrap" name="FDS.pip-wrap" pos="0.04047788 0.001 0.0002048157" size="0.007075705 0.003" zaxis="0 1 0" />
+          <site class="route" name="FDS.pip-side" pos="0.04805745 0.001 -0.004787039" />
+          <site class="route" name="FDP.mp_add-D" pos="0.03 0.005999999 -0.008" />
           <site class="route" name="FDP.pip-P" pos="0.03188717 -0.001 -0.005203411" />
-          <site class="route" name="EC.mp_flex-D" pos="0.008523986 0.0008 0.00461622" />
+          <site class="route" name="EC.mp_add-D" pos="0.03 -0.004358899 0.009" />
           <site class="route" name="hood.pip-P" pos="0.0416 0.0012 0.009927737" />
-          <site class="route" name="EI.mp_flex-D" pos="0.008253034 -0.0012 0.00441618" />
-          <site class="route" name="RI.mp_flex-D" pos="0.007920874 0.007 -0.001464645" />
-          <site class="route" name="UI.mp_flex-D" pos="0.01010645 -0.007 -0.007141428" />
-          <site class="route" name="LU.mp_flex-D" pos="0.003115654 0.005 -0.0008835715" />
-          <geom class="wrap" name="LU.mp_flex-wrap" pos="0.0004611289 0.005 -0.001900369" size="0.001843903 0.003" zaxis="0 1 0" />
-          <site class="route" name="LU.mp_flex-side" pos="0.002933523 0.005 -0.004843641" />
+          <site class="route" name="EI.mp_add-D" pos="0.01391219 0.0005624904 0.0095" />
+          <geom class="wrap" name="EI.mp_add-wrap" pos="0.002374684 0.001447483 0.0095" size="0.002892752 0.003" zaxis="0 0 -1" />
+          <site class="route" name="EI.mp_add-side" pos="0.00152771 0.006266369 0.0095" />
+          <site class="route" name="RI.mp_add-D" pos="0.015026 0.004908068 -0.002" />
+          <geom class="wrap" name="RI.mp_add-wrap" pos="0.002951371 0.003071809 -0.002" size="0.002663562 0.003" zaxis="0 0 -1" />
+          <site class="route" name="RI.mp_add-side" pos="0.00426662 0.007546061 -0.002" />
+          <site class="route" name="UI.mp_add-D" pos="0.008088905 -0.004368962 -0.003" />
+          <geom class="wrap" name="UI.mp_add-wrap" pos="7.383944e-05 -1.031384e-06 -0.003" size="0.006634859 0.003" zaxis="0 0 -1" />
+          <site class="route" name="UI.mp_add-side" pos="0.003054806 -0.00810502 -0.003" />
+          <site class="route" name="LU.mp_add-D" pos="0.01555463 0.00658549 -0.006" />
         </body>
-        <site class="route" name="FDS.mp_add-D" pos="-0.00444789 0.00194085 -0.009" />
-        <site class="route" name="FDS.mp_flex-P" pos="-0.01287024 0.001 -0.00867267" />
-        <site class="route" name="FDP.mp_add-D" pos="-0.004402455 0.002062361 -0.008" />
-        <site class="route" name="FDP.mp_flex-P" pos="-0.01209681 -0.001 -0.005982517" />
-        <site class="route" name="EC.mp_add-D" pos="-0.001974622 -0.000928263 0.009" />
-        <site class="route" name="EC.mp_flex-P" pos="-0.008523986 0.0008 0.00461622" />
-        <geom class="wrap" name="EC.mp_flex-wrap" pos="0 0.0008 0" size="0.0076937 0.003" zaxis="0 1 0" />
-        <site class="route" name="EC.mp_flex-side" pos="0 0.0008 0.0096937" />
-        <site class="route" name="EI.mp_add-D" pos="0.002365988 0.002037672 0.0095" />
-        <site class="route" name="EI.mp_flex-P" pos="-0.008253034 -0.0012 0.00441618" />
-        <geom class="wrap" name="EI.mp_flex-wrap" pos="0 -0.0012 0" size="0.0073603 0.003" zaxis="0 1 0" />
-        <site class="route" name="EI.mp_flex-side" pos="0 -0.0012 0.0093603" />
-        <site class="route" name="RI.mp_add-D" pos="0.003029036 0.005655712 -0.002" />
-        <geom class="wrap" name="RI.mp_add-wrap" pos="0.001042456 0.004401322 -0.002" size="0.001349658 0.003" zaxis="0 0 -1" />
-        <site class="route" name="RI.mp_add-side" pos="0.001987149 0.007615006 -0.002" />
-        <site class="route" name="RI.mp_flex-P" pos="-0.006216934 0.007 -0.005318648" />
-        <geom class="wrap" name="RI.mp_flex-wrap" pos="-0.002538902 0.007 -0.001864493" size="0.004045907 0.003" zaxis="0 1 0" />
-        <site class="route" name="RI.mp_flex-side" pos="0.000474706 0.007 -0.007105786" />
-        <site class="route" name="UI.mp_add-D" pos="0.008484358 -0.005292982 -0.003" />
-        <geom class="wrap" name="UI.mp_add-wrap" pos="7.209872e-05 -1.428755e-05 -0.003" size="0.006632914 0.003" zaxis="0 0 -1" />
-        <site class="route" name="UI.mp_add-side" pos="0.003052394 -0.00811645 -0.003" />
-        <site class="route" name="UI.mp_flex-P" pos="-0.002 -0.007 -0.001825573" />
-        <geom class="wrap" name="UI.mp_flex-wrap" pos="0.0005637921 -0.007 -0.002858856" size="0.001765933 0.003" zaxis="0 1 0" />
-        <site class="route" name="UI.mp_flex-side" pos="0.002972098 -0.007 -0.005754078" />
-        <site class="route" name="LU.mp_add-D" pos="-0.005415054 0.003795065 -0.006" />
-        <site class="route" name="LU.mp_flex-P" pos="-0.007888647 0.005 -0.007606763" />
+        <site class="route" name="FDS.mp_add-P" pos="0.005598865 -8.790054e-05 -0.009" />
+        <site class="route" name="FDS.mp_flex-D" pos="0.01199812 0.001 -0.007409543" />
+        <geom class="wrap" name="FDS.mp_flex-wrap" pos="0.003077173 0.001 8.757641e-05" size="0.01058933 0.003" zaxis="0 1 0" />
+        <site class="route" name="FDS.mp_flex-side" pos="0.001415252 0.001 -0.01239158" />
+        <site class="route" name="FDP.mp_add-P" pos="0.005217261 0.001756317 -0.008" />
+        <geom class="wrap" name="FDP.mp_add-wrap" pos="-0.005842279 -0.002983454 -0.008" size="0.008437069 0.003" zaxis="0 0 -1" />
+        <site class="route" name="FDP.mp_add-side" pos="-0.003488065 0.007184637 -0.008" />
+        <site class="route" name="FDP.mp_flex-D" pos="0.01199954 -0.001 -0.005596443" />
+        <geom class="wrap" name="FDP.mp_flex-wrap" pos="0.003933248 -0.001 0.00010006" size="0.008875511 0.003" zaxis="0 1 0" />
+        <site class="route" name="FDP.mp_flex-side" pos="-0.0006687038 -0.001 -0.009753811" />
+        <site class="route" name="EC.mp_add-P" pos="0.002064551 -0.0006958189 0.009" />
+        <site class="route" name="EC.mp_flex-D" pos="0.008523986 0.0008 0.00461622" />
+        <site class="route" name="EI.mp_add-P" pos="-0.002443418 -0.001447449 0.0095" />
+        <site class="route" name="EI.mp_flex-D" pos="0.008253034 -0.0012 0.00441618" />
+        <site class="route" name="RI.mp_add-P" pos="-0.002510873 0.005916603 -0.002" />
+        <site class="route" name="RI.mp_flex-D" pos="0.007069365 0.007 -0.003795997" />
+        <site class="route" name="UI.mp_add-P" pos="-0.003999568 -0.006487964 -0.003" />
+        <site class="route" name="UI.mp_flex-D" pos="0.002013284 -0.007 -0.001961007" />
+        <geom class="wrap" name="UI.mp_flex-wrap" pos="-0.0004910064 -0.007 -0.003006765" size="0.001714963 0.003" zaxis="0 1 0" />
+        <site class="route" name="UI.mp_flex-side" pos="-0.001279165 -0.007 -0.006637158" />
+        <site class="route" name="LU.mp_add-P" pos="-0.001767814 0.006361133 -0.006" />
+        <geom class="wrap" name="LU.mp_add-wrap" pos="0.0003936997 0.004669241 -0.006" size="0.001745107 0.003" zaxis="0 0 -1" />
+        <site class="route" name="LU.mp_add-side" pos="-0.0002013597 0.008366772 -0.006" />
+        <site class="route" name="LU.mp_flex-D" pos="0.008646415 0.005 -0.006434481" />
       </body>
-      <site class="route" name="FDS.mp_add-P" pos="-0.03 0.007937254 -0.009" />
-      <site class="route" name="FDP.mp_add-P" pos="-0.03 0.008944272 -0.008" />
-      <site class="route" name="EC.mp_add-P" pos="-0.03 -0.007937254 0.009" />
-      <site class="route" name="EI.mp_add-P" pos="-0.006277691 -0.0006876318 0.0095" />
-      <geom class="wrap" name="EI.mp_add-wrap" pos="-0.001943104 -0.001100669 0.0095" size="0.002130463 0.003" zaxis="0 0 -1" />
-      <site class="route" name="EI.mp_add-side" pos="-0.002678519 0.002963797 0.0095" />
-      <site class="route" name="RI.mp_add-P" pos="-0.01966592 0.006519379 -0.002" />
-      <site class="route" name="UI.mp_add-P" pos="-0.004931097 -0.005812267 -0.003" />
-      <site class="route" name="LU.mp_add-P" pos="-0.006416852 0.001597251 -0.006" />
+      <site class="route" name="FDS.mp_flex-P" pos="-0.01350104 0.001 -0.008690587" />
+      <site class="route" name="FDP.mp_flex-P" pos="-0.01245331 -0.001 -0.00591584" />
+      <site class="route" name="EC.mp_flex-P" pos="-0.008523986 0.0008 0.00461622" />
+      <geom class="wrap" name="EC.mp_flex-wrap" pos="0 0.0008 0" size="0.0076937 0.003" zaxis="0 1 0" />
+      <site class="route" name="EC.mp_flex-side" pos="0 0.0008 0.0096937" />
+      <site class="route" name="EI.mp_flex-P" pos="-0.008253034 -0.0012 0.00441618" />
+      <geom class="wrap" name="EI.mp_flex-wrap" pos="0 -0.0012 0" size="0.0073603 0.003" zaxis="0 1 0" />
+      <site class="route" name="EI.mp_flex-side" pos="0 -0.0012 0.0093603" />
+      <site class="route" name="RI.mp_flex-P" pos="-0.007448243 0.007 -0.003286622" />
+      <geom class="wrap" name="RI.mp_flex-wrap" pos="-0.002969578 0.007 -0.001051506" size="0.004005625 0.003" zaxis="0 1 0" />
+      <site class="route" name="RI.mp_flex-side" pos="2.395112e-05 0.007 -0.006257878" />
+      <site class="route" name="UI.mp_flex-P" pos="-0.015 -0.007 -0.009746794" />
+      <site class="route" name="LU.mp_flex-P" pos="-0.002964944 0.005 -0.001019741" />
+      <geom class="wrap" name="LU.mp_flex-wrap" pos="-0.0004046526 0.005 -0.001982313" size="0.001736106 0.003" zaxis="0 1 0" />
+      <site class="route" name="LU.mp_flex-side" pos="-0.002448007 0.005 -0.005110122" />
     </body>
   </worldbody>
   <tendon>
@@ -162,21 +166,22 @@
       <site site="UB.dip-D" />
     </spatial>
     <spatial name="FDS" width="0.0005" rgba="0.2 0.45 0.9 1">
-      <site site="FDS.mp_add-P" />
-      <site site="FDS.mp_add-D" />
       <site site="FDS.mp_flex-P" />
       <geom geom="FDS.mp_flex-wrap" sidesite="FDS.mp_flex-side" />
       <site site="FDS.mp_flex-D" />
+      <site site="FDS.mp_add-P" />
+      <site site="FDS.mp_add-D" />
       <site site="FDS.pip-P" />
       <geom geom="FDS.pip-wrap" sidesite="FDS.pip-side" />
       <site site="FDS.pip-D" />
     </spatial>
     <spatial name="FDP" width="0.0005" rgba="0.05 0.2 0.55 1">
-      <site site="FDP.mp_add-P" />
-      <site site="FDP.mp_add-D" />
       <site site="FDP.mp_flex-P" />
       <geom geom="FDP.mp_flex-wrap" sidesite="FDP.mp_flex-side" />
       <site site="FDP.mp_flex-D" />
+      <site site="FDP.mp_add-P" />
+      <geom geom="FDP.mp_add-wrap" sidesite="FDP.mp_add-side" />
+      <site site="FDP.mp_add-D" />
       <site site="FDP.pip-P" />
       <geom geom="FDP.pip-wrap" sidesite="FDP.pip-side" />
       <site site="FDP.pip-D" />
@@ -185,11 +190,11 @@
       <site site="FDP.dip-D" />
     </spatial>
     <spatial name="EC" width="0.0005" rgba="0.85 0.15 0.15 1">
-      <site site="EC.mp_add-P" />
-      <site site="EC.mp_add-D" />
       <site site="EC.mp_flex-P" />
       <geom geom="EC.mp_flex-wrap" sidesite="EC.mp_flex-side" />
       <site site="EC.mp_flex-D" />
+      <site site="EC.mp_add-P" />
+      <site site="EC.mp_add-D" />
       <site site="hood.pip-P" />
       <geom geom="hood.pip-wrap" sidesite="hood.pip-side" />
       <site site="hood.pip-D" />
@@ -198,12 +203,12 @@
       <site site="hood.dip-D" />
     </spatial>
     <spatial name="EI" width="0.0005" rgba="0.55 0.05 0.1 1">
-      <site site="EI.mp_add-P" />
-      <geom geom="EI.mp_add-wrap" sidesite="EI.mp_add-side" />
-      <site site="EI.mp_add-D" />
       <site site="EI.mp_flex-P" />
       <geom geom="EI.mp_flex-wrap" sidesite="EI.mp_flex-side" />
       <site site="EI.mp_flex-D" />
+      <site site="EI.mp_add-P" />
+      <geom geom="EI.mp_add-wrap" sidesite="EI.mp_add-side" />
+      <site site="EI.mp_add-D" />
       <site site="hood.pip-P" />
       <geom geom="hood.pip-wrap" sidesite="hood.pip-side" />
       <site site="hood.pip-D" />
@@ -212,20 +217,20 @@
       <site site="hood.dip-D" />
     </spatial>
     <spatial name="RI" width="0.0005" rgba="0.15 0.65 0.3 1">
-      <site site="RI.mp_add-P" />
-      <geom geom="RI.mp_add-wrap" sidesite="RI.mp_add-side" />
-      <site site="RI.mp_add-D" />
       <site site="RI.mp_flex-P" />
       <geom geom="RI.mp_flex-wrap" sidesite="RI.mp_flex-side" />
       <site site="RI.mp_flex-D" />
+      <site site="RI.mp_add-P" />
+      <geom geom="RI.mp_add-wrap" sidesite="RI.mp_add-side" />
+      <site site="RI.mp_add-D" />
     </spatial>
     <spatial name="UI" width="0.0005" rgba="0.05 0.45 0.45 1">
-      <site site="UI.mp_add-P" />
-      <geom geom="UI.mp_add-wrap" sidesite="UI.mp_add-side" />
-      <site site="UI.mp_add-D" />
       <site site="UI.mp_flex-P" />
       <geom geom="UI.mp_flex-wrap" sidesite="UI.mp_flex-side" />
       <site site="UI.mp_flex-D" />
+      <site site="UI.mp_add-P" />
+      <geom geom="UI.mp_add-wrap" sidesite="UI.mp_add-side" />
+      <site site="UI.mp_add-D" />
       <site site="UB.pip-P" />
       <geom geom="UB.pip-wrap" sidesite="UB.pip-side" />
       <site site="UB.pip-D" />
@@ -234,11 +239,12 @@
       <site site="UB.dip-D" />
     </spatial>
     <spatial name="LU" width="0.0005" rgba="0.55 0.8 0.2 1">
-      <site site="LU.mp_add-P" />
-      <site site="LU.mp_add-D" />
       <site site="LU.mp_flex-P" />
       <geom geom="LU.mp_flex-wrap" sidesite="LU.mp_flex-side" />
       <site site="LU.mp_flex-D" />
+      <site site="LU.mp_add-P" />
+      <geom geom="LU.mp_add-wrap" sidesite="LU.mp_add-side" />
+      <site site="LU.mp_add-D" />
       <site site="RB.pip-P" />
       <geom geom="RB.pip-wrap" sidesite="RB.pip-side" />
       <site site="RB.pip-D" />

@@ -16,12 +16,15 @@ the default posture:
   docs/interface.md defines it) is MyoHand's `mcp2_abduction` reversed - checked here
   from the geometry, not assumed: a positive `mcp2_abduction` must move the index tip
   away from the middle finger's proximal phalanx (the script stops if it does not);
-- [myohand.mp_add_flexed]: the same arm at adduction 0 as the MP flexes, about
-  mjfinger's axis. mjfinger's ab/adduction hinge is proximal to its flexion hinge (its
-  axis stays in the metacarpal); MyoHand's `mcp2_abduction` comes after its flexion (its
-  axis turns with the phalanx). So a hinge on MyoHand's abduction axis is put first in
-  the proximal phalanx's body, where flexion does not turn it, and swept. At MP 0 the
-  two axes coincide (the first row equals [myohand.mp_add] at 0).
+- [myohand.mp_add_over_flexion]: the same arm at adduction 0 as the MP flexes, about
+  MyoHand's own abduction axis, which comes after its flexion and turns with the
+  proximal phalanx - as the evidence model's does (its MP hinges in MyoHand's order,
+  flexion first: mjfinger/model/routing.py);
+- [myohand.mp_add_flexed]: the same, about an axis held in the metacarpal, as the Table
+  2 models' ab/adduction hinge is (proximal to their flexion hinge). A hinge on MyoHand's
+  abduction axis is put first in the proximal phalanx's body, where flexion does not
+  turn it, and swept. At MP 0 the two axes coincide (the first row of both tables equals
+  [myohand.mp_add] at 0).
 Central differences of 1e-5 rad (truncation ~1e-10 mm). tests/test_evidence_arms.py runs
 this and compares its output with moment_arms.toml.
 """
@@ -113,6 +116,9 @@ def tables(arms: Arms) -> dict[str, tuple[str, np.ndarray, np.ndarray]]:
     out["myohand.mp_add"] = ("angle_deg", add, np.array([arms.dL("mcp2_abduction", mcp2_abduction=-np.radians(a))
                                                          for a in add]))
     flex = np.arange(0, 91, 10)
+    out["myohand.mp_add_over_flexion"] = ("mp_flex_deg", flex, np.array([arms.dL("mcp2_abduction",
+                                                                                  mcp2_flexion=np.radians(f))
+                                                                         for f in flex]))
     out["myohand.mp_add_flexed"] = ("mp_flex_deg", flex, np.array([arms.dL("mcp2_abd_fixed", mcp2_flexion=np.radians(f))
                                                                    for f in flex]))
     return out

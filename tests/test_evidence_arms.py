@@ -40,7 +40,7 @@ def test_myohand_tables_are_what_myohand_gives():
     out = subprocess.run([sys.executable, str(REPO / "models/myohand_arms.py")], capture_output=True, text=True,
                          check=True).stdout
     new, stored = tomllib.loads(out)["myohand"], _myohand()
-    assert set(new) == {"mp_flex", "pip", "dip", "mp_add", "mp_add_flexed"}
+    assert set(new) == {"mp_flex", "pip", "dip", "mp_add", "mp_add_over_flexion", "mp_add_flexed"}
     for table, rows in new.items():
         for key, values in rows.items():
             assert np.max(np.abs(np.asarray(values) - np.asarray(stored[table][key]))) < 5e-4, (table, key)

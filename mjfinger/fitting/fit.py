@@ -36,7 +36,6 @@ from mjfinger.fitting.geometry import (
     BONE_CLEARANCE_M,
     CYL_CENTRE_BOX,
     CYL_RADIUS,
-    ENVELOPE,
     ENVELOPE_EXEMPT,
     MIN_CLEARANCE_M,
     SEGMENT_SAMPLES,
@@ -45,12 +44,24 @@ from mjfinger.fitting.geometry import (
     _envelope_excess,
     _side_point,
     capsule_distance,
+    envelope,
     joint_anatomy,
     retreat,
 )
 from mjfinger.fitting.targets import HARD_CROSSINGS, LANDSMEER1, Target, crossing_targets
 from mjfinger.model.excursion import ExcursionModel, range_of_motion
-from mjfinger.model.routing import AXIAL, JOINT_AXES, PATHS, Crossing, Wrap, crossing_joint, crossing_names, plane_to_body
+from mjfinger.model.routing import (
+    AXIAL,
+    JOINT_AXES,
+    MP_HINGE_ORDERS,
+    Crossing,
+    Wrap,
+    crossing_joint,
+    crossing_names,
+    mp_hinge_order,
+    paths,
+    plane_to_body,
+)
 
 FD_STEP_RAD = 1e-4
 
@@ -253,11 +264,11 @@ def landsmeer1_crossing(name: str, radius: float, axial: float) -> Crossing:
 
 
 def _site_bounds(joint: str, W_t: np.ndarray, axial: float, anatomy: JointAnatomy | None,
-                 u_bounds: tuple[float, float]) -> tuple[list[float], list[float]]:
+                 u_bounds: tuple[float, float], env: dict) -> tuple[list[float], list[float]]:
     """Bounds [m] of (u_P, v_P, u_D, v_D): the soft-tissue envelope box of the joint and,
     with anatomy, the envelope's radius, the side of the bone the tendon acts on, and
-    u_bounds that keep the joins with the neighbouring crossings from running back."""
-    env = ENVELOPE[joint]
+    u_bounds that keep the joins with the neighbouring crossings from running back.
+    env: the joint's site boxes (mjfinger.fitting.geometry.envelope)."""
     lo_b = [env["P"][0][0], env["P"][1][0], env["D"][0][0], env["D"][1][0]]
     hi_b = [env["P"][0][1], env["P"][1][1], env["D"][0][1], env["D"][1][1]]
     if anatomy is None:
@@ -308,7 +319,8 @@ def _start_point(rng: np.random.Generator, env: dict, lo_b: list[float], hi_b: l
 def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, starts: int = 40,
                  log: Callable[[str], None] = lambda s: None, anatomy: JointAnatomy | None = None,
                  previous: Crossing | None = None, bone_demand: float = 0.0,
-                 u_bounds: tuple[float, float] = (-math.inf, math.inf), exempt: bool = True) -> FitResult:
+                 u_bounds: tuple[float, float] = (-math.inf, math.inf), exempt: bool = True,
+                 order: str = "adduction_first") -> FitResult:
     """Least-squares routing of one crossing against its target, multi-start (the first
     start from `previous` when given). With `anatomy`, the sites stay inside the
     soft-tissue envelope (their bounds) and every path point outside the bones and
@@ -320,17 +332,19 @@ def fit_crossing(name: str, target: Target, rom, *, rng: np.random.Generator, st
     straight finger keep their order along the bone (a penalty on any step back), and
     u_bounds [m] - (lowest u of P, highest u of D), from the neighbouring crossings of
     its tendons (`_join_bounds`) - keep the joins from running back. exempt=False: the
-    ENVELOPE_EXEMPT crossings are held to the anatomy as well (the evidence routes)."""
+    ENVELOPE_EXEMPT crossings are held to the anatomy as well (the evidence routes).
+    order: the MP hinge order (mjfinger.model.routing.MP_HINGE_ORDERS), which sets the
+    MP crossings' site boxes (mjfinger.fitting.geometry.envelope)."""
     joint = target.joint
     angles = fit_angles(joint, rom)
     E_t, W_t = target.fn(angles)
-    env = ENVELOPE[joint]
+    env = envelope(order)[joint]
     axial = AXIAL[name]
     body_pt = lambda uv: plane_to_body(joint, tuple(uv), axial, np.zeros(3))
     use_anatomy = anatomy is not None and not (exempt and name in ENVELOPE_EXEMPT)
     # _depth counts the clearance in: a depth of (clearance + demand) is the demand itself
     allowed_depth = bone_demand + BONE_CLEARANCE_M if bone_demand > 0 else 0.0
-    lo_b, hi_b = _site_bounds(joint, W_t, axial, anatomy if use_anatomy else None, u_bounds)
+    lo_b, hi_b = _site_bounds(joint, W_t, axial, anatomy if use_anatomy else None, u_bounds, env)
     best: tuple[float, Crossing] | None = None
     evaluators = {b: CrossingEvaluator(joint, angles, b) for b in (None, "proximal", "distal")}
     sigma_e, sigma_w = 0.05e-3, 0.1e-3
@@ -427,7 +441,8 @@ def fit_all(params: ParameterSet, *, seed: int = 0, starts: int = 40, log: Calla
          for c, t in LANDSMEER1.items() if c not in ("RB.dip", "UB.dip")}
     r["RB.dip"] = em.beta_RB * params.si("excursion.TE.dip_r")
     r["UB.dip"] = em.beta_UB * params.si("excursion.TE.dip_r")
-    anatomy = joint_anatomy(params) if anatomical else None
+    order = mp_hinge_order(params.value("model.moment_arm_data"))  # the MP hinge order of the routes' model
+    anatomy = joint_anatomy(params, order) if anatomical else None
     bone_demand: dict[str, float] = {}
     if anatomical and exemptions:
         bone_demand = {c: v * 1e-3 for c, v in bone_demands_mm(params).items()}
@@ -446,12 +461,13 @@ def fit_all(params: ParameterSet, *, seed: int = 0, starts: int = 40, log: Calla
             routing[name] = fit_crossing(name, targets[name], rom, rng=rng, starts=n, log=log,
                                          anatomy=anatomy[crossing_joint(name)] if anatomy else None,
                                          previous=warm, bone_demand=bone_demand.get(name, 0.0),
-                                         u_bounds=_join_bounds(name, routing, lengths),  # used with anatomy
-                                         exempt=exemptions).crossing
+                                         u_bounds=_join_bounds(name, routing, lengths, order),  # used with anatomy
+                                         exempt=exemptions, order=order).crossing
     return routing
 
 
-def _join_bounds(name: str, final: dict[str, Crossing], lengths: dict[str, float]) -> tuple[float, float]:
+def _join_bounds(name: str, final: dict[str, Crossing], lengths: dict[str, float],
+                 order: str = "adduction_first") -> tuple[float, float]:
     """(lowest u of P, highest u of D) [m] for crossing `name` such that, in the straight
     finger, no tendon path through it steps back along the bone where it joins its
     neighbours: P no more proximal than the previous crossing's D, D no more distal than
@@ -463,21 +479,25 @@ def _join_bounds(name: str, final: dict[str, Crossing], lengths: dict[str, float
     constant ab/adduction arm puts the ab/adduction crossing's end near the joint plane
     (an end s proximal of it gives an arm slope of at least s per radian), while the
     flexion crossing starts >= 2 mm proximal (ENVELOPE; 9.5 mm for EC's Landsmeer I
-    trochlea of 8.3 mm) - the two-hinge decomposition's own step back (models/README.md)."""
+    trochlea of 8.3 mm) - the two-hinge decomposition's own step back (models/README.md).
+    Under MP flexion first that join is the flexion crossing's end and the ab/adduction
+    crossing's start, and it is left free likewise. order: the MP hinge order."""
     offset = lambda joint: lengths.get(joint, 0.0)  # the joint centre's x in its proximal body
     lo, hi = -math.inf, math.inf
     joint = crossing_joint(name)
-    for path in PATHS.values():
+    first_mp, second_mp = MP_HINGE_ORDERS[order]
+    env = envelope(order)
+    for path in paths(order).values():
         if name not in path:
             continue
         i = path.index(name)
-        if i > 0 and joint != "mp_flex":
+        if i > 0 and joint != second_mp:
             prev = path[i - 1]
-            d_u = final[prev].D[0] if prev in final else ENVELOPE[crossing_joint(prev)]["D"][0][0]
+            d_u = final[prev].D[0] if prev in final else env[crossing_joint(prev)]["D"][0][0]
             lo = max(lo, d_u - offset(joint))
-        if i + 1 < len(path) and joint != "mp_add":
+        if i + 1 < len(path) and joint != first_mp:
             nxt = path[i + 1]
-            p_u = final[nxt].P[0] if nxt in final else ENVELOPE[crossing_joint(nxt)]["P"][0][1]
+            p_u = final[nxt].P[0] if nxt in final else env[crossing_joint(nxt)]["P"][0][1]
             hi = min(hi, p_u + offset(crossing_joint(nxt)))
     return lo, hi
 

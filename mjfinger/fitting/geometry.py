@@ -27,6 +27,22 @@ ENVELOPE = {
 }
 
 
+# Under MP flexion first (the evidence model, mjfinger.model.routing.MP_HINGE_ORDERS) the
+# MP link turns with flexion: the flexion crossing runs from the metacarpal into the link
+# and ends just distal of the joint (its site in the link does not turn with
+# ab/adduction, so it stays within 12 mm of the joint), and the ab/adduction crossing
+# runs from there, over the base of the proximal phalanx, into the proximal phalanx.
+ENVELOPE_FLEXION_FIRST = {
+    "mp_flex": {"P": ((-0.015, -0.002), (-0.015, 0.015)), "D": ((0.002, 0.012), (-0.015, 0.015))},
+    "mp_add": {"P": ((-0.004, 0.012), (-0.015, 0.015)), "D": ((0.004, 0.030), (-0.015, 0.015))},
+}
+
+
+def envelope(order: str = "adduction_first") -> dict:
+    """The (u, v) site boxes [m] of every joint's crossings under an MP hinge order."""
+    return ENVELOPE if order == "adduction_first" else {**ENVELOPE, **ENVELOPE_FLEXION_FIRST}
+
+
 CYL_CENTRE_BOX = ((-0.012, 0.012), (-0.014, 0.014))
 
 
@@ -65,34 +81,49 @@ class JointAnatomy:
     dist_envelope_caps: tuple = ()
 
 
-def joint_anatomy(params: ParameterSet) -> dict[str, JointAnatomy]:
+def joint_anatomy(params: ParameterSet, order: str = "adduction_first") -> dict[str, JointAnatomy]:
     """Per joint, from the segment lengths, the model's bone capsules (mjcf_builder) and
-    anatomy.envelope_radius_mm."""
+    anatomy.envelope_radius_mm, under an MP hinge order (mjfinger.model.routing)."""
     L = {s: params.si(f"segment.{s}.length") for s in ("metacarpal", "proximal", "middle", "distal")}
     env = {s: params.si(f"anatomy.envelope_radius_mm.{s}") for s in L}
     meta, prox, mid, dist = ((*bone_extent(s, L[s]), BONE_RADII[s]) for s in L)
     back = lambda b, length: (b[0] - length, b[1] - length, b[2])  # a distal-side bone seen from its far joint
     ends = lambda b, d: (b[0] * d, b[1] * d, b[2])
-    # in mp_link: the proximal phalanx turned by MP flexion (x -> (cos, 0, -sin)), and the
-    # metacarpal seen turned by the MP ab/adduction about -z (x -> (cos, sin, 0))
-    flexed = tuple(ends(prox, np.array([math.cos(a), 0.0, -math.sin(a)]))
-                   for a in np.linspace(*params.si("range_deg.mp_flex"), 7))
-    adducted = tuple(ends(meta, np.array([math.cos(a), math.sin(a), 0.0]))
-                     for a in np.linspace(*params.si("range_deg.mp_add"), 7))
     o = np.zeros(3)
     cap = lambda direction, length, R: (o, direction * length, R)  # a segment's envelope from its joint
     x = np.array([1.0, 0.0, 0.0])
+    flex = np.linspace(*params.si("range_deg.mp_flex"), 7)
+    add = np.linspace(*params.si("range_deg.mp_add"), 7)
+    # directions of the bone axis x turned by MP flexion about +y (x -> (cos, 0, -sin)) and by
+    # MP adduction about -z (x -> (cos, -sin, 0)); a body seen from the link turns the other way
+    flexed_dirs = [np.array([math.cos(a), 0.0, -math.sin(a)]) for a in flex]
+    added_dirs = [np.array([math.cos(a), -math.sin(a), 0.0]) for a in add]
+    unflexed_dirs = [np.array([math.cos(a), 0.0, math.sin(a)]) for a in flex]
+    unadded_dirs = [np.array([math.cos(a), math.sin(a), 0.0]) for a in add]
     meta_env = cap(-x, L["metacarpal"], env["metacarpal"])
     prox_env = cap(x, L["proximal"], env["proximal"])
-    flexed_env = tuple(cap(np.array([math.cos(a), 0.0, -math.sin(a)]), L["proximal"], env["proximal"])
-                       for a in np.linspace(*params.si("range_deg.mp_flex"), 7))
-    adducted_env = tuple(cap(-np.array([math.cos(a), math.sin(a), 0.0]), L["metacarpal"], env["metacarpal"])
-                         for a in np.linspace(*params.si("range_deg.mp_add"), 7))
+    if order == "adduction_first":
+        # in the link (turned by ab/adduction): the proximal phalanx turned by MP flexion,
+        # and the metacarpal seen turned back by the MP ab/adduction
+        mp = {"mp_add": JointAnatomy(meta, prox, env["metacarpal"], env["proximal"],
+                                     dist_moving=tuple(ends(prox, d) for d in flexed_dirs), prox_envelope_caps=(meta_env,),
+                                     dist_envelope_caps=tuple(cap(d, L["proximal"], env["proximal"]) for d in flexed_dirs)),
+              "mp_flex": JointAnatomy(meta, prox, env["metacarpal"], env["proximal"],
+                                      prox_moving=tuple(ends(meta, d) for d in unadded_dirs),
+                                      prox_envelope_caps=tuple(cap(-d, L["metacarpal"], env["metacarpal"]) for d in unadded_dirs),
+                                      dist_envelope_caps=(prox_env,))}
+    else:
+        # in the link (turned by flexion): the proximal phalanx turned by MP ab/adduction,
+        # and the metacarpal seen turned back by the MP flexion
+        mp = {"mp_flex": JointAnatomy(meta, prox, env["metacarpal"], env["proximal"],
+                                      dist_moving=tuple(ends(prox, d) for d in added_dirs), prox_envelope_caps=(meta_env,),
+                                      dist_envelope_caps=tuple(cap(d, L["proximal"], env["proximal"]) for d in added_dirs)),
+              "mp_add": JointAnatomy(meta, prox, env["metacarpal"], env["proximal"],
+                                     prox_moving=tuple(ends(meta, d) for d in unflexed_dirs),
+                                     prox_envelope_caps=tuple(cap(-d, L["metacarpal"], env["metacarpal"]) for d in unflexed_dirs),
+                                     dist_envelope_caps=(prox_env,))}
     return {
-        "mp_add": JointAnatomy(meta, prox, env["metacarpal"], env["proximal"], dist_moving=flexed,
-                               prox_envelope_caps=(meta_env,), dist_envelope_caps=flexed_env),
-        "mp_flex": JointAnatomy(meta, prox, env["metacarpal"], env["proximal"], prox_moving=adducted,
-                                prox_envelope_caps=adducted_env, dist_envelope_caps=(prox_env,)),
+        **mp,
         "pip": JointAnatomy(back(prox, L["proximal"]), mid, env["proximal"], env["middle"],
                             prox_envelope_caps=(cap(-x, L["proximal"], env["proximal"]),),
                             dist_envelope_caps=(cap(x, L["middle"], env["middle"]),)),

@@ -16,7 +16,7 @@ from mjfinger.io.outdir import write_file_atomic
 from mjfinger.model.excursion import ExcursionModel, range_of_motion
 from mjfinger.model.finger import FINGERPRINT_FILE, MODEL_FILES, Finger, spatial_key, write_fingerprint
 from mjfinger.model.mjcf_builder import build_finger_xml
-from mjfinger.model.routing import ROUTING_FILE, ROUTING_FILES, Crossing, save_routing
+from mjfinger.model.routing import ROUTING_FILE, ROUTING_FILES, Crossing, mp_hinge_order, save_routing
 
 README_BEGIN, README_END = "<!-- fit-table:begin -->", "<!-- fit-table:end -->"
 # Fit and check tolerances (mm): the excursion fit of every crossing must meet them.
@@ -159,7 +159,7 @@ def write_models(params: ParameterSet, routing: dict[str, Crossing], report: dic
     under measured or evidence their routing JSON and spatial model (outputs())."""
     if moment_arm_data != "table2":
         key = spatial_key(moment_arm_data)
-        save_routing(routing, report or {}, ROUTING_FILES[moment_arm_data])
+        save_routing(routing, report or {}, ROUTING_FILES[moment_arm_data], mp_hinge_order(moment_arm_data))
         write_file_atomic(MODEL_FILES[key], build_finger_xml(params, routing, tendon_kind="spatial",
                                                              model_name=MODEL_FILES[key].stem))
     else:

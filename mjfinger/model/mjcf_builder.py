@@ -16,7 +16,7 @@ import numpy as np
 
 from mjfinger import JOINTS, TENDONS
 from mjfinger.core.params import ParameterSet
-from mjfinger.model.routing import JOINT_AXES, JOINT_BODIES, PATHS, Crossing, plane_to_body
+from mjfinger.model.routing import JOINT_AXES, MP_HINGE_ORDERS, Crossing, joint_bodies, mp_hinge_order, paths, plane_to_body
 from mjfinger.model.scaling import hand_scale, segment_length
 
 # One colour per tendon, used in the model, the plots and the video.
@@ -113,13 +113,16 @@ def build_finger_xml(params: ParameterSet, routing: dict[str, Crossing], *,
     bodies = {"metacarpal": hand}
     rom = {j: params.si(f"range_deg.{j}") for j in JOINTS}
 
+    # the MP hinges in the order of the routes' moment-arm data (mjfinger.model.routing.MP_HINGE_ORDERS)
+    order = mp_hinge_order(params.value("model.moment_arm_data"))
+    link_joint, proximal_joint = MP_HINGE_ORDERS[order]
     link = ET.SubElement(hand, "body", name="mp_link", pos="0 0 0")
     ET.SubElement(link, "inertial", pos="0 0 0", mass=f"{LINK_MASS_KG:g}", diaginertia=_fmt([LINK_INERTIA_KGM2] * 3))
-    ET.SubElement(link, "joint", name="mp_add", type="hinge", axis=_fmt(JOINT_AXES["mp_add"]), range=_fmt(rom["mp_add"]))
+    ET.SubElement(link, "joint", name=link_joint, type="hinge", axis=_fmt(JOINT_AXES[link_joint]), range=_fmt(rom[link_joint]))
     bodies["mp_link"] = link
 
     parent, pos = link, np.zeros(3)
-    segment_joint = {"proximal": "mp_flex", "middle": "pip", "distal": "dip"}
+    segment_joint = {"proximal": proximal_joint, "middle": "pip", "distal": "dip"}
     radii = BONE_RADII
     for seg, joint in segment_joint.items():
         L = lengths[seg]
@@ -144,11 +147,11 @@ def build_finger_xml(params: ParameterSet, routing: dict[str, Crossing], *,
 
     tendon_el = ET.SubElement(root, "tendon")
     if tendon_kind == "spatial":
-        _add_routing(bodies, routing, lengths)
+        _add_routing(bodies, routing, lengths, order)
         for t in TENDONS:
             rgba = _fmt(list(TENDON_RGBA[t]) + [1.0])
             sp = ET.SubElement(tendon_el, "spatial", name=t, width="0.0005", rgba=rgba)
-            for cname in PATHS[t]:
+            for cname in paths(order)[t]:
                 c = routing[cname]
                 ET.SubElement(sp, "site", site=f"{cname}-P")
                 if c.wrap is not None:
@@ -179,9 +182,10 @@ def build_finger_xml(params: ParameterSet, routing: dict[str, Crossing], *,
     return header + ET.tostring(root, encoding="unicode") + "\n"
 
 
-def _add_routing(bodies: dict[str, ET.Element], routing: dict[str, Crossing], lengths: dict[str, float]) -> None:
+def _add_routing(bodies: dict[str, ET.Element], routing: dict[str, Crossing], lengths: dict[str, float],
+                 order: str) -> None:
     for name, c in routing.items():
-        prox_name, dist_name = JOINT_BODIES[c.joint]
+        prox_name, dist_name = joint_bodies(order)[c.joint]
         centre = joint_centre(c.joint, lengths)
         p = plane_to_body(c.joint, c.P, c.axial, centre)
         d = plane_to_body(c.joint, c.D, c.axial, np.zeros(3))

@@ -9,6 +9,15 @@ bodies (a near-massless link between them), each crossing's length depends on
 exactly one joint, and the excursion of the whole tendon is the sum of its
 crossings' excursions - the additivity the paper's eqs. (4a)-(4k) assume.
 
+The order of the two MP hinges (MP_HINGE_ORDERS) is a reading: the paper names the MP
+"a saddle joint capable of both flexion - extension and abduction - adduction motions"
+and assumes "the coupling of the excursions due to adduction-abduction and
+flexion-extension motions ... negligible", but not which axis turns with the other.
+The Table 2 and measured models put the ab/adduction hinge first (its axis held in the
+metacarpal, the link turned by it); the evidence model puts MP flexion first, as
+MyoHand does (its ab/adduction axis turns with the proximal phalanx), because its
+ab/adduction arms are MyoHand's about that axis (mjfinger.model.moment_arm_data).
+
 Crossing geometry is stored in the joint's own plane: coordinates (u, v) in metres,
 u along the bone (distal positive) and v across it (dorsal positive for flexion
 joints, radial positive for MP ab/adduction), plus an axial offset along the joint
@@ -33,13 +42,25 @@ ROUTING_MEASURED_FILE = MODELS_DIR / "routing_measured.json"  # fitted to model.
 ROUTING_FILES = {"table2": ROUTING_FILE, "measured": ROUTING_MEASURED_FILE,
                  "evidence": MODELS_DIR / "routing_evidence.json"}  # per model.moment_arm_data
 
-# joint -> (body proximal to it, body distal to it)
-JOINT_BODIES = {
-    "mp_add": ("metacarpal", "mp_link"),
-    "mp_flex": ("mp_link", "proximal"),
-    "pip": ("proximal", "middle"),
-    "dip": ("middle", "distal"),
-}
+# The two MP hinges, proximal one first: the first sits in the MP link (metacarpal ->
+# link), the second in the proximal phalanx (link -> proximal). Per model.moment_arm_data.
+MP_HINGE_ORDERS = {"adduction_first": ("mp_add", "mp_flex"), "flexion_first": ("mp_flex", "mp_add")}
+MP_HINGE_ORDER_OF = {"table2": "adduction_first", "measured": "adduction_first", "evidence": "flexion_first"}
+
+
+def mp_hinge_order(moment_arm_data: str) -> str:
+    """The MP hinge order (a MP_HINGE_ORDERS key) of the model fitted to a model.moment_arm_data choice."""
+    return MP_HINGE_ORDER_OF[moment_arm_data]
+
+
+def joint_bodies(order: str = "adduction_first") -> dict[str, tuple[str, str]]:
+    """joint -> (body proximal to it, body distal to it) under an MP hinge order."""
+    first, second = MP_HINGE_ORDERS[order]
+    return {first: ("metacarpal", "mp_link"), second: ("mp_link", "proximal"),
+            "pip": ("proximal", "middle"), "dip": ("middle", "distal")}
+
+
+JOINT_BODIES = joint_bodies()  # the Table 2 models' (adduction first)
 
 # joint -> hinge axis in the bodies' frames (x distal, y radial, z dorsal).
 # Flexion about +y turns the distal segment palmar (x -> -z); adduction about -z
@@ -66,7 +87,15 @@ PATHS: dict[str, tuple[str, ...]] = {
     "RI": ("RI.mp_add", "RI.mp_flex"),
     "UI": ("UI.mp_add", "UI.mp_flex", "UB.pip", "UB.dip"),
     "LU": ("LU.mp_add", "LU.mp_flex", "RB.pip", "RB.dip"),
-}
+}  # (adduction first; `paths` gives them under either MP hinge order)
+
+
+def paths(order: str = "adduction_first") -> dict[str, tuple[str, ...]]:
+    """The tendon paths, proximal to distal, under an MP hinge order: a tendon's two MP
+    crossings in the order of the hinges they span."""
+    first = MP_HINGE_ORDERS[order][0]
+    mp_rank = lambda c: (0 if crossing_joint(c) == first else 1) if c.split(".")[1].startswith("mp") else 2
+    return {t: tuple(sorted(p, key=mp_rank)) for t, p in PATHS.items()}  # sorted is stable: pip before dip
 
 # Axial placement [m] of each crossing (along the joint axis): y (radial +) for the
 # flexion joints, z (dorsal +) for MP ab/adduction. Chosen from the anatomy so the
@@ -149,11 +178,13 @@ def plane_to_body(joint: str, uv: tuple[float, float], axial: float, centre: np.
     return centre + np.array([u, axial, v])
 
 
-def save_routing(crossings: dict[str, Crossing], report: dict[str, Any], path: Path = ROUTING_FILE) -> None:
+def save_routing(crossings: dict[str, Crossing], report: dict[str, Any], path: Path = ROUTING_FILE,
+                 order: str = "adduction_first") -> None:
     data = {
         "comment": "Tendon routing fitted by `mjfinger fit-tendons` (mjfinger/fitting/fit.py); metres, joint-plane coordinates (see mjfinger/model/routing.py).",
+        "mp_hinge_order": order,
         "crossings": {n: c.to_json() for n, c in crossings.items()},
-        "paths": {t: list(p) for t, p in PATHS.items()},
+        "paths": {t: list(p) for t, p in paths(order).items()},
         "fit_report": report,
     }
     write_file_atomic(path, json.dumps(data, indent=1) + "\n")

@@ -26,6 +26,7 @@ from mjfinger.io import frames as frames_mod
 from mjfinger.io.outdir import claimed_out_dir, read_json, write_file_atomic
 from mjfinger.model.contact import PlateFixture
 from mjfinger.model.moment_arm_data import pair_sources
+from mjfinger.model.routing import mp_hinge_order
 from mjfinger.output import plots, render
 from mjfinger.output.plots import write_replay_figure
 
@@ -126,6 +127,7 @@ def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixt
                        "derivatives": "Euler-consistent finite differences (mjfinger.io.trajectory)"},
         "parameters": exp.params.summary(),
         "moment_arm_sources": pair_sources(exp.params),  # where each tendon x joint pair's arm came from
+        "mp_hinge_order": mp_hinge_order(exp.params.value("model.moment_arm_data")),  # which MP hinge turns the other's axis
         "residuals": residuals,
         "solver": {"name": _solver_name(exp.params.value("solver.method"), tot.osqp_frames), "formulation": "convex QP in (F, P = alpha F), eqs. (14)-(17)",
                    "method": ("OSQP on every frame (solver.method = osqp)" if exp.params.value("solver.method") == "osqp" else
