@@ -133,6 +133,8 @@ def test_evidence_from_the_cli(tmp_path):
     mj = tmp_path / "mj"
     assert main(["run", "pinch", "--out", str(mj), "--no-video", "--set", "model.moment_arm_data=evidence", *short]) == 0
     assert 'model="index_finger_evidence"' in (mj / "model.xml").read_text()
+    assert json.loads((mj / "summary.json").read_text())["mp_hinge_order"] == "flexion_first"  # MyoHand's order
+    assert s["mp_hinge_order"] == "flexion_first"  # the analytic source simulates the same kinematics
     assert main(["replay", str(mj), "--feedback", "60"]) == 0
     assert json.loads((mj / "summary.json").read_text())["replay"]["rms_deg"] < 1.0
     for bad in (["--set", "model.moment_arm_source=fixed"], ["--set", "excursion.UI.mp_b=5"]):

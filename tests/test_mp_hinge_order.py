@@ -9,6 +9,7 @@ arms about its own axis (mjfinger/data/moment_arms.toml, models/myohand_arms.py)
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
 from pathlib import Path
@@ -46,7 +47,7 @@ def test_each_model_file_has_the_order_of_its_data(source, data):
     body_of = {m.joint(j).name: m.body(m.jnt_bodyid[j]).name for j in range(m.njnt)}
     first, second = MP_HINGE_ORDERS[mp_hinge_order(data)]
     assert body_of[first] == "mp_link" and body_of[second] == "proximal"
-    stored = __import__("json").loads(ROUTING_FILES[data].read_text())
+    stored = json.loads(ROUTING_FILES[data].read_text())
     assert stored.get("mp_hinge_order", "adduction_first") == mp_hinge_order(data)
     for tendon, path in paths(mp_hinge_order(data)).items():
         mp = [c.split(".")[1] for c in path if c.split(".")[1].startswith("mp")]

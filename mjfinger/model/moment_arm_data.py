@@ -15,11 +15,13 @@
   MyoHand's RI MP flexion arm changes sign between 10 and 20 deg (-6.0 to +5.0 mm in 10
   deg: its RI2 path jumping across a wrap), so RI is fitted on 20-90 deg only.
   The MP ab/adduction arms are MyoHand's at the straight finger, held over flexion as
-  Table 2 holds its own: there MyoHand's abduction axis and mjfinger's coincide; at MP
-  flexion they do not (mjfinger's ab/adduction hinge is proximal to its flexion hinge,
-  MyoHand's distal), and mjfinger's routes cross one joint each, so an arm about
-  mjfinger's axis that changes with flexion (moment_arms.toml `mp_add_flexed`) has no
-  route that carries it. docs/moment_arms.md shows what that leaves out.
+  Table 2 holds its own, about MyoHand's own abduction axis: the evidence model nests its
+  MP hinges in MyoHand's order, flexion first, so that its ab/adduction axis turns with
+  the proximal phalanx as MyoHand's does (mjfinger.model.routing.MP_HINGE_ORDERS). About
+  that axis MyoHand's arms change little with flexion for UI, LU, FDP and EI
+  (moment_arms.toml `mp_add_over_flexion`), where about an axis held in the metacarpal
+  they change by up to 6.9 mm (`mp_add_flexed`). docs/moment_arms.md shows what holding
+  them still leaves out (RI, FDS, EC).
 
 `apply(params, explicit)` returns the parameters with the choice applied (its
 coefficients as overrides, so summary.json records each value, its source and status);

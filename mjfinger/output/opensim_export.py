@@ -3,8 +3,9 @@ with the setups of OpenSim's own tools.
 
 Writes RUN_DIR/opensim/:
 - index_finger.osim - the run's compiled model (model.mjb: palm pose, gravity, segment
-  data) as OpenSim bodies and joints: hand welded to ground, then mp_link (MP
-  ab/adduction), proximal (MP flexion), middle (PIP), distal (DIP), each joint a
+  data) as OpenSim bodies and joints: hand welded to ground, then mp_link (the first MP
+  hinge: ab/adduction, or flexion under the evidence model's MyoHand order), proximal
+  (the other MP hinge), middle (PIP), distal (DIP), each joint a
   PinJoint with one coordinate named as in mjfinger (mp_flex, mp_add, pip, dip; same
   axes, same signs, radians inside), with MuJoCo's ranges, clamped, and its default at
   the run's first frame. Each body shows its bone (a cylinder for MuJoCo's capsule) and

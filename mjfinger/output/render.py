@@ -310,8 +310,11 @@ def _render_here(run_dir: Path, out: Path, summary: dict, *, show_progress: bool
     params = summary.get("parameters", {}) if isinstance(summary, dict) else {}
     disc = params.get("load.kind", {}).get("value") == "finger_frame"
     value = lambda key: (params.get(key) or {}).get("value", "?") if isinstance(params.get(key), dict) else "?"
+    # the MP hinge order of the model drawn (mjfinger.model.routing.MP_HINGE_ORDERS): which hinge the link carries
+    first = "flexion" if model.body(model.joint("mp_flex").bodyid[0]).name == "mp_link" else "ab/adduction"
     notes = (main_motion_view(model, q),
-             f"moment arms: source = {value('model.moment_arm_source')}, data = {value('model.moment_arm_data')}",
+             f"moment arms: source = {value('model.moment_arm_source')}, data = {value('model.moment_arm_data')}, "
+             f"MP: {first} first",
              f"thin grey tendon: slack (under {SILENT_N:g} N)")
     if not show_progress:
         write_video(render_frames(model, t, q, F, list(label), tip_force=tip, disc=disc, notes=notes), out)

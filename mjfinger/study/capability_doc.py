@@ -24,12 +24,14 @@ def build_report(figure_dir=None) -> str:
     (largest force along each direction, and the support value beside it) and binding muscles."""
     params = load_defaults()
     evidence = moment_arm_data.apply(params.with_overrides({"model.moment_arm_data": "evidence"}, origin="capability doc"))
-    reps, arms = {}, {}
+    reps, arms, needs = {}, {}, {}
     for label, q in REPORT_POSTURES_DEG.items():
         for source, (p, s) in MODELS.items():
             prob = CapabilityProblem(evidence if p == "evidence" else params, np.radians(q), source=s)
             reps[(label, source)] = report(prob, direction=None)
             arms[(label, source)] = prob.W.copy()
+            # the joint moments [N m] one newton along each direction needs: J^T d (4,)
+            needs[(label, source)] = {k: prob.J.T @ v for k, v in prob.anatomical_directions().items()}
     first = next(iter(REPORT_POSTURES_DEG))
     if figure_dir is not None:
         capability_figure(reps[(first, "mujoco")], figure_dir / "capability.png")
@@ -51,7 +53,12 @@ def build_report(figure_dir=None) -> str:
          "| F_max [N] | " + " | ".join(f"{v:.1f}" for v in reps[(first, 'mujoco')]["muscle_max_N"].values()) + " |", ""]
     L += ["Three models side by side: Table 2's analytic arms, the MJCF tendons fitted to them (the default), and the",
           "evidence model (`model.moment_arm_data = evidence`: every tendon x joint pair from a measurement, then MyoHand,",
-          "then Table 2; docs/moment_arms.md) on its MJCF routes. *At strength*: the muscles at F_max in the force along d.", ""]
+          "then Table 2; docs/moment_arms.md) on its MJCF routes. *At strength*: the muscles at F_max in the force along d.",
+          "The evidence model's MP hinges are in MyoHand's order, flexion first (docs/model.md): its ab/adduction axis",
+          "turns with the proximal phalanx, where Table 2's models hold it in the metacarpal. In a flexed finger a radial",
+          "or ulnar force at the tip then needs an ab/adduction moment set by the tip's distance from the turned axis,",
+          "not from the metacarpal's (J^T d, listed where the maxima differ). Neither two-hinge MP resists a moment about",
+          "the axis it lacks (the phalanx's long axis, or the metacarpal's): the joint's ligaments and surfaces take it.", ""]
     for label in REPORT_POSTURES_DEG:
         L += [f"## {label}", "", "| direction | " + " | ".join(f"along, {MODEL_LABELS[s]} [N] | support [N] | at strength"
                                                                for s in MODELS) + " |",
@@ -66,7 +73,8 @@ def build_report(figure_dir=None) -> str:
         L += ["", "Polytope: " + "; ".join(f"{MODEL_LABELS[s]} {reps[(label, s)]['n_vertices']} vertices, volume "
                                           f"{reps[(label, s)]['volume_N3']:.3g} N^3" for s in MODELS) + ".", ""]
         L += evidence_differences(reps[(label, "mujoco")], reps[(label, "evidence")],
-                                  arms[(label, "mujoco")], arms[(label, "evidence")]) + [""]
+                                  arms[(label, "mujoco")], arms[(label, "evidence")],
+                                  needs[(label, "mujoco")], needs[(label, "evidence")]) + [""]
     d0 = reps[(first, "mujoco")]["directions"]
     L += [f"![feasible force set, MJCF tendons, {first}](capability.png)", "",
           "## Against measurements", "",
@@ -82,12 +90,16 @@ def build_report(figure_dir=None) -> str:
     return "\n".join(L)
 
 
-def evidence_differences(table2: dict, evidence: dict, W_table2: np.ndarray, W_evidence: np.ndarray) -> list[str]:
+def evidence_differences(table2: dict, evidence: dict, W_table2: np.ndarray, W_evidence: np.ndarray,
+                         need_table2: dict | None = None, need_evidence: dict | None = None) -> list[str]:
     """Where the evidence model's largest force along a direction differs from Table 2's
     (MJCF both) by more than 10%, with the mechanism in numbers: which muscles reach their
-    strength in each, and how those muscles' moment arms at the posture differ (W [m]
-    (11, 4), the changes over 0.5 mm). A force along d is limited by the first muscles that
-    reach F_max: a longer arm of theirs raises it, a shorter one lowers it."""
+    strength in each, how those muscles' moment arms at the posture differ (W [m] (11, 4),
+    the changes over 0.5 mm), and how the joint moments one newton along the direction
+    needs differ (need_*: direction -> J^T d [N m per N] (4,), the changes over 10% and 1 N mm:
+    the evidence model's ab/adduction axis turns with the proximal phalanx, docs/model.md).
+    A force along d is limited by the first muscles that reach F_max: a longer arm of theirs
+    raises it, a shorter one lowers it, and a larger moment per newton lowers it."""
     out = []
     for name, a in table2["directions"].items():
         b = evidence["directions"][name]
@@ -99,9 +111,17 @@ def evidence_differences(table2: dict, evidence: dict, W_table2: np.ndarray, W_e
                 wa, wb = 1e3 * W_table2[TENDON_INDEX[m], k], 1e3 * W_evidence[TENDON_INDEX[m], k]
                 if abs(wb - wa) > 0.5:
                     changed.append(f"{m} {j} {wa:+.1f} -> {wb:+.1f} mm")
+        moments = []
+        if need_table2 is not None and need_evidence is not None:
+            for k, j in enumerate(JOINTS):
+                ta, tb = 1e3 * need_table2[name][k], 1e3 * need_evidence[name][k]
+                if abs(tb - ta) > max(1.0, 0.1 * abs(ta)):
+                    moments.append(f"{j} {ta:+.1f} -> {tb:+.1f}")
         out.append(f"- **{name}**: {a['max_force_N']:.1f} N (Table 2) -> {b['max_force_N']:.1f} N (evidence); at strength "
                    f"{', '.join(a['binding']) or 'none'} -> {', '.join(b['binding']) or 'none'}; their arms at the posture "
-                   + ("(+ = flexion / adduction): " + "; ".join(changed) if changed else "differ by under 0.5 mm") + ".")
+                   + ("(+ = flexion / adduction): " + "; ".join(changed) if changed else "differ by under 0.5 mm")
+                   + ("; the joint moments one newton along it needs (J^T d, N mm per N): " + "; ".join(moments)
+                      if moments else "") + ".")
     return (["Where the evidence model differs by more than 10% (MJCF routes both):", ""] + out) if out else \
         ["The evidence model's largest force along every direction is within 10% of Table 2's (MJCF routes both)."]
 

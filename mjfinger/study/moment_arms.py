@@ -29,6 +29,7 @@ from mjfinger.model.excursion import ExcursionModel
 from mjfinger.model.finger import Finger, load_model, spatial_key
 from mjfinger.model.mjcf_builder import BONE_RADII
 from mjfinger.model.readings import moment_arm_function
+from mjfinger.model.routing import ROUTING_FILES, load_routing
 from mjfinger.output.plots import _colour, finish_figure, pyplot
 from mjfinger.study import docgen
 
@@ -227,28 +228,52 @@ def _evidence_section(sw: dict, sw_fixed: dict, pub: dict) -> list[str]:
         L += ["", "**Sign changes against Table 2** (mean arm over the sweep, Table 2 -> evidence): " + "; ".join(flipped)
               + ". The paper states that EC is not an adductor, and the study scores it (reading `evidence_mujoco`, "
               "docs/reproduction.md)."]
-    held = pub["myohand"]["mp_add_flexed"]
-    L += ["", "**What the held ab/adduction arms leave out.** The evidence model takes MyoHand's MP ab/adduction arms at "
-          "the straight finger and holds them over MP flexion, as Table 2 holds its own. About mjfinger's ab/adduction "
-          "axis (held in the metacarpal, proximal to the flexion hinge) MyoHand's arms change with MP flexion "
-          "(moment_arms.toml `mp_add_flexed`); the largest change from the straight finger over 0-90 deg:", "",
-          "| tendon | at 0 deg | at 90 deg | largest change |", "|---|---|---|---|"]
+    L += _over_flexion(pub["myohand"])
+    return L + _evidence_routes(params, ev_own, pub)
+
+
+def _over_flexion(myo: dict) -> list[str]:
+    """The evidence model's MP ab/adduction arms as the MP flexes, against MyoHand's about
+    the axis the model turns about (its own, flexion first) and about one held in the
+    metacarpal (the Table 2 models' order); the MJCF arms differenced from its lengths."""
+    own, held = myo["mp_add_over_flexion"], myo["mp_add_flexed"]
+    finger = Finger(load_model("mujoco_evidence"))
+    flex = np.radians(np.asarray(own["mp_flex_deg"], dtype=float))
+    h = 1e-6  # rad: central differences of the MJCF lengths (LU on its own path, as MyoHand's)
+    W = np.array([-(finger.tendon_lengths(np.array([f, h, 0, 0])) - finger.tendon_lengths(np.array([f, -h, 0, 0])))
+                  / (2 * h) * 1e3 for f in flex])
+    L = ["", "**The ab/adduction arms over MP flexion.** The evidence model nests its MP hinges in MyoHand's order, "
+         "flexion first (`mp_hinge_order = flexion_first`, docs/model.md): its ab/adduction axis turns with the "
+         "proximal phalanx, as MyoHand's does, and its ab/adduction arms, MyoHand's at the straight finger, are held "
+         "about that axis over flexion as Table 2 holds its own. MyoHand's arms at adduction 0 as the MP flexes "
+         "(0-90 deg), about its own axis (moment_arms.toml `mp_add_over_flexion`) and about an axis held in the "
+         "metacarpal, as the Table 2 models' (`mp_add_flexed`); the evidence MJCF's arm (central differences of "
+         "its lengths) against the first:", "",
+         "| tendon | MyoHand, own axis: 0 -> 90 deg (largest change) | MyoHand, metacarpal-held axis: 0 -> 90 deg "
+         "(largest change) | evidence MJCF, largest difference from MyoHand's own-axis arm |", "|---|---|---|---|"]
     for t in moment_arm_data.ADDUCTION_SIGN:
-        v = np.asarray(held[t], dtype=float)
-        L.append(f"| {t} | {v[0]:.2f} | {v[-1]:.2f} | {np.max(np.abs(v - v[0])):.2f} |")
-    L += ["", "mjfinger's routes cross one joint each (models/README.md), so no route carries an arm about the "
-          "ab/adduction axis that changes with flexion; the analytic model could, but then the two sources would "
-          "differ by these amounts. Those changes are as large as the arms (FDS -0.7 to +6.2 mm, UI 6.7 to 0.5 mm): "
-          "a future kinematic reading with the ab/adduction hinge distal to the flexion hinge, as MyoHand's, "
-          "would carry them."]
-    return L + _evidence_routes(params, ev_own)
+        a, b = np.asarray(own[t], dtype=float), np.asarray(held[t], dtype=float)
+        L.append(f"| {t} | {a[0]:.2f} -> {a[-1]:.2f} ({np.max(np.abs(a - a[0])):.2f}) | {b[0]:.2f} -> {b[-1]:.2f} "
+                 f"({np.max(np.abs(b - b[0])):.2f}) | {np.max(np.abs(W[:, T[t]] - a)):.2f} |")
+    change = {t: (np.ptp(np.asarray(own[t], dtype=float)), np.ptp(np.asarray(held[t], dtype=float)))
+              for t in moment_arm_data.ADDUCTION_SIGN}
+    less = [t for t, (o, m) in change.items() if o < m]
+    more = [f"{t} ({o:.2f} against {m:.2f} mm)" for t, (o, m) in change.items() if o >= m]
+    off = [f"{t} {np.max(np.abs(W[:, T[t]] - np.asarray(own[t]))):.2f} mm" for t in moment_arm_data.ADDUCTION_SIGN
+           if np.max(np.abs(W[:, T[t]] - np.asarray(own[t]))) > 1.0]
+    L += ["", f"About the axis that turns with the phalanx MyoHand's arms span less over MP flexion than about a "
+          f"metacarpal-held one for {', '.join(less)}, more for {', '.join(more)}. Held over flexion (Table 2's form: the "
+          "paper assumes the coupling of the ab/adduction and flexion excursions \"negligible\"; and each route "
+          "crosses one hinge), the evidence arms follow MyoHand's own-axis arms within 1 mm except " + ", ".join(off)
+          + f": RI's arm about its own axis falls from {own['RI'][0]:.2f} to {own['RI'][-1]:.2f} mm as the MP flexes."]
+    return L
 
 
-def _evidence_routes(params, ev_own: dict) -> list[str]:
+def _evidence_routes(params, ev_own: dict, pub: dict) -> list[str]:
     """The MJCF routes fitted to the evidence arms (`fit-tendons --check --moment-arm-data
     evidence`): the fit per pair, the anatomy with no demand and no exemption, and why a
     target is missed, from the numbers of the arms and the bones. ev_own: the evidence
-    sweeps with LU on its own path (sweeps("fixed", "evidence"))."""
+    sweeps with LU on its own path (sweeps("fixed", "evidence")); pub: moment_arms.toml."""
     rep = fit_report(params, source="mujoco_evidence")
     failing = verdict(rep)["failing"]
     an = anatomy_report(load_model("mujoco_evidence"), params, demands=False)
@@ -285,15 +310,32 @@ def _evidence_routes(params, ev_own: dict) -> list[str]:
         rms = np.sqrt(np.mean((own["mujoco"][:, T["LU"]] - own["analytic"][:, T["LU"]]) ** 2))
         L.append(f"- LU.mp_add: FDP's miss, carried by eq. (4i)'s -E_FDP term (LU's own crossing: W rms "
                  f"{rms:.2f} mm against its own target).")
+    routing = load_routing(ROUTING_FILES["evidence"])
+    finger = Finger(load_model("mujoco_evidence"))
+    h, th, end = 1e-6, 0.1, np.radians(15.0)  # rad: arms differenced at adduction -th, +th and MyoHand's +15 deg
+    W = [-(finger.tendon_lengths(np.array([0, a + h, 0, 0])) - finger.tendon_lengths(np.array([0, a - h, 0, 0])))
+         / (2 * h) for a in (-th, th, end)]
     for t in ("FDS", "FDP"):
         key = f"{t}.mp_add"
         if key in failing:
+            c = routing[key]
+            u_p, u_d = 1e3 * c.P[0], 1e3 * c.D[0]
+            slope = (W[1][T[t]] - W[0][T[t]]) / (2 * th) * 1e3
             L.append(f"- {key}: MyoHand's arm changes with adduction at 2 h_a = "
                      f"{2 * params.si(f'excursion.{t}.mp_ha') * 1e3:.1f} mm/rad (Table 2: "
-                     f"{2 * load_defaults().si(f'excursion.{t}.mp_ha') * 1e3:.1f}). A crossing of the MP ab/adduction "
-                     "hinge, proximal to the flexion hinge, reaches a slope of that sign only with its distal site ahead "
-                     "of the joint, where the proximal phalanx sweeps as the MP flexes; held outside the bones, the fit "
-                     f"misses the arm by up to {rep['pairs'][key]['W_max_mm']:.2f} mm.")
+                     f"{2 * load_defaults().si(f'excursion.{t}.mp_ha') * 1e3:.1f}). The ab/adduction crossing runs from a "
+                     "site in the MP link, which turns with flexion, to one in the proximal phalanx; a straight segment "
+                     "whose ends lie u_P and u_D along the bone from the ab/adduction axis changes its arm at about "
+                     "-u_P u_D / (u_D - u_P) per radian, so a slope of MyoHand's sign needs u_P < 0, a link site "
+                     "behind the axis. A palmar link site u mm along the bone and z mm palmar of it turns at MP 90 deg "
+                     "to |z| mm behind the joint and u mm palmar of the metacarpal's axis: inside the metacarpal "
+                     f"({1e3 * BONE_RADII['metacarpal']:.1f} mm radius) unless u clears it. The fit's link site is at "
+                     f"u_P = {u_p:.1f} mm, its phalanx site at u_D = {u_d:.1f} mm"
+                     + (f" (a straight segment: -u_P u_D / (u_D - u_P) = {-u_p * u_d / (u_d - u_p):.1f} mm/rad)"
+                        if c.wrap is None else " (with a wrap)")
+                     + f"; its arm's slope, differenced at +-{np.degrees(th):.1f} deg, is {slope:.1f} mm/rad, and it "
+                     f"misses the arm by up to {rep['pairs'][key]['W_max_mm']:.2f} mm. At 15 deg of adduction its arm "
+                     f"is {1e3 * W[2][T[t]]:+.2f} mm against MyoHand's {pub['myohand']['mp_add'][t][-1]:+.2f} (+ adducts).")
     return L
 
 
