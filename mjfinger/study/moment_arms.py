@@ -289,7 +289,13 @@ def _evidence_routes(params, ev_own: dict, pub: dict) -> list[str]:
          f"{w['beyond_table2_demand_mm'][0]:.2f} mm outside the soft-tissue envelope ({w['beyond_table2_demand_mm'][1]}), "
          f"{w['inside_bone_beyond_table2_demand_mm'][0]:.2f} mm inside a bone ({w['inside_bone_beyond_table2_demand_mm'][1]}), "
          f"{w['backtrack_mm'][0]:.2f} mm back toward the wrist ({w['backtrack_mm'][1]}); target {tg['inside_bone_beyond_table2_demand_mm']} "
-         f"mm each: {'met' if tg['pass'] else 'missed'}.", "", "| tendon | inside a bone [mm] (posture, deg) | of it, at "
+         f"mm each: {'met' if tg['pass'] else 'missed'}. The join of each tendon's two MP crossings, in the MP link, is "
+         "left free as in the Table 2 routes (models/README.md): the flexion crossing ends distal of the joint (EC's and "
+         f"EI's Landsmeer I trochleae need their sites outside cylinders of {1e3 * params.si('excursion.EC.mp_r'):.1f} and "
+         f"{1e3 * params.si('excursion.EI.mp_r'):.1f} mm) and a nearly constant ab/adduction "
+         "arm starts its crossing near the axis, so the path steps back there by up to "
+         f"{w['backtrack_mp_join_mm'][0]:.1f} mm ({w['backtrack_mp_join_mm'][1]}).", "",
+         "| tendon | inside a bone [mm] (posture, deg) | of it, at "
          "a Landsmeer I crossing [mm] | outside the envelope [mm] |", "|---|---|---|---|"]
     for t, v in an["per_tendon"].items():
         where = v["inside_bone_beyond_table2_demand_mm_posture_deg"]

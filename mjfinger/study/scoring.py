@@ -42,12 +42,26 @@ def _solved(res) -> bool:
     return all(s in SOLVED for s in res.status)
 
 
-def run_experiments(overrides: dict[str, str]) -> dict[str, dict | None]:
-    """Frames of every experiment under `overrides` (None where a frame was not solved)."""
+def _unsolved(name: str, res) -> str:
+    """Why an experiment's run is not solved: how many frames, from when, with which status."""
+    status = np.asarray(res.status)
+    bad = np.flatnonzero(~np.isin(status, list(SOLVED)))
+    t = np.asarray(res.kin.t)
+    kinds = ", ".join(sorted(set(status[bad].tolist())))
+    return (f"{len(bad)} of {len(status)} frames of the {name} experiment could not be solved, the first at t = "
+            f"{t[bad[0]]:.3f} s (status {kinds}; 'overload': the muscles cannot meet the joint moments within their "
+            "strength)")
+
+
+def run_experiments(overrides: dict[str, str], why: dict[str, str] | None = None) -> dict[str, dict | None]:
+    """Frames of every experiment under `overrides` (None where a frame was not solved;
+    why, when given: experiment -> the reason, for those)."""
     out: dict[str, dict | None] = {}
     for name in [n for n in ("pinch", "pinch-strong", "disc") if n in {f.experiment for f in FINDINGS}]:
         res = run_pipeline(load_experiment(name, _for(name, overrides)))
         out[name] = study_columns(res) if _solved(res) else None
+        if out[name] is None and why is not None:
+            why[name] = _unsolved(name, res)
     if "pinch-contrast" in {f.experiment for f in FINDINGS}:
         out["pinch-contrast"] = _contrasts(out["pinch"], overrides)
     fds, intr, ok = [], [], True
@@ -80,14 +94,15 @@ def _contrasts(base: dict | None, overrides: dict[str, str]) -> dict | None:
 def evaluate(overrides: dict[str, str], frames_out: dict | None = None) -> dict[str, tuple[Verdict | None, str]]:
     """Every finding under `overrides`: (verdict or None if the solve failed, mechanism
     text). frames_out: filled with the experiments' frames (run_experiments)."""
-    frames = run_experiments(overrides)
+    why: dict[str, str] = {}
+    frames = run_experiments(overrides, why)
     if frames_out is not None:
         frames_out.update(frames)
     out = {}
     for f in FINDINGS:
         fr = frames[f.experiment]
         if fr is None:
-            out[f.key] = (None, "some frames of the experiment could not be solved")
+            out[f.key] = (None, why.get(f.experiment, "some frames of the experiment could not be solved"))
             continue
         v = f.check(fr)
         mech = f.mechanism(fr) if (f.mechanism is not None and not v.holds) else ""
