@@ -48,9 +48,9 @@ def _unsolved(name: str, res) -> str:
     bad = np.flatnonzero(~np.isin(status, list(SOLVED)))
     t = np.asarray(res.kin.t)
     kinds = ", ".join(sorted(set(status[bad].tolist())))
+    gloss = "; 'overload': the muscles cannot meet the joint moments within their strength" if "overload" in kinds else ""
     return (f"{len(bad)} of {len(status)} frames of the {name} experiment could not be solved, the first at t = "
-            f"{t[bad[0]]:.3f} s (status {kinds}; 'overload': the muscles cannot meet the joint moments within their "
-            "strength)")
+            f"{t[bad[0]]:.3f} s (status {kinds}{gloss})")
 
 
 def run_experiments(overrides: dict[str, str], why: dict[str, str] | None = None) -> dict[str, dict | None]:
