@@ -121,3 +121,22 @@ def test_the_grading_tables_name_real_findings():
     assert set(grading.COUNTERFACTUALS) <= keys
     grouped = [k for c in grading.CAUSES for k in c["findings"]]
     assert set(grouped) <= keys and len(grouped) == len(set(grouped))  # each finding in one cause at most
+
+
+def test_an_unsolved_experiment_says_how_and_when():
+    """The study's text for an experiment with unsolved frames counts them (against the
+    frames' own status list), gives the first one's time, and glosses 'overload' only
+    where that status occurs."""
+    import types
+
+    import numpy as np
+
+    from mjfinger.study.scoring import _unsolved
+
+    res = types.SimpleNamespace(status=["ok", "ok", "overload", "ok", "overload"],
+                                kin=types.SimpleNamespace(t=np.array([0.0, 0.1, 0.2, 0.3, 0.4])))
+    text = _unsolved("disc", res)
+    assert text.startswith("2 of 5 frames of the disc experiment") and "t = 0.200 s" in text and "strength" in text
+    res.status = ["ok", "infeasible", "ok", "ok", "ok"]
+    text = _unsolved("disc", res)
+    assert "1 of 5" in text and "t = 0.100 s" in text and "status infeasible)" in text and "strength" not in text
