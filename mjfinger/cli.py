@@ -22,6 +22,7 @@ from mjfinger.core.assets import source_root
 from mjfinger.core.errors import ArgumentParser, UserError
 from mjfinger.core.params import load_defaults, parse_sets, plain_float, plain_int
 from mjfinger.core.progress import StageProgress
+from mjfinger.core.status import FrameStatus
 from mjfinger.dynamics import capability
 from mjfinger.dynamics.pipeline import MAX_THREADS, iter_pipeline
 from mjfinger.dynamics.replay import replay
@@ -88,8 +89,7 @@ def _moment_arm_report(posture: np.ndarray, source: str, data: str = "table2") -
         E, W = tendon_excursions_and_moment_arms(posture, source=spatial_key(data) if source == "mujoco" else source)
     return {
         "posture_deg": {j: float(np.degrees(a)) for j, a in zip(JOINTS, posture)},
-        "source": source,
-        "moment_arm_data": data,
+        "source": source, "moment_arm_data": data,
         "pair_sources": moment_arm_data.pair_sources(params),
         "excursion_mm": {t: float(E[i] * M_TO_MM) for i, t in enumerate(TENDONS)},
         "moment_arm_mm": {t: {j: float(W[i, k] * M_TO_MM) for k, j in enumerate(JOINTS)} for i, t in enumerate(TENDONS)},
@@ -239,7 +239,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if solver["failed_frames"]:
         bad = solver["first_failed_frame"]
         _say(f"error: {solver['failed_frames']} frame(s) could not be solved (first: frame {bad['frame']}, t = {bad['t_s']:.4f} s, "
-             f"status '{bad['status']}'); see the status column of frames.csv, or rerun with --set solver.reserves=true")
+             f"status '{bad['status']}'); see the status column of frames.csv, or rerun with {FrameStatus(bad['status']).remedy}")
         return EXIT_NOT_OBTAINED
     return 0
 

@@ -130,6 +130,10 @@ def test_evidence_from_the_cli(tmp_path):
     assert s["moment_arm_sources"]["TE.dip"]["status"] == "paper"
     assert s["parameters"]["excursion.UI.mp_b"]["status"] == "model"
     assert s["parameters"]["excursion.UI.mp_b"]["value"] < 6.0  # Table 2's 18.76 mm gone
+    # the replay drives the finger with the run's own (evidence, analytic) arms: with Table 2's
+    # it drifted 3.9 deg RMS (11.6 deg at the DIP); with the run's it tracks as the Table 2 run does
+    assert main(["replay", str(out), "--feedback", "60"]) == 0
+    assert json.loads((out / "summary.json").read_text())["replay"]["rms_deg"] < 1e-3
     mj = tmp_path / "mj"
     assert main(["run", "pinch", "--out", str(mj), "--no-video", "--set", "model.moment_arm_data=evidence", *short]) == 0
     assert 'model="index_finger_evidence"' in (mj / "model.xml").read_text()
@@ -203,3 +207,20 @@ def test_capability_says_which_moment_arms_it_used(capsys):
     assert main(["capability", "--posture", "45,0,50,20", "--set", "model.moment_arm_data=evidence", "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)
     assert rep["moment_arm_data"] == "evidence" and "index_finger_evidence.xml" in rep["frame"]
+
+
+def test_an_overloaded_run_gives_advice_that_works(tmp_path, capsys):
+    """The disc rotation under the evidence MJCF routes overloads its muscles (the flexors'
+    ab/adduction misfit, docs/moment_arms.md): the run exits 3 with one error line whose
+    advice - rerun with model.max_activation = 1 and reserves - solves every frame when followed."""
+    from mjfinger.cli import main
+
+    ev = ["--set", "model.moment_arm_data=evidence"]
+    assert main(["run", "disc", "--out", str(tmp_path / "a"), "--no-video", *ev]) == 3
+    err = capsys.readouterr().err
+    assert err.count("error:") == 1 and "status 'overload'" in err
+    advice = err.split("rerun with ")[1].split(" (docs/")[0].split()
+    assert advice == ["--set", "model.max_activation=1", "--set", "solver.reserves=true"]
+    assert main(["run", "disc", "--out", str(tmp_path / "b"), "--no-video", *ev, *advice]) == 0
+    solver = json.loads((tmp_path / "b" / "summary.json").read_text())["solver"]
+    assert solver["failed_frames"] == 0 and solver["reserve_frames"] > 0

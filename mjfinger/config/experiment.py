@@ -237,9 +237,16 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
     return Experiment(name=name, params=params, trajectory=traj, origin=origin, inputs=tuple(inputs))
 
 
+# the parameter groups a later stage rebuilds from a run: the model's numbers, the excursion
+# coefficients as the run applied them (model.moment_arm_data's included) and the hand's
+# size and pose, which scale the analytic arms (mjfinger.model.scaling)
+RUN_PARAMETER_GROUPS = ("model.", "excursion.", "hand.")
+
+
 def run_parameters(summary: dict, origin: str = "summary.json") -> ParameterSet:
-    """The model parameters a run used (summary.json "parameters", model.* keys) over the
-    defaults: what a later stage (replay, export) needs to rebuild the run's model numbers."""
+    """The model parameters a run used (summary.json "parameters", the RUN_PARAMETER_GROUPS
+    keys) over the defaults: what a later stage (replay, export) needs to rebuild the run's
+    model numbers and moment arms."""
     defaults = load_defaults()
     return defaults.with_overrides({k: v["value"] for k, v in summary["parameters"].items()
-                                    if k.startswith("model.") and k in defaults}, origin=origin)
+                                    if k.startswith(RUN_PARAMETER_GROUPS) and k in defaults}, origin=origin)

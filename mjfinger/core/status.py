@@ -23,6 +23,12 @@ class FrameStatus(enum.StrEnum):
         return _MESSAGES[self]
 
     @property
+    def remedy(self) -> str:
+        """What to rerun with (the CLI's advice for a run with frames of this status)."""
+        return ("--set model.max_activation=1 --set solver.reserves=true (docs/troubleshooting.md)"
+                if self is FrameStatus.OVERLOAD else "--set solver.reserves=true")
+
+    @property
     def solved(self) -> bool:
         """Whether the frame has tendon forces that meet its joint moments."""
         return self in (FrameStatus.OK, FrameStatus.RESERVE)

@@ -248,20 +248,20 @@ def _over_flexion(myo: dict) -> list[str]:
          "about that axis over flexion as Table 2 holds its own. MyoHand's arms at adduction 0 as the MP flexes "
          "(0-90 deg), about its own axis (moment_arms.toml `mp_add_over_flexion`) and about an axis held in the "
          "metacarpal, as the Table 2 models' (`mp_add_flexed`); the evidence MJCF's arm (central differences of "
-         "its lengths) against the first:", "",
+         "its lengths; LU on its own path, as MyoHand's, without eq. 4i's -E_FDP) against the first:", "",
          "| tendon | MyoHand, own axis: 0 -> 90 deg (largest change) | MyoHand, metacarpal-held axis: 0 -> 90 deg "
          "(largest change) | evidence MJCF, largest difference from MyoHand's own-axis arm |", "|---|---|---|---|"]
     for t in moment_arm_data.ADDUCTION_SIGN:
         a, b = np.asarray(own[t], dtype=float), np.asarray(held[t], dtype=float)
         L.append(f"| {t} | {a[0]:.2f} -> {a[-1]:.2f} ({np.max(np.abs(a - a[0])):.2f}) | {b[0]:.2f} -> {b[-1]:.2f} "
                  f"({np.max(np.abs(b - b[0])):.2f}) | {np.max(np.abs(W[:, T[t]] - a)):.2f} |")
-    change = {t: (np.ptp(np.asarray(own[t], dtype=float)), np.ptp(np.asarray(held[t], dtype=float)))
-              for t in moment_arm_data.ADDUCTION_SIGN}
+    largest = lambda v: float(np.max(np.abs(np.asarray(v, dtype=float) - v[0])))  # the table's "largest change"
+    change = {t: (largest(own[t]), largest(held[t])) for t in moment_arm_data.ADDUCTION_SIGN}
     less = [t for t, (o, m) in change.items() if o < m]
     more = [f"{t} ({o:.2f} against {m:.2f} mm)" for t, (o, m) in change.items() if o >= m]
     off = [f"{t} {np.max(np.abs(W[:, T[t]] - np.asarray(own[t]))):.2f} mm" for t in moment_arm_data.ADDUCTION_SIGN
            if np.max(np.abs(W[:, T[t]] - np.asarray(own[t]))) > 1.0]
-    L += ["", f"About the axis that turns with the phalanx MyoHand's arms span less over MP flexion than about a "
+    L += ["", f"About the axis that turns with the phalanx MyoHand's arms change less over MP flexion than about a "
           f"metacarpal-held one for {', '.join(less)}, more for {', '.join(more)}. Held over flexion (Table 2's form: the "
           "paper assumes the coupling of the ab/adduction and flexion excursions \"negligible\"; and each route "
           "crosses one hinge), the evidence arms follow MyoHand's own-axis arms within 1 mm except " + ", ".join(off)
