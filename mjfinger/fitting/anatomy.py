@@ -31,9 +31,9 @@ Targets (`targets` of the report), what an anatomical route must meet:
   lies R - |W| inside a bone of radius R: the bone demand of a crossing is the larger bone
   radius beside its joint less the crossing's smallest |W| over the sweep (for the MP
   ab/adduction crossing the proximal phalanx; with the ab/adduction hinge first, as in the
-  Table 2 models, it lies along the ab/adduction axis at MP 90 deg). Table 2's small arms - the extensors' trochleae (1.5-2.9 mm), the hood,
-  FDS at the PIP (4.1 mm at 0 deg), FDP at the DIP (3.0 mm), the flexors' MP
-  ab/adduction arms (0.1-1.6 mm, the same at every MP flexion) - are under the model's
+  Table 2 models, it lies along the ab/adduction axis at MP 90 deg). Table 2's small
+  arms - the extensors' trochleae (1.5-2.9 mm), the hood, FDS at the PIP (4.1 mm at 0
+  deg), FDP at the DIP (3.0 mm), the flexors' MP ab/adduction arms (0.1-1.6 mm, the same at every MP flexion) - are under the model's
   round bone radii (3.4-5.5 mm, estimates; a real phalanx is flatter dorsopalmarly).
   A segment between two crossings takes the larger of their demands.
 - running distally: at most BACKTRACK_TOLERANCE_MM back toward the wrist in the straight

@@ -60,8 +60,6 @@ def joint_bodies(order: str = "adduction_first") -> dict[str, tuple[str, str]]:
             "pip": ("proximal", "middle"), "dip": ("middle", "distal")}
 
 
-JOINT_BODIES = joint_bodies()  # the Table 2 models' (adduction first)
-
 # joint -> hinge axis in the bodies' frames (x distal, y radial, z dorsal).
 # Flexion about +y turns the distal segment palmar (x -> -z); adduction about -z
 # turns it ulnar (x -> -y), toward the middle finger of a right hand.
