@@ -200,7 +200,7 @@ def backtrack_mm(finger, elements: dict) -> dict[str, tuple[float, float]]:
         x = ((d.wrap_xpos.reshape(-1, 3)[adr : adr + num] - d.xpos[hand]) @ d.xmat[hand].reshape(3, 3))[:, 0]
         crossing = _path_crossings(elements[ti], d.wrap_obj.ravel()[adr : adr + num])
         # the join: where the path passes from one MP hinge's crossing to the other's (either order)
-        mp = [c.split(".")[1] if c.split(".")[1].startswith("mp") else None for c in crossing]
+        mp = [joint if _joint_of_group(joint) == "mp" else None for joint in (c.split(".")[1] for c in crossing)]
         cut = next((k + 1 for k in range(num - 1) if mp[k] and mp[k + 1] and mp[k] != mp[k + 1]), num)
         join = max(0.0, float(x[cut - 1] - x[cut])) if cut < num else 0.0
         out[t] = (max(retreat(x[:cut]), retreat(x[cut:])) * 1e3, join * 1e3)

@@ -11,6 +11,7 @@ import numpy as np
 
 from mjfinger.core.params import ParameterSet
 from mjfinger.model.mjcf_builder import BONE_RADII, bone_extent
+from mjfinger.model.routing import MP_HINGE_ORDERS
 
 MIN_CLEARANCE_M = 1.0e-3  # sites at least this far outside a wrapping cylinder
 
@@ -102,26 +103,18 @@ def joint_anatomy(params: ParameterSet, order: str = "adduction_first") -> dict[
     unadded_dirs = [np.array([math.cos(a), math.sin(a), 0.0]) for a in add]
     meta_env = cap(-x, L["metacarpal"], env["metacarpal"])
     prox_env = cap(x, L["proximal"], env["proximal"])
-    if order == "adduction_first":
-        # in the link (turned by ab/adduction): the proximal phalanx turned by MP flexion,
-        # and the metacarpal seen turned back by the MP ab/adduction
-        mp = {"mp_add": JointAnatomy(meta, prox, env["metacarpal"], env["proximal"],
-                                     dist_moving=tuple(ends(prox, d) for d in flexed_dirs), prox_envelope_caps=(meta_env,),
-                                     dist_envelope_caps=tuple(cap(d, L["proximal"], env["proximal"]) for d in flexed_dirs)),
-              "mp_flex": JointAnatomy(meta, prox, env["metacarpal"], env["proximal"],
-                                      prox_moving=tuple(ends(meta, d) for d in unadded_dirs),
-                                      prox_envelope_caps=tuple(cap(-d, L["metacarpal"], env["metacarpal"]) for d in unadded_dirs),
-                                      dist_envelope_caps=(prox_env,))}
-    else:
-        # in the link (turned by flexion): the proximal phalanx turned by MP ab/adduction,
-        # and the metacarpal seen turned back by the MP flexion
-        mp = {"mp_flex": JointAnatomy(meta, prox, env["metacarpal"], env["proximal"],
-                                      dist_moving=tuple(ends(prox, d) for d in added_dirs), prox_envelope_caps=(meta_env,),
-                                      dist_envelope_caps=tuple(cap(d, L["proximal"], env["proximal"]) for d in added_dirs)),
-              "mp_add": JointAnatomy(meta, prox, env["metacarpal"], env["proximal"],
-                                     prox_moving=tuple(ends(meta, d) for d in unflexed_dirs),
-                                     prox_envelope_caps=tuple(cap(-d, L["metacarpal"], env["metacarpal"]) for d in unflexed_dirs),
-                                     dist_envelope_caps=(prox_env,))}
+    # in the MP link, which the first MP hinge turns: the proximal phalanx turned by the
+    # second hinge, and the metacarpal seen turned back by the first
+    first, second = MP_HINGE_ORDERS[order]
+    turned = {"mp_flex": flexed_dirs, "mp_add": added_dirs}[second]
+    seen_back = {"mp_flex": unflexed_dirs, "mp_add": unadded_dirs}[first]
+    mp = {first: JointAnatomy(meta, prox, env["metacarpal"], env["proximal"],
+                              dist_moving=tuple(ends(prox, d) for d in turned), prox_envelope_caps=(meta_env,),
+                              dist_envelope_caps=tuple(cap(d, L["proximal"], env["proximal"]) for d in turned)),
+          second: JointAnatomy(meta, prox, env["metacarpal"], env["proximal"],
+                               prox_moving=tuple(ends(meta, d) for d in seen_back),
+                               prox_envelope_caps=tuple(cap(-d, L["metacarpal"], env["metacarpal"]) for d in seen_back),
+                               dist_envelope_caps=(prox_env,))}
     return {
         **mp,
         "pip": JointAnatomy(back(prox, L["proximal"]), mid, env["proximal"], env["middle"],

@@ -92,7 +92,7 @@ def paths(order: str = "adduction_first") -> dict[str, tuple[str, ...]]:
     """The tendon paths, proximal to distal, under an MP hinge order: a tendon's two MP
     crossings in the order of the hinges they span."""
     first = MP_HINGE_ORDERS[order][0]
-    mp_rank = lambda c: (0 if crossing_joint(c) == first else 1) if c.split(".")[1].startswith("mp") else 2
+    mp_rank = lambda c: (0 if crossing_joint(c) == first else 1) if crossing_joint(c).startswith("mp") else 2
     return {t: tuple(sorted(p, key=mp_rank)) for t, p in PATHS.items()}  # sorted is stable: pip before dip
 
 # Axial placement [m] of each crossing (along the joint axis): y (radial +) for the

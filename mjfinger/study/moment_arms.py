@@ -228,20 +228,28 @@ def _evidence_section(sw: dict, sw_fixed: dict, pub: dict) -> list[str]:
         L += ["", "**Sign changes against Table 2** (mean arm over the sweep, Table 2 -> evidence): " + "; ".join(flipped)
               + ". The paper states that EC is not an adductor, and the study scores it (reading `evidence_mujoco`, "
               "docs/reproduction.md)."]
-    L += _over_flexion(pub["myohand"])
-    return L + _evidence_routes(params, ev_own, pub)
+    finger = Finger(load_model("mujoco_evidence"))  # its MJCF routes, for both parts below
+    L += _over_flexion(pub["myohand"], finger)
+    return L + _evidence_routes(params, ev_own, pub, finger)
 
 
-def _over_flexion(myo: dict) -> list[str]:
+def _adduction_arms(finger: Finger, flex: np.ndarray, add: np.ndarray) -> np.ndarray:
+    """The MP ab/adduction arms -dL/d(mp_add) [mm] (N, 11) of a model's MJCF paths at MP
+    flexion flex and adduction add [rad] (N,), the other joints straight: central
+    differences of 1e-6 rad of its tendon lengths (LU on its own path, as MyoHand's)."""
+    h = 1e-6
+    return np.array([-(finger.tendon_lengths(np.array([f, a + h, 0, 0])) - finger.tendon_lengths(np.array([f, a - h, 0, 0])))
+                     / (2 * h) * 1e3 for f, a in zip(flex, add)])
+
+
+def _over_flexion(myo: dict, finger: Finger) -> list[str]:
     """The evidence model's MP ab/adduction arms as the MP flexes, against MyoHand's about
     the axis the model turns about (its own, flexion first) and about one held in the
-    metacarpal (the Table 2 models' order); the MJCF arms differenced from its lengths."""
+    metacarpal (the Table 2 models' order); finger: the evidence MJCF, whose arms are
+    differenced from its lengths."""
     own, held = myo["mp_add_over_flexion"], myo["mp_add_flexed"]
-    finger = Finger(load_model("mujoco_evidence"))
     flex = np.radians(np.asarray(own["mp_flex_deg"], dtype=float))
-    h = 1e-6  # rad: central differences of the MJCF lengths (LU on its own path, as MyoHand's)
-    W = np.array([-(finger.tendon_lengths(np.array([f, h, 0, 0])) - finger.tendon_lengths(np.array([f, -h, 0, 0])))
-                  / (2 * h) * 1e3 for f in flex])
+    W = _adduction_arms(finger, flex, np.zeros(len(flex)))
     L = ["", "**The ab/adduction arms over MP flexion.** The evidence model nests its MP hinges in MyoHand's order, "
          "flexion first (`mp_hinge_order = flexion_first`, docs/model.md): its ab/adduction axis turns with the "
          "proximal phalanx, as MyoHand's does, and its ab/adduction arms, MyoHand's at the straight finger, are held "
@@ -269,14 +277,15 @@ def _over_flexion(myo: dict) -> list[str]:
     return L
 
 
-def _evidence_routes(params, ev_own: dict, pub: dict) -> list[str]:
+def _evidence_routes(params, ev_own: dict, pub: dict, finger: Finger) -> list[str]:
     """The MJCF routes fitted to the evidence arms (`fit-tendons --check --moment-arm-data
     evidence`): the fit per pair, the anatomy with no demand and no exemption, and why a
     target is missed, from the numbers of the arms and the bones. ev_own: the evidence
-    sweeps with LU on its own path (sweeps("fixed", "evidence")); pub: moment_arms.toml."""
+    sweeps with LU on its own path (sweeps("fixed", "evidence")); pub: moment_arms.toml;
+    finger: the evidence MJCF."""
     rep = fit_report(params, source="mujoco_evidence")
     failing = verdict(rep)["failing"]
-    an = anatomy_report(load_model("mujoco_evidence"), params, demands=False)
+    an = anatomy_report(finger.model, params, demands=False)
     w, tg = an["worst"], an["targets"]
     L = ["", "### Its MJCF routes", "",
          "models/index_finger_evidence.xml: the Table 2 routes with every crossing whose target the evidence arms change "
@@ -317,16 +326,14 @@ def _evidence_routes(params, ev_own: dict, pub: dict) -> list[str]:
         L.append(f"- LU.mp_add: FDP's miss, carried by eq. (4i)'s -E_FDP term (LU's own crossing: W rms "
                  f"{rms:.2f} mm against its own target).")
     routing = load_routing(ROUTING_FILES["evidence"])
-    finger = Finger(load_model("mujoco_evidence"))
-    h, th, end = 1e-6, 0.1, np.radians(15.0)  # rad: arms differenced at adduction -th, +th and MyoHand's +15 deg
-    W = [-(finger.tendon_lengths(np.array([0, a + h, 0, 0])) - finger.tendon_lengths(np.array([0, a - h, 0, 0])))
-         / (2 * h) for a in (-th, th, end)]
+    th = 0.1  # rad: the arms at adduction -th and +th (their slope) and at MyoHand's +15 deg
+    W = _adduction_arms(finger, np.zeros(3), np.array([-th, th, np.radians(15.0)]))
     for t in ("FDS", "FDP"):
         key = f"{t}.mp_add"
         if key in failing:
             c = routing[key]
             u_p, u_d = 1e3 * c.P[0], 1e3 * c.D[0]
-            slope = (W[1][T[t]] - W[0][T[t]]) / (2 * th) * 1e3
+            slope = (W[1][T[t]] - W[0][T[t]]) / (2 * th)
             L.append(f"- {key}: MyoHand's arm changes with adduction at 2 h_a = "
                      f"{2 * params.si(f'excursion.{t}.mp_ha') * 1e3:.1f} mm/rad (Table 2: "
                      f"{2 * load_defaults().si(f'excursion.{t}.mp_ha') * 1e3:.1f}). The ab/adduction crossing runs from a "
@@ -341,7 +348,7 @@ def _evidence_routes(params, ev_own: dict, pub: dict) -> list[str]:
                         if c.wrap is None else " (with a wrap)")
                      + f"; its arm's slope, differenced at +-{np.degrees(th):.1f} deg, is {slope:.1f} mm/rad, and it "
                      f"misses the arm by up to {rep['pairs'][key]['W_max_mm']:.2f} mm. At 15 deg of adduction its arm "
-                     f"is {1e3 * W[2][T[t]]:+.2f} mm against MyoHand's {pub['myohand']['mp_add'][t][-1]:+.2f} (+ adducts).")
+                     f"is {W[2][T[t]]:+.2f} mm against MyoHand's {pub['myohand']['mp_add'][t][-1]:+.2f} (+ adducts).")
     return L
 
 
