@@ -33,6 +33,8 @@ ENVELOPE = {
 # and ends just distal of the joint (its site in the link does not turn with
 # ab/adduction, so it stays within 12 mm of the joint), and the ab/adduction crossing
 # runs from there, over the base of the proximal phalanx, into the proximal phalanx.
+# (u, v) boxes [m], the fit's search bounds: estimates, as ENVELOPE's are, from the same
+# soft-tissue extents (15 mm of the bone axis at the MP).
 ENVELOPE_FLEXION_FIRST = {
     "mp_flex": {"P": ((-0.015, -0.002), (-0.015, 0.015)), "D": ((0.002, 0.012), (-0.015, 0.015))},
     "mp_add": {"P": ((-0.004, 0.012), (-0.015, 0.015)), "D": ((0.004, 0.030), (-0.015, 0.015))},
