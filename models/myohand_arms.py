@@ -25,6 +25,12 @@ the default posture:
   abduction axis is put first in the proximal phalanx's body, where flexion does not
   turn it, and swept. At MP 0 the two axes coincide (the first row of both tables equals
   [myohand.mp_add] at 0).
+- [myohand.mp_add_segment]: for each tendon whose path runs one straight segment from a
+  site in the metacarpal to the proximal phalanx, across both MP hinges: where its ends
+  lie along the bone from the abduction axis at the default posture (u_P, u_D [mm], +
+  distal), and the slope of the ab/adduction arm such a segment gives, -u_P u_D / (u_D -
+  u_P) [mm/rad], to set beside [myohand.mp_add]'s (docs/moment_arms.md, the flexors'
+  ab/adduction miss).
 Central differences of 1e-5 rad (truncation ~1e-10 mm). tests/test_evidence_arms.py runs
 this and compares its output with moment_arms.toml.
 """
@@ -124,6 +130,34 @@ def tables(arms: Arms) -> dict[str, tuple[str, np.ndarray, np.ndarray]]:
     return out
 
 
+def segment_ends(arms: Arms) -> dict[str, tuple[float, float, float]]:
+    """Tendon -> (u_P, u_D [mm], -u_P u_D / (u_D - u_P) [mm/rad]) of its straight segment from
+    a site in the metacarpal to the first path point in the proximal phalanx, at the default
+    posture (module doc). A path that leaves the metacarpal from a wrap's tangent point (FDP2,
+    RI2) is left out: that end slides as the joint turns, so the formula does not apply."""
+    m, d = arms.m, arms.d
+    arms.pose()
+    j = m.joint("mcp2_abduction").id
+    anchor, axis = d.xanchor[j].copy(), d.xaxis[j] / np.linalg.norm(d.xaxis[j])
+    along = arms.body("midph2") - anchor
+    along -= axis * (along @ axis)
+    along /= np.linalg.norm(along)
+    meta, prox = m.body("secondmc").id, m.body("proxph2").id
+    out = {}
+    for t, tid in zip(TENDONS, arms.tid):
+        sites = iter(m.wrap_objid[k] for k in range(m.tendon_adr[tid], m.tendon_adr[tid] + m.tendon_num[tid])
+                     if m.wrap_type[k] == mujoco.mjtWrap.mjWRAP_SITE)
+        adr, num = d.ten_wrapadr[tid], d.ten_wrapnum[tid]
+        objs, points = d.wrap_obj.ravel()[adr : adr + num], d.wrap_xpos.reshape(-1, 3)[adr : adr + num]
+        # the body each path point is fixed in: a site's, or the wrapping geom's for a tangent point
+        bodies = [m.site_bodyid[next(sites)] if obj < 0 else m.geom_bodyid[obj] for obj in objs]
+        for k in range(num - 1):
+            if bodies[k] == meta and bodies[k + 1] == prox and objs[k] < 0:  # from a site: fixed ends
+                u_p, u_d = ((points[i] - anchor) @ along * 1e3 for i in (k, k + 1))
+                out[t] = (float(u_p), float(u_d), float(-u_p * u_d / (u_d - u_p)))
+    return out
+
+
 def check_sign(arms: Arms) -> None:
     """A positive mcp2_abduction moves the index tip away from the middle finger (module doc)."""
     arms.pose()
@@ -150,6 +184,9 @@ def main(argv: list[str] | None = None) -> int:
         lines = [f"[{name}]", f"{key} = [{', '.join(str(int(a)) for a in deg)}]"]
         lines += [f"{t} = {fmt(W[:, i] + 0.0)}" for i, t in enumerate(TENDONS)]  # + 0.0: no "-0.000"
         blocks.append("\n".join(lines))
+    ends = segment_ends(arms)
+    blocks.append("\n".join(["[myohand.mp_add_segment]", "quantity = [\"u_P_mm\", \"u_D_mm\", \"slope_mm_per_rad\"]"]
+                            + [f"{t} = {fmt(v)}" for t, v in ends.items()]))
     print("\n\n".join(blocks))
     return 0
 

@@ -40,8 +40,10 @@ def test_myohand_tables_are_what_myohand_gives():
     out = subprocess.run([sys.executable, str(REPO / "models/myohand_arms.py")], capture_output=True, text=True,
                          check=True).stdout
     new, stored = tomllib.loads(out)["myohand"], _myohand()
-    assert set(new) == {"mp_flex", "pip", "dip", "mp_add", "mp_add_over_flexion", "mp_add_flexed"}
+    assert set(new) == {"mp_flex", "pip", "dip", "mp_add", "mp_add_over_flexion", "mp_add_flexed", "mp_add_segment"}
+    assert new["mp_add_segment"].pop("quantity") == stored["mp_add_segment"]["quantity"]
     for table, rows in new.items():
+        assert set(rows) == set(stored[table]) - ({"quantity"} if table == "mp_add_segment" else set()), table
         for key, values in rows.items():
             assert np.max(np.abs(np.asarray(values) - np.asarray(stored[table][key]))) < 5e-4, (table, key)
 
@@ -224,3 +226,21 @@ def test_an_overloaded_run_gives_advice_that_works(tmp_path, capsys):
     assert main(["run", "disc", "--out", str(tmp_path / "b"), "--no-video", *ev, *advice]) == 0
     solver = json.loads((tmp_path / "b" / "summary.json").read_text())["solver"]
     assert solver["failed_frames"] == 0 and solver["reserve_frames"] > 0
+
+
+def test_myohand_segment_explains_its_adduction_slopes():
+    """Mechanism oracle: for each MyoHand tendon that crosses both MP hinges with one straight
+    segment from a metacarpal site, the small-angle slope -u_P u_D / (u_D - u_P) of that
+    segment agrees with the slope of MyoHand's own differenced ab/adduction arms over +-15 deg
+    (least squares) within 1 mm/rad (the segment is not perpendicular to the axis and the
+    arms curve: UI's peaks mid-range), and FDS's is positive, as Table 2's form cannot carry
+    in a crossing that turns with MP flexion (docs/moment_arms.md)."""
+    myo = _myohand()
+    theta = np.radians(np.asarray(myo["mp_add"]["angle_deg"], dtype=float))
+    seg = {t: v for t, v in myo["mp_add_segment"].items() if t != "quantity"}
+    assert {"FDS", "EC", "EI"} <= set(seg)
+    for t, (u_p, u_d, slope) in seg.items():
+        assert slope == pytest.approx(-u_p * u_d / (u_d - u_p), abs=2e-3), t
+        differenced = np.polyfit(theta, np.asarray(myo["mp_add"][t], dtype=float), 1)[0]
+        assert abs(slope - differenced) < 1.0, (t, slope, differenced)
+    assert seg["FDS"][0] < 0 < seg["FDS"][1] and seg["FDS"][2] > 0

@@ -349,7 +349,31 @@ def _evidence_routes(params, ev_own: dict, pub: dict, finger: Finger) -> list[st
                      + f"; its arm's slope, differenced at +-{np.degrees(th):.1f} deg, is {slope:.1f} mm/rad, and it "
                      f"misses the arm by up to {rep['pairs'][key]['W_max_mm']:.2f} mm. At 15 deg of adduction its arm "
                      f"is {W[2][T[t]]:+.2f} mm against MyoHand's {pub['myohand']['mp_add'][t][-1]:+.2f} (+ adducts).")
+    if "FDS.mp_add" in failing:
+        L.append(_myohand_slope(pub["myohand"], params))
     return L
+
+
+def _myohand_slope(myo: dict, params) -> str:
+    """How MyoHand's own FDS carries its ab/adduction slope, from its sites (moment_arms.toml
+    `mp_add_segment`), and why the evidence model's crossings cannot."""
+    u_p, u_d, slope = myo["mp_add_segment"]["FDS"]
+    theta = np.radians(np.asarray(myo["mp_add"]["angle_deg"], dtype=float))
+    fitted = {t: np.polyfit(theta, np.asarray(myo["mp_add"][t], dtype=float), 1)[0]
+              for t in myo["mp_add_segment"] if t != "quantity"}
+    others = max(abs(v[2] - fitted[t]) for t, v in myo["mp_add_segment"].items() if t not in ("quantity", "FDS"))
+    envelope = 1e3 * params.si("anatomy.envelope_radius_mm.metacarpal")
+    return (f"- How MyoHand carries its slope: its FDS2 crosses both MP hinges with one straight segment, from a site "
+            f"in the metacarpal at u_P = {u_p:.1f} mm to the proximal phalanx at u_D = {u_d:+.1f} mm "
+            f"(moment_arms.toml `mp_add_segment`, `python models/myohand_arms.py`): the same formula gives "
+            f"{slope:+.1f} mm/rad, its own arms {fitted['FDS']:+.1f} (least squares over +-15 deg; the other tendons "
+            f"with such a segment agree within {others:.1f} mm/rad). FDP2 leaves the metacarpal from a wrap there. "
+            "The end that carries the slope is fixed in the metacarpal and the segment spans the flexion hinge too. "
+            "Eqs. (4a)-(4k) add a flexion and an ab/adduction excursion, so each crossing here spans one hinge, and "
+            "under MP flexion first the ab/adduction crossing starts in the link, which turns with flexion: a link site "
+            f"{abs(u_p):.1f} mm behind the axis turns at MP 90 deg to {abs(u_p):.1f} mm dorsal of the joint centre, "
+            f"beyond the metacarpal's {envelope:.1f} mm envelope, on the back of the hand. Carrying MyoHand's slope "
+            "needs a crossing over both hinges, whose excursion is not the sum eqs. (4a)-(4k) assume.")
 
 
 def build(*, figure: Path | None = None) -> str:
