@@ -10,8 +10,10 @@ run goes on without a video and says so.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import signal
 import subprocess
 import sys
 from collections.abc import Iterable, Iterator
@@ -278,10 +280,39 @@ def write_video(frames: Iterable[np.ndarray], path: Path) -> None:
     mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
     frames = iter(frames)
     first = next(frames)  # the renderer starts (or fails: NoGLError) before ffmpeg does
-    with atomic_path(path) as tmp, mediapy.VideoWriter(str(tmp), shape=first.shape[:2], fps=VIDEO_FPS) as writer:
+    with atomic_path(path) as tmp, _interruptible(mediapy.VideoWriter(str(tmp), shape=first.shape[:2], fps=VIDEO_FPS)) as writer:
         writer.add_image(first)
         for frame in frames:
             writer.add_image(frame)
+
+
+@contextlib.contextmanager
+def _interruptible(writer) -> Iterator:
+    """mediapy's VideoWriter, entered, with Ctrl-C kept a Ctrl-C: ffmpeg is in the
+    terminal's process group, so the same SIGINT (or a scheduler's SIGTERM) kills it too
+    and its writer then raises RuntimeError, or the pipe breaks, which would hide the
+    interrupt behind an 'internal error'. Any failure while ffmpeg lies killed by a
+    signal is the interrupt (KeyboardInterrupt), and the video is abandoned."""
+    writer.__enter__()
+    proc = writer._proc  # mediapy's ffmpeg process: its exit status tells a kill from a failure
+
+    def killed() -> bool:
+        return proc is not None and (proc.poll() or 0) in (-signal.SIGINT, -signal.SIGTERM)
+
+    try:
+        yield writer
+    except BaseException as exc:
+        with contextlib.suppress(Exception):
+            writer.close()  # ffmpeg may already be gone: closing only reaps it
+        if not isinstance(exc, KeyboardInterrupt) and killed():
+            raise KeyboardInterrupt from exc
+        raise
+    try:
+        writer.close()
+    except (RuntimeError, OSError):
+        if killed():
+            raise KeyboardInterrupt from None
+        raise
 
 
 def _render_here(run_dir: Path, out: Path, summary: dict, *, show_progress: bool = False) -> None:
