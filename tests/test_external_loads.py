@@ -20,13 +20,14 @@ N = 120  # frames: 0.12 s at 1 ms
 
 
 def write_trial(folder, *, force_frame="ground", point_frame="distal", force=(0.0, 0.3, -1.2), point=(0.014, 0.0, -0.006),
-                t_end=None, extra="", forces=1):
-    """A trial (.mot: MP and PIP flexing) and an ExternalLoads file with a constant force
-    [N] and point [m] in the given frames; returns the two paths."""
+                t_end=None, extra="", forces=1, flexion_deg=(30.0, 40.0)):
+    """A trial (.mot: MP and PIP flexing from 20 deg by flexion_deg) and an ExternalLoads
+    file with a constant force [N] and point [m] in the given frames; returns the two paths."""
     t = np.arange(N) * 1e-3
     s = t / t[-1]
     mot = folder / "trial.mot"
-    rows = [f"{float(a)!r}\t{float(20 + 30 * b)!r}\t0.0\t{float(20 + 40 * b)!r}\t20.0" for a, b in zip(t, s)]
+    mp, pip = flexion_deg
+    rows = [f"{float(a)!r}\t{float(20 + mp * b)!r}\t0.0\t{float(20 + pip * b)!r}\t20.0" for a, b in zip(t, s)]
     mot.write_text("trial\nversion=1\ninDegrees=yes\nendheader\ntime\tmp_flex\tmp_add\tpip\tdip\n" + "\n".join(rows) + "\n")
     tl = np.linspace(0.0, t[-1] if t_end is None else t_end, 50)
     cols = ["time"] + [f"tip_v{a}" for a in "xyz"] + [f"tip_p{a}" for a in "xyz"]
@@ -62,16 +63,19 @@ def oracle_tau(exp, force_frame, point_frame, force, point):
     return out
 
 
-@pytest.mark.parametrize("force_frame,point_frame,point", [
-    ("ground", "distal", (0.014, 0.0, -0.006)),  # a pulp point riding on the phalanx
-    ("distal", "distal", (0.010, 0.002, -0.005)),  # a force turning with the phalanx
-    ("ground", "ground", (0.06, 0.0, -0.03)),  # a point fixed in the world (OpenSim's export writes this)
+@pytest.mark.parametrize("force_frame,point_frame,point,flexion_deg", [
+    ("ground", "distal", (0.014, 0.0, -0.006), (30.0, 40.0)),  # a pulp point riding on the phalanx
+    ("distal", "distal", (0.010, 0.002, -0.005), (30.0, 40.0)),  # a force turning with the phalanx
+    # a point fixed in the world (OpenSim's export writes this), under a small motion: it
+    # stays within 6 mm of the fingertip, on the phalanx (a point off it is refused, below)
+    ("ground", "ground", (0.073, 0.0, 0.009), (3.0, 4.0)),
 ])
-def test_the_moments_equal_mujocos_own_force_at_the_point(tmp_path, force_frame, point_frame, point):
+def test_the_moments_equal_mujocos_own_force_at_the_point(tmp_path, force_frame, point_frame, point, flexion_deg):
     """1e-10 N m: the same rigid-body arithmetic two ways (a force at the fingertip site
     plus the moment of its offset, against mj_applyFT at the point)."""
     force = (0.2, 0.3, -1.2)
-    mot, xml = write_trial(tmp_path, force_frame=force_frame, point_frame=point_frame, force=force, point=point)
+    mot, xml = write_trial(tmp_path, force_frame=force_frame, point_frame=point_frame, force=force, point=point,
+                           flexion_deg=flexion_deg)
     exp = load_experiment(str(mot), {"load.external_loads": str(xml)})
     res = run_pipeline(exp)
     expected = oracle_tau(exp, force_frame, point_frame, force, point)
@@ -99,6 +103,25 @@ def test_a_bad_external_loads_file_is_refused_naming_it(tmp_path, change, messag
     mot, xml = write_trial(tmp_path, **change)
     with pytest.raises(UserError, match=message.replace("(", r"\(").replace(")", r"\)")):
         load_experiment(str(mot), {"load.external_loads": str(xml)})
+
+
+@pytest.mark.parametrize("frame,point,message", [
+    ("ground", (0.9, 0.0, 0.0), "lies 8"),  # 0.9 m: within the reader's metre, not on a 10 cm finger
+    ("distal", (0.0, 0.0, -0.05), "from the fingertip; expected a point on the distal phalanx"),
+])
+def test_a_point_off_the_distal_phalanx_is_refused(tmp_path, frame, point, message):
+    """A force 'on the distal phalanx' at a point far from it is a misread file (wrong
+    body, frame or units), not a load: refused before any frame is solved."""
+    mot, xml = write_trial(tmp_path, point_frame=frame, point=point)
+    with pytest.raises(UserError, match=message):
+        run_pipeline(load_experiment(str(mot), {"load.external_loads": str(xml)}))
+
+
+def test_force_scale_cannot_carry_the_external_force_past_the_domain(tmp_path):
+    """150 N is within the 200 N domain of a fingertip force; scaled by 2 it is not."""
+    mot, xml = write_trial(tmp_path, force=(0.0, 0.0, -150.0))
+    with pytest.raises(UserError, match=r"load.force_scale = 2: the ExternalForce scaled reach 300 N"):
+        run_pipeline(load_experiment(str(mot), {"load.external_loads": str(xml), "load.force_scale": "2"}))
 
 
 def test_missing_files_columns_and_bodies_are_named(tmp_path):

@@ -105,3 +105,27 @@ def test_the_same_settings_act_where_they_act(tmp_path, capsys):
     code = main(["run", "pinch", "--out", str(tmp_path / "r"), "--no-video", "--set", "model.muscles=hill",
                  "--set", "model.fibre_length_mm.FDS=80"])
     assert code == 0, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("body,fragment", [
+    # a 1 N/m pulp under 5 N: the plate would stand 5 m inside the fingertip (it ran, "ok")
+    ("[load]\ntarget_force_N = 5\nstiffness_N_per_m = 1\n", "the pulp would be compressed 5e+03 mm"),
+    # 3 N x 100 = 300 N: load.force_scale carried the load past the domain its own key enforces
+    ("[load]\ntarget_force_N = 3\nforce_scale = 100\n", "load.target_force_N scaled reach 300 N"),
+])
+def test_an_unphysical_load_is_refused_not_solved(tmp_path, capsys, body, fragment):
+    code, lines = _with_base(tmp_path, capsys, body)
+    assert code == 2 and len(lines) == 1 and fragment in lines[0], lines
+    assert not (tmp_path / "r").exists()  # refused before a results folder
+
+
+def test_a_scaled_tip_force_column_past_the_domain_is_refused(tmp_path, capsys):
+    """150 N in the trajectory's own columns is within the domain; x 100 (the probe's
+    15 kN, 'ok') is not."""
+    rows = "\n".join(f"{k * 1e-3:.4f},{20 + 0.2 * k:.4f},0,{20 + 0.2 * k:.4f},20,0,0,150" for k in range(41))
+    f = tmp_path / "tip.csv"
+    f.write_text("t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg,tip_fx_N,tip_fy_N,tip_fz_N\n" + rows + "\n")
+    code = main(["run", str(f), "--out", str(tmp_path / "r"), "--no-video", "--set", "load.force_scale=100"])
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("error:")]
+    assert code == 2 and len(lines) == 1 and "scaled reach 1.5e+04 N" in lines[0], lines
+    assert not (tmp_path / "r").exists()

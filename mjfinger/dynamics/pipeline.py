@@ -35,7 +35,7 @@ from mjfinger.dynamics.paper_slsqp import PaperSequential
 from mjfinger.dynamics.reactions import ReactionSolver
 from mjfinger.dynamics.tendon_qp import TendonForceQP, TrajectoryQP
 from mjfinger.io.frames import rows_text
-from mjfinger.io.trajectory import Kinematics, Trajectory, euler_consistent_derivatives
+from mjfinger.io.trajectory import Kinematics, Trajectory, euler_consistent_derivatives, tip_force_max
 from mjfinger.model.contact import FingertipLoad, PlateFixture, external_load_in_world
 from mjfinger.model.finger import Finger
 from mjfinger.model.readings import band_epsilons, compose_moment_arms, moment_arm_function
@@ -86,8 +86,11 @@ def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[F
     scale = float(params.value("load.force_scale"))
     if traj.external is not None:  # an OpenSim ExternalForce: its own point on the distal phalanx
         force, point = external_load_in_world(finger, traj.q, traj.external)
+        _check_tip_force(np.linalg.norm(force, axis=1).max() * scale, scale, "the ExternalForce")
+        _check_on_distal(finger, traj.q, point)
         return FingertipLoad(finger, prescribed=force * scale, prescribed_point=point), None
     if traj.tip_force is not None:
+        _check_tip_force(np.linalg.norm(traj.tip_force, axis=1).max() * scale, scale, "the trajectory's tip_f*_N columns")
         return FingertipLoad(finger, prescribed=traj.tip_force * scale), None
     kind = params.value("load.kind") if "load.kind" in params else "none"
     if kind == "none":
@@ -101,7 +104,12 @@ def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[F
             raise UserError(f"load.stiffness_N_per_m = {k:g}: expected a positive pulp stiffness in N/m")
         if b < 0 or target < 0:
             raise UserError("load.damping_Ns_per_m and load.target_force_N must be >= 0")
+        _check_tip_force(target * scale, scale, "load.target_force_N")
         probe = FingertipLoad(finger)
+        if target / k > probe.pad_radius:  # the plate would stand inside the distal phalanx
+            raise UserError(f"load.target_force_N / load.stiffness_N_per_m = {target:g} N / {k:g} N/m: the pulp would be "
+                            f"compressed {1e3 * target / k:.3g} mm, more than the pad's radius ({1e3 * probe.pad_radius:.3g} mm); "
+                            "expected a stiffer pulp or a smaller force")
         finger.set_posture(traj.q[-1])
         c = finger.data.geom_xpos[probe.pad_geom].copy()
         direction = params.value("load.direction") if "load.direction" in params else "vertical"
@@ -120,6 +128,7 @@ def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[F
         # force fixed in the distal phalanx frame: normal pushes the pad dorsally (+z),
         # tangential opposes the pad's ulnar travel (+y, radial)
         local = np.array([0.0, params.si("load.tangential_N"), params.si("load.normal_N")]) * scale
+        _check_tip_force(float(np.linalg.norm(local)), scale, "load.normal_N and load.tangential_N")
         dist = finger.model.body("distal").id
         forces = np.zeros((len(traj.t), 3))
         for i, q in enumerate(traj.q):
@@ -127,6 +136,28 @@ def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[F
             forces[i] = finger.data.xmat[dist].reshape(3, 3) @ local
         return FingertipLoad(finger, prescribed=forces), None
     raise InputFileError(f"load.kind = {kind!r}; expected none, plate or finger_frame")
+
+
+def _check_tip_force(largest_N: float, scale: float, what: str) -> None:
+    """The fingertip force a run applies, after load.force_scale, within the domain of a
+    human fingertip force (load.target_force_N's): the scale must not carry it past."""
+    f_max = tip_force_max()
+    if not largest_N <= f_max:
+        raise UserError(f"load.force_scale = {scale:g}: {what} scaled reach {largest_N:.4g} N at the fingertip; expected at "
+                        f"most {f_max:g} N (the domain of load.target_force_N, parameters.toml)")
+
+
+def _check_on_distal(finger: Finger, q: np.ndarray, point: np.ndarray) -> None:
+    """An ExternalForce's point (T, 3) [m] on the distal phalanx: within the phalanx's
+    length (its origin to the fingertip) of the fingertip at every frame."""
+    tip = finger.model.site("fingertip").id
+    length = float(np.linalg.norm(finger.model.site_pos[tip]))  # the fingertip site in the distal frame
+    for k, qk in enumerate(q):
+        finger.set_posture(qk)
+        d = float(np.linalg.norm(point[k] - finger.data.site_xpos[tip]))
+        if not d <= length:
+            raise UserError(f"the ExternalForce's point at frame {k} lies {1e3 * d:.4g} mm from the fingertip; expected a point "
+                            f"on the distal phalanx, within its length ({1e3 * length:.3g} mm) of the tip")
 
 
 CHUNK_FRAMES = 4096  # frames per pass through the pipeline: memory is one chunk, not the run
