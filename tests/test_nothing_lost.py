@@ -190,3 +190,42 @@ def test_an_unwritable_target_is_refused_before_any_work(tmp_path, monkeypatch, 
     assert outdir.check_out_dir(target, False) == target.resolve()  # writable: accepted
     assert [p.name for p in tmp_path.iterdir()] == ["ro"]  # the probe leaves nothing
     assert os.access(target, os.W_OK) and tempfile.gettempdir()
+
+
+@pytest.mark.parametrize("command,planted", [
+    (("replay", "{run}", "--feedback", "60"), "replay.csv"),
+    (("replay", "{run}", "--feedback", "60"), "replay.png"),
+    (("render", "{run}"), "video.mp4"),  # a --no-video run: the user's own video beside it
+    (("render", "{run}", "--out", "{tmp}/mine.mp4"), "../mine.mp4"),
+    (("export", "opensim", "{run}"), "opensim/notes.txt"),
+    (("export", "opensim", "{run}"), "opensim/index_finger.osim"),
+])
+def test_a_users_file_where_a_command_writes_is_never_replaced(tmp_path, run_dir, command, planted):
+    """A file that replay, render or export would write, but that mjfinger did not record
+    as its own (the folder's manifest), is refused before any work: exit 2, untouched."""
+    target = (run_dir / planted).resolve()
+    target.parent.mkdir(exist_ok=True)
+    target.write_text("a user's file")
+    rc, _, err = cli(*(a.format(run=run_dir, tmp=tmp_path) for a in command))
+    assert rc == 2 and "is not a file mjfinger recorded as its own" in one_error(err) and str(target.name) in err, err
+    assert target.read_text() == "a user's file"
+
+
+def test_replay_and_export_rerun_over_their_own_files(run_dir):
+    """What they wrote joins the run's manifest, so a second run replaces it."""
+    for _ in range(2):
+        assert cli("replay", str(run_dir), "--feedback", "60")[0] == 0
+        assert cli("export", "opensim", str(run_dir))[0] == 0
+
+
+@pytest.mark.parametrize("name,content,fragment", [
+    ("notes.md", "# my notes\n", "exists and is not a report mjfinger generated"),
+    ("clip.mp4", "a video", "expected a file ending .md"),
+])
+def test_a_report_never_replaces_a_users_file(tmp_path, batch_dir, name, content, fragment):
+    target = tmp_path / name
+    target.write_text(content)
+    p = subprocess.run([sys.executable, "-m", "mjfinger.sensitivity", str(batch_dir), "--write", "--out", str(target)],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2 and fragment in one_error(p.stderr), p.stderr
+    assert target.read_text() == content

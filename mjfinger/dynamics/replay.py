@@ -41,7 +41,7 @@ from mjfinger.config.experiment import run_parameters
 from mjfinger.core.errors import ReplayDiverged, UserError
 from mjfinger.dynamics.muscles import as_force_motors, muscle_actuators
 from mjfinger.io.frames import check_run_folder, column_block, read_run_frames
-from mjfinger.io.outdir import read_json
+from mjfinger.io.outdir import read_json, refuse_foreign
 from mjfinger.model.contact import FingertipLoad, PlateFixture, plate_actuator_force, plate_force, silence_load_elements
 from mjfinger.model.finger import Finger, dense_tendon_jacobians, has_element, load_run_model, mujoco_warnings
 from mjfinger.model.readings import moment_arm_function
@@ -325,6 +325,7 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
         raise UserError(f"replay engine {engine!r}: expected auto, rollout or python")
     run_dir = Path(run_dir)
     run = _read_run(run_dir)
+    refuse_foreign([run_dir / "replay.csv", run_dir / "replay.png"], "replay")  # before any work: never a user's file
     finger = _run_finger(run_dir, run.t)
     m, h, t, q_ref = finger.model, finger.model.opt.timestep, run.t, run.q_ref
     source, lu_origin = _source_arms(run.summary, run_dir / "summary.json")

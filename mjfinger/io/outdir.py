@@ -105,6 +105,26 @@ def record_written(path: Path) -> None:
             return
 
 
+def written_by_us(path: Path) -> bool:
+    """Whether the file `path` is listed in the manifest of the mjfinger folder holding
+    it (up to three levels up, as record_written adds it)."""
+    path = Path(path)
+    for folder in list(path.parents)[:3]:
+        marker = read_marker(folder)
+        if marker is not None:
+            return isinstance(marker.get("files"), list) and path.relative_to(folder).as_posix() in marker["files"]
+    return False
+
+
+def refuse_foreign(paths: Iterable[Path | str], what: str) -> None:
+    """Before any work: a file that a command would replace must be one mjfinger wrote
+    (written_by_us); a user's own file there is never overwritten (UserError naming it)."""
+    for path in map(Path, paths):
+        if (path.exists() or path.is_symlink()) and not written_by_us(path):
+            raise UserError(f"{what}: {path} exists and is not a file mjfinger recorded as its own (in a results folder's "
+                            "manifest), so it is not replaced; move it away or choose another path")
+
+
 def _foreign(out: Path, marker: dict) -> list[str]:
     """What `out` holds that its manifest does not list (mjfinger did not write it)."""
     listed = marker.get("files")

@@ -58,7 +58,7 @@ from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.replay import external_loads_of
 from mjfinger.io.external_loads import read_external_loads
 from mjfinger.io.frames import check_run_folder, column_block, read_run_frames
-from mjfinger.io.outdir import read_json, record_written, write_file_atomic
+from mjfinger.io.outdir import read_json, record_written, refuse_foreign, write_file_atomic
 from mjfinger.io.trajectory import Trajectory, euler_consistent_derivatives
 from mjfinger.model.contact import PlateFixture, external_load_in_world
 from mjfinger.model.finger import Finger, load_run_model
@@ -457,6 +457,8 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
         raise UserError(f"{out}: is a symbolic link; remove it")
     if out.exists() and not out.is_dir():
         raise UserError(f"{out}: exists and is not a folder; move it away (the export writes the folder {out.name}/)")
+    if out.is_dir():  # a rerun replaces the export's own files: anything else there is a user's
+        refuse_foreign(sorted(p for p in out.rglob("*") if not p.is_dir()), "export opensim")
     params = run_parameters(summary, "export opensim")
     t = fr["t_s"]
     q = np.radians(column_block(fr, "q_deg"))

@@ -26,7 +26,7 @@ from mjfinger import JOINTS, TENDONS
 from mjfinger.core.errors import UserError
 from mjfinger.core.progress import StageProgress
 from mjfinger.io.frames import column_block, count_frames, read_run_frames
-from mjfinger.io.outdir import atomic_path, read_json, write_file_atomic
+from mjfinger.io.outdir import atomic_path, read_json, refuse_foreign, write_file_atomic
 from mjfinger.model.contact import PlateFixture
 from mjfinger.model.finger import check_self_contained, load_run_model
 from mjfinger.output.plots import PLOT_MAX_POINTS, phases
@@ -368,6 +368,7 @@ def check_video_path(out: Path | str) -> Path:
         raise UserError(f"--out {out}: exists and is not a plain file")
     if not out.parent.is_dir():
         raise UserError(f"--out {out}: folder {out.parent} does not exist")
+    refuse_foreign([out], "render")  # a video of the run's own, or a new file: never a user's file
     return out
 
 

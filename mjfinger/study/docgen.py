@@ -25,6 +25,7 @@ import ast
 import contextlib
 import datetime
 import hashlib
+import itertools
 import json
 import os
 import re
@@ -179,12 +180,14 @@ def run(argv: Sequence[str] | None, ap: argparse.ArgumentParser, doc: str, comma
             return 0
         out = Path(args.out) if args.out else repo_doc(doc)
         _check_writable(out)
+        _check_ours(out)
         t0 = time.perf_counter()
         with tempfile.TemporaryDirectory(prefix=".figures-", dir=out.parent) as tmp:
             text = build(args, Path(tmp))
             figures = sorted(Path(tmp).iterdir())
             for f in figures:
                 _check_writable(out.parent / f.name)
+                _check_ours(out, out.parent / f.name)
             write(out, text, command, time.perf_counter() - t0)
             for f in figures:
                 os.replace(f, out.parent / f.name)
@@ -202,6 +205,28 @@ def _check_writable(path: Path) -> None:
         raise UserError(f"{path}: exists and is not a file")
     if not path.parent.is_dir():
         raise UserError(f"{path.parent}: no such folder")
+
+
+def _is_generated(path: Path) -> bool:
+    """Whether `path` is a report this module wrote: its provenance line near the top."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            return any(line.startswith("<!-- generated: ") for line in itertools.islice(fh, 3))
+    except OSError:
+        return False
+
+
+def _check_ours(out: Path, figure: Path | None = None) -> None:
+    """A report goes to a .md file, and replaces only a report written here; its figure
+    replaces a file beside it only when the report it goes with is one (a rerun's own):
+    never a user's file."""
+    if figure is None:
+        if out.suffix.lower() != ".md":
+            raise UserError(f"--out {out}: expected a file ending .md (a Markdown report)")
+        if out.exists() and not _is_generated(out):
+            raise UserError(f"--out {out}: exists and is not a report mjfinger generated; move it away or choose another path")
+    elif figure.exists() and not (out.exists() and _is_generated(out)):
+        raise UserError(f"--out {out}: its figure {figure} would replace a file mjfinger did not write; move it away")
 
 
 def write(path: Path, text: str, command: str, seconds: float) -> None:
