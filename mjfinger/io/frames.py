@@ -16,6 +16,7 @@ import numpy as np
 from mjfinger import JOINTS, MUSCLES, TENDONS
 from mjfinger.core.errors import InputFileError
 from mjfinger.core.status import FrameStatus
+from mjfinger.io.outdir import read_json
 
 ALPHA_NAMES = ("LU", "UI", "LE")
 
@@ -197,6 +198,12 @@ def read_run_frames(run_dir: Path, command: str, *, stride: int = 1) -> dict[str
     t = fr["t_s"]
     if len(t) < 3:
         raise InputFileError(f"{command}: {path} has {len(t)} frames; need at least 3 (a run writes one per time step)")
+    summary = Path(run_dir) / "summary.json"
+    if summary.exists():  # whole rows cut off the end (or added) leave a well-formed file, not the run's
+        expected, n = summary_frames(read_json(summary, "summary.json"), summary), count_frames(path)
+        if n != expected:
+            raise InputFileError(f"{path}: {n} rows, summary.json says {expected} frames; the run folder is damaged "
+                                 "(rerun mjfinger run)")
     dt = np.diff(t)
     bad = np.nonzero(~np.isfinite(t[1:]) | ~np.isclose(dt, np.median(dt), rtol=1e-6, atol=1e-12))[0]
     if not np.isfinite(t[0]) or len(bad):
@@ -204,3 +211,66 @@ def read_run_frames(run_dir: Path, command: str, *, stride: int = 1) -> dict[str
         raise InputFileError(f"{command}: {path} line {2 + k * stride}: t_s = {t[k]!r} breaks the uniform time steps of a "
                              "run (an edited frames.csv); rerun `mjfinger run`")
     return fr
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def summary_frames(summary: dict, path: Path) -> int:
+    """summary.json's trajectory.frames (the frame count of the run), or InputFileError."""
+    n = summary.get("trajectory", {}).get("frames") if isinstance(summary.get("trajectory"), dict) else None
+    if not isinstance(n, int) or isinstance(n, bool) or n < 0:
+        raise InputFileError(f"{path}: trajectory.frames = {n!r}; expected the run's frame count (a whole number "
+                             ">= 0); the run folder is damaged (rerun mjfinger run)")
+    return n
+
+
+def summary_problem(summary) -> str | None:
+    """Why a run's summary.json lacks what a batch reads back from it, or None: the frame
+    counts (trajectory.frames, solver.failed_frames), a number for every tendon in
+    peak_forces_N and mean_forces_N (finite when every frame was solved; a failed frame's
+    forces are nan) and inverse_dynamics.motion_digest (text)."""
+    if not isinstance(summary, dict):
+        return "summary.json is not a JSON object"
+    try:
+        n = summary_frames(summary, Path("summary.json"))
+    except InputFileError:
+        return f"summary.json trajectory.frames = {summary.get('trajectory', {})!r:.60}, not a frame count"
+    solver = summary.get("solver")
+    failed = solver.get("failed_frames") if isinstance(solver, dict) else None
+    if not isinstance(failed, int) or isinstance(failed, bool) or not 0 <= failed <= n:
+        return f"summary.json solver.failed_frames = {failed!r:.40}, not a count of frames from 0 to {n}"
+    for key in ("peak_forces_N", "mean_forces_N"):
+        forces = summary.get(key)
+        if not isinstance(forces, dict):
+            return f"summary.json {key} is {'missing' if forces is None else 'not a table of tendon forces'}"
+        for t in TENDONS:
+            v = forces.get(t)
+            if t not in forces:
+                return f"summary.json {key}.{t} is missing"
+            if not _is_number(v) or (not failed and not math.isfinite(v)):
+                return f"summary.json {key}.{t} = {v!r:.40} is not a finite number"
+    motion = summary.get("inverse_dynamics")
+    if not isinstance(motion, dict) or not isinstance(motion.get("motion_digest"), str):
+        return "summary.json inverse_dynamics.motion_digest is missing"
+    return None
+
+
+def frames_csv_problem(path: Path, frames: int) -> str | None:
+    """Why `path` is not the complete frames.csv of a run of `frames` frames (absent, a
+    link, another header, rows missing or added), or None. Counts the rows, parses none."""
+    if path.is_symlink() or not path.is_file():
+        return f"{path.name} {'is a symbolic link' if path.is_symlink() else 'is missing'}"
+    try:
+        with open(path, "rb") as f:
+            header = f.readline().rstrip(b"\r\n").decode("utf-8", "replace").split(",")
+            rows = sum(1 for _ in f)
+    except OSError as exc:
+        return f"{path.name} cannot be read ({exc.strerror})"
+    missing = [c for c in COLUMNS if c not in header and c not in OPTIONAL_COLUMNS]
+    if missing:
+        return f"{path.name} has no column {missing[0]}"
+    if rows != frames:
+        return f"{path.name} has {rows} rows, summary.json says {frames} frames"
+    return None

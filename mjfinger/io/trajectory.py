@@ -180,6 +180,11 @@ def read_mot(path: str | Path, *, rom_rad: dict[str, tuple[float, float]], colum
     then pass every check of read_csv (time, range of motion, resampling bounds)."""
     path = str(path)
     st = read_storage(path)
+    if "nrows" in st.header:  # a file cut short (or grown) after its header was written
+        n = st.header["nrows"]
+        if not n.isdigit() or int(n) != len(st.rows):
+            raise InputFileError(f"{path}: the header says nRows={n} but the file holds {len(st.rows)} data rows; "
+                                 "expected as many rows as nRows (a truncated or edited file)")
     in_degrees = True
     if "indegrees" in st.header:
         value = st.header["indegrees"]

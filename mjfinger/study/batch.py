@@ -25,8 +25,9 @@ Sweep file (TOML):
 error.
 
 Each case is a complete run folder DIR/caseNNNN (written atomically by
-mjfinger.config.experiment); a case whose folder holds summary.json is done and skipped on
-a rerun, anything else (interrupted, failed) is run again. DIR/cases.csv has one
+mjfinger.config.experiment); a case whose folder holds all the batch reads back from it
+(summary.json, findings.json, frames.csv unless outputs = "summary", each complete) is done
+and skipped on a rerun, anything else (interrupted, failed, damaged) is run again. DIR/cases.csv has one
 row per case: case, each swept key, status, peak_F_<tendon>_N, the findings of the
 target's experiment (1 holds / 0 fails) and the error of a failed case.
 """
@@ -56,6 +57,7 @@ from mjfinger.core.errors import InputFileError, UserError
 from mjfinger.core.errors import UserError as _UE
 from mjfinger.core.params import _coerce, check_value, read_toml
 from mjfinger.dynamics.pipeline import run_pipeline
+from mjfinger.io.frames import frames_csv_problem, summary_problem
 from mjfinger.io.outdir import MARKER, atomic_path, check_out_dir, claim_lock, clean_stale_cases, write_file_atomic
 from mjfinger.output.plots import write_sweep_figure
 from mjfinger.output.results import write_results
@@ -230,23 +232,39 @@ def run_case(target: str, overrides: dict[str, str], out: str, video: bool, figu
                 "seconds": time.perf_counter() - t0}
 
 
-def _done(case_dir: Path) -> dict | None:
-    """The record of a finished case, or None if it must be (re)run."""
-    s = case_dir / "summary.json"
-    if not s.exists():
+def _done(case_dir: Path, experiment: str, outputs: str = "full") -> dict | str | None:
+    """The record of a finished case; None if it never ran; else why it must be rerun: every
+    file the batch reads back (summary.json, findings.json; frames.csv of a full case) must
+    be there and hold what run_case wrote (mjfinger.io.frames.summary_problem)."""
+    if not case_dir.exists():
         return None
     try:
-        summary = json.loads(s.read_text())
-        found = json.loads((case_dir / "findings.json").read_text()) if (case_dir / "findings.json").exists() else {}
-        failed = summary["solver"]["failed_frames"]
-        peaks = summary["peak_forces_N"]
-    except (json.JSONDecodeError, OSError, KeyError, TypeError):
-        return None  # damaged: run it again
-    findings, margins = found.get("holds", {}), found.get("margins", {})
-    motion = summary.get("inverse_dynamics") if isinstance(summary.get("inverse_dynamics"), dict) else {}
-    return {"status": "ok" if not failed else f"{failed} failed frames", "peaks": peaks,
-            "means": summary.get("mean_forces_N", {}), "findings": findings, "margins": margins, "seconds": 0.0, "error": "",
-            "motion_digest": str(motion.get("motion_digest", ""))}
+        summary = json.loads((case_dir / "summary.json").read_text())
+        found = json.loads((case_dir / "findings.json").read_text())
+    except FileNotFoundError as exc:
+        return f"{Path(exc.filename).name} is missing"
+    except (ValueError, OSError) as exc:
+        return f"unreadable ({type(exc).__name__})"
+    problem = summary_problem(summary) or _findings_problem(found, experiment or str(summary.get("experiment")))
+    if problem is None and outputs == "full":
+        problem = frames_csv_problem(case_dir / "frames.csv", summary["trajectory"]["frames"])
+    if problem is not None:
+        return problem
+    failed = summary["solver"]["failed_frames"]
+    return {"status": "ok" if not failed else f"{failed} failed frames", "peaks": summary["peak_forces_N"],
+            "means": summary["mean_forces_N"], "findings": found["holds"], "margins": found["margins"], "seconds": 0.0,
+            "error": "", "motion_digest": summary["inverse_dynamics"]["motion_digest"]}
+
+
+def _findings_problem(found, experiment: str) -> str | None:
+    """Why findings.json is not the verdicts (1/0) and margins (numbers) of the experiment's findings, or None."""
+    holds, margins = (found.get("holds"), found.get("margins")) if isinstance(found, dict) else (None, None)
+    keys = {f.key for f in FINDINGS if f.experiment == experiment}
+    if not isinstance(holds, dict) or not isinstance(margins, dict) or set(holds) != keys or set(margins) != keys:
+        return f"findings.json does not hold the verdicts and margins of the {experiment} findings"
+    bad = [k for k in sorted(keys) if holds[k] not in (0, 1) or isinstance(holds[k], float)
+           or not isinstance(margins[k], (int, float)) or isinstance(margins[k], bool)]
+    return f"findings.json {bad[0]} is not a verdict (1 or 0) with a margin (a number)" if bad else None
 
 
 class Progress:
@@ -324,7 +342,7 @@ def run_batch(sweep_path: str, out: Path, *, jobs: int = 1, engine: str = "local
     handlers = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
     try:
         with claimed_batch_dir(Path(out), plan, inputs=[path, *first.inputs]) as out_dir:
-            return _run_cases(out_dir, plan, meta, jobs, engine=engine, scheduler=scheduler)
+            return _run_cases(out_dir, plan, meta, jobs, engine=engine, scheduler=scheduler, experiment=first.name)
     finally:
         signal.signal(signal.SIGINT, handlers[0])
         signal.signal(signal.SIGTERM, handlers[1])
@@ -444,7 +462,8 @@ def _local_cases(out: Path, todo: list[int], cases: list[dict], target: str, vid
                   lambda k, record: on_record(todo[k], record))
 
 
-def _run_cases(out: Path, plan: dict, meta: dict, jobs: int, *, engine: str = "local", scheduler: str | None = None) -> dict:
+def _run_cases(out: Path, plan: dict, meta: dict, jobs: int, *, engine: str = "local", scheduler: str | None = None,
+               experiment: str = "") -> dict:
     keys, cases, target = plan["keys"], plan["cases"], plan["target"]
     video = bool(meta.get("video", False))
     figures = bool(meta.get("figures", True))
@@ -452,11 +471,13 @@ def _run_cases(out: Path, plan: dict, meta: dict, jobs: int, *, engine: str = "l
     records: dict[int, dict] = {}
     todo = []
     for i, _c in enumerate(cases):
-        rec = _done(out / f"case{i:04d}")
-        if rec is None:
-            todo.append(i)
-        else:
+        rec = _done(out / f"case{i:04d}", experiment, outputs)
+        if isinstance(rec, dict):
             records[i] = rec
+            continue
+        todo.append(i)
+        if rec is not None:
+            print(f"case{i:04d}: damaged ({rec}), rerunning", file=sys.stderr, flush=True)
     print(f"batch: {len(cases)} cases ({len(records)} already done, {len(todo)} to run) with {jobs} process(es)",
           file=sys.stderr, flush=True)
     bar = Progress(len(cases), len(records))
