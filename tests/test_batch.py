@@ -5,8 +5,9 @@ import tomllib
 
 import pytest
 
-from mjfinger.core.errors import InputFileError
+from mjfinger.core.errors import InputFileError, UserError
 from mjfinger.study.batch import plan_cases, run_batch
+from mjfinger.study.processes import max_local_jobs
 
 
 def test_grid_is_the_cartesian_product():
@@ -205,3 +206,15 @@ def test_a_key_the_set_table_fixes_is_fixed_in_every_case():
         text = f'[sweep]\ntarget = "pinch"\nmode = "{mode}"\nsamples = 2\n{table}[set]\n"load.force_scale" = 1.5\n'
         with pytest.raises(InputFileError, match=r"s.toml: load.force_scale is both swept .* and fixed \(\[set\]\)"):
             plan_cases(tomllib.loads(text), "s.toml")
+
+
+@pytest.mark.parametrize("jobs,fragment", [(0, "expected a positive number of processes"),
+                                           (1_000_000, "local processes")])
+def test_jobs_beyond_the_machine_are_refused_before_any_work(tmp_path, jobs, fragment):
+    """--jobs 1000000 forked a worker (~60 MB) per job at once and the machine ran out of
+    memory (exit 137, thousands of orphans): refused, with nothing written."""
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "grid"\n[grid]\n"load.force_scale" = [1.0, 2.0]\n')
+    with pytest.raises(UserError, match=fragment):
+        run_batch(str(sweep), tmp_path / "b", jobs=jobs)
+    assert not (tmp_path / "b").exists() and max_local_jobs() >= 4

@@ -63,7 +63,7 @@ from mjfinger.output.plots import write_sweep_figure
 from mjfinger.output.results import write_results
 from mjfinger.study.docgen import inputs_hash
 from mjfinger.study.findings import FINDINGS, study_columns
-from mjfinger.study.processes import ignore_interrupts, map_processes, sigterm_as_interrupt
+from mjfinger.study.processes import check_jobs, ignore_interrupts, map_processes, sigterm_as_interrupt
 
 CASES_CSV_EVERY_S = 2.0  # cases.csv is rewritten at most this often while a batch runs (and at its end)
 BUILTIN_SWEEPS = {"force-scale": "sweep_force_scale.toml", "palm-elevation": "sweep_palm_elevation.toml",
@@ -314,7 +314,9 @@ def run_batch(sweep_path: str, out: Path, *, jobs: int = 1, engine: str = "local
     path = Path(EXPERIMENTS_DIR / BUILTIN_SWEEPS[sweep_path]) if sweep_path in BUILTIN_SWEEPS else Path(sweep_path)
     sweep = read_toml(path, "sweep file")
     check_tables(sweep, str(path))
-    if jobs < 1:
+    if scheduler is None:  # local processes (or a LocalCluster's): bounded by this machine
+        check_jobs(jobs)
+    elif jobs < 1:
         raise UserError(f"--jobs {jobs}: expected a positive number of processes")
     meta = sweep.setdefault("sweep", {})
     if samples is not None:  # --samples: the sweep at another size (a smoke run of a large design)

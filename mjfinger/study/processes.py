@@ -11,6 +11,8 @@ import os
 import signal
 import sys
 
+from mjfinger.core.errors import UserError
+
 
 def usable_cores() -> int:
     """The cores this process may run on (its affinity on Linux)."""
@@ -20,13 +22,30 @@ def usable_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def max_local_jobs() -> int:
+    """The most processes `--jobs` may start on this machine: 4 per usable core. More
+    only queue for the same cores, and each holds a model and its data (~60 MB)."""
+    return 4 * usable_cores()
+
+
+def check_jobs(jobs: int) -> None:
+    """`--jobs` for local processes: positive and at most max_local_jobs() (UserError):
+    thousands of forked workers exhaust the memory before the first case is done."""
+    if jobs < 1:
+        raise UserError(f"--jobs {jobs}: expected a positive number of processes")
+    if jobs > max_local_jobs():
+        raise UserError(f"--jobs {jobs}: this machine runs {usable_cores()} processes at once; expected at most "
+                        f"{max_local_jobs()} local processes (a cluster: --engine dask --scheduler ADDRESS)")
+
+
 def map_processes(fn, items: list[tuple], jobs: int, on_result) -> None:
     """fn(*item) for every item on a local process pool of `jobs` (forked on Linux: the
     workers start with the parent's imports); on_result(index into items, result) as each
     finishes. Interrupted: pending items cancelled, the workers stopped at once. The batch
     engine's pool, also used by the reproduction study for its samples."""
     ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=worker_init)
+    # no more workers than items: each idle one would still be forked and hold memory
+    pool = cf.ProcessPoolExecutor(max_workers=max(1, min(jobs, len(items))), mp_context=ctx, initializer=worker_init)
     try:
         futures = {pool.submit(fn, *item): k for k, item in enumerate(items)}
         for fut in cf.as_completed(futures):

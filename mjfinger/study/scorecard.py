@@ -29,7 +29,7 @@ from mjfinger.core.params import load_defaults, parse_sets, plain_int
 from mjfinger.output.plots import finish_figure, pyplot, wrap_title
 from mjfinger.study import docgen, grading
 from mjfinger.study.findings import FINDINGS, UNSCORED
-from mjfinger.study.processes import usable_cores
+from mjfinger.study.processes import check_jobs, usable_cores
 from mjfinger.study.scoring import ANALYTIC, NEG_ZERO, count_held, evaluate, evaluate_all, held, margin_of, sample_settings, score_of
 
 REFERENCE = "literal_analytic"
@@ -492,8 +492,7 @@ def main(argv=None) -> int:
     def build_doc(args, figure_dir):
         if args.jobs is None:
             args.jobs = usable_cores()
-        if args.jobs < 1:
-            raise UserError(f"--jobs {args.jobs}: expected a positive number of processes")
+        check_jobs(args.jobs)
         if args.samples is not None and args.samples < 1:
             raise UserError(f"--samples {args.samples}: expected a positive number of uncertainty samples (the "
                             "robustness and the calibration need at least one)")
