@@ -37,7 +37,7 @@ from mjfinger.model.finger import load_model, spatial_key, tendon_excursions_and
 from mjfinger.model.routing import ROUTING_FILE, ROUTING_FILES, crossing_names, load_routing
 from mjfinger.output import plots, render
 from mjfinger.output.opensim_export import export_opensim
-from mjfinger.output.results import write_replay, write_results
+from mjfinger.output.results import replay_report, write_replay, write_results
 from mjfinger.study.batch import MAX_CASES, run_batch
 from mjfinger.study.bench import compare, compare_text, main_text, run_bench
 from mjfinger.study.docgen import add_docs_arguments, docs_command
@@ -269,21 +269,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     res = replay(Path(args.dir), feedback_hz=hz, open_loop_muscles=args.open_loop_muscles, engine=args.engine)
     also = "replay_muscles" if args.open_loop_muscles else None
     write_replay(res, Path(args.dir), also_as=also)
-    mt = res.metrics
-    print(f"replay ({mt['mode']}, {mt['actuation']}): joint angle error RMS {mt['rms_deg']:.3g} deg, max {mt['max_deg']:.3g} deg; "
-          f"tip force error RMS {mt['tip_force_rms_N']:.3g} N, max {mt['tip_force_max_N']:.3g} N"
-          + (f"; feedback max {mt['feedback_max_Nm']:.3g} N m ({100 * mt['feedback_max_relative']:.2g}% of the MP moment)" if hz else ""))
-    g = mt["open_loop_stability"]
-    print(f"open-loop stability: growth rate up to {g['max_growth_rate_per_s']:.3g} /s (at t = {g['t_of_max_s']:.3g} s), "
-          f"unstable in {100 * g['unstable_fraction']:.0f}% of the trial; a round-off error can grow by 10^{g['log10_amplification']:.1f}"
-          + ("; open-loop replay cannot track this trial - use --feedback HZ (e.g. 60) and check the reported feedback size"
-             if not hz and g["log10_amplification"] > 12 else ""))
-    if args.open_loop_muscles:
-        mm = mt["muscles"]
-        print(f"muscles: activation error max {mm['activation_error_max']:.3g}; excitations clamped to 0..1 in "
-              f"{100 * mm['excitation_clamped_fraction']:.2g}% of the samples")
-    print(f"wrote {Path(args.dir) / 'replay.csv'}, replay.png; summary.json['replay']"
-          + (f" (and ['{also}'])" if also else ""))
+    print("\n".join(replay_report(res.metrics, Path(args.dir), also_as=also)))
     return 0
 
 

@@ -5,9 +5,11 @@ import json
 import numpy as np
 import pytest
 
+from mjfinger import JOINTS
 from mjfinger.config.experiment import load_experiment
 from mjfinger.dynamics.pipeline import run_pipeline
-from mjfinger.dynamics.replay import replay
+from mjfinger.dynamics.replay import range_of_motion, replay
+from mjfinger.model.finger import Finger
 from mjfinger.output.results import write_replay, write_results
 
 FEEDBACK_HZ = 60.0  # above the ~35 Hz open-loop growth rate; suppresses round-off growth only (checked below)
@@ -22,6 +24,7 @@ def pinch_dir(tmp_path_factory):
 
 def test_pinch_replays_with_negligible_feedback(pinch_dir):
     r = replay(pinch_dir, feedback_hz=FEEDBACK_HZ)
+    assert r.metrics["range_of_motion"]["left"] is False  # tracking: within the ranges the run respects
     m = r.metrics
     assert m["rms_deg"] < 0.1 and m["max_deg"] < 0.5
     assert m["tip_force_max_N"] < 0.01
@@ -48,6 +51,8 @@ def test_open_loop_tracks_until_the_instability_amplifies_round_off(pinch_dir):
 
     r = replay(pinch_dir)
     g = r.metrics["open_loop_stability"]
+    rom = r.metrics["range_of_motion"]
+    assert rom["left"] and rom["t_s"] > 0.03  # it flails out of the joints' ranges, after tracking exactly
     assert g["max_growth_rate_per_s"] > 0 and g["log10_amplification"] > 12
     early = r.t < 0.03
     tau_res = json.loads((pinch_dir / "summary.json").read_text())["residuals"]["torque_max_Nm"]
@@ -146,3 +151,18 @@ def test_a_diverging_replay_leaves_no_mujoco_log_in_the_working_folder(pinch_dir
         replay(pinch_dir, engine="python", stability=False)
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
     assert mujoco.get_mju_user_warning() is before  # the previous handler is back
+
+
+def test_range_of_motion_names_the_first_joint_beyond_its_range():
+    """Hand-made angles against the model's own ranges: 0.5 deg past a limit is within the
+    1 deg tolerance, 2 deg past it is out, and the first such frame and joint are named."""
+    m = Finger.load("mujoco").model
+    lo, hi = np.degrees(m.jnt_range[[m.joint(j).id for j in JOINTS]]).T
+    q = np.tile(np.radians((lo + hi) / 2), (5, 1))
+    q[1, 3] = np.radians(hi[3] + 0.5)
+    assert not range_of_motion(m, np.arange(5) * 0.01, q)["left"]
+    q[3, 2] = np.radians(lo[2] - 2.0)
+    q[4, 3] = np.radians(hi[3] + 5.0)
+    rom = range_of_motion(m, np.arange(5) * 0.01, q)
+    assert rom["left"] and rom["joint"] == JOINTS[2] and rom["t_s"] == 0.03
+    assert abs(rom["angle_deg"] - (lo[2] - 2.0)) < 1e-9 and abs(rom["beyond_max_deg"] - 5.0) < 1e-9

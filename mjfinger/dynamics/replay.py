@@ -367,6 +367,7 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
                                   "tendon actuators" if use_actuators else "equivalent joint moments W(q)^T F"),
                        engine=("mujoco.rollout (compiled), the load as the model's load actuators" if use_rollout else
                                "python, frame by frame, the load law of mjfinger.model.contact"))
+    metrics["range_of_motion"] = range_of_motion(finger.model, t, q_out)
     if load_law_diff is not None:
         ref_diff, ref_frames = _native_law_on_reference(finger, load, q_ref, v_ref)
         metrics["load_law"] = {
@@ -385,6 +386,26 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
                     "ctrlrange), so a clamped fraction > 0 means the replay cannot follow the run's activations",
         }
     return ReplayResult(t, q_out, q_ref, tip_out, run.tip_ref, fb, metrics)
+
+
+ROM_TOLERANCE_DEG = 1.0  # [deg] a replay that tracks stays within 1e-6 deg of the run's postures, which lie in the ranges
+
+
+def range_of_motion(m: mujoco.MjModel, t: np.ndarray, q: np.ndarray) -> dict:
+    """summary.json replay "range_of_motion": whether the replayed angles q [rad] (T, 4)
+    leave a joint's range of motion (the model's jnt_range, which the run's postures
+    respect) by more than ROM_TOLERANCE_DEG, and where first. Open loop an unstable trial
+    flails to angles no finger reaches (DIP 250 deg): that is not a motion of the finger,
+    and the report must say so rather than present its angles as a replay."""
+    lo, hi = (np.degrees(m.jnt_range[[m.joint(j).id for j in JOINTS]]).T)
+    deg = np.degrees(q)
+    beyond = np.maximum(lo - deg, deg - hi)  # (T, 4) > 0 outside the range
+    out = {"left": bool(np.max(beyond) > ROM_TOLERANCE_DEG), "beyond_max_deg": float(max(np.max(beyond), 0.0)),
+           "tolerance_deg": ROM_TOLERANCE_DEG}
+    if out["left"]:
+        k, i = (int(x) for x in np.argwhere(beyond > ROM_TOLERANCE_DEG)[0])
+        out.update(t_s=float(t[k]), joint=JOINTS[i], angle_deg=float(deg[k, i]), range_deg=[float(lo[i]), float(hi[i])])
+    return out
 
 
 def _metrics(run: _RunFrames, q_out, tip_out, fb, *, feedback_hz: float, h: float, growth, seconds: dict,

@@ -266,3 +266,34 @@ def write_replay(res, run_dir: Path, *, also_as: str | None = None) -> None:
     if also_as:
         summary[also_as] = res.metrics
     write_file_atomic(s_path, json.dumps(summary, indent=1) + "\n")
+
+
+def replay_report(mt: dict, run_dir: Path, *, also_as: str | None = None) -> list[str]:
+    """The lines `mjfinger replay` prints from summary.json "replay" (mt): the errors, the
+    open-loop stability, the muscles' errors, whether the replay left the range of motion
+    (then its angles are no motion of the finger: said, not shown as a result) and what
+    was written."""
+    feedback = not mt["mode"].startswith("open loop")
+    g = mt["open_loop_stability"]
+    lines = [f"replay ({mt['mode']}, {mt['actuation']}): joint angle error RMS {mt['rms_deg']:.3g} deg, max "
+             f"{mt['max_deg']:.3g} deg; tip force error RMS {mt['tip_force_rms_N']:.3g} N, max {mt['tip_force_max_N']:.3g} N"
+             + (f"; feedback max {mt['feedback_max_Nm']:.3g} N m ({100 * mt['feedback_max_relative']:.2g}% of the MP moment)"
+                if feedback else ""),
+             f"open-loop stability: growth rate up to {g['max_growth_rate_per_s']:.3g} /s (at t = {g['t_of_max_s']:.3g} s), "
+             f"unstable in {100 * g['unstable_fraction']:.0f}% of the trial; a round-off error can grow by "
+             f"10^{g['log10_amplification']:.1f}"
+             + ("; open-loop replay cannot track this trial - use --feedback HZ (e.g. 60) and check the reported feedback size"
+                if not feedback and g["log10_amplification"] > 12 else "")]
+    if "muscles" in mt:
+        mm = mt["muscles"]
+        lines.append(f"muscles: activation error max {mm['activation_error_max']:.3g}; excitations clamped to 0..1 in "
+                     f"{100 * mm['excitation_clamped_fraction']:.2g}% of the samples")
+    rom = mt.get("range_of_motion", {})
+    if rom.get("left"):
+        lo, hi = rom["range_deg"]
+        lines.append(f"warning: the replayed finger left its range of motion at t = {rom['t_s']:.4g} s ({rom['joint']} "
+                     f"{rom['angle_deg']:.4g} deg, range {lo:.3g} to {hi:.3g} deg): from there replay.csv holds no motion of "
+                     "a finger - these forces do not replay the motion open loop"
+                     + ("" if feedback or "muscles" in mt else "; rerun with --feedback 60"))
+    lines.append(f"wrote {run_dir / 'replay.csv'}, replay.png; summary.json['replay']" + (f" (and ['{also_as}'])" if also_as else ""))
+    return lines
