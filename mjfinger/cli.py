@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from mjfinger import JOINTS, TENDONS, __version__
+from mjfinger.config.effects import capability_reason
 from mjfinger.config.experiment import load_experiment
 from mjfinger.core.assets import source_root
 from mjfinger.core.errors import ArgumentParser, UserError
@@ -307,6 +308,9 @@ def cmd_capability(args: argparse.Namespace) -> int:
     if args.source:
         params = params.with_overrides({"model.moment_arm_source": args.source}, origin="--source")
     params = moment_arm_data.apply(params, set(sets))  # model.moment_arm_data = measured / evidence
+    for key in sets:  # a setting that would do nothing is refused (mjfinger.config.effects)
+        if why := capability_reason(key, params.value("model.moment_arm_source"), params.value("model.muscles")):
+            raise UserError(f"--set {key} {why}")
     check_posture(posture, params, what="--posture")
     problem = capability.CapabilityProblem(params, posture, source=args.source)
     rep = capability.report(problem, direction=direction)

@@ -6,6 +6,8 @@ tendon forces, activations or moments; every key it says does nothing there must
 refused with exit 2 and one error line.
 """
 
+import json
+
 import numpy as np
 import pytest
 
@@ -18,7 +20,23 @@ from mjfinger.dynamics.pipeline import run_pipeline
 
 # Parameters that act, but not in the pinch's posture: the pinch holds MP ab/adduction at
 # 0 deg, so its spring (stiffness x (0 - rest 0)) exerts nothing whatever its stiffness.
-ACTS_ONLY_AWAY_FROM_THE_PINCH = {"model.joint.stiffness_Nm_per_rad.mp_add": "the pinch holds MP ab/adduction at rest"}
+ACTS_ONLY_AWAY_FROM_THE_PINCH = {
+    "model.joint.stiffness_Nm_per_rad.mp_add": "the pinch holds MP ab/adduction at rest",
+    # caps on the tendon forces: the pinch's muscles stay below 13% of their strength, so a
+    # cap the perturbation puts above that binds nowhere (test_a_force_cap_acts_where_it_binds)
+    "model.max_activation": "a cap the 1 N pinch does not reach",
+    "solver.max_stress_Pa": "a cap the 1 N pinch does not reach",
+}
+
+
+@pytest.mark.parametrize("key,factor", [("model.max_activation", 0.5), ("solver.max_stress_Pa", 0.5)])
+def test_a_force_cap_acts_where_it_binds(key, factor):
+    """The caps exempted above do act: put at half the pinch's largest activation (as an
+    activation, or as a stress against the specific tension), the forces change."""
+    ref = _signature({})
+    a_max = float(np.nanmax(run_pipeline(load_experiment("pinch")).activation))
+    value = factor * a_max * (load_defaults().si("model.muscle.specific_tension_Pa") if "stress" in key else 1.0)
+    assert not np.array_equal(_signature({key: repr(value)}), ref)
 
 
 def test_every_parameter_declares_where_it_acts():
@@ -150,3 +168,39 @@ def test_dropping_a_files_load_by_set_is_the_users_choice():
     runs it) leaves the file's plate keys unread: the user chose that, it is not refused."""
     exp = load_experiment("pinch", {"load.kind": "none"})
     assert exp.params.value("load.kind") == "none"
+
+
+@pytest.mark.parametrize("key_value", ["load.force_scale=3", "solver.reserves=true", "hand.gravity_mps2=20",
+                                       "output.figure_format=svg", "trajectory.column_map=x"])
+def test_capability_refuses_a_setting_it_has_nothing_to_act_on(capsys, key_value):
+    """The probe's settings gave the identical 53.76 N: a static posture has no load, no
+    trajectory, no gravity, no reserves, and its figure is always capability.png."""
+    code = main(["capability", "--posture", "45,0,50,20", "--direction", "0,0,-1", "--set", key_value])
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("error:")]
+    assert code == 2 and len(lines) == 1 and "does not act in `mjfinger capability`" in lines[0], lines
+
+
+def test_capability_takes_the_settings_that_act(capsys):
+    """Tendon strength acts (weaker muscles, a smaller largest force), so it is not refused."""
+    args = ["capability", "--posture", "45,0,50,20", "--direction", "0,0,-1", "--json"]
+    assert main(args) == 0
+    base = json.loads(capsys.readouterr().out)["max_force_N"]
+    tension = load_defaults().si("model.muscle.specific_tension_Pa")
+    assert main([*args, "--set", f"model.muscle.specific_tension_Pa={0.5 * tension!r}"]) == 0
+    assert abs(json.loads(capsys.readouterr().out)["max_force_N"] - 0.5 * base) < 0.01 * base  # the LP is linear in F_max
+
+
+def test_a_key_set_twice_with_two_values_is_refused(capsys):
+    code = main(["capability", "--posture", "45,0,50,20", "--set", "model.K_N_per_m=100", "--set", "model.K_N_per_m=900"])
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("error:")]
+    assert code == 2 and len(lines) == 1 and "already set to '100'" in lines[0], lines
+
+
+def test_force_scale_in_a_run_without_a_load_is_refused(tmp_path, capsys):
+    f = tmp_path / "t.csv"
+    f.write_text("t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg\n"
+                 + "".join(f"{k * 1e-3:.4f},{20 + 0.2 * k:.4f},0,{20 + 0.2 * k:.4f},20\n" for k in range(41)))
+    code = main(["run", str(f), "--out", str(tmp_path / "r"), "--no-video", "--set", "load.force_scale=3"])
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("error:")]
+    assert code == 2 and len(lines) == 1 and "this run has none" in lines[0], lines
+    assert not (tmp_path / "r").exists()

@@ -110,6 +110,19 @@ def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", 
     return None
 
 
+# `mjfinger capability` solves a static posture (no trajectory, no load, no gravity: the
+# fingertip force is the unknown) by linear programmes: these keys have nothing to act on
+CAPABILITY_IDLE = ("load.", "trajectory.", "solver.reserves", "solver.method", "output.", "hand.gravity_mps2")
+
+
+def capability_reason(key: str, moment_arm_source: str, muscles: str) -> str | None:
+    """Why `--set key` would do nothing in `mjfinger capability` (None if it acts)."""
+    if any(key == p or (p.endswith(".") and key.startswith(p)) for p in CAPABILITY_IDLE):
+        return ("does not act in `mjfinger capability`: a static posture's largest fingertip forces (no trajectory, "
+                "no load, no gravity, no reserves; its figure is capability.png)")
+    return ineffective_reason(key, moment_arm_source, muscles, trajectory="")
+
+
 def experiment_key_reason(key: str, trajectory_kind: str | None, load_kind: str | None,
                           prescribed_force: bool = False) -> str | None:
     """Why the experiment key `key` (one that parameters.toml does not hold) would have no

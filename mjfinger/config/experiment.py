@@ -163,6 +163,14 @@ def _check_effective(params: ParameterSet, keys, origin: str, trajectory: str = 
             raise UserError(f"{origin}: {key} {why}")
 
 
+def _check_there_is_a_load(params: ParameterSet, traj: Trajectory, origin: str) -> None:
+    """load.force_scale scales the fingertip load: set in a run without one, it does nothing."""
+    kind = params.value("load.kind") if "load.kind" in params else "none"
+    if kind == "none" and traj.tip_force is None and traj.external is None:
+        raise UserError(f"{origin}: load.force_scale scales the fingertip load, but this run has none (load.kind = none, no "
+                        "tip_f*_N columns, no load.external_loads); drop it or give the run a load")
+
+
 def _check_experiment_keys(entries: dict[str, Any], defaults: ParameterSet, traj: Trajectory, origin: str) -> None:
     """Refuse an experiment file's key (one parameters.toml does not hold) that this
     experiment does not read (mjfinger.config.effects); a key mjfinger reads nowhere may
@@ -232,6 +240,8 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
         raise UserError(f"run: target {target!r} is not a built-in experiment ({', '.join(BUILTIN)}), a .toml experiment file, "
                         "a .csv trajectory or an OpenSim .mot/.sto motion")
 
+    if "load.force_scale" in overrides or "load.force_scale" in entries:
+        _check_there_is_a_load(params, traj, "--set" if "load.force_scale" in overrides else origin)
     params = moment_arm_data.apply(params, set(overrides) | set(entries))  # measured / evidence coefficients as overrides
     check_posture(traj.q, params, what=origin)
     return Experiment(name=name, params=params, trajectory=traj, origin=origin, inputs=tuple(inputs))

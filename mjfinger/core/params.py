@@ -375,5 +375,8 @@ def parse_sets(items: list[str] | None) -> dict[str, str]:
         k, v = item.split("=", 1)
         if not k.strip():
             raise UserError(f"--set {item!r}: empty key")
+        if k.strip() in out and out[k.strip()] != v:  # the last one silently won: which did the user mean?
+            raise UserError(f"--set {item!r}: {k.strip()} is already set to {out[k.strip()]!r} by an earlier --set; "
+                            "give each key once")
         out[k.strip()] = v
     return out

@@ -120,7 +120,9 @@ def refuse_foreign(paths: Iterable[Path | str], what: str) -> None:
     """Before any work: a file that a command would replace must be one mjfinger wrote
     (written_by_us); a user's own file there is never overwritten (UserError naming it)."""
     for path in map(Path, paths):
-        if (path.exists() or path.is_symlink()) and not written_by_us(path):
+        if path.is_symlink():
+            raise UserError(f"{what}: {path} is a symbolic link; mjfinger does not write through links in a results folder")
+        if path.exists() and not written_by_us(path):
             raise UserError(f"{what}: {path} exists and is not a file mjfinger recorded as its own (in a results folder's "
                             "manifest), so it is not replaced; move it away or choose another path")
 
