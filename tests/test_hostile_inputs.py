@@ -129,3 +129,26 @@ def test_a_scaled_tip_force_column_past_the_domain_is_refused(tmp_path, capsys):
     lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("error:")]
     assert code == 2 and len(lines) == 1 and "scaled reach 1.5e+04 N" in lines[0], lines
     assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("body,fragment", [
+    ('[load]\nkind = "laser"\n', "load.kind = 'laser'; expected one of none, plate, finger_frame"),  # named load.direction before
+    ('[load]\ndirection = "up"\n', "load.direction = 'up'; expected one of vertical, pad_normal"),  # was found mid-solve
+])
+def test_a_load_word_not_in_its_list_is_named_before_any_work(tmp_path, capsys, body, fragment):
+    from mjfinger.core.assets import EXPERIMENTS_DIR
+
+    f = tmp_path / "e.toml"
+    f.write_text(f'[experiment]\nbase = "{EXPERIMENTS_DIR / "pinch.toml"}"\n' + body)
+    code = main(["run", str(f), "--out", str(tmp_path / "r"), "--no-video"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.strip().splitlines() == [f"error: {f}: {fragment}"], err  # the one line: no solve started
+
+
+def test_an_unnamed_column_is_said_to_be_one(tmp_path, capsys):
+    """A trailing comma makes a column with no name: the warning says so, not 'column(s)  not read'."""
+    rows = "".join(f"{k * 1e-3:.4f},{20 + 0.2 * k:.4f},0,{20 + 0.2 * k:.4f},20,\n" for k in range(41))
+    f = tmp_path / "t.csv"
+    f.write_text("t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg,\n" + rows)
+    assert main(["run", str(f), "--out", str(tmp_path / "r"), "--no-video"]) == 0
+    assert "'' (unnamed: a trailing or doubled separator?) not read" in capsys.readouterr().err

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from mjfinger import TENDONS
-from mjfinger.config.effects import UNREAD, experiment_key_reason, ineffective_reason, is_experiment_key
+from mjfinger.config.effects import LOAD_KEYS, UNREAD, experiment_key_reason, ineffective_reason, is_experiment_key
 from mjfinger.core.assets import EXPERIMENTS_DIR
 from mjfinger.core.errors import InputFileError, UserError
 from mjfinger.core.params import STATUSES, Param, ParameterSet, _coerce, load_defaults, read_toml
@@ -163,6 +163,18 @@ def _check_effective(params: ParameterSet, keys, origin: str, trajectory: str = 
             raise UserError(f"{origin}: {key} {why}")
 
 
+LOAD_DIRECTIONS = ("vertical", "pad_normal")  # load.direction: the plate's normal (mjfinger.dynamics.pipeline.make_load)
+
+
+def _check_load_choices(params: ParameterSet, overrides, origin: str) -> None:
+    """load.kind and load.direction are words from a list: a wrong one is named before
+    any other key is judged by it (a 'laser' kind made load.direction look misplaced)."""
+    for key, choices in (("load.kind", tuple(LOAD_KEYS)), ("load.direction", LOAD_DIRECTIONS)):
+        if key in params and params.value(key) not in choices:
+            where = "--set" if key in overrides else origin
+            raise InputFileError(f"{where}: {key} = {params.value(key)!r}; expected one of {', '.join(choices)}")
+
+
 def _check_there_is_a_load(params: ParameterSet, traj: Trajectory, origin: str) -> None:
     """load.force_scale scales the fingertip load: set in a run without one, it does nothing."""
     kind = params.value("load.kind") if "load.kind" in params else "none"
@@ -207,6 +219,7 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
         _check_effective(params, [k for k in entries if k in defaults], origin)
         _check_effective(params, overrides, "--set")
         params.check_all(origin)  # every value in its physical domain, before anything is built
+        _check_load_choices(params, overrides, origin)
         kind = params.value("trajectory.kind") if "trajectory.kind" in params else None
         if kind in GENERATORS:
             traj = GENERATORS[kind](params)

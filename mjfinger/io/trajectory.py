@@ -297,7 +297,8 @@ def _trajectory_from_rows(numbered: list[tuple[int, str]], path: str, *, rom_rad
         if len(out):
             i = out[0]
             raise InputFileError(f"{path}: line {rows[i][0]}, column '{ANGLE_COLUMNS[k]}': {q_deg[i, k]:g} deg is outside the range of motion [{lo:g}, {hi:g}] deg")
-    warnings = [f"{path}: column(s) {', '.join(ignored)} not read (only t_s, the <joint>_deg and the tip_f*_N "
+    shown = [c if c.strip() == c and c else f"{c!r} (unnamed: a trailing or doubled separator?)" for c in ignored]
+    warnings = [f"{path}: column(s) {', '.join(shown)} not read (only t_s, the <joint>_deg and the tip_f*_N "
                 "columns are)"] if ignored else []
     span = np.max(np.abs(q_deg))
     if span < math.pi and 0 < np.ptp(q_deg) < 2.0:
