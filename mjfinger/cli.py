@@ -40,7 +40,7 @@ from mjfinger.output import plots, render
 from mjfinger.output.opensim_export import export_opensim
 from mjfinger.output.results import replay_report, write_replay, write_results
 from mjfinger.study.batch import MAX_CASES, run_batch
-from mjfinger.study.bench import compare, compare_text, main_text, run_bench
+from mjfinger.study.bench import check_timings, compare, compare_text, main_text, run_bench
 from mjfinger.study.docgen import add_docs_arguments, docs_command
 from mjfinger.study.processes import usable_cores
 
@@ -125,6 +125,8 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
             raise UserError(f"--moment-arm-data {data}: the fixed-tendon model has no {data} variant; drop --source fixed")
         params = moment_arm_data.apply(params.with_overrides({"model.moment_arm_data": data}, origin="fit-tendons"))
     spatial = spatial_key(data)
+    if args.check and args.only:  # the check reports every crossing: --only would be ignored
+        raise UserError("fit-tendons: --only chooses the crossings a refit changes; --check reports every crossing - drop one")
     if not args.check:
         source_root("fit-tendons (a refit)")  # it rewrites models/: a source checkout's, never an installed package's
         only = None
@@ -388,6 +390,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         old = old.get("bench", old) if isinstance(old, dict) else old
         if not isinstance(old, dict):
             raise UserError(f"--compare {args.compare}: expected a JSON object of benchmark figures")
+        check_timings(old, args.compare)
     r = run_bench(log=_say)
     print(json.dumps(r, indent=1) if args.json else main_text(r))
     if old is not None:

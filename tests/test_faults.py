@@ -18,6 +18,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -458,3 +459,37 @@ def test_a_damaged_frames_csv_is_refused_by_every_reader(run_dir, tmp_path, caps
     assert_one_error(code, err, fragment)
     if damage == "shift":
         assert "line 101" in err and "breaks the uniform time steps" in err
+
+
+def test_an_angle_outside_the_range_in_frames_csv_is_a_damaged_file(run_dir, tmp_path, capsys):
+    """pip_deg = 1e30 in a frames.csv was replayed and reported as a diverged simulation
+    ('try --feedback 60'): it is a damaged run folder, named as one."""
+    d = copy_run(run_dir, tmp_path / "run")
+    set_csv_cell(d / "frames.csv", 5, "pip_deg", "1e30")
+    code, err = run_cli(capsys, "replay", d, "--feedback", "60")
+    assert_one_error(code, err, "pip_deg = 1e+30 is outside the joint's range")
+    assert "damaged" in err and not (d / "replay.csv").exists()
+
+
+def test_check_with_only_is_refused_not_ignored(capsys):
+    """--only chooses what a refit changes; with --check it was ignored (exit 0)."""
+    code, err = run_cli(capsys, "fit-tendons", "--check", "--only", "XX.yy")
+    assert_one_error(code, err, "--check reports every crossing")
+
+
+def test_a_huge_direction_is_normalised_without_overflow(capsys):
+    """1e308,1e308,0: its norm overflowed (a RuntimeWarning leaked); scaled first, it is (0.707, 0.707, 0)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a warning would end the command as an internal error
+        code, err = run_cli(capsys, "capability", "--posture", "45,0,50,20", "--direction", "1e308,1e308,0", "--json")
+    assert code == 0, err
+
+
+def test_a_bench_comparison_with_impossible_timings_is_refused_before_timing(tmp_path, capsys):
+    """A rate of -1 or a string printed 'x-56006 SLOWER' after minutes of timing: refused
+    first (the one error line is all it says: no benchmark started)."""
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps({"frames": "abc", "pinch_frames_per_s": -1}))
+    code, err = run_cli(capsys, "bench", "--compare", old)
+    assert_one_error(code, err, "pinch_frames_per_s = -1; expected a timing figure")
+    assert err.strip().count("\n") == 0, err

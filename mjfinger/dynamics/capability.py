@@ -78,10 +78,10 @@ class SupportResult:
 
 def _unit(direction: np.ndarray) -> np.ndarray:
     d = np.asarray(direction, dtype=float)
-    norm = float(np.linalg.norm(d))
-    if d.shape != (3,) or not np.isfinite(norm) or norm == 0:
+    if d.shape != (3,) or not np.all(np.isfinite(d)) or not np.any(d):
         raise UserError("--direction: expected a finite, non-zero direction x,y,z")
-    return d / norm
+    d = d / np.max(np.abs(d))  # first scaled to 1: the norm of 1e308,1e308,0 would overflow
+    return d / float(np.linalg.norm(d))
 
 
 class CapabilityProblem:

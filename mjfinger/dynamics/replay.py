@@ -328,6 +328,11 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
     refuse_foreign([run_dir / "replay.csv", run_dir / "replay.png"], "replay")  # before any work: never a user's file
     finger = _run_finger(run_dir, run.t)
     m, h, t, q_ref = finger.model, finger.model.opt.timestep, run.t, run.q_ref
+    rom = range_of_motion(m, t, q_ref)  # a run's own postures lie in the ranges: else the file was edited
+    if rom["left"]:
+        raise UserError(f"{run_dir / 'frames.csv'}: t = {rom['t_s']:g} s: {rom['joint']}_deg = {rom['angle_deg']:.4g} is outside "
+                        f"the joint's range ({rom['range_deg'][0]:g} to {rom['range_deg'][1]:g} deg); the run folder is "
+                        "damaged (rerun mjfinger run)")
     source, lu_origin = _source_arms(run.summary, run_dir / "summary.json")
     muscle_ids = muscle_actuators(m)
     if open_loop_muscles and not len(muscle_ids):

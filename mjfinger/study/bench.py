@@ -18,6 +18,7 @@ against OSQP on every frame.
 
 from __future__ import annotations
 
+import math
 import sys
 import tempfile
 import time
@@ -29,7 +30,7 @@ from mujoco import rollout
 
 from mjfinger.config.experiment import load_experiment
 from mjfinger.core.blas import blas_threads_setting
-from mjfinger.core.errors import ReplayDiverged
+from mjfinger.core.errors import ReplayDiverged, UserError
 from mjfinger.dynamics.active_sets import ActiveSetTable
 from mjfinger.dynamics.analysis_model import build_analysis_finger
 from mjfinger.dynamics.capability import CapabilityProblem
@@ -266,6 +267,16 @@ def main_text(r: dict) -> str:
 # figures whose larger value is faster (rates, real-time factors) and whose smaller is (times)
 _FASTER_IF_LARGER = ("_frames_per_s", "_realtime_factor")
 _FASTER_IF_SMALLER = ("_ms", "capability_polytope_s", "stability_analysis_s")
+
+
+def check_timings(old: dict, origin: str) -> None:
+    """An earlier run's timing figures (the keys compare reads) must be finite numbers
+    >= 0 (or null): a rate of -1 or a string made a ratio of x-56006 'SLOWER' (UserError)."""
+    for k, v in old.items():
+        if v is not None and k.endswith(_FASTER_IF_LARGER + _FASTER_IF_SMALLER) and (  # None: a figure not measured
+                isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0):
+            raise UserError(f"--compare {origin}: {k} = {v!r:.40}; expected a timing figure (a JSON number >= 0) "
+                            "as `mjfinger bench --json` writes")
 
 
 def compare(now: dict, old: dict) -> list[tuple[str, float, float, float]]:
