@@ -152,3 +152,13 @@ def test_an_unnamed_column_is_said_to_be_one(tmp_path, capsys):
     f.write_text("t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg,\n" + rows)
     assert main(["run", str(f), "--out", str(tmp_path / "r"), "--no-video"]) == 0
     assert "'' (unnamed: a trailing or doubled separator?) not read" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("body,fragment", [
+    ('[model]\nK_N_per_m = " 5e2 "\n', "'model.K_N_per_m' = ' 5e2 ' is a string; write the number without quotes"),
+    ('[solver]\nreserves = "true"\n', "'solver.reserves' = 'true' is a string; write the true or false without quotes"),
+])
+def test_a_quoted_number_in_a_file_is_refused(tmp_path, capsys, body, fragment):
+    """A TOML file has types (a table's quoted value was refused; a bare one ran as 500 N/m)."""
+    code, lines = _with_base(tmp_path, capsys, body)
+    assert code == 2 and len(lines) == 1 and fragment in lines[0], lines
