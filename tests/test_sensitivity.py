@@ -128,6 +128,12 @@ def _damage(batch, how):
         set_csv_cell(batch / "cases.csv", 2, "peak_F_FDP_N", "lots")
     elif how == "no cases.csv":
         (batch / "cases.csv").unlink()
+    elif how == "a nan peak":
+        set_csv_cell(batch / "cases.csv", 2, "peak_F_FDP_N", "nan")
+    elif how == "a negative peak":
+        set_csv_cell(batch / "cases.csv", 2, "peak_F_FDP_N", "-3.0")
+    elif how == "a swept value no batch ran":
+        set_csv_cell(batch / "cases.csv", 2, "model.K_N_per_m", "1e300")
 
 
 @pytest.mark.parametrize("how,fragment", [
@@ -135,6 +141,8 @@ def _damage(batch, how):
     ("batch.json without keys", "no list of swept keys"), ("cases.csv without status", "no column 'status'"),
     ("a short row", "line 3 has fewer cells"), ("a cell that is not a number", "column 'peak_F_FDP_N': 'lots'"),
     ("no cases.csv", "no cases.csv/batch.json"),
+    ("a nan peak", "'nan' is not finite"), ("a negative peak", "is a push"),
+    ("a swept value no batch ran", "'1e300' is outside model.K_N_per_m's physical domain"),
 ])
 def test_a_damaged_batch_folder_is_a_clear_error(tmp_path, capsys, how, fragment):
     from mjfinger.study.batch import run_batch

@@ -16,6 +16,7 @@ holds in the lower and upper half of the parameter's range. The honest answer to
 from __future__ import annotations
 
 import csv
+import math
 import sys
 from pathlib import Path
 
@@ -25,7 +26,7 @@ from scipy.stats import spearmanr
 from mjfinger import TENDONS
 from mjfinger.config.experiment import EXPERIMENTS_DIR
 from mjfinger.core.errors import UserError
-from mjfinger.core.params import plain_float, read_toml
+from mjfinger.core.params import load_defaults, plain_float, read_toml
 from mjfinger.io.outdir import read_json
 from mjfinger.output.plots import finish_figure, pyplot
 from mjfinger.study import docgen
@@ -62,10 +63,24 @@ def load_cases(batch_dir: Path, *, only_ok: bool = True):
         if r["status"] != "ok":
             continue
         for c in [*keys, *(f"peak_F_{t}_N" for t in TENDONS)]:
-            if plain_float(r[c]) is None:
-                raise UserError(f"{batch_dir / 'cases.csv'}: line {i + 2}, column {c!r}: {r[c]!r} is not a number; the "
+            v = plain_float(r[c])
+            why = ("is not a number" if v is None else "is not finite" if not math.isfinite(v)
+                   else "is a push (a tendon only pulls)" if c.startswith("peak_F_") and v < 0
+                   else _outside_domain(c, v) if c in keys else None)
+            if why:
+                raise UserError(f"{batch_dir / 'cases.csv'}: line {i + 2}, column {c!r}: {r[c]!r} {why}; the "
                                 "file is damaged - rerun the batch into the same folder")
     return plan, [r for r in rows if r["status"] == "ok"] if only_ok else rows
+
+
+def _outside_domain(key: str, value: float) -> str | None:
+    """Why a swept value cannot be one a batch ran (outside the key's physical domain), or None."""
+    defaults = load_defaults()
+    domain = defaults.domain_of(key) if key in defaults else None
+    if domain is None:
+        return None
+    lo, hi = domain
+    return None if lo <= value <= hi else f"is outside {key}'s physical domain [{lo:g}, {hi:g}]"
 
 
 def analyse(plan: dict, rows: list[dict]) -> dict:
