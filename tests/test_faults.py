@@ -493,3 +493,12 @@ def test_a_bench_comparison_with_impossible_timings_is_refused_before_timing(tmp
     code, err = run_cli(capsys, "bench", "--compare", old)
     assert_one_error(code, err, "pinch_frames_per_s = -1; expected a timing figure")
     assert err.strip().count("\n") == 0, err
+
+
+def test_a_removed_model_mjb_is_named_not_replaced_by_model_xml(run_dir, tmp_path, capsys):
+    """The run wrote model.mjb (its manifest says so): without it the replay used model.xml
+    silently, whose rounded numbers an open-loop replay amplifies (0.09 deg against 88)."""
+    d = copy_run(run_dir, tmp_path / "run")
+    (d / "model.mjb").unlink()
+    code, err = run_cli(capsys, "replay", d)
+    assert_one_error(code, err, "model.mjb: missing, though the run wrote it")

@@ -20,7 +20,7 @@ import numpy as np
 from mjfinger import JOINTS, TENDONS
 from mjfinger.core.assets import MODELS_DIR
 from mjfinger.core.errors import UserError
-from mjfinger.io.outdir import write_file_atomic
+from mjfinger.io.outdir import read_marker, write_file_atomic
 from mjfinger.model.mjcf_builder import hand_quat
 
 MODEL_FILES = {
@@ -156,6 +156,10 @@ def load_run_model(run_dir: Path) -> mujoco.MjModel:
         if not mjb.exists():
             if from_xml is None:
                 raise UserError(f"{run_dir}: no model.mjb or model.xml; expected a folder written by `mjfinger run`")
+            if "model.mjb" in ((read_marker(run_dir) or {}).get("files") or []):  # the run wrote it: it was removed
+                raise UserError(f"{mjb}: missing, though the run wrote it (the folder's manifest lists it); model.xml "
+                                "is not exact to the last bit, and an open-loop replay amplifies that - restore it or "
+                                "rerun `mjfinger run`")
             return from_xml
         f = mjb
         model = mujoco.MjModel.from_binary_path(str(mjb))
