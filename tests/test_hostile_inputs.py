@@ -155,8 +155,8 @@ def test_an_unnamed_column_is_said_to_be_one(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("body,fragment", [
-    ('[model]\nK_N_per_m = " 5e2 "\n', "'model.K_N_per_m' = ' 5e2 ' is a string; write the number without quotes"),
-    ('[solver]\nreserves = "true"\n', "'solver.reserves' = 'true' is a string; write the true or false without quotes"),
+    ('[model]\nK_N_per_m = " 5e2 "\n', "'model.K_N_per_m' = ' 5e2 ' is a string; expected a finite number, written without quotes"),
+    ('[solver]\nreserves = "true"\n', "'solver.reserves' = 'true' is a string; expected true or false, written without quotes"),
 ])
 def test_a_quoted_number_in_a_file_is_refused(tmp_path, capsys, body, fragment):
     """A TOML file has types (a table's quoted value was refused; a bare one ran as 500 N/m)."""

@@ -142,10 +142,11 @@ def _apply_entries(defaults: ParameterSet, entries: dict[str, Any], origin: str)
         elif key in params:
             want = params[key].value
             if isinstance(v, str) and isinstance(want, (bool, int, float, list)):  # TOML has types: "5e2" is text
-                kind = "true or false" if isinstance(want, bool) else "list" if isinstance(want, list) else "number"
+                kind = ("true or false" if isinstance(want, bool) else "a list of finite numbers" if isinstance(want, list)
+                        else "a finite number")
                 example = str(want).lower() if isinstance(want, bool) else repr(want)
-                raise InputFileError(f"{origin}: '{key}' = {v!r} is a string; write the {kind} without quotes (the default: "
-                                     f"{key.rsplit('.', 1)[1]} = {example})")
+                raise InputFileError(f"{origin}: '{key}' = {v!r} is a string; expected {kind}, written without quotes (the "
+                                     f"default: {key.rsplit('.', 1)[1]} = {example})")
             plain[key] = v
         else:
             raise InputFileError(f"{origin}: '{key}' = {v!r} is not a known parameter; new keys need a table {{value, unit, status, source}}")
