@@ -72,7 +72,7 @@ SMOKE: list[tuple[str, str, list[str]]] = [
     ("mjfinger batch", "mjfinger batch uncertainty --out results/unc_dask --jobs 1 --engine dask --samples 2",
      ["results/unc_dask/cases.csv"]),
     ("python -m mjfinger.sensitivity", "python -m mjfinger.sensitivity results/unc --write --out results/unc.md",
-     ["results/unc.md", "results/sensitivity.png"]),
+     ["results/unc.md", "results/unc.sensitivity.png"]),
     ("python -m mjfinger.scorecard", "python -m mjfinger.scorecard --quick --samples 1 --json > results/score.json",
      ["results/score.json"]),
     ("python -m mjfinger.scorecard", "python -m mjfinger.scorecard --readings --write", ["docs/readings.md"]),

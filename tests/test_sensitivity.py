@@ -158,3 +158,23 @@ def test_a_damaged_batch_folder_is_a_clear_error(tmp_path, capsys, how, fragment
     assert main([str(tmp_path / "b")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error:") and fragment in err[0], err
+
+
+def test_two_reports_in_one_folder_keep_their_own_figures(tmp_path, capsys):
+    """--out a.md and --out b.md beside each other: each figure is named after its report
+    (both were sensitivity.png: the second overwrote the first's, which then showed the
+    other batch); each report links its own, and a rerun replaces its own."""
+    from mjfinger.study.batch import run_batch
+    from mjfinger.study.sensitivity import main
+
+    sweep = tmp_path / "u.toml"
+    sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "random"\nsamples = 4\nfigures = false\noutputs = "summary"\n'
+                     '[random]\n"model.K_N_per_m" = [0.0, 5000.0]\n[set]\n"trajectory.duration_s" = 0.12\n'
+                     '"trajectory.move_end_s" = 0.1\n')
+    run_batch(str(sweep), tmp_path / "b", jobs=1)
+    for name in ("a", "b", "a"):
+        assert main([str(tmp_path / "b"), "--write", "--out", str(tmp_path / f"{name}.md")]) == 0
+    for name in ("a", "b"):
+        assert f"]({name}.sensitivity.png)" in (tmp_path / f"{name}.md").read_text()
+        assert (tmp_path / f"{name}.sensitivity.png").stat().st_size > 1000
+    assert not (tmp_path / "sensitivity.png").exists()

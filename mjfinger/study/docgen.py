@@ -184,14 +184,18 @@ def run(argv: Sequence[str] | None, ap: argparse.ArgumentParser, doc: str, comma
         t0 = time.perf_counter()
         with tempfile.TemporaryDirectory(prefix=".figures-", dir=out.parent) as tmp:
             text = build(args, Path(tmp))
-            figures = sorted(Path(tmp).iterdir())
-            for f in figures:
-                _check_writable(out.parent / f.name)
-                _check_ours(out, out.parent / f.name)
+            # a report of its own (--out) names its figures after itself: two reports in one
+            # folder never share (and overwrite) a figure; the repo's docs keep their names
+            own = bool(args.out) and out.name != Path(doc).name
+            figures = {f: out.parent / (f"{out.stem}.{f.name}" if own else f.name) for f in sorted(Path(tmp).iterdir())}
+            for f, target in figures.items():
+                _check_writable(target)
+                _check_ours(out, target)
+                text = text.replace(f"]({f.name})", f"]({target.name})")
             write(out, text, command, time.perf_counter() - t0)
-            for f in figures:
-                os.replace(f, out.parent / f.name)
-        print(f"wrote {out}" + "".join(f", {out.parent / f.name}" for f in figures), file=sys.stderr)
+            for f, target in figures.items():
+                os.replace(f, target)
+        print(f"wrote {out}" + "".join(f", {target}" for target in figures.values()), file=sys.stderr)
         return 0
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)
