@@ -5,6 +5,7 @@ import tomllib
 
 import pytest
 
+from mjfinger.core.assets import EXPERIMENTS_DIR
 from mjfinger.core.errors import InputFileError, UserError
 from mjfinger.study.batch import plan_cases, run_batch
 from mjfinger.study.processes import max_local_jobs
@@ -218,3 +219,18 @@ def test_jobs_beyond_the_machine_are_refused_before_any_work(tmp_path, jobs, fra
     with pytest.raises(UserError, match=fragment):
         run_batch(str(sweep), tmp_path / "b", jobs=jobs)
     assert not (tmp_path / "b").exists() and max_local_jobs() >= 4
+
+
+def test_a_resume_after_the_target_experiment_changed_is_refused(tmp_path):
+    """The cases done were computed with K = 100; after the target file says 3000 a resume
+    ran the rest with 3000 and exited 0 (the code hash does not cover the user's files)."""
+    exp = tmp_path / "c.toml"
+    exp.write_text(f'[experiment]\nbase = "{EXPERIMENTS_DIR / "pinch.toml"}"\n[model]\nK_N_per_m = 100.0\n'
+                   '[trajectory]\nduration_s = 0.06\nmove_start_s = 0.01\nmove_end_s = 0.05\n')
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(f'[sweep]\ntarget = "{exp}"\nmode = "grid"\nfigures = false\noutputs = "summary"\n'
+                     '[grid]\n"load.force_scale" = [1.0, 2.0]\n')
+    run_batch(str(sweep), tmp_path / "b", jobs=1)
+    exp.write_text(exp.read_text().replace("100.0", "3000.0"))
+    with pytest.raises(UserError, match=r"c.toml changed since this batch began"):
+        run_batch(str(sweep), tmp_path / "b", jobs=1)

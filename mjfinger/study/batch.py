@@ -61,7 +61,7 @@ from mjfinger.io.frames import frames_csv_problem, summary_problem
 from mjfinger.io.outdir import MARKER, atomic_path, check_out_dir, claim_lock, clean_stale_cases, write_file_atomic
 from mjfinger.output.plots import write_sweep_figure
 from mjfinger.output.results import write_results
-from mjfinger.study.docgen import inputs_hash
+from mjfinger.study.docgen import file_digests, inputs_hash
 from mjfinger.study.findings import FINDINGS, study_columns
 from mjfinger.study.processes import check_jobs, ignore_interrupts, map_processes, sigterm_as_interrupt
 
@@ -340,7 +340,8 @@ def run_batch(sweep_path: str, out: Path, *, jobs: int = 1, engine: str = "local
     _check_case_domains(first.params, keys, cases, str(path))
     plan = {"sweep": str(path), "target": target, "keys": keys, "cases": cases, "seed": meta.get("seed", 0),
             "mode": meta.get("mode", "grid"), "samples": meta.get("samples"), "ranges": info.get("ranges"),
-            "inputs_sha256": inputs_hash()}  # the code and data the cases are computed with (mjfinger.study.docgen)
+            "inputs_sha256": inputs_hash(),  # the code and data the cases are computed with (mjfinger.study.docgen)
+            "input_files_sha256": file_digests([path, *first.inputs])}  # the user's sweep, experiment and trajectory
     handlers = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM))
     try:
         with claimed_batch_dir(Path(out), plan, inputs=[path, *first.inputs]) as out_dir:
@@ -388,6 +389,11 @@ def claimed_batch_dir(out: Path, plan: dict, *, inputs) -> Iterator[Path]:
                                 "another folder") from None
             if old.get("cases") != plan["cases"] or old.get("target") != plan["target"]:
                 raise UserError(f"--out {out}: holds a different sweep (batch.json); choose another folder to start a new one")
+            changed = [f for f, h in (old.get("input_files_sha256") or {}).items()
+                       if plan["input_files_sha256"].get(f) != h]
+            if changed:  # the cases done were computed from other settings than those still to run
+                raise UserError(f"--out {out}: {changed[0]} changed since this batch began (batch.json input_files_sha256); "
+                                "a resume would mix cases of two settings - start the sweep in another folder")
             if old.get("inputs_sha256") != plan["inputs_sha256"]:  # resumed under other code or data
                 plan = {**plan, "inputs_sha256": "mixed"}
         if not (out / MARKER).exists():

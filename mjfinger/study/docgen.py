@@ -113,6 +113,17 @@ def _cached_digests(items: list[tuple[str, bytes]]) -> list[str]:
     return out
 
 
+def file_digests(paths) -> dict[str, str]:
+    """{resolved path: sha256 of its bytes} of a user's input files (a batch's sweep,
+    experiment chain and trajectory: a resume refuses when one changed)."""
+    out = {}
+    for p in paths:
+        p = Path(p).resolve()
+        with contextlib.suppress(OSError):
+            out[str(p)] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return out
+
+
 def inputs_hash(root: Path | None = None) -> str:
     """sha256 over the code and data that decide a generated doc's numbers (module doc),
     of this package or of the source checkout at `root`."""
