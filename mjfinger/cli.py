@@ -302,7 +302,7 @@ def cmd_capability(args: argparse.Namespace) -> int:
     direction = parse_direction(args.direction) if args.direction else None
     out = None
     if args.out:
-        out = check_out_dir(args.out, args.force)  # before any work
+        out = check_out_dir(args.out, args.force, kind="capability")  # before any work
 
     sets = parse_sets(args.set)
     params = load_defaults().with_overrides(sets)

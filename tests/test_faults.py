@@ -502,3 +502,20 @@ def test_a_removed_model_mjb_is_named_not_replaced_by_model_xml(run_dir, tmp_pat
     (d / "model.mjb").unlink()
     code, err = run_cli(capsys, "replay", d)
     assert_one_error(code, err, "model.mjb: missing, though the run wrote it")
+
+
+@pytest.mark.parametrize("sets,fragment", [
+    (["--set", "model.max_activation=0.01"], "frame status 'infeasible'; only a fully solved run is exported"),
+    (["--set", "model.moment_arm_source=fixed"], "model.moment_arm_source = fixed; the .osim carries the MJCF routes"),
+])
+def test_export_refuses_a_run_it_cannot_carry(tmp_path, capsys, sets, fragment):
+    """Unsolved frames were exported as rows of nan (and bare NaN in export.json), a
+    fixed-arm run through the MJCF paths (its DIP moment 50% off): exit 0 both."""
+    out = tmp_path / "run"
+    code = main(["run", "pinch", "--out", str(out), "--no-video", "--set", "trajectory.duration_s=0.06",
+                 "--set", "trajectory.move_start_s=0.01", "--set", "trajectory.move_end_s=0.05", *sets])
+    assert code in (0, 3)
+    capsys.readouterr()
+    code, err = run_cli(capsys, "export", "opensim", out)
+    assert_one_error(code, err, fragment)
+    assert not (out / "opensim").exists()

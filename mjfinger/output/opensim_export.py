@@ -460,6 +460,14 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
     if out.is_dir():  # a rerun replaces the export's own files: anything else there is a user's
         refuse_foreign(sorted(p for p in out.rglob("*") if not p.is_dir()), "export opensim")
     params = run_parameters(summary, "export opensim")
+    if np.any(fr["status"] != "ok"):  # an unsolved frame's forces are nan: OpenSim would read them as a result
+        bad = int(np.argmax(fr["status"] != "ok"))
+        raise UserError(f"export opensim: {run_dir / 'frames.csv'} line {bad + 2}: frame status '{fr['status'][bad]}'; "
+                        "only a fully solved run is exported (rerun it as its error advised)")
+    if params.value("model.moment_arm_source") != "mujoco":  # the .osim paths are the MJCF routes
+        raise UserError(f"export opensim: {run_dir} was run with model.moment_arm_source = "
+                        f"{params.value('model.moment_arm_source')}; the .osim carries the MJCF routes, whose moment "
+                        "arms are not that run's - export a run of the default source (mujoco)")
     t = fr["t_s"]
     q = np.radians(column_block(fr, "q_deg"))
     tip = column_block(fr, "tip")
