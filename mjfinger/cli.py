@@ -22,7 +22,7 @@ from mjfinger.config.experiment import load_experiment
 from mjfinger.core.assets import source_root
 from mjfinger.core.errors import ArgumentParser, UserError
 from mjfinger.core.params import load_defaults, parse_sets, plain_float, plain_int
-from mjfinger.core.progress import StageProgress
+from mjfinger.core.progress import StageProgress, outputs_outlive_their_reader
 from mjfinger.core.status import FrameStatus
 from mjfinger.dynamics import capability
 from mjfinger.dynamics.pipeline import MAX_THREADS, iter_pipeline
@@ -520,6 +520,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv), _value_options(parser))
     debug = "--debug" in argv
     _sigterm_like_ctrl_c()
+    outputs_outlive_their_reader()  # `mjfinger run ... | head -1` must not end the run
     try:
         args = parser.parse_args(argv)
         func: Callable[[argparse.Namespace], int] = args.func

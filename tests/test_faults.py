@@ -519,3 +519,19 @@ def test_export_refuses_a_run_it_cannot_carry(tmp_path, capsys, sets, fragment):
     code, err = run_cli(capsys, "export", "opensim", out)
     assert_one_error(code, err, fragment)
     assert not (out / "opensim").exists()
+
+
+@pytest.mark.parametrize("extra,rc", [([], 0), (["--set", "model.max_activation=0.01"], 3)])
+def test_a_reader_that_leaves_does_not_end_the_run(tmp_path, extra, rc):
+    """`mjfinger run ... 2>&1 | head -1`: the first progress line after head left raised a
+    broken pipe, taken for `| head` on stdout: exit 0, and no results folder. The run goes
+    on, writes its folder and ends with its own status (3: unsolved frames)."""
+    out = tmp_path / "run"
+    p = subprocess.Popen([sys.executable, "-m", "mjfinger", "run", "pinch", "--out", str(out), "--no-video",
+                          "--set", "trajectory.duration_s=0.06", "--set", "trajectory.move_start_s=0.01",
+                          "--set", "trajectory.move_end_s=0.05", *extra],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    assert p.stdout.readline()  # like head -1: one line, then the reader is gone
+    p.stdout.close()
+    assert p.wait(timeout=300) == rc
+    assert (out / "frames.csv").is_file() and (out / "summary.json").is_file()

@@ -7,6 +7,7 @@ one when it ends, with its count and time, so a log shows where a run spends its
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -52,3 +53,43 @@ class StageProgress:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+class _ReaderMayLeave:
+    """A text stream whose reader may go away (`mjfinger run ... 2>&1 | head -1`): on a
+    broken pipe its file descriptor is pointed at /dev/null, so the command goes on and
+    ends with its own exit status. Before, the first progress line after the reader left
+    ended the command: exit 0, and no results."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return self._stream.write(text)
+        except BrokenPipeError:
+            self._to_devnull()
+            return len(text)
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except BrokenPipeError:
+            self._to_devnull()
+
+    def _to_devnull(self) -> None:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, self._stream.fileno())
+        os.close(devnull)
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+def outputs_outlive_their_reader() -> None:
+    """Make the process's own stdout and stderr survive a reader that leaves (a pipe into
+    `head`): output goes on into /dev/null, the work and its exit status are kept."""
+    if sys.stdout is sys.__stdout__ and sys.stdout is not None:
+        sys.stdout = _ReaderMayLeave(sys.stdout)
+    if sys.stderr is sys.__stderr__ and sys.stderr is not None:
+        sys.stderr = _ReaderMayLeave(sys.stderr)
