@@ -81,8 +81,9 @@ def test_a_generator_writes_atomically_with_provenance_and_never_through_a_link(
     text = out.read_text()
     assert text.startswith("# Moment arms") and text.splitlines()[1].startswith("<!-- generated: ")
     assert docgen.provenance(out)["inputs_sha256"] == docgen.inputs_hash()
-    assert (tmp_path / "moment_arms.png").stat().st_size > 10000
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["ma.md", "moment_arms.png"]  # no temporary left
+    assert (tmp_path / "ma.moment_arms.png").stat().st_size > 10000  # a report of its own names its figure after itself
+    assert "](ma.moment_arms.png)" in text
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ma.md", "ma.moment_arms.png"]  # no temporary left
     victim = tmp_path / "victim.md"
     victim.write_text("mine")
     link = tmp_path / "link.md"
