@@ -21,7 +21,7 @@ from mjfinger.config.effects import capability_reason
 from mjfinger.config.experiment import load_experiment
 from mjfinger.core.assets import source_root
 from mjfinger.core.errors import ArgumentParser, UserError
-from mjfinger.core.params import load_defaults, parse_sets, plain_float, plain_int
+from mjfinger.core.params import load_defaults, parse_sets, plain_count, plain_float, plain_int, plain_seed
 from mjfinger.core.progress import StageProgress, outputs_outlive_their_reader
 from mjfinger.core.status import FrameStatus
 from mjfinger.dynamics import capability
@@ -423,7 +423,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--check", action="store_true", help="only report the fit error per tendon and joint (JSON)")
     p.add_argument("--source", choices=("mujoco", "fixed"), default="mujoco",
                    help="with --check: which MJCF model to report on (default: the spatial tendons)")
-    p.add_argument("--starts", type=plain_int, default=None, help="random starts per fitted crossing (default 3 after the "
+    p.add_argument("--starts", type=plain_count, default=None, help="random starts per fitted crossing (default 3 after the "
                    "first start from the current routing, 48 with --excursions-only or without a routing; the hard "
                    "crossings get 4x)")
     p.add_argument("--anatomical", action="store_true",
@@ -433,7 +433,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--excursions-only", action="store_true",
                    help="fit to the excursions alone, without the anatomy (the routes of an excursion fit alone; "
                         "`--check` then fails the anatomy targets)")
-    p.add_argument("--seed", type=plain_int, default=0, help="random seed of the multi-start fit (default 0)")
+    p.add_argument("--seed", type=plain_seed, default=0, help="random seed of the multi-start fit (default 0)")
     p.add_argument("--only", metavar="CROSSINGS", help="refit only these crossings (comma-separated, e.g. UI.mp_flex), keep the rest")
     p.add_argument("--moment-arm-data", choices=moment_arm_data.CHOICES, default="table2",
                    help="fit (or check) the routes against Table 2 (models/index_finger.xml), against "

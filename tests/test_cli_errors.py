@@ -63,9 +63,15 @@ def test_missing_trajectory_and_out_is_a_file(tmp_path):
     (["fit-tendons", "--anatomical", "--excursions-only"], "exclude each other"),
     (["frobnicate"], "invalid choice"),
     (["run", "pinch", "--out", "OUT", "--set", "=3"], "empty key"),
+    (["fit-tendons", "--seed", "-1", "--only", "UI.mp_flex"], "a seed is a whole number >= 0"),  # numpy's ValueError
+    (["fit-tendons", "--starts", "-1", "--only", "UI.mp_flex"], "expected a whole number >= 1"),  # an AssertionError
+    (["batch", "SWEEP_SEED", "--out", "OUT"], "seed = -5; expected a whole number >= 0"),
 ])
 def test_bad_commands(tmp_path, args, fragment):
-    args = [a.replace("NODIR", str(tmp_path / "nodir")).replace("OUT", str(tmp_path / "out")) for a in args]
+    sweep = tmp_path / "seed.toml"
+    sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "random"\nsamples = 2\nseed = -5\n[random]\n"model.K_N_per_m" = [0.0, 5000.0]\n')
+    args = [a.replace("NODIR", str(tmp_path / "nodir")).replace("OUT", str(tmp_path / "out")).replace("SWEEP_SEED", str(sweep))
+            for a in args]
     rc, _, err = cli(*args)
     assert_user_error(rc, err, fragment)
 

@@ -287,6 +287,23 @@ def plain_int(text: str) -> int:
     return int(text)
 
 
+def plain_seed(text: str) -> int:
+    """An argparse type: a random seed, a whole number >= 0 (numpy's generators refuse
+    a negative one with a ValueError deep inside)."""
+    value = plain_int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: a seed is a whole number >= 0")
+    return value
+
+
+def plain_count(text: str) -> int:
+    """An argparse type: a count of at least 1 (starts, samples)."""
+    value = plain_int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= 1")
+    return value
+
+
 def _parse_text(text: str) -> Any:
     if _nesting(text) > MAX_TOML_DEPTH:
         raise ParameterError(f"--set value nested more than {MAX_TOML_DEPTH} deep: {text[:40]!r}...")

@@ -145,8 +145,8 @@ def plan_cases(sweep: dict, origin: str, info: dict | None = None, *, max_cases:
         if not isinstance(n, int) or n < 1:
             raise InputFileError(f"{origin}: [sweep] samples must be a positive integer for mode = '{mode}'")
         seed = meta.get("seed", 0)
-        if not isinstance(seed, int):
-            raise InputFileError(f"{origin}: [sweep] seed must be an integer")
+        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+            raise InputFileError(f"{origin}: [sweep] seed = {seed!r}; expected a whole number >= 0")
         if mode == "random" or (mode in ("sobol", "morris") and sweep.get("random")):
             ranges = sweep.get("random", {})
             if not ranges:

@@ -41,6 +41,7 @@ from pathlib import Path
 from mjfinger import __version__
 from mjfinger.core.assets import DATA_DIR, EXPERIMENTS_DIR, MODELS_DIR, PACKAGE_DIR, SOURCE_ROOT, cache_dir, source_root
 from mjfinger.core.errors import ArgumentParser, UserError
+from mjfinger.core.progress import outputs_outlive_their_reader
 from mjfinger.io.outdir import write_file_atomic
 
 REPO = SOURCE_ROOT or PACKAGE_DIR.parent  # the source checkout (an installed package has no docs to write)
@@ -182,6 +183,7 @@ def run(argv: Sequence[str] | None, ap: argparse.ArgumentParser, doc: str, comma
     """Parse argv, build the doc (build(args, figure_dir) -> markdown; figure_dir is None
     when not writing, else a fresh folder for its figures) and print or write it.
     Returns the exit status; a UserError is one `error:` line, exit 2."""
+    outputs_outlive_their_reader()  # `python -m mjfinger.scorecard --readings | head -1`: no traceback
     try:
         args = ap.parse_args(argv)
         if args.write and (why := refuse_write(args)):

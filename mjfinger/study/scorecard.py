@@ -25,7 +25,7 @@ import numpy as np
 from mjfinger import __version__
 from mjfinger.config.experiment import load_experiment
 from mjfinger.core.errors import UserError
-from mjfinger.core.params import load_defaults, parse_sets, plain_int
+from mjfinger.core.params import load_defaults, parse_sets, plain_int, plain_seed
 from mjfinger.output.plots import finish_figure, pyplot, wrap_title
 from mjfinger.study import docgen, grading
 from mjfinger.study.findings import FINDINGS, UNSCORED
@@ -473,7 +473,7 @@ def main(argv=None) -> int:
                     f"{QUICK_SAMPLES} with --quick)")
     ap.add_argument("--set", action="append", metavar="KEY=VALUE", help="re-score with this parameter or reading set on "
                     "top of every reading and sample (repeatable); printed, never written over the doc")
-    ap.add_argument("--seed", type=plain_int, default=0, help="seed of the calibration search (default 0)")
+    ap.add_argument("--seed", type=plain_seed, default=0, help="seed of the calibration search (default 0)")
     ap.add_argument("--jobs", type=plain_int, default=None, help="processes for the readings and the uncertainty samples "
                     "(default: the usable cores; the report is the same for any number)")
     ap.add_argument("--json", action="store_true", help="print the JSON report on stdout instead of the markdown")
