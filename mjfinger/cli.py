@@ -249,9 +249,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_render(args: argparse.Namespace) -> int:
     run_dir = check_run_folder(Path(args.dir), "render", ("frames.csv", "model.xml"))
-    out = render.check_video_path(Path(args.out) if args.out else run_dir / "video.mp4")  # before any work
+    out = render.check_video_path(Path(args.out) if args.out else run_dir / "video.mp4", force=args.force)  # before any work
     summary = read_json(Path(args.summary) if args.summary else run_dir / "summary.json", "summary.json")
-    msg = render.render_run(run_dir, out, summary=summary, show_progress=True)
+    msg = render.render_run(run_dir, out, summary=summary, show_progress=True, force=args.force)
     if not out.exists():  # no OpenGL: the message says why
         _say(msg)
         return EXIT_NOT_OBTAINED
@@ -505,6 +505,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("render", help="off-screen video of a run")
     p.add_argument("dir", help="results folder of `mjfinger run`")
     p.add_argument("--out", metavar="FILE.mp4", help="video file (default DIR/video.mp4)")
+    p.add_argument("--force", action="store_true", help="replace the file at --out even if mjfinger did not record it as its own")
     p.add_argument("--summary", help=argparse.SUPPRESS)
     p.set_defaults(func=cmd_render)
 

@@ -229,3 +229,13 @@ def test_a_report_never_replaces_a_users_file(tmp_path, batch_dir, name, content
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 2 and fragment in one_error(p.stderr), p.stderr
     assert target.read_text() == content
+
+
+def test_render_force_replaces_a_named_file_and_only_then(tmp_path, run_dir):
+    """A standalone video (outside a results folder) is not recorded as mjfinger's, so a
+    second render to it is refused, with --force as the way to replace it."""
+    out = tmp_path / "clip.mp4"
+    assert cli("render", str(run_dir), "--out", str(out))[0] == 0
+    rc, _, err = cli("render", str(run_dir), "--out", str(out))
+    assert rc == 2 and "pass --force to replace it" in one_error(err)
+    assert cli("render", str(run_dir), "--out", str(out), "--force")[0] == 0

@@ -116,7 +116,7 @@ def written_by_us(path: Path) -> bool:
     return False
 
 
-def refuse_foreign(paths: Iterable[Path | str], what: str) -> None:
+def refuse_foreign(paths: Iterable[Path | str], what: str, *, way_out: str = "move it away or choose another path") -> None:
     """Before any work: a file that a command would replace must be one mjfinger wrote
     (written_by_us); a user's own file there is never overwritten (UserError naming it)."""
     for path in map(Path, paths):
@@ -124,7 +124,7 @@ def refuse_foreign(paths: Iterable[Path | str], what: str) -> None:
             raise UserError(f"{what}: {path} is a symbolic link; mjfinger does not write through links in a results folder")
         if path.exists() and not written_by_us(path):
             raise UserError(f"{what}: {path} exists and is not a file mjfinger recorded as its own (in a results folder's "
-                            "manifest), so it is not replaced; move it away or choose another path")
+                            f"manifest), so it is not replaced; {way_out}")
 
 
 def _foreign(out: Path, marker: dict) -> list[str]:

@@ -358,9 +358,10 @@ def _render_here(run_dir: Path, out: Path, summary: dict, *, show_progress: bool
 VIDEO_SUFFIXES = (".mp4",)
 
 
-def check_video_path(out: Path | str) -> Path:
+def check_video_path(out: Path | str, *, force: bool = False) -> Path:
     """The video file to write, checked before any work: an .mp4 in an existing folder,
-    not a symlink (UserError otherwise)."""
+    not a symlink, and not a file of the user's unless `force` (`render --force`: the
+    user names a file to replace) (UserError otherwise)."""
     out = Path(out)
     if out.suffix.lower() not in VIDEO_SUFFIXES:
         raise UserError(f"--out {out}: expected a file ending {' or '.join(VIDEO_SUFFIXES)} (H.264 video)")
@@ -368,15 +369,17 @@ def check_video_path(out: Path | str) -> Path:
         raise UserError(f"--out {out}: exists and is not a plain file")
     if not out.parent.is_dir():
         raise UserError(f"--out {out}: folder {out.parent} does not exist")
-    refuse_foreign([out], "render")  # a video of the run's own, or a new file: never a user's file
+    if not force:
+        refuse_foreign([out], "render", way_out="move it away, choose another path, or pass --force to replace it")
     return out
 
 
-def render_run(run_dir: Path, out: Path, *, summary: dict | None = None, show_progress: bool = False) -> str:
+def render_run(run_dir: Path, out: Path, *, summary: dict | None = None, show_progress: bool = False,
+               force: bool = False) -> str:
     """Write `out` (mp4) for the run in run_dir; returns a one-line report naming the
     file. Never raises for a missing GL backend: the report says the video was skipped
     and why."""
-    run_dir, out = Path(run_dir), check_video_path(out)
+    run_dir, out = Path(run_dir), check_video_path(out, force=force)
     if summary is None:
         summary = read_json(run_dir / "summary.json", "summary.json")
     backend = os.environ.get("MUJOCO_GL", "")
