@@ -535,3 +535,11 @@ def test_a_reader_that_leaves_does_not_end_the_run(tmp_path, extra, rc):
     p.stdout.close()
     assert p.wait(timeout=300) == rc
     assert (out / "frames.csv").is_file() and (out / "summary.json").is_file()
+
+
+def test_a_bench_comparison_with_no_timing_is_refused_before_timing(tmp_path, capsys):
+    old = tmp_path / "old.json"
+    old.write_text("{}")
+    code, err = run_cli(capsys, "bench", "--compare", old)
+    assert_one_error(code, err, "holds no timing figure")
+    assert err.strip().count("\n") == 0, err

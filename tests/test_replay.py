@@ -166,3 +166,19 @@ def test_range_of_motion_names_the_first_joint_beyond_its_range():
     rom = range_of_motion(m, np.arange(5) * 0.01, q)
     assert rom["left"] and rom["joint"] == JOINTS[2] and rom["t_s"] == 0.03
     assert abs(rom["angle_deg"] - (lo[2] - 2.0)) < 1e-9 and abs(rom["beyond_max_deg"] - 5.0) < 1e-9
+
+
+def test_a_feedback_too_fast_for_the_step_says_so(tmp_path):
+    """At 4 ms frames a 60 Hz loop has w h = 1.5: the discrete loop itself diverges, and
+    the advice ('--feedback 60') was the command that failed. The message names the bound,
+    and a bandwidth under it runs to the end (how well it tracks at such steps is its metrics')."""
+    from mjfinger.core.errors import ReplayDiverged
+
+    rows = "".join(f"{k * 0.004:.3f},{20 + 0.4 * k:.4f},0,{20 + 0.4 * k:.4f},20\n" for k in range(51))
+    csv = tmp_path / "dt4.csv"
+    csv.write_text("t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg\n" + rows)
+    out = tmp_path / "run"
+    write_results(run_pipeline(load_experiment(str(csv))), out, video=False, figures=False)
+    with pytest.raises(ReplayDiverged, match=r"w h = 1.5 > 1, unstable itself; try --feedback 39 or below"):
+        replay(out, feedback_hz=60.0, stability=False)
+    assert np.isfinite(replay(out, feedback_hz=39.0, stability=False).metrics["max_deg"])

@@ -178,3 +178,20 @@ def test_two_reports_in_one_folder_keep_their_own_figures(tmp_path, capsys):
         assert f"]({name}.sensitivity.png)" in (tmp_path / f"{name}.md").read_text()
         assert (tmp_path / f"{name}.sensitivity.png").stat().st_size > 1000
     assert not (tmp_path / "sensitivity.png").exists()
+
+
+def test_a_batch_over_words_is_not_called_damaged(tmp_path, capsys):
+    """A grid over load.direction (words) was refused as 'the file is damaged - rerun the
+    batch', a loop: the batch is whole, its key just is not a number."""
+    from mjfinger.study.batch import run_batch
+    from mjfinger.study.sensitivity import main
+
+    sweep = tmp_path / "w.toml"
+    sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "grid"\nfigures = false\noutputs = "summary"\n'
+                     '[grid]\n"load.direction" = ["vertical", "pad_normal"]\n"load.force_scale" = [1.0, 2.0]\n'
+                     '[set]\n"trajectory.duration_s" = 0.06\n"trajectory.move_start_s" = 0.01\n"trajectory.move_end_s" = 0.05\n')
+    run_batch(str(sweep), tmp_path / "b", jobs=1)
+    capsys.readouterr()
+    assert main([str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err
+    assert "load.direction takes values that are not numbers" in err and "damaged" not in err

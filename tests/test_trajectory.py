@@ -191,3 +191,12 @@ def test_a_utf16_file_is_named(tmp_path):
     p.write_bytes("t_s,mp_flex_deg\n".encode("utf-16"))
     with pytest.raises(InputFileError, match="UTF"):
         read_csv(p, rom_rad=ROM)
+
+
+@pytest.mark.parametrize("dt,digits", [(0.1, 1), (1e-5, 5)])
+def test_a_frame_interval_at_the_domain_bound_is_accepted(tmp_path, dt, digits):
+    """0.1 s steps written as 0.0, 0.1, 0.2, ... differ from 0.1 in the last bits: they were
+    refused as 'outside [1e-05, 0.1] s; it looks like milliseconds'."""
+    rows = "\n".join(f"{k * dt:.{digits}f},{20 + 0.01 * k:.4f},0,{20 + 0.01 * k:.4f},20" for k in range(40))
+    tr = read_csv(write(tmp_path, HEADER + "\n" + rows), rom_rad=ROM)
+    assert len(tr.t) >= 40 and abs(float(np.median(np.diff(tr.t))) - dt) < 1e-9 * dt + 1e-15

@@ -238,10 +238,17 @@ def _equivalent_arms(summary: dict, finger: Finger):
     return lambda q: fn(q[None])[1][0]
 
 
-def _diverged(k: int, t: np.ndarray, *, bad_acc: bool = False, open_loop: bool = True) -> ReplayDiverged:
+def _diverged(k: int, t: np.ndarray, *, bad_acc: bool = False, open_loop: bool = True, feedback_hz: float = 0.0,
+              h: float = 0.0) -> ReplayDiverged:
+    # a feedback loop of bandwidth w sampled every h is itself unstable once w h passes ~1
+    # (a 4 ms trial at 60 Hz: w h = 1.5): then the hint is a lower bandwidth, not more of it
+    wh = 2 * np.pi * feedback_hz * h
     return ReplayDiverged(f"replay: the simulation diverged at frame {k} (t = {t[k]:.4f} s)"
                           + (": MuJoCo reported bad accelerations" if bad_acc else "")
-                          + (" - open loop this finger is unstable; try --feedback 60" if open_loop else ""), float(t[k]))
+                          + (" - open loop this finger is unstable; try --feedback 60" if open_loop else "")
+                          + (f" - at the run's step of {1e3 * h:.3g} ms a {feedback_hz:g} Hz loop has w h = {wh:.2g} > 1, "
+                             f"unstable itself; try --feedback {np.floor(1 / (2 * np.pi * h)):.0f} or below"
+                             if wh > 1 else ""), float(t[k]))
 
 
 def _step_through(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: Path, *, activation, feedback_hz: float,
@@ -265,7 +272,7 @@ def _step_through(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: P
         # non-finite state or an angle a turn away is a divergence, never a result
         bad_acc = d.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number > 0
         if bad_acc or not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))) or np.max(np.abs(q - q_ref[k])) > DIVERGED_RAD:
-            raise _diverged(k, t, bad_acc=bad_acc, open_loop=not feedback_hz)
+            raise _diverged(k, t, bad_acc=bad_acc, open_loop=not feedback_hz, feedback_hz=feedback_hz, h=m.opt.timestep)
     warned = [name for name, w in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING"
               and d.warning[int(w)].number > 0]
     if warned:  # MuJoCo clamped or reset something: the replay is not of the run's forces

@@ -280,7 +280,9 @@ def _trajectory_from_rows(numbered: list[tuple[int, str]], path: str, *, rom_rad
                              "it looks like milliseconds - give seconds")
     lo, hi = _dt_domain()
     step = float(np.median(dts))
-    if not lo <= step <= hi:  # a trial in milliseconds (0.5 "s" a frame), or one frame a second
+    # a trial in milliseconds (0.5 "s" a frame), or one frame a second; times written in
+    # decimal differ from the bound in the last bits (0.1 s steps read as 0.10000000000000003)
+    if not lo * (1 - 1e-9) <= step <= hi * (1 + 1e-9):
         raise InputFileError(f"{path}: column 't_s': the median frame interval is {step:g} s, outside the domain of "
                              f"trajectory.dt_s [{lo:g}, {hi:g}] s" + ("; it looks like milliseconds - give seconds"
                                                                      if 1e-4 <= step / 1e3 <= hi else ""))

@@ -272,6 +272,8 @@ _FASTER_IF_SMALLER = ("_ms", "capability_polytope_s", "stability_analysis_s")
 def check_timings(old: dict, origin: str) -> None:
     """An earlier run's timing figures (the keys compare reads) must be finite numbers
     >= 0 (or null): a rate of -1 or a string made a ratio of x-56006 'SLOWER' (UserError)."""
+    if not any(k.endswith(_FASTER_IF_LARGER + _FASTER_IF_SMALLER) for k in old):  # refused before minutes of timing
+        raise UserError(f"--compare {origin}: holds no timing figure; expected a JSON that `mjfinger bench --json` wrote")
     for k, v in old.items():
         if v is not None and k.endswith(_FASTER_IF_LARGER + _FASTER_IF_SMALLER) and (  # None: a figure not measured
                 isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0):

@@ -59,6 +59,10 @@ def load_cases(batch_dir: Path, *, only_ok: bool = True):
     if short is not None:
         raise UserError(f"{batch_dir / 'cases.csv'}: line {short + 2} has {'fewer' if None in rows[short].values() else 'more'} "
                         "cells than the header; the file is damaged - rerun the batch into the same folder")
+    words = [k for k in keys if any(plain_float(str(c[k])) is None for c in plan["cases"] if isinstance(c, dict) and k in c)]
+    if words:  # a batch over words or lists (load.direction, alpha_bounds): no damage, nothing to correlate
+        raise UserError(f"{batch_dir}: the swept key {words[0]} takes values that are not numbers (batch.json cases); "
+                        "a sensitivity analysis needs numeric swept keys - sweep a number, or read cases.csv by group")
     for i, r in enumerate(rows):  # the numbers an analysis reads, checked here (never a ValueError later)
         if r["status"] != "ok":
             continue
