@@ -6,12 +6,13 @@ import sys
 import xml.etree.ElementTree as ET
 
 import mujoco
+import numpy as np
 
 from mjfinger import JOINTS, TENDONS
 from mjfinger.config.experiment import load_experiment
 from mjfinger.dynamics.pipeline import run_pipeline
-from mjfinger.model.finger import load_run_model
-from mjfinger.output.opensim_export import export_opensim
+from mjfinger.model.finger import load_model, load_run_model
+from mjfinger.output.opensim_export import export_opensim, osim_xml
 from mjfinger.output.results import write_results
 
 
@@ -33,3 +34,15 @@ def test_export_without_opensim_writes_the_files_and_says_it_did_not_check(tmp_p
         kinds = [m.wrap_type[w] for w in range(m.tendon_adr[tid], m.tendon_adr[tid] + m.tendon_num[tid])]
         assert len(list(a.iter("PathPoint"))) == sum(k == mujoco.mjtWrap.mjWRAP_SITE for k in kinds), t
         assert len(list(a.iter("PathWrap"))) == sum(k == mujoco.mjtWrap.mjWRAP_CYLINDER for k in kinds), t
+
+
+def test_a_default_posture_at_a_limit_lies_inside_the_coordinate_range():
+    """A run at 90 deg (pi/2) exported a clamped coordinate whose default lay 3e-7 rad past
+    its range (the model's 1.570796): OpenSim refuses such a model."""
+    m = load_model("mujoco")
+    root = ET.fromstring(osim_xml(m, q0=np.radians([90.0, 20.0, 100.0, 90.0])).split("\n", 1)[1])
+    coords = root.findall(".//Coordinate")
+    assert len(coords) == 4
+    for c in coords:
+        lo, hi = (float(v) for v in c.find("range").text.split())
+        assert lo <= float(c.find("default_value").text) <= hi, c.get("name")

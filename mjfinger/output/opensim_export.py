@@ -179,7 +179,9 @@ def osim_xml(model: mujoco.MjModel, *, q0: np.ndarray | None = None, optimal_for
         joints.append(
             f'<PinJoint name="{jname}_joint"><socket_parent_frame>{parent}_offset_{jname}</socket_parent_frame>'
             f"<socket_child_frame>{child}_offset_{jname}</socket_child_frame><coordinates>"
-            f'<Coordinate name="{jname}"><default_value>{float(q0[JOINTS.index(jname)])!r}</default_value>'
+            # a posture at a limit (90 deg) lies 3e-7 rad past the model's rounded range (1.570796): kept inside
+            f'<Coordinate name="{jname}"><default_value>{float(np.clip(q0[JOINTS.index(jname)], *m.jnt_range[j]))!r}'
+            '</default_value>'
             f"<range>{_v(m.jnt_range[j])}</range><clamped>true</clamped></Coordinate></coordinates><frames>"
             + frame(f"{parent}_offset_{jname}", f"/bodyset/{parent}", m.body_pos[b] + Rb @ m.jnt_pos[j], Rb @ R_a)
             + frame(f"{child}_offset_{jname}", f"/bodyset/{child}", m.jnt_pos[j], R_a) + "</frames></PinJoint>")
