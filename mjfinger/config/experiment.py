@@ -260,7 +260,8 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
         raise UserError(f"run: target {target!r} is not a built-in experiment ({', '.join(BUILTIN)}), a .toml experiment file, "
                         "a .csv trajectory or an OpenSim .mot/.sto motion")
 
-    if "load.force_scale" in overrides or "load.force_scale" in entries:
+    # a file's scale left idle by the user's --set load.kind=none is the user's choice of this run
+    if "load.force_scale" in overrides or ("load.force_scale" in entries and "load.kind" not in overrides):
         _check_there_is_a_load(params, traj, "--set" if "load.force_scale" in overrides else origin)
     params = moment_arm_data.apply(params, set(overrides) | set(entries))  # measured / evidence coefficients as overrides
     check_posture(traj.q, params, what=origin)
