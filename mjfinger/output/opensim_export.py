@@ -173,15 +173,13 @@ def osim_xml(model: mujoco.MjModel, *, q0: np.ndarray | None = None, optimal_for
         jname = name(mujoco.mjtObj.mjOBJ_JOINT, j)
         Rb = _quat_to_mat(m.body_quat[b])
         # a PinJoint turns about the z axis of its frames: both frames carry R_a, which takes
-        # z onto the MuJoCo hinge axis, so the child turns about that axis by the coordinate
-        # (same sign), about the joint's point
+        # z onto the MuJoCo hinge axis, so the child turns about that axis by the coordinate (same sign),
+        # about the joint's point; the default posture clipped into the range (90 deg > the rounded 1.570796)
         R_a = _z_onto(np.asarray(m.jnt_axis[j], dtype=float))
         joints.append(
             f'<PinJoint name="{jname}_joint"><socket_parent_frame>{parent}_offset_{jname}</socket_parent_frame>'
             f"<socket_child_frame>{child}_offset_{jname}</socket_child_frame><coordinates>"
-            # a posture at a limit (90 deg) lies 3e-7 rad past the model's rounded range (1.570796): kept inside
-            f'<Coordinate name="{jname}"><default_value>{float(np.clip(q0[JOINTS.index(jname)], *m.jnt_range[j]))!r}'
-            '</default_value>'
+            f'<Coordinate name="{jname}"><default_value>{float(np.clip(q0[JOINTS.index(jname)], *m.jnt_range[j]))!r}</default_value>'
             f"<range>{_v(m.jnt_range[j])}</range><clamped>true</clamped></Coordinate></coordinates><frames>"
             + frame(f"{parent}_offset_{jname}", f"/bodyset/{parent}", m.body_pos[b] + Rb @ m.jnt_pos[j], Rb @ R_a)
             + frame(f"{child}_offset_{jname}", f"/bodyset/{child}", m.jnt_pos[j], R_a) + "</frames></PinJoint>")
@@ -464,12 +462,10 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
     params = run_parameters(summary, "export opensim")
     if np.any(fr["status"] != "ok"):  # an unsolved frame's forces are nan: OpenSim would read them as a result
         bad = int(np.argmax(fr["status"] != "ok"))
-        raise UserError(f"export opensim: {run_dir / 'frames.csv'} line {bad + 2}: frame status '{fr['status'][bad]}'; "
-                        "only a fully solved run is exported (rerun it as its error advised)")
-    if params.value("model.moment_arm_source") != "mujoco":  # the .osim paths are the MJCF routes
-        raise UserError(f"export opensim: {run_dir} was run with model.moment_arm_source = "
-                        f"{params.value('model.moment_arm_source')}; the .osim carries the MJCF routes, whose moment "
-                        "arms are not that run's - export a run of the default source (mujoco)")
+        raise UserError(f"export opensim: {run_dir / 'frames.csv'} line {bad + 2}: frame status '{fr['status'][bad]}'; only a fully solved run is exported")
+    if (source := params.value("model.moment_arm_source")) != "mujoco":  # the .osim paths are the MJCF routes
+        raise UserError(f"export opensim: {run_dir} was run with model.moment_arm_source = {source}; the .osim carries "
+                        "the MJCF routes, whose moment arms are not that run's - export a run of the default source (mujoco)")
     t = fr["t_s"]
     q = np.radians(column_block(fr, "q_deg"))
     tip = column_block(fr, "tip")
