@@ -75,7 +75,7 @@ def test_a_sobol_sweep_runs_lean_and_is_analysed(tmp_path):
     assert main([str(tmp_path / "b"), "--write", "--out", str(tmp_path / "sens.md")]) == 0
     text = (tmp_path / "sens.md").read_text()
     assert "Sobol' indices" in text and "model.K_N_per_m" in text
-    assert (tmp_path / "sensitivity.png").exists() and text.splitlines()[1].startswith("<!-- generated: ")
+    assert (tmp_path / "sens.sensitivity.png").exists() and text.splitlines()[1].startswith("<!-- generated: ")
 
 
 def test_the_committed_sensitivity_doc_is_written_only_from_the_full_sweep(tmp_path, capsys):

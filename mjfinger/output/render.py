@@ -296,8 +296,8 @@ def _interruptible(writer) -> Iterator:
     writer.__enter__()
     proc = writer._proc  # mediapy's ffmpeg process: its exit status tells a kill from a failure
 
-    def killed() -> bool:
-        return proc is not None and (proc.poll() or 0) in (-signal.SIGINT, -signal.SIGTERM)
+    def killed() -> bool:  # by the signal, or ffmpeg's own exit on one ("Exiting normally, received signal": 255)
+        return proc is not None and (proc.poll() or 0) in (-signal.SIGINT, -signal.SIGTERM, 255)
 
     try:
         yield writer
