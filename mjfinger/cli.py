@@ -125,8 +125,9 @@ def cmd_fit_tendons(args: argparse.Namespace) -> int:
             raise UserError(f"--moment-arm-data {data}: the fixed-tendon model has no {data} variant; drop --source fixed")
         params = moment_arm_data.apply(params.with_overrides({"model.moment_arm_data": data}, origin="fit-tendons"))
     spatial = spatial_key(data)
-    if args.check and args.only:  # the check reports every crossing: --only would be ignored
-        raise UserError("fit-tendons: --only chooses the crossings a refit changes; --check reports every crossing - drop one")
+    if args.check and (idle := next((o for o, v in (("--only", args.only), ("--starts", args.starts), ("--seed", args.seed),
+                                                     ("--excursions-only", args.excursions_only)) if v), None)):
+        raise UserError(f"fit-tendons: {idle} sets a refit; --check only measures the routes as they are - drop one")
     if not args.check:
         source_root("fit-tendons (a refit)")  # it rewrites models/: a source checkout's, never an installed package's
         only = None

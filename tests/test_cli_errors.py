@@ -66,12 +66,17 @@ def test_missing_trajectory_and_out_is_a_file(tmp_path):
     (["fit-tendons", "--seed", "-1", "--only", "UI.mp_flex"], "a seed is a whole number >= 0"),  # numpy's ValueError
     (["fit-tendons", "--starts", "-1", "--only", "UI.mp_flex"], "expected a whole number >= 1"),  # an AssertionError
     (["batch", "SWEEP_SEED", "--out", "OUT"], "seed = -5; expected a whole number >= 0"),
+    (["batch", "GRID_SEED", "--out", "OUT"], "[sweep] seed is read by the sampled modes, not by mode = 'grid'"),
+    (["fit-tendons", "--check", "--starts", "5"], "--starts sets a refit; --check only measures"),  # ignored before
+    (["fit-tendons", "--check", "--excursions-only"], "--excursions-only sets a refit"),
 ])
 def test_bad_commands(tmp_path, args, fragment):
     sweep = tmp_path / "seed.toml"
     sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "random"\nsamples = 2\nseed = -5\n[random]\n"model.K_N_per_m" = [0.0, 5000.0]\n')
+    grid = tmp_path / "grid.toml"
+    grid.write_text('[sweep]\ntarget = "pinch"\nmode = "grid"\nseed = 3\n[grid]\n"load.force_scale" = [1.0, 2.0]\n')
     args = [a.replace("NODIR", str(tmp_path / "nodir")).replace("OUT", str(tmp_path / "out")).replace("SWEEP_SEED", str(sweep))
-            for a in args]
+            .replace("GRID_SEED", str(grid)) for a in args]
     rc, _, err = cli(*args)
     assert_user_error(rc, err, fragment)
 

@@ -102,3 +102,12 @@ def test_a_scorecard_without_calibration_samples_is_refused(capsys, samples):
     assert main(["--quick", "--json", "--samples", samples]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"error: --samples {samples}: expected a positive number")
+
+
+def test_out_without_write_is_refused_not_ignored(tmp_path, capsys):
+    """--out without --write printed the report and wrote nothing, exit 0."""
+    from mjfinger.study.moment_arms import main
+
+    assert main(["--out", str(tmp_path / "ma.md")]) == 2
+    assert "a report is written only with --write" in capsys.readouterr().err
+    assert not (tmp_path / "ma.md").exists()

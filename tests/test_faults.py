@@ -474,7 +474,7 @@ def test_an_angle_outside_the_range_in_frames_csv_is_a_damaged_file(run_dir, tmp
 def test_check_with_only_is_refused_not_ignored(capsys):
     """--only chooses what a refit changes; with --check it was ignored (exit 0)."""
     code, err = run_cli(capsys, "fit-tendons", "--check", "--only", "XX.yy")
-    assert_one_error(code, err, "--check reports every crossing")
+    assert_one_error(code, err, "--only sets a refit; --check only measures the routes as they are")
 
 
 def test_a_huge_direction_is_normalised_without_overflow(capsys):

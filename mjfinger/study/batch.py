@@ -132,6 +132,8 @@ def plan_cases(sweep: dict, origin: str, info: dict | None = None, *, max_cases:
                                  + " | ".join(f"'{m}'" for m in modes) + "); remove it or change the mode")
     if mode == "grid":
         grid = sweep.get("grid", {})
+        if idle := [k for k in ("samples", "seed") if k in meta]:  # a grid is every combination: nothing is drawn
+            raise InputFileError(f"{origin}: [sweep] {idle[0]} is read by the sampled modes, not by mode = 'grid'; remove it")
         if not grid:
             raise InputFileError(f"{origin}: mode = 'grid' needs a [grid] table of key = [values]")
         for k, v in grid.items():

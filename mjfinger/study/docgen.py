@@ -188,6 +188,8 @@ def run(argv: Sequence[str] | None, ap: argparse.ArgumentParser, doc: str, comma
         args = ap.parse_args(argv)
         if args.write and (why := refuse_write(args)):
             raise UserError(why)
+        if getattr(args, "out", None) and not args.write:  # it would print the report and write nothing
+            raise UserError(f"--out {args.out}: a report is written only with --write; add it, or drop --out for stdout")
         if not args.write:
             print(build(args, None))
             return 0
