@@ -204,7 +204,8 @@ def test_a_key_the_set_table_fixes_is_fixed_in_every_case():
     assert "trajectory.dt_s" not in keys and {c["trajectory.dt_s"] for c in cases} == {"0.0005"}
     for table in ('[grid]\n"load.force_scale" = [1.0, 2.0]\n', '[random]\n"load.force_scale" = [1.0, 2.0]\n'):
         mode = "grid" if "grid" in table else "random"
-        text = f'[sweep]\ntarget = "pinch"\nmode = "{mode}"\nsamples = 2\n{table}[set]\n"load.force_scale" = 1.5\n'
+        samples = "samples = 2\n" if mode == "random" else ""  # a grid draws nothing: samples is refused there
+        text = f'[sweep]\ntarget = "pinch"\nmode = "{mode}"\n{samples}{table}[set]\n"load.force_scale" = 1.5\n'
         with pytest.raises(InputFileError, match=r"s.toml: load.force_scale is both swept .* and fixed \(\[set\]\)"):
             plan_cases(tomllib.loads(text), "s.toml")
 
