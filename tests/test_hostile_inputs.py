@@ -112,8 +112,11 @@ def test_the_same_settings_act_where_they_act(tmp_path, capsys):
     ("[load]\ntarget_force_N = 5\nstiffness_N_per_m = 1\n", "the pulp would be compressed 5e+03 mm"),
     # 3 N x 100 = 300 N: load.force_scale carried the load past the domain its own key enforces
     ("[load]\ntarget_force_N = 3\nforce_scale = 100\n", "load.target_force_N scaled reach 300 N"),
+    # a TOML file has types (a table's quoted value was refused; a bare one ran as 500 N/m)
+    ('[model]\nK_N_per_m = " 5e2 "\n', "'model.K_N_per_m' = ' 5e2 ' is a string; expected a finite number, written without quotes"),
+    ('[solver]\nreserves = "true"\n', "'solver.reserves' = 'true' is a string; expected true or false, written without quotes"),
 ])
-def test_an_unphysical_load_is_refused_not_solved(tmp_path, capsys, body, fragment):
+def test_an_unphysical_or_quoted_value_is_refused_not_solved(tmp_path, capsys, body, fragment):
     code, lines = _with_base(tmp_path, capsys, body)
     assert code == 2 and len(lines) == 1 and fragment in lines[0], lines
     assert not (tmp_path / "r").exists()  # refused before a results folder
@@ -152,13 +155,3 @@ def test_an_unnamed_column_is_said_to_be_one(tmp_path, capsys):
     f.write_text("t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg,\n" + rows)
     assert main(["run", str(f), "--out", str(tmp_path / "r"), "--no-video"]) == 0
     assert "'' (unnamed: a trailing or doubled separator?) not read" in capsys.readouterr().err
-
-
-@pytest.mark.parametrize("body,fragment", [
-    ('[model]\nK_N_per_m = " 5e2 "\n', "'model.K_N_per_m' = ' 5e2 ' is a string; expected a finite number, written without quotes"),
-    ('[solver]\nreserves = "true"\n', "'solver.reserves' = 'true' is a string; expected true or false, written without quotes"),
-])
-def test_a_quoted_number_in_a_file_is_refused(tmp_path, capsys, body, fragment):
-    """A TOML file has types (a table's quoted value was refused; a bare one ran as 500 N/m)."""
-    code, lines = _with_base(tmp_path, capsys, body)
-    assert code == 2 and len(lines) == 1 and fragment in lines[0], lines

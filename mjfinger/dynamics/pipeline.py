@@ -22,7 +22,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from mjfinger import JOINTS
-from mjfinger.config.experiment import Experiment
+from mjfinger.config.experiment import LOAD_DIRECTIONS, Experiment
 from mjfinger.core.errors import InputFileError, UserError
 from mjfinger.core.params import ParameterSet
 from mjfinger.core.status import SOLVED, FrameStatus
@@ -119,7 +119,7 @@ def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[F
             dist = finger.model.body("distal").id
             normal = finger.data.xmat[dist].reshape(3, 3)[:, 2].copy()
         else:
-            raise InputFileError(f"load.direction = {direction!r}; expected vertical or pad_normal")
+            raise InputFileError(f"load.direction = {direction!r}; expected one of {', '.join(LOAD_DIRECTIONS)}")
         # surface point: the pad's lowest point at the final posture, moved into the pad by target/k
         point = c - (probe.pad_radius - target / k) * normal
         fixture = PlateFixture(point=point, normal=normal, stiffness=k, damping=b).scaled(scale)

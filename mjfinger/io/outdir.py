@@ -92,28 +92,32 @@ def write_marker(folder: Path, kind: str, files: Iterable[str] | None = None) ->
                       + "\n", _record=False)
 
 
-def record_written(path: Path) -> None:
-    """Add `path`, just written by mjfinger, to the manifest of the mjfinger folder that
-    holds it (up to three levels up: run/opensim/id_results/x.sto), if any."""
-    path = Path(path)
+def _manifest_holder(path: Path) -> tuple[Path, dict] | None:
+    """The mjfinger folder whose manifest covers `path` (up to three levels up:
+    run/opensim/id_results/x.sto) and its marker, or None."""
     for folder in list(path.parents)[:3]:
         marker = read_marker(folder)
         if marker is not None and isinstance(marker.get("files"), list):
-            rel = path.relative_to(folder).as_posix()
-            if rel not in marker["files"]:
-                write_marker(folder, str(marker.get("kind", "run")), [*marker["files"], rel])
-            return
+            return folder, marker
+    return None
+
+
+def record_written(path: Path) -> None:
+    """Add `path`, just written by mjfinger, to the manifest of the mjfinger folder that
+    holds it (_manifest_holder), if any."""
+    path = Path(path)
+    if (held := _manifest_holder(path)) is not None:
+        folder, marker = held
+        rel = path.relative_to(folder).as_posix()
+        if rel not in marker["files"]:
+            write_marker(folder, str(marker.get("kind", "run")), [*marker["files"], rel])
 
 
 def written_by_us(path: Path) -> bool:
-    """Whether the file `path` is listed in the manifest of the mjfinger folder holding
-    it (up to three levels up, as record_written adds it)."""
+    """Whether the file `path` is listed in the manifest record_written would add it to."""
     path = Path(path)
-    for folder in list(path.parents)[:3]:
-        marker = read_marker(folder)
-        if marker is not None:
-            return isinstance(marker.get("files"), list) and path.relative_to(folder).as_posix() in marker["files"]
-    return False
+    held = _manifest_holder(path)
+    return held is not None and path.relative_to(held[0]).as_posix() in held[1]["files"]
 
 
 def refuse_foreign(paths: Iterable[Path | str], what: str, *, way_out: str = "move it away or choose another path") -> None:
