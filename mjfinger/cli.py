@@ -21,12 +21,12 @@ from mjfinger.config.effects import capability_reason
 from mjfinger.config.experiment import load_experiment
 from mjfinger.core.assets import source_root
 from mjfinger.core.errors import ArgumentParser, UserError
-from mjfinger.core.params import load_defaults, parse_sets, plain_count, plain_float, plain_int, plain_seed
+from mjfinger.core.params import load_defaults, option_number, parse_sets, plain_count, plain_float, plain_int, plain_seed
 from mjfinger.core.progress import StageProgress, outputs_outlive_their_reader
 from mjfinger.core.status import FrameStatus
 from mjfinger.dynamics import capability
 from mjfinger.dynamics.pipeline import MAX_THREADS, iter_pipeline
-from mjfinger.dynamics.replay import replay
+from mjfinger.dynamics.tracking import DEFAULT_FEEDBACK_HZ, DEFAULT_MAX_ERROR_DEG, DEFAULT_TIMESTEP_S, replay_with_options
 from mjfinger.fitting import anatomy, fit
 from mjfinger.fitting import report as fit_checks
 from mjfinger.fitting.targets import changed_crossings
@@ -38,7 +38,7 @@ from mjfinger.model.finger import load_model, spatial_key, tendon_excursions_and
 from mjfinger.model.routing import ROUTING_FILE, ROUTING_FILES, crossing_names, load_routing
 from mjfinger.output import plots, render
 from mjfinger.output.opensim_export import export_opensim
-from mjfinger.output.results import replay_report, write_replay, write_results
+from mjfinger.output.results import past_bound_line, replay_report, write_replay, write_results
 from mjfinger.study.batch import MAX_CASES, run_batch
 from mjfinger.study.bench import check_timings, compare, compare_text, main_text, run_bench
 from mjfinger.study.docgen import add_docs_arguments, docs_command
@@ -46,13 +46,13 @@ from mjfinger.study.processes import usable_cores
 
 M_TO_MM = 1e3
 
-# Exit codes (docs/interface.md): 0 success; 2 anything the user got wrong (arguments,
-# files, values, folders); 3 the command ran but could not obtain its result (unsolved
-# frames, a fit outside tolerance, no OpenGL for a video); 4 a batch with failed cases;
-# 130 interrupted; 1 only for a bug in mjfinger (an internal error).
+# Exit codes (docs/interface.md): 0 success; 2 anything the user got wrong; 3 the command ran
+# but could not obtain its result; 4 a batch with failed cases; 5 a feedback replay past its
+# error bound; 130 interrupted; 1 only for a bug in mjfinger (an internal error).
 EXIT_USER_ERROR = 2
 EXIT_NOT_OBTAINED = 3
 EXIT_CASES_FAILED = 4
+EXIT_REPLAY_PAST_BOUND = 5
 EXIT_INTERRUPTED = 130
 
 
@@ -261,20 +261,18 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    hz = 0.0
-    if args.feedback is not None:
-        hz = plain_float(args.feedback)
-        if hz is None:
-            raise UserError(f"--feedback {args.feedback!r}: expected a bandwidth in Hz as a plain decimal number, e.g. 80")
-        if not (0 < hz < 1e4):
-            raise UserError(f"--feedback {args.feedback!r}: expected a bandwidth in Hz between 0 and 10000")
-    if args.open_loop_muscles and hz:
-        raise UserError("--open-loop-muscles and --feedback: the muscle replay is open loop; give one of them")
-    res = replay(Path(args.dir), feedback_hz=hz, open_loop_muscles=args.open_loop_muscles, engine=args.engine)
+    hz = option_number(args.feedback, "--feedback", 0.0, 1e4, "a bandwidth in Hz")
+    step = option_number(args.timestep, "--timestep", 0.0, 0.1, "a physics step in seconds")
+    bound = option_number(args.max_error_deg, "--max-error-deg", 0.0, 360.0, "an angle error in degrees")
+    res = replay_with_options(run_dir := Path(args.dir), feedback_hz=hz, timestep_s=step, max_error_deg=bound, exact=args.exact,
+                              open_loop=args.open_loop, open_loop_muscles=args.open_loop_muscles, engine=args.engine)
     also = "replay_muscles" if args.open_loop_muscles else None
-    write_replay(res, Path(args.dir), also_as=also)
-    print("\n".join(replay_report(res.metrics, Path(args.dir), also_as=also)))
-    return 0
+    write_replay(res, run_dir, also_as=also)
+    print("\n".join(replay_report(res.metrics, run_dir, also_as=also)))
+    if res.metrics.get("passed", True):
+        return 0
+    _say(past_bound_line(res.metrics))
+    return EXIT_REPLAY_PAST_BOUND
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
@@ -456,17 +454,23 @@ def build_parser() -> argparse.ArgumentParser:
                         "benchmarks/README.md); the files are the same, byte for byte, for any N")
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("replay", help="forward simulation driven by a run's tendon forces (open loop)")
+    p = sub.add_parser("replay", help="forward simulation driven by a run's tendon forces, held by a tracking loop")
     p.add_argument("dir", help="results folder of `mjfinger run`")
-    p.add_argument("--feedback", metavar="HZ", help="add a critically damped tracking loop of this bandwidth (its size is reported); default open loop")
-    p.add_argument("--engine", choices=("auto", "rollout", "python"), default="auto",
-                   help="rollout: step in compiled code (mujoco.rollout) with the load as the model's own actuators "
-                        "(open-loop tendon-force replays); python: frame by frame with the explicit load law (every "
-                        "mode); auto (default): rollout where it serves")
-    p.add_argument("--open-loop-muscles", action="store_true",
-                   help="a run with --set model.muscles=hill: drive the Hill muscles open loop with the run's excitations "
-                        "(MuJoCo integrates activations and forces); writes replay.csv/.png and summary.json['replay'], kept also as "
-                        "summary.json['replay_muscles']")
+    p.add_argument("--timestep", metavar="S", help=f"the tracking replay's longest physics step [s] (default "
+                   f"{DEFAULT_TIMESTEP_S:g}); each frame interval is split into equal steps no longer than this")
+    p.add_argument("--feedback", metavar="HZ", help=f"the loop's bandwidth (default {DEFAULT_FEEDBACK_HZ:g}, above the "
+                   "finger's open-loop growth rates); its size is reported")
+    p.add_argument("--max-error-deg", metavar="DEG", help="a feedback replay whose angle error passes this at a frame "
+                   f"fails with exit 5 (default {DEFAULT_MAX_ERROR_DEG:g})")
+    p.add_argument("--exact", action="store_true", help="step at the run's frame interval, as the inverse dynamics did, "
+                   "with the explicit loop of --feedback HZ (w h < 1)")
+    p.add_argument("--open-loop", action="store_true", help="the open-loop measurement at the run's step: the forces "
+                   "alone; reports when it diverges (exit 0)")
+    p.add_argument("--engine", choices=("auto", "compiled", "rollout", "python"), default="auto",
+                   help="compiled: the tracking loop in C; rollout: mujoco.rollout (--open-loop); python: the same "
+                        "equations in Python (every mode); auto (default): compiled or rollout where they serve")
+    p.add_argument("--open-loop-muscles", action="store_true", help="a Hill run (model.muscles=hill): the muscles "
+                   "open loop, driven by the run's excitations; kept also as summary.json['replay_muscles']")
     p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("batch", help="many runs over a grid or random samples of parameters, in parallel, resumable")

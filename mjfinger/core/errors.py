@@ -29,7 +29,12 @@ class ReplayDiverged(UserError):
 
 class ArgumentParser(argparse.ArgumentParser):
     """argparse that reports bad arguments as a UserError (one `error:` line, exit 2)
-    instead of printing usage and exiting: every command-line parser of mjfinger."""
+    instead of printing usage and exiting: every command-line parser of mjfinger. No
+    abbreviations: `replay --open-loop` was taken silently as `--open-loop-muscles`."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):  # argparse's hook for a bad argument
         raise UserError(f"{self.prog}: {message}")

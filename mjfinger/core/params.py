@@ -279,6 +279,15 @@ def plain_float(text: str) -> float | None:
     return float(text) if _PLAIN_NUMBER.fullmatch(text) else None
 
 
+def option_number(text: str | None, option: str, lo: float, hi: float, what: str) -> float | None:
+    """A command-line option's number (`what`, e.g. 'a bandwidth in Hz'), a plain decimal
+    inside (lo, hi], or None when the option was not given; else a UserError naming it."""
+    x = None if text is None else plain_float(text)
+    if text is not None and (x is None or not (lo < x <= hi)):
+        raise UserError(f"{option} {text!r}: expected {what} as a plain decimal number in ({lo:g}, {hi:g}]")
+    return x
+
+
 def plain_int(text: str) -> int:
     """An argparse type: a whole number typed as plain ASCII digits with an optional sign
     (int() also reads 4_5 and Arabic-Indic digits as 45, and ' 7 ')."""

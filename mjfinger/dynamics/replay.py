@@ -42,7 +42,7 @@ from mjfinger.core.errors import ReplayDiverged, UserError
 from mjfinger.dynamics.muscles import as_force_motors, muscle_actuators
 from mjfinger.io.frames import check_run_folder, column_block, read_run_frames
 from mjfinger.io.outdir import read_json, refuse_foreign
-from mjfinger.model.contact import FingertipLoad, PlateFixture, plate_actuator_force, plate_force, silence_load_elements
+from mjfinger.model.contact import FingertipLoad, PlateFixture, plate_actuator_force, plate_force, silence_load_elements, unpin_load_sites
 from mjfinger.model.finger import Finger, dense_tendon_jacobians, has_element, load_run_model, mujoco_warnings
 from mjfinger.model.readings import moment_arm_function
 
@@ -238,17 +238,22 @@ def _equivalent_arms(summary: dict, finger: Finger):
     return lambda q: fn(q[None])[1][0]
 
 
+def exact_advice(feedback_hz: float, h: float) -> str:
+    """What to try after an exact-mode feedback replay failed: the tracking replay, whose
+    step is its own (the explicit loop at the run's step h is bounded by w h < 1)."""
+    wh = 2 * np.pi * feedback_hz * h
+    why = (f"at the run's step of {1e3 * h:.3g} ms a {feedback_hz:g} Hz explicit loop has w h = {wh:.2g} > 1, unstable itself"
+           if wh > 1 else f"at the run's step of {1e3 * h:.3g} ms the explicit loop is bounded by w h < 1 "
+           f"({1 / (2 * np.pi * h):.3g} Hz), below what this finger's open-loop growth needs")
+    return f"{why}; the tracking replay (`mjfinger replay DIR`, without --exact) steps at its own step and holds it"
+
+
 def _diverged(k: int, t: np.ndarray, *, bad_acc: bool = False, open_loop: bool = True, feedback_hz: float = 0.0,
               h: float = 0.0) -> ReplayDiverged:
-    # a feedback loop of bandwidth w sampled every h is itself unstable once w h passes ~1
-    # (a 4 ms trial at 60 Hz: w h = 1.5): then the hint is a lower bandwidth, not more of it
-    wh = 2 * np.pi * feedback_hz * h
     return ReplayDiverged(f"replay: the simulation diverged at frame {k} (t = {t[k]:.4f} s)"
                           + (": MuJoCo reported bad accelerations" if bad_acc else "")
-                          + (" - open loop this finger is unstable; try --feedback 60" if open_loop else "")
-                          + (f" - at the run's step of {1e3 * h:.3g} ms a {feedback_hz:g} Hz loop has w h = {wh:.2g} > 1, "
-                             f"unstable itself; try --feedback {np.floor(1 / (2 * np.pi * h)):.0f} or below"
-                             if wh > 1 else ""), float(t[k]))
+                          + (" - open loop this finger is unstable; the tracking replay (`mjfinger replay DIR`) holds it"
+                             if open_loop else f" - {exact_advice(feedback_hz, h)}"), float(t[k]))
 
 
 def _step_through(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: Path, *, activation, feedback_hz: float,
@@ -272,7 +277,12 @@ def _step_through(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: P
         # non-finite state or an angle a turn away is a divergence, never a result
         bad_acc = d.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number > 0
         if bad_acc or not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))) or np.max(np.abs(q - q_ref[k])) > DIVERGED_RAD:
-            raise _diverged(k, t, bad_acc=bad_acc, open_loop=not feedback_hz, feedback_hz=feedback_hz, h=m.opt.timestep)
+            exc = _diverged(k, t, bad_acc=bad_acc, open_loop=not feedback_hz, feedback_hz=feedback_hz, h=m.opt.timestep)
+            q_out[k + 1:], tip_out[k:], fb[k:] = np.nan, np.nan, np.nan  # no state from here on
+            if act_out is not None:
+                act_out[k + 1:] = np.nan
+            exc.partial, exc.frame = (q_out, tip_out, fb, act_out), k
+            raise exc
     warned = [name for name, w in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING"
               and d.warning[int(w)].number > 0]
     if warned:  # MuJoCo clamped or reset something: the replay is not of the run's forces
@@ -283,13 +293,15 @@ def _step_through(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: P
 
 
 def _simulate(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: Path, m_native, ctrl: np.ndarray,
-              load: FingertipLoad, *, activation, feedback_hz: float, use_rollout: bool, stability: bool, messages: list):
+              load: FingertipLoad, *, activation, feedback_hz: float, use_rollout: bool, stability: bool, messages: list, record: bool = False):
     """The replay itself, by the chosen engine, and the open-loop growth analysis: returns
     (q [rad] (T, 4), tip force [N] (T, 3), feedback [N m] (T, 4), activations (T, 7) or None,
-    the load-law difference [N] or None, simulation seconds, growth, growth seconds)."""
+    the load-law difference [N] or None, simulation seconds, growth, growth seconds, and
+    the divergence {frame, t_s, bad_accelerations} or None). A divergence raises
+    ReplayDiverged unless `record`: then the frames from it on are nan."""
     finger, t, q_ref, h = step.finger, run.t, run.q_ref, step.finger.model.opt.timestep
     m, n = finger.model, len(run.t)
-    load_law_diff, act_out = None, None
+    load_law_diff, act_out, diverged = None, None, None
     t_sim = time.perf_counter()
     if use_rollout:
         mujoco.mj_resetData(m, finger.data)
@@ -298,19 +310,29 @@ def _simulate(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: Path,
         fb = np.zeros((n, 4))
         bad = np.nonzero(~np.all(np.isfinite(q_out), axis=1) | (np.max(np.abs(q_out - q_ref), axis=1) > DIVERGED_RAD))[0]
         if len(bad):
-            raise _diverged(int(bad[0]), t)
+            if not record:
+                raise _diverged(int(bad[0]), t)
+            q_out[bad[0]:], tip_out[bad[0] - 1:] = np.nan, np.nan
+            diverged = {"frame": int(bad[0]) - 1, "t_s": float(t[bad[0] - 1]), "bad_accelerations": False}
     else:
-        q_out, tip_out, fb, act_out = _step_through(step, run, v_ref, run_dir, activation=activation, feedback_hz=feedback_hz,
-                                                    messages=messages)
+        try:
+            q_out, tip_out, fb, act_out = _step_through(step, run, v_ref, run_dir, activation=activation,
+                                                        feedback_hz=feedback_hz, messages=messages)
+        except ReplayDiverged as exc:
+            if not record or not hasattr(exc, "partial"):
+                raise
+            q_out, tip_out, fb, act_out = exc.partial
+            diverged = {"frame": exc.frame, "t_s": exc.t_s, "bad_accelerations": "bad accelerations" in str(exc)}
     sim_s = time.perf_counter() - t_sim
     t_growth = time.perf_counter()
     growth = open_loop_growth(step, q_ref, v_ref, h, act_ref=activation) if stability else None
     growth_s = time.perf_counter() - t_growth
-    return q_out, tip_out, fb, act_out, load_law_diff, sim_s, growth, growth_s
+    return q_out, tip_out, fb, act_out, load_law_diff, sim_s, growth, growth_s, diverged
 
 
 def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool = False,
-           stability: bool = True, engine: str = "auto") -> ReplayResult:
+           stability: bool = True, engine: str = "auto", record: bool = False,
+           max_error_deg: float | None = None) -> ReplayResult:
     """Replay a run. feedback_hz > 0 adds the feedback u = M(q) (w^2 e + 2 w de/dt),
     w = 2 pi feedback_hz, e = q_ref - q: a critically damped tracking loop of that
     bandwidth whatever the inertia of each joint (joint-space PD gains would need
@@ -327,7 +349,11 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
     load being the model's own load actuators (mjfinger.model.contact.LOAD_ACTUATORS); it
     serves open-loop replays through tendon actuators. 'python' steps frame by frame,
     with the load law of mjfinger.model.contact evaluated in Python (any mode). 'auto': rollout
-    where it serves, else python."""
+    where it serves, else python.
+
+    record: a divergence is recorded (metrics "diverged", nan frames from it on) instead of
+    raised - the open-loop measurement of `mjfinger replay --open-loop`. max_error_deg: the
+    bound a feedback replay is judged by (metrics "passed", "first_past_bound")."""
     if engine not in ("auto", "rollout", "python"):
         raise UserError(f"replay engine {engine!r}: expected auto, rollout or python")
     run_dir = Path(run_dir)
@@ -361,6 +387,8 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
         raise UserError("replay --engine rollout: serves open-loop replays through tendon actuators of a run model "
                         "with load actuators (rerun `mjfinger run`); use --engine python")
     use_rollout = compiled_ok and engine != "python"
+    if has_load_elements:
+        unpin_load_sites(m)  # a run model written before the fix carries the sites' stale flags
     m_native = copy.copy(m) if has_load_elements else None
     if has_load_elements:
         silence_load_elements(m)  # the Python step applies the load itself
@@ -369,9 +397,9 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
                     lu_origin=lu_origin, feedback_hz=feedback_hz, muscles=muscles)
     activation = muscles["activation"] if muscles else None
     with mujoco_warnings() as messages:  # judged by the warning counters, never written to MUJOCO_LOG.TXT
-        q_out, tip_out, fb, act_out, load_law_diff, sim_s, growth, growth_s = _simulate(
+        q_out, tip_out, fb, act_out, load_law_diff, sim_s, growth, growth_s, diverged = _simulate(
             step, run, v_ref, run_dir, m_native, ctrl, load, activation=activation, feedback_hz=feedback_hz,
-            use_rollout=use_rollout, stability=stability, messages=messages)
+            use_rollout=use_rollout, stability=stability, messages=messages, record=record)
     metrics = _metrics(run, q_out, tip_out, fb, feedback_hz=feedback_hz, h=h, growth=growth,
                        seconds={"simulation": sim_s, "stability_analysis": growth_s},
                        actuation=("Hill muscles driven by the run's excitations (MuJoCo integrates activation and force), "
@@ -380,6 +408,12 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
                        engine=("mujoco.rollout (compiled), the load as the model's load actuators" if use_rollout else
                                "python, frame by frame, the load law of mjfinger.model.contact"))
     metrics["range_of_motion"] = range_of_motion(finger.model, t, q_out)
+    if diverged is not None:
+        metrics["diverged"] = diverged
+    if max_error_deg is not None:
+        judge(metrics, np.degrees(q_out - q_ref), t, max_error_deg)
+        if not metrics["passed"]:
+            metrics["advice"] = exact_advice(feedback_hz, h)
     if load_law_diff is not None:
         ref_diff, ref_frames = _native_law_on_reference(finger, load, q_ref, v_ref)
         metrics["load_law"] = {
@@ -392,12 +426,26 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
     if muscles:
         metrics["muscles"] = {
             "excitation_clamped_fraction": float(np.mean(muscles["clamped"] != muscles["excitation"])),
-            "activation_error_max": float(np.max(np.abs(act_out - activation))),
-            "activation_error_rms": float(np.sqrt(np.mean((act_out - activation) ** 2))),
+            "activation_error_max": float(np.nanmax(np.abs(act_out - activation))),
+            "activation_error_rms": float(np.sqrt(np.nanmean((act_out - activation) ** 2))),
             "note": "activations replayed vs the run's a_<muscle>; excitations outside 0..1 are clamped (MuJoCo's "
                     "ctrlrange), so a clamped fraction > 0 means the replay cannot follow the run's activations",
         }
     return ReplayResult(t, q_out, q_ref, tip_out, run.tip_ref, fb, metrics)
+
+
+def judge(metrics: dict, err_deg: np.ndarray, t: np.ndarray, max_error_deg: float) -> None:
+    """Add to a feedback replay's metrics its bound (max_error_deg [deg]), whether every
+    frame's angle error err_deg (T, 4) stayed within it (`passed`; a frame with no state,
+    after a divergence, did not) and, if not, the first frame and joint past it."""
+    absolute = np.where(np.isfinite(err_deg), np.abs(err_deg), np.inf)
+    past = np.argwhere(absolute > max_error_deg)
+    metrics["max_error_deg"] = max_error_deg
+    metrics["passed"] = bool(len(past) == 0)
+    if len(past):
+        k, i = (int(x) for x in past[0])
+        metrics["first_past_bound"] = {"frame": k, "t_s": float(t[k]), "joint": JOINTS[i],
+                                       "error_deg": float(err_deg[k, i]) if np.isfinite(err_deg[k, i]) else None}
 
 
 ROM_TOLERANCE_DEG = 1.0  # [deg] a replay that tracks stays within 1e-6 deg of the run's postures, which lie in the ranges
@@ -411,7 +459,7 @@ def range_of_motion(m: mujoco.MjModel, t: np.ndarray, q: np.ndarray) -> dict:
     and the report must say so rather than present its angles as a replay."""
     lo, hi = (np.degrees(m.jnt_range[[m.joint(j).id for j in JOINTS]]).T)
     deg = np.degrees(q)
-    beyond = np.maximum(lo - deg, deg - hi)  # (T, 4) > 0 outside the range
+    beyond = np.nan_to_num(np.maximum(lo - deg, deg - hi), nan=-np.inf)  # (T, 4) > 0 outside; no state (nan): not
     out = {"left": bool(np.max(beyond) > ROM_TOLERANCE_DEG), "beyond_max_deg": float(max(np.max(beyond), 0.0)),
            "tolerance_deg": ROM_TOLERANCE_DEG}
     if out["left"]:
@@ -425,6 +473,8 @@ def _metrics(run: _RunFrames, q_out, tip_out, fb, *, feedback_hz: float, h: floa
     """summary.json "replay": angle, tip-force and feedback errors against the run."""
     err = np.degrees(q_out - run.q_ref)
     ferr = np.linalg.norm(tip_out - run.tip_ref, axis=1)
+    held = np.all(np.isfinite(err), axis=1) & np.isfinite(ferr)  # open loop recorded past a divergence: up to it
+    err, ferr, fb = err[held], ferr[held], fb[np.all(np.isfinite(fb), axis=1)]
     tau_scale = max(float(np.max(np.abs(run.frames["tau_mp_flex_Nm"]))), 1e-12)
     n = len(run.t)
     return {

@@ -204,6 +204,7 @@ def set_load_elements(model: mujoco.MjModel, fixture: PlateFixture | None) -> No
     and law (or none: zero force)."""
     pad = model.geom("fingertip_pad").id
     model.site_pos[model.site("pad_centre").id] = model.geom_pos[pad]
+    unpin_load_sites(model)
     plate = model.actuator("plate").id
     if fixture is None:
         model.actuator_biasprm[plate, :3] = 0.0
@@ -215,6 +216,16 @@ def set_load_elements(model: mujoco.MjModel, fixture: PlateFixture | None) -> No
     model.site_quat[frame] = quat
     r = float(model.geom_size[pad][0])
     model.actuator_biasprm[plate, :3] = (fixture.stiffness * r, -fixture.stiffness, -fixture.damping)
+
+
+def unpin_load_sites(model: mujoco.MjModel) -> None:
+    """Let the load's sites sit where site_pos puts them. Compiled at their body's origin,
+    MuJoCo flags them 'sameframe' and then places them at the origin whatever site_pos
+    says: the plate actuator measured its height from the world origin to the pad body's
+    origin, not from the plate to the pad (14 N of plate force where the run had 1 N).
+    A run model written before this fix carries the flags, so its readers call this too."""
+    for name in ("pad_centre", "load_frame"):
+        model.site_sameframe[model.site(name).id] = 0
 
 
 def silence_load_elements(model: mujoco.MjModel) -> None:

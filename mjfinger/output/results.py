@@ -257,6 +257,8 @@ def write_replay(res, run_dir: Path, *, also_as: str | None = None) -> None:
     lines = ["t_s," + ",".join(f"{j}_deg" for j in JOINTS) + ",tip_fx_N,tip_fy_N,tip_fz_N\n"]
     for k in range(len(res.t)):
         vals = [res.t[k], *np.degrees(res.q[k]), *res.tip_force[k]]
+        if not np.all(np.isfinite(vals)):  # a replay recorded past its divergence: the file ends there
+            break
         lines.append(",".join(f"{v:.9g}" for v in vals) + "\n")
     write_file_atomic(run_dir / "replay.csv", "".join(lines))
     write_replay_figure(res, run_dir / "replay.png")
@@ -268,11 +270,34 @@ def write_replay(res, run_dir: Path, *, also_as: str | None = None) -> None:
     write_file_atomic(s_path, json.dumps(summary, indent=1) + "\n")
 
 
+def past_bound_line(mt: dict) -> str:
+    """The one line of a feedback replay past its bound (exit 5): the first frame and joint, and what to try."""
+    fp = mt["first_past_bound"]
+    err = "no state (diverged)" if fp["error_deg"] is None else f"{fp['error_deg']:+.3g} deg"
+    return (f"error: replay: past its bound of {mt['max_error_deg']:g} deg at frame {fp['frame']} (t = {fp['t_s']:.4g} s), "
+            f"{fp['joint']} {err}" + (f"; {mt['advice']}" if mt.get("advice") else ""))
+
+
+def _tracking_lines(mt: dict) -> list[str]:
+    g = mt["open_loop_growth"]
+    return [f"replay ({mt['mode']}, {mt['actuation']}): joint angle error RMS {mt['rms_deg']:.3g} deg, max "
+            f"{mt['max_deg']:.3g} deg; tip force error RMS {mt['tip_force_rms_N']:.3g} N, max {mt['tip_force_max_N']:.3g} N",
+            f"feedback: max {mt['feedback_max_Nm']:.3g} N m, RMS {100 * mt['feedback_share_rms']:.2g}% of the joint moments "
+            "(what the computed forces alone leave unexplained)",
+            f"open-loop growth rate up to {g['max_rate_per_s']:.3g} /s (t = {g['t_of_max_s']:.3g} s) against the loop's "
+            f"w = {2 * np.pi * mt['feedback_hz']:.3g} /s; w h = {mt['wh']:.2g} (stable below {mt['wh_bound']:.3g})",
+            f"bound {mt['max_error_deg']:g} deg: " + ("held" if mt["passed"] else "passed - see the error line")]
+
+
 def replay_report(mt: dict, run_dir: Path, *, also_as: str | None = None) -> list[str]:
     """The lines `mjfinger replay` prints from summary.json "replay" (mt): the errors, the
     open-loop stability, the muscles' errors, whether the replay left the range of motion
     (then its angles are no motion of the finger: said, not shown as a result) and what
     was written."""
+    if mt["mode"].startswith("tracking"):
+        lines = _tracking_lines(mt)
+        lines.append(f"wrote {run_dir / 'replay.csv'}, replay.png; summary.json['replay']")
+        return lines
     feedback = not mt["mode"].startswith("open loop")
     g = mt["open_loop_stability"]
     lines = [f"replay ({mt['mode']}, {mt['actuation']}): joint angle error RMS {mt['rms_deg']:.3g} deg, max "
@@ -282,8 +307,13 @@ def replay_report(mt: dict, run_dir: Path, *, also_as: str | None = None) -> lis
              f"open-loop stability: growth rate up to {g['max_growth_rate_per_s']:.3g} /s (at t = {g['t_of_max_s']:.3g} s), "
              f"unstable in {100 * g['unstable_fraction']:.0f}% of the trial; a round-off error can grow by "
              f"10^{g['log10_amplification']:.1f}"
-             + ("; open-loop replay cannot track this trial - use --feedback HZ (e.g. 60) and check the reported feedback size"
+             + ("; open loop cannot track this trial - the tracking replay (`mjfinger replay DIR`, no option) holds it"
                 if not feedback and g["log10_amplification"] > 12 else "")]
+    if "diverged" in mt:
+        dv = mt["diverged"]
+        lines.append(f"diverged at frame {dv['frame']} (t = {dv['t_s']:.4g} s)"
+                     + (", MuJoCo reported bad accelerations" if dv["bad_accelerations"] else "")
+                     + ("; the errors above are of the frames before it, replay.csv ends there" if not feedback else ""))
     if "muscles" in mt:
         mm = mt["muscles"]
         lines.append(f"muscles: activation error max {mm['activation_error_max']:.3g}; excitations clamped to 0..1 in "
@@ -294,6 +324,6 @@ def replay_report(mt: dict, run_dir: Path, *, also_as: str | None = None) -> lis
         lines.append(f"warning: the replayed finger left its range of motion at t = {rom['t_s']:.4g} s ({rom['joint']} "
                      f"{rom['angle_deg']:.4g} deg, range {lo:.3g} to {hi:.3g} deg): from there replay.csv holds no motion of "
                      "a finger - these forces do not replay the motion open loop"
-                     + ("" if feedback or "muscles" in mt else "; rerun with --feedback 60"))
+                     + ("" if feedback or "muscles" in mt else "; the tracking replay (`mjfinger replay DIR`) holds it"))
     lines.append(f"wrote {run_dir / 'replay.csv'}, replay.png; summary.json['replay']" + (f" (and ['{also_as}'])" if also_as else ""))
     return lines
