@@ -49,7 +49,7 @@ def test_open_loop_tracks_until_the_instability_amplifies_round_off(pinch_dir):
 
     from mjfinger.model.finger import Finger
 
-    r = replay(pinch_dir)
+    r = replay(pinch_dir, record=True)  # the open-loop measurement: its divergence recorded, not raised
     g = r.metrics["open_loop_stability"]
     rom = r.metrics["range_of_motion"]
     assert rom["left"] and rom["t_s"] > 0.03  # it flails out of the joints' ranges, after tracking exactly
@@ -179,6 +179,6 @@ def test_a_feedback_too_fast_for_the_step_says_so(tmp_path):
     csv.write_text("t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg\n" + rows)
     out = tmp_path / "run"
     write_results(run_pipeline(load_experiment(str(csv))), out, video=False, figures=False)
-    with pytest.raises(ReplayDiverged, match=r"w h = 1.5 > 1, unstable itself; try --feedback 39 or below"):
+    with pytest.raises(ReplayDiverged, match=r"w h = 1.5 > 1, unstable itself; the tracking replay"):
         replay(out, feedback_hz=60.0, stability=False)
     assert np.isfinite(replay(out, feedback_hz=39.0, stability=False).metrics["max_deg"])

@@ -190,10 +190,13 @@ def load_prescribed(run) -> bool:
 
 
 def tracking_replay(run_dir: Path, *, timestep_s: float = DEFAULT_TIMESTEP_S, feedback_hz: float = DEFAULT_FEEDBACK_HZ,
-                    max_error_deg: float = DEFAULT_MAX_ERROR_DEG, engine: str = "auto") -> ReplayResult:
+                    max_error_deg: float = DEFAULT_MAX_ERROR_DEG, engine: str = "auto",
+                    keep: dict | None = None) -> ReplayResult:
     """Replay a run at its own physics step with the tracking loop (module doc). The
     result's metrics say whether it held (`passed`) and, if not, where it first left the
-    bound and what to try; the caller decides the exit status."""
+    bound and what to try; the caller decides the exit status. keep: a dict that receives
+    the loop's model, inputs and initial state (model, inputs, q0, v0: what `mjfinger
+    bench` times bare mujoco.rollout on, and what the tests replay by hand)."""
     run_dir = Path(run_dir)
     run = _read_run(run_dir)
     refuse_foreign([run_dir / "replay.csv", run_dir / "replay.png"], "replay")
@@ -242,6 +245,8 @@ def tracking_replay(run_dir: Path, *, timestep_s: float = DEFAULT_TIMESTEP_S, fe
         d.qpos[:], d.qvel[:] = q_steps[0], v_steps[0]
         if muscles is not None:
             d.act[muscles["act_adr"]] = muscles["activation"][0]
+        if keep is not None:
+            keep.update(model=m, inputs=inp, q0=d.qpos.copy(), v0=d.qvel.copy(), act0=d.act.copy())
         t0 = time.perf_counter()
         out, ran = track(m, d, inp, DIVERGED_RAD, engine=engine)
         sim_s = time.perf_counter() - t0

@@ -42,6 +42,8 @@ from mjfinger.dynamics.pipeline import make_load, run_pipeline
 from mjfinger.dynamics.reactions import ReactionSolver
 from mjfinger.dynamics.replay import replay
 from mjfinger.dynamics.tendon_qp import TendonForceQP, TrajectoryQP
+from mjfinger.dynamics.tracking import tracking_replay
+from mjfinger.dynamics.tracking_loop import loop_status as tracking_loop_status
 from mjfinger.io.trajectory import euler_consistent_derivatives
 from mjfinger.model.finger import load_run_model
 from mjfinger.model.readings import band_epsilons, compose_moment_arms
@@ -120,6 +122,8 @@ def _bench_replays(exp, whole_s: float, log) -> dict:
         mujoco.mj_getState(m, d, state0[0], spec)
         controls = np.zeros((1, n_short, m.nu))
         t_bare, _ = _best_of(lambda: rollout.rollout(m, d, state0, controls))
+        log("bench: tracking replay ...")
+        t_track, t_track_bare, n_track = _bench_tracking(out)
         log("bench: Hill muscles open loop ...")
         hill = Path(tmp) / "hill"
         write_results(run_pipeline(load_experiment("pinch", {"model.muscles": "hill"})), hill, video=False)
@@ -128,7 +132,26 @@ def _bench_replays(exp, whole_s: float, log) -> dict:
         t_hill = time.perf_counter() - t0
     return {"feedback": t_rep, "diverges_s": t_diverge, "rollout": t_open, "python": t_py, "stability": t_stab,
             "bare_rollout": t_bare, "hill_diverges_s": t_hill_diverge, "hill": t_hill, "n_short": n_short,
-            "hill_sim_s": t_hill_diverge if t_hill_diverge is not None else whole_s}
+            "hill_sim_s": t_hill_diverge if t_hill_diverge is not None else whole_s,
+            "tracking": t_track, "tracking_bare": t_track_bare, "tracking_steps": n_track}
+
+
+def _bench_tracking(run_dir: Path) -> tuple[float, float, int]:
+    """The tracking replay's loop (the stability analysis apart) [s], bare mujoco.rollout of
+    the same model, step, controls and initial state over the same number of steps [s], and
+    that number: the loop's cost beyond MuJoCo's own step."""
+    keep: dict = {}
+    t_track = min(tracking_replay(run_dir, keep=keep).metrics["seconds"]["simulation"] for _ in range(3))
+    m, inp = keep["model"], keep["inputs"]
+    d = mujoco.MjData(m)
+    d.qpos[:], d.qvel[:] = keep["q0"], keep["v0"]
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.zeros((1, mujoco.mj_stateSize(m, spec)))
+    mujoco.mj_getState(m, d, state0[0], spec)
+    n = len(inp.ctrl) - 1
+    controls = np.ascontiguousarray(inp.ctrl[None, :n])
+    t_bare, _ = _best_of(lambda: rollout.rollout(m, d, state0, controls))
+    return t_track, t_bare, n
 
 
 def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
@@ -212,6 +235,9 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
         "open_loop_muscles_diverges_s": t_hill_diverge,
         "replay_open_loop_muscles_realtime_factor": hill_sim_s / t_hill,
         "ratio_replay_vs_bare_rollout": t_open / t_bare,
+        "replay_tracking_realtime_factor": duration / rep["tracking"],
+        "replay_tracking_steps_per_s": rep["tracking_steps"] / rep["tracking"],
+        "tracking_vs_bare_rollout_speed": rep["tracking_bare"] / rep["tracking"],
         "stability_analysis_s": t_stab,
         "capability_direction_ms": 1e3 * t_dir,
         "capability_polytope_s": t_poly,
@@ -225,9 +251,12 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
         "targets": {"pipeline_frames_per_s": 20000, "ratio_osqp_vs_slsqp": 30, "capability_direction_ms": 5,
                     "capability_polytope_s": 0.5},
         "machine": {"python": sys.version.split()[0], "mujoco": mujoco.__version__, "cores_used": 1,
-                    "blas_threads": blas_threads_setting(), "inverse_dynamics_loop": loop_status()},
-        "note": "replay_realtime_factor = simulated seconds per wall-clock second of the 60 Hz feedback replay (Python "
-                "steps), including the stability analysis; the open-loop factors time the simulation alone on the first "
+                    "blas_threads": blas_threads_setting(), "inverse_dynamics_loop": loop_status(),
+                    "tracking_loop": tracking_loop_status()},
+        "note": "replay_realtime_factor = simulated seconds per wall-clock second of the exact mode's 60 Hz feedback "
+                "replay (Python steps), including the stability analysis; replay_tracking_* the default tracking replay's "
+                "loop (200 Hz, 0.5 ms), the growth analysis apart, and tracking_vs_bare_rollout_speed its speed over bare "
+                "mujoco.rollout of the same model, step, controls and initial state; the open-loop factors time the simulation alone on the first "
                 "open_loop_timed_s of the pinch, beside bare mujoco.rollout of the same model, controls and initial state; "
                 "open_loop_diverges_s: when the open-loop tendon-force replay of the whole pinch leaves every posture "
                 "(null: it holds); open_loop_muscles_*: the Hill muscles driven open loop by the run's excitations",
@@ -246,6 +275,8 @@ def main_text(r: dict) -> str:
     lines.append(f"  pipeline (ID + tendon forces)   {r['pipeline_frames_per_s']:10.0f} frames/s   (target 20000)")
     lines.append(f"  joint reactions                 {r['reactions_frames_per_s']:10.0f} frames/s")
     lines.append(f"  replay, 60 Hz feedback (python) {r['replay_realtime_factor']:10.2f} x real time (with the stability analysis)")
+    lines.append(f"  replay, tracking ({r['machine']['tracking_loop'][:8]})      {r['replay_tracking_realtime_factor']:10.2f} x real time   "
+                 f"({r['tracking_vs_bare_rollout_speed']:.2f} of bare mujoco.rollout's speed over the same steps; target >= 0.67)")
     lines.append(f"  replay, open loop (rollout)     {r['replay_open_loop_rollout_realtime_factor']:10.2f} x real time   "
                  f"(bare mujoco.rollout {r['bare_rollout_realtime_factor']:.1f}x: ratio {r['ratio_replay_vs_bare_rollout']:.2f}, "
                  f"target <= 1.5; python steps {r['replay_open_loop_python_realtime_factor']:.1f}x)")
