@@ -6,7 +6,7 @@ prints the report, or (--write) writes docs/forward_validation.md with its prove
 (mjfinger.study.docgen).
 
 For each perturbation (PCSA, K, alpha bounds) the pinch is solved again and replayed
-(mjfinger.dynamics.replay with the 60 Hz tracking loop, whose size is reported): the forces
+(mjfinger.dynamics.replay, the exact mode with its 60 Hz loop, whose size is reported): the forces
 change, the replay error stays at round-off level - the computed forces reproduce the
 motion whatever the unknown parameters are, so replay validates the mechanics, not
 the parameter values. Generated; do not edit the output by hand.
@@ -93,7 +93,7 @@ def muscle_section() -> str:
             out = Path(tmp) / trial
             res = run_pipeline(load_experiment(trial, {"model.muscles": "hill"}))
             write_results(res, out, video=False)
-            tendon = replay(out).metrics
+            tendon = replay(out, record=True).metrics  # open loop: diverges; its growth rates are what is shown
             mm, _, beyond_text, rms_text = _muscle_replay(out)
             free_t, load_t = _phase_rates(tendon["open_loop_stability"], res.kin.t, res.inverse.tip_force)
             free_m, load_m = _phase_rates(mm["open_loop_stability"], res.kin.t, res.inverse.tip_force)
@@ -156,6 +156,84 @@ def muscle_section() -> str:
         "the growth most.", ""])
 
 
+RATES_HZ = (10, 50, 100, 200, 1000)
+BANDWIDTHS_HZ = (100.0, 200.0, 400.0)
+HOLD_DEG = np.array([45.0, 0.0, 45.0, 10.0])
+FLEX_FROM_DEG, FLEX_TO_DEG = np.array([10.0, 0.0, 10.0, 5.0]), np.array([60.0, 0.0, 70.0, 40.0])
+
+
+def _trial_csv(path: Path, rate_hz: int, load: str) -> Path:
+    """A 1 s trial as a user writes one: 'none' a minimum-jerk flexion from FLEX_FROM_DEG to
+    FLEX_TO_DEG with no load; 'hold' HOLD_DEG held under a constant 5 N tip force (+z, the
+    force on the finger); 'ramp' the flexion under a tip force ramped from 0 to 4 N."""
+    t = np.arange(0.0, 1.0 + 1e-9, 1.0 / rate_hz)
+    s = np.clip(t, 0.0, 1.0)
+    flex = FLEX_FROM_DEG + (FLEX_TO_DEG - FLEX_FROM_DEG) * (10 * s**3 - 15 * s**4 + 6 * s**5)[:, None]
+    q = np.tile(HOLD_DEG, (len(t), 1)) if load == "hold" else flex
+    fz = {"none": None, "hold": np.full(len(t), 5.0), "ramp": 4.0 * t}[load]
+    head = "t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg" + ("" if fz is None else ",tip_fx_N,tip_fy_N,tip_fz_N")
+    rows = [head] + [",".join(f"{v:.10g}" for v in [ti, *qi] + ([] if fz is None else [0.0, 0.0, fz[i]]))
+                     for i, (ti, qi) in enumerate(zip(t, q))]
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def tracking_section() -> str:
+    """The tracking replay (`mjfinger replay DIR`) over frame rates, loads and bandwidths."""
+    from mjfinger.dynamics.tracking import DEFAULT_FEEDBACK_HZ, DEFAULT_TIMESTEP_S, tracking_replay
+    from mjfinger.dynamics.tracking_loop import WH_BOUND
+
+    rows, worst, growth_max, exits = [], {}, 0.0, []
+    with tempfile.TemporaryDirectory() as tmp:
+        cases = [(f"{load}, {rate} Hz", _trial_csv(Path(tmp) / f"{load}{rate}.csv", rate, load))
+                 for load in ("none", "hold", "ramp") for rate in RATES_HZ]
+        cases += [(f"built-in {name}", name) for name in ("pinch", "pinch-strong", "disc")]
+        for label, source in cases:
+            print(f"forward validation: tracking, {label} ...", file=sys.stderr, flush=True)
+            out = Path(tmp) / f"t{len(rows)}"
+            write_results(run_pipeline(load_experiment(str(source))), out, video=False, figures=False)
+            cells = []
+            for hz in BANDWIDTHS_HZ:
+                mt = tracking_replay(out, feedback_hz=hz).metrics
+                cells.append(f"{mt['rms_deg']:.1e} / {mt['max_deg']:.1e}" + ("" if mt["passed"] else " (fails)"))
+                if hz == DEFAULT_FEEDBACK_HZ:
+                    worst[label] = (mt["rms_deg"], mt["max_deg"], mt["feedback_share_rms"])
+                    exits.append(mt["passed"])
+                    growth_max = max(growth_max, mt["open_loop_growth"]["max_rate_per_s"])
+                    share = mt["feedback_share_rms"]
+            rows.append(f"| {label} | {mt['steps_per_frame']} | " + " | ".join(cells) + f" | {100 * share:.2g} |")
+    rms_max = max(v[0] for v in worst.values())
+    max_max = max(v[1] for v in worst.values())
+    w = 2 * np.pi * DEFAULT_FEEDBACK_HZ
+    return "\n".join([
+        "## The tracking replay (`mjfinger replay DIR`)", "",
+        f"Each trial is run (`mjfinger run`) and replayed with the defaults: its own step of at most {DEFAULT_TIMESTEP_S * 1e3:g} ms",
+        "(each frame interval split into equal steps; the steps-per-frame column), the tendon forces and the",
+        "prescribed load interpolated linearly between frames, the reference a cubic spline through the frames, and",
+        "the loop u = M(q) (w^2 e + 2 w de/dt) with its damping implicit (mjfinger.dynamics.tracking_loop), in compiled",
+        "code. Cells: RMS / max angle error at the frames [deg] at each loop bandwidth; last column: the feedback's",
+        f"RMS share of the joint moments at the default {DEFAULT_FEEDBACK_HZ:g} Hz (what the forces alone leave unexplained).",
+        "Loads: none (a 1 s minimum-jerk flexion from 10/0/10/5 to 60/0/70/40 deg), hold (45/0/45/10 deg under a constant",
+        "5 N tip force), ramp (the flexion under a tip force ramped from 0 to 4 N).", "",
+        "| trial | steps per frame | " + " | ".join(f"{hz:g} Hz: RMS / max [deg]" for hz in BANDWIDTHS_HZ)
+        + " | feedback share [%] |",
+        "|---|---|" + "---|" * len(BANDWIDTHS_HZ) + "---|", *rows, "",
+        f"At the default {DEFAULT_FEEDBACK_HZ:g} Hz every trial holds ({sum(exits)} of {len(exits)}): RMS at most "
+        f"{rms_max:.1e} deg and max at most {max_max:.1e} deg, against the bound of 0.5 deg RMS and 2 deg max.",
+        f"The fastest open-loop growth rate over these trials is {growth_max:.0f} /s (summary.json `replay.open_loop_growth`, the",
+        f"continuous dynamics linearised at the frames); the default loop has w = {w:.0f} /s.", "",
+        "**The loop's stability bound.** For one joint (inertia m) and the loop alone, the step gives",
+        "v' = (v - h w^2 e) / (1 + 2 w h) and e' = e + h v'. In x = w h, the error's step matrix has trace",
+        "(2 + 2x - x^2) / (1 + 2x) and determinant 1 / (1 + 2x); the Jury conditions (|det| < 1, 1 - tr + det > 0,",
+        f"1 + tr + det > 0) hold while x^2 - 4x - 4 < 0, that is for w h < 2 + 2 sqrt(2) = {WH_BOUND:.2f}.",
+        "With M(q) as the gains the same holds in every mode of the chain. An explicit loop (the exact mode,",
+        "`--exact --feedback HZ`) is bounded by w h < ~1 at the run's frame interval, so a 100 Hz trial could not",
+        f"hold any loop above 16 Hz - far below the growth rates. The default step and bandwidth give w h = {w * DEFAULT_TIMESTEP_S:.2f}.",
+        "A loop holds a mode that grows at rate lambda open loop when w > lambda; the default bandwidth is about",
+        "twice the fastest rate measured. A replay whose error at a frame passes `--max-error-deg` (default 2 deg)",
+        "fails with exit 5, naming the frame and joint and what to try.", ""])
+
+
 def build(args=None, figure_dir=None) -> str:
     """docs/forward_validation.md's text (no figures)."""
     rows, base_peaks, worst_fb, worst_err = [], None, 0.0, 0.0
@@ -177,14 +255,15 @@ def build(args=None, figure_dir=None) -> str:
         "# Forward validation", "",
         "Generated by `python experiments/forward_validation.py --write`. Each row: the pinch solved with the parameters",
         "changed, then replayed by forward simulation with the computed tendon forces (tendon actuators, the",
-        "spring-dashpot load re-evaluated from the replayed state, a 60 Hz tracking loop against round-off growth).",
+        "spring-dashpot load re-evaluated from the replayed state) in the exact mode (`replay --exact --feedback 60`:",
+        "the run's own step, a 60 Hz explicit loop against round-off growth), where an exact solve replays exactly.",
         "", "| perturbation | largest peak-force change vs default [N] | replay RMS [deg] | replay max [deg] | tip force max error [N] | feedback / joint moment |",
         "|---|---|---|---|---|---|", *rows, "",
         f"The forces change by up to several newtons while the replay error stays below {worst_err:.0e} deg and the",
         f"feedback moment below {worst_fb:.0e} of the joint moments: the replay checks the mechanics (inverse dynamics,",
         "moment arms, load, solver residuals), not the unknown parameters. Open loop the trials are unstable",
         "(summary.json `replay.open_loop_stability`), see docs/model.md.", ""])
-    return text + muscle_section()
+    return text + tracking_section() + "\n" + muscle_section()
 
 
 def main(argv=None) -> int:

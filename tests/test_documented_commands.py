@@ -42,7 +42,8 @@ README_LINES = {
         "mjfinger run pinch --out results/k0 --set model.K_N_per_m=0 --set load.direction=pad_normal --no-video",
     "mjfinger run examples/my_trial.csv --out results/trial --set hand.palm_elevation_deg=40":
         "mjfinger run examples/my_trial.csv --out results/trial --set hand.palm_elevation_deg=40 --no-video",
-    "mjfinger replay results/pinch --feedback 60": None,
+    "mjfinger replay results/pinch": None,
+    "mjfinger replay results/pinch --open-loop": None,
     "mjfinger batch uncertainty --out results/unc --jobs 2 && python -m mjfinger.sensitivity results/unc":
         "mjfinger batch uncertainty --out results/unc --jobs 2 --samples 4 && python -m mjfinger.sensitivity results/unc",
     "mjfinger batch experiments/sweep_uncertainty_200.toml --out results/unc200 --jobs 2   # a rank-correlation screen":
@@ -62,7 +63,7 @@ SMOKE: list[tuple[str, str, list[str]]] = [
      ["results/subject/model.xml"]),
     ("mjfinger run", "mjfinger run pinch --out results/hill --no-video --set model.muscles=hill", ["results/hill/frames.csv"]),
     ("mjfinger replay", "mjfinger replay results/hill --open-loop-muscles", ["results/hill/replay.csv"]),
-    ("mjfinger replay", "mjfinger replay results/strong --feedback 60 --engine python", ["results/strong/replay.png"]),
+    ("mjfinger replay", "mjfinger replay results/strong --exact --feedback 60 --engine python", ["results/strong/replay.png"]),
     ("mjfinger render", "mjfinger render results/short --out results/short_again.mp4", ["results/short_again.mp4"]),
     ("mjfinger export", "mjfinger export opensim results/pinch", ["results/pinch/opensim/index_finger.osim"]),
     ("mjfinger moment-arms", "mjfinger moment-arms --posture -5,0,50,20 --source mujoco --json", []),

@@ -17,7 +17,7 @@ finger that is unstable open loop (growth rates of several hundred per second). 
 - The loop u = M(q) (w^2 e + 2 w de/dt), w = 2 pi feedback_hz, with implicit damping
   (mjfinger.dynamics.tracking_loop): stable on its own for w h < 4.83; it holds the
   finger when w exceeds the open-loop growth rate (DEFAULT_FEEDBACK_HZ, 200 Hz:
-  w = 1257/s against the ~530/s measured on the slowest trial's worst frame).
+  w = 1257/s against at most ~610/s measured, the six-fold pinch's).
 - The error is measured at the trial's frames; the feedback's share of the moments is
   what the computed forces alone leave unexplained. A replay past max_error_deg fails.
 
@@ -59,11 +59,11 @@ from mjfinger.model.finger import Finger, has_element, load_run_model, mujoco_wa
 DEFAULT_TIMESTEP_S = 0.0005
 """[s] The tracking replay's longest physics step: resolves the pulp's spring-dashpot
 (800 N/m on a ~5 g fingertip: 400 rad/s, so omega h = 0.2) and the fastest open-loop
-growth measured (~530/s), and puts the default loop at w h = 0.63, inside WH_BOUND."""
+growth measured (~610/s, docs/forward_validation.md), and puts the default loop at w h = 0.63, inside WH_BOUND."""
 DEFAULT_FEEDBACK_HZ = 200.0
-"""[Hz] The default loop bandwidth: w = 1257/s, 2.4x the fastest open-loop growth rate
-measured on the trials of docs/forward_validation.md (the loop holds a mode of growth
-rate lambda when w > lambda)."""
+"""[Hz] The default loop bandwidth: w = 1257/s, about twice the fastest open-loop growth
+rate measured on the trials of docs/forward_validation.md (~610/s; the loop holds a mode
+of growth rate lambda when w > lambda)."""
 DEFAULT_MAX_ERROR_DEG = 2.0
 """[deg] A tracking replay whose angle error at a frame passes this fails (exit 5)."""
 GROWTH_SAMPLES = 24  # frames at which the continuous open-loop growth rate is evaluated
