@@ -134,14 +134,14 @@ def test_evidence_from_the_cli(tmp_path):
     assert s["parameters"]["excursion.UI.mp_b"]["value"] < 6.0  # Table 2's 18.76 mm gone
     # the replay drives the finger with the run's own (evidence, analytic) arms: with Table 2's
     # it drifted 3.9 deg RMS (11.6 deg at the DIP); with the run's it tracks as the Table 2 run does
-    assert main(["replay", str(out), "--feedback", "60"]) == 0
+    assert main(["replay", str(out), "--exact", "--feedback", "60"]) == 0
     assert json.loads((out / "summary.json").read_text())["replay"]["rms_deg"] < 1e-3
     mj = tmp_path / "mj"
     assert main(["run", "pinch", "--out", str(mj), "--no-video", "--set", "model.moment_arm_data=evidence", *short]) == 0
     assert 'model="index_finger_evidence"' in (mj / "model.xml").read_text()
     assert json.loads((mj / "summary.json").read_text())["mp_hinge_order"] == "flexion_first"  # MyoHand's order
     assert s["mp_hinge_order"] == "flexion_first"  # the analytic source simulates the same kinematics
-    assert main(["replay", str(mj), "--feedback", "60"]) == 0
+    assert main(["replay", str(mj), "--exact", "--feedback", "60"]) == 0
     assert json.loads((mj / "summary.json").read_text())["replay"]["rms_deg"] < 1.0
     for bad in (["--set", "model.moment_arm_source=fixed"], ["--set", "excursion.UI.mp_b=5"]):
         assert main(["run", "pinch", "--out", str(tmp_path / "x"), "--no-video", "--set",

@@ -149,7 +149,7 @@ def test_no_write_follows_a_symlink_in_a_run_folder(run_dir, tmp_path, capsys):
     victim = tmp_path / "victim.txt"
     victim.write_text("keep")
     (d / "replay.csv").symlink_to(victim)
-    code, err = run_cli(capsys, "replay", d, "--feedback", "60")
+    code, err = run_cli(capsys, "replay", d, "--exact", "--feedback", "60")
     assert_one_error(code, err, "symbolic link")
     assert victim.read_text() == "keep"
     with pytest.raises(Exception, match="symbolic link"):
@@ -242,7 +242,7 @@ def _truncate(path: Path, keep: float) -> None:
 def test_corrupt_run_files_are_clear_errors(run_dir, tmp_path, capsys, damage, fragment):
     d = copy_run(run_dir, tmp_path / "run")
     damage(d)
-    code, err = run_cli(capsys, "replay", d, "--feedback", "60")
+    code, err = run_cli(capsys, "replay", d, "--exact", "--feedback", "60")
     assert_one_error(code, err, fragment)
     assert not (d / "replay.csv").exists()
 
@@ -254,9 +254,10 @@ def test_replay_refuses_non_finite_forces(run_dir, tmp_path, capsys):
     assert_one_error(code, err, "line 11: non-finite tendon forces")
 
 
-def test_replay_exits_2_on_a_diverging_simulation(run_dir, tmp_path, capsys):
+def test_replay_exits_5_on_a_diverging_simulation(run_dir, tmp_path, capsys):
     """Forces three hundred times too large throw the finger about: MuJoCo resets the
-    state (bad accelerations) or the angles run away - never a reported 'error RMS'."""
+    state (bad accelerations) or the angles run away - never a passed replay: exit 5 (past
+    the bound), one error line naming the frame, summary.json saying it did not pass."""
     d = copy_run(run_dir, tmp_path / "run")
     lines = (d / "frames.csv").read_text().splitlines()
     header = lines[0].split(",")
@@ -268,9 +269,10 @@ def test_replay_exits_2_on_a_diverging_simulation(run_dir, tmp_path, capsys):
         lines[i] = ",".join(cells)
     (d / "frames.csv").write_text("\n".join(lines) + "\n")
     code, err = run_cli(capsys, "replay", d)
-    assert_one_error(code, err, "diverged")
-    summary = json.loads((d / "summary.json").read_text())
-    assert "replay" not in summary
+    errors = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert code == 5 and len(errors) == 1 and "past its bound" in errors[0] and "frame" in errors[0], err
+    replayed = json.loads((d / "summary.json").read_text())["replay"]
+    assert replayed["passed"] is False and "diverged" in replayed
 
 
 def test_a_corrupt_batch_plan_is_a_clear_error(tmp_path, capsys):
@@ -466,7 +468,7 @@ def test_an_angle_outside_the_range_in_frames_csv_is_a_damaged_file(run_dir, tmp
     ('try --feedback 60'): it is a damaged run folder, named as one."""
     d = copy_run(run_dir, tmp_path / "run")
     set_csv_cell(d / "frames.csv", 5, "pip_deg", "1e30")
-    code, err = run_cli(capsys, "replay", d, "--feedback", "60")
+    code, err = run_cli(capsys, "replay", d, "--exact", "--feedback", "60")
     assert_one_error(code, err, "pip_deg = 1e+30 is outside the joint's range")
     assert "damaged" in err and not (d / "replay.csv").exists()
 

@@ -77,12 +77,12 @@ def test_measured_option_runs_and_replays_under_both_sources(tmp_path):
     assert main(["run", "pinch", "--out", str(out), "--no-video", *sets]) == 0
     s = json.loads((out / "summary.json").read_text())
     assert s["parameters"]["excursion.FDP.dip_d"]["value"] > 5.0  # Table 2's 2.97 mm moved to the 6.5 mm mean
-    assert main(["replay", str(out), "--feedback", "60"]) == 0
+    assert main(["replay", str(out), "--exact", "--feedback", "60"]) == 0
     assert "replay" in json.loads((out / "summary.json").read_text())
     mj = tmp_path / "mj"
     assert main(["run", "pinch", "--out", str(mj), "--no-video", *sets[:2], *sets[4:]]) == 0
     assert 'model="index_finger_measured"' in (mj / "model.xml").read_text()
-    assert main(["replay", str(mj), "--feedback", "60"]) == 0
+    assert main(["replay", str(mj), "--exact", "--feedback", "60"]) == 0
     assert main(["run", "pinch", "--out", str(tmp_path / "x"), "--no-video", "--set", "model.moment_arm_data=measured",
                  "--set", "model.moment_arm_source=fixed"]) == 2
 

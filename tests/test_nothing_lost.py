@@ -102,7 +102,7 @@ def test_force_refuses_a_run_folder_holding_what_mjfinger_did_not_write(tmp_path
 def test_force_replaces_a_run_folder_with_what_replay_render_and_export_added(tmp_path, run_dir):
     """The manifest follows mjfinger's own later writes: replay, export (and the run's
     own files) are mjfinger's, so --force may replace them."""
-    assert cli("replay", str(run_dir), "--feedback", "60")[0] == 0
+    assert cli("replay", str(run_dir), "--exact", "--feedback", "60")[0] == 0
     assert cli("export", "opensim", str(run_dir))[0] == 0
     files = json.loads((run_dir / MARKER).read_text())["files"]
     assert {"frames.csv", "summary.json", "replay.csv", "replay.png", "opensim/index_finger.osim"} <= set(files)
@@ -193,8 +193,8 @@ def test_an_unwritable_target_is_refused_before_any_work(tmp_path, monkeypatch, 
 
 
 @pytest.mark.parametrize("command,planted", [
-    (("replay", "{run}", "--feedback", "60"), "replay.csv"),
-    (("replay", "{run}", "--feedback", "60"), "replay.png"),
+    (("replay", "{run}", "--exact", "--feedback", "60"), "replay.csv"),
+    (("replay", "{run}", "--exact", "--feedback", "60"), "replay.png"),
     (("render", "{run}"), "video.mp4"),  # a --no-video run: the user's own video beside it
     (("render", "{run}", "--out", "{tmp}/mine.mp4"), "../mine.mp4"),
     (("export", "opensim", "{run}"), "opensim/notes.txt"),
@@ -214,7 +214,7 @@ def test_a_users_file_where_a_command_writes_is_never_replaced(tmp_path, run_dir
 def test_replay_and_export_rerun_over_their_own_files(run_dir):
     """What they wrote joins the run's manifest, so a second run replaces it."""
     for _ in range(2):
-        assert cli("replay", str(run_dir), "--feedback", "60")[0] == 0
+        assert cli("replay", str(run_dir), "--exact", "--feedback", "60")[0] == 0
         assert cli("export", "opensim", str(run_dir))[0] == 0
 
 

@@ -201,3 +201,19 @@ def test_replay_options_that_cannot_act_are_refused(runs, args, expected):
 
 def test_the_default_step_and_loop_sit_inside_the_bound():
     assert 2 * np.pi * DEFAULT_FEEDBACK_HZ * DEFAULT_TIMESTEP_S < 0.25 * WH_BOUND
+
+
+@pytest.mark.parametrize("overrides, actuation", [
+    ({"model.muscles": "hill"}, "Hill muscles driven by the run's excitations"),
+    ({"model.moment_arm_source": "analytic"}, "equivalent joint moments"),
+])
+def test_a_hill_run_and_an_analytic_run_replay_through_their_own_actuation(tmp_path, overrides, actuation):
+    """A Hill run's tracking replay drives its muscles by the run's excitations with the
+    same loop on top; the analytic source acts as joint moments W^T F. Both hold the pinch."""
+    out = tmp_path / "run"
+    write_results(run_pipeline(load_experiment("pinch", overrides)), out, video=False, figures=False)
+    m = tracking_replay(out).metrics
+    assert actuation in m["actuation"]
+    assert m["passed"] and m["rms_deg"] < 0.5 and m["max_deg"] < 2.0
+    if "model.muscles" in overrides:
+        assert 0.0 <= m["muscle_drive"]["excitation_clamped_fraction"] < 1.0
