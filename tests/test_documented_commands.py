@@ -63,7 +63,7 @@ SMOKE: list[tuple[str, str, list[str]]] = [
      ["results/subject/model.xml"]),
     ("mjfinger run", "mjfinger run pinch --out results/hill --no-video --set model.muscles=hill", ["results/hill/frames.csv"]),
     ("mjfinger replay", "mjfinger replay results/hill --open-loop-muscles", ["results/hill/replay.csv"]),
-    ("mjfinger replay", "mjfinger replay results/strong --exact --feedback 60 --engine python", ["results/strong/replay.png"]),
+    ("mjfinger replay", "mjfinger replay results/strong --engine python", ["results/strong/replay.png"]),
     ("mjfinger render", "mjfinger render results/short --out results/short_again.mp4", ["results/short_again.mp4"]),
     ("mjfinger export", "mjfinger export opensim results/pinch", ["results/pinch/opensim/index_finger.osim"]),
     ("mjfinger moment-arms", "mjfinger moment-arms --posture -5,0,50,20 --source mujoco --json", []),

@@ -238,14 +238,20 @@ def _equivalent_arms(summary: dict, finger: Finger):
     return lambda q: fn(q[None])[1][0]
 
 
-def exact_advice(feedback_hz: float, h: float) -> str:
-    """What to try after an exact-mode feedback replay failed: the tracking replay, whose
-    step is its own (the explicit loop at the run's step h is bounded by w h < 1)."""
-    wh = 2 * np.pi * feedback_hz * h
-    why = (f"at the run's step of {1e3 * h:.3g} ms a {feedback_hz:g} Hz explicit loop has w h = {wh:.2g} > 1, unstable itself"
-           if wh > 1 else f"at the run's step of {1e3 * h:.3g} ms the explicit loop is bounded by w h < 1 "
-           f"({1 / (2 * np.pi * h):.3g} Hz), below what this finger's open-loop growth needs")
-    return f"{why}; the tracking replay (`mjfinger replay DIR`, without --exact) steps at its own step and holds it"
+def exact_advice(feedback_hz: float, h: float, growth_per_s: float | None = None) -> str:
+    """What to try after an exact-mode feedback replay failed, never the setting just tried:
+    a bandwidth inside the explicit loop's bound (w h < 1) that beats the open-loop growth
+    rate where one exists, and the tracking replay, whose step is its own."""
+    w, wh = 2 * np.pi * feedback_hz, 2 * np.pi * feedback_hz * h
+    track = "the tracking replay (`mjfinger replay DIR`, without --exact) steps at its own step and holds it"
+    if wh > 1:
+        return f"at the run's step of {1e3 * h:.3g} ms a {feedback_hz:g} Hz explicit loop has w h = {wh:.2g} > 1, unstable itself; {track}"
+    if growth_per_s is not None and w < 2 * growth_per_s:
+        hz = float(np.ceil(2 * growth_per_s / (2 * np.pi) / 10) * 10)
+        if 2 * np.pi * hz * h < 0.8 and hz != feedback_hz:
+            return (f"the open-loop growth rate reaches {growth_per_s:.3g}/s, more than half the loop's w = {w:.3g}/s; "
+                    f"try --exact --feedback {hz:g}, or {track}")
+    return track
 
 
 def _diverged(k: int, t: np.ndarray, *, bad_acc: bool = False, open_loop: bool = True, feedback_hz: float = 0.0,
@@ -413,7 +419,7 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
     if max_error_deg is not None:
         judge(metrics, np.degrees(q_out - q_ref), t, max_error_deg)
         if not metrics["passed"]:
-            metrics["advice"] = exact_advice(feedback_hz, h)
+            metrics["advice"] = exact_advice(feedback_hz, h, growth["max_growth_rate_per_s"] if growth else None)
     if load_law_diff is not None:
         ref_diff, ref_frames = _native_law_on_reference(finger, load, q_ref, v_ref)
         metrics["load_law"] = {

@@ -186,6 +186,7 @@ def _drive(finger: Finger, run, run_dir: Path, sub: int):
 
 
 def load_prescribed(run) -> bool:
+    """Whether the run's fingertip force is prescribed (no plate, a nonzero tip force)."""
     return run.summary.get("fixture") is None and bool(np.any(run.tip_ref))
 
 
@@ -237,7 +238,7 @@ def tracking_replay(run_dir: Path, *, timestep_s: float = DEFAULT_TIMESTEP_S, fe
                       lu=int(muscles["lu_id"]) if hill else -1, fdp=int(muscles["fdp_tendon"]) if hill else -1,
                       plate=m.actuator("plate").id if fixture is not None else -1, qfrc=qfrc)
     d = mujoco.MjData(m)
-    with mujoco_warnings():
+    with mujoco_warnings() as messages:
         pick = np.unique(np.linspace(0, len(t) - 1, GROWTH_SAMPLES).astype(int))
         growth = continuous_growth(copy.copy(m), mujoco.MjData(m), q_steps[pick * sub], v_steps[pick * sub],
                                    ctrl[pick * sub], None if qfrc is None else qfrc[pick * sub], t[pick])
@@ -250,6 +251,11 @@ def tracking_replay(run_dir: Path, *, timestep_s: float = DEFAULT_TIMESTEP_S, fe
         t0 = time.perf_counter()
         out, ran = track(m, d, inp, DIVERGED_RAD, engine=engine)
         sim_s = time.perf_counter() - t0
+    warned = [name for name, w in mujoco.mjtWarning.__members__.items()
+              if name not in ("mjNWARNING", "mjWARN_BADQACC") and d.warning[int(w)].number > 0]
+    if warned and out.stopped is None:  # MuJoCo clamped or reset something: not a replay of the run's forces
+        raise UserError(f"replay: MuJoCo warned ({', '.join(warned)}{': ' + messages[0] if messages else ''}) while "
+                        f"replaying {run_dir}; its result would not be the motion of the run's forces")
     q_out = out.q[:, finger.dofadr]
     tip = np.zeros((len(t), 3))
     if fixture is not None:
