@@ -383,22 +383,25 @@ def build_library(source: str, lib: Path) -> str | None:
     return None
 
 
-def _build(*, retry: bool = True) -> tuple[ctypes.CDLL | None, str]:
-    """(the loaded library, 'compiled') or (None, why the Python loop runs). A cached
-    library that does not load (damaged) is built again, once."""
+def load_library(source: str, stem: str, declare, *, retry: bool = True) -> tuple[ctypes.CDLL | None, str]:
+    """The C `source` built against the installed mujoco into the cache folder as
+    `<stem>-<mujoco version>-<key>.so` (keyed by the version, the flags and the source) and
+    loaded, `declare(lib)` setting its functions' types: (the library, 'compiled') or (None,
+    'python (why)'). A cached library that does not load (damaged) is built again, once;
+    MJFINGER_COMPILED_LOOP=0 asks for the Python loops. Every C loop of mjfinger loads here."""
     if os.environ.get(ENV_SWITCH, "1") == "0":
         return None, f"python ({ENV_SWITCH}=0)"
     tools = _toolchain()
     if isinstance(tools, str):
         return None, f"python ({tools})"
-    key = hashlib.sha256((mujoco.__version__ + " ".join(_FLAGS) + _SOURCE).encode()).hexdigest()[:16]
+    key = hashlib.sha256((mujoco.__version__ + " ".join(_FLAGS) + source).encode()).hexdigest()[:16]
     folder = cache_dir()
-    lib = folder / f"inverse-loop-{mujoco.__version__}-{key}.so"
+    lib = folder / f"{stem}-{mujoco.__version__}-{key}.so"
     cached = lib.is_file()
     if not cached:
         try:
             folder.mkdir(parents=True, exist_ok=True)
-            why = build_library(_SOURCE, lib)
+            why = build_library(source, lib)
         except OSError as exc:
             return None, f"python (the cache folder {folder} is not writable: {exc.strerror})"
         if why is not None:
@@ -409,8 +412,14 @@ def _build(*, retry: bool = True) -> tuple[ctypes.CDLL | None, str]:
         if cached and retry:  # a damaged library in the cache: build it again
             with contextlib.suppress(OSError):
                 lib.unlink()
-            return _build(retry=False)
+            return load_library(source, stem, declare, retry=False)
         return None, f"python (the built C loop does not load: {exc})"
+    declare(loaded)
+    return loaded, "compiled"
+
+
+def _declare(loaded: ctypes.CDLL) -> None:
+    """The argument types of the inverse-dynamics loop and the active-set rounds."""
     fn = loaded.mjf_record
     fn.restype = ctypes.c_int
     P, I = ctypes.c_void_p, ctypes.c_int
@@ -419,7 +428,11 @@ def _build(*, retry: bool = True) -> tuple[ctypes.CDLL | None, str]:
     sets.restype = None
     D = ctypes.c_double
     sets.argtypes = [I, P, I, I, P, P, P, P, P, P, P, I, P, P, P, P, P, P, I, I, D, D, D, P, P, P, P, P, P, P, P, P, I]
-    return loaded, "compiled"
+
+
+def _build() -> tuple[ctypes.CDLL | None, str]:
+    """(the loaded library, 'compiled') or (None, why the Python loop runs)."""
+    return load_library(_SOURCE, "inverse-loop", _declare)
 
 
 @functools.cache

@@ -40,6 +40,7 @@ from mjfinger import BANDS, JOINTS, MUSCLES, TENDON_INDEX, TENDONS
 from mjfinger.config.experiment import run_parameters
 from mjfinger.core.errors import ReplayDiverged, UserError
 from mjfinger.dynamics.muscles import as_force_motors, muscle_actuators
+from mjfinger.dynamics.replay_errors import error_stats, judge
 from mjfinger.io.frames import check_run_folder, column_block, read_run_frames
 from mjfinger.io.outdir import read_json, refuse_foreign
 from mjfinger.model.contact import FingertipLoad, PlateFixture, plate_actuator_force, plate_force, silence_load_elements, unpin_load_sites
@@ -147,14 +148,30 @@ def _run_load(finger: Finger, run: _RunFrames, where: Path) -> FingertipLoad:
     fixture = PlateFixture.from_summary(run.summary.get("fixture"), str(where))
     if fixture is not None:
         return FingertipLoad(finger, fixture=fixture)
-    external = external_loads_of(run.summary)
-    if external:
-        raise UserError(f"{where}: the run's fingertip force came from load.external_loads = {external}, applied at its "
-                        "own point of the distal phalanx; the replay applies a prescribed force at the fingertip site "
-                        "only, so it would not replay this run")
-    if np.any(run.tip_ref):
+    if np.any(run.tip_ref):  # an ExternalLoads force was refused by open_run
         return FingertipLoad(finger, prescribed=run.tip_ref)
     return FingertipLoad(finger)
+
+
+def open_run(run_dir: Path) -> tuple[_RunFrames, Finger]:
+    """A run folder as every replay reads it: its frames (checked), the run's own model
+    (checked, _run_finger) and its postures inside the joints' ranges; a run whose force
+    came from an ExternalLoads file is refused. Nothing is written before these checks,
+    and no user's file is ever overwritten (refuse_foreign)."""
+    run = _read_run(run_dir)
+    refuse_foreign([run_dir / "replay.csv", run_dir / "replay.png"], "replay")  # before any work: never a user's file
+    finger = _run_finger(run_dir, run.t)
+    rom = range_of_motion(finger.model, run.t, run.q_ref)  # a run's own postures lie in the ranges: else the file was edited
+    if rom["left"]:
+        raise UserError(f"{run_dir / 'frames.csv'}: t = {rom['t_s']:g} s: {rom['joint']}_deg = {rom['angle_deg']:.4g} is outside "
+                        f"the joint's range ({rom['range_deg'][0]:g} to {rom['range_deg'][1]:g} deg); the run folder is "
+                        "damaged (rerun mjfinger run)")
+    external = external_loads_of(run.summary)
+    if external and PlateFixture.from_summary(run.summary.get("fixture"), str(run_dir / "summary.json")) is None:
+        raise UserError(f"{run_dir / 'summary.json'}: the run's fingertip force came from load.external_loads = {external}, "
+                        "applied at its own point of the distal phalanx; the replay applies a prescribed force at the "
+                        "fingertip site only, so it would not replay this run")
+    return run, finger
 
 
 class _Stepper:
@@ -232,6 +249,20 @@ def _muscle_drive(finger: Finger, run: _RunFrames, run_dir: Path, muscle_ids: np
             "lu_id": muscle_ids[MUSCLES.index("LU")], "fdp_tendon": finger.tendon_ids[T["FDP"]]}
 
 
+def actuation_of(run: _RunFrames, run_dir: Path) -> tuple[bool, str, np.ndarray]:
+    """How a replay drives a run: (through the tendon actuators - the MJCF moment-arm source
+    with the paper's transmission - or else as joint moments W^T F; the LU origin; the
+    tendon actuators' pulls [N] (T, 11): F, with FDP carrying F_FDP - F_LU when the
+    lumbrical's origin rides on it, the part of the tendon the MJCF routes)."""
+    source, lu_origin = _source_arms(run.summary, run_dir / "summary.json")
+    network = run.summary["parameters"].get("model.force_transmission", {}).get("value", "paper") == "network"
+    use_actuators = source == "mujoco" and not network
+    pulls = run.F.copy()
+    if use_actuators and lu_origin == "fdp":
+        pulls[:, T["FDP"]] -= pulls[:, T["LU"]]
+    return use_actuators, lu_origin, pulls
+
+
 def _equivalent_arms(summary: dict, finger: Finger):
     """q [rad] (4,) -> W (11, 4): the run's own moment-arm source and reading at the replayed posture."""
     fn = moment_arm_function(run_parameters(summary, "replay"), finger)
@@ -263,10 +294,12 @@ def _diverged(k: int, t: np.ndarray, *, bad_acc: bool = False, open_loop: bool =
 
 
 def _step_through(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: Path, *, activation, feedback_hz: float,
-                  messages: list[str] = ()):
+                  messages: list[str] = (), record: bool = False):
     """The Python engine: every frame stepped in turn from the first prescribed state.
-    Returns the replayed angles [rad] (T, 4), tip forces [N] (T, 3), feedback [N m] (T, 4)
-    and activations (T, 7) or None; a divergence or a MuJoCo warning is an error."""
+    Returns the replayed angles [rad] (T, 4), tip forces [N] (T, 3), feedback [N m] (T, 4),
+    activations (T, 7) or None, and the divergence {frame, t_s, bad_accelerations} or None.
+    A divergence is an error (ReplayDiverged) unless `record`: then the frames from it on
+    are nan. A MuJoCo warning in a replay that ran through is an error."""
     finger, t, q_ref = step.finger, run.t, run.q_ref
     m, d, n = finger.model, finger.data, len(t)
     mujoco.mj_resetData(m, d)
@@ -283,19 +316,20 @@ def _step_through(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: P
         # non-finite state or an angle a turn away is a divergence, never a result
         bad_acc = d.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number > 0
         if bad_acc or not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))) or np.max(np.abs(q - q_ref[k])) > DIVERGED_RAD:
-            exc = _diverged(k, t, bad_acc=bad_acc, open_loop=not feedback_hz, feedback_hz=feedback_hz, h=m.opt.timestep)
+            if not record:
+                raise _diverged(k, t, bad_acc=bad_acc, open_loop=not feedback_hz, feedback_hz=feedback_hz,
+                                h=m.opt.timestep)
             q_out[k + 1:], tip_out[k:], fb[k:] = np.nan, np.nan, np.nan  # no state from here on
             if act_out is not None:
                 act_out[k + 1:] = np.nan
-            exc.partial, exc.frame = (q_out, tip_out, fb, act_out), k
-            raise exc
+            return q_out, tip_out, fb, act_out, {"frame": k, "t_s": float(t[k]), "bad_accelerations": bool(bad_acc)}
     warned = [name for name, w in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING"
               and d.warning[int(w)].number > 0]
     if warned:  # MuJoCo clamped or reset something: the replay is not of the run's forces
         said = f": {messages[0]}" if messages else ""
         raise UserError(f"replay: MuJoCo warned ({', '.join(warned)}{said}) while replaying {run_dir}; its result would "
                         "not be the motion of the run's forces")
-    return q_out, tip_out, fb, act_out
+    return q_out, tip_out, fb, act_out, None
 
 
 def _simulate(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: Path, m_native, ctrl: np.ndarray,
@@ -321,14 +355,8 @@ def _simulate(step: _Stepper, run: _RunFrames, v_ref: np.ndarray, run_dir: Path,
             q_out[bad[0]:], tip_out[bad[0] - 1:] = np.nan, np.nan
             diverged = {"frame": int(bad[0]) - 1, "t_s": float(t[bad[0] - 1]), "bad_accelerations": False}
     else:
-        try:
-            q_out, tip_out, fb, act_out = _step_through(step, run, v_ref, run_dir, activation=activation,
-                                                        feedback_hz=feedback_hz, messages=messages)
-        except ReplayDiverged as exc:
-            if not record or not hasattr(exc, "partial"):
-                raise
-            q_out, tip_out, fb, act_out = exc.partial
-            diverged = {"frame": exc.frame, "t_s": exc.t_s, "bad_accelerations": "bad accelerations" in str(exc)}
+        q_out, tip_out, fb, act_out, diverged = _step_through(step, run, v_ref, run_dir, activation=activation,
+                                                              feedback_hz=feedback_hz, messages=messages, record=record)
     sim_s = time.perf_counter() - t_sim
     t_growth = time.perf_counter()
     growth = open_loop_growth(step, q_ref, v_ref, h, act_ref=activation) if stability else None
@@ -363,16 +391,9 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
     if engine not in ("auto", "rollout", "python"):
         raise UserError(f"replay engine {engine!r}: expected auto, rollout or python")
     run_dir = Path(run_dir)
-    run = _read_run(run_dir)
-    refuse_foreign([run_dir / "replay.csv", run_dir / "replay.png"], "replay")  # before any work: never a user's file
-    finger = _run_finger(run_dir, run.t)
+    run, finger = open_run(run_dir)
     m, h, t, q_ref = finger.model, finger.model.opt.timestep, run.t, run.q_ref
-    rom = range_of_motion(m, t, q_ref)  # a run's own postures lie in the ranges: else the file was edited
-    if rom["left"]:
-        raise UserError(f"{run_dir / 'frames.csv'}: t = {rom['t_s']:g} s: {rom['joint']}_deg = {rom['angle_deg']:.4g} is outside "
-                        f"the joint's range ({rom['range_deg'][0]:g} to {rom['range_deg'][1]:g} deg); the run folder is "
-                        "damaged (rerun mjfinger run)")
-    source, lu_origin = _source_arms(run.summary, run_dir / "summary.json")
+    use_actuators, lu_origin, ctrl = actuation_of(run, run_dir)
     muscle_ids = muscle_actuators(m)
     if open_loop_muscles and not len(muscle_ids):
         raise UserError(f"replay --open-loop-muscles: {run_dir} was run without Hill muscles; rerun it with "
@@ -381,12 +402,7 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
         as_force_motors(m, muscle_ids)  # the tendon-force replay: each muscle a motor pulling its frame's force
     muscles = _muscle_drive(finger, run, run_dir, muscle_ids) if open_loop_muscles else None
     load = _run_load(finger, run, run_dir / "summary.json")
-    network = run.summary["parameters"].get("model.force_transmission", {}).get("value", "paper") == "network"
-    use_actuators = source == "mujoco" and not network
     arms = None if use_actuators else _equivalent_arms(run.summary, finger)
-    ctrl = run.F.copy()
-    if use_actuators and lu_origin == "fdp":
-        ctrl[:, T["FDP"]] -= ctrl[:, T["LU"]]
     has_load_elements = has_element(m, "actuator", "plate")
     compiled_ok = use_actuators and not feedback_hz and not open_loop_muscles and has_load_elements
     if engine == "rollout" and not compiled_ok:
@@ -440,20 +456,6 @@ def replay(run_dir: Path, *, feedback_hz: float = 0.0, open_loop_muscles: bool =
     return ReplayResult(t, q_out, q_ref, tip_out, run.tip_ref, fb, metrics)
 
 
-def judge(metrics: dict, err_deg: np.ndarray, t: np.ndarray, max_error_deg: float) -> None:
-    """Add to a feedback replay's metrics its bound (max_error_deg [deg]), whether every
-    frame's angle error err_deg (T, 4) stayed within it (`passed`; a frame with no state,
-    after a divergence, did not) and, if not, the first frame and joint past it."""
-    absolute = np.where(np.isfinite(err_deg), np.abs(err_deg), np.inf)
-    past = np.argwhere(absolute > max_error_deg)
-    metrics["max_error_deg"] = max_error_deg
-    metrics["passed"] = bool(len(past) == 0)
-    if len(past):
-        k, i = (int(x) for x in past[0])
-        metrics["first_past_bound"] = {"frame": k, "t_s": float(t[k]), "joint": JOINTS[i],
-                                       "error_deg": float(err_deg[k, i]) if np.isfinite(err_deg[k, i]) else None}
-
-
 ROM_TOLERANCE_DEG = 1.0  # [deg] a replay that tracks stays within 1e-6 deg of the run's postures, which lie in the ranges
 
 
@@ -477,19 +479,10 @@ def range_of_motion(m: mujoco.MjModel, t: np.ndarray, q: np.ndarray) -> dict:
 def _metrics(run: _RunFrames, q_out, tip_out, fb, *, feedback_hz: float, h: float, growth, seconds: dict,
              actuation: str, engine: str) -> dict:
     """summary.json "replay": angle, tip-force and feedback errors against the run."""
-    err = np.degrees(q_out - run.q_ref)
-    ferr = np.linalg.norm(tip_out - run.tip_ref, axis=1)
-    held = np.all(np.isfinite(err), axis=1) & np.isfinite(ferr)  # open loop recorded past a divergence: up to it
-    err, ferr, fb = err[held], ferr[held], fb[np.all(np.isfinite(fb), axis=1)]
-    tau_scale = max(float(np.max(np.abs(run.frames["tau_mp_flex_Nm"]))), 1e-12)
     n = len(run.t)
     return {
         "mode": "open loop" if not feedback_hz else f"feedback u = M (w^2 e + 2 w de/dt), w = 2 pi {feedback_hz:g} Hz",
-        "rms_deg": float(np.sqrt(np.mean(err**2))), "max_deg": float(np.max(np.abs(err))),
-        "per_joint_max_deg": {j: float(np.max(np.abs(err[:, i]))) for i, j in enumerate(JOINTS)},
-        "tip_force_rms_N": float(np.sqrt(np.mean(ferr**2))), "tip_force_max_N": float(np.max(ferr)),
-        "feedback_rms_Nm": float(np.sqrt(np.mean(fb**2))), "feedback_max_Nm": float(np.max(np.abs(fb))),
-        "feedback_max_relative": float(np.max(np.abs(fb)) / tau_scale),
+        **error_stats(run, q_out, tip_out, fb),
         "actuation": actuation,
         "open_loop_stability": growth,
         "seconds": seconds,

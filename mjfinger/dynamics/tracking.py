@@ -36,7 +36,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from mjfinger import JOINTS, TENDON_INDEX
+from mjfinger import JOINTS
 from mjfinger.core.errors import UserError
 from mjfinger.dynamics.muscles import as_force_motors, muscle_actuators
 from mjfinger.dynamics.replay import (
@@ -44,22 +44,21 @@ from mjfinger.dynamics.replay import (
     ReplayResult,
     _equivalent_arms,
     _muscle_drive,
-    _read_run,
-    _source_arms,
-    external_loads_of,
-    judge,
+    actuation_of,
+    open_run,
     range_of_motion,
     replay,
 )
+from mjfinger.dynamics.replay_errors import error_stats, judge
 from mjfinger.dynamics.tracking_loop import WH_BOUND, TrackInputs, track
-from mjfinger.io.outdir import refuse_foreign
 from mjfinger.model.contact import PlateFixture, unpin_load_sites
-from mjfinger.model.finger import Finger, has_element, load_run_model, mujoco_warnings
+from mjfinger.model.finger import Finger, has_element, mujoco_warnings
 
 DEFAULT_TIMESTEP_S = 0.0005
 """[s] The tracking replay's longest physics step: resolves the pulp's spring-dashpot
 (800 N/m on a ~5 g fingertip: 400 rad/s, so omega h = 0.2) and the fastest open-loop
-growth measured (~610/s, docs/forward_validation.md), and puts the default loop at w h = 0.63, inside WH_BOUND."""
+growth measured (~610/s, docs/forward_validation.md), and puts the default loop at
+w h = 0.63, inside WH_BOUND."""
 DEFAULT_FEEDBACK_HZ = 200.0
 """[Hz] The default loop bandwidth: w = 1257/s, about twice the fastest open-loop growth
 rate measured on the trials of docs/forward_validation.md (~610/s; the loop holds a mode
@@ -152,9 +151,7 @@ def _drive(finger: Finger, run, run_dir: Path, sub: int):
     """The per-step controls (S + 1, nu), the applied generalized force (S + 1, nv) or None,
     the muscles' drive (a Hill run) or None, and the actuation's description."""
     m = finger.model
-    source, lu_origin = _source_arms(run.summary, run_dir / "summary.json")
-    network = run.summary["parameters"].get("model.force_transmission", {}).get("value", "paper") == "network"
-    use_actuators = source == "mujoco" and not network
+    use_actuators, lu_origin, pulls = actuation_of(run, run_dir)
     muscle_ids = muscle_actuators(m)
     muscles = _muscle_drive(finger, run, run_dir, muscle_ids) if len(muscle_ids) and use_actuators else None
     if len(muscle_ids) and muscles is None:
@@ -162,11 +159,8 @@ def _drive(finger: Finger, run, run_dir: Path, sub: int):
     ctrl = np.zeros((len(run.t), m.nu))
     qfrc = None
     if use_actuators:
-        F = run.F.copy()
-        if lu_origin == "fdp" and muscles is None:
-            F[:, TENDON_INDEX["FDP"]] -= F[:, TENDON_INDEX["LU"]]
-        ctrl[:, finger.actuator_ids] = F
-        if muscles is not None:
+        ctrl[:, finger.actuator_ids] = pulls
+        if muscles is not None:  # the muscles' columns are their excitations
             ctrl[:, muscles["ids"]] = muscles["clamped"]
         actuation = ("Hill muscles driven by the run's excitations (MuJoCo integrates activation and force), hood bands "
                      "by their forces" if muscles is not None else "tendon actuators")
@@ -199,35 +193,16 @@ def tracking_replay(run_dir: Path, *, timestep_s: float = DEFAULT_TIMESTEP_S, fe
     the loop's model, inputs and initial state (model, inputs, q0, v0: what `mjfinger
     bench` times bare mujoco.rollout on, and what the tests replay by hand)."""
     run_dir = Path(run_dir)
-    run = _read_run(run_dir)
-    refuse_foreign([run_dir / "replay.csv", run_dir / "replay.png"], "replay")
-    t, q_ref = run.t, run.q_ref
-    if not np.allclose(np.diff(t), t[1] - t[0], rtol=1e-6, atol=1e-12):
-        raise UserError(f"replay: {run_dir / 'frames.csv'}: the frame interval is not uniform; the run folder is damaged")
+    run, finger = open_run(run_dir)  # the run's own model: Euler, its step the frame interval (uniform)
+    t, q_ref, m = run.t, run.q_ref, finger.model
     sub, h = _steps(t, timestep_s)
     check_settings(feedback_hz, h)
-    external = external_loads_of(run.summary)
-    if external:
-        raise UserError(f"{run_dir / 'summary.json'}: the run's fingertip force came from load.external_loads = {external}, "
-                        "applied at its own point of the distal phalanx; the replay applies a prescribed force at the "
-                        "fingertip site only, so it would not replay this run")
-    model = load_run_model(run_dir)
-    try:
-        finger = Finger(model)
-    except UserError as exc:
-        raise UserError(f"replay: {run_dir / 'model.mjb'}: {exc}") from None
-    m = finger.model
-    rom = range_of_motion(m, t, q_ref)
-    if rom["left"]:
-        raise UserError(f"{run_dir / 'frames.csv'}: t = {rom['t_s']:g} s: {rom['joint']}_deg = {rom['angle_deg']:.4g} is outside "
-                        f"the joint's range; the run folder is damaged (rerun mjfinger run)")
     m.opt.timestep = h
-    m.opt.integrator = int(mujoco.mjtIntegrator.mjINT_EULER)
     fixture = PlateFixture.from_summary(run.summary.get("fixture"), str(run_dir / "summary.json"))
     if has_element(m, "actuator", "plate"):
         unpin_load_sites(m)
-    if fixture is None and has_element(m, "actuator", "plate"):
-        m.actuator_biasprm[m.actuator("plate").id, :3] = 0.0  # no plate in this run
+        if fixture is None:
+            m.actuator_biasprm[m.actuator("plate").id, :3] = 0.0  # no plate in this run
     ctrl, qfrc, muscles, lu_origin, actuation = _drive(finger, run, run_dir, sub)
     qs, vs = _reference(t, q_ref, sub)
     nv = m.nv
@@ -278,15 +253,8 @@ def tracking_replay(run_dir: Path, *, timestep_s: float = DEFAULT_TIMESTEP_S, fe
 
 def _metrics(run, q_out, tip, out, *, sub, h, feedback_hz, max_error_deg, growth, sim_s, actuation, ran) -> dict:
     """summary.json "replay" of a tracking replay (docs/interface.md)."""
-    err = np.degrees(q_out - run.q_ref)
-    ferr = np.linalg.norm(tip - run.tip_ref, axis=1)
-    held = np.all(np.isfinite(err), axis=1) & np.isfinite(ferr)  # a diverged replay: the frames up to it
-    e, fe = (err[held], ferr[held]) if held.any() else (np.zeros((1, 4)), np.zeros(1))
     tau = np.stack([run.frames[f"tau_{j}_Nm"] for j in JOINTS], axis=1)
-    u = out.u
-    tau_scale = max(float(np.max(np.abs(run.frames["tau_mp_flex_Nm"]))), 1e-12)
     tau_rms = max(float(np.sqrt(np.mean(tau**2))), 1e-12)
-    n_steps = len(u)
     metrics = {
         "mode": f"tracking: feedback u = M (w^2 e + 2 w de/dt), w = 2 pi {feedback_hz:g} Hz, damping implicit, "
                 f"step {h * 1e3:.4g} ms ({sub} per frame)",
@@ -294,20 +262,15 @@ def _metrics(run, q_out, tip, out, *, sub, h, feedback_hz, max_error_deg, growth
         "wh": 2 * np.pi * feedback_hz * h, "wh_bound": WH_BOUND,
         "interpolation": "forces, excitations and prescribed loads linear between frames; reference angles a "
                          "not-a-knot cubic spline through the frames; errors at the frames",
-        "rms_deg": float(np.sqrt(np.mean(e**2))), "max_deg": float(np.max(np.abs(e))),
-        "per_joint_max_deg": {j: float(np.max(np.abs(e[:, i]))) for i, j in enumerate(JOINTS)},
-        "tip_force_rms_N": float(np.sqrt(np.mean(fe**2))), "tip_force_max_N": float(np.max(fe)),
-        "feedback_rms_Nm": float(np.sqrt(np.mean(u**2))) if n_steps else 0.0,
-        "feedback_max_Nm": float(np.max(np.abs(u))) if n_steps else 0.0,
-        "feedback_max_relative": float(np.max(np.abs(u)) / tau_scale) if n_steps else 0.0,
-        "feedback_share_rms": float(np.sqrt(np.mean(u**2)) / tau_rms) if n_steps else 0.0,
+        **error_stats(run, q_out, tip, out.u),  # the feedback of every step
+        "feedback_share_rms": float(np.sqrt(np.mean(out.u**2)) / tau_rms),
         "actuation": actuation,
         "open_loop_growth": growth,
         "seconds": {"simulation": sim_s},
         "realtime_factor": float((len(run.t) - 1) * sub * h / max(sim_s, 1e-12)),
         "engine": f"tracking loop, {ran}",
     }
-    judge(metrics, err, run.t, max_error_deg)
+    judge(metrics, np.degrees(q_out - run.q_ref), run.t, max_error_deg)
     if out.stopped is not None:
         k = out.stopped // sub
         metrics["diverged"] = {"frame": int(k), "t_s": float(run.t[0] + out.stopped * h), "bad_accelerations": out.bad_acc}

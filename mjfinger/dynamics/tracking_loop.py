@@ -36,14 +36,11 @@ from __future__ import annotations
 import ctypes
 import dataclasses
 import functools
-import hashlib
-import os
 
 import mujoco
 import numpy as np
 
-from mjfinger.core.assets import cache_dir
-from mjfinger.dynamics.compiled import ENV_SWITCH, build_library
+from mjfinger.dynamics.compiled import load_library
 
 WH_BOUND = 2.0 + 2.0 * np.sqrt(2.0)
 """The largest w h for which the implicit-damping loop is stable on its own (4.83)."""
@@ -214,34 +211,17 @@ def track_python(m: mujoco.MjModel, d: mujoco.MjData, inp: TrackInputs, diverge_
 _status: dict[str, str] = {}
 
 
-@functools.cache
-def _library() -> ctypes.CDLL | None:
-    if os.environ.get(ENV_SWITCH, "1") == "0":
-        _status["why"] = f"python ({ENV_SWITCH}=0)"
-        return None
-    key = hashlib.sha256((mujoco.__version__ + _SOURCE).encode()).hexdigest()[:16]
-    folder = cache_dir()
-    lib = folder / f"tracking-loop-{mujoco.__version__}-{key}.so"
-    if not lib.is_file():
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-            why = build_library(_SOURCE, lib)
-        except OSError as exc:
-            why = f"the cache folder {folder} is not writable: {exc.strerror}"
-        if why is not None:
-            _status["why"] = f"python ({why})"
-            return None
-    try:
-        loaded = ctypes.CDLL(str(lib))
-    except OSError as exc:
-        _status["why"] = f"python (the built C loop does not load: {exc})"
-        return None
+def _declare(loaded: ctypes.CDLL) -> None:
     fn = loaded.mjf_track
     P, I, D = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
     fn.restype = I
     fn.argtypes = [P, P, I, I, P, P, P, P, D, I, I, I, P, P, P, P, D, P]
-    _status["why"] = "compiled"
-    return loaded
+
+
+@functools.cache
+def _library() -> ctypes.CDLL | None:
+    lib, _status["why"] = load_library(_SOURCE, "tracking-loop", _declare)
+    return lib
 
 
 def loop_status() -> str:

@@ -116,12 +116,7 @@ def _bench_replays(exp, whole_s: float, log) -> dict:
         t_py = min(replay(short, engine="python", stability=False).metrics["seconds"]["simulation"] for _ in range(3))
         t_stab = replay(short, engine="rollout").metrics["seconds"]["stability_analysis"]
         m = load_run_model(short)
-        d = mujoco.MjData(m)
-        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-        state0 = np.zeros((1, mujoco.mj_stateSize(m, spec)))
-        mujoco.mj_getState(m, d, state0[0], spec)
-        controls = np.zeros((1, n_short, m.nu))
-        t_bare, _ = _best_of(lambda: rollout.rollout(m, d, state0, controls))
+        t_bare = _bare_rollout_s(m, mujoco.MjData(m), np.zeros((n_short, m.nu)))
         log("bench: tracking replay ...")
         t_track, t_track_bare, n_track = _bench_tracking(out)
         log("bench: Hill muscles open loop ...")
@@ -145,13 +140,19 @@ def _bench_tracking(run_dir: Path) -> tuple[float, float, int]:
     m, inp = keep["model"], keep["inputs"]
     d = mujoco.MjData(m)
     d.qpos[:], d.qvel[:] = keep["q0"], keep["v0"]
+    n = len(inp.ctrl) - 1
+    return t_track, _bare_rollout_s(m, d, inp.ctrl[:n]), n
+
+
+def _bare_rollout_s(m: mujoco.MjModel, d: mujoco.MjData, controls: np.ndarray) -> float:
+    """Best-of time [s] of bare mujoco.rollout of model m from d's state with controls
+    (n, nu): the baseline each replay engine is timed against."""
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state0 = np.zeros((1, mujoco.mj_stateSize(m, spec)))
     mujoco.mj_getState(m, d, state0[0], spec)
-    n = len(inp.ctrl) - 1
-    controls = np.ascontiguousarray(inp.ctrl[None, :n])
-    t_bare, _ = _best_of(lambda: rollout.rollout(m, d, state0, controls))
-    return t_track, t_bare, n
+    batch = np.ascontiguousarray(controls[None])
+    t_bare, _ = _best_of(lambda: rollout.rollout(m, d, state0, batch))
+    return t_bare
 
 
 def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
