@@ -114,13 +114,13 @@ def _qp_frames(target, overrides):
     """A run's moment arms, joint moments and band epsilons: the tendon-force QP's input."""
     setup, exp = _setup(target, overrides)
     captured = {}
-    real = setup.qp.solve_frames
+    real = setup.forces.solver.solve_frames
 
     def capture(W, tau, eps):
         captured["args"] = (W, tau, eps)
         return real(W, tau, eps)
 
-    setup.qp.solve_frames = capture
+    setup.forces.solver.solve_frames = capture
     setup.solve(0, len(exp.trajectory.t), {})
     return setup.mech, captured["args"]
 

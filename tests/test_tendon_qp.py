@@ -286,7 +286,10 @@ def test_trajectory_qp_with_reserves_equals_osqp(cap):
     """Reserves in the batched solver: the same optimum as OSQP with reserves, frame by
     frame, on random frames a third of which are out of reach (50x the moments and,
     with the cap, a stress limit); statuses 'reserve' where a reserve is needed."""
-    from mjfinger.dynamics.tendon_qp import RESERVE_WEIGHT, TrajectoryQP
+    from mjfinger.dynamics.criteria import Cost
+    from mjfinger.dynamics.tendon_qp import TrajectoryQP
+
+    RESERVE_WEIGHT = Cost.paper().reserve_weight
 
     mech, frames = random_feasible_frames(90, seed=12)
     mech = ExtensorMechanism(**{**mech.__dict__, "max_stress": cap})

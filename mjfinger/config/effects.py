@@ -36,6 +36,7 @@ PARAMETER_SCOPES: tuple[tuple[str, str], ...] = (
     ("model.joint.rest_deg.", "springs"),
     ("trajectory.column_map", "mot"),
     ("load.external_loads", "mot"),
+    ("load.emg", "run"),
     ("model.", "run"),
     ("hand.", "run"),
     ("load.force_scale", "run"),
@@ -101,6 +102,8 @@ def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", 
     if scope == "analytic" and moment_arm_source != "analytic":
         return (f"acts only through the analytic excursion model, but model.moment_arm_source = {moment_arm_source} "
                 "(whose routing is fitted to the defaults); add --set model.moment_arm_source=analytic")
+    if key == "solver.emg_tolerance" and params is not None and not params.value("load.emg"):
+        return "bounds the activations to the EMG of load.emg, but load.emg is empty; set --set load.emg=FILE.csv or drop it"
     if scope == "springs" and params is not None:
         joint = key.rsplit(".", 1)[1]
         stiffness = f"model.joint.stiffness_Nm_per_rad.{joint}"
@@ -112,7 +115,8 @@ def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", 
 
 # `mjfinger capability` solves a static posture (no trajectory, no load, no gravity: the
 # fingertip force is the unknown) by linear programmes: these keys have nothing to act on
-CAPABILITY_IDLE = ("load.", "trajectory.", "solver.reserves", "solver.method", "output.", "hand.gravity_mps2")
+CAPABILITY_IDLE = ("load.", "trajectory.", "solver.reserves", "solver.method", "solver.cost", "solver.emg_tolerance",
+                   "solver.alpha_pull", "solver.reserve_weight", "solver.tie_tolerance", "output.", "hand.gravity_mps2")
 
 
 def capability_reason(key: str, moment_arm_source: str, muscles: str) -> str | None:

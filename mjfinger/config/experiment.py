@@ -14,11 +14,14 @@ import difflib
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from mjfinger import TENDONS
 from mjfinger.config.effects import LOAD_KEYS, UNREAD, experiment_key_reason, ineffective_reason, is_experiment_key
 from mjfinger.core.assets import EXPERIMENTS_DIR
-from mjfinger.core.errors import InputFileError, UserError
+from mjfinger.core.errors import InputFileError, ParameterError, UserError
 from mjfinger.core.params import STATUSES, Param, ParameterSet, _coerce, load_defaults, read_toml
+from mjfinger.io.emg import read_emg
 from mjfinger.io.external_loads import read_external_loads
 from mjfinger.io.trajectory import GENERATORS, Trajectory, read_csv, read_mot
 from mjfinger.model import moment_arm_data
@@ -38,6 +41,7 @@ class Experiment:
     trajectory: Trajectory
     origin: str
     inputs: tuple[Path, ...] = ()  # the files read (experiment, its bases, trajectory): a results folder may not hold them
+    emg: np.ndarray | None = None  # normalised EMG at the frames (T, 7) in MUSCLES order, NaN where not listed (load.emg)
 
 
 def _flatten_file(tree: dict, prefix: str, origin: str, out: dict[str, Any]) -> None:
@@ -265,7 +269,25 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
         _check_there_is_a_load(params, traj, "--set" if "load.force_scale" in overrides else origin)
     params = moment_arm_data.apply(params, set(overrides) | set(entries))  # measured / evidence coefficients as overrides
     check_posture(traj.q, params, what=origin)
-    return Experiment(name=name, params=params, trajectory=traj, origin=origin, inputs=tuple(inputs))
+    emg = _emg_of(params, traj, Path(origin).parent if "load.emg" in entries and "load.emg" not in overrides else None, inputs)
+    return Experiment(name=name, params=params, trajectory=traj, origin=origin, inputs=tuple(inputs), emg=emg)
+
+
+def _emg_of(params: ParameterSet, traj: Trajectory, folder: Path | None, inputs: list[Path]) -> np.ndarray | None:
+    """The run's normalised EMG at its frames (load.emg; mjfinger.io.emg), or None. A
+    relative path set in an experiment file is relative to that file's folder (`folder`)."""
+    name = params.value("load.emg")
+    if not name:
+        return None
+    tol = params.value("solver.emg_tolerance")
+    if not 0.0 < tol <= 1.0:
+        raise ParameterError(f"solver.emg_tolerance = {tol:g}: expected a tolerance on the activation in (0, 1]")
+    path = Path(name)
+    if folder is not None and not path.is_absolute():
+        path = folder / path
+    emg = read_emg(path, traj.t)
+    inputs.append(path)
+    return emg
 
 
 # the parameter groups a later stage rebuilds from a run: the model's numbers, the excursion

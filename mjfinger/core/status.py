@@ -17,6 +17,7 @@ class FrameStatus(enum.StrEnum):
     NONFINITE = "nonfinite"
     OVERLOAD = "overload"
     PASSIVE = "passive"
+    EMG_INFEASIBLE = "emg_infeasible"
 
     @property
     def message(self) -> str:
@@ -25,8 +26,11 @@ class FrameStatus(enum.StrEnum):
     @property
     def remedy(self) -> str:
         """What to rerun with (the CLI's advice for a run with frames of this status)."""
-        return ("--set model.max_activation=1 --set solver.reserves=true (docs/troubleshooting.md)"
-                if self is FrameStatus.OVERLOAD else "--set solver.reserves=true")
+        if self is FrameStatus.OVERLOAD:
+            return "--set model.max_activation=1 --set solver.reserves=true (docs/troubleshooting.md)"
+        if self is FrameStatus.EMG_INFEASIBLE:
+            return "a wider --set solver.emg_tolerance=X, or --set solver.reserves=true"
+        return "--set solver.reserves=true"
 
     @property
     def solved(self) -> bool:
@@ -45,6 +49,9 @@ _MESSAGES = {
                           "bound it with model.max_activation = 1",
     FrameStatus.PASSIVE: "model.muscles = hill: a muscle's passive force at this fibre length exceeds the tendon force of the "
                          "optimum (it would need an activation below 0); the optimisation of eq. (17) knows no passive muscle force",
+    FrameStatus.EMG_INFEASIBLE: "no tendon forces meet the joint moments with each listed muscle's activation within its EMG "
+                                "+- solver.emg_tolerance (load.emg), though forces without those bounds do: the EMG and the "
+                                "motion disagree at this frame (normalisation, delay, or too narrow a tolerance)",
 }
 
 SOLVED = frozenset({FrameStatus.OK, FrameStatus.RESERVE})

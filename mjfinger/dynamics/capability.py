@@ -36,7 +36,7 @@ from mjfinger.core.errors import UserError
 from mjfinger.core.params import ParameterSet
 from mjfinger.dynamics.analysis_model import static_finger
 from mjfinger.dynamics.extensor import ALPHAS, N_F, ExtensorMechanism
-from mjfinger.dynamics.tendon_qp import qp_matrices
+from mjfinger.dynamics.qp_problem import qp_matrices
 from mjfinger.model.finger import MODEL_FILES, spatial_model
 from mjfinger.model.readings import band_epsilons, moment_arm_function
 

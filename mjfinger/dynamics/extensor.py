@@ -15,9 +15,8 @@ import numpy as np
 from mjfinger import MUSCLES, TENDON_INDEX, TENDONS
 from mjfinger.core.params import ParameterSet
 from mjfinger.core.status import FrameStatus
-
-PCSA_REF_M2 = 1e-4
-
+from mjfinger.dynamics.criteria import CRITERIA
+from mjfinger.dynamics.criteria.paper import PCSA_REF_M2  # noqa: F401  (re-exported: the scale of eq. 17's weights)
 
 ALPHAS = ("LU", "UI", "LE")
 
@@ -31,18 +30,21 @@ T = TENDON_INDEX  # short name for the many index expressions below
 N_F = len(TENDONS)
 
 
-def onto_force_bounds(F: np.ndarray, upper: np.ndarray, tol: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+def onto_force_bounds(F: np.ndarray, upper: np.ndarray, tol: np.ndarray | float,
+                      lower: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Put round-off onto the force bounds: F (B, 11) [N] within tol [N] (scalar or (B,))
-    below 0 or above `upper` (11,) is set to the bound exactly, so that no returned
-    force is negative. Returns (F, ok (B,)): ok is False for a frame with a violation
-    larger than tol (that frame is left as it was: it is not a solution)."""
+    below `lower` (0, or (11,) / (B, 11) e.g. EMG bounds) or above `upper` ((11,) or
+    (B, 11)) is set to the bound exactly, so that no returned force is negative. Returns
+    (F, ok (B,)): ok is False for a frame with a violation larger than tol (that frame
+    is left as it was: it is not a solution)."""
     F = np.array(F, dtype=float, copy=True)
+    lower = np.zeros(F.shape[-1]) if lower is None else np.asarray(lower, dtype=float)
     tol = np.broadcast_to(np.asarray(tol, dtype=float), (len(F),))[:, None]
-    low = F < 0.0
+    low = F < lower
     high = F > upper
-    ok = ~np.any((low & (F < -tol)) | (high & (F > upper + tol)), axis=1)
+    ok = ~np.any((low & (F < lower - tol)) | (high & (F > upper + tol)), axis=1)
     fix = ok[:, None]
-    F[low & fix] = 0.0
+    F = np.where(low & fix, lower, F)
     F = np.where(high & fix, upper, F)
     return F, ok
 
@@ -104,10 +106,8 @@ class ExtensorMechanism:
         return ub
 
     def muscle_cost(self, F: np.ndarray) -> np.ndarray:
-        """Eq. (17) scaled by PCSA_REF^2 [N^2], for F of shape (..., 11)."""
-        w = np.array([PCSA_REF_M2 / self.pcsa[m] for m in MUSCLES])
-        Fm = F[..., [T[m] for m in MUSCLES]]
-        return np.sum((Fm * w) ** 2, axis=-1)
+        """Eq. (17) scaled by PCSA_REF^2 [N^2], for F of shape (..., 11) (mjfinger.dynamics.criteria.paper)."""
+        return CRITERIA["paper"].value(F, self)
 
     def constraint_residuals(self, F: np.ndarray, alpha: dict, eps_RB, eps_UB) -> np.ndarray:
         """Residuals of (14a)-(14d) [N], shape (..., 4), for F (..., 11), alphas and eps
@@ -128,7 +128,7 @@ class ExtensorMechanism:
 @dataclasses.dataclass
 class FrameSolution:
     """One frame's answer: F [N] (11,), alpha {LU, UI, LE}, reserve moments [N m] (4,),
-    cost (eq. 17 scaled, N^2), status (FrameStatus), iterations."""
+    cost (the run's criterion, mjfinger.dynamics.criteria), status (FrameStatus), iterations."""
 
     F: np.ndarray
     alpha: dict[str, float]

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from mjfinger import MUSCLES
 from mjfinger.core.status import FrameStatus
-from mjfinger.dynamics.extensor import ALPHAS, N_F, PCSA_REF_M2, ExtensorMechanism, FrameSolution, T, TendonForces
+from mjfinger.dynamics.criteria import CRITERIA, MUSCLE_TENDON_COLUMNS
+from mjfinger.dynamics.extensor import ALPHAS, N_F, ExtensorMechanism, FrameSolution, T, TendonForces
 
 
 class PaperSLSQP:
@@ -20,9 +20,8 @@ class PaperSLSQP:
 
     def __init__(self, mech: ExtensorMechanism, *, tol: float = 1e-12, max_iter: int = 500):
         self.mech, self.tol, self.max_iter = mech, tol, max_iter
-        self._w = np.zeros(N_F)
-        for m in MUSCLES:
-            self._w[T[m]] = (PCSA_REF_M2 / mech.pcsa[m]) ** 2
+        self._w = np.zeros(N_F)  # eq. (17)'s weights (mjfinger.dynamics.criteria.paper), zero for the bands
+        self._w[MUSCLE_TENDON_COLUMNS] = CRITERIA["paper"].muscle_weights(mech)
 
     def solve(self, W: np.ndarray, tau: np.ndarray, eps_RB: float, eps_UB: float, *, x0: np.ndarray | None = None) -> FrameSolution:
         mech, w = self.mech, self._w

@@ -31,9 +31,8 @@ from mjfinger.dynamics.capability import CapabilityProblem
 from mjfinger.dynamics.extensor import ALPHAS, ExtensorMechanism
 from mjfinger.dynamics.inverse import InverseResult, MotionRecord, inverse_dynamics, load_mode, record_motion
 from mjfinger.dynamics.muscles import MUSCLE_COLUMNS, MuscleArchitecture
-from mjfinger.dynamics.paper_slsqp import PaperSequential
 from mjfinger.dynamics.reactions import ReactionSolver
-from mjfinger.dynamics.tendon_qp import TendonForceQP, TrajectoryQP
+from mjfinger.dynamics.solvers import ForceSolver, emg_force_bounds
 from mjfinger.io.frames import rows_text
 from mjfinger.io.trajectory import Kinematics, Trajectory, euler_consistent_derivatives, tip_force_max
 from mjfinger.model.contact import FingertipLoad, PlateFixture, external_load_in_world
@@ -187,20 +186,10 @@ class _RunSetup:
         self.model_digest = hashlib.sha256(model_binary(self.finger.model)).hexdigest()
         install_load(self.finger, self.fixture, save_xml=model_text)
         self.mech = ExtensorMechanism.from_params(params)
-        method = params.value("solver.method")
-        per_frame = method == "osqp"
-        # reserves only where the muscles cannot: every frame is solved without them first
-        # (the paper's problem), the frames that fail again with them
-        if method == "paper_slsqp":  # the paper's local, sequential solve (no reserves: they are not the paper's)
-            if params.value("solver.reserves"):
-                raise UserError("solver.method = paper_slsqp solves the paper's problem as printed: it takes no "
-                                "solver.reserves")
-            self.qp = PaperSequential(self.mech)
-        else:
-            self.qp = TendonForceQP(self.mech) if per_frame else TrajectoryQP(self.mech)
-        self.qp_reserve = None
-        if bool(params.value("solver.reserves")):
-            self.qp_reserve = TendonForceQP(self.mech, reserves=True) if per_frame else TrajectoryQP(self.mech, reserves=True)
+        # the table's solver for (solver.method, solver.cost), reserves where the muscles cannot (solvers.ForceSolver)
+        self.forces = ForceSolver(params, self.mech, emg=exp.emg is not None)
+        self.emg_bounds = (None if exp.emg is None else
+                           emg_force_bounds(self.mech, exp.emg, float(params.value("solver.emg_tolerance"))))
         self.reaction_solver = ReactionSolver(self.finger)
         self.with_reactions = bool(params.value("output.reactions"))
         self.arms_of = moment_arm_function(params, self.finger)  # the analytic and fixed sources
@@ -238,11 +227,8 @@ class _RunSetup:
             W_qp, tau_qp = W.copy(), inv.tau.copy()
             W_qp[:, :, self.free_columns] = 0.0
             tau_qp[:, self.free_columns] = 0.0
-        # the paper's problem first; reserves only for the frames the muscles cannot do
-        forces = self.qp.solve_frames(W_qp, tau_qp, eps)
-        redo = np.array([k for k, s_ in enumerate(forces.status) if s_ != FrameStatus.OK], dtype=int)
-        if self.qp_reserve is not None and len(redo):
-            forces.replace(redo, self.qp_reserve.solve_frames(W_qp[redo], tau_qp[redo], eps[redo]))
+        # the muscles alone first; reserves only for the frames they cannot do (ForceSolver)
+        forces = self.forces.solve_frames(W_qp, tau_qp, eps, None if self.emg_bounds is None else self.emg_bounds[a:b])
         seconds["tendon_forces"] = seconds.get("tendon_forces", 0.0) + time.perf_counter() - t1
         forces.info["motion_reused_frames"] = len(kc.t) if reused else 0
         return kc, inv, E, W, eps, forces, motion

@@ -29,7 +29,6 @@ minimiser is unchanged.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 
 import numpy as np
@@ -40,10 +39,10 @@ from mjfinger import MUSCLES
 from mjfinger.core.status import FrameStatus
 from mjfinger.dynamics import compiled
 from mjfinger.dynamics.active_sets import ActiveSetTable
+from mjfinger.dynamics.criteria import Cost
 from mjfinger.dynamics.extensor import (
     ALPHAS,
     N_F,
-    PCSA_REF_M2,
     ZERO_FORCE_N,
     ExtensorMechanism,
     FrameSolution,
@@ -51,91 +50,9 @@ from mjfinger.dynamics.extensor import (
     TendonForces,
     onto_force_bounds,
 )
-
-ALPHA_PULL = 1e-6
-RESERVE_WEIGHT = 1e6  # per (N m)^2: 1 mN m of reserve costs as much as ~4 N of FDP
+from mjfinger.dynamics.qp_problem import ALPHA_MUSCLES, I_P, ROW_F_BOUNDS, qp_matrices
 
 OSQP_BOUND_TOL = 1e-7  # [N] per N of the frame's largest force: OSQP (eps 1e-9) round-off put onto a bound
-
-
-
-I_P = {"LU": N_F, "UI": N_F + 1, "LE": N_F + 2}
-
-
-
-
-
-
-
-
-@dataclasses.dataclass(frozen=True)
-class QPMatrices:
-    """The frame QP in OSQP's form, min 1/2 x^T P x s.t. l <= A x <= u, x = (F (11),
-    P_LU, P_UI, P_LE[, reserves (4)]). H: cost Hessian of x^T H x (n, n), dense;
-    A (rows, n) dense with rows 0-3 the moment equations (W^T, a placeholder of ones
-    here), 4-7 eq. (14a-d), 8-13 the alpha bounds, then the force bounds (and
-    F_FDP >= F_LU when imposed); l, u (rows,) with the per-frame entries (0-3, 5-7)
-    zero."""
-
-    H: np.ndarray
-    A: np.ndarray
-    l: np.ndarray
-    u: np.ndarray
-
-
-def qp_matrices(mech: ExtensorMechanism, *, reserves: bool = False) -> QPMatrices:
-    """The constant parts of the frame QP (see QPMatrices)."""
-    n = N_F + 3 + (4 if reserves else 0)
-    # --- cost
-    H = np.zeros((n, n))
-    for m in MUSCLES:
-        H[T[m], T[m]] = (PCSA_REF_M2 / mech.pcsa[m]) ** 2
-    for a, muscles in {"LU": ["LU"], "UI": ["UI"], "LE": ["EC", "EI"]}.items():
-        v = np.zeros(n)  # tie-break pull: (P_a - prior * F_a)^2
-        v[I_P[a]] = 1.0
-        for mu in muscles:
-            v[T[mu]] = -mech.alpha_prior[a]
-        H += ALPHA_PULL * np.outer(v, v)
-    if reserves:
-        H[N_F + 3 :, N_F + 3 :] += RESERVE_WEIGHT * np.eye(4)
-    # --- constraints: rows 0-3 torque, 4-7 eq. (14a-d), 8-13 alpha bounds, then F bounds
-    rows = []
-    A_torque = np.zeros((4, n))
-    A_torque[:, :N_F] = 1.0  # placeholder pattern: every W entry is a stored value
-    if reserves:
-        A_torque[:, N_F + 3 :] = np.eye(4)
-    rows.append(A_torque)
-    c = mech
-    A14 = np.zeros((4, n))
-    A14[0, [T["TE"], T["RB"], T["UB"]]] = [1.0, -c.chi_RB, -c.chi_UB]
-    A14[1, [T["RB"], I_P["LU"], I_P["LE"]]] = [1.0, -1.0, -1.0]
-    A14[2, [T["UB"], I_P["UI"], I_P["LE"]]] = [1.0, -1.0, -1.0]
-    A14[3, [T["ES"], T["LU"], T["EC"], T["EI"], T["UI"], I_P["LU"], I_P["LE"], I_P["UI"]]] = [1, -1, -1, -1, -1, 1, 2, 1]
-    rows.append(A14)
-    Aal = np.zeros((6, n))
-    lo_al, hi_al = [], []
-    for k, (a, muscles) in enumerate({"LU": ["LU"], "UI": ["UI"], "LE": ["EC", "EI"]}.items()):
-        lo, hi = c.alpha_bounds[a]
-        Aal[2 * k, I_P[a]] = 1.0
-        Aal[2 * k + 1, I_P[a]] = 1.0
-        for mu in muscles:
-            Aal[2 * k, T[mu]] = -lo
-            Aal[2 * k + 1, T[mu]] = -hi
-        lo_al += [0.0, -np.inf]
-        hi_al += [np.inf, 0.0]
-    rows.append(Aal)
-    AF = np.zeros((N_F, n))
-    AF[:, :N_F] = np.eye(N_F)
-    rows.append(AF)
-    lo_extra, hi_extra = [], []
-    if c.lu_fdp_tension:
-        Afl = np.zeros((1, n))
-        Afl[0, [T["FDP"], T["LU"]]] = [1.0, -1.0]
-        rows.append(Afl)
-        lo_extra, hi_extra = [0.0], [np.inf]
-    l = np.concatenate([np.zeros(4), np.zeros(4), lo_al, np.zeros(N_F), lo_extra])
-    u = np.concatenate([np.zeros(4), np.zeros(4), hi_al, c.upper_forces(), hi_extra])
-    return QPMatrices(H, np.vstack(rows), l, u)
 
 
 class TendonForceQP:
@@ -148,12 +65,15 @@ class TendonForceQP:
     KKT conditions that answer is returned as 'ok', else OSQP's marked status stays
     (certify=False turns this off)."""
 
-    def __init__(self, mech: ExtensorMechanism, *, reserves: bool = False, eps: float = 1e-9, max_iter: int = 50000,
-                 certify: bool = True):
+    def __init__(self, mech: ExtensorMechanism, cost: Cost | None = None, *, reserves: bool = False, eps: float = 1e-9,
+                 max_iter: int = 50000, certify: bool = True):
         self.mech, self.reserves = mech, reserves
+        self.cost = cost = cost or Cost.paper()
+        if not cost.criterion.quadratic:
+            raise ValueError(f"TendonForceQP solves quadratic criteria; {cost.criterion.name} is {cost.criterion.form}")
         self.certify = certify and not reserves
         self._certifier = None
-        qm = qp_matrices(mech, reserves=reserves)
+        qm = qp_matrices(mech, cost, reserves=reserves)
         self.n = n = qm.A.shape[1]
         self._P = sp.csc_matrix(np.triu(2 * qm.H))  # OSQP's 0.5 x^T P x, upper triangle
         self._A = sp.csc_matrix(qm.A)
@@ -171,15 +91,18 @@ class TendonForceQP:
         self._solver.setup(self._P, np.zeros(n), self._A, self._l, self._u, eps_abs=eps, eps_rel=eps,
                            polishing=True, max_iter=max_iter, verbose=False, warm_starting=True)
 
-    def _osqp(self, W: np.ndarray, tau: np.ndarray, eps_RB: float, eps_UB: float):
-        """OSQP on one frame: (x (n,) or None when not finite, OSQP status_val, status text, iterations)."""
+    def _osqp(self, W: np.ndarray, tau: np.ndarray, eps_RB: float, eps_UB: float, force_bounds: np.ndarray | None = None):
+        """OSQP on one frame: (x (n,) or None when not finite, OSQP status_val, status text, iterations).
+        force_bounds [N] (2, 11): this frame's lower and upper force bounds (EMG), else the constant ones."""
         K = self.mech.K
         self._Ax[self._w_idx] = W.T
-        l, u = self._l, self._u
+        l, u = self._l.copy(), self._u.copy()
         l[:4] = u[:4] = tau
         l[5] = u[5] = -K * eps_RB
         l[6] = u[6] = -K * eps_UB
         l[7] = u[7] = K * (eps_RB + eps_UB)
+        if force_bounds is not None:
+            l[ROW_F_BOUNDS : ROW_F_BOUNDS + N_F], u[ROW_F_BOUNDS : ROW_F_BOUNDS + N_F] = force_bounds
         self._solver.update(Ax=self._Ax, l=l, u=u)
         res = self._solver.solve(raise_error=False)
         x = res.x
@@ -192,17 +115,21 @@ class TendonForceQP:
         x, status_val, text, iters = self._osqp(W, tau, eps_RB, eps_UB)
         return self._answer(W, tau, eps_RB, eps_UB, x, status_val, text, iters)
 
-    def _answer(self, W, tau, eps_RB, eps_UB, x, status_val, text, iters, *, polished: bool = False) -> FrameSolution:
+    def _answer(self, W, tau, eps_RB, eps_UB, x, status_val, text, iters, *, polished: bool = False,
+                force_bounds: np.ndarray | None = None) -> FrameSolution:
         """The frame's solution from OSQP's point x: polished onto its active set and
-        certified when possible (polished=True: that was tried already)."""
+        certified when possible (polished=True: that was tried already; never with
+        per-frame force_bounds [N] (2, 11), which the active-set solver does not take)."""
+        lower, upper = (None, None) if force_bounds is None else force_bounds
+        certify = self.certify and force_bounds is None
         if status_val not in (1, 2) or x is None:  # solved / solved inaccurate
             word = FrameStatus.INFEASIBLE if "infeasible" in text else FrameStatus.FAILED
-            if word == FrameStatus.FAILED and self.certify:
+            if word == FrameStatus.FAILED and certify:
                 exact = self._certified(W, tau, eps_RB, eps_UB, iters, x)
                 if exact is not None:
                     return exact
             return FrameSolution(np.full(N_F, np.nan), {a: np.nan for a in ALPHAS}, np.full(4, np.nan), np.nan, word, iters)
-        if self.certify:
+        if certify:
             # polish onto the active set: OSQP's point names the active constraints, the
             # active-set solver solves the KKT system on them exactly and certifies it
             # (a 'solved inaccurate' frame gets the same chance from an empty set too)
@@ -211,34 +138,37 @@ class TendonForceQP:
                 return exact
         F = x[:N_F].copy()
         alpha = {}
-        for a, muscles in {"LU": ["LU"], "UI": ["UI"], "LE": ["EC", "EI"]}.items():
+        for a, muscles in ALPHA_MUSCLES.items():
             Fa = sum(F[T[mu]] for mu in muscles)
             alpha[a] = float(x[I_P[a]] / Fa) if Fa > ZERO_FORCE_N else self.mech.alpha_prior[a]
         reserve = x[N_F + 3 :].copy() if self.reserves else np.zeros(4)
         status = FrameStatus.OK if status_val == 1 else FrameStatus.INACCURATE
         # not certified: OSQP's own point, round-off below its tolerance put onto the bounds
         scale = max(1.0, float(np.max(np.abs(F))))
-        F, snapped = onto_force_bounds(F[None], self.mech.upper_forces(), OSQP_BOUND_TOL * scale)
+        F, snapped = onto_force_bounds(F[None], self.mech.upper_forces() if upper is None else upper, OSQP_BOUND_TOL * scale,
+                                       lower=lower)
         F = F[0]
         if not snapped[0]:
             status = FrameStatus.INACCURATE
         if self.reserves and np.max(np.abs(reserve)) > 1e-6 and status == FrameStatus.OK:
             status = FrameStatus.RESERVE
-        return FrameSolution(F, alpha, reserve, float(self.mech.muscle_cost(F)), status, iters)
+        return FrameSolution(F, alpha, reserve, float(self.cost.criterion.value(F, self.mech)), status, iters)
 
-    def solve_frames(self, W: np.ndarray, tau: np.ndarray, eps: np.ndarray) -> TendonForces:
+    def solve_frames(self, W: np.ndarray, tau: np.ndarray, eps: np.ndarray, force_bounds: np.ndarray | None = None) -> TendonForces:
         """T frames by OSQP one by one (W (T, 11, 4) [m/rad], tau (T, 4) [N m], eps
         (T, 2) [m]), then every OSQP point polished onto its own active set in one
         batched solve (the same answers as `solve` frame by frame, without its
-        per-frame overhead)."""
+        per-frame overhead). force_bounds [N] (T, 2, 11): per-frame lower and upper force
+        bounds (EMG); those frames are OSQP's polished points, not certified."""
         n = len(W)
-        raw = [self._osqp(W[k], tau[k], eps[k, 0], eps[k, 1]) for k in range(n)]
+        fb = [None] * n if force_bounds is None else list(force_bounds)
+        raw = [self._osqp(W[k], tau[k], eps[k, 0], eps[k, 1], fb[k]) for k in range(n)]
         sols: list[FrameSolution | None] = [None] * n
         idx = [k for k, r in enumerate(raw) if r[0] is not None and r[1] in (1, 2)]
         polished = set()
-        if self.certify and idx:
+        if self.certify and idx and force_bounds is None:
             if self._certifier is None:
-                self._certifier = TrajectoryQP(self.mech, reserves=self.reserves)
+                self._certifier = TrajectoryQP(self.mech, self.cost, reserves=self.reserves)
             guess = np.array([self._certifier.active_set_of(raw[k][0]) for k in idx])
             F, alpha, status, info = self._certifier.solve(W[idx], tau[idx], eps[idx], fallback=False, initial_active=guess)
             for j, k in enumerate(idx):
@@ -246,10 +176,11 @@ class TendonForceQP:
                 if status[j].solved:
                     reserve = info["reserve"][j] if self.reserves else np.zeros(4)
                     sols[k] = FrameSolution(F[j], dict(zip(ALPHAS, alpha[j].tolist())), reserve,
-                                            float(self.mech.muscle_cost(F[j])), status[j], raw[k][3])
+                                            float(self.cost.criterion.value(F[j], self.mech)), status[j], raw[k][3])
         for k in range(n):
             if sols[k] is None:
-                sols[k] = self._answer(W[k], tau[k], eps[k, 0], eps[k, 1], *raw[k], polished=k in polished)
+                sols[k] = self._answer(W[k], tau[k], eps[k, 0], eps[k, 1], *raw[k], polished=k in polished or fb[k] is not None,
+                                       force_bounds=fb[k])
         return TendonForces(np.array([s_.F for s_ in sols]).reshape(n, N_F),
                             np.array([[s_.alpha[a] for a in ALPHAS] for s_ in sols]).reshape(n, 3),
                             np.array([s_.reserve for s_ in sols]).reshape(n, 4),
@@ -260,7 +191,7 @@ class TendonForceQP:
         It starts from the constraints active at OSQP's approximate point x_approx (when
         there is one) and, failing that (or first, with from_empty), from the empty set."""
         if self._certifier is None:
-            self._certifier = TrajectoryQP(self.mech, reserves=self.reserves)
+            self._certifier = TrajectoryQP(self.mech, self.cost, reserves=self.reserves)
         args = (W[None], np.asarray(tau, dtype=float)[None], np.array([[eps_RB, eps_UB]]))
         starts = []
         if x_approx is not None:
@@ -272,7 +203,7 @@ class TendonForceQP:
             if status[0].solved:
                 reserve = info["reserve"][0] if self.reserves else np.zeros(4)
                 return FrameSolution(F[0], dict(zip(ALPHAS, alpha[0].tolist())), reserve,
-                                     float(self.mech.muscle_cost(F[0])), status[0], iterations)
+                                     float(self.cost.criterion.value(F[0], self.mech)), status[0], iterations)
         return None
 
 
@@ -326,10 +257,13 @@ class TrajectoryQP:
     compiled_rounds = True  # the rounds in C where built (False: numpy, as a second formulation in tests)
     MAX_CACHED_SETS = 4096  # ~2.6 kB each; the cache is emptied between calls beyond this
 
-    def __init__(self, mech: ExtensorMechanism, *, reserves: bool = False):
+    def __init__(self, mech: ExtensorMechanism, cost: Cost | None = None, *, reserves: bool = False):
         self.mech, self.reserves = mech, reserves
+        self.cost = cost = cost or Cost.paper()
+        if not cost.criterion.quadratic:
+            raise ValueError(f"TrajectoryQP solves quadratic criteria; {cost.criterion.name} is {cost.criterion.form}")
         self._osqp = None
-        qm = qp_matrices(mech, reserves=reserves)
+        qm = qp_matrices(mech, cost, reserves=reserves)
         A, l, u, H = qm.A, qm.l, qm.u, qm.H
         n = A.shape[1]
         # F_LU >= 0 and F_UI >= 0 follow from lo F <= P <= hi F when lo < hi: leaving
@@ -506,7 +440,7 @@ class TrajectoryQP:
     def _osqp_frame(self, W, tau, eps, k):
         """Frame k by OSQP: (x (n,) or NaN, status word)."""
         if self._osqp is None:  # this solver has already tried: no certification round trip
-            self._osqp = TendonForceQP(self.mech, reserves=self.reserves, certify=False)
+            self._osqp = TendonForceQP(self.mech, self.cost, reserves=self.reserves, certify=False)
         s = self._osqp.solve(W[k], tau[k], eps[k, 0], eps[k, 1])
         n = self.Z.shape[0]
         if not np.all(np.isfinite(s.F)):

@@ -20,8 +20,10 @@ from mjfinger.config.experiment import Experiment
 from mjfinger.core.progress import StageProgress
 from mjfinger.core.status import SOLVED
 from mjfinger.dynamics.compiled import loop_status, rounds_status
+from mjfinger.dynamics.criteria import CRITERIA
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.pipeline import RunResult, combined_digest
+from mjfinger.dynamics.solvers import resolve
 from mjfinger.io import frames as frames_mod
 from mjfinger.io.outdir import claimed_out_dir, read_json, write_file_atomic
 from mjfinger.model.contact import PlateFixture
@@ -99,12 +101,27 @@ class RunTotals:
             self.u_outside += int(np.sum(np.any((u < -EXCITATION_TOL) | (u > 1.0 + EXCITATION_TOL), axis=1)))
 
 
-def _solver_name(method: str, osqp_frames: int) -> str:
-    """Which solver did the work: 'osqp' (solver.method = osqp, every frame), 'active_set'
-    (TrajectoryQP certified every frame), or 'active_set+osqp' (it left some frames to OSQP)."""
-    if method == "osqp":
-        return "osqp"
-    return "active_set" if osqp_frames == 0 else "active_set+osqp"
+def _solver_block(exp: Experiment, tot: RunTotals) -> dict:
+    """summary.json "solver"'s first keys: which solver answered which criterion
+    (mjfinger.dynamics.solvers.TABLE), and the EMG bounds when the run had them."""
+    params = exp.params
+    entry = resolve(params, emg=exp.emg is not None)
+    name = entry.name
+    if name == "active_set" and tot.osqp_frames:  # it left some frames to OSQP
+        name = "active_set+osqp"
+    crit = CRITERIA[params.value("solver.cost")]
+    out = {"name": name, "formulation": "convex problem in (F, P = alpha F), eqs. (14)-(16)" if name != "paper_slsqp"
+           else "the bilinear problem in (F, alpha), eqs. (14)-(17), solved locally",
+           "cost": {"criterion": crit.name, "formula": crit.formula, "unit": crit.unit, "source": crit.source},
+           "method": entry.solver + ("; reserve moments where the muscles alone cannot meet the joint moments"
+                                     if params.value("solver.reserves") else ""),
+           "active_set_rounds": rounds_status() if name.startswith("active_set") else f"not used (solver: {name})"}
+    if exp.emg is not None:
+        listed = [m for j, m in enumerate(MUSCLES) if not np.all(np.isnan(exp.emg[:, j]))]
+        out["emg"] = {"file": params.value("load.emg"), "tolerance": params.value("solver.emg_tolerance"), "muscles": listed,
+                      "infeasible_frames": tot.counts.get("emg_infeasible", 0)}
+    return out
+
 
 def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixture: PlateFixture | None = None) -> dict:
     """summary.json of a joined run, or of the totals of a streamed one (then give the
@@ -129,14 +146,7 @@ def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixt
         "moment_arm_sources": pair_sources(exp.params),  # where each tendon x joint pair's arm came from
         "mp_hinge_order": mp_hinge_order(exp.params.value("model.moment_arm_data")),  # which MP hinge turns the other's axis
         "residuals": residuals,
-        "solver": {"name": _solver_name(exp.params.value("solver.method"), tot.osqp_frames), "formulation": "convex QP in (F, P = alpha F), eqs. (14)-(17)",
-                   "method": ("OSQP on every frame (solver.method = osqp)" if exp.params.value("solver.method") == "osqp" else
-                              "batched active-set solves of the reduced QP, one factorisation per distinct active set "
-                              "(mjfinger.dynamics.tendon_qp.TrajectoryQP; KKT-certified, same optimum as OSQP, OSQP fallback)")
-                             + ("; reserve moments where the muscles alone cannot meet the joint moments"
-                                if exp.params.value("solver.reserves") else ""),
-                   "active_set_rounds": (rounds_status() if exp.params.value("solver.method") not in ("osqp", "paper_slsqp")
-                                         else f"not used (solver.method = {exp.params.value('solver.method')})"),
+        "solver": {**_solver_block(exp, tot),
                    "osqp_frames": tot.osqp_frames,
                    "frames": n, "failed_frames": failed, "first_failed_frame": tot.first_failed, "status_counts": counts,
                    "reserve_frames": counts.get("reserve", 0), "seconds": round(sum(tot.seconds.values()), 3),

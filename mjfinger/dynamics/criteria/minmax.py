@@ -1,0 +1,20 @@
+"""The largest activation, max F / F_max: a fatigue criterion (the min/max criterion of
+AnyBody; Rasmussen, Damsgaard & Voigt 2001). Its optima form a set (only the largest
+activation is fixed): among them the one with the least eq. (17) cost is returned."""
+
+import numpy as np
+
+from mjfinger.dynamics.criteria import Criterion, register
+
+
+@register
+class MinMax(Criterion):
+    name = "minmax"
+    form = "max"
+    tie_break = True
+    formula = "max F / F_max; among its optima, the least eq. (17)"
+    unit = "-"
+    source = "Rasmussen, Damsgaard & Voigt (2001), J Biomech 34:409; F_max = PCSA x model.muscle.specific_tension_Pa"
+
+    def muscle_weights(self, mech) -> np.ndarray:
+        return 1.0 / mech.max_forces()
