@@ -127,34 +127,55 @@ def test_opensims_tools_run_on_the_export_as_is_from_anywhere(loaded, tmp_path):
 def test_static_optimization_pulls_only_and_is_the_plain_qp(loaded):
     """StaticOptimization on setup_so.xml: every tendon force >= 0 (controls 0..1) and,
     frame by frame, within 1e-3 N of mjfinger's solution of the same plain problem
-    (min sum (F / F_opt)^2 with the moments SO balanced), solved by OSQP."""
+    (min sum (F / F_opt)^2 with the moments SO balanced), solved by Clarabel."""
     _, out, report = loaded
     tools = report["tools"]
-    assert tools["frames"] == 801 and tools["external_loads"]
+    assert tools["frames"] == 801 and tools["external_loads"] and tools["activation_exponent"] == 2
     assert tools["static_optimization_min_force_N"] >= -1e-6
     assert tools["static_optimization_vs_plain_qp_max_N"] < 1e-3
     assert tools["static_optimization_moments_vs_id_max_Nm"] < 1e-4  # SO balanced (nearly) the ID tool's moments
     assert (out / "so_results" / "mjfinger_so_StaticOptimization_activation.sto").exists()
 
 
-def test_the_plain_qp_is_the_optimum_of_its_problem():
-    """Oracle for plain_static_optimisation: at a random frame, scipy's SLSQP from the QP's
-    answer cannot lower the cost, and the answer meets the moments and the bounds."""
+def test_static_optimization_with_exponent_3_is_mjfingers_activation3_plain_solve(tmp_path):
+    """A run of solver.cost = activation3 exports setup_so.xml with activation exponent 3;
+    OpenSim's StaticOptimization on it (its own optimiser) gives, frame by frame, the
+    forces of mjfinger's Clarabel solve of the same plain criterion, sum (F / F_opt)^3,
+    within 1e-3 N (the issue's bound; SO's convergence criterion is 1e-10)."""
+    from mjfinger.output.opensim_export import export_opensim
+
+    run = tmp_path / "a3"
+    exp = load_experiment("pinch", {"solver.cost": "activation3", "trajectory.duration_s": "0.2"})
+    write_results(run_pipeline(exp), run, video=False, figures=False)
+    out, report = export_opensim(run)
+    assert "<activation_exponent>3</activation_exponent>" in (out / "setup_so.xml").read_text()
+    tools = report["tools"]
+    assert tools["activation_exponent"] == 3.0 and tools["frames"] == 401
+    assert tools["static_optimization_min_force_N"] >= -1e-6
+    assert tools["static_optimization_vs_plain_qp_max_N"] < 1e-3
+
+
+@pytest.mark.parametrize("exponent", [2.0, 3.0])
+def test_the_plain_solve_is_the_optimum_of_its_problem(exponent):
+    """Oracle for plain_static_optimisation: at random frames, scipy's SLSQP from the
+    answer cannot lower sum (F / f_opt)^exponent, and the answer meets the moments and the
+    bounds (to 1e-8: Clarabel's tolerances are 1e-10 and 1e-11)."""
     from scipy.optimize import minimize
 
     from mjfinger.output.opensim_export import plain_static_optimisation
 
     rng = np.random.default_rng(3)
-    W = rng.normal(0, 0.008, size=(1, 11, 4))
+    W = rng.normal(0, 0.008, size=(3, 11, 4))
     f_opt = rng.uniform(20, 150, size=11)
-    F_true = rng.uniform(0, 0.3, size=11) * f_opt
-    tau = np.einsum("tij,ti->tj", W, F_true[None])
-    F = plain_static_optimisation(W, tau, f_opt)[0]
-    assert np.max(np.abs(W[0].T @ F - tau[0])) < 1e-8 and F.min() > -1e-8 and np.all(F <= f_opt + 1e-8)
-    cost = lambda x: float(np.sum((x / f_opt) ** 2))
-    res = minimize(cost, F, method="SLSQP", bounds=[(0, f) for f in f_opt],
-                   constraints=[{"type": "eq", "fun": lambda x: W[0].T @ x - tau[0]}], options={"ftol": 1e-14})
-    assert cost(F) <= res.fun + 1e-9
+    F_true = rng.uniform(0, 0.3, size=(3, 11)) * f_opt
+    tau = np.einsum("tij,ti->tj", W, F_true)
+    F_all = plain_static_optimisation(W, tau, f_opt, exponent)
+    for k, F in enumerate(F_all):
+        assert np.max(np.abs(W[k].T @ F - tau[k])) < 1e-8 and F.min() > -1e-8 and np.all(F <= f_opt + 1e-8)
+        cost = lambda x: float(np.sum((np.abs(x) / f_opt) ** exponent))
+        res = minimize(cost, F, method="SLSQP", bounds=[(0, f) for f in f_opt],
+                       constraints=[{"type": "eq", "fun": lambda x, k=k: W[k].T @ x - tau[k]}], options={"ftol": 1e-15})
+        assert cost(F) <= res.fun * (1 + 1e-7) + 1e-12
 
 
 def test_the_model_a_gui_user_opens(loaded):

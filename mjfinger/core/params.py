@@ -117,7 +117,7 @@ def check_value(key: str, value: Any, domain: tuple[float, float] | None, unit: 
         if not math.isfinite(v):
             raise ParameterError(f"{where}{key} = {v!r}: expected a finite number in {unit}")
         if domain is not None and not (domain[0] <= v <= domain[1]):
-            raise ParameterError(f"{where}{key} = {v:g} {unit} is outside its physical domain [{domain[0]:g}, {domain[1]:g}]"
+            raise ParameterError(f"{where}{key} = {v:g}{' ' + unit if unit else ''} is outside its physical domain [{domain[0]:g}, {domain[1]:g}]"
                                  f"{' ' + unit if unit else ''}" + (f" ({why})" if why else ""))
     if interval and len(values) == 2 and values[0] > values[1]:
         raise ParameterError(f"{where}{key} = {list(values)}: expected [low, high] with low <= high")

@@ -22,21 +22,40 @@ import clarabel
 import numpy as np
 import scipy.sparse as sp
 
+from mjfinger.core.errors import UserError
 from mjfinger.core.status import FrameStatus
 from mjfinger.dynamics.criteria import MUSCLE_TENDON_COLUMNS, Cost
 from mjfinger.dynamics.extensor import N_F, ZERO_FORCE_N, ExtensorMechanism, T, TendonForces, onto_force_bounds
 from mjfinger.dynamics.qp_problem import ALPHA_MUSCLES, I_P, frame_bounds, pull_vectors, qp_matrices
 
 BOUND_TOL = 1e-7  # [N] per N of the frame's largest force: Clarabel's round-off put onto a bound
+ARM_SCALE_M = 0.01  # [m] a tendon's moment arm, roughly: tau / ARM_SCALE is a frame's force scale
+FORCE_FLOOR_N = 1e-3  # [N] the force scale of a frame with (nearly) no moment
 MOMENT_TOL = 1e-7  # [N m] per N likewise: a frame missing its moment equations by more is 'inaccurate'
+CERTIFY_RESIDUAL = 1e-8  # Clarabel's relative primal and dual residuals that certify a point it stopped short at
+CERTIFY_GAP = 1e-6  # ... and its duality gap, relative to the objective (of order one): the cost within 1e-6 of the optimum
 _STATUS = {"Solved": FrameStatus.OK, "AlmostSolved": FrameStatus.INACCURATE, "PrimalInfeasible": FrameStatus.INFEASIBLE,
            "AlmostPrimalInfeasible": FrameStatus.INFEASIBLE}
+
+
+def _status(sol) -> FrameStatus:
+    """The frame status of a Clarabel solution. 'AlmostSolved' (it stopped short of its own
+    tolerances, 1e-10, for want of progress: seen on power cones, with gaps of 1e-8 to
+    1e-7) is 'ok' where the point certifies itself: primal and dual residuals within
+    CERTIFY_RESIDUAL and the duality gap within CERTIFY_GAP (weak duality: the cost is
+    then within that fraction of the optimum's)."""
+    word = str(sol.status).split(".")[-1]
+    if word == "AlmostSolved":
+        gap = abs(sol.obj_val - sol.obj_val_dual) / max(1.0, abs(sol.obj_val))
+        if max(sol.r_prim, sol.r_dual) <= CERTIFY_RESIDUAL and gap <= CERTIFY_GAP:
+            return FrameStatus.OK
+    return _STATUS.get(word, FrameStatus.FAILED)
 
 
 def _settings():
     s = clarabel.DefaultSettings()
     s.verbose = False
-    s.tol_gap_abs, s.tol_gap_rel, s.tol_feas = 1e-10, 1e-8, 1e-9
+    s.tol_gap_abs, s.tol_gap_rel, s.tol_feas = 1e-12, 1e-10, 1e-10
     s.tol_infeas_abs, s.tol_infeas_rel = 1e-10, 1e-10
     s.max_iter = 400
     return s
@@ -51,8 +70,14 @@ class ConicTendonForces:
         self.qm = qp_matrices(mech, cost, reserves=reserves)
         self.tie_qm = qp_matrices(mech, cost.with_criterion("paper"), reserves=reserves) if cost.criterion.tie_break else None
         self.n = self.qm.A.shape[1]
-        self.weights = cost.criterion.muscle_weights(mech)
+        # the criterion's weights over their largest (the minimiser is the same): activation3's
+        # 1/F_max^3 ~ 1e-6 would leave costs below the solver's absolute tolerances
+        weights = cost.criterion.muscle_weights(mech)
+        self.weights = weights / weights.max()
         self._settings = _settings()
+        self._force_scale = 1.0  # [N] the frame's (solve_frames)
+        self._objective_scale = 1.0  # and a second try's factor on the objective
+        self._last_objective = 1.0  # the last solve's objective, as Clarabel saw it
 
     # --- one conic programme ------------------------------------------------------
     @staticmethod
@@ -64,23 +89,35 @@ class ConicTendonForces:
         lo = ~eq & np.isfinite(l)
         return A[eq], l[eq], np.vstack([A[hi], -A[lo]]), np.concatenate([u[hi], -l[lo]])
 
-    def _solve(self, H: np.ndarray, q: np.ndarray, A_eq, b_eq, A_le, b_le, power: list[tuple[np.ndarray, float]], p: float):
+    def _solve(self, H: np.ndarray, q: np.ndarray, A_eq, b_eq, A_le, b_le, power: list[tuple[np.ndarray, float]], p: float,
+               degree: float, extra_degree: float = 1.0):
         """min x^T H x + q x s.t. A_eq x = b_eq, A_le x <= b_le and, per (a, i) in power,
-        x_i >= |a x|^p. Returns (x or None, FrameStatus)."""
+        x_i >= |a x|^p; x's first n entries are forces (N, N m), the rest epigraph unknowns
+        of degree extra_degree in the forces. Solved in units of the frame's force scale
+        F_s (x = F_s^degree y) with the objective over F_s^degree (its degree): unknowns
+        and objective of order one on a light frame or a heavy one, so that Clarabel
+        neither stops early at its absolute tolerances nor stalls. Returns (x or None,
+        FrameStatus)."""
+        F_s = self._force_scale
         nz = len(q)
-        blocks, b, cones = [A_eq, A_le], [b_eq, b_le], [clarabel.ZeroConeT(len(b_eq)), clarabel.NonnegativeConeT(len(b_le))]
+        u = np.full(nz, F_s)
+        u[self.n :] = F_s**extra_degree
+        S = F_s**-degree * self._objective_scale
+        blocks, b = [A_eq * u, A_le * u], [b_eq, b_le]
+        cones = [clarabel.ZeroConeT(len(b_eq)), clarabel.NonnegativeConeT(len(b_le))]
         for a, i in power:  # (x_i, 1, a x) in K_pow(1/p):  x_i^(1/p) >= |a x|
             rows = np.zeros((3, nz))
-            rows[0, i] = -1.0
-            rows[2] = -a
+            rows[0, i] = -u[i]
+            rows[2] = -a * u
             blocks.append(rows)
             b.append(np.array([0.0, 1.0, 0.0]))
             cones.append(clarabel.PowerConeT(1.0 / p))
         A = sp.csc_matrix(np.vstack(blocks))
-        P = sp.csc_matrix(np.triu(2.0 * H))
-        sol = clarabel.DefaultSolver(P, q, A, np.concatenate(b), cones, self._settings).solve()
-        status = _STATUS.get(str(sol.status).split(".")[-1], FrameStatus.FAILED)
-        x = np.asarray(sol.x, dtype=float)
+        P = sp.csc_matrix(np.triu(2.0 * S * H * u[:, None] * u[None, :]))
+        sol = clarabel.DefaultSolver(P, S * q * u, A, np.concatenate(b), cones, self._settings).solve()
+        status = _status(sol)
+        self._last_objective = abs(sol.obj_val)
+        x = np.asarray(sol.x, dtype=float) * u
         if status in (FrameStatus.OK, FrameStatus.INACCURATE) and np.all(np.isfinite(x)):
             return x, status
         return None, status
@@ -91,12 +128,12 @@ class ConicTendonForces:
         muscles = MUSCLE_TENDON_COLUMNS
         form = crit.form
         if form == "quadratic":
-            x, st = self._solve(self.qm.H, np.zeros(n), A_eq, b_eq, A_le, b_le, [], 2.0)
+            x, st = self._solve(self.qm.H, np.zeros(n), A_eq, b_eq, A_le, b_le, [], 2.0, 2.0)
             return x, st, None
         if form == "linear":
             q = np.zeros(n)
             q[muscles] = c
-            x, st = self._solve(self.qm.H, q, A_eq, b_eq, A_le, b_le, [], 2.0)
+            x, st = self._solve(self.qm.H, q, A_eq, b_eq, A_le, b_le, [], 2.0, 1.0)
             return x, st, None if x is None else float(c @ x[muscles])
         if form == "max":  # one more unknown, t >= c_m F_m
             pad = lambda M: np.hstack([M, np.zeros((len(M), 1))])
@@ -108,7 +145,7 @@ class ConicTendonForces:
             q = np.zeros(n + 1)
             q[n] = 1.0
             x, st = self._solve(H, q, pad(A_eq), b_eq, np.vstack([pad(A_le), G]), np.concatenate([b_le, np.zeros(len(muscles))]),
-                                [], 2.0)
+                                [], 2.0, 1.0)
             return (None, st, None) if x is None else (x[:n], st, float(x[n]))
         # power: 7 + 3 epigraph unknowns
         p = crit.exponent
@@ -127,7 +164,7 @@ class ConicTendonForces:
         H = np.zeros((n + k, n + k))
         H[:n, :n] = self.qm.H
         q = np.concatenate([np.zeros(n), np.ones(k)])
-        x, st = self._solve(H, q, pad(A_eq), b_eq, pad(A_le), b_le, power, p)
+        x, st = self._solve(H, q, pad(A_eq), b_eq, pad(A_le), b_le, power, p, p, p)
         return (None, st, None) if x is None else (x[:n], st, float(crit.value(x[:N_F], self.mech)))
 
     def _tie_break(self, x1, value, A_eq, b_eq, A_le, b_le):
@@ -147,7 +184,7 @@ class ConicTendonForces:
             R = np.zeros((4, n))
             R[:, N_F + 3 :] = np.eye(4)
             A_eq, b_eq = np.vstack([A_eq, R]), np.concatenate([b_eq, x1[N_F + 3 :]])
-        return self._solve(self.tie_qm.H, np.zeros(n), A_eq, b_eq, np.vstack([A_le, G]), np.concatenate([b_le, h]), [], 2.0)
+        return self._solve(self.tie_qm.H, np.zeros(n), A_eq, b_eq, np.vstack([A_le, G]), np.concatenate([b_le, h]), [], 2.0, 2.0)
 
     # --- frames -------------------------------------------------------------------
     def solve_frames(self, W: np.ndarray, tau: np.ndarray, eps: np.ndarray, force_bounds: np.ndarray | None = None) -> TendonForces:
@@ -163,7 +200,13 @@ class ConicTendonForces:
             fb = None if force_bounds is None else force_bounds[k]
             A, l, u = frame_bounds(self.qm, W[k], tau[k], eps[k], self.mech.K, fb)
             rows = self._rows(A, l, u)
+            self._force_scale = max(float(np.max(np.abs(tau[k]))) / ARM_SCALE_M, FORCE_FLOOR_N)
             x, st, value = self._stage_one(*rows)
+            if st == FrameStatus.INACCURATE:  # the scales were guesses: again at those of the answer
+                self._force_scale = max(float(np.max(np.abs(x[MUSCLE_TENDON_COLUMNS]))), FORCE_FLOOR_N)
+                self._objective_scale = 1.0 / max(self._last_objective, 1e-300)
+                x, st, value = self._stage_one(*rows)
+            self._objective_scale = 1.0
             if x is not None and self.tie_qm is not None:
                 x2, st2 = self._tie_break(x, value, *rows)
                 x, st = x2, (st if st2 == FrameStatus.OK else st2)  # the worse of the two solves
@@ -192,3 +235,47 @@ class ConicTendonForces:
             status = FrameStatus.RESERVE
         return F, alpha, reserve, status
 
+
+
+def plain_static_optimisation(W: np.ndarray, tau: np.ndarray, f_opt: np.ndarray, exponent: float = 2.0) -> np.ndarray:
+    """The plain problem OpenSim's StaticOptimization solves, by Clarabel: per frame,
+    min sum a^exponent over the activations a = F / f_opt, with W^T F = tau and
+    0 <= a <= 1 (no eq. 14; SO's activation exponent). Solved in a. W: moment arms [m]
+    (T, n, 4), tau [N m] (T, 4), f_opt [N] (n,); returns F [N] (T, n). A frame without a
+    certified solution is a UserError naming it."""
+    n = len(f_opt)
+    p = float(exponent)
+    out = np.zeros((len(tau), n))
+    cones_lin = [clarabel.ZeroConeT(4), clarabel.NonnegativeConeT(2 * n)]
+    bounds = np.vstack([-np.eye(n), np.eye(n)])
+    for k in range(len(tau)):
+        Wa = W[k].T * f_opt  # moments per unit activation
+        b_lin = np.concatenate([tau[k], np.zeros(n), np.ones(n)])
+        sol = clarabel.DefaultSolver(sp.csc_matrix(2.0 * np.eye(n)), np.zeros(n), sp.csc_matrix(np.vstack([Wa, bounds])), b_lin,
+                                     cones_lin, _settings()).solve()
+        # exponent 2 is this QP; another exponent is solved in y = a / a_s, a_s the QP's
+        # largest activation (the minimiser is the same): unknowns and objective of order
+        # one, so that Clarabel neither stalls nor stops early on a light frame
+        if p != 2.0 and _status(sol) == FrameStatus.OK:
+            a_s = max(float(np.max(np.asarray(sol.x))), 1e-12)
+            # unknowns (y, s): s_i >= y_i^p by (s_i, 1, y_i) in K_pow(1/p)
+            rows = [np.hstack([np.vstack([Wa * a_s, bounds]), np.zeros((4 + 2 * n, n))])]
+            b = [np.concatenate([tau[k], np.zeros(n), np.full(n, 1.0 / a_s)])]
+            for i in range(n):
+                r = np.zeros((3, 2 * n))
+                r[0, n + i] = -1.0
+                r[2, i] = -1.0
+                rows.append(r)
+                b.append(np.array([0.0, 1.0, 0.0]))
+            q = np.concatenate([np.zeros(n), np.ones(n)])
+            cones = cones_lin + [clarabel.PowerConeT(1.0 / p) for _ in range(n)]
+            sol = clarabel.DefaultSolver(sp.csc_matrix((2 * n, 2 * n)), q, sp.csc_matrix(np.vstack(rows)), np.concatenate(b),
+                                         cones, _settings()).solve()
+            if _status(sol) != FrameStatus.OK:
+                raise UserError(f"the plain static optimisation has no certified solution at frame {k} ({sol.status})")
+            out[k] = np.clip(np.asarray(sol.x)[:n] * a_s, 0.0, 1.0) * f_opt
+            continue
+        if _status(sol) != FrameStatus.OK:
+            raise UserError(f"the plain static optimisation has no certified solution at frame {k} ({sol.status})")
+        out[k] = np.clip(np.asarray(sol.x)[:n], 0.0, 1.0) * f_opt  # interior-point round-off onto the bounds
+    return out

@@ -24,9 +24,10 @@ Writes RUN_DIR/opensim/:
 - external_loads.xml and external_loads.mot - the fingertip load (an ExternalForce on
   the distal body, force and point in ground), when the run has one.
 - setup_id.xml (InverseDynamicsTool) and setup_so.xml (AnalyzeTool with
-  StaticOptimization, activation exponent 2): each runs as is (`opensim-cmd run-tool
-  setup_id.xml`, or osim.InverseDynamicsTool("setup_id.xml").run()), paths relative to
-  the folder, results in id_results/ and so_results/.
+  StaticOptimization, activation exponent 2, or 3 for a run of solver.cost = activation3):
+  each runs as is (`opensim-cmd run-tool setup_id.xml`, or
+  osim.InverseDynamicsTool("setup_id.xml").run()), paths relative to the folder,
+  results in id_results/ and so_results/.
 
 The .osim file is written directly (no OpenSim installation is needed to export).
 With the OpenSim Python package installed, the export reads the file back and measures
@@ -48,12 +49,12 @@ from xml.sax.saxutils import quoteattr
 
 import mujoco
 import numpy as np
-import osqp
-import scipy.sparse as sp
 
 from mjfinger import JOINTS, MUSCLES, TENDONS
 from mjfinger.config.experiment import run_parameters
 from mjfinger.core.errors import UserError
+from mjfinger.dynamics.conic import plain_static_optimisation
+from mjfinger.dynamics.criteria import CRITERIA
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.replay import external_loads_of
 from mjfinger.io.external_loads import read_external_loads
@@ -394,7 +395,11 @@ def _setup_id_xml(t0: float, t1: float, loads: bool) -> str:
             "</InverseDynamicsTool>\n</OpenSimDocument>\n")
 
 
-def _setup_so_xml(t0: float, t1: float, loads: bool) -> str:
+def _setup_so_xml(t0: float, t1: float, loads: bool, exponent: float = 2.0) -> str:
+    # SO's convergence criterion bounds its objective, sum a^exponent: with exponent 3 the
+    # pinch's light frames have objectives of 1e-8, where 1e-10 left 8.6e-3 N against the
+    # optimum (1e-14: 1e-5 N; measured on the 0.2 s pinch, tests/test_opensim.py)
+    convergence = 1e-10 if exponent == 2.0 else 1e-14
     return ('<?xml version="1.0" encoding="UTF-8" ?>\n<OpenSimDocument Version="40600">\n'
             '<AnalyzeTool name="mjfinger_so"><model_file>index_finger.osim</model_file>'
             "<replace_force_set>false</replace_force_set><results_directory>so_results</results_directory>"
@@ -402,33 +407,13 @@ def _setup_so_xml(t0: float, t1: float, loads: bool) -> str:
             '<AnalysisSet name="Analyses"><objects><StaticOptimization name="StaticOptimization">'
             f"<on>true</on><start_time>{t0!r}</start_time><end_time>{t1!r}</end_time><step_interval>1</step_interval>"
             "<in_degrees>true</in_degrees><use_model_force_set>true</use_model_force_set>"
-            "<activation_exponent>2</activation_exponent><use_muscle_physiology>false</use_muscle_physiology>"
-            "<optimizer_convergence_criterion>1e-10</optimizer_convergence_criterion>"
+            f"<activation_exponent>{exponent:g}</activation_exponent><use_muscle_physiology>false</use_muscle_physiology>"
+            f"<optimizer_convergence_criterion>{convergence:g}</optimizer_convergence_criterion>"
             "<optimizer_max_iterations>1000</optimizer_max_iterations></StaticOptimization></objects></AnalysisSet>"
             f"<external_loads_file>{'external_loads.xml' if loads else ''}</external_loads_file>"
             "<coordinates_file>kinematics.mot</coordinates_file>"
             "<lowpass_cutoff_frequency_for_coordinates>-1</lowpass_cutoff_frequency_for_coordinates>"
             "</AnalyzeTool>\n</OpenSimDocument>\n")
-
-
-def plain_static_optimisation(W: np.ndarray, tau: np.ndarray, f_opt: np.ndarray) -> np.ndarray:
-    """mjfinger's solution of the plain problem StaticOptimization solves: per frame,
-    min sum (F / f_opt)^2 with W^T F = tau and 0 <= F <= f_opt (no eq. 14). W: moment
-    arms [m] (T, 11, 4), tau [N m] (T, 4), f_opt [N] (11,); returns F [N] (T, 11)."""
-    n = len(f_opt)
-    P = sp.csc_matrix(np.diag(2.0 / f_opt**2))
-    out = np.zeros((len(tau), n))
-    for k in range(len(tau)):  # a solver per frame: a zero moment arm changes the sparsity
-        A = sp.csc_matrix(np.vstack([W[k].T, np.eye(n)]))
-        lo, hi = np.concatenate([tau[k], np.zeros(n)]), np.concatenate([tau[k], f_opt])
-        solver = osqp.OSQP()
-        solver.setup(P, np.zeros(n), A, lo, hi, eps_abs=1e-12, eps_rel=1e-12, max_iter=200000, polishing=True,
-                     verbose=False)
-        res = solver.solve(raise_error=False)
-        if res.info.status_val not in (1, 2):  # solved, or solved to the reduced accuracy
-            raise UserError(f"export opensim: the plain static optimisation has no solution at frame {k} ({res.info.status})")
-        out[k] = res.x
-    return out
 
 
 def _read_sto(path: Path) -> tuple[list[str], np.ndarray]:
@@ -486,7 +471,8 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
         write_file_atomic(out / "external_loads.mot", _storage_text("external_loads", t, cols, in_degrees=False))
         write_file_atomic(out / "external_loads.xml", _external_loads_xml("external_loads.mot"))
     write_file_atomic(out / "setup_id.xml", _setup_id_xml(float(t[0]), float(t[-1]), loads))
-    write_file_atomic(out / "setup_so.xml", _setup_so_xml(float(t[0]), float(t[-1]), loads))
+    exponent = so_exponent(summary)
+    write_file_atomic(out / "setup_so.xml", _setup_so_xml(float(t[0]), float(t[-1]), loads, exponent))
     # the Euler-consistent derivatives the run used (mjfinger.io.trajectory), at evenly spaced frames
     kin = euler_consistent_derivatives(Trajectory(t, q))
     pick = np.unique(np.linspace(0, len(q) - 1, min(len(q), MAX_CHECK_FRAMES)).astype(int))
@@ -503,7 +489,7 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
         om = opensim.Model(str(out / "index_finger.osim"))  # the file as written, read back by OpenSim
         report |= {"checked": True, **agreement(om, model, q[pick], kin.v[pick], kin.a[pick])}
         report["rom_grid"] = rom_agreement(om, model, grid)
-        report["tools"] = run_tools(out, fr, model, f_opt, loads)
+        report["tools"] = run_tools(out, fr, model, f_opt, loads, exponent)
     write_file_atomic(out / "export.json", json.dumps(report, indent=1) + "\n")
     return out, report
 
@@ -552,7 +538,16 @@ def rom_agreement(om, model: mujoco.MjModel, grid: np.ndarray) -> dict:
                     "faces the centre of the arc MuJoCo's path wraps on it over this grid"}
 
 
-def run_tools(out: Path, fr: dict, model: mujoco.MjModel, f_opt: dict[str, float], loads: bool) -> dict:
+def so_exponent(summary: dict) -> float:
+    """StaticOptimization's activation exponent for a run: its criterion's exponent where
+    it is a power of the activations (activation3: 3), else 2 (SO's sum of squared
+    activations; OpenSim has no min/max or force criterion)."""
+    name = summary.get("parameters", {}).get("solver.cost", {}).get("value", "paper")
+    crit = CRITERIA.get(name, CRITERIA["paper"])
+    return crit.exponent if crit.form == "power" else 2.0
+
+
+def run_tools(out: Path, fr: dict, model: mujoco.MjModel, f_opt: dict[str, float], loads: bool, exponent: float = 2.0) -> dict:
     """OpenSim's own tools on the export as written (setup_id.xml, setup_so.xml), from the
     export folder: ID against the run's joint moments (frames.csv tau, relative to the
     largest), and StaticOptimization's forces against mjfinger's solution of the same
@@ -587,14 +582,14 @@ def run_tools(out: Path, fr: dict, model: mujoco.MjModel, f_opt: dict[str, float
     W = path_moment_arms(model, np.radians(column_block(fr, "q_deg"))[: len(F_so)])
     # the moments SO balanced (its accelerations come from its own spline of the motion)
     tau_so = np.einsum("tij,ti->tj", W, F_so)
-    F_qp = plain_static_optimisation(W, tau_so, np.array([f_opt[tn] for tn in TENDONS]))
-    return {"frames": len(F_so), "inverse_dynamics_vs_run_relative": id_rel, "external_loads": loads,
+    F_qp = plain_static_optimisation(W, tau_so, np.array([f_opt[tn] for tn in TENDONS]), exponent)
+    return {"frames": len(F_so), "inverse_dynamics_vs_run_relative": id_rel, "external_loads": loads, "activation_exponent": exponent,
             "static_optimization_min_force_N": float(F_so.min()),
             "static_optimization_moments_vs_id_max_Nm": float(np.max(np.abs(tau_so - tau_os[: len(F_so)]))),
             "static_optimization_vs_plain_qp_max_N": float(np.max(np.abs(F_so - F_qp))),
             "time_span_s": [float(t[0]), float(t[-1])],
             "note": "OpenSim's InverseDynamicsTool (its spline derivatives of kinematics.mot, the exported load) "
-                    "against frames.csv's moments (Euler-consistent derivatives); StaticOptimization (sum of squared "
-                    "activations, controls 0..1) against mjfinger's OSQP solution of that plain problem for the moments "
+                    "against frames.csv's moments (Euler-consistent derivatives); StaticOptimization (sum of activations to "
+                    "activation_exponent, controls 0..1) against mjfinger's Clarabel solution of that plain problem for the moments "
                     "SO balanced (within static_optimization_moments_vs_id_max_Nm of the ID tool's) - not "
                     "mjfinger's own problem, which adds the extensor mechanism of eq. (14)"}
