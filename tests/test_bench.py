@@ -22,6 +22,13 @@ def test_bench_json_prints_every_figure_and_the_open_loop_divergence_as_a_figure
     assert "open_loop_diverges_s" in r and "open_loop_muscles_diverges_s" in r
     assert r["open_loop_diverges_s"] is None or r["open_loop_timed_s"] < r["open_loop_diverges_s"] <= 0.4
     assert r["osqp_failed"] == 0 and r["slsqp_failed"] == 0
+    # each criterion beside the paper's, on the same frames, by the solver the table gives it
+    from mjfinger.dynamics.criteria import CRITERIA
+
+    assert set(r["so_cost_solvers"]) == set(CRITERIA)
+    for name in CRITERIA:
+        assert math.isfinite(r[f"so_cost_{name}_frames_per_s"]) and r[f"so_cost_{name}_failed"] == 0, name
+    assert r["so_cost_paper_vs_paper_speed"] == 1.0
 
 
 def test_compare_reports_each_timing_as_a_speed_ratio():

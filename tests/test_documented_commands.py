@@ -42,6 +42,8 @@ README_LINES = {
         "mjfinger run pinch --out results/k0 --set model.K_N_per_m=0 --set load.direction=pad_normal --no-video",
     "mjfinger run examples/my_trial.csv --out results/trial --set hand.palm_elevation_deg=40":
         "mjfinger run examples/my_trial.csv --out results/trial --set hand.palm_elevation_deg=40 --no-video",
+    "mjfinger run pinch --out results/minmax --no-video --set solver.cost=minmax   # another criterion (docs/interface.md)":
+        "mjfinger run pinch --out results/minmax --no-video --set solver.cost=minmax",
     "mjfinger replay results/pinch": None,
     "mjfinger replay results/pinch --open-loop": None,
     "mjfinger batch uncertainty --out results/unc --jobs 2 && python -m mjfinger.sensitivity results/unc":

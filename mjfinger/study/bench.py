@@ -35,12 +35,14 @@ from mjfinger.dynamics.active_sets import ActiveSetTable
 from mjfinger.dynamics.analysis_model import build_analysis_finger
 from mjfinger.dynamics.capability import CapabilityProblem
 from mjfinger.dynamics.compiled import loop_status
+from mjfinger.dynamics.criteria import CRITERIA, Cost
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.inverse import inverse_dynamics
 from mjfinger.dynamics.paper_slsqp import PaperSLSQP
 from mjfinger.dynamics.pipeline import make_load, run_pipeline
 from mjfinger.dynamics.reactions import ReactionSolver
 from mjfinger.dynamics.replay import replay
+from mjfinger.dynamics.solvers import TABLE
 from mjfinger.dynamics.tendon_qp import TendonForceQP, TrajectoryQP
 from mjfinger.dynamics.tracking import tracking_replay
 from mjfinger.dynamics.tracking_loop import loop_status as tracking_loop_status
@@ -62,11 +64,32 @@ def _best_of(fn, repeat=3):
     return best, out
 
 
-def _cold_solver(mech: ExtensorMechanism) -> TrajectoryQP:
+def _cold_solver(mech: ExtensorMechanism, cost: Cost | None = None) -> TrajectoryQP:
     """A solver as a run's first: no factorised active set shared from an earlier one
     (the figures are a single run's, comparable with earlier benchmark JSON)."""
     ActiveSetTable.clear_shared()
-    return TrajectoryQP(mech)
+    return TrajectoryQP(mech, cost)
+
+
+def _bench_criteria(mech: ExtensorMechanism, W, tau, eps) -> dict:
+    """Each criterion (solver.cost) by the solver the table gives it under the default
+    solver.method (mjfinger.dynamics.solvers.TABLE), on the same frames: figures
+    so_cost_<name>_frames_per_s, so_cost_<name>_vs_paper_speed, and so_cost_solvers."""
+    out, solvers = {}, {}
+    for name in CRITERIA:
+        entry = TABLE[("active_set", name)]
+        cost = Cost.paper().with_criterion(name)
+        if entry.name == "active_set":
+            solve = lambda cost=cost: _cold_solver(mech, cost).solve_frames(W, tau, eps)
+        else:
+            solve = lambda cost=cost, entry=entry: entry.make(mech, cost, False).solve_frames(W, tau, eps)
+        t, forces = _best_of(solve, repeat=2)
+        out[f"so_cost_{name}_frames_per_s"] = len(W) / t
+        out[f"so_cost_{name}_failed"] = int(sum(s_ != "ok" for s_ in forces.status))
+        solvers[name] = entry.name
+    for name in CRITERIA:
+        out[f"so_cost_{name}_vs_paper_speed"] = out[f"so_cost_{name}_frames_per_s"] / out["so_cost_paper_frames_per_s"]
+    return out | {"so_cost_solvers": solvers}
 
 
 def _bench_capability(params) -> tuple[float, float, dict]:
@@ -193,6 +216,9 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
     rel = [(cost_tr[k] - s.cost) / max(s.cost, 1e-12) for k, s in zip(idx, sl_sols) if s.status == "ok"]
     rel_osqp = float(np.max(np.abs(cost_tr - np.array([s.cost for s in sols])) / np.maximum([s.cost for s in sols], 1e-12)))
 
+    log("bench: criteria (solver.cost) ...")
+    criteria = _bench_criteria(mech, W, inv.tau, eps)
+
     log("bench: pipeline ...")
 
     def pipeline():
@@ -225,6 +251,7 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
         "so_osqp_every_frame_unpolished_frames_per_s": n / t_qp_raw,
         "so_osqp_frames_solved_by_osqp": info["osqp_frames"],
         "so_slsqp_frames_per_s": n / t_sl,
+        **criteria,
         "pipeline_frames_per_s": n / t_pipe,
         "reactions_frames_per_s": n / t_react,
         "replay_realtime_factor": duration / t_rep,
@@ -273,6 +300,10 @@ def main_text(r: dict) -> str:
                  f"(polished onto the active set; OSQP alone {r['so_osqp_every_frame_unpolished_frames_per_s']:.0f} frames/s)")
     lines.append(f"  tendon forces, paper's SLSQP    {r['so_slsqp_frames_per_s']:10.0f} frames/s   "
                  f"(the convex QP as run is {r['ratio_osqp_vs_slsqp']:.1f}x faster; target 30x)")
+    for name, solver in r["so_cost_solvers"].items():
+        lines.append(f"  solver.cost = {name:<12}      {r[f'so_cost_{name}_frames_per_s']:10.0f} frames/s   "
+                     f"({solver}; x{r[f'so_cost_{name}_vs_paper_speed']:.3g} the paper criterion's speed, same frames; "
+                     f"{r[f'so_cost_{name}_failed']} frame(s) not ok)")
     lines.append(f"  pipeline (ID + tendon forces)   {r['pipeline_frames_per_s']:10.0f} frames/s   (target 20000)")
     lines.append(f"  joint reactions                 {r['reactions_frames_per_s']:10.0f} frames/s")
     lines.append(f"  replay, 60 Hz feedback (python) {r['replay_realtime_factor']:10.2f} x real time (with the stability analysis)")
