@@ -35,10 +35,12 @@ from mjfinger.io.outdir import check_out_dir, claimed_out_dir, read_json
 from mjfinger.model import moment_arm_data
 from mjfinger.model.excursion import ExcursionModel, check_posture
 from mjfinger.model.finger import load_model, spatial_key, tendon_excursions_and_moment_arms
+from mjfinger.model.lesions import lesion_of
 from mjfinger.model.routing import ROUTING_FILE, ROUTING_FILES, crossing_names, load_routing
 from mjfinger.output import plots, render
 from mjfinger.output.opensim_export import export_opensim
 from mjfinger.output.results import past_bound_line, replay_report, write_replay, write_results
+from mjfinger.study import lesions
 from mjfinger.study.batch import MAX_CASES, run_batch
 from mjfinger.study.bench import check_timings, compare, compare_text, main_text, run_bench
 from mjfinger.study.docgen import add_docs_arguments, docs_command
@@ -313,8 +315,10 @@ def cmd_capability(args: argparse.Namespace) -> int:
         if why := capability_reason(key, params.value("model.moment_arm_source"), params.value("model.muscles")):
             raise UserError(f"--set {key} {why}")
     check_posture(posture, params, what="--posture")
-    problem = capability.CapabilityProblem(params, posture, source=args.source)
-    rep = capability.report(problem, direction=direction)
+    if direction is None and not lesion_of(params).intact:  # beside the intact finger (mjfinger.study.lesions)
+        rep = lesions.compare(params, posture, args.source)
+    else:
+        rep = capability.report(capability.CapabilityProblem(params, posture, source=args.source), direction=direction)
     shown = significant(rep)  # printed and written to REPORT_DIGITS significant digits (frames.significant)
     if out is not None:
         with claimed_out_dir(out, args.force, kind="capability") as tmp:
@@ -325,23 +329,7 @@ def cmd_capability(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(shown, indent=1))
         return 0
-    p = rep["posture_deg"]
-    print(f"source: {rep['source']}, moment-arm data: {rep['moment_arm_data']}   posture (deg): " + ", ".join(f"{j} {p[j]:g}" for j in JOINTS))
-    if direction is not None:
-        d = rep["direction_world"]
-        print(f"largest force along ({d[0]:.3f}, {d[1]:.3f}, {d[2]:.3f}): {rep['max_force_N']:.2f} N; "
-              f"muscles at their strength: {', '.join(rep['binding']) or 'none'}")
-        print(f"(support value along it, max d.f with the force free to point anywhere: {rep['support_N']:.2f} N)")
-        print("tendon forces [N]: " + ", ".join(f"{t} {v:.1f}" for t, v in rep["tendon_forces_N"].items()))
-    else:
-        print(f"feasible force set: {rep['n_vertices']} vertices, {rep['n_facets']} facets, volume {rep['volume_N3']:.4g} N^3 "
-              f"({rep['lps']} LPs)")
-        print(f"  {'direction':<10} {'along [N]':>9} {'support [N]':>12}   at strength (along)")
-        for name, r in rep["directions"].items():
-            print(f"  {name:<10} {r['max_force_N']:9.2f} {r['support_N']:12.2f}   {', '.join(r['binding']) or 'none'}")
-        print("  along: the largest force pointing along the direction; support: max d.f with the force free "
-              "(the polytope's extent, not a force along d); pad_normal is the distal segment's palmar axis, "
-              "so it equals palmar")
+    print(lesions.report_text(rep))
     return 0
 
 

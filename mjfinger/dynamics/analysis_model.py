@@ -23,6 +23,7 @@ from mjfinger.dynamics.inverse import disable_limits
 from mjfinger.dynamics.muscles import MuscleArchitecture, with_muscles
 from mjfinger.model.contact import PlateFixture, set_load_elements, with_load_elements
 from mjfinger.model.finger import Finger, check_engine, configure, load_model, model_path, spatial_model
+from mjfinger.model.lesions import lesion_of, transferred_xml
 from mjfinger.model.mjcf_builder import com_position, pad_geometry
 from mjfinger.model.scaling import check_scalable, scale_to_subject
 
@@ -34,12 +35,18 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
     key = spatial_model(params) if source == "mujoco" else source  # the measured routes where asked for
     xml = model_path(key).read_text()
     check_scalable(params)  # before any compile: a size the source cannot take is an input error
+    lesion = lesion_of(params)
+    if lesion.transfers and source == "mujoco":
+        # the engine check is of the committed routes; the transfers then reroute the donors
+        check_engine(mujoco.MjModel.from_xml_string(xml), key)
+        xml = transferred_xml(xml, lesion)
 
     def compiled(text: str) -> mujoco.MjModel:
         # the load as MuJoCo elements (inert until the run's load is known: install_load);
         # a subject's size scales the compiled model (mjfinger.model.scaling), no refit
         model = mujoco.MjModel.from_xml_string(with_load_elements(text))
-        check_engine(model, key)
+        if not (lesion.transfers and source == "mujoco"):
+            check_engine(model, key)
         scale_to_subject(model, params)
         return model
 
@@ -126,7 +133,10 @@ def static_finger(params: ParameterSet) -> Finger:
     """The finger for static questions (capability): the spatial routes with the fingertip
     site, scaled to the subject, the palm elevation of params, no gravity, and the same
     body parameters as the run's model (apply_body_parameters)."""
-    model = load_model(spatial_model(params))
+    model = load_model(spatial_model(params))  # (checked against the engine fingerprint)
+    lesion = lesion_of(params)
+    if lesion.transfers:  # the donors rerouted (mjfinger.model.lesions)
+        model = mujoco.MjModel.from_xml_string(transferred_xml(model_path(spatial_model(params)).read_text(), lesion))
     scale_to_subject(model, params)
     configure(model, palm_elevation_deg=palm_elevation_from_horizontal(params), gravity_mps2=0.0)
     apply_body_parameters(model, params)

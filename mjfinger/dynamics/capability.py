@@ -96,8 +96,13 @@ class CapabilityProblem:
         self.source = source
         self.finger = static_finger(params)
         self._arms = moment_arm_function(params, self.finger if source == "mujoco" else None)
-        self.mech = ExtensorMechanism.from_params(params)
+        # the LPs are written in role space (model.transfer: each donor in its recipient's
+        # place; mjfinger.model.lesions), a lost muscle's strength 0
+        physical = ExtensorMechanism.from_params(params)
+        self.roles = physical.roles
+        self.mech = physical.in_roles()
         self.F_max = self.mech.max_forces() * (self.mech.max_activation or 1.0)
+        self.F_max[[i for i, m in enumerate(MUSCLES) if m in self.mech.lost]] = 0.0
         self.lp_count = 0
         self._build_constant()
         self.set_posture(q)
@@ -182,14 +187,18 @@ class CapabilityProblem:
         return res.x
 
     def _decode(self, x: np.ndarray):
-        """The LP's x as (tendon forces [N] (11,), alphas, binding muscles, f [N] (3,))."""
+        """The LP's x as (tendon forces [N] (11,), alphas, binding muscles, f [N] (3,)),
+        the forces and binding muscles those of the muscles (role space mapped back)."""
         F, P, f = x[:N_F], x[N_F:N_F + 3], x[-3:]
         F = np.where(np.abs(F) < 1e-9 * max(1.0, float(np.max(np.abs(F)))), 0.0, F)
         alphas = {}
         for j, a in enumerate(ALPHAS):
             Fa = F[T["EC"]] + F[T["EI"]] if a == "LE" else F[T[a]]
             alphas[a] = float(P[j] / Fa) if Fa > 1e-6 else float(self.mech.alpha_prior[a])
-        binding = [mu for i, mu in enumerate(MUSCLES) if F[T[mu]] >= self.F_max[i] * (1 - 1e-7)]
+        binding = [mu for i, mu in enumerate(MUSCLES) if self.F_max[i] > 0 and F[T[mu]] >= self.F_max[i] * (1 - 1e-7)]
+        if self.roles is not None:
+            F = F[list(self.roles)]
+            binding = [TENDONS[self.roles[T[mu]]] for mu in binding]
         return F, alphas, binding, f
 
     def max_along(self, direction: np.ndarray) -> DirectionResult:
@@ -310,7 +319,12 @@ def report(problem: CapabilityProblem, *, direction: np.ndarray | None) -> dict:
     dirs = problem.anatomical_directions()
     along = {}
     for name, d in dirs.items():
-        r = problem.max_along(d)
+        try:
+            r = problem.max_along(d)
+        except UserError as exc:  # the set leaves out the zero force (a lesion's): no force along d at all
+            along[name] = {"direction_world": d.tolist(), "max_force_N": None, "why": str(exc),
+                           "support_N": problem.support(d).support_N, "binding": []}
+            continue
         along[name] = {"direction_world": d.tolist(), "max_force_N": r.max_force_N,
                        "support_N": problem.support(d).support_N, "binding": r.binding}
     return {**base, "vertices_N": poly["vertices_N"].tolist(), "facets": poly["facets"],

@@ -17,6 +17,7 @@ from mjfinger.core.params import ParameterSet
 from mjfinger.core.status import FrameStatus
 from mjfinger.dynamics.criteria import CRITERIA
 from mjfinger.dynamics.criteria.paper import PCSA_REF_M2  # noqa: F401  (re-exported: the scale of eq. 17's weights)
+from mjfinger.model.lesions import lesion_of
 
 ALPHAS = ("LU", "UI", "LE")
 
@@ -57,7 +58,9 @@ class ExtensorMechanism:
     (lo, hi); alpha_prior {LU, UI, LE}; max_stress [Pa] or None (per-muscle upper force
     = max_stress * PCSA); lu_fdp_tension: impose F_FDP >= F_LU (eq. 4i is physical only
     while the FDP segment distal to the LU origin stays in tension); specific_tension [Pa]
-    (F_max = PCSA x specific tension); max_activation: bound F <= max_activation F_max.
+    (F_max = PCSA x specific tension); max_activation: bound F <= max_activation F_max;
+    lost: muscles with no force; roles: the transfers' permutation (mjfinger.model.lesions).
+    The solvers take `in_roles()`, the mechanism of the problem in role space.
     """
 
     pcsa: dict[str, float]
@@ -70,10 +73,14 @@ class ExtensorMechanism:
     lu_fdp_tension: bool
     specific_tension: float  # [Pa]: F_max = PCSA x specific tension (model.muscle.specific_tension_Pa)
     max_activation: float | None  # bound F <= max_activation x F_max in the solve (None: no bound)
+    lost: frozenset[str] = frozenset()  # muscles bounded to 0 (mjfinger.model.lesions)
+    roles: tuple[int, ...] | None = None  # transfers: role column r is played by tendon roles[r] (None: none)
 
     @classmethod
     def from_params(cls, params: ParameterSet) -> ExtensorMechanism:
         max_stress = params.value("solver.max_stress_Pa")
+        lesion = lesion_of(params)
+        roles = lesion.roles
         return cls(
             pcsa={m: float(params.si(f"model.pcsa_m2.{m}")) for m in MUSCLES},
             chi_RB=float(params.si("model.chi_RB")),
@@ -85,7 +92,24 @@ class ExtensorMechanism:
             lu_fdp_tension=bool(params.value("model.lu_fdp_tension")),
             specific_tension=float(params.si("model.muscle.specific_tension_Pa")),
             max_activation=float(params.value("model.max_activation")) or None,
+            lost=lesion.lost,
+            roles=None if roles is None else tuple(int(r) for r in roles),
         )
+
+    def in_roles(self) -> ExtensorMechanism:
+        """The mechanism of the problem in role space (no transfer: itself): each role's
+        muscle's PCSA and loss, F_FDP >= F_LU only while LU's own muscle plays LU."""
+        if self.roles is None:
+            return self
+        name = lambda r: TENDONS[self.roles[T[r]]]  # the tendon that plays role r
+        return dataclasses.replace(self, pcsa={m: self.pcsa[name(m)] for m in MUSCLES},
+                                   lost=frozenset(m for m in MUSCLES if name(m) in self.lost),
+                                   lu_fdp_tension=self.lu_fdp_tension and name("LU") == "LU", roles=None)
+
+    def to_roles(self, X: np.ndarray, axis: int = 1) -> np.ndarray:
+        """A tendon array in role space, its tendon axis `axis` permuted (forces (T, 11)
+        and arms (T, 11, 4): axis 1); its own inverse (each transfer a swap)."""
+        return X if self.roles is None else np.take(X, self.roles, axis=axis)
 
     def max_forces(self) -> np.ndarray:
         """F_max = PCSA x specific tension per muscle [N], (7,) in MUSCLES order."""
@@ -99,6 +123,9 @@ class ExtensorMechanism:
         """Upper bound per tendon [N] (inf unless a stress limit is set; bands unbounded)."""
         ub = np.full(N_F, np.inf)
         for i, m in enumerate(MUSCLES):
+            if m in self.lost:
+                ub[T[m]] = 0.0
+                continue
             if self.max_stress is not None:
                 ub[T[m]] = self.max_stress * self.pcsa[m]
             if self.max_activation is not None:
@@ -111,8 +138,11 @@ class ExtensorMechanism:
 
     def constraint_residuals(self, F: np.ndarray, alpha: dict, eps_RB, eps_UB) -> np.ndarray:
         """Residuals of (14a)-(14d) [N], shape (..., 4), for F (..., 11), alphas and eps
-        of matching shape (scalars for one frame, (T,) arrays for T frames)."""
+        of matching shape (scalars for one frame, (T,) arrays for T frames). F is the
+        muscles' forces; with transfers the residuals are those of role space."""
         F = np.asarray(F)
+        if self.roles is not None:
+            F = F[..., list(self.roles)]
         f = lambda name: F[..., T[name]]
         F_LE = f("EC") + f("EI")
         K = self.K

@@ -185,11 +185,12 @@ class _RunSetup:
         # motion records of two runs with the same digest and kinematics are the same
         self.model_digest = hashlib.sha256(model_binary(self.finger.model)).hexdigest()
         install_load(self.finger, self.fixture, save_xml=model_text)
-        self.mech = ExtensorMechanism.from_params(params)
-        # the table's solver for (solver.method, solver.cost), reserves where the muscles cannot (solvers.ForceSolver)
-        self.forces = ForceSolver(params, self.mech, emg=exp.emg is not None)
-        self.emg_bounds = (None if exp.emg is None else
-                           emg_force_bounds(self.mech, exp.emg, float(params.value("solver.emg_tolerance"))))
+        self.mech = ExtensorMechanism.from_params(params)  # the muscles (lost ones, transfers: mjfinger.model.lesions)
+        # the table's solver for (solver.method, solver.cost), reserves where the muscles cannot (solvers.ForceSolver),
+        # on the problem in role space (with transfers: each donor in its recipient's place)
+        self.forces = ForceSolver(params, self.mech.in_roles(), emg=exp.emg is not None)
+        self.emg_bounds = (None if exp.emg is None else self.mech.to_roles(
+            emg_force_bounds(self.mech, exp.emg, float(params.value("solver.emg_tolerance"))), axis=2))
         self.reaction_solver = ReactionSolver(self.finger)
         self.with_reactions = bool(params.value("output.reactions"))
         self.arms_of = moment_arm_function(params, self.finger)  # the analytic and fixed sources
@@ -216,7 +217,8 @@ class _RunSetup:
         if params.value("model.moment_arm_source") == "mujoco":
             # the spatial tendons at the very states of the inverse dynamics (captured there)
             E, W = compose_moment_arms(-(inv.ten_length - finger.L0), -inv.ten_jacobian, lu_origin=self.lu_origin,
-                                       network=params.value("model.force_transmission") == "network")
+                                       network=params.value("model.force_transmission") == "network",
+                                       roles=None if self.mech.roles is None else np.array(self.mech.roles))
         else:
             E, W = self.arms_of(kc.q)
         if self.eps_first is None:  # 'initial' is relative to the run's first frame, not the chunk's
@@ -229,6 +231,8 @@ class _RunSetup:
             tau_qp[:, self.free_columns] = 0.0
         # the muscles alone first; reserves only for the frames they cannot do (ForceSolver)
         forces = self.forces.solve_frames(W_qp, tau_qp, eps, None if self.emg_bounds is None else self.emg_bounds[a:b])
+        if self.mech.roles is not None:  # role space back to the muscles
+            E, W, forces.F = (self.mech.to_roles(x) for x in (E, W, forces.F))
         seconds["tendon_forces"] = seconds.get("tendon_forces", 0.0) + time.perf_counter() - t1
         forces.info["motion_reused_frames"] = len(kc.t) if reused else 0
         return kc, inv, E, W, eps, forces, motion

@@ -15,6 +15,7 @@ from mjfinger import JOINTS, TENDON_INDEX
 from mjfinger.core.params import ParameterSet
 from mjfinger.model.excursion import ExcursionModel
 from mjfinger.model.finger import Finger, spatial_model
+from mjfinger.model.lesions import lesion_of
 from mjfinger.model.scaling import hand_scale
 
 T = TENDON_INDEX
@@ -63,7 +64,8 @@ def network_moment_arms(W_own: np.ndarray, lu_origin: str) -> np.ndarray:
 
 def moment_arm_function(params: ParameterSet, finger: Finger | None = None) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]:
     """q [rad] (T, 4) -> (E [m] (T, 11), W [m/rad] (T, 11, 4)) of the source and reading
-    in params: model.moment_arm_source, model.lu_origin, model.force_transmission.
+    in params: model.moment_arm_source, model.lu_origin, model.force_transmission; in
+    role space with transfers (model.transfer; compose_moment_arms).
     `finger` is the spatial model to use for the 'mujoco' source (loaded if None)."""
     source = params.value("model.moment_arm_source")
     lu_origin = params.value("model.lu_origin")
@@ -77,15 +79,24 @@ def moment_arm_function(params: ParameterSet, finger: Finger | None = None) -> C
             Finger.load(spatial_model(params) if source == "mujoco" else source)
         own = lambda q: f.excursions_and_moment_arms(q, lu_origin="fixed")
 
+    roles = lesion_of(params).roles
+
     def fn(q):
-        return compose_moment_arms(*own(np.atleast_2d(q)), lu_origin=lu_origin, network=network)
+        return compose_moment_arms(*own(np.atleast_2d(q)), lu_origin=lu_origin, network=network, roles=roles)
 
     return fn
 
 
-def compose_moment_arms(E_own: np.ndarray, W_own: np.ndarray, *, lu_origin: str, network: bool) -> tuple[np.ndarray, np.ndarray]:
+def compose_moment_arms(E_own: np.ndarray, W_own: np.ndarray, *, lu_origin: str, network: bool,
+                        roles: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """From the tendons' own paths (LU without -E_FDP) to the excursions and moment arms
-    of the reading: the LU origin on FDP (eq. 4i) and the network transmission."""
+    of the reading: the LU origin on FDP (eq. 4i) and the network transmission. roles
+    (mjfinger.model.lesions.Lesion.roles): the result in role space, column r the tendon
+    that plays r's part (a transferred muscle playing LU has its own origin, not FDP's)."""
+    if roles is not None:
+        E_own, W_own = E_own[:, roles], W_own[:, roles]
+        if roles[T["LU"]] != T["LU"]:
+            lu_origin = "fixed"
     E = E_own.copy()
     if lu_origin == "fdp":
         E[:, T["LU"]] -= E[:, T["FDP"]]

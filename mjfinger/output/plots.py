@@ -392,27 +392,54 @@ def _is_number(v) -> bool:
         return False
 
 
+def _section_radii(normals: np.ndarray, offsets: np.ndarray, i: int, j: int, th: np.ndarray) -> np.ndarray:
+    """The boundary of a polytope's section through the origin in the plane of world axes
+    i, j: the largest r along each in-plane ray at angles th (0 where the origin is outside)."""
+    rad = []
+    for t in th:
+        d = np.zeros(3)
+        d[i], d[j] = np.cos(t), np.sin(t)
+        den = normals @ d
+        with np.errstate(divide="ignore"):
+            r = np.where(den > 1e-12, offsets / den, np.inf)
+        rad.append(max(float(np.min(r)), 0.0))
+    return np.array(rad)
+
+
+def _facet_polygons(V: np.ndarray, facets, normals) -> list[np.ndarray]:
+    polys = []
+    for facet, nrm in zip(facets, normals):
+        pts = V[facet]
+        c = pts.mean(axis=0)
+        u = pts[0] - c
+        u /= np.linalg.norm(u) + 1e-12
+        w = np.cross(np.array(nrm), u)
+        polys.append(pts[np.argsort(np.arctan2((pts - c) @ w, (pts - c) @ u))])
+    return polys
+
+
 def capability_figure(rep: dict, path) -> None:
-    """The polytope in 3-D and its sections through the origin in the three world planes."""
+    """The polytope in 3-D and its sections through the origin in the three world planes;
+    with a lesion (mjfinger.study.lesions), the intact finger's set beside it (grey, dashed)."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     plt = pyplot()
-
-    V = np.array(rep["vertices_N"])
+    lesion = rep.get("lesion")
+    intact = lesion["intact"] if lesion and lesion.get("intact") else None
+    sets = []  # (vertices, facets, normals, offsets, face colour, label)
+    if intact:
+        sets.append((np.array(intact["vertices_N"]), intact["facets"], np.array(intact["facet_normals"]),
+                     np.array(intact["facet_offsets_N"]), (0.6, 0.6, 0.6, 0.15), "intact"))
+    if rep.get("vertices_N"):
+        sets.append((np.array(rep["vertices_N"]), rep["facets"], np.array(rep["facet_normals"]),
+                     np.array(rep["facet_offsets_N"]), (0.3, 0.55, 0.85, 0.35), "lesioned" if lesion else "feasible set"))
     fig = plt.figure(figsize=(12, 4.2))
     ax = fig.add_subplot(1, 4, 1, projection="3d")
-    polys = []
-    for facet, nrm in zip(rep["facets"], rep["facet_normals"]):
-        pts = V[facet]
-        c = pts.mean(axis=0)
-        n = np.array(nrm)
-        u = pts[0] - c
-        u /= np.linalg.norm(u) + 1e-12
-        w = np.cross(n, u)
-        order = np.argsort(np.arctan2((pts - c) @ w, (pts - c) @ u))
-        polys.append(pts[order])
-    ax.add_collection3d(Poly3DCollection(polys, facecolor=(0.3, 0.55, 0.85, 0.35), edgecolor="k", linewidths=0.3))
-    lo, hi = V.min(axis=0), V.max(axis=0)
+    for V, facets, normals, _, colour, _ in sets:
+        ax.add_collection3d(Poly3DCollection(_facet_polygons(V, facets, normals), facecolor=colour, edgecolor="k",
+                                             linewidths=0.3))
+    allV = np.vstack([s_[0] for s_ in sets])
+    lo, hi = allV.min(axis=0), allV.max(axis=0)
     half = float(np.max(hi - lo)) / 2 * 1.05  # equal scales: the shape is not distorted
     mid = (lo + hi) / 2
     ax.set_xlim(mid[0] - half, mid[0] + half)
@@ -421,21 +448,21 @@ def capability_figure(rep: dict, path) -> None:
     ax.set_xlabel("x [N]")
     ax.set_ylabel("y [N]")
     ax.set_zlabel("z [N]")
-    ax.set_title(f"feasible force set\n{rep['n_vertices']} vertices, volume {rep['volume_N3']:.3g} N^3", fontsize=9)
-    normals, offsets = np.array(rep["facet_normals"]), np.array(rep["facet_offsets_N"])
+    if lesion:
+        kept = lesion["volume_ratio"]
+        ax.set_title(f"{lesion['description']}\nvolume kept {100 * kept:.1f}% (grey, dashed: intact)" if kept is not None
+                     else lesion["description"], fontsize=8)
+    else:
+        ax.set_title(f"feasible force set\n{rep['n_vertices']} vertices, volume {rep['volume_N3']:.3g} N^3", fontsize=9)
+    th = np.linspace(0, 2 * np.pi, 721)
     for k, (i, j, name) in enumerate(((0, 1, "z = 0"), (0, 2, "y = 0"), (1, 2, "x = 0"))):
         a = fig.add_subplot(1, 4, k + 2)
-        th = np.linspace(0, 2 * np.pi, 721)
-        rad = []
-        for t in th:  # the section's boundary: the largest r along each in-plane ray
-            d = np.zeros(3)
-            d[i], d[j] = np.cos(t), np.sin(t)
-            den = normals @ d
-            with np.errstate(divide="ignore"):
-                r = np.where(den > 1e-12, offsets / den, np.inf)
-            rad.append(float(np.min(r)))
-        rad = np.array(rad)
-        a.fill(rad * np.cos(th), rad * np.sin(th), color=(0.3, 0.55, 0.85, 0.35), edgecolor="k", lw=0.8)
+        for _, _, normals, offsets, colour, label in sets:
+            rad = _section_radii(normals, offsets, i, j, th)
+            if label == "intact":
+                a.plot(rad * np.cos(th), rad * np.sin(th), "--", color="0.4", lw=0.9, label=label)
+            else:
+                a.fill(rad * np.cos(th), rad * np.sin(th), color=colour, edgecolor="k", lw=0.8, label=label)
         a.plot(0, 0, "k+")
         a.set_aspect("equal")
         a.set_xlabel("xyz"[i] + " [N]")
