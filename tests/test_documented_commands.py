@@ -82,6 +82,7 @@ SMOKE: list[tuple[str, str, list[str]]] = [
     ("python -m mjfinger.study.moment_arms", "python -m mjfinger.study.moment_arms --write", ["docs/moment_arms.md", "docs/moment_arms.png"]),
     ("python -m mjfinger.study.capability_doc", "python -m mjfinger.study.capability_doc --write", ["docs/capability.md", "docs/capability.png"]),
     ("python -m mjfinger.study.validation", "python -m mjfinger.study.validation --write", ["docs/validation.md"]),
+    ("python -m mjfinger.study.transfers_doc", "python -m mjfinger.study.transfers_doc --write", ["docs/transfers.md", "docs/transfers.png"]),
     ("python experiments/forward_validation.py", "python experiments/forward_validation.py --write",
      ["docs/forward_validation.md"]),
     ("python -m mjfinger.docgen", "python -m mjfinger.docgen", []),  # every generated doc current (exit 0)

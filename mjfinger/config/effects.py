@@ -102,6 +102,8 @@ def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", 
     if scope == "analytic" and moment_arm_source != "analytic":
         return (f"acts only through the analytic excursion model, but model.moment_arm_source = {moment_arm_source} "
                 "(whose routing is fitted to the defaults); add --set model.moment_arm_source=analytic")
+    if key.startswith("model.muscle.transfer_posture_deg.") and params is not None and not params.value("model.transfer"):
+        return "sets the posture a transferred muscle's tension is set at, but model.transfer is empty; drop it"
     if key == "solver.emg_tolerance" and params is not None and not params.value("load.emg"):
         return "bounds the activations to the EMG of load.emg, but load.emg is empty; set --set load.emg=FILE.csv or drop it"
     if scope == "springs" and params is not None:

@@ -37,6 +37,7 @@ from mjfinger.core.errors import UserError
 from mjfinger.core.params import ParameterSet
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.model.finger import Finger
+from mjfinger.model.lesions import lesion_of
 
 MINVAL = 1e-15  # MuJoCo's mjMINVAL: the floor of every division in its muscle functions
 MUSCLE_COLUMNS = [TENDON_INDEX[m] for m in MUSCLES]  # the seven muscle tendons in TENDONS order
@@ -67,6 +68,10 @@ class MuscleArchitecture:
         LR = tendon_length_range(model, {j: params.si(f"range_deg.{j}") for j in JOINTS})
         q_opt = np.array([params.si(f"model.muscle.optimal_posture_deg.{j}") for j in JOINTS])
         L_opt = muscle_tendon_lengths(model, q_opt)
+        donors = [MUSCLES.index(d) for d, _ in lesion_of(params).transfers]
+        if donors:  # a transfer's tension is set at its own posture (model.muscle.transfer_posture_deg)
+            q_tr = np.array([params.si(f"model.muscle.transfer_posture_deg.{j}") for j in JOINTS])
+            L_opt[donors] = muscle_tendon_lengths(model, q_tr)[donors]
         width = (LR[:, 1] - LR[:, 0]) / L0
         lo = 1.0 - (L_opt - LR[:, 0]) / L0  # l = 1 at the optimal posture
         g = lambda k: float(params.value(f"model.muscle.{k}"))

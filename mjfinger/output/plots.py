@@ -392,18 +392,26 @@ def _is_number(v) -> bool:
         return False
 
 
-def _section_radii(normals: np.ndarray, offsets: np.ndarray, i: int, j: int, th: np.ndarray) -> np.ndarray:
-    """The boundary of a polytope's section through the origin in the plane of world axes
-    i, j: the largest r along each in-plane ray at angles th (0 where the origin is outside)."""
-    rad = []
-    for t in th:
-        d = np.zeros(3)
-        d[i], d[j] = np.cos(t), np.sin(t)
-        den = normals @ d
-        with np.errstate(divide="ignore"):
-            r = np.where(den > 1e-12, offsets / den, np.inf)
-        rad.append(max(float(np.min(r)), 0.0))
-    return np.array(rad)
+def _section_polygon(normals: np.ndarray, offsets: np.ndarray, i: int, j: int) -> np.ndarray | None:
+    """The section of the polytope {f: normals f <= offsets} by the plane through the
+    origin spanned by world axes i and j: its vertices (K, 2) in order, or None where the
+    plane misses the set (a lesioned set need not hold the origin)."""
+    from scipy.optimize import linprog
+    from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+    A = normals[:, [i, j]]
+    norms = np.linalg.norm(A, axis=1)
+    keep = norms > 1e-12
+    if np.any(~keep & (offsets < -1e-9)):  # a facet parallel to the plane that excludes it
+        return None
+    A, b, norms = A[keep], offsets[keep], norms[keep]
+    res = linprog([0, 0, -1], A_ub=np.column_stack([A, norms]), b_ub=b, bounds=[(None, None)] * 2 + [(0, None)],
+                  method="highs")
+    if res.status != 0 or res.x[2] <= 1e-9:
+        return None
+    pts = HalfspaceIntersection(np.column_stack([A, -b]), res.x[:2]).intersections
+    hull = ConvexHull(pts)
+    return pts[hull.vertices]
 
 
 def _facet_polygons(V: np.ndarray, facets, normals) -> list[np.ndarray]:
@@ -454,15 +462,17 @@ def capability_figure(rep: dict, path) -> None:
                      else lesion["description"], fontsize=8)
     else:
         ax.set_title(f"feasible force set\n{rep['n_vertices']} vertices, volume {rep['volume_N3']:.3g} N^3", fontsize=9)
-    th = np.linspace(0, 2 * np.pi, 721)
     for k, (i, j, name) in enumerate(((0, 1, "z = 0"), (0, 2, "y = 0"), (1, 2, "x = 0"))):
         a = fig.add_subplot(1, 4, k + 2)
         for _, _, normals, offsets, colour, label in sets:
-            rad = _section_radii(normals, offsets, i, j, th)
+            poly = _section_polygon(normals, offsets, i, j)
+            if poly is None:
+                continue
+            closed = np.vstack([poly, poly[:1]])
             if label == "intact":
-                a.plot(rad * np.cos(th), rad * np.sin(th), "--", color="0.4", lw=0.9, label=label)
+                a.plot(closed[:, 0], closed[:, 1], "--", color="0.4", lw=0.9)
             else:
-                a.fill(rad * np.cos(th), rad * np.sin(th), color=colour, edgecolor="k", lw=0.8, label=label)
+                a.fill(poly[:, 0], poly[:, 1], color=colour, edgecolor="k", lw=0.8)
         a.plot(0, 0, "k+")
         a.set_aspect("equal")
         a.set_xlabel("xyz"[i] + " [N]")
@@ -471,4 +481,35 @@ def capability_figure(rep: dict, path) -> None:
         a.grid(alpha=0.3)
     fig.suptitle(f"fingertip force capability at {', '.join(f'{k} {v:.0f}' for k, v in rep['posture_deg'].items())} deg "
                  f"({rep['source']} moment arms)", fontsize=10)
+    finish_figure(fig, Path(path))
+
+
+def lesion_sections_figure(cases: dict[str, dict], path) -> None:
+    """One column per lesion (mjfinger.study.lesions.compare reports): the sections of the
+    feasible force set through the origin in the world planes y = 0 (top) and x = 0
+    (bottom), the intact set dashed, the lesioned one filled."""
+    plt = pyplot()
+    n = len(cases)
+    fig, axes = plt.subplots(2, n, figsize=(2.4 * n, 5.2), squeeze=False)
+    for c, (name, rep) in enumerate(cases.items()):
+        intact = rep["lesion"]["intact"]
+        for r, (i, j, plane) in enumerate(((0, 2, "y = 0"), (1, 2, "x = 0"))):
+            a = axes[r][c]
+            poly = _section_polygon(np.array(intact["facet_normals"]), np.array(intact["facet_offsets_N"]), i, j)
+            closed = np.vstack([poly, poly[:1]])
+            a.plot(closed[:, 0], closed[:, 1], "--", color="0.4", lw=0.8)
+            if rep.get("facet_normals"):
+                poly = _section_polygon(np.array(rep["facet_normals"]), np.array(rep["facet_offsets_N"]), i, j)
+                if poly is not None:
+                    a.fill(poly[:, 0], poly[:, 1], color=(0.3, 0.55, 0.85, 0.45), edgecolor="k", lw=0.6)
+            a.plot(0, 0, "k+")
+            a.set_aspect("equal")
+            a.tick_params(labelsize=7)
+            a.set_xlabel("xyz"[i] + " [N]", fontsize=7)
+            if c == 0:
+                a.set_ylabel(f"{plane}: " + "xyz"[j] + " [N]", fontsize=7)
+            if r == 0:
+                a.set_title(name.replace(" + ", "\n+ "), fontsize=7)
+            a.grid(alpha=0.3)
+    fig.suptitle("feasible fingertip force sets: intact (dashed) and lesioned (filled)", fontsize=9)
     finish_figure(fig, Path(path))

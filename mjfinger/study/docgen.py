@@ -50,6 +50,7 @@ GENERATED: dict[str, str] = {  # doc (repository path) -> the command that regen
     "docs/readings.md": "python -m mjfinger.scorecard --readings --write",
     "docs/moment_arms.md": "python -m mjfinger.study.moment_arms --write",
     "docs/capability.md": "python -m mjfinger.study.capability_doc --write",
+    "docs/transfers.md": "python -m mjfinger.study.transfers_doc --write",
     "docs/validation.md": "python -m mjfinger.study.validation --write",
     "docs/forward_validation.md": "python experiments/forward_validation.py --write",
     "docs/reproduction.md": "python -m mjfinger.scorecard --write",

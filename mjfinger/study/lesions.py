@@ -159,3 +159,33 @@ def report_text(rep: dict) -> str:
                    ("mp_add", -1): "abduction"}.get((m["joint"], m["direction"]), "flexion" if m["direction"] > 0 else "extension")
             lines.append(f"  no muscle left can move {m['joint']} in {way} (largest moment {m['largest_Nm']:.2g} N m)")
     return "\n".join(lines)
+
+
+def robust_fraction(params: ParameterSet, q: np.ndarray, source: str | None = None) -> dict:
+    """The fingertip forces still feasible after the loss of ANY one muscle: the
+    intersection of the seven lost-one-muscle sets, as a fraction of the intact set's
+    volume (Kutch & Valero-Cuevas 2011's measure of robustness). {'fraction', 'volume_N3',
+    'intact_volume_N3', 'empty_because'}."""
+    from scipy.optimize import linprog
+    from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+    base_params = intact(params)
+    base, _ = capability_or_none(base_params, q, source)
+    halfspaces = []
+    for m in MUSCLES:
+        rep, _ = capability_or_none(base_params.with_overrides({"model.lost": m}, origin="robustness"), q, source)
+        if not rep["holds_posture"]:
+            return {"fraction": 0.0, "volume_N3": 0.0, "intact_volume_N3": base["volume_N3"],
+                    "empty_because": f"without {m} no tendon forces hold the posture"}
+        halfspaces += [np.append(n, -o) for n, o in zip(rep["facet_normals"], rep["facet_offsets_N"])]
+    H = np.array(halfspaces)  # n . f - offset <= 0
+    # a point deepest inside every half-space (Chebyshev centre): max r, n . f + r |n| <= offset
+    norms = np.linalg.norm(H[:, :3], axis=1)
+    res = linprog([0, 0, 0, -1], A_ub=np.column_stack([H[:, :3], norms]), b_ub=-H[:, 3],
+                  bounds=[(None, None)] * 3 + [(0, None)], method="highs")
+    if res.status != 0 or res.x[3] <= 1e-9:
+        return {"fraction": 0.0, "volume_N3": 0.0, "intact_volume_N3": base["volume_N3"],
+                "empty_because": "the seven sets have no common interior"}
+    inter = HalfspaceIntersection(H, res.x[:3])
+    vol = float(ConvexHull(inter.intersections).volume)
+    return {"fraction": vol / base["volume_N3"], "volume_N3": vol, "intact_volume_N3": base["volume_N3"], "empty_because": None}

@@ -1,0 +1,222 @@
+"""Lost muscles, palsies and tendon transfers (model.lost, model.palsy, model.transfer)
+against oracles written here: a lost muscle is its column removed from an independent LP
+of eqs. (14)-(15); a transfer that follows the recipient's path has the recipient's
+moment arms and the donor's strength; a transferred tendon's arms are finite differences
+of its MuJoCo length; every vertex of a lesioned polytope is feasible and every facet's
+offset is the support LP along its normal; bad input is one error line."""
+
+import json
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from mjfinger import MUSCLES, TENDON_INDEX, TENDONS
+from mjfinger.config.experiment import load_experiment
+from mjfinger.core.params import load_defaults
+from mjfinger.dynamics.analysis_model import static_finger
+from mjfinger.dynamics.capability import CapabilityProblem
+from mjfinger.dynamics.extensor import ExtensorMechanism
+from mjfinger.dynamics.pipeline import run_pipeline
+from mjfinger.study.lesions import compare
+
+T = TENDON_INDEX
+PARAMS = load_defaults()
+Q = np.radians([45.0, 0.0, 45.0, 10.0])  # the capability doc's pinch posture
+SHORT = {"trajectory.duration_s": "0.2"}
+
+
+def independent_max_along(W, J, eps, d, mech_params, F_max, *, drop=(), swap=None, s_fixed=None):
+    """max s with f = s d at a posture, written from eqs. (14)-(15): unknowns F (the
+    eleven tensions, less the columns in `drop`), P = alpha F for LU, UI and LE (EC + EI)
+    and s. W (11, 4) [m/rad], J (3, 4) fingertip Jacobian, eps (2,) [m], F_max (7,) [N]
+    per muscle; swap = (donor, recipient): the donor's strength and arms in the
+    recipient's column, the donor's own column dropped. s_fixed: s held there (a
+    feasibility LP: the result is s_fixed, or None where no tendon forces give it)."""
+    chi_RB, chi_UB, K = mech_params.chi_RB, mech_params.chi_UB, mech_params.K
+    strength = dict(zip(MUSCLES, F_max))
+    W = W.copy()
+    if swap is not None:
+        donor, recipient = swap
+        strength[recipient] = strength[donor]
+        drop = tuple(drop) + (donor,)
+    keep = [t for t in TENDONS if t not in drop]
+    n = len(keep) + 3 + 1  # F, P_LU, P_UI, P_LE, s
+    col = {t: i for i, t in enumerate(keep)}
+    iP = {"LU": len(keep), "UI": len(keep) + 1, "LE": len(keep) + 2}
+    i_s = n - 1
+    A_eq, b_eq = [], []
+    # (15): W^T F = J^T f = J^T d s
+    for j in range(4):
+        row = np.zeros(n)
+        for t in keep:
+            row[col[t]] = W[T[t], j]
+        row[i_s] = -(J.T @ d)[j]
+        A_eq.append(row)
+        b_eq.append(0.0)
+
+    def r(**coef):
+        row = np.zeros(n)
+        for k, v in coef.items():
+            if k in col:
+                row[col[k]] += v
+            elif k.startswith("P_"):
+                row[iP[k[2:]]] += v
+        return row
+
+    # (14a-d) with P = alpha F
+    A_eq.append(r(TE=1, RB=-chi_RB, UB=-chi_UB))
+    b_eq.append(0.0)
+    A_eq.append(r(RB=1, P_LU=-1, P_LE=-1))
+    b_eq.append(-K * eps[0])
+    A_eq.append(r(UB=1, P_UI=-1, P_LE=-1))
+    b_eq.append(-K * eps[1])
+    A_eq.append(r(ES=1, LU=-1, EC=-1, EI=-1, UI=-1, P_LU=1, P_LE=2, P_UI=1))
+    b_eq.append(K * (eps[0] + eps[1]))
+    A_ub, b_ub = [], []
+    for a, members in {"LU": ("LU",), "UI": ("UI",), "LE": ("EC", "EI")}.items():
+        lo, hi = mech_params.alpha_bounds[a]
+        A_ub.append(r(**{f"P_{a}": -1}, **{m: lo for m in members}))  # lo F <= P
+        b_ub.append(0.0)
+        A_ub.append(r(**{f"P_{a}": 1}, **{m: -hi for m in members}))  # P <= hi F
+        b_ub.append(0.0)
+    if mech_params.lu_fdp_tension and swap is None:
+        A_ub.append(r(LU=1, FDP=-1))
+        b_ub.append(0.0)
+    bounds = [(0.0, strength.get(t)) for t in keep] + [(None, None)] * 3 + [(s_fixed, s_fixed)]
+    c = np.zeros(n)
+    c[i_s] = -1.0
+    res = linprog(c, A_ub=np.array(A_ub), b_ub=b_ub, A_eq=np.array(A_eq), b_eq=b_eq, bounds=bounds, method="highs")
+    return -res.fun if res.status == 0 else None
+
+
+@pytest.mark.parametrize("lost", ["LU", "FDS", "RI,UI"])
+def test_a_lost_muscle_is_its_column_removed(lost):
+    """Every anatomical maximum of the lesioned capability equals the independent LP with
+    the lost columns removed, to 1e-6 relative (HiGHS's tolerances, both LPs)."""
+    params = PARAMS.with_overrides({"model.lost": lost})
+    prob = CapabilityProblem(params, Q)
+    intact = CapabilityProblem(PARAMS, Q)
+    mech = ExtensorMechanism.from_params(PARAMS)
+    F_max = mech.max_forces()
+    for name, d in prob.anatomical_directions().items():
+        got = prob.max_along(d).max_force_N
+        want = independent_max_along(intact.W, intact.J, intact.eps, d, mech, F_max, drop=tuple(lost.split(",")))
+        assert want is not None and got == pytest.approx(want, rel=1e-6, abs=1e-9), (lost, name)
+
+
+def test_a_transfer_along_the_recipients_path_is_the_recipients_arms_with_the_donors_strength():
+    """FDS:LU and EI:RI: the donor's rerouted tendon has the recipient's moment arms at
+    random postures (to 1e-12 m: the same sites after a constant metacarpal segment), and
+    the capability equals the independent LP with the donor's strength in the
+    recipient's column."""
+    rng = np.random.default_rng(4)
+    for donor, recipient in (("FDS", "LU"), ("EI", "RI")):
+        params = PARAMS.with_overrides({"model.transfer": f"{donor}:{recipient}"})
+        moved, plain = static_finger(params), static_finger(PARAMS)
+        for q in rng.uniform([0.0, -0.2, 0.1, 0.1], [1.2, 0.2, 1.4, 1.0], size=(5, 4)):
+            _, W1 = moved.excursions_and_moment_arms(q, lu_origin="fixed")
+            _, W0 = plain.excursions_and_moment_arms(q, lu_origin="fixed")
+            np.testing.assert_allclose(W1[0, T[donor]], W0[0, T[recipient]], atol=1e-12)
+        prob, intact = CapabilityProblem(params, Q), CapabilityProblem(PARAMS, Q)
+        mech = ExtensorMechanism.from_params(PARAMS)
+        W = intact.W.copy()
+        if recipient == "LU":  # the donor rides no FDP: its arms are LU's own path's
+            W[T["LU"]] = W[T["LU"]] + W[T["FDP"]]
+        for name, d in prob.anatomical_directions().items():
+            got = prob.max_along(d).max_force_N
+            want = independent_max_along(W, intact.J, intact.eps, d, mech, mech.max_forces(), swap=(donor, recipient))
+            assert got == pytest.approx(want, rel=1e-6, abs=1e-9), (donor, name)
+
+
+def test_a_transferred_tendons_arms_are_finite_differences_of_its_length():
+    """-dL/dq by central differences (h = 1e-6 rad) of MuJoCo's length of the rerouted
+    tendon equals its moment arms, to 1e-8 m (the difference's truncation, ~h^2)."""
+    f = static_finger(PARAMS.with_overrides({"model.transfer": "EI:RI,FDS:LU"}))
+    q = np.radians([30.0, 4.0, 50.0, 25.0])
+    _, W = f.excursions_and_moment_arms(q, lu_origin="fixed")
+    h = 1e-6
+    for j in range(4):
+        dq = np.zeros(4)
+        dq[j] = h
+        dL = (f.tendon_lengths(q + dq) - f.tendon_lengths(q - dq)) / (2 * h)
+        for t in ("EI", "FDS"):
+            assert -dL[T[t]] == pytest.approx(W[0, T[t], j], abs=1e-8), (t, j)
+
+
+def test_every_vertex_of_a_lesioned_polytope_is_feasible_and_every_facet_is_a_support():
+    """Ulnar palsy with EI:RI: each vertex solves an independent feasibility LP (tendon
+    forces for that tip force, the transfer as a swap), and each facet's offset is the
+    support LP along its normal, to 1e-6 of the set's size."""
+    params = PARAMS.with_overrides({"model.palsy": "ulnar", "model.transfer": "EI:RI", "model.epsilon_reading": "initial"})
+    rep = compare(params, Q)
+    assert rep["holds_posture"] and rep["volume_N3"] > 0
+    prob = CapabilityProblem(params, Q)
+    scale = float(np.max(np.abs(rep["vertices_N"])))
+    mech = ExtensorMechanism.from_params(PARAMS)
+    for v in rep["vertices_N"]:
+        v = np.array(v)
+        size = float(np.linalg.norm(v))
+        d = v / size if size > 0 else np.array([0.0, 0.0, 1.0])
+        # the vertex shrunk by 1e-7 of the set's size toward the origin (inside the set, which
+        # holds the origin here): HiGHS's feasibility tolerance must not decide the test
+        s_in = max(size - 1e-7 * scale, 0.0)
+        got = independent_max_along(_role_W(prob), prob.J, prob.eps, d, mech, mech.max_forces(), drop=("UI",),
+                                    swap=("EI", "RI"), s_fixed=s_in)
+        assert got is not None, v
+    for nrm, off in zip(rep["facet_normals"], rep["facet_offsets_N"]):
+        assert prob.support(np.array(nrm)).support_N == pytest.approx(off, abs=1e-6 * scale)
+
+
+def _role_W(prob):
+    """The physical moment arms of a transfer problem (the product holds them in role space)."""
+    return prob.W[list(prob.roles)] if prob.roles is not None else prob.W
+
+
+def test_a_run_keeps_a_lost_muscle_at_zero_and_a_transfer_replays(tmp_path):
+    """A run with LU lost and EI:RI: F_LU, F_RI = 0 and their activations 0 (not 0/0) in
+    every frame, EI carries force through RI's route; summary.json names the lesion; the
+    run's model.xml holds the rerouted tendon, and the default replay holds it."""
+    from mjfinger.cli import main
+    from mjfinger.output.results import write_results
+
+    over = {**SHORT, "model.lost": "LU", "model.transfer": "FDS:RI", "load.kind": "none"}
+    res = run_pipeline(load_experiment("pinch", over))
+    assert set(res.status) == {"ok"}
+    for m in ("LU", "RI"):
+        assert np.all(res.F[:, T[m]] == 0.0) and np.all(res.activation[:, MUSCLES.index(m)] == 0.0), m
+    run = tmp_path / "r"
+    write_results(res, run, video=False, figures=False)
+    xml = (run / "model.xml").read_text()
+    assert 'name="FDS"' in xml and "RI.mp_flex-D" in xml.split('name="FDS"')[1].split("</spatial>")[0]
+    m = mujoco.MjModel.from_xml_path(str(run / "model.xml"))
+    assert m.ntendon == 11
+    assert main(["replay", str(run)]) == 0
+    assert json.loads((run / "summary.json").read_text())["parameters"]["model.transfer"]["value"] == "FDS:RI"
+
+
+@pytest.mark.parametrize("sets,fragment", [
+    ({"model.lost": "FDX"}, "model.lost: 'FDX' is not a muscle"),
+    ({"model.lost": "TE"}, "TE is a band of the extensor mechanism"),
+    ({"model.transfer": "ES:LU"}, "ES is a band of the extensor mechanism"),
+    ({"model.transfer": "EI:RB"}, "RB is a band of the extensor mechanism"),
+    ({"model.transfer": "EI-RI"}, "expected DONOR:RECIPIENT"),
+    ({"model.transfer": "EI:EI"}, "cannot be transferred to itself"),
+    ({"model.transfer": "EI:RI", "model.palsy": "radial"}, "the donor EI is already lost"),
+    ({"model.transfer": "EI:RI,FDS:RI"}, "RI is the recipient of two transfers"),
+    ({"model.transfer": "EI:RI,RI:LU"}, "chain one transfer into another"),
+    ({"model.transfer": "EI:RI", "model.moment_arm_source": "analytic"}, "needs model.moment_arm_source = mujoco"),
+    ({"model.transfer": "FDP:RI"}, "the lumbrical rides its tendon"),
+    ({"model.palsy": "sciatic"}, "model.palsy='sciatic'"),
+])
+def test_a_bad_lesion_is_one_error_line(capsys, tmp_path, sets, fragment):
+    from mjfinger.cli import main
+
+    args = ["capability", "--posture", "45,0,45,10"]
+    for k, v in sets.items():
+        args += ["--set", f"{k}={v}"]
+    code = main(args)
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert code == 2 and len(lines) == 1 and fragment in lines[0], err
