@@ -29,6 +29,7 @@ from mjfinger.io.frames import column_block, count_frames, read_run_frames
 from mjfinger.io.outdir import atomic_path, read_json, refuse_foreign, write_file_atomic
 from mjfinger.model.contact import PlateFixture
 from mjfinger.model.finger import check_self_contained, load_run_model
+from mjfinger.model.lesions import TRANSFER_RGBA
 from mjfinger.output.plots import PLOT_MAX_POINTS, phases
 
 VIDEO_FPS = 30
@@ -48,6 +49,9 @@ ARROW_M_PER_N = 0.03  # tip-force arrow length per newton of the largest force, 
 ARROW_RADIUS_M = 0.0018  # drawn radius of the load arrow
 ARROW_RGBA = (0.05, 0.75, 0.15, 1.0)
 DISC_RGBA = (0.55, 0.7, 0.9, 0.22)  # faint: the load arrow inside it stays visible (it is drawn first, opaque)
+
+
+TRANSFER_RGBA_VIDEO = np.array([float(v) for v in TRANSFER_RGBA.split()], dtype=np.float32)
 
 
 def force_colour(s: np.ndarray) -> np.ndarray:
@@ -221,6 +225,9 @@ def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.nda
     pad = model.geom("fingertip_pad").id
     distal = model.body("distal").id
     widths = model.tendon_width.copy()
+    # a transferred tendon keeps its model colour (magenta, mjfinger.model.lesions) while slack
+    moved_cols = [i for i, tn in enumerate(TENDONS) if np.allclose(model.tendon_rgba[tid[i]], TRANSFER_RGBA_VIDEO)]
+    moved = [tid[i] for i in moved_cols]
     opt = mujoco.MjvOption()
     opt.flags[mujoco.mjtVisFlag.mjVIS_TENDON] = True
     for g in range(6):
@@ -239,6 +246,8 @@ def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.nda
             mujoco.mj_tendon(model, d)
             mujoco.mj_camlight(model, d)  # camera frames (else the camera sits at the origin)
             model.tendon_rgba[tid] = tendon_colours(F[k], F_ref)
+            model.tendon_rgba[moved] = np.where(np.nan_to_num(F[k][moved_cols])[:, None] >= SILENT_N,
+                                                model.tendon_rgba[moved], TRANSFER_RGBA_VIDEO)
             model.tendon_width[tid] = np.where(np.nan_to_num(F[k]) >= SILENT_N, TENDON_WIDTH_M, widths[tid])
             renderer.update_scene(d, camera="video", scene_option=opt)
             renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
@@ -347,6 +356,13 @@ def _render_here(run_dir: Path, out: Path, summary: dict, *, show_progress: bool
              f"moment arms: source = {value('model.moment_arm_source')}, data = {value('model.moment_arm_data')}, "
              f"MP: {first} first",
              f"thin grey tendon: slack (under {SILENT_N:g} N)")
+    transfer = str(value("model.transfer") or "").strip("? ")
+    lost = ", ".join(filter(None, (str(value("model.lost")).strip("? "),
+                                   "" if value("model.palsy") in ("none", "?") else f"{value('model.palsy')} palsy")))
+    if transfer:  # the rerouted tendons: magenta while slack (mjfinger.model.lesions.TRANSFER_RGBA)
+        notes += (f"transfer {transfer.replace(':', ' onto ')}'s route (magenta while slack)",)
+    if lost:
+        notes += (f"lost: {lost} (no force)",)
     if not show_progress:
         write_video(render_frames(model, t, q, F, list(label), tip_force=tip, disc=disc, notes=notes), out)
         return
