@@ -16,7 +16,7 @@ LAYERS = ("core", "io", "model", "fitting", "config", "dynamics", "output", "stu
 sit below all of them, cli.py, __main__.py and the `python -m` aliases above."""
 
 LAZY_ALLOWED = {"matplotlib", "mpl_toolkits", "PIL", "mediapy", "imageio_ffmpeg", "opensim", "dask", "distributed",
-                "tqdm", "SALib", "pyarrow", "pandas", "dm_control", "scipy"}  # scipy.interpolate: 1 s of start-up
+                "tqdm", "SALib", "pyarrow", "pandas", "dm_control", "scipy", "highspy"}  # scipy.interpolate: 1 s of start-up
 """Packages a function may import when it runs: heavy (seconds, hundreds of MB) or optional."""
 
 

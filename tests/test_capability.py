@@ -214,3 +214,22 @@ def test_capability_along_a_trajectory_is_the_lp_at_each_frame():
     assert cap[k] == pytest.approx(ref, rel=1e-9)
     assert share[k] == pytest.approx(np.linalg.norm(res.inverse.tip_force[k]) / ref, rel=1e-9)
     assert 0 < share[k] < 1  # a 1 N pinch is far from the finger's limit
+
+
+@pytest.mark.parametrize("q_deg,sets", [((45.0, 0.0, 45.0, 10.0), {}), ((30.0, 5.0, 20.0, 10.0), {}),
+                                        ((60.0, 0.0, 80.0, 40.0), {"model.palsy": "ulnar"})])
+def test_the_warm_started_polytope_is_the_linprog_one(q_deg, sets):
+    """The polytope from one warm-started HiGHS model (the default) and from scipy's
+    linprog afresh for each LP (the method before it) are the same set: each one's facet
+    offsets are the other's support values along the facet normals, to 1e-6 of the set's
+    size, and the volumes agree to 1e-6 relative (the issue's bounds; measured ~1e-14)."""
+    params = load_defaults().with_overrides(sets) if sets else load_defaults()
+    a = CapabilityProblem(params, np.radians(q_deg)).polytope()
+    old = CapabilityProblem(params, np.radians(q_deg))
+    old.warm = False
+    b = old.polytope()
+    scale = float(np.max(np.abs(b["vertices_N"])))
+    for P, Q in ((a, b), (b, a)):
+        for n, off in zip(P["normals"], P["offsets_N"]):
+            assert np.max(Q["vertices_N"] @ n) == pytest.approx(off, abs=1e-6 * scale)
+    assert a["volume_N3"] == pytest.approx(b["volume_N3"], rel=1e-6)

@@ -30,6 +30,7 @@ import dataclasses
 
 import mujoco
 import numpy as np
+import scipy.sparse as sp
 
 from mjfinger import JOINTS, MUSCLES, TENDON_INDEX, TENDONS
 from mjfinger.core.errors import UserError
@@ -104,6 +105,8 @@ class CapabilityProblem:
         self.F_max = self.mech.max_forces() * (self.mech.max_activation or 1.0)
         self.F_max[[i for i, m in enumerate(MUSCLES) if m in self.mech.lost]] = 0.0
         self.lp_count = 0
+        self.warm = True  # support LPs on one HiGHS model, warm-started (False: scipy's linprog afresh each, as before)
+        self._highs = None  # that model, built on the first support LP of a posture
         self._build_constant()
         self.set_posture(q)
 
@@ -111,6 +114,7 @@ class CapabilityProblem:
         """Move the problem to posture q [rad] (4,): Jacobian, moment arms, eps (the model
         and the constant constraints are kept: a trajectory costs an LP a frame)."""
         self.q = np.asarray(q, dtype=float)
+        self._highs = None  # the support LPs' model is the posture's
         self.finger.set_posture(self.q)
         m, d = self.finger.model, self.finger.data
         site = m.site("fingertip").id
@@ -163,6 +167,39 @@ class CapabilityProblem:
         self.bounds = [(0.0, None if not np.isfinite(v) else float(v)) for v in upper] + [(None, None)] * (nx - N_F + 3)
         self.n = n
 
+    def _support_lp(self, c_f: np.ndarray) -> np.ndarray:
+        """max c_f . f over the feasible set by one HiGHS model kept for the posture (only the
+        objective changes between calls: the previous basis is the next start), x = (F, P, f).
+        The same LP as _lp (without `along`); a status other than optimal goes to _lp, whose
+        messages say what failed."""
+        import highspy  # (lazy: 0.17 s of start-up that a run without capability need not pay)
+
+        if self._highs is None:
+            h = highspy.Highs()
+            h.setOptionValue("output_flag", False)
+            A = sp.csc_matrix(np.vstack([self.A_eq, self.A_ub]))
+            lp = highspy.HighsLp()
+            lp.num_col_, lp.num_row_ = self.n, A.shape[0]
+            lp.col_cost_ = np.zeros(self.n)
+            lp.col_lower_ = np.array([-np.inf if b[0] is None else b[0] for b in self.bounds])
+            lp.col_upper_ = np.array([np.inf if b[1] is None else b[1] for b in self.bounds])
+            lp.row_lower_ = np.concatenate([self.b_eq, np.full(len(self.b_ub), -np.inf)])
+            lp.row_upper_ = np.concatenate([self.b_eq, self.b_ub])
+            lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+            lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
+            lp.sense_ = highspy.ObjSense.kMaximize
+            h.passModel(lp)
+            self._highs = h
+        h = self._highs
+        c = np.zeros(self.n)
+        c[-3:] = c_f
+        h.changeColsCost(self.n, np.arange(self.n, dtype=np.int32), c)
+        h.run()
+        self.lp_count += 1
+        if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+            return self._lp(c_f)
+        return np.asarray(h.getSolution().col_value)
+
     def _lp(self, c_f: np.ndarray, *, along: np.ndarray | None = None):
         """max c_f . f over the feasible set; with `along` = d (unit), f is held to the
         line through the origin along d by two equality rows (f . u = 0 for the two unit
@@ -213,8 +250,13 @@ class CapabilityProblem:
         """The polytope's support value along `normal` (world, normalised here): max n . f
         with f free (the supporting plane's offset, not a force along n)."""
         n = _unit(normal)
-        F, alphas, binding, f = self._decode(self._lp(n))
+        F, alphas, binding, f = self._decode(self._support_lp(n) if self.warm else self._lp(n))
         return SupportResult(float(n @ f), n, f, F, alphas, binding)
+
+    def _support_force(self, normal: np.ndarray) -> np.ndarray:
+        """The force [N] (3,) of the support LP along `normal` (a unit vector): what the
+        polytope's refinement needs, without the tendon forces' decoding."""
+        return (self._support_lp(normal) if self.warm else self._lp(normal))[-3:]
 
     def anatomical_directions(self) -> dict[str, np.ndarray]:
         """World unit vectors of the six anatomical directions, and the pad normal (the
@@ -248,7 +290,7 @@ class CapabilityProblem:
         P = np.unique(np.round(np.array(pts), 12), axis=0)
         scale = float(np.max(np.abs(P))) if len(P) else 1.0
         tol = rel_tol * max(scale, 1.0)
-        confirmed: set[tuple] = set()
+        confirmed: set[bytes] = set()
         from scipy.spatial import ConvexHull  # (lazy: scipy.optimize and scipy.spatial are a second of start-up)
 
         while True:
@@ -257,12 +299,13 @@ class CapabilityProblem:
             except Exception as exc:  # Qhull: a flat set
                 raise UserError(f"capability: the feasible force set is not three-dimensional at this posture ({exc})") from None
             new = []
-            for eq in hull.equations:
+            keys = np.round(np.column_stack([hull.equations[:, :3], -hull.equations[:, 3] / max(scale, 1.0)]), 9)
+            for eq, key_row in zip(hull.equations, keys):
                 nrm, off = eq[:3], -eq[3]
-                key = tuple(np.round(nrm, 9)) + (round(off / max(scale, 1.0), 9),)
+                key = key_row.tobytes()
                 if key in confirmed:
                     continue
-                p = self.support(nrm).force_N
+                p = self._support_force(nrm)
                 if nrm @ p > off + tol:
                     new.append(p)
                 else:

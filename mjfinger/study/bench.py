@@ -92,17 +92,22 @@ def _bench_criteria(mech: ExtensorMechanism, W, tau, eps) -> dict:
     return out | {"so_cost_solvers": solvers}
 
 
-def _bench_capability(params) -> tuple[float, float, dict]:
-    """(seconds per largest-force-along-a-direction LP, seconds per exact polytope, the polytope)
-    at MP 45 / PIP 45 / DIP 10, 50 random directions."""
+def _bench_capability(params) -> tuple[float, float, dict, float]:
+    """(seconds per largest-force-along-a-direction LP, seconds per exact polytope, the polytope,
+    seconds per polytope by scipy's linprog afresh for each LP, the method before the warm-started
+    HiGHS model) at MP 45 / PIP 45 / DIP 10, 50 random directions; the polytopes timed alone."""
     cap = CapabilityProblem(params, np.radians([45.0, 0.0, 45.0, 10.0]))
     dirs = np.random.default_rng(0).normal(size=(50, 3))
     t0 = time.perf_counter()
     for d in dirs:
         cap.max_along(d)
     t_dir = (time.perf_counter() - t0) / len(dirs)
-    t_poly, poly = _best_of(lambda: CapabilityProblem(params, np.radians([45.0, 0.0, 45.0, 10.0])).polytope(), repeat=2)
-    return t_dir, t_poly, poly
+    problems = [CapabilityProblem(params, np.radians([45.0, 0.0, 45.0, 10.0])) for _ in range(4)]
+    problems[2].warm = problems[3].warm = False
+    warm, afresh = iter(problems[:2]), iter(problems[2:])  # each timed polytope on a problem of its own
+    t_poly, poly = _best_of(lambda: next(warm).polytope(), repeat=2)
+    t_linprog, _ = _best_of(lambda: next(afresh).polytope(), repeat=2)
+    return t_dir, t_poly, poly, t_linprog
 
 
 def _diverges_s(run_dir, **kw):
@@ -235,7 +240,7 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
                                                            lu_origin=params.value("model.lu_origin")), repeat=2)
 
     log("bench: capability ...")
-    t_dir, t_poly, poly = _bench_capability(params)
+    t_dir, t_poly, poly, t_poly_linprog = _bench_capability(params)
     log("bench: replay ...")
     rep = _bench_replays(exp, n * kin.h, log)
     t_rep, t_diverge, t_open, t_py, t_stab, t_bare = (rep[k] for k in ("feedback", "diverges_s", "rollout", "python",
@@ -269,6 +274,8 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
         "stability_analysis_s": t_stab,
         "capability_direction_ms": 1e3 * t_dir,
         "capability_polytope_s": t_poly,
+        "capability_polytope_linprog_s": t_poly_linprog,
+        "ratio_polytope_linprog_vs_warm": t_poly_linprog / t_poly,
         "capability_polytope_vertices": len(poly["vertices_N"]),
         "ratio_osqp_vs_slsqp": t_sl / t_qp,
         "slsqp_frames": len(idx),
@@ -277,7 +284,7 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
         "osqp_failed": int(sum(s.status not in ("ok",) for s in sols)) + int(sum(s != "ok" for s in st_tr)),
         "cost_batched_vs_osqp_every_frame_relative_max": rel_osqp,
         "targets": {"pipeline_frames_per_s": 20000, "ratio_osqp_vs_slsqp": 30, "capability_direction_ms": 5,
-                    "capability_polytope_s": 0.5},
+                    "capability_polytope_s": 0.05},
         "machine": {"python": sys.version.split()[0], "mujoco": mujoco.__version__, "cores_used": 1,
                     "blas_threads": blas_threads_setting(), "inverse_dynamics_loop": loop_status(),
                     "tracking_loop": tracking_loop_status()},
@@ -321,7 +328,8 @@ def main_text(r: dict) -> str:
     lines.append(f"  open-loop stability analysis    {r['stability_analysis_s']:10.3f} s")
     lines.append(f"  capability, one direction       {r['capability_direction_ms']:10.2f} ms        (target 5 ms)")
     lines.append(f"  capability, whole polytope      {r['capability_polytope_s']:10.3f} s         "
-                 f"({r['capability_polytope_vertices']} vertices; target 0.5 s)")
+                 f"({r['capability_polytope_vertices']} vertices; target 0.05 s; scipy's linprog afresh for each LP, as "
+                 f"before: {r['capability_polytope_linprog_s']:.3f} s, x{r['ratio_polytope_linprog_vs_warm']:.1f} slower)")
     lines.append(f"  optimum: max (J_osqp - J_slsqp)/J_slsqp = {r['cost_osqp_minus_slsqp_relative_max']:.2e} "
                  f"over {r['slsqp_frames']} frames ({r['slsqp_failed']} SLSQP failures)")
     return "\n".join(lines)
@@ -329,7 +337,7 @@ def main_text(r: dict) -> str:
 
 # figures whose larger value is faster (rates, real-time factors) and whose smaller is (times)
 _FASTER_IF_LARGER = ("_frames_per_s", "_realtime_factor")
-_FASTER_IF_SMALLER = ("_ms", "capability_polytope_s", "stability_analysis_s")
+_FASTER_IF_SMALLER = ("_ms", "capability_polytope_s", "capability_polytope_linprog_s", "stability_analysis_s")
 
 
 def check_timings(old: dict, origin: str) -> None:

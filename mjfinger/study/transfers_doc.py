@@ -15,7 +15,7 @@ from mjfinger import JOINTS, MUSCLES, TENDON_INDEX
 from mjfinger.core.params import load_defaults
 from mjfinger.dynamics.capability import CapabilityProblem
 from mjfinger.dynamics.extensor import ExtensorMechanism
-from mjfinger.model.lesions import PALSIES
+from mjfinger.model.lesions import PALSIES, lesion_of
 from mjfinger.output.plots import lesion_sections_figure
 from mjfinger.study import docgen
 from mjfinger.study.lesions import compare, robust_fraction, robustness
@@ -68,8 +68,6 @@ def _cannot(L: dict) -> str:
 def _mechanism(params, q, overrides: dict) -> str:
     """The transfer in numbers: the donor's arms on its new route beside the recipient's
     own, and its strength beside the recipient's."""
-    from mjfinger.model.lesions import lesion_of
-
     les = lesion_of(params.with_overrides(overrides))
     intact_prob = CapabilityProblem(params, q)
     moved = CapabilityProblem(params.with_overrides(overrides), q)
