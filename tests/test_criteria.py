@@ -34,6 +34,12 @@ def paper_run():
     return _run({})
 
 
+def test_the_settings_check_knows_which_criteria_break_ties():
+    from mjfinger.config.effects import TIE_BREAK_CRITERIA
+
+    assert set(TIE_BREAK_CRITERIA) == {name for name, c in CRITERIA.items() if c.tie_break}
+
+
 def test_the_table_covers_every_pair_and_the_document_prints_it():
     """Every (method, criterion) either names its solver or refuses with one line; the
     table in docs/interface.md is the registry's (table_markdown)."""

@@ -63,7 +63,11 @@ LOAD_KEYS: dict[str, tuple[str, ...]] = {  # load.kind -> the keys mjfinger.dyna
 }
 
 
-UNREAD = "is not a setting mjfinger reads"  # experiment_key_reason's answer for a key no kind reads
+UNREAD = "is not a setting mjfinger reads"
+
+# the criteria solved twice for a unique answer (mjfinger.dynamics.criteria, `tie_break`; a
+# layer above this one: tests/test_criteria.py checks the two agree)
+TIE_BREAK_CRITERIA = ("minmax", "force1")  # experiment_key_reason's answer for a key no kind reads
 
 
 def is_experiment_key(key: str) -> bool:
@@ -102,6 +106,11 @@ def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", 
     if scope == "analytic" and moment_arm_source != "analytic":
         return (f"acts only through the analytic excursion model, but model.moment_arm_source = {moment_arm_source} "
                 "(whose routing is fitted to the defaults); add --set model.moment_arm_source=analytic")
+    if key == "solver.reserve_weight" and params is not None and not params.value("solver.reserves"):
+        return "weights the reserve moments, but solver.reserves = false; set --set solver.reserves=true as well or drop it"
+    if key == "solver.tie_tolerance" and params is not None and params.value("solver.cost") not in TIE_BREAK_CRITERIA:
+        return (f"bounds the tie-break of a criterion with many optima ({' or '.join(TIE_BREAK_CRITERIA)}), but "
+                f"solver.cost = {params.value('solver.cost')}; drop it")
     if key.startswith("model.muscle.transfer_posture_deg.") and params is not None and not params.value("model.transfer"):
         return "sets the posture a transferred muscle's tension is set at, but model.transfer is empty; drop it"
     if key == "solver.emg_tolerance" and params is not None and not params.value("load.emg"):

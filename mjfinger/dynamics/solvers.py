@@ -49,12 +49,13 @@ def _entry(method: str, name: str) -> Entry:
     crit = CRITERIA[name]
     if method == "active_set":
         if crit.quadratic:
-            return Entry("batched active set, KKT-certified (OSQP for a frame not certified); Clarabel with load.emg",
+            return Entry("batched active-set solves of the QP, each frame KKT-certified (OSQP for a frame not certified); "
+                         "Clarabel with load.emg",
                          "active_set", lambda mech, cost, reserves: TrajectoryQP(mech, cost, reserves=reserves), bounds=False)
         return _conic(" (the active set's fast path is for quadratic criteria)")
     if method == "osqp":
         if crit.quadratic:
-            return Entry("OSQP, frame by frame", "osqp", lambda mech, cost, reserves: TendonForceQP(mech, cost, reserves=reserves))
+            return Entry("OSQP on every frame (warm-started, eps 1e-9, polished)", "osqp", lambda mech, cost, reserves: TendonForceQP(mech, cost, reserves=reserves))
         return Entry("", refusal=f"solver.method = osqp solves quadratic criteria; solver.cost = {name} is {crit.form} "
                                  "(expected solver.method = active_set or clarabel)")
     if method == "clarabel":
