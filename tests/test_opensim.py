@@ -270,3 +270,29 @@ def test_the_evidence_routes_export_with_the_same_moment_arms(tmp_path):
     unseen = lo + (hi - lo) * np.random.default_rng(11).random((200, 4))
     fresh = rom_agreement(osim.Model(str(out / "index_finger.osim")), model, unseen)
     assert max(fresh["moment_arm_max_difference_mm"].values()) < TOL_MM
+
+
+def test_a_lesioned_run_exports_its_rerouted_path_and_lost_muscle(tmp_path):
+    """A run with FDS transferred onto RI's route and LU lost: the .osim's FDS path runs
+    through RI's sites and matches MuJoCo's moment arms (0.3 mm, the export's bound), LU's
+    actuator cannot pull (max_control 0), and StaticOptimization - which then leaves LU at
+    0 - agrees with mjfinger's plain solve without LU to 1e-3 N."""
+    from mjfinger.output.opensim_export import export_opensim
+
+    run = tmp_path / "lesion"
+    exp = load_experiment("pinch", {"model.transfer": "FDS:RI", "model.lost": "LU", "trajectory.duration_s": "0.2"})
+    write_results(run_pipeline(exp), run, video=False, figures=False)
+    out, report = export_opensim(run)
+    osim_text = (out / "index_finger.osim").read_text()
+    lu = osim_text.split('<PathActuator name="LU">')[1].split("</PathActuator>")[0]
+    fds = osim_text.split('<PathActuator name="FDS">')[1].split("</PathActuator>")[0]
+    assert "<max_control>0</max_control>" in lu and "RI.mp_flex-D" in fds
+    assert max(report["moment_arm_max_difference_mm"].values()) < TOL_MM
+    tools = report["tools"]
+    assert tools["static_optimization_vs_plain_qp_max_N"] < 1e-3
+    names, rows = [], None
+    sto = (out / "so_results" / "mjfinger_so_StaticOptimization_force.sto").read_text().splitlines()
+    k = sto.index("endheader")
+    names = sto[k + 1].split("\t")
+    rows = np.array([[float(v) for v in line.split("\t")] for line in sto[k + 2:] if line.strip()])
+    assert np.max(np.abs(rows[:, names.index("LU")])) < 1e-6

@@ -5,12 +5,13 @@ Writes RUN_DIR/opensim/:
 - index_finger.osim - the run's compiled model (model.mjb: palm pose, gravity, segment
   data) as OpenSim bodies and joints: hand welded to ground, then mp_link (the first MP
   hinge: ab/adduction, or flexion under the evidence model's MyoHand order), proximal
-  (the other MP hinge), middle (PIP), distal (DIP), each joint a
-  PinJoint with one coordinate named as in mjfinger (mp_flex, mp_add, pip, dip; same
-  axes, same signs, radians inside), with MuJoCo's ranges, clamped, and its default at
-  the run's first frame. Each body shows its bone (a cylinder for MuJoCo's capsule) and
-  the distal one the pad sphere. One PathActuator per tendon, named as in mjfinger,
-  through the same sites, pulling only (controls 0..1): optimal_force is F_max (PCSA x
+  (the other MP hinge), middle (PIP), distal (DIP), each joint a PinJoint with one
+  coordinate named as in mjfinger (mp_flex, mp_add, pip, dip; same axes, same signs,
+  radians inside), with MuJoCo's ranges, clamped, and its default at the run's first
+  frame. Each body shows its bone (a cylinder for MuJoCo's capsule) and the distal one
+  the pad sphere. One PathActuator per tendon, named as in mjfinger, through the same
+  sites (a transfer's rerouted path), pulling only (controls 0..1; a lost muscle's max
+  0): optimal_force is F_max (PCSA x
   specific tension) for the seven muscles, so StaticOptimization's activations are
   theirs; a band (TE, ES, RB, UB: no muscle of its own) gets the sum of the F_max of the
   muscles that feed it through eq. (14) (LU, UI, EC, EI), the most the hood could pass.
@@ -23,17 +24,15 @@ Writes RUN_DIR/opensim/:
 - tendon_forces.sto - the run's tendon forces [N], one column per actuator.
 - external_loads.xml and external_loads.mot - the fingertip load (an ExternalForce on
   the distal body, force and point in ground), when the run has one.
-- setup_id.xml (InverseDynamicsTool) and setup_so.xml (AnalyzeTool with
-  StaticOptimization, activation exponent 2, or 3 for a run of solver.cost = activation3):
-  each runs as is (`opensim-cmd run-tool setup_id.xml`, or
-  osim.InverseDynamicsTool("setup_id.xml").run()), paths relative to the folder,
-  results in id_results/ and so_results/.
+- setup_id.xml (InverseDynamicsTool) and setup_so.xml (AnalyzeTool with StaticOptimization,
+  activation exponent 2, or 3 for solver.cost = activation3): each runs as is (`opensim-cmd
+  run-tool setup_id.xml`), paths relative to the folder, results in id_results/ and so_results/.
 
-The .osim file is written directly (no OpenSim installation is needed to export).
-With the OpenSim Python package installed, the export reads the file back and measures
-its agreement with MuJoCo (export.json): moment arms and lengths at the run's frames
-and over a grid of the joint ranges, inverse dynamics with the exported load, and
-StaticOptimization against mjfinger's solution of the same plain problem.
+The .osim file is written directly (no OpenSim installation is needed to export). With
+the OpenSim Python package installed, the export reads the file back and measures its
+agreement with MuJoCo (export.json): moment arms and lengths at the run's frames and over
+the joint ranges, inverse dynamics with the exported load, and StaticOptimization
+against mjfinger's solution of the same plain problem.
 The lumbrical's origin riding on FDP (eq. 4i, lu_origin = fdp) cannot be carried by a
 .osim path: the export reports the moment residual it leaves (F_LU x FDP's arm).
 """
@@ -63,6 +62,7 @@ from mjfinger.io.outdir import read_json, record_written, refuse_foreign, write_
 from mjfinger.io.trajectory import Trajectory, euler_consistent_derivatives
 from mjfinger.model.contact import PlateFixture, external_load_in_world
 from mjfinger.model.finger import Finger, load_run_model
+from mjfinger.model.lesions import lesion_of
 
 WRAP_LENGTH_M = 0.1  # MuJoCo wraps around an infinite cylinder; OpenSim's has a length: make it long
 CHAIN = ("hand", "mp_link", "proximal", "middle", "distal")  # the bodies of the finger, root first
@@ -96,12 +96,14 @@ def _v(x) -> str:
 
 
 def osim_xml(model: mujoco.MjModel, *, q0: np.ndarray | None = None, optimal_force: dict[str, float] | None = None,
-             wrap_length: dict[str, float] | None = None, arc_centres: dict[int, float] | None = None) -> str:
+             wrap_length: dict[str, float] | None = None, arc_centres: dict[int, float] | None = None,
+             lost: frozenset[str] = frozenset()) -> str:
     """The OpenSim model file (.osim, OpenSim 4 format) of the compiled MuJoCo finger (see
     the module doc), written directly: no OpenSim installation is needed to export.
     q0 [rad] (4,): the coordinates' defaults (the run's first frame); optimal_force [N]
     per tendon (default 1); wrap_length [m] per body (default WRAP_LENGTH_M); arc_centres
-    [rad] per cylinder geom id (wrap_arc_centres; default: the side site's direction)."""
+    [rad] per cylinder geom id (wrap_arc_centres; default: the side site's direction); lost:
+    muscles that cannot pull (model.lost: max_control 0)."""
     arc_centres = arc_centres or {}
     q0 = np.zeros(4) if q0 is None else np.asarray(q0, dtype=float)
     optimal_force = optimal_force or {}
@@ -143,7 +145,7 @@ def osim_xml(model: mujoco.MjModel, *, q0: np.ndarray | None = None, optimal_for
                 raise UserError(f"export opensim: tendon {t} wraps a geom type OpenSim export does not handle")
         paths.append(f'<PathActuator name="{t}"><GeometryPath name="path"><PathPointSet><objects>{"".join(points)}'
                      f'</objects></PathPointSet><PathWrapSet><objects>{"".join(pwraps)}</objects></PathWrapSet>'
-                     "</GeometryPath><min_control>0</min_control><max_control>1</max_control>"  # a tendon pulls
+                     f"</GeometryPath><min_control>0</min_control><max_control>{0 if t in lost else 1}</max_control>"
                      f"<optimal_force>{float(optimal_force.get(t, 1.0))!r}</optimal_force></PathActuator>")
     bodies = []
     for n in CHAIN:
@@ -458,7 +460,8 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
     lengths = {b: 2 * float(params.si(f"anatomy.envelope_radius_mm.{s}")) for b, s in BODY_SEGMENT.items()}
     out.mkdir(exist_ok=True)
     grid = rom_grid(model)
-    write_file_atomic(out / "index_finger.osim", osim_xml(model, q0=q[0], optimal_force=f_opt, wrap_length=lengths,
+    lost = lesion_of(params).lost  # a lost muscle's actuator cannot pull (max_control 0)
+    write_file_atomic(out / "index_finger.osim", osim_xml(model, q0=q[0], optimal_force=f_opt, wrap_length=lengths, lost=lost,
                                                           arc_centres=wrap_arc_centres(model, grid)))
     write_file_atomic(out / "kinematics.mot", _storage_text(
         "kinematics", t, {j: fr[f"{j}_deg"] for j in JOINTS}, in_degrees=True))
@@ -489,7 +492,7 @@ def export_opensim(run_dir: Path) -> tuple[Path, dict]:
         om = opensim.Model(str(out / "index_finger.osim"))  # the file as written, read back by OpenSim
         report |= {"checked": True, **agreement(om, model, q[pick], kin.v[pick], kin.a[pick])}
         report["rom_grid"] = rom_agreement(om, model, grid)
-        report["tools"] = run_tools(out, fr, model, f_opt, loads, exponent)
+        report["tools"] = run_tools(out, fr, model, f_opt, loads, exponent, lost)
     write_file_atomic(out / "export.json", json.dumps(report, indent=1) + "\n")
     return out, report
 
@@ -547,7 +550,8 @@ def so_exponent(summary: dict) -> float:
     return crit.exponent if crit.form == "power" else 2.0
 
 
-def run_tools(out: Path, fr: dict, model: mujoco.MjModel, f_opt: dict[str, float], loads: bool, exponent: float = 2.0) -> dict:
+def run_tools(out: Path, fr: dict, model: mujoco.MjModel, f_opt: dict[str, float], loads: bool, exponent: float = 2.0,
+              lost: frozenset[str] = frozenset()) -> dict:
     """OpenSim's own tools on the export as written (setup_id.xml, setup_so.xml), from the
     export folder: ID against the run's joint moments (frames.csv tau, relative to the
     largest), and StaticOptimization's forces against mjfinger's solution of the same
@@ -582,7 +586,8 @@ def run_tools(out: Path, fr: dict, model: mujoco.MjModel, f_opt: dict[str, float
     W = path_moment_arms(model, np.radians(column_block(fr, "q_deg"))[: len(F_so)])
     # the moments SO balanced (its accelerations come from its own spline of the motion)
     tau_so = np.einsum("tij,ti->tj", W, F_so)
-    F_qp = plain_static_optimisation(W, tau_so, np.array([f_opt[tn] for tn in TENDONS]), exponent)
+    pull, F_qp = [i for i, tn in enumerate(TENDONS) if tn not in lost], np.zeros_like(F_so)  # the actuators SO may use
+    F_qp[:, pull] = plain_static_optimisation(W[:, pull], tau_so, np.array([f_opt[TENDONS[i]] for i in pull]), exponent)
     return {"frames": len(F_so), "inverse_dynamics_vs_run_relative": id_rel, "external_loads": loads, "activation_exponent": exponent,
             "static_optimization_min_force_N": float(F_so.min()),
             "static_optimization_moments_vs_id_max_Nm": float(np.max(np.abs(tau_so - tau_os[: len(F_so)]))),
