@@ -301,6 +301,8 @@ def parse_direction(text: str) -> np.ndarray:
 def cmd_capability(args: argparse.Namespace) -> int:
     posture = parse_posture(args.posture)
     direction = parse_direction(args.direction) if args.direction else None
+    if args.robustness and direction is not None:
+        raise UserError("--robustness: each muscle lost in turn is a table of whole polytopes; drop --direction")
     out = None
     if args.out:
         out = check_out_dir(args.out, args.force, kind="capability")  # before any work
@@ -319,6 +321,8 @@ def cmd_capability(args: argparse.Namespace) -> int:
         rep = lesions.compare(params, posture, args.source)
     else:
         rep = capability.report(capability.CapabilityProblem(params, posture, source=args.source), direction=direction)
+    if args.robustness:  # each muscle lost in turn, and the robust set (mjfinger.study.lesions)
+        rep = lesions.with_robustness(rep, params, posture, args.source)
     shown = significant(rep)  # printed and written to REPORT_DIGITS significant digits (frames.significant)
     if out is not None:
         with claimed_out_dir(out, args.force, kind="capability") as tmp:
@@ -483,6 +487,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", metavar="DIR", help="write capability.json (and capability.png for the polytope) there")
     p.add_argument("--force", action="store_true", help="replace an existing results folder mjfinger wrote")
+    p.add_argument("--robustness", action="store_true", help="also lose each muscle in turn: the volume and direction "
+                   "maxima kept, and the forces feasible whichever one is lost (JSON key robustness)")
     p.set_defaults(func=cmd_capability)
 
     p = sub.add_parser("bench", help="time inverse dynamics, OSQP, the paper's SLSQP and replay on the same frames")

@@ -220,3 +220,20 @@ def test_a_bad_lesion_is_one_error_line(capsys, tmp_path, sets, fragment):
     err = capsys.readouterr().err
     lines = [ln for ln in err.splitlines() if ln.startswith("error:")]
     assert code == 2 and len(lines) == 1 and fragment in lines[0], err
+
+
+def test_the_robustness_table_is_each_lesion_beside_the_intact_finger(capsys):
+    """`capability --robustness --json`: one row per muscle, each row's volume fraction the
+    lesion comparison's for that muscle alone; the robust set lies inside every row's set
+    (its volume no larger than the smallest), as a fraction of the intact volume."""
+    from mjfinger.cli import main
+
+    assert main(["capability", "--posture", "45,0,45,10", "--robustness", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    rows = rep["robustness"]["rows"]
+    assert [r["lost"] for r in rows] == list(MUSCLES)
+    for r in rows:
+        ratio = compare(PARAMS.with_overrides({"model.lost": r["lost"]}), Q)["lesion"]["volume_ratio"]
+        assert r["volume_fraction"] == pytest.approx(ratio, rel=1e-3)  # (printed to 4 significant digits)
+    robust = rep["robustness"]["robust_set"]
+    assert 0 < robust["fraction"] <= min(r["volume_fraction"] for r in rows) * (1 + 1e-3)

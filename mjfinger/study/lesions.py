@@ -111,6 +111,13 @@ def robustness(params: ParameterSet, postures_deg: dict[str, list[float]], sourc
     return rows
 
 
+def with_robustness(rep: dict, params: ParameterSet, q: np.ndarray, source: str | None = None) -> dict:
+    """rep with `robustness` {'rows': each muscle lost in turn (robustness), 'robust_set':
+    robust_fraction} at the posture q [rad] (4,), of the intact finger."""
+    rows = robustness(params, {"posture": list(np.degrees(q))}, source)
+    return {**rep, "robustness": {"rows": rows, "robust_set": robust_fraction(params, q, source)}}
+
+
 def report_text(rep: dict) -> str:
     """What `mjfinger capability` prints: the posture, the largest force along a direction
     or the feasible set and its anatomical maxima, and a lesion beside the intact finger."""
@@ -158,6 +165,18 @@ def report_text(rep: dict) -> str:
             way = {("mp_flex", 1): "flexion", ("mp_flex", -1): "extension", ("mp_add", 1): "adduction",
                    ("mp_add", -1): "abduction"}.get((m["joint"], m["direction"]), "flexion" if m["direction"] > 0 else "extension")
             lines.append(f"  no muscle left can move {m['joint']} in {way} (largest moment {m['largest_Nm']:.2g} N m)")
+    if "robustness" in rep:
+        R = rep["robustness"]
+        dirs = ("palmar", "dorsal", "radial", "ulnar", "distal", "proximal")
+        lines.append("each muscle lost in turn (fraction of the intact finger's kept; <0: only the opposite way):")
+        lines.append(f"  {'lost':<5} {'volume':>7} " + " ".join(f"{d:>8}" for d in dirs))
+        pct = lambda x: "       -" if x is None else ("      <0" if x < -1e-9 else f"{100 * max(x, 0.0):7.1f}%")
+        for row in R["rows"]:
+            lines.append(f"  {row['lost']:<5} {pct(row['volume_fraction'])} " + " ".join(pct(row["directions"][d]) for d in dirs))
+        r = R["robust_set"]
+        lines.append(f"  feasible whichever muscle is lost: {r['volume_N3']:.3g} N^3, {100 * r['fraction']:.2f}% of the intact set"
+                     + (f" ({r['empty_because']})" if r["empty_because"] else "")
+                     + " (Kutch & Valero-Cuevas 2011: <5% in cadaveric index fingers)")
     return "\n".join(lines)
 
 
