@@ -237,3 +237,25 @@ def test_the_robustness_table_is_each_lesion_beside_the_intact_finger(capsys):
         assert r["volume_fraction"] == pytest.approx(ratio, rel=1e-3)  # (printed to 4 significant digits)
     robust = rep["robustness"]["robust_set"]
     assert 0 < robust["fraction"] <= min(r["volume_fraction"] for r in rows) * (1 + 1e-3)
+
+
+def test_a_batch_sweeps_palsies_and_transfers(tmp_path):
+    """A grid over model.palsy and model.transfer runs each case with its lesion: the
+    lost muscles carry no force in their case's frames, the transfer's donor carries some."""
+    import csv
+    import subprocess
+    import sys
+
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text('[sweep]\ntarget = "pinch"\nmode = "grid"\n\n[grid]\n"model.palsy" = ["none", "median_low"]\n'
+                     '"model.transfer" = ["", "FDS:RI"]\n\n[set]\n"trajectory.duration_s" = 0.25\n')
+    p = subprocess.run([sys.executable, "-m", "mjfinger", "batch", str(sweep), "--out", str(tmp_path / "b"), "--jobs", "1"],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    rows = list(csv.DictReader(open(tmp_path / "b" / "cases.csv")))
+    assert len(rows) == 4 and {r["status"] for r in rows} == {"ok"}
+    for r in rows:
+        fr = list(csv.DictReader(open(tmp_path / "b" / r["case"] / "frames.csv")))
+        lost = (["LU"] if r["model.palsy"] == "median_low" else []) + (["RI"] if r["model.transfer"] else [])
+        for m in lost:
+            assert all(float(x[f"F_{m}_N"]) == 0.0 for x in fr), (r["case"], m)

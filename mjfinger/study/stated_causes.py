@@ -82,7 +82,8 @@ def es_largest_mechanism(fr):
 def es_small_arm(fr):
     k = int(np.argmax(force(fr, "ES")))
     r = {t: 1e3 * abs(float(_arm(fr, t, "pip")[k])) for t in ("ES", "FDS", "FDP", "RB", "UB")}
-    ratio = r["ES"] / min(r["FDS"], r["FDP"])
+    smaller = min(r["FDS"], r["FDP"])
+    ratio = r["ES"] / smaller if smaller > 0 else np.inf  # a flexor with no PIP arm (moved by model.transfer): fails
     return Verdict(f"at the ES peak (t = {1e3 * fr['t_s'][k]:.0f} ms) the PIP moment arms are ES {r['ES']:.2f} mm, FDS "
                    f"{r['FDS']:.2f}, FDP {r['FDP']:.2f}, RB {r['RB']:.2f}, UB {r['UB']:.2f} mm",
                    (_cond("ES PIP arm / smaller flexor PIP arm", ratio, "<=", 1.0),))
