@@ -37,9 +37,10 @@ def independent_max_along(W, J, eps, d, mech_params, F_max, *, drop=(), swap=Non
     chi_RB, chi_UB, K = mech_params.chi_RB, mech_params.chi_UB, mech_params.K
     strength = dict(zip(MUSCLES, F_max))
     W = W.copy()
-    if swap is not None:
+    if swap is not None:  # W holds the transferred model's arms: the donor's are its new route's
         donor, recipient = swap
         strength[recipient] = strength[donor]
+        W[T[recipient]] = W[T[donor]]
         drop = tuple(drop) + (donor,)
     keep = [t for t in TENDONS if t not in drop]
     n = len(keep) + 3 + 1  # F, P_LU, P_UI, P_LE, s
@@ -107,26 +108,24 @@ def test_a_lost_muscle_is_its_column_removed(lost):
 
 
 def test_a_transfer_along_the_recipients_path_is_the_recipients_arms_with_the_donors_strength():
-    """FDS:LU and EI:RI: the donor's rerouted tendon has the recipient's moment arms at
+    """FDS:LU and EI:RI along the recipient's whole path (model.transfer_route =
+    recipient_path): the donor's rerouted tendon has the recipient's moment arms at
     random postures (to 1e-12 m: the same sites after a constant metacarpal segment), and
-    the capability equals the independent LP with the donor's strength in the
+    the capability equals the independent LP with the donor's strength and new arms in the
     recipient's column."""
     rng = np.random.default_rng(4)
     for donor, recipient in (("FDS", "LU"), ("EI", "RI")):
-        params = PARAMS.with_overrides({"model.transfer": f"{donor}:{recipient}"})
+        params = PARAMS.with_overrides({"model.transfer": f"{donor}:{recipient}", "model.transfer_route": "recipient_path"})
         moved, plain = static_finger(params), static_finger(PARAMS)
         for q in rng.uniform([0.0, -0.2, 0.1, 0.1], [1.2, 0.2, 1.4, 1.0], size=(5, 4)):
             _, W1 = moved.excursions_and_moment_arms(q, lu_origin="fixed")
             _, W0 = plain.excursions_and_moment_arms(q, lu_origin="fixed")
             np.testing.assert_allclose(W1[0, T[donor]], W0[0, T[recipient]], atol=1e-12)
-        prob, intact = CapabilityProblem(params, Q), CapabilityProblem(PARAMS, Q)
+        prob = CapabilityProblem(params, Q)
         mech = ExtensorMechanism.from_params(PARAMS)
-        W = intact.W.copy()
-        if recipient == "LU":  # the donor rides no FDP: its arms are LU's own path's
-            W[T["LU"]] = W[T["LU"]] + W[T["FDP"]]
         for name, d in prob.anatomical_directions().items():
             got = prob.max_along(d).max_force_N
-            want = independent_max_along(W, intact.J, intact.eps, d, mech, mech.max_forces(), swap=(donor, recipient))
+            want = independent_max_along(_role_W(prob), prob.J, prob.eps, d, mech, mech.max_forces(), swap=(donor, recipient))
             assert got == pytest.approx(want, rel=1e-6, abs=1e-9), (donor, name)
 
 
@@ -259,3 +258,25 @@ def test_a_batch_sweeps_palsies_and_transfers(tmp_path):
         lost = (["LU"] if r["model.palsy"] == "median_low" else []) + (["RI"] if r["model.transfer"] else [])
         for m in lost:
             assert all(float(x[f"F_{m}_N"]) == 0.0 for x in fr), (r["case"], m)
+
+
+@pytest.mark.parametrize("transfer", ["EI:RI", "FDS:LU", "FDS:RI", "EI:UI"])
+def test_a_route_from_the_donor_passes_the_anatomy_checks_of_the_recipients(transfer):
+    """The default route (model.transfer_route = from_donor): the donor's origin straight
+    into the recipient's first crossing. Over the range of motion (mjfinger.fitting.anatomy,
+    3 angles a joint) it lies no further outside the finger, inside a bone or back toward
+    the wrist than the recipient's own route (to 1e-6 mm), within the route targets; its
+    arms are the recipient's at every crossing but that first one (1e-9 m)."""
+    from mjfinger.fitting.anatomy import TARGETS, anatomy_report
+
+    donor, recipient = transfer.split(":")
+    params = PARAMS.with_overrides({"model.transfer": transfer})
+    moved, plain = static_finger(params), static_finger(PARAMS)
+    after = anatomy_report(moved.model, params, points=3)["per_tendon"][donor]
+    before = anatomy_report(plain.model, PARAMS, points=3)["per_tendon"][recipient]
+    for measure, _, tol in TARGETS:
+        assert after[measure] <= max(before[measure], tol) + 1e-6, (measure, after[measure], before[measure])
+    q = np.radians([30.0, 4.0, 50.0, 25.0])
+    _, W1 = moved.excursions_and_moment_arms(q, lu_origin="fixed")
+    _, W0 = plain.excursions_and_moment_arms(q, lu_origin="fixed")
+    np.testing.assert_allclose(W1[0, T[donor], 2:], W0[0, T[recipient], 2:], atol=1e-9)  # PIP, DIP: the same crossings

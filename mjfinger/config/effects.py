@@ -111,6 +111,8 @@ def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", 
     if key == "solver.tie_tolerance" and params is not None and params.value("solver.cost") not in TIE_BREAK_CRITERIA:
         return (f"bounds the tie-break of a criterion with many optima ({' or '.join(TIE_BREAK_CRITERIA)}), but "
                 f"solver.cost = {params.value('solver.cost')}; drop it")
+    if key == "model.transfer_route" and params is not None and not params.value("model.transfer"):
+        return "routes a transferred tendon, but model.transfer is empty; drop it"
     if key.startswith("model.muscle.transfer_posture_deg.") and params is not None and not params.value("model.transfer"):
         return "sets the posture a transferred muscle's tension is set at, but model.transfer is empty; drop it"
     if key == "solver.emg_tolerance" and params is not None and not params.value("load.emg"):

@@ -39,7 +39,7 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
     if lesion.transfers and source == "mujoco":
         # the engine check is of the committed routes; the transfers then reroute the donors
         check_engine(mujoco.MjModel.from_xml_string(xml), key)
-        xml = transferred_xml(xml, lesion)
+        xml = transferred_xml(xml, lesion, params.value("model.transfer_route"))
 
     def compiled(text: str) -> mujoco.MjModel:
         # the load as MuJoCo elements (inert until the run's load is known: install_load);
@@ -136,7 +136,8 @@ def static_finger(params: ParameterSet) -> Finger:
     model = load_model(spatial_model(params))  # (checked against the engine fingerprint)
     lesion = lesion_of(params)
     if lesion.transfers:  # the donors rerouted (mjfinger.model.lesions)
-        model = mujoco.MjModel.from_xml_string(transferred_xml(model_path(spatial_model(params)).read_text(), lesion))
+        model = mujoco.MjModel.from_xml_string(transferred_xml(model_path(spatial_model(params)).read_text(), lesion,
+                                                               params.value("model.transfer_route")))
     scale_to_subject(model, params)
     configure(model, palm_elevation_deg=palm_elevation_from_horizontal(params), gravity_mps2=0.0)
     apply_body_parameters(model, params)

@@ -131,13 +131,22 @@ def lesion_of(params) -> Lesion:
     return Lesion(frozenset(lost) | {r for _, r in transfers}, tuple(transfers))
 
 
+TRANSFER_ROUTES = ("from_donor", "recipient_path")  # model.transfer_route (transferred_xml)
 TRANSFER_RGBA = "1 0.1 0.9 1"  # a transferred tendon's colour in the model and the video (magenta)
 
 
-def transferred_xml(xml: str, lesion: Lesion) -> str:
-    """The MJCF text with each donor's spatial tendon rerouted: from its own first site (its
-    origin, in the metacarpal) to the recipient's path, and along it to the recipient's
-    insertion; drawn in TRANSFER_RGBA. The tendon keeps its name and place (TENDONS order)."""
+def transferred_xml(xml: str, lesion: Lesion, route: str = "from_donor") -> str:
+    """The MJCF text with each donor's spatial tendon rerouted onto the recipient's path to
+    its insertion, drawn in TRANSFER_RGBA; the tendon keeps its name and place (TENDONS
+    order). route (model.transfer_route): 'from_donor' - from the donor's own first site
+    (its origin, in the metacarpal) straight into the recipient's first crossing (its wrap
+    and on), as a rerouted tendon approaches from where it comes: it passes the anatomy
+    checks the recipient's route passes; 'recipient_path' - from the donor's origin to the
+    recipient's origin site and along its whole path: the recipient's moment arms exactly
+    (a constant metacarpal segment ahead), though the recipient's origin (an intrinsic's,
+    in the palm) lies outside the finger's envelope."""
+    if route not in TRANSFER_ROUTES:
+        raise UserError(f"model.transfer_route = {route!r}; expected one of {', '.join(TRANSFER_ROUTES)}")
     for donor, recipient in lesion.transfers:
         spans = {}
         for name in (donor, recipient):
@@ -147,6 +156,9 @@ def transferred_xml(xml: str, lesion: Lesion) -> str:
             spans[name] = m
         origin = re.search(r'<site site="[^"]+"\s*/>', spans[donor][1])
         body = spans[recipient][1]
+        if route == "from_donor":  # the recipient's origin site left out: the donor's origin takes its place
+            first = re.search(r'<site site="[^"]+"\s*/>', body)
+            body = body[: first.start()] + body[first.end():]
         new_inner = "\n      " + origin[0] + body
         head = re.sub(r'rgba="[^"]*"', f'rgba="{TRANSFER_RGBA}"', spans[donor][0][: spans[donor][0].index(">") + 1])
         xml = xml[: spans[donor].start()] + head + new_inner + "</spatial>" + xml[spans[donor].end():]

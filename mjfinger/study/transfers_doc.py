@@ -15,6 +15,7 @@ from mjfinger import JOINTS, MUSCLES, TENDON_INDEX
 from mjfinger.core.params import load_defaults
 from mjfinger.dynamics.capability import CapabilityProblem
 from mjfinger.dynamics.extensor import ExtensorMechanism
+from mjfinger.fitting.anatomy import anatomy_report
 from mjfinger.model.lesions import PALSIES, lesion_of
 from mjfinger.output.plots import lesion_sections_figure
 from mjfinger.study import docgen
@@ -71,6 +72,7 @@ def _mechanism(params, q, overrides: dict) -> str:
     les = lesion_of(params.with_overrides(overrides))
     intact_prob = CapabilityProblem(params, q)
     moved = CapabilityProblem(params.with_overrides(overrides), q)
+    anatomy = anatomy_report(moved.finger.model, params, points=3)["per_tendon"]  # the rerouted paths over the range
     F_max = ExtensorMechanism.from_params(params).max_forces()
     out = []
     for donor, recipient in les.transfers:
@@ -81,7 +83,12 @@ def _mechanism(params, q, overrides: dict) -> str:
                    f"them: {own}); strength {F_max[MUSCLES.index(donor)]:.0f} N where {recipient} had "
                    f"{F_max[MUSCLES.index(recipient)]:.0f} N. The model keeps the donor's whole strength on its new route: "
                    "what a transfer loses in reality (adhesions, the donor's excursion against the recipient's, its "
-                   "tension setting) it does not know")
+                   "tension setting) it does not know. Its route (model.transfer_route = "
+                   f"{params.value('model.transfer_route')}), over 81 postures of the range of motion "
+                   "(mjfinger.fitting.anatomy): "
+                   f"{anatomy[donor]['beyond_table2_demand_mm']:.2f} mm outside the finger beyond what Table 2 demands, "
+                   f"{anatomy[donor]['inside_bone_beyond_table2_demand_mm']:.2f} mm inside a bone beyond it, "
+                   f"{anatomy[donor]['backtrack_mm']:.2f} mm back toward the wrist (the route targets: 0.5 mm each)")
     return "; ".join(out)
 
 
