@@ -242,6 +242,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     _say(f"wrote {args.out}: frames.csv, summary.json, model.xml, figures" + ("" if args.no_video else f"; {summary.get('video', '')}"))
     _say(f"solver: {solver['frames']} frames, {solver['failed_frames']} failed, {solver['reserve_frames']} with reserves; "
          f"torque residual {summary['residuals']['torque_max_Nm']:.2e} N m, constraint residual {summary['residuals']['constraint_max_N']:.2e} N")
+    if lesion := summary.get("lesion"):
+        stuck = lesion["cannot_move_at_first_frame"]
+        _say(f"lesion: {lesion['description']}" + "".join(
+            f"; no muscle left can move {m['joint']} {'+' if m['direction'] > 0 else '-'}" for m in stuck if isinstance(m, dict)))
     if solver["failed_frames"]:
         bad = solver["first_failed_frame"]
         _say(f"error: {solver['failed_frames']} frame(s) could not be solved (first: frame {bad['frame']}, t = {bad['t_s']:.4f} s, "

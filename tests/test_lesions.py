@@ -280,3 +280,20 @@ def test_a_route_from_the_donor_passes_the_anatomy_checks_of_the_recipients(tran
     _, W1 = moved.excursions_and_moment_arms(q, lu_origin="fixed")
     _, W0 = plain.excursions_and_moment_arms(q, lu_origin="fixed")
     np.testing.assert_allclose(W1[0, T[donor], 2:], W0[0, T[recipient], 2:], atol=1e-9)  # PIP, DIP: the same crossings
+
+
+def test_a_run_names_the_joint_directions_a_lesion_leaves_unmoved(tmp_path):
+    """A high median palsy (FDS, FDP, LU lost) leaves no flexor of the PIP and DIP:
+    allowed (reserves carry those moments), and summary.json's lesion block names both;
+    an intact run has no lesion block. Oracle: no remaining muscle has a flexing arm there
+    nor feeds a band that flexes (every band extends the IP joints)."""
+    from mjfinger.output.results import summary_dict
+
+    res = run_pipeline(load_experiment("pinch", {**SHORT, "model.palsy": "median_high", "solver.reserves": "true"}))
+    block = summary_dict(res)["lesion"]
+    assert block["lost"] == ["FDP", "FDS", "LU"]
+    assert {(m["joint"], m["direction"]) for m in block["cannot_move_at_first_frame"]} == {("pip", 1), ("dip", 1)}
+    W = res.W[0]
+    for j, joint in ((2, "pip"), (3, "dip")):
+        assert all(W[T[t], j] <= 1e-12 for t in TENDONS if t not in ("FDS", "FDP", "LU")), joint
+    assert "lesion" not in summary_dict(run_pipeline(load_experiment("pinch", SHORT)))

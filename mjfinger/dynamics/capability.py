@@ -37,7 +37,7 @@ from mjfinger.core.errors import UserError
 from mjfinger.core.params import ParameterSet
 from mjfinger.dynamics.analysis_model import static_finger
 from mjfinger.dynamics.extensor import ALPHAS, N_F, ExtensorMechanism
-from mjfinger.dynamics.qp_problem import qp_matrices
+from mjfinger.dynamics.qp_problem import frame_bounds, qp_matrices
 from mjfinger.model.finger import MODEL_FILES, spatial_model
 from mjfinger.model.readings import band_epsilons, moment_arm_function
 
@@ -374,3 +374,36 @@ def report(problem: CapabilityProblem, *, direction: np.ndarray | None) -> dict:
             "facet_normals": poly["normals"].tolist(), "facet_offsets_N": poly["offsets_N"].tolist(),
             "volume_N3": poly["volume_N3"], "n_vertices": len(poly["vertices_N"]), "n_facets": len(poly["facets"]),
             "lps": poly["lps"], "directions": along}
+
+
+MOVE_TOL_NM = 1e-9  # [N m] a joint direction with no larger moment available cannot be moved
+
+
+def cannot_move(problem: CapabilityProblem) -> list[dict]:
+    """The joint directions no combination of the remaining muscles can turn at the
+    posture (the largest moment available <= MOVE_TOL_NM with the other joints' moments
+    free and no tip force): [{'joint', 'direction' (+1 flexion/adduction, -1 the other
+    way), 'largest_Nm'}]. One LP per joint and direction, in role space."""
+    from scipy.optimize import linprog  # (lazy: scipy.optimize is a second of start-up)
+
+    mech = problem.mech
+    qm = qp_matrices(mech)
+    A, l, u = frame_bounds(qm, problem.W, np.zeros(4), problem.eps, mech.K)
+    rows = slice(4, None)  # eq. (14) and the bounds; the moment rows are the objective
+    Ar, lr, ur = A[rows], l[rows], u[rows]
+    eq = np.isfinite(lr) & (lr == ur)
+    ub_rows = np.vstack([Ar[~eq & np.isfinite(ur)], -Ar[~eq & np.isfinite(lr)]])
+    ub = np.concatenate([ur[~eq & np.isfinite(ur)], -lr[~eq & np.isfinite(lr)]])
+    upper = np.full(N_F, np.inf)
+    upper[[i for i, t in enumerate(("TE", "ES", "RB", "UB", *MUSCLES)) if t in MUSCLES]] = problem.F_max
+    bounds = [(0.0, None if not np.isfinite(v) else float(v)) for v in upper] + [(None, None)] * (A.shape[1] - N_F)
+    out = []
+    for j, joint in enumerate(JOINTS):
+        for s in (1.0, -1.0):
+            c = np.zeros(A.shape[1])
+            c[:N_F] = -s * problem.W[:, j]
+            res = linprog(c, A_ub=ub_rows, b_ub=ub, A_eq=Ar[eq], b_eq=lr[eq], bounds=bounds, method="highs")
+            best = float(-res.fun) if res.status == 0 else 0.0
+            if best <= MOVE_TOL_NM:
+                out.append({"joint": joint, "direction": int(s), "largest_Nm": best})
+    return out

@@ -17,8 +17,10 @@ import numpy as np
 
 from mjfinger import JOINTS, MUSCLES, TENDONS, __version__
 from mjfinger.config.experiment import Experiment
+from mjfinger.core.errors import UserError
 from mjfinger.core.progress import StageProgress
 from mjfinger.core.status import SOLVED
+from mjfinger.dynamics.capability import CapabilityProblem, cannot_move
 from mjfinger.dynamics.compiled import loop_status, rounds_status
 from mjfinger.dynamics.criteria import CRITERIA
 from mjfinger.dynamics.extensor import ExtensorMechanism
@@ -27,6 +29,7 @@ from mjfinger.dynamics.solvers import resolve
 from mjfinger.io import frames as frames_mod
 from mjfinger.io.outdir import claimed_out_dir, read_json, write_file_atomic
 from mjfinger.model.contact import PlateFixture
+from mjfinger.model.lesions import lesion_of
 from mjfinger.model.moment_arm_data import pair_sources
 from mjfinger.model.routing import mp_hinge_order
 from mjfinger.output import plots, render
@@ -123,6 +126,22 @@ def _solver_block(exp: Experiment, tot: RunTotals) -> dict:
     return out
 
 
+def lesion_block(exp: Experiment) -> dict | None:
+    """summary.json "lesion" of a run with lost or transferred muscles (mjfinger.model.lesions):
+    what was lost and moved, and the joint directions no muscle left can turn at the trial's
+    first posture (capability.cannot_move; allowed, and named); None for an intact finger."""
+    lesion = lesion_of(exp.params)
+    if lesion.intact:
+        return None
+    try:
+        stuck = cannot_move(CapabilityProblem(exp.params, exp.trajectory.q[0]))
+    except UserError as exc:  # a posture the LP cannot set up (a singular Jacobian): said, not hidden
+        stuck = f"not computed: {exc}"
+    return {"description": lesion.describe(), "lost": sorted(lesion.lost), "transfers": [list(t) for t in lesion.transfers],
+            "transfer_route": exp.params.value("model.transfer_route") if lesion.transfers else None,
+            "cannot_move_at_first_frame": stuck}
+
+
 def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixture: PlateFixture | None = None) -> dict:
     """summary.json of a joined run, or of the totals of a streamed one (then give the
     experiment and the fixture)."""
@@ -146,6 +165,7 @@ def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixt
         "moment_arm_sources": pair_sources(exp.params),  # where each tendon x joint pair's arm came from
         "mp_hinge_order": mp_hinge_order(exp.params.value("model.moment_arm_data")),  # which MP hinge turns the other's axis
         "residuals": residuals,
+        **({"lesion": block} if (block := lesion_block(exp)) is not None else {}),
         "solver": {**_solver_block(exp, tot),
                    "osqp_frames": tot.osqp_frames,
                    "frames": n, "failed_frames": failed, "first_failed_frame": tot.first_failed, "status_counts": counts,

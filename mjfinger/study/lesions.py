@@ -16,13 +16,10 @@ import numpy as np
 from mjfinger import JOINTS, MUSCLES
 from mjfinger.core.errors import UserError
 from mjfinger.core.params import ParameterSet
-from mjfinger.dynamics.capability import CapabilityProblem, report
-from mjfinger.dynamics.extensor import N_F
-from mjfinger.dynamics.qp_problem import frame_bounds, qp_matrices
+from mjfinger.dynamics.capability import CapabilityProblem, cannot_move, report
 from mjfinger.model.lesions import lesion_of
 
 LESION_KEYS = ("model.lost", "model.palsy", "model.transfer")
-MOVE_TOL_NM = 1e-9  # [N m] a joint direction with no larger moment available cannot be moved
 
 
 def intact(params: ParameterSet) -> ParameterSet:
@@ -42,36 +39,6 @@ def capability_or_none(params: ParameterSet, q: np.ndarray, source: str | None =
         names = ("palmar", "dorsal", "radial", "ulnar", "distal", "proximal", "pad_normal")
         return {"holds_posture": False, "why": str(exc), "volume_N3": 0.0,
                 "directions": {n: {"max_force_N": 0.0, "binding": []} for n in names}}, None
-
-
-def cannot_move(problem: CapabilityProblem) -> list[dict]:
-    """The joint directions no combination of the remaining muscles can turn at the
-    posture (the largest moment available <= MOVE_TOL_NM with the other joints' moments
-    free and no tip force): [{'joint', 'direction' (+1 flexion/adduction, -1 the other
-    way), 'largest_Nm'}]. One LP per joint and direction, in role space."""
-    from scipy.optimize import linprog
-
-    mech = problem.mech
-    qm = qp_matrices(mech)
-    A, l, u = frame_bounds(qm, problem.W, np.zeros(4), problem.eps, mech.K)
-    rows = slice(4, None)  # eq. (14) and the bounds; the moment rows are the objective
-    Ar, lr, ur = A[rows], l[rows], u[rows]
-    eq = np.isfinite(lr) & (lr == ur)
-    ub_rows = np.vstack([Ar[~eq & np.isfinite(ur)], -Ar[~eq & np.isfinite(lr)]])
-    ub = np.concatenate([ur[~eq & np.isfinite(ur)], -lr[~eq & np.isfinite(lr)]])
-    upper = np.full(N_F, np.inf)
-    upper[[i for i, t in enumerate(("TE", "ES", "RB", "UB", *MUSCLES)) if t in MUSCLES]] = problem.F_max
-    bounds = [(0.0, None if not np.isfinite(v) else float(v)) for v in upper] + [(None, None)] * (A.shape[1] - N_F)
-    out = []
-    for j, joint in enumerate(JOINTS):
-        for s in (1.0, -1.0):
-            c = np.zeros(A.shape[1])
-            c[:N_F] = -s * problem.W[:, j]
-            res = linprog(c, A_ub=ub_rows, b_ub=ub, A_eq=Ar[eq], b_eq=lr[eq], bounds=bounds, method="highs")
-            best = float(-res.fun) if res.status == 0 else 0.0
-            if best <= MOVE_TOL_NM:
-                out.append({"joint": joint, "direction": int(s), "largest_Nm": best})
-    return out
 
 
 def compare(params: ParameterSet, q: np.ndarray, source: str | None = None) -> dict:
