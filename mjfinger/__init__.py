@@ -29,3 +29,20 @@ MUSCLES = ("FDS", "FDP", "EC", "EI", "RI", "UI", "LU")
 
 BANDS = ("TE", "ES", "RB", "UB")
 """Extensor-mechanism bands: tensions set by eq. (14), no muscle of their own."""
+
+
+_API = ("run", "capability", "moment_arms", "Run")
+
+
+def __getattr__(name: str):
+    """mjfinger.run, mjfinger.capability, mjfinger.moment_arms and mjfinger.Run, from the
+    facade mjfinger.api, imported on first use: `import mjfinger` stays light."""
+    if name in _API:
+        from mjfinger import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'mjfinger' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(list(globals()) + list(_API))

@@ -16,15 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
-from mjfinger import JOINTS, TENDONS, __version__
-from mjfinger.config.effects import capability_reason
+from mjfinger import JOINTS, TENDONS, __version__, api
 from mjfinger.config.experiment import load_experiment
 from mjfinger.core.assets import source_root
 from mjfinger.core.errors import ArgumentParser, UserError
 from mjfinger.core.params import load_defaults, option_number, parse_sets, plain_count, plain_float, plain_int, plain_seed
 from mjfinger.core.progress import StageProgress, outputs_outlive_their_reader
 from mjfinger.core.status import FrameStatus
-from mjfinger.dynamics import capability
 from mjfinger.dynamics.pipeline import MAX_THREADS, iter_pipeline
 from mjfinger.dynamics.tracking import DEFAULT_FEEDBACK_HZ, DEFAULT_MAX_ERROR_DEG, DEFAULT_TIMESTEP_S, replay_with_options
 from mjfinger.fitting import anatomy, fit
@@ -33,9 +31,7 @@ from mjfinger.fitting.targets import changed_crossings
 from mjfinger.io.frames import check_run_folder, significant
 from mjfinger.io.outdir import check_out_dir, claimed_out_dir, read_json
 from mjfinger.model import moment_arm_data
-from mjfinger.model.excursion import ExcursionModel, check_posture
-from mjfinger.model.finger import load_model, spatial_key, tendon_excursions_and_moment_arms
-from mjfinger.model.lesions import lesion_of
+from mjfinger.model.finger import load_model, spatial_key
 from mjfinger.model.routing import ROUTING_FILE, ROUTING_FILES, crossing_names, load_routing
 from mjfinger.output import plots, render
 from mjfinger.output.opensim_export import export_opensim
@@ -77,31 +73,8 @@ def parse_posture(text: str, option: str = "--posture") -> np.ndarray:
 # ----------------------------------------------------------------------------
 # moment-arms
 # ----------------------------------------------------------------------------
-def _moment_arm_report(posture: np.ndarray, source: str, data: str = "table2") -> dict:
-    if source == "fixed" and data != "table2":
-        raise UserError(f"--source fixed --moment-arm-data {data}: the fixed-tendon model is fitted to Table 2 only; "
-                        "use --source mujoco (its routes fitted to these arms) or analytic")
-    params = load_defaults()
-    check_posture(posture, params, what="--posture")
-    params = moment_arm_data.apply(params.with_overrides({"model.moment_arm_data": data,
-                                                         "model.moment_arm_source": source}, origin="--moment-arm-data"))
-    excursion_model = ExcursionModel.from_params(params)
-    if source == "analytic":
-        E, W = excursion_model.evaluate(posture)
-    else:
-        E, W = tendon_excursions_and_moment_arms(posture, source=spatial_key(data) if source == "mujoco" else source)
-    return {
-        "posture_deg": {j: float(np.degrees(a)) for j, a in zip(JOINTS, posture)},
-        "source": source, "moment_arm_data": data,
-        "pair_sources": moment_arm_data.pair_sources(params),
-        "excursion_mm": {t: float(E[i] * M_TO_MM) for i, t in enumerate(TENDONS)},
-        "moment_arm_mm": {t: {j: float(W[i, k] * M_TO_MM) for k, j in enumerate(JOINTS)} for i, t in enumerate(TENDONS)},
-        "beta": {"RB": excursion_model.beta_RB, "UB": excursion_model.beta_UB},
-    }
-
-
 def cmd_moment_arms(args: argparse.Namespace) -> int:
-    report = _moment_arm_report(parse_posture(args.posture), args.source, args.moment_arm_data)
+    report = api.moment_arm_report(parse_posture(args.posture), args.source, args.moment_arm_data)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
@@ -289,10 +262,14 @@ def cmd_batch(args: argparse.Namespace) -> int:
     return 0 if counts["failed"] == 0 else EXIT_CASES_FAILED
 
 
-def parse_direction(text: str) -> np.ndarray:
+def parse_direction(text: str) -> np.ndarray | str:
+    """--direction: a world vector x,y,z, or a name of the anatomical table (api.DIRECTION_NAMES)."""
+    if text.strip() in api.DIRECTION_NAMES:
+        return text.strip()
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != 3:
-        raise UserError(f"--direction {text!r}: expected 3 comma-separated components x,y,z (world frame)")
+        raise UserError(f"--direction {text!r}: expected 3 comma-separated components x,y,z (world frame: z up, y radial, "
+                        f"x the way the hand points) or one of {', '.join(api.DIRECTION_NAMES)}")
     values = [plain_float(p) for p in parts]
     if any(v is None for v in values):
         raise UserError(f"--direction {text!r}: expected plain decimal numbers x,y,z")
@@ -305,28 +282,11 @@ def parse_direction(text: str) -> np.ndarray:
 def cmd_capability(args: argparse.Namespace) -> int:
     posture = parse_posture(args.posture)
     direction = parse_direction(args.direction) if args.direction else None
-    if args.robustness and direction is not None:
-        raise UserError("--robustness: each muscle lost in turn is a table of whole polytopes; drop --direction")
     out = None
     if args.out:
         out = check_out_dir(args.out, args.force, kind="capability")  # before any work
-
-    sets = parse_sets(args.set)
-    params = load_defaults().with_overrides(sets)
-    params.check_all("--set")
-    if args.source:
-        params = params.with_overrides({"model.moment_arm_source": args.source}, origin="--source")
-    params = moment_arm_data.apply(params, set(sets))  # model.moment_arm_data = measured / evidence
-    for key in sets:  # a setting that would do nothing is refused (mjfinger.config.effects)
-        if why := capability_reason(key, params.value("model.moment_arm_source"), params.value("model.muscles")):
-            raise UserError(f"--set {key} {why}")
-    check_posture(posture, params, what="--posture")
-    if direction is None and not lesion_of(params).intact:  # beside the intact finger (mjfinger.study.lesions)
-        rep = lesions.compare(params, posture, args.source)
-    else:
-        rep = capability.report(capability.CapabilityProblem(params, posture, source=args.source), direction=direction)
-    if args.robustness:  # each muscle lost in turn, and the robust set (mjfinger.study.lesions)
-        rep = lesions.with_robustness(rep, params, posture, args.source)
+    params = api.capability_params(parse_sets(args.set), args.source)
+    rep = api.capability_report(params, posture, direction, args.source, robustness=args.robustness)
     shown = significant(rep)  # printed and written to REPORT_DIGITS significant digits (frames.significant)
     if out is not None:
         with claimed_out_dir(out, args.force, kind="capability") as tmp:
@@ -341,6 +301,10 @@ def cmd_capability(args: argparse.Namespace) -> int:
     return 0
 
 
+AXES = ("World frame: z up (against gravity), y radial (along the flexion axes), x horizontal, the way the hand points. "
+        "A run's tip_fx_N, tip_fy_N, tip_fz_N (frames.csv, and a trajectory's prescribed load) are the external force ON "
+        "the fingertip; capability reports the force OF the finger on the environment, its negative: pressing down on a "
+        "plate is tip_fz_N > 0 in a run and --direction 0,0,-1 (palmar, at a level fingertip) in capability.")
 OPENSIM_TOL_MM = 0.3  # moment-arm agreement the export checks and reports
 
 
@@ -408,9 +372,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--posture", required=True, metavar="MP_FLEX,MP_ADD,PIP,DIP", help="joint angles in degrees")
     p.add_argument("--source", choices=("analytic", "mujoco", "fixed"), default="analytic",
                    help="analytic: eqs. (4a)-(4k); mujoco: the spatial tendons of models/index_finger.xml; fixed: constant moment arms")
-    p.add_argument("--moment-arm-data", choices=moment_arm_data.CHOICES, default="table2",
-                   help="model.moment_arm_data: Table 2 (default), measured or evidence (docs/moment_arms.md); "
-                        "with --source mujoco, the routes fitted to them")
+    p.add_argument("--moment-arm-data", choices=moment_arm_data.CHOICES, default="table2", help="model.moment_arm_data: Table 2 "
+                   "(default), measured or evidence (docs/moment_arms.md); with --source mujoco, the routes fitted to them")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_moment_arms)
 
@@ -437,7 +400,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "every crossing the evidence arms change refitted, no anatomy exemption or bone demand)")
     p.set_defaults(func=cmd_fit_tendons)
 
-    p = sub.add_parser("run", help="inverse dynamics and tendon forces for an experiment or trajectory")
+    p = sub.add_parser("run", help="inverse dynamics and tendon forces for an experiment or trajectory", epilog=AXES)
     p.add_argument("target", help="pinch | pinch-strong | disc | FILE.toml (an experiment) | FILE.csv (a trajectory) | "
                    "FILE.mot or FILE.sto (OpenSim motion, e.g. inverse kinematics output)")
     p.add_argument("--out", required=True, metavar="DIR", help="results folder")
@@ -483,16 +446,16 @@ def build_parser() -> argparse.ArgumentParser:
                    "(its workers must see --out)")
     p.set_defaults(func=cmd_batch)
 
-    p = sub.add_parser("capability", help="the fingertip forces the finger can produce at a posture (feasible force set)")
+    p = sub.add_parser("capability", help="the fingertip forces the finger can produce at a posture (feasible force set)", epilog=AXES)
     p.add_argument("--posture", required=True, metavar="MP_FLEX,MP_ADD,PIP,DIP", help="joint angles in degrees")
-    p.add_argument("--direction", metavar="X,Y,Z", help="the largest force along this world direction (else the whole polytope)")
+    p.add_argument("--direction", metavar="X,Y,Z|NAME", help="the largest force of the finger along world x,y,z or along "
+                   "palmar|dorsal|radial|ulnar|distal|proximal|pad_normal (as the table's rows); else the whole polytope")
     p.add_argument("--source", choices=("analytic", "mujoco", "fixed"), help="moment arms (default model.moment_arm_source)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (repeatable)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", metavar="DIR", help="write capability.json (and capability.png for the polytope) there")
     p.add_argument("--force", action="store_true", help="replace an existing results folder mjfinger wrote")
-    p.add_argument("--robustness", action="store_true", help="also lose each muscle in turn: the volume and direction "
-                   "maxima kept, and the forces feasible whichever one is lost (JSON key robustness)")
+    p.add_argument("--robustness", action="store_true", help="also lose each muscle in turn (JSON key robustness)")
     p.set_defaults(func=cmd_capability)
 
     p = sub.add_parser("bench", help="time inverse dynamics, OSQP, the paper's SLSQP and replay on the same frames")

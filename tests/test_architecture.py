@@ -40,8 +40,14 @@ def _layer(module: str) -> int:
     return len(LAYERS)  # mjfinger.cli, mjfinger.__main__, the aliases
 
 
+FACADE = ("mjfinger", "mjfinger.api")
+"""The one import that goes up: the root package's module __getattr__ loads the facade
+mjfinger.api (run, capability, moment_arms) on first use, so `import mjfinger` stays light
+(tests/test_api.py checks that it does)."""
+
+
 def _imports(modules: dict[str, ast.Module]) -> dict[str, list[tuple[str, int, bool]]]:
-    """module -> [(mjfinger module it imports, line, inside a function)]."""
+    """module -> [(mjfinger module it imports, line, inside a function)], the FACADE edge left out."""
     out = {}
     for name, tree in modules.items():
         in_function = {id(n) for f in ast.walk(tree) if isinstance(f, (ast.FunctionDef, ast.AsyncFunctionDef))
@@ -54,7 +60,7 @@ def _imports(modules: dict[str, ast.Module]) -> dict[str, list[tuple[str, int, b
             elif isinstance(node, ast.ImportFrom) and node.module:
                 targets = [f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in modules else node.module
                            for a in node.names]
-            edges += [(t, node.lineno, id(node) in in_function) for t in targets]
+            edges += [(t, node.lineno, id(node) in in_function) for t in targets if (name, t) != FACADE]
         out[name] = edges
     return out
 

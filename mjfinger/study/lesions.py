@@ -95,7 +95,8 @@ def report_text(rep: dict) -> str:
                      + ", ".join(f"{j} {p[j]:g}" for j in JOINTS))
     if "direction_world" in rep:
         d = rep["direction_world"]
-        lines.append(f"largest force along ({d[0]:.3f}, {d[1]:.3f}, {d[2]:.3f}): {rep['max_force_N']:.2f} N; "
+        name = f"{rep['direction_name']} " if rep.get("direction_name") else ""
+        lines.append(f"largest force along {name}({d[0]:.3f}, {d[1]:.3f}, {d[2]:.3f}): {rep['max_force_N']:.2f} N; "
                      f"muscles at their strength: {', '.join(rep['binding']) or 'none'}")
         lines.append(f"(support value along it, max d.f with the force free to point anywhere: {rep['support_N']:.2f} N)")
         lines.append("tendon forces [N]: " + ", ".join(f"{t} {v:.1f}" for t, v in rep["tendon_forces_N"].items()))
