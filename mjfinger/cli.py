@@ -515,7 +515,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _sigterm_like_ctrl_c() -> None:
     """SIGTERM (a kill, a job scheduler's stop) unwinds like Ctrl-C: temporary result
-    folders, locks and half-written files are removed on the way out."""
+    folders, locks and half-written files are removed on the way out; SIGINT does, even
+    where the command was started with it ignored."""
     if threading.current_thread() is not threading.main_thread():
         return
 
@@ -524,6 +525,10 @@ def _sigterm_like_ctrl_c() -> None:
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, handler)
+    # a command started in the background by a script (`mjfinger batch ... &`) inherits an
+    # ignored SIGINT: `kill -INT` would do nothing. It is the user's stop: restore it
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def _value_options(parser: argparse.ArgumentParser) -> set[str]:

@@ -13,7 +13,6 @@ import hashlib
 import itertools
 import multiprocessing
 import queue
-import signal
 import sys
 import threading
 import time
@@ -23,6 +22,7 @@ import numpy as np
 
 from mjfinger import JOINTS
 from mjfinger.config.experiment import LOAD_DIRECTIONS, Experiment
+from mjfinger.core.children import worker_start
 from mjfinger.core.errors import InputFileError, UserError
 from mjfinger.core.params import ParameterSet
 from mjfinger.core.status import SOLVED, FrameStatus
@@ -458,9 +458,6 @@ def _in_order(pool, fn, args: tuple, bounds, workers: int, report, finish) -> It
 _FORKED: dict[str, _RunSetup] = {}  # the run a forked chunk worker inherits (_forked_chunks)
 
 
-def _quiet_worker() -> None:
-    """A chunk worker leaves Ctrl-C to the parent, which stops the pool."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _forked_chunk(a: int, b: int, setup_s: float, format_frames: bool) -> RunResult:
@@ -476,7 +473,7 @@ def _forked_chunks(run: _RunSetup, bounds, workers: int, setup_s: float, report,
     _FORKED["run"] = run
     ctx = multiprocessing.get_context("fork")
     try:
-        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_quiet_worker) as pool:
+        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_start) as pool:
             yield from _in_order(pool, _forked_chunk, (setup_s, format_frames), bounds, workers, report,
                                  lambda res: dataclasses.replace(res, experiment=run.exp, model_xml=run.xml,
                                                                  model_mjb=run.mjb, fixture=run.fixture))

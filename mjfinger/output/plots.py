@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from mjfinger import JOINTS, MUSCLES, TENDONS
+from mjfinger.core.children import worker_start
 from mjfinger.io.frames import column_block, count_frames, read_frames
 from mjfinger.io.outdir import atomic_path
 from mjfinger.model.mjcf_builder import TENDON_RGBA
@@ -309,7 +310,8 @@ def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: 
                     tick()
             return paths
         groups = [names[k::workers] for k in range(workers)]  # round-robin: the heavy figures spread
-        with cf.ProcessPoolExecutor(max_workers=workers - 1, mp_context=multiprocessing.get_context("fork")) as pool:
+        with cf.ProcessPoolExecutor(max_workers=workers - 1, mp_context=multiprocessing.get_context("fork"),
+                                    initializer=worker_start) as pool:  # (Ctrl-C is the parent's: no worker traceback)
             futures = [pool.submit(_draw_figures, g) for g in groups[1:]]
             mine = _draw_figures(groups[0])  # this process draws a share too
             done = {0: mine}

@@ -11,6 +11,7 @@ import os
 import signal
 import sys
 
+from mjfinger.core.children import worker_start
 from mjfinger.core.errors import UserError
 
 
@@ -58,8 +59,9 @@ def map_processes(fn, items: list[tuple], jobs: int, on_result) -> None:
 
 
 def worker_init() -> None:
-    """Workers leave Ctrl-C to the parent, which stops them (else each prints a traceback)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    """Workers die with the parent and leave Ctrl-C to it, which stops them (else each
+    prints a traceback); SIGTERM ends them (mjfinger.core.children)."""
+    worker_start()
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 

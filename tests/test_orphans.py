@@ -1,0 +1,92 @@
+"""Workers never outlive their run: a command killed with SIGKILL (the OOM killer, a job
+scheduler) leaves no worker process behind (mjfinger.core.children), and a command
+started with SIGINT ignored (a script's `&`) still stops on SIGINT."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG and /proc are Linux's")
+
+
+def _children(pid: int) -> set[int]:
+    out = set()
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            out |= {int(c) for c in (task / "children").read_text().split()}
+        except OSError:
+            pass
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _kill_when_workers_start(args: list[str], workers: int, timeout: float = 120.0) -> set[int]:
+    """Start mjfinger with args, SIGKILL it once `workers` child processes run; their pids."""
+    p = subprocess.Popen([sys.executable, "-m", "mjfinger", *args], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                         start_new_session=True)
+    deadline = time.monotonic() + timeout
+    kids: set[int] = set()
+    while time.monotonic() < deadline and p.poll() is None:
+        kids = _children(p.pid)
+        if len(kids) >= workers:
+            break
+        time.sleep(0.05)
+    assert p.poll() is None and len(kids) >= workers, "the workers never started"
+    time.sleep(0.3)  # mid-chunk
+    kids = _children(p.pid) | kids
+    os.kill(p.pid, signal.SIGKILL)
+    p.wait()
+    return kids
+
+
+def _assert_gone(kids: set[int], seconds: float = 5.0) -> None:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline and any(_alive(k) for k in kids):
+        time.sleep(0.1)
+    left = [k for k in kids if _alive(k)]
+    for k in left:  # (clean up before failing)
+        os.kill(k, signal.SIGKILL)
+    assert not left, f"workers {left} outlived their run"
+
+
+def test_a_killed_run_leaves_no_chunk_worker(tmp_path):
+    trial = tmp_path / "long.csv"
+    n = 5 * 4096  # five chunks: two forked workers busy
+    rows = "".join(f"{k * 0.001:.3f},{20 + 30 * (k % 400) / 400:.4f},0,40,20\n" for k in range(n))
+    trial.write_text("t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg\n" + rows)
+    kids = _kill_when_workers_start(["run", str(trial), "--out", str(tmp_path / "r"), "--no-video", "--threads", "2"], 1)
+    _assert_gone(kids)
+
+
+def test_a_killed_batch_leaves_no_case_worker(tmp_path):
+    kids = _kill_when_workers_start(["batch", "uncertainty", "--out", str(tmp_path / "b"), "--jobs", "2", "--samples", "8"], 2)
+    _assert_gone(kids)
+
+
+def test_sigint_stops_a_run_started_with_sigint_ignored(tmp_path):
+    """As a script's `mjfinger run ... &` starts it: SIGINT ignored. kill -INT still ends
+    it with the interrupt's exit status (130), no traceback and no results folder."""
+    trial = tmp_path / "long.csv"
+    rows = "".join(f"{k * 0.001:.3f},{20 + 30 * (k % 400) / 400:.4f},0,40,20\n" for k in range(60000))
+    trial.write_text("t_s,mp_flex_deg,mp_add_deg,pip_deg,dip_deg\n" + rows)
+    p = subprocess.Popen([sys.executable, "-m", "mjfinger", "run", str(trial), "--out", str(tmp_path / "r"), "--no-video"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not list(tmp_path.glob(".r*")):  # its temporary results folder: it is running
+        time.sleep(0.02)
+    p.send_signal(signal.SIGINT)
+    err = p.communicate(timeout=60)[1]
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and not (tmp_path / "r").exists()
