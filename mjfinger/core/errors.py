@@ -1,6 +1,8 @@
 """User-error types. Every stage raises these; the CLI turns them into `error:` lines."""
 
 import argparse
+import difflib
+import re
 
 
 class UserError(Exception):
@@ -37,4 +39,34 @@ class ArgumentParser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
 
     def error(self, message: str):  # argparse's hook for a bad argument
+        choice = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
+        if choice:  # name the nearest choice: `mjfinger rn` -> did you mean run?
+            options = re.findall(r"'([^']*)'", choice[2])
+            near = difflib.get_close_matches(choice[1], options, n=1, cutoff=0.5)
+            if near:
+                message += f"; did you mean {near[0]!r}?"
         raise UserError(f"{self.prog}: {message}")
+
+    def parse_known_args(self, args=None, namespace=None):
+        """An option that does not exist is named before a required one is missed:
+        `run pinch --otu x` says --otu, not "required: --out"."""
+        argv = list(args) if args is not None else None
+        if argv is not None:
+            known = {o for a in self._actions for o in a.option_strings}
+            for a in argv:
+                if a == "--":
+                    break
+                name = a.split("=", 1)[0]
+                if name.startswith("--") and name not in known and not self._subparsers_take(argv, a):
+                    near = difflib.get_close_matches(name, sorted(known), n=1, cutoff=0.6)
+                    self.error(f"unrecognized option {name}" + (f"; did you mean {near[0]}?" if near else ""))
+        return super().parse_known_args(argv, namespace)
+
+    def _subparsers_take(self, argv: list, arg: str) -> bool:
+        """Whether `arg` comes after a subcommand name of this parser (its own parser checks it)."""
+        for action in self._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for k, a in enumerate(argv):
+                    if a in action.choices:
+                        return argv.index(arg) > k
+        return False

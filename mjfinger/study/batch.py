@@ -219,7 +219,8 @@ def run_case(target: str, overrides: dict[str, str], out: str, video: bool, figu
         fr = study_columns(res)
         verdicts = {f.key: f.check(fr) for f in FINDINGS if f.experiment == exp.name}
         findings = {k: int(v.holds) for k, v in verdicts.items()}
-        margins = {k: float(v.margin) for k, v in verdicts.items()}
+        # a finding not testable in the case (alpha_lu where LU carries no force) has no margin: nan, not -inf
+        margins = {k: float(v.margin) if np.isfinite(v.margin) else float("nan") for k, v in verdicts.items()}
         summary = write_results(res, Path(out), force=True, video=video and not lean, figures=figures and not lean,
                                 frames=not lean, extra_files={"findings.json": json.dumps({"holds": findings, "margins": margins}) + "\n"})
         failed = summary["solver"]["failed_frames"]
