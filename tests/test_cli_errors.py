@@ -31,6 +31,8 @@ EXPERIMENT_CASES = [
     ("[trajectory]\nkind = { value = \"spiral\", unit = \"-\", status = \"estimate\", source = \"x\" }\n", "trajectory.kind = 'spiral'"),
     ("[experiment]\nbase = \"missing.toml\"\n", "no such experiment file"),
     ("[model]\nmoment_arm_source = 'spline'\n", "expected one of mujoco, fixed, analytic"),
+    ("[trajectory]\nkind = { value = \"csv\", unit = \"-\", status = \"estimate\", source = \"x\" }\n"
+     "file = { value = 5, unit = \"-\", status = \"estimate\", source = \"x\" }\n", "expected the trajectory's file name"),
 ]
 
 

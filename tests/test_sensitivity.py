@@ -99,7 +99,9 @@ def test_the_committed_sensitivity_doc_is_written_only_from_the_full_sweep(tmp_p
     assert len(err) == 1 and err[0].startswith("error: --write: docs/sensitivity.md is the analysis of the full")
     assert doc.read_bytes() == before
     assert main([str(tmp_path / "b")]) == 0
-    assert capsys.readouterr().out.startswith("# Sensitivity")
+    printed = capsys.readouterr().out
+    assert printed.startswith("# Sensitivity")
+    assert "](sensitivity.png)" not in printed and "drawn with --write" in printed  # no link to a figure not drawn
     victim = tmp_path / "victim.txt"
     victim.write_text("mine")
     (tmp_path / "link.md").symlink_to(victim)

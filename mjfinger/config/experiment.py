@@ -235,7 +235,10 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
         if kind in GENERATORS:
             traj = GENERATORS[kind](params)
         elif kind == "csv":
-            csv_path = Path(params.value("trajectory.file"))
+            file_value = params.value("trajectory.file")
+            if not isinstance(file_value, str) or not file_value:
+                raise InputFileError(f"{origin}: trajectory.file = {file_value!r}; expected the trajectory's file name (text)")
+            csv_path = Path(file_value)
             if not csv_path.is_absolute():
                 csv_path = path.parent / csv_path
             traj = read_csv(csv_path, rom_rad=range_of_motion(params))

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -318,8 +319,13 @@ def main(argv=None) -> int:
         return None
 
     def build(args, figure_dir):
+        text = _report(args, None if figure_dir is None else figure_dir / FIGURE)
+        if figure_dir is None:  # printed, not written: no figure exists to link
+            text = re.sub(rf"!\[[^\]]*\]\({re.escape(FIGURE)}\)", f"(the figure {FIGURE} is drawn with --write)", text)
+        return text
+
+    def _report(args, figure):
         plan, rows = load(args)
-        figure = None if figure_dir is None else figure_dir / FIGURE
         if plan.get("mode") in ("sobol", "morris"):
             return salib_report(salib_analyse(plan, rows), plan, figure)
         rows = [r for r in rows if r["status"] == "ok"]
