@@ -162,7 +162,8 @@ def load_run_model(run_dir: Path) -> mujoco.MjModel:
                                 "rerun `mjfinger run`")
             return from_xml
         f = mjb
-        model = mujoco.MjModel.from_binary_path(str(mjb))
+        with mujoco_warnings():  # a damaged file's warning is the error below, not a MUJOCO_LOG.TXT in the user's folder
+            model = mujoco.MjModel.from_binary_path(str(mjb))
     except (ValueError, OSError, UnicodeDecodeError) as exc:
         raise UserError(f"{f}: cannot be loaded ({str(exc).splitlines()[0][:140]})") from None
     if from_xml is not None:  # the exact model is used; the readable one must be the same model
