@@ -333,7 +333,8 @@ def cmd_export(args: argparse.Namespace) -> int:
           f"{100 * tools['inverse_dynamics_vs_run_relative']:.2g}% of the run's moments"
           f"{' (with the fingertip load)' if tools['external_loads'] else ''}; StaticOptimization forces >= "
           f"{tools['static_optimization_min_force_N']:.2g} N, within {tools['static_optimization_vs_plain_qp_max_N']:.2g} N "
-          "of mjfinger's solution of the same plain problem")
+          "of mjfinger's solution of the same plain problem (SO has no extensor mechanism, eq. 14: not the run's forces"
+          + (f"; its optimizer failed at {n} frame(s))" if (n := tools["static_optimization_failed_frames"]) else ")"))
     for what, value in (("run's frames", worst), ("range of motion", grid[g_t])):
         if value > OPENSIM_TOL_MM:
             t_ = worst_t if what == "run's frames" else g_t

@@ -162,7 +162,7 @@ def test_the_plain_solve_is_the_optimum_of_its_problem(exponent):
     bounds (to 1e-8: Clarabel's tolerances are 1e-10 and 1e-11)."""
     from scipy.optimize import minimize
 
-    from mjfinger.output.opensim_export import plain_static_optimisation
+    from mjfinger.dynamics.conic import plain_static_optimisation
 
     rng = np.random.default_rng(3)
     W = rng.normal(0, 0.008, size=(3, 11, 4))
@@ -273,14 +273,19 @@ def test_the_evidence_routes_export_with_the_same_moment_arms(tmp_path):
 
 
 def test_a_lesioned_run_exports_its_rerouted_path_and_lost_muscle(tmp_path):
-    """A run with FDS transferred onto RI's route and LU lost: the .osim's FDS path runs
-    through RI's sites and matches MuJoCo's moment arms (0.3 mm, the export's bound), LU's
-    actuator cannot pull (max_control 0), and StaticOptimization - which then leaves LU at
-    0 - agrees with mjfinger's plain solve without LU to 1e-3 N."""
+    """A run with FDS transferred along RI's whole path (model.transfer_route =
+    recipient_path) and LU lost: the .osim's FDS path runs through RI's sites and matches
+    MuJoCo's moment arms (0.3 mm, the export's bound), LU's actuator cannot pull
+    (max_control 0), and StaticOptimization - which then leaves LU at 0 - agrees with
+    mjfinger's plain solve without LU to 1e-3 N. (The default route, from FDS's own origin,
+    shares RI's wrap cylinders from another side: one cylinder's quadrant serves both
+    paths, and the export's arms differ by up to 0.14 mm - within its bound, but SO then
+    solves a slightly other problem.)"""
     from mjfinger.output.opensim_export import export_opensim
 
     run = tmp_path / "lesion"
-    exp = load_experiment("pinch", {"model.transfer": "FDS:RI", "model.lost": "LU", "trajectory.duration_s": "0.2"})
+    exp = load_experiment("pinch", {"model.transfer": "FDS:RI", "model.lost": "LU", "trajectory.duration_s": "0.2",
+                                    "model.transfer_route": "recipient_path"})
     write_results(run_pipeline(exp), run, video=False, figures=False)
     out, report = export_opensim(run)
     osim_text = (out / "index_finger.osim").read_text()

@@ -25,8 +25,9 @@ Writes RUN_DIR/opensim/:
 - external_loads.xml and external_loads.mot - the fingertip load (an ExternalForce on
   the distal body, force and point in ground), when the run has one.
 - setup_id.xml (InverseDynamicsTool) and setup_so.xml (AnalyzeTool with StaticOptimization,
-  activation exponent 2, or 3 for solver.cost = activation3): each runs as is (`opensim-cmd
-  run-tool setup_id.xml`), paths relative to the folder, results in id_results/ and so_results/.
+  activation exponent 2, or 3 for solver.cost = activation3): each runs as is from the folder
+  (osim.InverseDynamicsTool("setup_id.xml").run()), results in id_results/ and so_results/.
+  SO solves the plain problem (no extensor mechanism: OpenSim has no eq. 14).
 
 The .osim file is written directly (no OpenSim installation is needed to export). With
 the OpenSim Python package installed, the export reads the file back and measures its
@@ -41,8 +42,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import sys
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -52,17 +51,17 @@ import numpy as np
 from mjfinger import JOINTS, MUSCLES, TENDONS
 from mjfinger.config.experiment import run_parameters
 from mjfinger.core.errors import UserError
-from mjfinger.dynamics.conic import plain_static_optimisation
 from mjfinger.dynamics.criteria import CRITERIA
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.replay import external_loads_of
 from mjfinger.io.external_loads import read_external_loads
 from mjfinger.io.frames import check_run_folder, column_block, read_run_frames
-from mjfinger.io.outdir import read_json, record_written, refuse_foreign, write_file_atomic
+from mjfinger.io.outdir import read_json, refuse_foreign, write_file_atomic
 from mjfinger.io.trajectory import Trajectory, euler_consistent_derivatives
 from mjfinger.model.contact import PlateFixture, external_load_in_world
 from mjfinger.model.finger import Finger, load_run_model
 from mjfinger.model.lesions import lesion_of
+from mjfinger.output.opensim_tools import ROM_GRID_POINTS, agreement, path_moment_arms, rom_agreement, run_tools
 
 WRAP_LENGTH_M = 0.1  # MuJoCo wraps around an infinite cylinder; OpenSim's has a length: make it long
 CHAIN = ("hand", "mp_link", "proximal", "middle", "distal")  # the bodies of the finger, root first
@@ -277,73 +276,9 @@ def _storage_text(name: str, t: np.ndarray, columns: dict[str, np.ndarray], *, i
     return "\n".join(lines) + "\n"
 
 
-def agreement(om, model: mujoco.MjModel, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> dict:
-    """How the OpenSim model compares with the MuJoCo one at the states (q, v, a) [rad,
-    rad/s, rad/s^2] (T, 4), JOINTS order: the largest differences of tendon length and
-    moment arm [mm] per tendon, and of the inverse dynamics (OpenSim's
-    InverseDynamicsSolver against mj_inverse, no external load) relative to the largest
-    MuJoCo joint moment."""
-    import opensim as osim
-
-
-    finger = Finger(model)
-    state = om.initSystem()
-    cs = om.getCoordinateSet()
-    coords = [cs.get(j) for j in JOINTS]
-    order = [JOINTS.index(cs.get(i).getName()) for i in range(cs.getSize())]  # OpenSim's u order
-    paths = {t: osim.PathActuator.safeDownCast(om.getForceSet().get(t)).getGeometryPath() for t in TENDONS}
-    solver = osim.InverseDynamicsSolver(om)
-    dL = {t: 0.0 for t in TENDONS}
-    dW = {t: 0.0 for t in TENDONS}
-    d = finger.data
-    tau_mj, tau_os = np.zeros((len(q), 4)), np.zeros((len(q), 4))
-    for k in range(len(q)):
-        for c, qj, vj in zip(coords, q[k], v[k]):
-            c.setValue(state, float(qj), False)
-            c.setSpeedValue(state, float(vj))
-        om.realizeVelocity(state)
-        finger.set_posture(q[k])
-        W = -finger.tendon_jacobian()
-        L = d.ten_length[finger.tendon_ids]
-        for i, t in enumerate(TENDONS):
-            dL[t] = max(dL[t], abs(paths[t].getLength(state) - L[i]))
-            for jj, c in enumerate(coords):
-                dW[t] = max(dW[t], abs(paths[t].computeMomentArm(state, c) - W[i, jj]))
-        udot = osim.Vector(4, 0.0)
-        for i, jj in enumerate(order):
-            udot.set(i, float(a[k, jj]))
-        g = solver.solve(state, udot)
-        for i, jj in enumerate(order):
-            tau_os[k, jj] = g.get(i)
-        d.qpos[finger.qadr], d.qvel[finger.dofadr], d.qacc[finger.dofadr] = q[k], v[k], a[k]
-        mujoco.mj_inverse(model, d)
-        tau_mj[k] = d.qfrc_inverse[finger.dofadr]
-    scale = max(float(np.max(np.abs(tau_mj))), 1e-12)
-    return {"frames_checked": len(q),
-            "length_max_difference_mm": {t: 1e3 * v_ for t, v_ in dL.items()},
-            "moment_arm_max_difference_mm": {t: 1e3 * v_ for t, v_ in dW.items()},
-            "inverse_dynamics_max_difference_relative": float(np.max(np.abs(tau_os - tau_mj)) / scale),
-            "note": "OpenSim (this folder's index_finger.osim) against MuJoCo (the run's model.mjb) at the run's frames; "
-                    "inverse dynamics without the fingertip load (gravity and inertia: the skeleton). Where MuJoCo's "
-                    "side site forces a wrap although the straight path misses the cylinder on the other side, "
-                    "OpenSim's quadrant does not, and the two paths differ (seen for UI at strong MP abduction)"}
-
-
 MAX_CHECK_FRAMES = 200  # frames of a run compared (evenly spaced) by export_opensim
-ROM_GRID_POINTS = 7  # per joint: the moment-arm grid over the joint ranges has 7^4 = 2401 postures
 BODY_SEGMENT = {"hand": "metacarpal", "mp_link": "proximal", "proximal": "proximal", "middle": "middle", "distal": "distal"}
 BAND_FEEDERS = ("LU", "UI", "EC", "EI")  # the muscles whose force reaches the bands (eq. 14)
-
-
-def path_moment_arms(model: mujoco.MjModel, q: np.ndarray) -> np.ndarray:
-    """Moment arms W = -dL/dq [m/rad] (T, 11, 4) of the MJCF paths themselves (what a .osim
-    path carries: no LU-on-FDP reading) at the postures q [rad] (T, 4)."""
-    finger = Finger(model)
-    W = np.zeros((len(q), len(TENDONS), 4))
-    for k, qk in enumerate(q):
-        finger.set_posture(qk)
-        W[k] = -finger.tendon_jacobian()
-    return W
 
 
 def optimal_forces(params) -> dict[str, float]:
@@ -416,14 +351,6 @@ def _setup_so_xml(t0: float, t1: float, loads: bool, exponent: float = 2.0) -> s
             "<coordinates_file>kinematics.mot</coordinates_file>"
             "<lowpass_cutoff_frequency_for_coordinates>-1</lowpass_cutoff_frequency_for_coordinates>"
             "</AnalyzeTool>\n</OpenSimDocument>\n")
-
-
-def _read_sto(path: Path) -> tuple[list[str], np.ndarray]:
-    """Column names and rows of an OpenSim .sto/.mot table."""
-    lines = path.read_text().splitlines()
-    k = next(i for i, line in enumerate(lines) if line.strip() == "endheader")
-    names = lines[k + 1].split("\t")
-    return names, np.array([[float(v) for v in line.split("\t")] for line in lines[k + 2:] if line.strip()])
 
 
 def rom_grid(model: mujoco.MjModel, points: int = ROM_GRID_POINTS) -> np.ndarray:
@@ -513,34 +440,6 @@ def lu_coupling(model: mujoco.MjModel, fr: dict, params, frames: np.ndarray) -> 
                     "tendon_forces.sto played through the .osim paths misses F_LU x FDP's moment arm"}
 
 
-def rom_agreement(om, model: mujoco.MjModel, grid: np.ndarray) -> dict:
-    """The largest moment-arm difference [mm] per tendon between OpenSim and MuJoCo over
-    the postures grid [rad] (N, 4), away from the run's frames, and where it is."""
-    import opensim as osim
-
-    finger = Finger(model)
-    state = om.initSystem()
-    cs = om.getCoordinateSet()
-    coords = [cs.get(j) for j in JOINTS]
-    paths = {t: osim.PathActuator.safeDownCast(om.getForceSet().get(t)).getGeometryPath() for t in TENDONS}
-    worst = {t: (0.0, None) for t in TENDONS}
-    for qk in grid:
-        for c, qj in zip(coords, qk):
-            c.setValue(state, float(qj), False)
-        om.realizePosition(state)
-        finger.set_posture(qk)
-        W = -finger.tendon_jacobian()
-        for i, t in enumerate(TENDONS):
-            diff = max(abs(paths[t].computeMomentArm(state, c) - W[i, jj]) for jj, c in enumerate(coords))
-            if diff > worst[t][0]:
-                worst[t] = (diff, qk)
-    return {"postures": len(grid), "points_per_joint": ROM_GRID_POINTS,
-            "moment_arm_max_difference_mm": {t: 1e3 * w for t, (w, _) in worst.items()},
-            "at_posture_deg": {t: None if qk is None else np.round(np.degrees(qk), 1).tolist() for t, (_, qk) in worst.items()},
-            "note": "over a grid spanning every joint's range, not only the run's frames; each WrapCylinder's quadrant "
-                    "faces the centre of the arc MuJoCo's path wraps on it over this grid"}
-
-
 def so_exponent(summary: dict) -> float:
     """StaticOptimization's activation exponent for a run: its criterion's exponent where
     it is a power of the activations (activation3: 3), else 2 (SO's sum of squared
@@ -549,52 +448,3 @@ def so_exponent(summary: dict) -> float:
     crit = CRITERIA.get(name, CRITERIA["paper"])
     return crit.exponent if crit.form == "power" else 2.0
 
-
-def run_tools(out: Path, fr: dict, model: mujoco.MjModel, f_opt: dict[str, float], loads: bool, exponent: float = 2.0,
-              lost: frozenset[str] = frozenset()) -> dict:
-    """OpenSim's own tools on the export as written (setup_id.xml, setup_so.xml), from the
-    export folder: ID against the run's joint moments (frames.csv tau, relative to the
-    largest), and StaticOptimization's forces against mjfinger's solution of the same
-    plain problem (plain_static_optimisation on OpenSim's ID moments and MuJoCo's
-    moment arms at the frames)."""
-    import opensim as osim
-
-    here = os.getcwd()
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        os.chdir(out)  # the setups' paths are relative to the export folder
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)  # OpenSim's tools print a model summary on stdout
-            osim.InverseDynamicsTool("setup_id.xml").run()
-            osim.AnalyzeTool("setup_so.xml").run()
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.chdir(here)
-    for f in sorted((out / "id_results").glob("*")) + sorted((out / "so_results").glob("*")):
-        if f.is_file() and not f.is_symlink():
-            record_written(f)  # OpenSim wrote them for mjfinger: part of the run folder's manifest
-    names, rows = _read_sto(out / "id_results" / "inverse_dynamics.sto")
-    t = fr["t_s"]
-    tau_os = np.column_stack([rows[:, names.index(f"{j}_moment")] for j in JOINTS])
-    tau_run = column_block(fr, "tau")
-    scale = max(float(np.max(np.abs(tau_run))), 1e-12)
-    id_rel = float(np.max(np.abs(tau_os - tau_run[: len(tau_os)])) / scale)
-    names, rows = _read_sto(out / "so_results" / "mjfinger_so_StaticOptimization_force.sto")
-    F_so = np.column_stack([rows[:, names.index(tn)] for tn in TENDONS])
-    W = path_moment_arms(model, np.radians(column_block(fr, "q_deg"))[: len(F_so)])
-    # the moments SO balanced (its accelerations come from its own spline of the motion)
-    tau_so = np.einsum("tij,ti->tj", W, F_so)
-    pull, F_qp = [i for i, tn in enumerate(TENDONS) if tn not in lost], np.zeros_like(F_so)  # the actuators SO may use
-    F_qp[:, pull] = plain_static_optimisation(W[:, pull], tau_so, np.array([f_opt[TENDONS[i]] for i in pull]), exponent)
-    return {"frames": len(F_so), "inverse_dynamics_vs_run_relative": id_rel, "external_loads": loads, "activation_exponent": exponent,
-            "static_optimization_min_force_N": float(F_so.min()),
-            "static_optimization_moments_vs_id_max_Nm": float(np.max(np.abs(tau_so - tau_os[: len(F_so)]))),
-            "static_optimization_vs_plain_qp_max_N": float(np.max(np.abs(F_so - F_qp))),
-            "time_span_s": [float(t[0]), float(t[-1])],
-            "note": "OpenSim's InverseDynamicsTool (its spline derivatives of kinematics.mot, the exported load) "
-                    "against frames.csv's moments (Euler-consistent derivatives); StaticOptimization (sum of activations to "
-                    "activation_exponent, controls 0..1) against mjfinger's Clarabel solution of that plain problem for the moments "
-                    "SO balanced (within static_optimization_moments_vs_id_max_Nm of the ID tool's) - not "
-                    "mjfinger's own problem, which adds the extensor mechanism of eq. (14)"}
