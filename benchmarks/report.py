@@ -1,4 +1,4 @@
-"""The current figures of benchmarks/README.md and README.md's speed paragraph, from the
+"""The current figures of benchmarks/README.md and its speed paragraph, from the
 newest dated JSON of each benchmark.
 
     python benchmarks/report.py [--write]
@@ -9,7 +9,7 @@ sweep-<date>.json (bench_sweep.py), peers-<date>.json (bench_peers.py), threads-
 the tables, each headed by the JSON it came from, the speed targets against their
 measurements, and the README's paragraph; --write puts the tables between the
 `<!-- bench:current -->` markers of benchmarks/README.md and the paragraph between the
-`<!-- bench:readme -->` markers of README.md. No figure is typed in by hand
+`<!-- bench:readme -->` markers of benchmarks/README.md. No figure is typed in by hand
 (tests/test_benchmark_report.py checks that both files hold what this prints).
 """
 
@@ -22,7 +22,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 MARK = "<!-- bench:current -->"
 README_MARK = "<!-- bench:readme -->"
-README = HERE.parent / "README.md"
+README = HERE / "README.md"  # the speed paragraph sits in benchmarks/README.md too (the top README points here)
 
 
 def dated_json(kind: str, when: datetime.datetime | None = None) -> Path:
@@ -238,7 +238,7 @@ def readme_paragraph() -> str:
     bytes_memory = m["MB_per_10k_frames"]["in memory"] * 2**20 / 1e4
     text = (
         "Measured on the 2-core development machine, one process, figures from dated JSON "
-        "(benchmarks/README.md's current tables and this paragraph are generated from the same files by "
+        "(this file's current tables and this paragraph are generated from the same files by "
         "`python benchmarks/report.py --write`; this machine's speed varies with the day and its load, so only "
         f"ratios within one run are compared). From `mjfinger bench` (benchmarks/{names['results']}, "
         f"`python benchmarks/bench_pipeline.py`): inverse dynamics with the spatial moment arms "
@@ -303,8 +303,8 @@ def _put(path: Path, mark: str, text: str) -> bool:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python benchmarks/report.py", description=__doc__.splitlines()[0])
-    ap.add_argument("--write", action="store_true", help="write the tables into benchmarks/README.md and the "
-                                                         "speed paragraph into README.md")
+    ap.add_argument("--write", action="store_true", help="write the tables and the speed paragraph "
+                                                         "into benchmarks/README.md")
     args = ap.parse_args(argv)
     text, paragraph = tables(), readme_paragraph()
     if not args.write:

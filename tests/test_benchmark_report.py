@@ -29,7 +29,7 @@ def test_benchmarks_readme_holds_the_generated_tables():
 
 def test_readme_speed_paragraph_is_the_generated_one():
     report = _report()
-    text = _between(REPO / "README.md", report.README_MARK)
+    text = _between(REPO / "benchmarks" / "README.md", report.README_MARK)
     assert text == report.readme_paragraph().strip(), "run: python benchmarks/report.py --write"
     assert "benchmarks/peers-" in text and "benchmarks/sweep-" in text  # each figure names its JSON
 
