@@ -48,6 +48,9 @@ TENDON_WIDTH_M = 0.0011  # drawn radius of a tendon carrying force (the model's 
 ARROW_M_PER_N = 0.03  # tip-force arrow length per newton of the largest force, at most 3 cm
 ARROW_RADIUS_M = 0.0018  # drawn radius of the load arrow
 ARROW_RGBA = (0.05, 0.75, 0.15, 1.0)
+TRIAD_ORIGIN_M = np.array([0.0, 0.0, -0.045])  # below the MP joint (the world origin), clear of the finger
+TRIAD_LENGTH_M = 0.015
+TRIAD_RGBA = ((0.85, 0.15, 0.1, 1.0), (0.1, 0.65, 0.2, 1.0), (0.15, 0.3, 0.9, 1.0))
 DISC_RGBA = (0.55, 0.7, 0.9, 0.22)  # faint: the load arrow inside it stays visible (it is drawn first, opaque)
 
 
@@ -255,6 +258,8 @@ def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.nda
             if np.linalg.norm(f) > 1e-6:  # the force on the finger, arriving where it enters the pad
                 end = d.geom_xpos[pad] - model.geom_size[pad][0] * f / np.linalg.norm(f)
                 _add_arrow(renderer.scene, end - f * arrow_scale, end, ARROW_RGBA)
+            for axis in range(3):  # the world axes triad (docs/interface.md: z up, y radial, x the way the hand points)
+                _add_arrow(renderer.scene, TRIAD_ORIGIN_M, TRIAD_ORIGIN_M + TRIAD_LENGTH_M * np.eye(3)[axis], TRIAD_RGBA[axis])
             if disc:
                 zd = d.xmat[distal].reshape(3, 3)[:, 2]
                 xd = d.xmat[distal].reshape(3, 3)[:, 0]
@@ -270,6 +275,8 @@ def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.nda
             if disc:
                 note += "; disc reconstructed (the paper's Fig. 4 was lost)"
             draw.text((10, HEIGHT - 20), note, fill=(60, 60, 60))
+            draw.text((10, HEIGHT - 34), "triad: world x red (the way the hand points), y green (radial), z blue (up)",
+                      fill=(60, 60, 60))
             _colour_bar(img, F_ref)
             if tick is not None:
                 tick()
