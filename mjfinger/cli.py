@@ -74,6 +74,8 @@ def parse_posture(text: str, option: str = "--posture") -> np.ndarray:
 # moment-arms
 # ----------------------------------------------------------------------------
 def cmd_moment_arms(args: argparse.Namespace) -> int:
+    """`mjfinger moment-arms`: print the tendon excursions and moment arms [mm] at --posture (a table, or one JSON object
+    with --json); returns the exit status 0."""
     report = api.moment_arm_report(parse_posture(args.posture), args.source, args.moment_arm_data)
     if args.json:
         print(json.dumps(report, indent=2))
@@ -92,6 +94,9 @@ def cmd_moment_arms(args: argparse.Namespace) -> int:
 # fit-tendons
 # ----------------------------------------------------------------------------
 def cmd_fit_tendons(args: argparse.Namespace) -> int:
+    """`mjfinger fit-tendons`: refit the MJCF tendon routing to the excursion model and rewrite models/ (or, --check, only
+    measure the routes), printing the fit report as JSON; returns 0, or EXIT_NOT_OBTAINED (3) where the routes miss the
+    documented tolerance or the anatomy target."""
     params = load_defaults()
     data = args.moment_arm_data
     derived = data != "table2"  # routes fitted to other arms than Table 2's
@@ -186,6 +191,8 @@ def _say(msg: str) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    """`mjfinger run`: inverse dynamics and tendon forces of an experiment or trajectory, written to --out (frames.csv,
+    summary.json, model.xml, figures, video); returns 0, or EXIT_NOT_OBTAINED (3) when a frame could not be solved."""
     if args.threads is None:
         args.threads = min(usable_cores(), MAX_THREADS)
     if not 1 <= args.threads <= MAX_THREADS:
@@ -228,6 +235,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    """`mjfinger render`: the off-screen video of a run folder (DIR/video.mp4 or --out); returns 0, or EXIT_NOT_OBTAINED (3)
+    when no video could be made (no OpenGL)."""
     run_dir = check_run_folder(Path(args.dir), "render", ("frames.csv", "model.xml"))
     out = render.check_video_path(Path(args.out) if args.out else run_dir / "video.mp4", force=args.force)  # before any work
     summary = read_json(Path(args.summary) if args.summary else run_dir / "summary.json", "summary.json")
@@ -240,6 +249,8 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
+    """`mjfinger replay`: forward simulation of a run driven by its tendon forces, written to the run folder (replay.csv,
+    replay.png, summary.json); returns 0, or EXIT_REPLAY_PAST_BOUND (5) when the angle error passes --max-error-deg."""
     hz = option_number(args.feedback, "--feedback", 0.0, 1e4, "a bandwidth in Hz")
     step = option_number(args.timestep, "--timestep", 0.0, 0.1, "a physics step in seconds")
     bound = option_number(args.max_error_deg, "--max-error-deg", 0.0, 360.0, "an angle error in degrees")
@@ -255,6 +266,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
+    """`mjfinger batch`: run (or resume) a sweep's cases into --out; returns 0, or EXIT_CASES_FAILED (4) when a case failed."""
     counts = run_batch(args.sweep, Path(args.out), jobs=args.jobs, engine=args.engine, scheduler=args.scheduler,
                        samples=args.samples, max_cases=args.max_cases)
     _say(f"batch: {counts['cases']} cases, {counts['ok']} ok, {counts['failed']} failed ({counts['ran']} run now); "
@@ -280,6 +292,8 @@ def parse_direction(text: str) -> np.ndarray | str:
 
 
 def cmd_capability(args: argparse.Namespace) -> int:
+    """`mjfinger capability`: the fingertip forces the finger can produce at --posture (the largest along --direction, else
+    the whole polytope), printed and with --out written to DIR/capability.json (and capability.png); returns 0."""
     posture = parse_posture(args.posture)
     direction = parse_direction(args.direction) if args.direction else None
     out = None
@@ -309,6 +323,8 @@ OPENSIM_TOL_MM = 0.3  # moment-arm agreement the export checks and reports
 
 
 def cmd_export(args: argparse.Namespace) -> int:
+    """`mjfinger export opensim`: write a run folder's OpenSim model, motion and forces (DIR/opensim/, export.json) and print
+    how OpenSim agrees with MuJoCo; returns 0 (disagreements beyond OPENSIM_TOL_MM [mm] are warnings)."""
     out, rep_ = export_opensim(Path(args.dir))
     print(f"wrote {out}: " + ", ".join(rep_["files"]) + ", export.json")
     lu = rep_["lu_coupling"]
@@ -344,6 +360,8 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    """`mjfinger bench`: time the pipeline's stages on the pinch frames and print the figures (text, or --json), with
+    --compare each timing's ratio against an earlier run's; returns 0."""
     old = None
     if args.compare:  # read before the minutes of timing
         old = read_json(Path(args.compare), "benchmark JSON", writer="mjfinger bench --json")
@@ -363,6 +381,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 # ----------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
+    """The `mjfinger` parser: every subcommand and its options, each with `func` set to the cmd_* that runs it."""
     parser = ArgumentParser(prog="mjfinger", description="MuJoCo index finger after Brook et al. (1995).")
     parser.add_argument("--version", action="version", version=f"mjfinger {__version__}")
     parser.add_argument("--debug", action="store_true", help="show Python tracebacks for errors")
@@ -484,6 +503,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the `mjfinger` command on argv (default sys.argv[1:]); returns the exit status: the subcommand's, a user error's
+    (2, after one `error:` line), 130 when interrupted, 1 for an internal error."""
     parser = build_parser()
     argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv), _value_options(parser))
     debug = "--debug" in argv

@@ -148,3 +148,20 @@ def test_no_module_or_function_is_too_big():
                 if n > MAX_FUNCTION_LINES:
                     too_big.append(f"{path.name}:{node.lineno} {node.name}: {n} lines")
     assert not too_big, too_big
+
+
+def test_every_public_definition_has_a_docstring():
+    """The API's readers meet it through its docstrings (help(), an editor's hover): every public top-level function and
+    class, and every public method of a public class, says what it does or returns."""
+    missing = []
+    for path in PACKAGE_DIR.rglob("*.py"):
+        rel = path.relative_to(PACKAGE_DIR)
+        if rel.parts[0] in ("data", "models", "experiments") or "__pycache__" in rel.parts:
+            continue
+        for node in ast.parse(path.read_text()).body:
+            if isinstance(node, (ast.FunctionDef, ast.ClassDef)) and not node.name.startswith("_") and ast.get_docstring(node) is None:
+                missing.append(f"{rel}:{node.lineno} {node.name}")
+            if isinstance(node, ast.ClassDef) and not node.name.startswith("_"):
+                missing += [f"{rel}:{sub.lineno} {node.name}.{sub.name}" for sub in node.body
+                            if isinstance(sub, ast.FunctionDef) and not sub.name.startswith("_") and ast.get_docstring(sub) is None]
+    assert not missing, missing

@@ -36,6 +36,9 @@ T = {t: i for i, t in enumerate(TENDONS)}
 # ----------------------------------------------------------------------------
 @dataclasses.dataclass
 class Experiment:
+    """What load_experiment returns: the name, the checked parameters and trajectory, and `origin` (the path of the
+    experiment or trajectory file read)."""
+
     name: str
     params: ParameterSet
     trajectory: Trajectory

@@ -39,6 +39,7 @@ class ArgumentParser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
 
     def error(self, message: str):  # argparse's hook for a bad argument
+        """Raise the bad-argument message as a UserError (never returns), with the nearest choice of a mistyped one."""
         choice = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
         if choice:  # name the nearest choice: `mjfinger rn` -> did you mean run?
             options = re.findall(r"'([^']*)'", choice[2])

@@ -133,6 +133,7 @@ class ParameterSet:
 
     @property
     def domains(self) -> dict[str, Domain]:
+        """The physical domains of the keys experiment files define, a copy: key -> (lo, hi, unit, why)."""
         return dict(self._domains)
 
     def domain_of(self, key: str, p: Param | None = None) -> tuple[float, float] | None:
@@ -178,6 +179,7 @@ class ParameterSet:
             raise ParameterError(self._unknown_message(key, "parameter")) from None
 
     def keys(self) -> list[str]:
+        """Every parameter's dotted key, in the set's order."""
         return list(self._params)
 
     def value(self, key: str) -> Any:
@@ -194,6 +196,7 @@ class ParameterSet:
         return {k[n:]: p for k, p in self._params.items() if k.startswith(prefix + ".")}
 
     def summary(self) -> dict[str, dict[str, Any]]:
+        """summary.json's "parameters": key -> Param.summary() (value, unit, source, status), sorted by key."""
         return {k: p.summary() for k, p in sorted(self._params.items())}
 
     def _unknown_message(self, key: str, what: str) -> str:

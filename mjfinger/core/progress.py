@@ -31,6 +31,7 @@ class StageProgress:
             print(f"{stage}: {self.total} {unit}s ...", file=self.stream, flush=True)
 
     def update(self, n: int = 1) -> None:
+        """Count n more units done (the bar, on a terminal, moves on)."""
         self.count += n
         if self.bar is not None:
             self.bar.update(n)
@@ -40,6 +41,7 @@ class StageProgress:
         self.update(k - self.count)
 
     def close(self) -> None:
+        """End the stage: close the bar, or (not a terminal) print its count and time [s]; a second call does nothing."""
         if self.bar is not None:
             self.bar.close()
             self.bar = None

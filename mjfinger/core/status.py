@@ -21,6 +21,7 @@ class FrameStatus(enum.StrEnum):
 
     @property
     def message(self) -> str:
+        """What the status means, one sentence for a reader."""
         return _MESSAGES[self]
 
     @property

@@ -34,6 +34,8 @@ class ActiveSetTable:
 
     @classmethod
     def shared(cls, key: str, nw: int, m: int, *, fresh: bool = False) -> ActiveSetTable:
+        """The process's table for the constant matrices `key`, made empty (sizes nw, m) if there is none or `fresh` is given;
+        the TABLES most recently used are kept."""
         with cls._shared_lock:
             table = None if fresh else cls._shared.get(key)
             if table is None:

@@ -119,6 +119,7 @@ def model_binary(model: mujoco.MjModel) -> bytes:
 
 
 def saved_xml(model: mujoco.MjModel) -> str:
+    """The model as MJCF text (mj_saveLastXML: the last XML loaded, with the model's current values), via a temporary file."""
     fd, name = tempfile.mkstemp(suffix=".xml")
     os.close(fd)
     path = Path(name)

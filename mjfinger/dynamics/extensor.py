@@ -78,6 +78,8 @@ class ExtensorMechanism:
 
     @classmethod
     def from_params(cls, params: ParameterSet) -> ExtensorMechanism:
+        """The mechanism of a parameter set (PCSAs, chi, K, the alpha bounds and priors, stress and activation bounds [SI]),
+        with its lesion's lost muscles and transfer roles."""
         max_stress = params.value("solver.max_stress_Pa")
         lesion = lesion_of(params)
         roles = lesion.roles
@@ -186,6 +188,7 @@ class TendonForces:
         return len(self.F)
 
     def frame(self, k: int, mech: ExtensorMechanism) -> FrameSolution:
+        """Frame k as a FrameSolution, its cost eq. (17)'s under `mech` (mech.muscle_cost) [N^2]."""
         return FrameSolution(self.F[k], dict(zip(ALPHAS, self.alpha[k].tolist())), self.reserve[k],
                              float(mech.muscle_cost(self.F[k])), self.status[k])
 

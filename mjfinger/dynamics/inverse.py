@@ -65,6 +65,7 @@ class MotionRecord:
     digest: str = ""  # what the record depends on (mjfinger.dynamics.pipeline._RunSetup.motion); "" if not computed
 
     def nbytes(self) -> int:
+        """Memory held by the record's arrays [bytes], the reactions' path record included."""
         arrays = [self.qfrc_inverse, self.passive, self.ten_length, self.ten_J, self.point, self.point_J, self.point_Jr]
         if self.paths is not None:
             arrays += [self.paths.obj, self.paths.pts, self.paths.num, self.paths.acc, self.paths.pulls]

@@ -106,6 +106,8 @@ class MuscleArchitecture:
         return l, Ldot / np.maximum(MINVAL, self.L0 * self.vmax)
 
     def force_length(self, l: np.ndarray) -> np.ndarray:
+        """MuJoCo's active force-length curve FL [-] at normalised fibre lengths l [L0] (any shape): 1 at l = 1, 0 outside
+        [lmin, lmax]."""
         lmin, lmax = self.lmin, self.lmax
         a, b = 0.5 * (lmin + 1), 0.5 * (1 + lmax)
         x1 = (l - lmin) / max(MINVAL, a - lmin)
@@ -116,11 +118,15 @@ class MuscleArchitecture:
         return np.where((l < lmin) | (l > lmax), 0.0, out)
 
     def force_velocity(self, v: np.ndarray) -> np.ndarray:
+        """MuJoCo's force-velocity curve FV [-] at normalised velocities v [L0 vmax] (lengthening > 0): 0 at v <= -1, 1 at v = 0,
+        fvmax from v = fvmax - 1 on."""
         y = self.fvmax - 1
         return np.select([v <= -1, v <= 0, v <= y], [0.0, (v + 1) ** 2, self.fvmax - (y - v) ** 2 / max(MINVAL, y)],
                          self.fvmax)
 
     def passive(self, l: np.ndarray) -> np.ndarray:
+        """MuJoCo's passive force-length curve FP [-] (a fraction of F0) at normalised fibre lengths l [L0]: 0 up to l = 1,
+        fpmax / 2 at (1 + lmax) / 2, linear beyond."""
         b = 0.5 * (1 + self.lmax)
         x_lo, x_hi = (l - 1) / max(MINVAL, b - 1), (l - b) / max(MINVAL, b - 1)
         return np.select([l <= 1, l <= b], [0.0, self.fpmax * 0.5 * x_lo * x_lo], self.fpmax * (0.5 + x_hi))

@@ -24,6 +24,9 @@ class PaperSLSQP:
         self._w[MUSCLE_TENDON_COLUMNS] = CRITERIA["paper"].muscle_weights(mech)
 
     def solve(self, W: np.ndarray, tau: np.ndarray, eps_RB: float, eps_UB: float, *, x0: np.ndarray | None = None) -> FrameSolution:
+        """One frame the paper's way: moment arms W [m/rad] (11, 4), joint moments tau [N m] (4,), band strains eps_RB, eps_UB
+        [m], started at x0 (F (11,) then the 3 alphas; default 1 N and the priors) -> FrameSolution, status 'failed' where
+        SLSQP does not converge onto the constraints."""
         mech, w = self.mech, self._w
         prior = np.array([mech.alpha_prior[a] for a in ALPHAS])
 

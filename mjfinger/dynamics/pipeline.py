@@ -42,6 +42,9 @@ from mjfinger.model.readings import band_epsilons, compose_moment_arms, moment_a
 
 @dataclasses.dataclass
 class RunResult:
+    """One chunk of a run (iter_pipeline) or the whole of it: kinematics, inverse dynamics, moment arms, tendon forces,
+    alphas, reserves and joint reactions of its T frames."""
+
     experiment: Experiment
     kin: Kinematics
     inverse: InverseResult

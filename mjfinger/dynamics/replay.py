@@ -52,6 +52,9 @@ T = TENDON_INDEX  # short name for the many index expressions below
 
 @dataclasses.dataclass
 class ReplayResult:
+    """A forward replay of a run: times t [s] (T,), replayed and prescribed postures and fingertip forces, the feedback
+    moments, and `metrics` (summary.json "replay")."""
+
     t: np.ndarray
     q: np.ndarray  # replayed [rad] (T, 4)
     q_ref: np.ndarray  # prescribed [rad] (T, 4)

@@ -239,6 +239,9 @@ def fit_angles(joint: str, rom: dict[str, tuple[float, float]], n: int = 49) -> 
 
 @dataclasses.dataclass
 class FitResult:
+    """One crossing's fit: the fitted Crossing, its moment-arm (w) and excursion (e) errors against the target, RMS and max
+    [mm], and the starts tried."""
+
     crossing: Crossing
     w_rms_mm: float
     w_max_mm: float
@@ -503,6 +506,7 @@ def _join_bounds(name: str, final: dict[str, Crossing], lengths: dict[str, float
 
 
 def progress(msg: str) -> None:
+    """Print a progress line of the fit on stderr, flushed."""
     print(msg, file=sys.stderr, flush=True)
 
 

@@ -32,6 +32,7 @@ class Target:
     arm: Callable[[np.ndarray], np.ndarray] | None = None
 
     def moment_arm(self, phi: np.ndarray) -> np.ndarray:
+        """W [m/rad] (n,) at angles phi [rad] (n,): from `arm` where given, else from `fn`."""
         return self.arm(phi) if self.arm is not None else self.fn(phi)[1]
 
 

@@ -55,6 +55,7 @@ def _pid_alive(pid: int) -> bool:
 
 
 def written_by_mjfinger(folder: Path) -> bool:
+    """Whether `folder` holds mjfinger's marker file (MARKER), a plain file and not a link."""
     return (Path(folder) / MARKER).is_file() and not (Path(folder) / MARKER).is_symlink()
 
 

@@ -54,6 +54,7 @@ class Trajectory:
 
     @property
     def dt(self) -> float:
+        """The frame interval [s], t[1] - t[0]."""
         return float(self.t[1] - self.t[0])
 
     def __len__(self) -> int:

@@ -104,6 +104,7 @@ class FingertipLoad:
 
     @property
     def active(self) -> bool:
+        """Whether there is a load: a plate fixture or a prescribed force."""
         return self.fixture is not None or self.prescribed is not None
 
     def evaluate(self, frame: int) -> tuple[np.ndarray, np.ndarray, float]:

@@ -94,6 +94,8 @@ class ExcursionModel:
 
     @classmethod
     def from_params(cls, params: ParameterSet) -> ExcursionModel:
+        """The model of a parameter set: the excursion.* coefficients [SI], beta_RB, beta_UB, model.hood_excursion and
+        model.lu_origin."""
         coef: dict[str, dict[str, float]] = {}
         for key, p in params.group("excursion").items():
             tendon, name = key.split(".")

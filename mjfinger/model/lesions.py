@@ -55,6 +55,7 @@ class Lesion:
 
     @property
     def roles(self) -> np.ndarray | None:
+        """The transfers' permutation (11,) int: role column r is played by tendon roles[r]; None without a transfer."""
         if not self.transfers:
             return None
         perm = np.arange(len(TENDONS))
@@ -64,6 +65,7 @@ class Lesion:
 
     @property
     def intact(self) -> bool:
+        """Whether no muscle is lost and none transferred."""
         return not self.lost and not self.transfers
 
     def describe(self) -> str:

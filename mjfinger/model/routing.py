@@ -110,6 +110,7 @@ AXIAL = {
 
 
 def crossing_joint(name: str) -> str:
+    """The joint of a crossing name 'TENDON.joint' ('FDP.mp_flex' -> 'mp_flex')."""
     return name.split(".", 1)[1]
 
 
@@ -133,6 +134,7 @@ class Wrap:
     side: tuple[float, float]
 
     def to_json(self) -> dict[str, Any]:
+        """The wrap as routing.json holds it: body, center [m], radius [m], side [m]."""
         return {"body": self.body, "center": list(self.center), "radius": self.radius, "side": list(self.side)}
 
 
@@ -150,9 +152,11 @@ class Crossing:
 
     @property
     def joint(self) -> str:
+        """The joint the crossing spans (the second part of its name)."""
         return crossing_joint(self.name)
 
     def to_json(self) -> dict[str, Any]:
+        """The crossing as routing.json holds it: joint, P, D [m], axial [m], wrap, note (the name is its key)."""
         return {
             "joint": self.joint, "P": list(self.P), "D": list(self.D), "axial": self.axial,
             "wrap": self.wrap.to_json() if self.wrap else None, "note": self.note,
@@ -160,6 +164,7 @@ class Crossing:
 
     @classmethod
     def from_json(cls, name: str, d: dict[str, Any]) -> Crossing:
+        """The crossing `name` from its routing.json entry d (the form to_json writes)."""
         w = d.get("wrap")
         return cls(
             name=name, P=tuple(d["P"]), D=tuple(d["D"]), axial=float(d["axial"]),
@@ -178,6 +183,8 @@ def plane_to_body(joint: str, uv: tuple[float, float], axial: float, centre: np.
 
 def save_routing(crossings: dict[str, Crossing], report: dict[str, Any], path: Path = ROUTING_FILE,
                  order: str = "adduction_first") -> None:
+    """Write the routing file at `path` atomically: the crossings, the MP hinge order and the tendons' paths under it, and
+    the fit report."""
     data = {
         "comment": "Tendon routing fitted by `mjfinger fit-tendons` (mjfinger/fitting/fit.py); metres, joint-plane coordinates (see mjfinger/model/routing.py).",
         "mp_hinge_order": order,
@@ -189,5 +196,6 @@ def save_routing(crossings: dict[str, Crossing], report: dict[str, Any], path: P
 
 
 def load_routing(path: Path = ROUTING_FILE) -> dict[str, Crossing]:
+    """The crossings of a routing file (default models/routing.json): name -> Crossing."""
     data = json.loads(Path(path).read_text())
     return {n: Crossing.from_json(n, d) for n, d in data["crossings"].items()}

@@ -55,6 +55,7 @@ def segment_scales(params) -> dict[str, tuple[float, float]]:
 
 
 def is_scaled(params) -> bool:
+    """Whether any segment's or the hand's scale differs from 1: the finger of `params` is not the built model's."""
     return any(abs(a - 1.0) > 1e-12 or abs(t - 1.0) > 1e-12 for a, t in segment_scales(params).values())
 
 

@@ -68,6 +68,7 @@ class RunTotals:
         self.first_failed: dict | None = None  # {frame, t_s, status} of the first unsolved frame
 
     def add(self, res: RunResult) -> None:
+        """Add a chunk's frames: status counts, seconds, residuals, peak and mean forces, activations and excitations."""
         if self.first_failed is None:
             bad = [i for i, s_ in enumerate(res.status) if s_ not in SOLVED]
             if bad:

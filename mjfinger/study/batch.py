@@ -21,16 +21,14 @@ Sweep file (TOML):
 
 `uncertainty` samples every parameter of the target whose status is `estimate` or
 `calibrated` and which has a numeric `range`, uniformly within it - except those the
-[set] table fixes. A key both swept in [grid] or [random] and fixed in [set] is an
-error.
+[set] table fixes. A key both swept in [grid] or [random] and fixed in [set] is an error.
 
 Each case is a complete run folder DIR/caseNNNN (written atomically by
 mjfinger.config.experiment); a case whose folder holds all the batch reads back from it
 (summary.json, findings.json, frames.csv unless outputs = "summary", each complete) is done
 and skipped on a rerun, anything else (interrupted, failed, damaged) is run again. DIR/cases.csv has one
 row per case: case, each swept key, status, peak_F_<tendon>_N, the findings of the
-target's experiment (1 holds / 0 fails) and the error of a failed case.
-"""
+target's experiment (1 holds / 0 fails) and the error of a failed case."""
 
 from __future__ import annotations
 
@@ -285,6 +283,7 @@ class Progress:
         self.start, self.done, self.total, self.new = time.perf_counter(), done, total, 0
 
     def update(self, ok: bool, label: str):
+        """Count one case done (ok or failed) with its label: in the bar's postfix, or one line on stderr."""
         self.done += 1
         self.new += 1
         self.failed += 0 if ok else 1
@@ -298,6 +297,7 @@ class Progress:
               file=sys.stderr, flush=True)
 
     def close(self):
+        """Close the bar."""
         self.bar.close()
 
 

@@ -184,6 +184,8 @@ def _bare_rollout_s(m: mujoco.MjModel, d: mujoco.MjData, controls: np.ndarray) -
 
 
 def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
+    """Time every stage on the built-in pinch (module doc): the figures of `mjfinger bench --json` (rates [frames/s],
+    real-time factors, times [s] and [ms], targets, the machine). SLSQP runs on every slsqp_every-th frame; log: progress."""
     exp = load_experiment("pinch")
     params = exp.params
     kin = euler_consistent_derivatives(exp.trajectory)
@@ -299,6 +301,7 @@ def run_bench(*, slsqp_every: int = 8, log=lambda s: None) -> dict:
 
 
 def main_text(r: dict) -> str:
+    """The text `mjfinger bench` prints: a line per figure of run_bench's result r, with its target."""
     lines = [f"mjfinger bench on {r['frames']} pinch frames (one process)"]
     lines.append(f"  inverse dynamics + moment arms  {r['id_frames_per_s']:10.0f} frames/s")
     lines.append(f"  tendon forces, as run solves    {r['so_osqp_frames_per_s']:10.0f} frames/s   "
@@ -368,6 +371,7 @@ def compare(now: dict, old: dict) -> list[tuple[str, float, float, float]]:
 
 
 def compare_text(rows: list[tuple[str, float, float, float]], old_name: str) -> str:
+    """The --compare text: each figure's old -> new value and speed ratio (the rows of `compare`), SLOWER below 0.9."""
     lines = [f"against {old_name} (speed ratio: > 1 faster, < 1 slower):"]
     for k, o, v, r in rows:
         flag = "   SLOWER" if r < 0.9 else ""

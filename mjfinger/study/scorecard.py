@@ -322,6 +322,8 @@ def _evidence_flips(results: dict) -> list[str]:
 
 
 def markdown(report: dict, results: dict, figure: Path | None) -> str:
+    """docs/reproduction.md's markdown from the study's report and per-reading results (build); `figure`: the margins
+    figure to link, or None."""
     names = list(results)
     n_f = len(FINDINGS)
     L = [

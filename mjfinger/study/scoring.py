@@ -111,14 +111,17 @@ def evaluate(overrides: dict[str, str], frames_out: dict | None = None) -> dict[
 
 
 def held(r: tuple[Verdict | None, str]) -> bool:
+    """Whether a finding's result (verdict or None, mechanism) holds: it has a verdict, and the verdict holds."""
     return r[0] is not None and r[0].holds
 
 
 def margin_of(r) -> float:
+    """The relative margin of a finding's result (verdict, mechanism); -inf where the solve failed (no verdict)."""
     return float("-inf") if r[0] is None else r[0].margin
 
 
 def count_held(result: dict, keys=None) -> int:
+    """How many findings hold in `result` (finding key -> (verdict, mechanism)), of `keys` or of all."""
     return sum(held(result[f.key]) for f in FINDINGS if keys is None or f.key in keys)
 
 

@@ -89,6 +89,8 @@ def _outside_domain(key: str, value: float) -> str | None:
 
 
 def analyse(plan: dict, rows: list[dict]) -> dict:
+    """The rank-correlation screen of a batch: Spearman's rho (keys, outputs) of every swept key against every output (peak
+    tendon forces [N], finding verdicts), and each finding's hold rate in the lower and upper half of each key's range."""
     keys = plan["keys"]
     X = {k: np.array([float(r[k]) for r in rows]) for k in keys}
     outputs = {f"peak_F_{t}_N": np.array([float(r[f"peak_F_{t}_N"]) for r in rows]) for t in TENDONS}

@@ -37,12 +37,14 @@ def _forces(fr: dict) -> np.ndarray:
 
 # --- anatomy the paper names -------------------------------------------------------------
 def ec_not_adductor(fr):
+    """disc_ec_not_adductor's check: EC's MP adduction moment arm [mm] <= 0 over the whole disc rotation."""
     arm = 1e3 * _arm(fr, "EC", "mp_add")
     return Verdict(f"EC's MP adduction moment arm {arm.min():.2f} to {arm.max():.2f} mm over the rotation (+ adducts)",
                    (_cond("largest EC adduction arm", float(arm.max()), "<=", 0.0, "mm", floor=1.0),))
 
 
 def fdp_adduction(fr):
+    """disc_fdp_adduction's check: FDP's mean MP adduction moment >= 10% of what the adducting tendons make."""
     m = phase_masks(fr)["all"]
     moment = fr["W_m"][:, :, JOINTS.index("mp_add")] * _forces(fr)  # [N m] (frames, 11)
     fdp = mean_over(moment[:, TENDON_INDEX["FDP"]], m)
@@ -55,6 +57,7 @@ def fdp_adduction(fr):
 
 
 def fdp_adduction_mechanism(fr):
+    """disc_fdp_adduction's mechanism: every muscle's mean MP adduction moment [N mm]."""
     m = phase_masks(fr)["all"]
     moment = fr["W_m"][:, :, JOINTS.index("mp_add")] * _forces(fr)
     parts = {t: 1e3 * mean_over(moment[:, TENDON_INDEX[t]], m) for t in MUSCLES}
@@ -64,6 +67,7 @@ def fdp_adduction_mechanism(fr):
 
 # --- the extensor slip's force -----------------------------------------------------------------
 def es_largest(fr):
+    """es_largest's check: the peak ES force [N] at least the peak of every other tendon."""
     peaks = {t: float(np.max(force(fr, t))) for t in TENDONS}
     other = max((t for t in TENDONS if t != "ES"), key=peaks.get)
     ratio = peaks["ES"] / peaks[other] if peaks[other] > 0 else float("inf")
@@ -72,6 +76,7 @@ def es_largest(fr):
 
 
 def es_largest_mechanism(fr):
+    """es_largest's mechanism: when ES and the largest other tendon peak [ms], and the PIP moment [N mm] at each."""
     k = int(np.argmax(force(fr, "ES")))
     other = max((t for t in TENDONS if t != "ES"), key=lambda t: float(np.max(force(fr, t))))
     j = int(np.argmax(force(fr, other)))
@@ -80,6 +85,7 @@ def es_largest_mechanism(fr):
 
 
 def es_small_arm(fr):
+    """es_small_arm's check: at the ES peak, ES's PIP moment arm [mm] at most the smaller of FDS's and FDP's."""
     k = int(np.argmax(force(fr, "ES")))
     r = {t: 1e3 * abs(float(_arm(fr, t, "pip")[k])) for t in ("ES", "FDS", "FDP", "RB", "UB")}
     smaller = min(r["FDS"], r["FDP"])
@@ -97,6 +103,8 @@ def _largest_difference(fr) -> tuple[float, float]:
 
 
 def extensors_differ(fr):
+    """extensors_differ's check: max |EC - EI| >= 10% of the larger peak, and at most half of it left with the MP
+    ab/adduction free (the contrast run)."""
     d, ref = _largest_difference(fr["base"])
     d_free, _ = _largest_difference(fr["free_mp_add"])
     left = d_free / d if d > 1e-9 else float("nan")
@@ -107,6 +115,7 @@ def extensors_differ(fr):
 
 
 def extensors_differ_mechanism(fr):
+    """extensors_differ's mechanism: what splits EC and EI with the adduction free (their PCSAs in the cost, their MP arms)."""
     d_free, _ = _largest_difference(fr["free_mp_add"])
     base = fr["base"]
     k = int(np.argmax(np.abs(force(base, "EC") - force(base, "EI"))))
@@ -129,6 +138,7 @@ def _largest_change(fr) -> tuple[float, str, int, float]:
 
 
 def alpha_ui_minor(fr):
+    """alpha_ui_minor's check: with alpha_UI held at 0.333, no muscle force changes by more than MINOR_SHARE of the largest."""
     d, muscle, k, top = _largest_change(fr)
     share = d / top if top > 0 else float("nan")
     return Verdict(f"with alpha_UI held at 0.333 the largest change of a muscle force is {d:.2f} N ({muscle} at t = "
@@ -137,6 +147,7 @@ def alpha_ui_minor(fr):
 
 
 def alpha_ui_minor_mechanism(fr):
+    """alpha_ui_minor's mechanism: the UI force [N] at the largest change, with alpha_UI free and held."""
     d, muscle, k, _ = _largest_change(fr)
     ui, ui_fixed = float(force(fr["base"], "UI")[k]), float(force(fr["alpha_ui_fixed"], "UI")[k])
     return (f"UI carries {ui:.2f} N there at the optimum ({ui_fixed:.2f} N with alpha_UI fixed): UI is not practically "

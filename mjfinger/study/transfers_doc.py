@@ -93,6 +93,8 @@ def _mechanism(params, q, overrides: dict) -> str:
 
 
 def build_report(figure_dir=None) -> str:
+    """docs/transfers.md's markdown: the palsies, the transfers, each muscle lost in turn and the robust set beside Kutch &
+    Valero-Cuevas (2011); with figure_dir, transfers.png drawn there."""
     params = load_defaults()
     label, q_deg = next(iter(POSTURES_DEG.items()))
     q = np.radians(q_deg)

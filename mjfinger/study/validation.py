@@ -73,6 +73,7 @@ def setup(name: str) -> dict:
 
 
 def measurements() -> dict:
+    """mjfinger/data/measurements.toml, parsed: measurement -> its values, source and the text it was read from."""
     return tomllib.loads(resources.files("mjfinger.data").joinpath("measurements.toml").read_text())
 
 
@@ -139,6 +140,8 @@ def _dip_mechanism(F: np.ndarray, prob, f_world: np.ndarray) -> str:
 
 
 def tip_pinch(m: dict) -> Comparison:
+    """Schuind et al. (1992)'s tip pinch as a Comparison: the larger flexor force per newton of pinch [N/N] of a static
+    pinch, held to lie between the criterion's lower bound and the measured maximum."""
     e = m["schuind1992_tip_pinch"]
     st = setup("tip_pinch")
     pinch_N = st["load.pinch_force_kgf"] * KGF_N  # the mean applied pinch force of the measurement
@@ -180,6 +183,8 @@ def _evidence_flexors(runs: dict) -> str:
 
 
 def tapping(m: dict) -> Comparison:
+    """Wu et al. (2008)'s modelled tapping as a Comparison: FDP and FDS force per newton of tip force [N/N] at a static
+    posture, each held to lie within the tolerance of the published ratio."""
     e = m["wu2008_tapping"]
     st = setup("tapping")
     q, tol = _posture(st), st["criterion.tolerance_fraction"]
@@ -208,6 +213,8 @@ def _free_flexion(source: str):
 
 
 def active_motion(m: dict) -> list[Comparison]:
+    """Active unresisted motion, two Comparisons: the peak FDP and FDS forces [N] of free flexion against Schuind et al.'s
+    measured maximum and Kursa et al.'s ranges."""
     e1, e2 = m["schuind1992_active_motion"], m["kursa_active_motion"]
     runs = {s: _free_flexion(s) for s in SOURCES}
     peaks = {s: (float(np.max(r.F[:, T["FDP"]])), float(np.max(r.F[:, T["FDS"]]))) for s, r in runs.items()}
@@ -303,6 +310,7 @@ class PullResult:
 
     @property
     def settled(self) -> bool:
+        """Whether the simulation settled (settle_s finite); else the posture is a root of the balance only."""
         return bool(np.isfinite(self.settle_s))
 
 
@@ -518,6 +526,8 @@ def _implied_parts(implied: dict[str, np.ndarray], st: dict) -> list[str]:
 
 
 def maximal_forces(m: dict) -> Comparison:
+    """Valero-Cuevas et al. (1998)'s maximal fingertip forces as a Comparison: the model's largest palmar, distal and
+    dorsal forces [N]; the measured values were not read, so no verdict."""
     e = m["valero_cuevas1998_max"]
     q = _posture(setup("maximal_forces"))
     model = {}

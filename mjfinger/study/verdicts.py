@@ -24,16 +24,19 @@ class Condition:
 
     @property
     def margin(self) -> float:
+        """The signed margin in `unit` (>= 0: the condition holds); -inf for a value that is not finite."""
         if not np.isfinite(self.value):
             return float("-inf")
         return self.value - self.threshold if self.op == ">=" else self.threshold - self.value
 
     @property
     def relative(self) -> float:
+        """The margin relative to max(|threshold|, floor)."""
         return self.margin / max(abs(self.threshold), self.floor)
 
     @property
     def holds(self) -> bool:
+        """Whether the margin is >= 0."""
         return bool(self.margin >= 0)
 
 
@@ -58,10 +61,12 @@ class Verdict:
 
     @property
     def holds(self) -> bool:
+        """Whether the status is 'holds': every condition holds, none is undefined, nothing is pinned."""
         return self.status == "holds"
 
     @property
     def binding(self) -> Condition:
+        """The condition with the smallest relative margin: it decides the verdict's margin."""
         return min(self.conditions, key=lambda c: c.relative)
 
     @property
@@ -70,6 +75,7 @@ class Verdict:
         return float(self.binding.relative)
 
     def margin_text(self) -> str:
+        """The binding condition for a reader, 'name value op threshold unit: margin +m unit (+r%)', or 'name: not defined'."""
         b = self.binding
         if not np.isfinite(b.margin):
             return f"{b.name}: not defined"

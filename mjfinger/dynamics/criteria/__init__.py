@@ -65,6 +65,7 @@ class Criterion:
 
     @property
     def quadratic(self) -> bool:
+        """Whether the criterion is of the quadratic form, sum c_m F_m^2."""
         return self.form == "quadratic"
 
 
@@ -104,6 +105,8 @@ class Cost:
 
     @classmethod
     def from_params(cls, params) -> Cost:
+        """The Cost of a parameter set: the criterion solver.cost with solver.alpha_pull, solver.reserve_weight and
+        solver.tie_tolerance."""
         return cls(criterion(params.value("solver.cost")), float(params.value("solver.alpha_pull")),
                    float(params.value("solver.reserve_weight")), float(params.value("solver.tie_tolerance")))
 
@@ -113,6 +116,7 @@ class Cost:
         return dataclasses.replace(cls.from_params(load_defaults()), criterion=CRITERIA["paper"])
 
     def with_criterion(self, name: str) -> Cost:
+        """This cost with the criterion called `name` (CRITERIA) instead, the other numbers kept."""
         return dataclasses.replace(self, criterion=CRITERIA[name])
 
 

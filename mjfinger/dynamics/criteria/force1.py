@@ -8,6 +8,8 @@ from mjfinger.dynamics.criteria import Criterion, register
 
 @register
 class Force1(Criterion):
+    """The sum-of-forces criterion `force1`: sum F (Pedotti, Krishnan & Stark 1978)."""
+
     name = "force1"
     form = "linear"
     tie_break = True
@@ -16,4 +18,5 @@ class Force1(Criterion):
     source = "Pedotti, Krishnan & Stark (1978), Math Biosci 38:57"
 
     def muscle_weights(self, mech) -> np.ndarray:
+        """c_m = 1 for every muscle, (7,): the linear form's sum c_m F_m is the sum of the muscle forces [N]."""
         return np.ones(len(mech.pcsa))

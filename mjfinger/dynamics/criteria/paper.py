@@ -15,6 +15,8 @@ PCSA_REF_M2 = 1e-4  # [m^2] the scale of eq. (17)'s weights
 
 @register
 class Paper(Criterion):
+    """The paper's criterion `paper`, eq. (17): sum (F / PCSA)^2, scaled by (1 cm^2)^2."""
+
     name = "paper"
     form = "quadratic"
     formula = "sum (F / PCSA)^2, times (1 cm^2)^2"
@@ -22,4 +24,5 @@ class Paper(Criterion):
     source = "Brook et al. (1995) eq. (17) (Crowninshield & Brand 1981 with exponent 2)"
 
     def muscle_weights(self, mech) -> np.ndarray:
+        """c_m = (PCSA_REF / PCSA_m)^2 [-], (7,) in MUSCLES order: eq. (17)'s 1 / PCSA^2 scaled to weights of order one."""
         return np.array([(PCSA_REF_M2 / mech.pcsa[m]) ** 2 for m in MUSCLES])
