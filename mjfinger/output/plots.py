@@ -188,7 +188,7 @@ def _inputs_figure(plt, t, fr, ph, named):
     a2.plot(t, fmag, color="k", label="|F| tip")
     for c, ls in zip(("tip_fx_N", "tip_fy_N", "tip_fz_N"), (":", "-.", "--")):
         a2.plot(t, fr[c], ls, color="0.4", lw=1, label=c.replace("_N", ""))
-    a2.set_ylabel("fingertip force [N]")
+    a2.set_ylabel("force ON the fingertip [N]\n(world: z up, y radial)")
     a2.set_xlabel("time [s]")
     legend_outside(a2)
     return fig
@@ -341,7 +341,7 @@ def write_replay_figure(res, path: Path) -> Path:
                             fig), fontsize=10)
     a2.plot(res.t, np.linalg.norm(res.tip_force_ref, axis=1), color="0.6", lw=3, label="|F| inverse run")
     a2.plot(res.t, np.linalg.norm(res.tip_force, axis=1), color="k", lw=1, label="|F| replayed")
-    a2.set_ylabel("fingertip force [N]")
+    a2.set_ylabel("force ON the fingertip [N]\n(world: z up, y radial)")
     a2.set_xlabel("time [s]")
     legend_outside(a2)
     return finish_figure(fig, path)
