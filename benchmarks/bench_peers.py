@@ -38,6 +38,7 @@ from mjfinger.config.experiment import load_experiment
 from mjfinger.dynamics.active_sets import ActiveSetTable
 from mjfinger.dynamics.analysis_model import build_analysis_finger
 from mjfinger.dynamics.compiled import build_library, loop_status, rounds_status
+from mjfinger.dynamics.conic import plain_static_optimisation
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.inverse import inverse_dynamics, record_motion
 from mjfinger.dynamics.pipeline import make_load, run_pipeline
@@ -45,7 +46,9 @@ from mjfinger.dynamics.reactions import ReactionSolver
 from mjfinger.dynamics.tendon_qp import TrajectoryQP
 from mjfinger.io.trajectory import euler_consistent_derivatives
 from mjfinger.model.readings import band_epsilons, compose_moment_arms
-from mjfinger.output.opensim_export import _read_sto, export_opensim, optimal_forces, path_moment_arms, plain_static_optimisation
+from mjfinger.output.opensim_export import export_opensim, optimal_forces
+from mjfinger.output.opensim_tools import path_moment_arms
+from mjfinger.output.opensim_tools import read_sto as _read_sto
 from mjfinger.output.results import write_results
 
 HERE = Path(__file__).resolve().parent

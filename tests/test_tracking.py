@@ -182,7 +182,7 @@ def test_the_open_loop_measurement_exits_0_and_reports_its_divergence(runs):
 
 
 @pytest.mark.parametrize("args, expected", [
-    (["--open"], "unrecognized arguments: --open"),  # no abbreviation: it was --open-loop-muscles, silently
+    (["--open"], "unrecognized option --open"),  # no abbreviation: it was --open-loop-muscles, silently
     (["--feedback", "2000", "--timestep", "0.001"], "past the loop's stability bound"),
     (["--open-loop", "--feedback", "60"], "has no feedback"),
     (["--open-loop", "--timestep", "0.001"], "steps at the run's frame interval"),
