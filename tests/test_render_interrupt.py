@@ -16,6 +16,15 @@ from mjfinger.output import render
 FRAME = np.zeros((64, 64, 3), dtype=np.uint8)
 
 
+@pytest.fixture(autouse=True)
+def sigint_as_a_terminal_gives_it():
+    """SIGINT handled here, so the ffmpeg these tests start (exec'd) gets its default: a
+    suite started with SIGINT ignored (nohup, a script's &) would else hand the ignore on."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
 def _kill_ffmpeg(sig: int) -> None:
     kids = children(os.getpid())
     assert kids, "ffmpeg should be running while frames are written"
