@@ -74,6 +74,36 @@ def test_a_killed_batch_leaves_no_case_worker(tmp_path):
     _assert_gone(kids)
 
 
+def _descendants(pid: int) -> set[int]:
+    out, todo = set(), [pid]
+    while todo:
+        for c in _children(todo.pop()):
+            if c not in out:
+                out.add(c)
+                todo.append(c)
+    return out
+
+
+def test_a_killed_dask_batch_leaves_no_process(tmp_path):
+    """The Dask engine's local cluster (its nanny and worker processes, two levels down)
+    goes with the batch too: none is left 10 s after the batch is SIGKILLed."""
+    pytest.importorskip("distributed")
+    p = subprocess.Popen([sys.executable, "-m", "mjfinger", "batch", "uncertainty", "--engine", "dask", "--jobs", "2",
+                          "--samples", "16", "--out", str(tmp_path / "b")], stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL, start_new_session=True)
+    seen: set[int] = set()
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and p.poll() is None and len(seen) < 3:
+        seen |= _descendants(p.pid)
+        time.sleep(0.1)
+    assert p.poll() is None and len(seen) >= 3, "the cluster never started"
+    time.sleep(1.0)
+    seen |= _descendants(p.pid)
+    os.kill(p.pid, signal.SIGKILL)
+    p.wait()
+    _assert_gone(seen, seconds=10.0)
+
+
 def test_sigint_stops_a_run_started_with_sigint_ignored(tmp_path):
     """As a script's `mjfinger run ... &` starts it: SIGINT ignored. kill -INT still ends
     it with the interrupt's exit status (130), no traceback and no results folder."""
