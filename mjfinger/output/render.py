@@ -50,7 +50,7 @@ ARROW_RADIUS_M = 0.0018  # drawn radius of the load arrow
 ARROW_RGBA = (0.05, 0.75, 0.15, 1.0)
 TRIAD_ORIGIN_M = np.array([0.0, 0.0, -0.045])  # below the MP joint (the world origin), clear of the finger
 TRIAD_LENGTH_M = 0.015
-TRIAD_RGBA = ((0.85, 0.15, 0.1, 1.0), (0.1, 0.65, 0.2, 1.0), (0.15, 0.3, 0.9, 1.0))
+TRIAD_RGBA = ((0.85, 0.15, 0.1, 1.0), (0.1, 0.55, 0.6, 1.0), (0.15, 0.3, 0.9, 1.0))  # y teal: green is the load's
 DISC_RGBA = (0.55, 0.7, 0.9, 0.22)  # faint: the load arrow inside it stays visible (it is drawn first, opaque)
 
 
@@ -275,7 +275,7 @@ def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.nda
             if disc:
                 note += "; disc reconstructed (the paper's Fig. 4 was lost)"
             draw.text((10, HEIGHT - 20), note, fill=(60, 60, 60))
-            draw.text((10, HEIGHT - 34), "triad: world x red (the way the hand points), y green (radial), z blue (up)",
+            draw.text((10, HEIGHT - 34), "triad: world x red (the way the hand points), y teal (radial), z blue (up)",
                       fill=(60, 60, 60))
             _colour_bar(img, F_ref)
             if tick is not None:
