@@ -59,30 +59,45 @@ def compare(params: ParameterSet, q: np.ndarray, source: str | None = None) -> d
     return rep
 
 
+def lost_one_each(params: ParameterSet, q: np.ndarray, source: str | None = None) -> tuple[dict, dict[str, dict]]:
+    """The intact finger's capability at q [rad] (4,) and, per muscle, the capability with
+    that muscle alone lost (capability_or_none reports): what robustness and
+    robust_fraction both read."""
+    base_params = intact(params)
+    base, _ = capability_or_none(base_params, q, source)
+    return base, {m: capability_or_none(base_params.with_overrides({"model.lost": m}, origin="robustness"), q, source)[0]
+                  for m in MUSCLES}
+
+
+def robustness_rows(label: str, base: dict, lost: dict[str, dict]) -> list[dict]:
+    """The robustness rows of one posture from lost_one_each's (base, lost) (see robustness)."""
+    rows = []
+    for m, rep in lost.items():
+        frac = {n: (rep["directions"][n]["max_force_N"] or 0.0) / d["max_force_N"] if d["max_force_N"] else None
+                for n, d in base["directions"].items()}
+        rows.append({"posture": label, "lost": m, "holds_posture": rep["holds_posture"],
+                     "volume_fraction": rep["volume_N3"] / base["volume_N3"] if base["volume_N3"] > 0 else None,
+                     "directions": frac})
+    return rows
+
+
 def robustness(params: ParameterSet, postures_deg: dict[str, list[float]], source: str | None = None) -> list[dict]:
     """Each muscle lost in turn at each posture: rows {'posture', 'lost', 'volume_fraction',
     'directions': {name: fraction of the intact maximum}} (0 where the posture cannot be
     held without the muscle)."""
     rows = []
-    base_params = intact(params)
     for label, q_deg in postures_deg.items():
-        q = np.radians(q_deg)
-        base, _ = capability_or_none(base_params, q, source)
-        for m in MUSCLES:
-            rep, _ = capability_or_none(base_params.with_overrides({"model.lost": m}, origin="robustness"), q, source)
-            frac = {n: (rep["directions"][n]["max_force_N"] or 0.0) / d["max_force_N"] if d["max_force_N"] else None
-                    for n, d in base["directions"].items()}
-            rows.append({"posture": label, "lost": m, "holds_posture": rep["holds_posture"],
-                         "volume_fraction": rep["volume_N3"] / base["volume_N3"] if base["volume_N3"] > 0 else None,
-                         "directions": frac})
+        rows += robustness_rows(label, *lost_one_each(params, np.radians(q_deg), source))
     return rows
 
 
 def with_robustness(rep: dict, params: ParameterSet, q: np.ndarray, source: str | None = None) -> dict:
     """rep with `robustness` {'rows': each muscle lost in turn (robustness), 'robust_set':
-    robust_fraction} at the posture q [rad] (4,), of the intact finger."""
-    rows = robustness(params, {"posture": list(np.degrees(q))}, source)
-    return {**rep, "robustness": {"rows": rows, "robust_set": robust_fraction(params, q, source)}}
+    robust_fraction} at the posture q [rad] (4,), of the intact finger: the seven
+    lost-one-muscle sets computed once for both."""
+    sets = lost_one_each(params, q, source)
+    return {**rep, "robustness": {"rows": robustness_rows("posture", *sets),
+                                  "robust_set": robust_fraction(params, q, source, sets=sets)}}
 
 
 def report_text(rep: dict) -> str:
@@ -148,19 +163,18 @@ def report_text(rep: dict) -> str:
     return "\n".join(lines)
 
 
-def robust_fraction(params: ParameterSet, q: np.ndarray, source: str | None = None) -> dict:
+def robust_fraction(params: ParameterSet, q: np.ndarray, source: str | None = None,
+                    sets: tuple[dict, dict[str, dict]] | None = None) -> dict:
     """The fingertip forces still feasible after the loss of ANY one muscle: the
     intersection of the seven lost-one-muscle sets, as a fraction of the intact set's
     volume (Kutch & Valero-Cuevas 2011's measure of robustness). {'fraction', 'volume_N3',
-    'intact_volume_N3', 'empty_because'}."""
+    'intact_volume_N3', 'empty_because'}. sets: lost_one_each's, when already computed."""
     from scipy.optimize import linprog
     from scipy.spatial import ConvexHull, HalfspaceIntersection
 
-    base_params = intact(params)
-    base, _ = capability_or_none(base_params, q, source)
+    base, lost = sets if sets is not None else lost_one_each(params, q, source)
     halfspaces = []
-    for m in MUSCLES:
-        rep, _ = capability_or_none(base_params.with_overrides({"model.lost": m}, origin="robustness"), q, source)
+    for m, rep in lost.items():
         if not rep["holds_posture"]:
             return {"fraction": 0.0, "volume_N3": 0.0, "intact_volume_N3": base["volume_N3"],
                     "empty_because": f"without {m} no tendon forces hold the posture"}

@@ -19,7 +19,7 @@ from mjfinger.fitting.anatomy import anatomy_report
 from mjfinger.model.lesions import PALSIES, lesion_of
 from mjfinger.output.plots import lesion_sections_figure
 from mjfinger.study import docgen
-from mjfinger.study.lesions import compare, robust_fraction, robustness
+from mjfinger.study.lesions import compare, lost_one_each, robust_fraction, robustness_rows
 
 POSTURES_DEG = {  # the capability doc's tapping posture, and a flexed one
     "tapping (MP 45, PIP 45, DIP 10)": [45.0, 0.0, 45.0, 10.0],
@@ -131,7 +131,8 @@ def build_report(figure_dir=None) -> str:
               "is lost (0 where no force points that way any more).", ""]
     dirs = ("palmar", "dorsal", "radial", "ulnar", "distal", "proximal")
     lines += ["| posture | lost | volume kept | " + " | ".join(dirs) + " |", "|" + "---|" * (3 + len(dirs))]
-    for row in robustness(params, POSTURES_DEG):
+    sets = {name: lost_one_each(params, np.radians(qd)) for name, qd in POSTURES_DEG.items()}  # each set once, for both tables
+    for row in (r for name, (base, lost) in sets.items() for r in robustness_rows(name, base, lost)):
         lines.append(f"| {row['posture']} | {row['lost']} | {_pct(row['volume_fraction'])} | "
                      + " | ".join(_pct(row["directions"][d]) for d in dirs) + " |")
     lines += ["", "## Beside Kutch & Valero-Cuevas (2011)", "",
@@ -141,7 +142,7 @@ def build_report(figure_dir=None) -> str:
               "fingers, these are the paper's model.", "",
               "| posture | robust set [N^3] | intact set [N^3] | fraction |", "|---|---|---|---|"]
     for name, qd in POSTURES_DEG.items():
-        r = robust_fraction(params, np.radians(qd))
+        r = robust_fraction(params, np.radians(qd), sets=sets[name])
         lines.append(f"| {name} | {r['volume_N3']:.3g} | {r['intact_volume_N3']:.3g} | {_pct(r['fraction'])}"
                      + (f" ({r['empty_because']})" if r["empty_because"] else "") + " |")
     if figure_dir is not None:
