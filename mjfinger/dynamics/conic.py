@@ -25,8 +25,8 @@ import scipy.sparse as sp
 from mjfinger.core.errors import UserError
 from mjfinger.core.status import FrameStatus
 from mjfinger.dynamics.criteria import MUSCLE_TENDON_COLUMNS, Cost
-from mjfinger.dynamics.extensor import N_F, ZERO_FORCE_N, ExtensorMechanism, T, TendonForces, onto_force_bounds
-from mjfinger.dynamics.qp_problem import ALPHA_MUSCLES, I_P, frame_bounds, pull_vectors, qp_matrices
+from mjfinger.dynamics.extensor import N_F, ExtensorMechanism, TendonForces, onto_force_bounds
+from mjfinger.dynamics.qp_problem import ALPHA_MUSCLES, alphas_of, frame_bounds, pull_vectors, qp_matrices
 
 BOUND_TOL = 1e-7  # [N] per N of the frame's largest force: Clarabel's round-off put onto a bound
 ARM_SCALE_M = 0.01  # [m] a tendon's moment arm, roughly: tau / ARM_SCALE is a frame's force scale
@@ -226,11 +226,8 @@ class ConicTendonForces:
         F = F1[0] if ok[0] else F
         if not ok[0] or np.max(np.abs(W.T @ F + reserve - tau)) > MOMENT_TOL * scale:
             status = FrameStatus.INACCURATE
-        alpha = np.zeros(3)
-        for j, (a, muscles) in enumerate(ALPHA_MUSCLES.items()):
-            Fa = sum(F[T[mu]] for mu in muscles)
-            lo, hi = self.mech.alpha_bounds[a]
-            alpha[j] = np.clip(x[I_P[a]] / Fa, lo, hi) if Fa > ZERO_FORCE_N else self.mech.alpha_prior[a]
+        lo, hi = (np.array([self.mech.alpha_bounds[a][i] for a in ALPHA_MUSCLES]) for i in (0, 1))
+        alpha = np.clip(alphas_of(F, x[N_F : N_F + 3], self.mech), lo, hi)  # interior-point round-off at a bound
         if self.reserves and np.max(np.abs(reserve)) > 1e-6 and status == FrameStatus.OK:
             status = FrameStatus.RESERVE
         return F, alpha, reserve, status

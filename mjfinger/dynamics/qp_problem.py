@@ -21,7 +21,7 @@ import numpy as np
 
 from mjfinger import MUSCLES
 from mjfinger.dynamics.criteria import Cost
-from mjfinger.dynamics.extensor import N_F, ExtensorMechanism, T
+from mjfinger.dynamics.extensor import ALPHAS, N_F, ZERO_FORCE_N, ExtensorMechanism, T
 
 I_P = {"LU": N_F, "UI": N_F + 1, "LE": N_F + 2}  # the shares' columns of x
 ALPHA_MUSCLES = {"LU": ("LU",), "UI": ("UI",), "LE": ("EC", "EI")}  # alpha_LE applies to F_LE = F_EC + F_EI
@@ -40,6 +40,19 @@ class QPMatrices:
     A: np.ndarray
     l: np.ndarray
     u: np.ndarray
+
+
+def alphas_of(F: np.ndarray, P: np.ndarray, mech: ExtensorMechanism) -> np.ndarray:
+    """The alphas P / F_k (..., 3) in ALPHAS order from tensions F [N] (..., 11) and shares
+    P [N] (..., 3); the prior where the alpha's muscle(s) carry no more than ZERO_FORCE_N
+    (there the optimum leaves it undetermined). Unclipped: a caller puts round-off onto
+    the bounds where its point is a certified one."""
+    F, P = np.asarray(F, dtype=float), np.asarray(P, dtype=float)
+    out = np.empty(P.shape)
+    for j, a in enumerate(ALPHAS):
+        Fa = sum(F[..., T[mu]] for mu in ALPHA_MUSCLES[a])
+        out[..., j] = np.where(Fa > ZERO_FORCE_N, P[..., j] / np.where(Fa > ZERO_FORCE_N, Fa, 1.0), mech.alpha_prior[a])
+    return out
 
 
 def pull_vectors(mech: ExtensorMechanism, n: int) -> np.ndarray:

@@ -126,7 +126,6 @@ class ForceSolver:
         self.cost, self.mech = Cost.from_params(params), mech
         self.solver = entry.make(mech, self.cost, False)
         self.solver_reserve = entry.make(mech, self.cost, True) if reserves else None
-        self._unbounded = None  # the same solver without EMG bounds, built on a first emg-infeasible frame
 
     def solve_frames(self, W: np.ndarray, tau: np.ndarray, eps: np.ndarray, force_bounds: np.ndarray | None = None) -> TendonForces:
         """W (T, 11, 4) [m/rad], tau (T, 4) [N m], eps (T, 2) [m], force_bounds [N]

@@ -43,14 +43,13 @@ from mjfinger.dynamics.criteria import Cost
 from mjfinger.dynamics.extensor import (
     ALPHAS,
     N_F,
-    ZERO_FORCE_N,
     ExtensorMechanism,
     FrameSolution,
     T,
     TendonForces,
     onto_force_bounds,
 )
-from mjfinger.dynamics.qp_problem import ALPHA_MUSCLES, I_P, ROW_F_BOUNDS, qp_matrices
+from mjfinger.dynamics.qp_problem import I_P, ROW_F_BOUNDS, alphas_of, qp_matrices
 
 OSQP_BOUND_TOL = 1e-7  # [N] per N of the frame's largest force: OSQP (eps 1e-9) round-off put onto a bound
 
@@ -137,10 +136,7 @@ class TendonForceQP:
             if exact is not None:
                 return exact
         F = x[:N_F].copy()
-        alpha = {}
-        for a, muscles in ALPHA_MUSCLES.items():
-            Fa = sum(F[T[mu]] for mu in muscles)
-            alpha[a] = float(x[I_P[a]] / Fa) if Fa > ZERO_FORCE_N else self.mech.alpha_prior[a]
+        alpha = dict(zip(ALPHAS, alphas_of(F, x[N_F : N_F + 3], self.mech).tolist()))
         reserve = x[N_F + 3 :].copy() if self.reserves else np.zeros(4)
         status = FrameStatus.OK if status_val == 1 else FrameStatus.INACCURATE
         # not certified: OSQP's own point, round-off below its tolerance put onto the bounds
@@ -517,13 +513,9 @@ class TrajectoryQP:
         F[certified] = F_on
         for k in np.nonzero(certified)[0][~on].tolist():  # never seen: a certified frame off its bounds
             status[k] = FrameStatus.INACCURATE
-        alpha = np.zeros((T_, 3))
-        for j, a in enumerate(ALPHAS):
-            Fa = F[:, T["EC"]] + F[:, T["EI"]] if a == "LE" else F[:, T[a]]
-            safe = np.where(Fa > ZERO_FORCE_N, Fa, 1.0)
-            alpha[:, j] = np.where(Fa > ZERO_FORCE_N, x[:, I_P[a]] / safe, self.mech.alpha_prior[a])
-            lo, hi = self.mech.alpha_bounds[a]
-            alpha[certified, j] = np.clip(alpha[certified, j], lo, hi)  # P / F round-off at a bound
+        alpha = alphas_of(F, x[:, N_F : N_F + 3], self.mech)
+        lo, hi = (np.array([self.mech.alpha_bounds[a][i] for a in ALPHAS]) for i in (0, 1))
+        alpha[certified] = np.clip(alpha[certified], lo, hi)  # P / F round-off at a bound
         info = {"osqp_frames": len(left) if fallback else 0, "rounds": rounds + r2, "active_sets": len(self._set_index)}
         if self.reserves:
             reserve = x[:, N_F + 3 :].copy()
