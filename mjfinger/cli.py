@@ -36,6 +36,7 @@ from mjfinger.model.routing import ROUTING_FILE, ROUTING_FILES, crossing_names, 
 from mjfinger.output import plots, render
 from mjfinger.output.opensim_export import export_opensim
 from mjfinger.output.results import past_bound_line, replay_report, write_replay, write_results
+from mjfinger.output.video_overlay import VIDEO_SIZES, VideoStyle, parse_colour_max, parse_video_size
 from mjfinger.study import lesions
 from mjfinger.study.batch import MAX_CASES, run_batch
 from mjfinger.study.bench import check_timings, compare, compare_text, main_text, run_bench
@@ -239,8 +240,10 @@ def cmd_render(args: argparse.Namespace) -> int:
     when no video could be made (no OpenGL)."""
     run_dir = check_run_folder(Path(args.dir), "render", ("frames.csv", "model.xml"))
     out = render.check_video_path(Path(args.out) if args.out else run_dir / "video.mp4", force=args.force)  # before any work
+    width, height = parse_video_size(args.size)
+    style = VideoStyle(width, height, None if args.colour_max is None else parse_colour_max(args.colour_max))
     summary = read_json(Path(args.summary) if args.summary else run_dir / "summary.json", "summary.json")
-    msg = render.render_run(run_dir, out, summary=summary, show_progress=True, force=args.force)
+    msg = render.render_run(run_dir, out, summary=summary, show_progress=True, force=args.force, style=style)
     if not out.exists():  # no OpenGL: the message says why
         _say(msg)
         return EXIT_NOT_OBTAINED
@@ -380,6 +383,19 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 # ----------------------------------------------------------------------------
+def _add_render_parser(sub) -> None:
+    """`mjfinger render DIR [--out FILE.mp4] [--force] [--size WxH] [--colour-max N]`."""
+    p = sub.add_parser("render", help="off-screen video of a run")
+    p.add_argument("dir", help="results folder of `mjfinger run`")
+    p.add_argument("--out", metavar="FILE.mp4", help="video file (default DIR/video.mp4)")
+    p.add_argument("--force", action="store_true", help="replace the file at --out even if mjfinger did not record it as its own")
+    p.add_argument("--size", default="640x480", metavar="WxH", help=f"frame size: {' or '.join(VIDEO_SIZES)} (default 640x480)")
+    p.add_argument("--colour-max", metavar="N", help="fix the force colour scale at 0..N newtons, so that videos compare "
+                   "(default: the run's largest force, said on screen)")
+    p.add_argument("--summary", help=argparse.SUPPRESS)
+    p.set_defaults(func=cmd_render)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The `mjfinger` parser: every subcommand and its options, each with `func` set to the cmd_* that runs it."""
     parser = ArgumentParser(prog="mjfinger", description="MuJoCo index finger after Brook et al. (1995).")
@@ -488,12 +504,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_docs_arguments(p)
     p.set_defaults(func=docs_command)
 
-    p = sub.add_parser("render", help="off-screen video of a run")
-    p.add_argument("dir", help="results folder of `mjfinger run`")
-    p.add_argument("--out", metavar="FILE.mp4", help="video file (default DIR/video.mp4)")
-    p.add_argument("--force", action="store_true", help="replace the file at --out even if mjfinger did not record it as its own")
-    p.add_argument("--summary", help=argparse.SUPPRESS)
-    p.set_defaults(func=cmd_render)
+    _add_render_parser(sub)
 
     p = sub.add_parser("export", help="write a run in another tool's formats: `export opensim RUN_DIR`")
     p.add_argument("format", choices=("opensim",), help="opensim: RUN_DIR/opensim/ (.osim model, .mot motion, .sto forces)")

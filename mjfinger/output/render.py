@@ -11,6 +11,7 @@ run goes on without a video and says so.
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import os
 import signal
@@ -31,10 +32,22 @@ from mjfinger.model.contact import PlateFixture
 from mjfinger.model.finger import check_self_contained, load_run_model
 from mjfinger.model.lesions import TRANSFER_RGBA
 from mjfinger.output.plots import PLOT_MAX_POINTS, phases
+from mjfinger.output.video_overlay import (
+    LabelLayout,
+    VideoStyle,
+    bone_segments,
+    colour_bar,
+    draw_labels,
+    draw_lines,
+    label_sites,
+    mp_link_turn,
+    project,
+)
 
 VIDEO_FPS = 30
 MIN_FRAMES = 150
-WIDTH, HEIGHT = 640, 480
+DEFAULT_STYLE = VideoStyle()  # 640x480, the colour scale from the run's largest force
+WIDTH, HEIGHT = DEFAULT_STYLE.width, DEFAULT_STYLE.height
 GREY = np.array([0.75, 0.75, 0.75, 0.35])
 
 
@@ -48,6 +61,8 @@ TENDON_WIDTH_M = 0.0011  # drawn radius of a tendon carrying force (the model's 
 ARROW_M_PER_N = 0.03  # tip-force arrow length per newton of the largest force, at most 3 cm
 ARROW_RADIUS_M = 0.0018  # drawn radius of the load arrow
 ARROW_RGBA = (0.05, 0.75, 0.15, 1.0)
+ARROW_IN_FRONT_M = 0.03  # the load arrow drawn this much nearer the camera: in front of the plate and the disc
+TEXT_RGB, NOTE_RGB = (20, 20, 20), (60, 60, 60)
 TRIAD_ORIGIN_M = np.array([0.0, 0.0, -0.045])  # below the MP joint (the world origin), clear of the finger
 TRIAD_LENGTH_M = 0.015
 TRIAD_RGBA = ((0.85, 0.15, 0.1, 1.0), (0.1, 0.55, 0.6, 1.0), (0.15, 0.3, 0.9, 1.0))  # y teal: green is the load's
@@ -74,23 +89,6 @@ def tendon_colours(F: np.ndarray, F_ref: float) -> np.ndarray:
     return rgba
 
 
-def _colour_bar(img, F_ref: float) -> None:
-    """A vertical colour bar in N at the right edge of a PIL image."""
-    from PIL import ImageDraw
-
-    draw = ImageDraw.Draw(img)
-    x0, y0, w, h = WIDTH - 46, 40, 14, 180
-    for i in range(h):
-        r, g, b, _ = force_colour(np.array(1.0 - i / (h - 1)))
-        draw.line([(x0, y0 + i), (x0 + w, y0 + i)], fill=(int(255 * r), int(255 * g), int(255 * b)))
-    draw.rectangle([x0, y0, x0 + w, y0 + h], outline=(60, 60, 60))
-    for frac in (0.0, 0.5, 1.0):
-        y = y0 + (1 - frac) * (h - 1)
-        draw.line([(x0 - 3, y), (x0, y)], fill=(60, 60, 60))
-        draw.text((x0 - 40, y - 6), f"{frac * F_ref:5.1f}", fill=(40, 40, 40))
-    draw.text((x0 - 18, y0 - 16), "F [N]", fill=(40, 40, 40))
-
-
 def _frame_along(z: np.ndarray) -> np.ndarray:
     """A rotation matrix (3, 3) whose third column is the unit vector z."""
     z = z / np.linalg.norm(z)
@@ -99,16 +97,25 @@ def _frame_along(z: np.ndarray) -> np.ndarray:
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def _add_arrow(scene, start: np.ndarray, end: np.ndarray, rgba) -> None:
-    """A force arrow from start to end [m] (world) in an mjvScene."""
+def _add_arrow(scene, start: np.ndarray, end: np.ndarray, rgba, radius: float = ARROW_RADIUS_M) -> None:
+    """A force arrow from start to end [m] (world) of shaft radius `radius` [m] in an mjvScene."""
     length = float(np.linalg.norm(end - start))
     if scene.ngeom >= scene.maxgeom or length < 1e-6:
         return
     R = _frame_along(end - start)  # an arrow geom points along its local z from pos; it is drawn size[2] / 2 long (measured)
     mujoco.mjv_initGeom(scene.geoms[scene.ngeom], int(mujoco.mjtGeom.mjGEOM_ARROW),
-                        np.array([ARROW_RADIUS_M, ARROW_RADIUS_M, 2 * length]),
+                        np.array([radius, radius, 2 * length]),
                         np.asarray(start, dtype=float), R.ravel(), np.asarray(rgba, dtype=np.float32))
     scene.ngeom += 1
+
+
+def toward_camera(points: np.ndarray, camera_pos: np.ndarray, nearer_m: float, reference: np.ndarray) -> tuple:
+    """Points (n, 3) [m] moved toward the camera by a scaling about the camera's centre,
+    so that `reference` comes nearer_m closer: every point keeps its place in the
+    picture, and a length scaled by the returned factor keeps its drawn size. This puts
+    the load arrow in front of the plate (or disc) it comes through."""
+    factor = 1.0 - nearer_m / max(float(np.linalg.norm(reference - camera_pos)), 2 * nearer_m)
+    return camera_pos + factor * (np.asarray(points) - camera_pos), factor
 
 
 def _add_disc(scene, centre: np.ndarray, axis: np.ndarray, radius: float, rgba) -> None:
@@ -136,7 +143,7 @@ def fixture_model(summary: dict):
     return plate
 
 
-def scene_model(model_xml: str, summary: dict) -> mujoco.MjModel:
+def scene_model(model_xml: str, summary: dict, style: VideoStyle = DEFAULT_STYLE) -> mujoco.MjModel:
     """The run's model plus what a viewer needs - sky, light, camera - and the fixture
     attached where the run placed it (built with dm_control's mjcf)."""
     from dm_control import mjcf
@@ -147,7 +154,7 @@ def scene_model(model_xml: str, summary: dict) -> mujoco.MjModel:
     # tendon segments are drawn as capsules: coarse tessellation and light MSAA keep a
     # software-rendered frame at ~10-15 ms instead of ~90 ms
     vis.quality.numslices, vis.quality.numstacks, vis.quality.offsamples = 12, 6, 2
-    vis.get_children("global").offwidth, vis.get_children("global").offheight = WIDTH, HEIGHT
+    vis.get_children("global").offwidth, vis.get_children("global").offheight = style.width, style.height
     vis.headlight.ambient, vis.headlight.diffuse = [0.35, 0.35, 0.35], [0.65, 0.65, 0.65]
     scene.asset.add("texture", name="sky", type="skybox", builtin="gradient", rgb1=[1.0, 1.0, 1.0],
                     rgb2=[0.82, 0.87, 0.93], width=64, height=64)
@@ -204,11 +211,12 @@ def video_frame_count(t: np.ndarray) -> int:
 
 def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.ndarray, phase_of: list[str],
                   tip_force: np.ndarray | None = None, disc: bool = False, *, notes: tuple[str, ...] = (),
-                  tick=None) -> Iterator[np.ndarray]:
+                  style: VideoStyle = DEFAULT_STYLE, tick=None) -> Iterator[np.ndarray]:
     """Frames (H, W, 3) uint8, one at a time, at VIDEO_FPS from the recorded motion
     q [rad] (T, 4): memory is one frame, whatever the length of the video. Tendons are
-    drawn thick and coloured by force (colour bar in N); tip_force [N] (T, 3), the
-    external force on the fingertip, is drawn as an arrow into the pad; disc: the
+    drawn thick, coloured by force (the colour bar, 0 to style.colour_max_N or the run's
+    largest force) and labelled; tip_force [N] (T, 3), the external force on the
+    fingertip, is drawn as an arrow into the pad, in front of the fixture; disc: the
     reconstructed disc of the disc rotation, rolling with the pad."""
     from PIL import Image, ImageDraw
 
@@ -221,22 +229,32 @@ def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.nda
     times = np.linspace(t[0], t[-1], n_frames)
     slow = (n_frames / VIDEO_FPS) / max(duration, 1e-9)
     idx = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
-    F_ref = float(np.nanmax(F)) if np.any(np.isfinite(F)) else 1.0
+    F_run = float(np.nanmax(F)) if np.any(np.isfinite(F)) else 1.0
+    F_ref = style.colour_max_N or F_run
+    scale_note = (f"colour scale fixed at 0-{F_ref:g} N (render --colour-max); forces above it drawn at its top"
+                  if style.colour_max_N else
+                  f"colour scale 0-{F_ref:.1f} N: this run's largest force (render --colour-max N fixes it)")
     tip = np.zeros((len(t), 3)) if tip_force is None else np.nan_to_num(np.asarray(tip_force, dtype=float))
     f_max = float(np.max(np.linalg.norm(tip, axis=1))) if len(tip) else 0.0
     arrow_scale = ARROW_M_PER_N * (1.0 if f_max <= 1.0 else 1.0 / f_max)  # at most 3 cm
     pad = model.geom("fingertip_pad").id
     distal = model.body("distal").id
+    cam = model.camera("video").id
     widths = model.tendon_width.copy()
     # a transferred tendon keeps its model colour (magenta, mjfinger.model.lesions) while slack
     moved_cols = [i for i, tn in enumerate(TENDONS) if np.allclose(model.tendon_rgba[tid[i]], TRANSFER_RGBA_VIDEO)]
     moved = [tid[i] for i in moved_cols]
+    anchor_sites = label_sites(model)
+    layout = LabelLayout(style)
+    top_notes = (*notes, scale_note)
+    bottom_notes = ("triad: world x red (the way the hand points), y teal (radial), z blue (up); "
+                    "red dot: the fingertip site, where the load acts", *filter(None, [mp_link_turn(model)]))
     opt = mujoco.MjvOption()
     opt.flags[mujoco.mjtVisFlag.mjVIS_TENDON] = True
     for g in range(6):
         opt.geomgroup[g] = 1 if g in (0, 1, 2) else 0
     try:
-        renderer = mujoco.Renderer(model, height=HEIGHT, width=WIDTH)
+        renderer = mujoco.Renderer(model, height=style.height, width=style.width)
     except Exception as exc:  # EGL/OSMesa missing or failing
         raise NoGLError(str(exc)) from exc
     try:
@@ -257,7 +275,9 @@ def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.nda
             f = tip[k]
             if np.linalg.norm(f) > 1e-6:  # the force on the finger, arriving where it enters the pad
                 end = d.geom_xpos[pad] - model.geom_size[pad][0] * f / np.linalg.norm(f)
-                _add_arrow(renderer.scene, end - f * arrow_scale, end, ARROW_RGBA)
+                (start, end), factor = toward_camera(np.array([end - f * arrow_scale, end]), d.cam_xpos[cam],
+                                                     ARROW_IN_FRONT_M, end)
+                _add_arrow(renderer.scene, start, end, ARROW_RGBA, ARROW_RADIUS_M * factor)
             for axis in range(3):  # the world axes triad (docs/interface.md: z up, y radial, x the way the hand points)
                 _add_arrow(renderer.scene, TRIAD_ORIGIN_M, TRIAD_ORIGIN_M + TRIAD_LENGTH_M * np.eye(3)[axis], TRIAD_RGBA[axis])
             if disc:
@@ -268,16 +288,18 @@ def render_frames(model: mujoco.MjModel, t: np.ndarray, q: np.ndarray, F: np.nda
             img = Image.fromarray(renderer.render())
             draw = ImageDraw.Draw(img)
             speed = f"   (slow motion x{slow:.0f})" if slow > 1.5 else ""
-            draw.text((10, 8), f"t = {t[k] * 1e3:6.1f} ms   {phase_of[k]}{speed}", fill=(20, 20, 20))
-            for i, line in enumerate(notes):
-                draw.text((10, 24 + 14 * i), line, fill=(70, 70, 70))
+            margin = style.px(10)
             note = f"green arrow: fingertip load {np.linalg.norm(f):.2f} N (scale {100 * arrow_scale:.1f} cm/N)"
             if disc:
                 note += "; disc reconstructed (the paper's Fig. 4 was lost)"
-            draw.text((10, HEIGHT - 20), note, fill=(60, 60, 60))
-            draw.text((10, HEIGHT - 34), "triad: world x red (the way the hand points), y teal (radial), z blue (up)",
-                      fill=(60, 60, 60))
-            _colour_bar(img, F_ref)
+            text = draw_lines(img, [f"t = {t[k] * 1e3:6.1f} ms   {phase_of[k]}{speed}"], (margin, style.px(8)), style,
+                              TEXT_RGB)
+            text += draw_lines(img, list(top_notes), (margin, text[-1][3] + style.px(3)), style, NOTE_RGB)
+            text += draw_lines(img, [*bottom_notes, note], (margin, style.height - style.px(6)), style, NOTE_RGB,
+                               upward=True)
+            text.append(colour_bar(draw, style, F_ref, force_colour, fixed=style.colour_max_N is not None))
+            anchors = dict(zip(anchor_sites, project(model, d, cam, d.site_xpos[list(anchor_sites.values())], style)))
+            draw_labels(draw, style, anchors, layout.place(draw, anchors, bone_segments(model, d, cam, style), text))
             if tick is not None:
                 tick()
             yield np.asarray(img)
@@ -331,7 +353,7 @@ def _interruptible(writer) -> Iterator:
         raise
 
 
-def _render_here(run_dir: Path, out: Path, summary: dict, *, show_progress: bool = False) -> None:
+def _render_here(run_dir: Path, out: Path, summary: dict, *, style: VideoStyle, show_progress: bool = False) -> None:
 
     # a video shows VIDEO_FPS frames a second: long runs are read at a stride
     n = count_frames(run_dir / "frames.csv")
@@ -350,7 +372,7 @@ def _render_here(run_dir: Path, out: Path, summary: dict, *, show_progress: bool
     xml = xml_path.read_text()
     check_self_contained(xml, xml_path)
     try:
-        model = scene_model(xml, summary)
+        model = scene_model(xml, summary, style)
     except (ValueError, KeyError, TypeError) as exc:
         raise UserError(f"render: {xml_path} or its summary.json cannot be turned into a scene ({str(exc)[:120]})") from None
     tip = column_block(fr, "tip")
@@ -370,12 +392,13 @@ def _render_here(run_dir: Path, out: Path, summary: dict, *, show_progress: bool
         notes += (f"transfer {transfer.replace(':', ' onto ')}'s route (magenta while slack)",)
     if lost:
         notes += (f"lost: {lost} (no force)",)
+    frames = functools.partial(render_frames, model, t, q, F, list(label), tip_force=tip, disc=disc, notes=notes,
+                               style=style)
     if not show_progress:
-        write_video(render_frames(model, t, q, F, list(label), tip_force=tip, disc=disc, notes=notes), out)
+        write_video(frames(), out)
         return
     with StageProgress("video", video_frame_count(t), "frame") as bar:
-        write_video(render_frames(model, t, q, F, list(label), tip_force=tip, disc=disc, notes=notes, tick=bar.update),
-                    out)
+        write_video(frames(tick=bar.update), out)
 
 
 VIDEO_SUFFIXES = (".mp4",)
@@ -398,16 +421,16 @@ def check_video_path(out: Path | str, *, force: bool = False) -> Path:
 
 
 def render_run(run_dir: Path, out: Path, *, summary: dict | None = None, show_progress: bool = False,
-               force: bool = False) -> str:
-    """Write `out` (mp4) for the run in run_dir; returns a one-line report naming the
-    file. Never raises for a missing GL backend: the report says the video was skipped
-    and why."""
+               force: bool = False, style: VideoStyle = DEFAULT_STYLE) -> str:
+    """Write `out` (mp4) for the run in run_dir, drawn as `style` says (size, colour
+    scale); returns a one-line report naming the file. Never raises for a missing GL
+    backend: the report says the video was skipped and why."""
     run_dir, out = Path(run_dir), check_video_path(out, force=force)
     if summary is None:
         summary = read_json(run_dir / "summary.json", "summary.json")
     backend = os.environ.get("MUJOCO_GL", "")
     try:
-        _render_here(run_dir, out, summary, show_progress=show_progress)
+        _render_here(run_dir, out, summary, style=style, show_progress=show_progress)
         return f"{out.name} written ({backend or 'default GL'})"
     except NoGLError as exc:
         first = f"{backend or 'default GL'} unavailable ({str(exc).splitlines()[0][:120]})"
@@ -416,8 +439,12 @@ def render_run(run_dir: Path, out: Path, *, summary: dict | None = None, show_pr
         summary_file = run_dir / ".render-summary.json"
         write_file_atomic(summary_file, json.dumps(summary))
         try:
+            drawn = ["--size", f"{style.width}x{style.height}"]
+            if style.colour_max_N is not None:
+                drawn += ["--colour-max", repr(style.colour_max_N)]
             p = subprocess.run([sys.executable, "-m", "mjfinger", "render", str(run_dir), "--out", str(out),
-                                "--summary", str(summary_file)], env=env, capture_output=True, text=True, timeout=600)
+                                "--summary", str(summary_file), *drawn], env=env, capture_output=True, text=True,
+                               timeout=600)
         finally:
             summary_file.unlink(missing_ok=True)
         if p.returncode == 0 and out.exists():
