@@ -33,7 +33,7 @@ from mjfinger.io.outdir import check_out_dir, claimed_out_dir, read_json
 from mjfinger.model import moment_arm_data
 from mjfinger.model.finger import load_model, spatial_key
 from mjfinger.model.routing import ROUTING_FILE, ROUTING_FILES, crossing_names, load_routing
-from mjfinger.output import plots, render
+from mjfinger.output import capability_plots, render
 from mjfinger.output.opensim_export import export_opensim
 from mjfinger.output.results import past_bound_line, replay_report, write_replay, write_results
 from mjfinger.output.video_overlay import VIDEO_SIZES, VideoStyle, parse_colour_max, parse_video_size
@@ -309,7 +309,7 @@ def cmd_capability(args: argparse.Namespace) -> int:
         with claimed_out_dir(out, args.force, kind="capability") as tmp:
             (tmp / "capability.json").write_text(json.dumps(shown, indent=1) + "\n")
             if direction is None:
-                plots.capability_figure(rep, tmp / "capability.png")
+                capability_plots.capability_figure(rep, tmp / "capability.png")
         _say(f"wrote {out}: capability.json" + ("" if direction is not None else ", capability.png"))
     if args.json:
         print(json.dumps(shown, indent=1))

@@ -56,7 +56,7 @@ def test_run_and_sweep_figures_are_print_sized(tmp_path):
 
     out = tmp_path / "pinch"
     write_results(run_pipeline(load_experiment("pinch")), out, video=False)
-    for name in ("inputs", "excursions", "tendon_forces", "alphas", "joint_forces"):
+    for name in ("inputs", "excursions", "tendon_forces", "joint_moments", "alphas", "joint_forces"):
         w, h = Image.open(out / f"{name}.png").size
         assert w >= 1200 and h >= 500, (name, w, h)  # 8.5 in at 150 dpi: a full-width print figure
     cases = [{"k": v} for v in (1.0, 2.0, 3.0)]
@@ -70,7 +70,7 @@ def test_run_and_sweep_figures_are_print_sized(tmp_path):
 def test_figures_drawn_by_forked_workers_are_the_same_files(tmp_path, overrides):
     """write_run_figures(workers=3) on Linux forks two workers and draws a share itself:
     the same figures, byte for byte, in the same order, as one process (the Hill run has
-    the sixth, muscles.png)."""
+    the seventh, muscles.png)."""
     import sys
 
     from mjfinger.config.experiment import load_experiment
@@ -83,6 +83,59 @@ def test_figures_drawn_by_forked_workers_are_the_same_files(tmp_path, overrides)
     (tmp_path / "three").mkdir()
     one = plots.write_run_figures(run / "frames.csv", tmp_path / "one", title="pinch")
     three = plots.write_run_figures(run / "frames.csv", tmp_path / "three", title="pinch", workers=3)
-    assert [p.name for p in one] == [p.name for p in three] and len(one) == 5 + bool(overrides)
+    assert [p.name for p in one] == [p.name for p in three] and len(one) == 6 + bool(overrides)
     assert all(a.read_bytes() == b.read_bytes() for a, b in zip(one, three))
     assert sys.platform.startswith("linux")  # where the workers are forked (elsewhere one process draws them all)
+
+
+def test_sweep_influence_ranks_a_known_linear_sweep():
+    """Peaks made linear in the parameters by hand: FDP = 3 a + 0.5 b, EC = -2 b, c has
+    no effect. The effect across each range is |slope| x range, the largest over the
+    muscles: b's is EC's 2 x ~4 N, a's FDP's 3 x ~2 N, c's 0: b, a, c."""
+    rng = np.random.default_rng(3)
+    cases = [{"a": float(x), "b": float(y), "c": float(z)} for x, y, z in
+             zip(rng.uniform(0, 2, 30), rng.uniform(1, 5, 30), rng.uniform(-1, 1, 30))]
+    records = {i: {"status": "ok", "peaks": {"FDP": 3 * c["a"] + 0.5 * c["b"], "EC": 10 - 2 * c["b"], "FDS": 1.0}}
+               for i, c in enumerate(cases)}
+    ranked = plots.sweep_influence(["a", "b", "c"], cases, list(records), records)
+    spans = {k: np.ptp([c[k] for c in cases]) for k in "abc"}
+    assert [r[0] for r in ranked] == ["b", "a", "c"]
+    (kb, eb, mb), (ka, ea, ma), (kc, ec, _) = ranked
+    assert mb == "EC" and ma == "FDP"
+    np.testing.assert_allclose([eb, ea], [2 * spans["b"], 3 * spans["a"]], rtol=1e-9)  # exact data: a least-squares fit is exact
+    assert ec < 1e-9
+
+
+def test_phase_shading_leaves_no_gap():
+    """Each phase is shaded up to the next phase's first frame: the spans tile the run."""
+    plt = plots.pyplot()
+    fig, ax = plt.subplots()
+    ph = [("rest", 0.0, 0.049), ("free motion", 0.05, 0.174), ("force without motion", 0.175, 0.4)]
+    plots._shade(ax, ph)
+    spans = sorted((p.get_x(), p.get_x() + p.get_width()) for p in ax.patches)  # axvspan: a Rectangle in data x
+    assert spans[0][0] == 0.0 and spans[-1][1] == 0.4
+    np.testing.assert_allclose([a[1] for a in spans[:-1]], [b[0] for b in spans[1:]], rtol=0, atol=1e-15)
+    plt.close(fig)
+
+
+def test_capability_sections_mark_the_directions_in_their_plane(tmp_path):
+    """The sagittal section (y = 0) carries the palmar, dorsal, distal and proximal arrows
+    at a flexed posture with no ab/adduction, and the x = 0 section the radial and ulnar;
+    each arrow is as long as that row's max_force_N."""
+    from mjfinger import capability
+    from mjfinger.output import capability_plots
+
+    rep = capability([45, 0, 45, 10])
+    plt = plots.pyplot()
+    fig, axes = plt.subplots(1, 2)
+    capability_plots._mark_directions(axes[0], rep["directions"], 0, 2)
+    capability_plots._mark_directions(axes[1], rep["directions"], 1, 2)
+    named = [{t.get_text().split()[0]: t for t in ax.texts if t.get_text()} for ax in axes]
+    assert set(named[0]) == {"palmar", "dorsal", "distal", "proximal"} and set(named[1]) == {"radial", "ulnar"}
+    assert "= pad_normal" in named[0]["palmar"].get_text()  # the same direction at a level pad
+    for ax, (i, j) in zip(axes, ((0, 2), (1, 2))):
+        for arrow in (t for t in ax.texts if not t.get_text()):
+            length = np.hypot(*np.subtract(arrow.xy, (0, 0)))
+            assert any(np.isclose(length, r["max_force_N"] * np.hypot(r["direction_world"][i], r["direction_world"][j]),
+                                  rtol=1e-9) for r in rep["directions"].values())
+    plt.close(fig)

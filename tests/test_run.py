@@ -54,7 +54,7 @@ def test_pinch_files_and_columns(pinch_run):
     for k in INTERFACE_KEYS + [f"model.pcsa_m2.{m}" for m in ("FDS", "LU")] + ["model.alpha_bounds.LE", "model.alpha_prior.UI"]:
         assert {"value", "unit", "source"} <= set(s["parameters"][k]), k
     assert s["solver"]["failed_frames"] == 0 and s["solver"]["frames"] == len(rows)
-    for png in ("inputs", "excursions", "tendon_forces", "alphas", "joint_forces"):
+    for png in ("inputs", "excursions", "tendon_forces", "joint_moments", "alphas", "joint_forces"):
         assert (pinch_run / f"{png}.png").stat().st_size > 10_000
     import mujoco
 

@@ -1,8 +1,9 @@
 """Figures of a run: pure functions of frames.csv. One colour per tendon everywhere.
 
 inputs.png (paper Fig. 3), excursions.png (Fig. 5), tendon_forces.png (Figs. 6, 9, 10),
-alphas.png (Fig. 7), joint_forces.png (Fig. 8); phases shaded when they can be told
-from the data (free motion, motion with external force, force without motion).
+joint_moments.png (the moments the tendons carry), alphas.png (Fig. 7), joint_forces.png
+(Fig. 8); phases shaded when they can be told from the data (free motion, motion with
+external force, force without motion).
 """
 
 from __future__ import annotations
@@ -154,9 +155,12 @@ def phases(fr: dict[str, np.ndarray], *, force_tol: float = 1e-3, speed_tol_deg_
 
 
 def _shade(ax, ph, legend=False):
+    """Shade each phase from its first frame to the next phase's first frame (no white
+    gap of one frame interval between them)."""
     seen = set()
-    for name, a, b in ph:
-        ax.axvspan(a, b, color=PHASE_COLOURS.get(name, "#f4f4f4"), zorder=0,
+    for k, (name, a, b) in enumerate(ph):
+        end = ph[k + 1][1] if k + 1 < len(ph) else b
+        ax.axvspan(a, end, color=PHASE_COLOURS.get(name, "#f4f4f4"), zorder=0, lw=0,
                    label=name if legend and name not in seen else None)
         seen.add(name)
 
@@ -165,13 +169,20 @@ def _colour(t):
     return TENDON_RGBA[t]
 
 
+# Line styles that tell apart the tendons drawn in near colours: the second of each pair
+# (FDS/FDP, EC/EI, RI/UI, RB/UB) dashed, and ES and LU, which run beside the bands, dash-dotted.
+TENDON_LINESTYLES = {"FDS": "-", "FDP": "--", "EC": "-", "EI": "--", "RI": "-", "UI": "--", "LU": "-.",
+                     "ES": "-.", "TE": "-", "RB": "-", "UB": "--"}
+AXIS_COLOURS = {"x": "#d9261a", "y": "#1a8c99", "z": "#2645e6"}  # the video's triad: x red, y teal, z blue
+
+
 FIGURE_FORMATS = ("png", "svg", "pdf")
 
 
 def run_figure_count(res) -> int:
-    """How many figures write_run_figures draws for a run (res: a RunResult): five, and the
+    """How many figures write_run_figures draws for a run (res: a RunResult): six, and the
     muscles' with model.muscles = hill."""
-    return 6 if res.muscles is not None else 5
+    return 7 if res.muscles is not None else 6
 
 
 def _inputs_figure(plt, t, fr, ph, named):
@@ -185,9 +196,9 @@ def _inputs_figure(plt, t, fr, ph, named):
     a1.set_title(wrap_title(named("inputs"), fig))
     _shade(a2, ph)
     fmag = np.sqrt(fr["tip_fx_N"] ** 2 + fr["tip_fy_N"] ** 2 + fr["tip_fz_N"] ** 2)
-    a2.plot(t, fmag, color="k", label="|F| tip")
-    for c, ls in zip(("tip_fx_N", "tip_fy_N", "tip_fz_N"), (":", "-.", "--")):
-        a2.plot(t, fr[c], ls, color="0.4", lw=1, label=c.replace("_N", ""))
+    a2.plot(t, fmag, color="0.75", lw=4, label="|F| tip", zorder=1)  # wide and pale: a component on it stays seen
+    for c, ls, what in zip(("x", "y", "z"), ("-", "--", "-."), ("distal", "radial", "up")):
+        a2.plot(t, fr[f"tip_f{c}_N"], ls, color=AXIS_COLOURS[c], lw=1.3, label=f"tip_f{c} (+ {what})", zorder=2)
     a2.set_ylabel("force ON the fingertip [N]\n(world: z up, y radial)")
     a2.set_xlabel("time [s]")
     legend_outside(a2)
@@ -199,7 +210,7 @@ def _excursions_figure(plt, t, fr, ph, named):
     fig, ax = plt.subplots(figsize=(8.5, 4.5))
     _shade(ax, ph)
     for tn in TENDONS:
-        ax.plot(t, fr[f"E_{tn}_mm"], color=_colour(tn), label=tn)
+        ax.plot(t, fr[f"E_{tn}_mm"], TENDON_LINESTYLES[tn], color=_colour(tn), label=tn)
     ax.set_ylabel("excursion [mm] (+ = shortening)")
     ax.set_xlabel("time [s]")
     legend_outside(ax, ph)
@@ -214,7 +225,7 @@ def _forces_figure(plt, t, fr, ph, named):
     for k, (ax, (name, ts)) in enumerate(zip(axes, groups)):
         _shade(ax, ph)
         for tn in ts:
-            ax.plot(t, fr[f"F_{tn}_N"], color=_colour(tn), label=tn, ls="--" if tn == "UB" else "-")
+            ax.plot(t, fr[f"F_{tn}_N"], TENDON_LINESTYLES[tn], color=_colour(tn), label=tn)
         ax.set_ylabel("tension [N]")
         ax.set_title(name, fontsize=9)
         legend_outside(ax, ph if k == 0 else None)
@@ -250,6 +261,22 @@ def _joint_forces_figure(plt, t, fr, ph, named):
     return fig
 
 
+def _joint_moments_figure(plt, t, fr, ph, named):
+    """joint moments: the net moment at each joint that the tendons carry (tau, the
+    inverse dynamics with the fingertip load), one panel per joint."""
+    fig, axes = plt.subplots(4, 1, figsize=(8.5, 7.5), sharex=True)
+    words = {"mp_flex": "MP flexion", "mp_add": "MP adduction", "pip": "PIP flexion", "dip": "DIP flexion"}
+    for k, (ax, j) in enumerate(zip(axes, JOINTS)):
+        _shade(ax, ph)
+        ax.axhline(0.0, color="0.6", lw=0.8, zorder=1)
+        ax.plot(t, fr[f"tau_{j}_Nm"], color="k", label=f"{j}: + {words[j]}")
+        ax.set_ylabel("[N m]")
+        legend_outside(ax, ph if k == 0 else None)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(wrap_title(named("joint moments the tendons carry (inverse dynamics)"), fig))
+    return fig
+
+
 def _muscles_figure(plt, t, fr, ph, named):
     """muscles (model.muscles = hill): activation, and the excitation that reaches it."""
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8.5, 6), sharex=True)
@@ -257,7 +284,7 @@ def _muscles_figure(plt, t, fr, ph, named):
     for ax, col, label in ((a1, "a", "activation a [-]"), (a2, "u", "excitation u [-]")):
         _shade(ax, ph)
         for mu in MUSCLES:
-            ax.plot(t, fr[f"{col}_{mu}"], color=_colour(mu), label=mu)
+            ax.plot(t, fr[f"{col}_{mu}"], TENDON_LINESTYLES[mu], color=_colour(mu), label=mu)
         ax.set_ylabel(label)
         legend_outside(ax, ph if ax is a1 else None)
     a2.set_xlabel("time [s]")
@@ -267,7 +294,8 @@ def _muscles_figure(plt, t, fr, ph, named):
 
 
 RUN_FIGURES = (("inputs", _inputs_figure), ("excursions", _excursions_figure), ("tendon_forces", _forces_figure),
-               ("alphas", _alphas_figure), ("joint_forces", _joint_forces_figure), ("muscles", _muscles_figure))
+               ("joint_moments", _joint_moments_figure), ("alphas", _alphas_figure),
+               ("joint_forces", _joint_forces_figure), ("muscles", _muscles_figure))
 _FIGURE_JOB: dict = {}  # what forked figure workers inherit (write_run_figures)
 
 
@@ -347,43 +375,80 @@ def write_replay_figure(res, path: Path) -> Path:
     return finish_figure(fig, path)
 
 
-SWEEP_MAX_PANELS = 9  # the first swept keys shown; the rest are in cases.csv
+SWEEP_MAX_PANELS = 15  # the most influential swept keys shown; any more are named in the title and in cases.csv
+
+
+def sweep_influence(keys: list[str], cases: list[dict], ok: list[int], records: dict[int, dict]) -> list[tuple]:
+    """The swept numeric parameters ranked by influence on the peak muscle forces:
+    [(key, effect_N, muscle)], largest first. effect_N is the change in a muscle's peak
+    tension across the parameter's sampled range that a linear least-squares fit of the
+    peaks on all the parameters together gives (|slope| x range, the largest over the
+    muscles, named); with fewer cases than parameters + 2, each parameter is fitted
+    alone. A parameter that does not vary has effect 0."""
+    X = np.array([[float(cases[i][k]) for k in keys] for i in ok])
+    span = np.ptp(X, axis=0) if len(ok) else np.zeros(len(keys))
+    varies = span > 0
+    effects = np.zeros((len(keys), len(MUSCLES)))
+    Y = np.array([[float(records[i]["peaks"].get(mu, np.nan)) for mu in MUSCLES] for i in ok])
+    for m in range(len(MUSCLES)):
+        y = Y[:, m]
+        good = np.isfinite(y)
+        cols = np.flatnonzero(varies)
+        if good.sum() >= len(cols) + 2:
+            A = np.column_stack([X[good][:, cols], np.ones(good.sum())])
+            beta = np.linalg.lstsq(A, y[good], rcond=None)[0][:-1]
+            effects[cols, m] = np.abs(beta) * span[cols]
+        else:
+            for c in cols:
+                if good.sum() >= 2:
+                    slope = np.polyfit(X[good, c], y[good], 1)[0]
+                    effects[c, m] = abs(slope) * span[c]
+    best = effects.argmax(axis=1)
+    ranked = [(k, float(effects[n, best[n]]), MUSCLES[best[n]]) for n, k in enumerate(keys)]
+    return sorted(ranked, key=lambda r: -r[1])
 
 
 def write_sweep_figure(out_dir: Path, keys: list[str], cases: list[dict], records: dict[int, dict]) -> Path | None:
     """DIR/sweep.png of a batch: the peak force of each muscle tendon against each swept
-    parameter, one panel per parameter (a line through the cases of a one-parameter grid,
-    points otherwise); failed cases marked on the axis. None when no case succeeded or no
-    swept value is a number."""
+    parameter, one panel per parameter, ranked by influence (sweep_influence, said in each
+    panel's title); a line through the cases of a one-parameter grid, points otherwise;
+    failed cases marked on the axis. None when no case succeeded or no swept value is a
+    number."""
     plt = pyplot()
     ok = [i for i, r in records.items() if r.get("status") == "ok"]
     num_keys = [k for k in keys if all(_is_number(cases[i].get(k)) for i in records)]
     if not ok or not num_keys:
         return None
-    shown = num_keys[:SWEEP_MAX_PANELS]
+    ranked = sweep_influence(num_keys, cases, ok, records)
+    shown = ranked[:SWEEP_MAX_PANELS]
     cols = min(3, len(shown))
     rows = -(-len(shown) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(max(8.5, 3.6 * cols + 1.6), max(4.5, 3.2 * rows)), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(max(8.5, 3.6 * cols + 1.6), max(4.5, 3.0 * rows + 0.8)), squeeze=False)
     line = len(keys) == 1
-    for ax, key in zip(axes.flat, shown):
+    for rank, (ax, (key, effect, muscle)) in enumerate(zip(axes.flat, shown), start=1):
         x = np.array([float(cases[i][key]) for i in ok])
         order = np.argsort(x)
         for mu in MUSCLES:
             y = np.array([float(records[i]["peaks"].get(mu, np.nan)) for i in ok])
             if line:
-                ax.plot(x[order], y[order], "-o", ms=3, color=_colour(mu), label=mu)
+                ax.plot(x[order], y[order], TENDON_LINESTYLES[mu], marker="o", ms=3, color=_colour(mu), label=mu)
             else:
                 ax.scatter(x, y, s=6, color=_colour(mu), label=mu)
         bad = [float(cases[i][key]) for i, r in records.items() if r.get("status") != "ok"]
         if bad:
             ax.plot(bad, np.zeros(len(bad)), "x", color="k", label="failed case")
+        ax.set_title(f"#{rank}: {effect:.2g} N over its range ({muscle})", fontsize=8)
         ax.set_xlabel(key, fontsize=8)
         ax.set_ylabel("peak tension [N]", fontsize=8)
+        ax.tick_params(labelsize=7)
     for ax in list(axes.flat)[len(shown):]:
         ax.axis("off")
     legend_outside(axes.flat[cols - 1], fontsize=7)
-    more = f"; {len(num_keys) - len(shown)} more parameters in cases.csv" if len(num_keys) > len(shown) else ""
-    fig.suptitle(wrap_title(f"sweep: peak muscle tendon forces over {len(ok)} of {len(cases)} cases{more}", fig), fontsize=10)
+    left = [k for k, _, _ in ranked[SWEEP_MAX_PANELS:]]
+    more = f"; not shown (least influence): {', '.join(left)}" if left else ""
+    fig.suptitle(wrap_title(f"sweep: peak muscle tendon forces over {len(ok)} of {len(cases)} cases, the parameters "
+                            f"ranked by influence (the change in a peak across the parameter's range, a linear fit "
+                            f"on all of them){more}", fig), fontsize=10)
     return finish_figure(fig, Path(out_dir) / "sweep.png")
 
 
@@ -392,126 +457,3 @@ def _is_number(v) -> bool:
         return np.isfinite(float(v))
     except (TypeError, ValueError):
         return False
-
-
-def _section_polygon(normals: np.ndarray, offsets: np.ndarray, i: int, j: int) -> np.ndarray | None:
-    """The section of the polytope {f: normals f <= offsets} by the plane through the
-    origin spanned by world axes i and j: its vertices (K, 2) in order, or None where the
-    plane misses the set (a lesioned set need not hold the origin)."""
-    from scipy.optimize import linprog
-    from scipy.spatial import ConvexHull, HalfspaceIntersection
-
-    A = normals[:, [i, j]]
-    norms = np.linalg.norm(A, axis=1)
-    keep = norms > 1e-12
-    if np.any(~keep & (offsets < -1e-9)):  # a facet parallel to the plane that excludes it
-        return None
-    A, b, norms = A[keep], offsets[keep], norms[keep]
-    res = linprog([0, 0, -1], A_ub=np.column_stack([A, norms]), b_ub=b, bounds=[(None, None)] * 2 + [(0, None)],
-                  method="highs")
-    if res.status != 0 or res.x[2] <= 1e-9:
-        return None
-    pts = HalfspaceIntersection(np.column_stack([A, -b]), res.x[:2]).intersections
-    hull = ConvexHull(pts)
-    return pts[hull.vertices]
-
-
-def _facet_polygons(V: np.ndarray, facets, normals) -> list[np.ndarray]:
-    polys = []
-    for facet, nrm in zip(facets, normals):
-        pts = V[facet]
-        c = pts.mean(axis=0)
-        u = pts[0] - c
-        u /= np.linalg.norm(u) + 1e-12
-        w = np.cross(np.array(nrm), u)
-        polys.append(pts[np.argsort(np.arctan2((pts - c) @ w, (pts - c) @ u))])
-    return polys
-
-
-def capability_figure(rep: dict, path) -> None:
-    """The polytope in 3-D and its sections through the origin in the three world planes;
-    with a lesion (mjfinger.study.lesions), the intact finger's set beside it (grey, dashed)."""
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
-    plt = pyplot()
-    lesion = rep.get("lesion")
-    intact = lesion["intact"] if lesion and lesion.get("intact") else None
-    sets = []  # (vertices, facets, normals, offsets, face colour, label)
-    if intact:
-        sets.append((np.array(intact["vertices_N"]), intact["facets"], np.array(intact["facet_normals"]),
-                     np.array(intact["facet_offsets_N"]), (0.6, 0.6, 0.6, 0.15), "intact"))
-    if rep.get("vertices_N"):
-        sets.append((np.array(rep["vertices_N"]), rep["facets"], np.array(rep["facet_normals"]),
-                     np.array(rep["facet_offsets_N"]), (0.3, 0.55, 0.85, 0.35), "lesioned" if lesion else "feasible set"))
-    fig = plt.figure(figsize=(12, 4.2))
-    ax = fig.add_subplot(1, 4, 1, projection="3d")
-    for V, facets, normals, _, colour, _ in sets:
-        ax.add_collection3d(Poly3DCollection(_facet_polygons(V, facets, normals), facecolor=colour, edgecolor="k",
-                                             linewidths=0.3))
-    allV = np.vstack([s_[0] for s_ in sets])
-    lo, hi = allV.min(axis=0), allV.max(axis=0)
-    half = float(np.max(hi - lo)) / 2 * 1.05  # equal scales: the shape is not distorted
-    mid = (lo + hi) / 2
-    ax.set_xlim(mid[0] - half, mid[0] + half)
-    ax.set_ylim(mid[1] - half, mid[1] + half)
-    ax.set_zlim(mid[2] - half, mid[2] + half)
-    ax.set_xlabel("x [N]")
-    ax.set_ylabel("y [N]")
-    ax.set_zlabel("z [N]")
-    if lesion:
-        kept = lesion["volume_ratio"]
-        ax.set_title(f"{lesion['description']}\nvolume kept {100 * kept:.1f}% (grey, dashed: intact)" if kept is not None
-                     else lesion["description"], fontsize=8)
-    else:
-        ax.set_title(f"feasible force set\n{rep['n_vertices']} vertices, volume {rep['volume_N3']:.3g} N^3", fontsize=9)
-    for k, (i, j, name) in enumerate(((0, 1, "z = 0"), (0, 2, "y = 0"), (1, 2, "x = 0"))):
-        a = fig.add_subplot(1, 4, k + 2)
-        for _, _, normals, offsets, colour, label in sets:
-            poly = _section_polygon(normals, offsets, i, j)
-            if poly is None:
-                continue
-            closed = np.vstack([poly, poly[:1]])
-            if label == "intact":
-                a.plot(closed[:, 0], closed[:, 1], "--", color="0.4", lw=0.9)
-            else:
-                a.fill(poly[:, 0], poly[:, 1], color=colour, edgecolor="k", lw=0.8)
-        a.plot(0, 0, "k+")
-        a.set_aspect("equal")
-        a.set_xlabel("xyz"[i] + " [N]")
-        a.set_ylabel("xyz"[j] + " [N]")
-        a.set_title(f"section {name}", fontsize=9)
-        a.grid(alpha=0.3)
-    fig.suptitle(f"fingertip force capability at {', '.join(f'{k} {v:.0f}' for k, v in rep['posture_deg'].items())} deg "
-                 f"({rep['source']} moment arms)", fontsize=10)
-    finish_figure(fig, Path(path))
-
-
-def lesion_sections_figure(cases: dict[str, dict], path) -> None:
-    """One column per lesion (mjfinger.study.lesions.compare reports): the sections of the
-    feasible force set through the origin in the world planes y = 0 (top) and x = 0
-    (bottom), the intact set dashed, the lesioned one filled."""
-    plt = pyplot()
-    n = len(cases)
-    fig, axes = plt.subplots(2, n, figsize=(2.4 * n, 5.2), squeeze=False)
-    for c, (name, rep) in enumerate(cases.items()):
-        intact = rep["lesion"]["intact"]
-        for r, (i, j, plane) in enumerate(((0, 2, "y = 0"), (1, 2, "x = 0"))):
-            a = axes[r][c]
-            poly = _section_polygon(np.array(intact["facet_normals"]), np.array(intact["facet_offsets_N"]), i, j)
-            closed = np.vstack([poly, poly[:1]])
-            a.plot(closed[:, 0], closed[:, 1], "--", color="0.4", lw=0.8)
-            if rep.get("facet_normals"):
-                poly = _section_polygon(np.array(rep["facet_normals"]), np.array(rep["facet_offsets_N"]), i, j)
-                if poly is not None:
-                    a.fill(poly[:, 0], poly[:, 1], color=(0.3, 0.55, 0.85, 0.45), edgecolor="k", lw=0.6)
-            a.plot(0, 0, "k+")
-            a.set_aspect("equal")
-            a.tick_params(labelsize=7)
-            a.set_xlabel("xyz"[i] + " [N]", fontsize=7)
-            if c == 0:
-                a.set_ylabel(f"{plane}: " + "xyz"[j] + " [N]", fontsize=7)
-            if r == 0:
-                a.set_title(name.replace(" + ", "\n+ "), fontsize=7)
-            a.grid(alpha=0.3)
-    fig.suptitle("feasible fingertip force sets: intact (dashed) and lesioned (filled)", fontsize=9)
-    finish_figure(fig, Path(path))

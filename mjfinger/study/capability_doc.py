@@ -14,7 +14,7 @@ from mjfinger import JOINTS, MUSCLES, TENDON_INDEX
 from mjfinger.core.params import load_defaults
 from mjfinger.dynamics.capability import CapabilityProblem, report
 from mjfinger.model import moment_arm_data
-from mjfinger.output.plots import capability_figure
+from mjfinger.output.capability_plots import capability_figure
 from mjfinger.study import docgen
 
 

@@ -17,7 +17,7 @@ from mjfinger.dynamics.capability import CapabilityProblem
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.fitting.anatomy import anatomy_report
 from mjfinger.model.lesions import PALSIES, lesion_of
-from mjfinger.output.plots import lesion_sections_figure
+from mjfinger.output.capability_plots import lesion_sections_figure
 from mjfinger.study import docgen
 from mjfinger.study.lesions import compare, lost_one_each, robust_fraction, robustness_rows
 
