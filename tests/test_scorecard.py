@@ -45,9 +45,15 @@ def test_quick_report_has_both_literal_readings_margins_calibration_and_conflict
             cf = e["counterfactual"]
             if cf is not None:  # re-scored as claimed: its text is in the mechanism
                 assert {"set", "holds", "margin"} <= set(cf) and "Counterfactual (" in e["mechanism"]
+            # shown only where a counterfactual holds: the first that does ends the tries
+            tried = e["counterfactuals_tried"]
+            assert e["cause_shown"] == any(t["holds"] for t in tried) == (cf is not None and cf["holds"])
+            assert all(not t["holds"] for t in tried[:-1])
+            assert "search" not in e  # the quick study searches nothing
     assert sum(report["headline"][REFERENCE].values()) == len(FINDINGS)
     assert {"choice", "key", "value"} <= set(report["literal_choices"][0])
-    assert "distinct causes" in text
+    assert "have their cause shown" in text
+    assert "paper_solver" in report["readings"] and report["paper_solver"]["experiments"]["pinch"] is not None
     c = report["calibration"]
     assert {"method", "parameters", "in_sample", "held_out"} <= set(c)
     assert 0 <= c["held_out"] <= len(FINDINGS) and c["in_sample"] >= c["held_out"] - len(FINDINGS)
@@ -140,3 +146,43 @@ def test_an_unsolved_experiment_says_how_and_when():
     res.status = ["ok", "infeasible", "ok", "ok", "ok"]
     text = _unsolved("disc", res)
     assert "1 of 5" in text and "t = 0.100 s" in text and "status infeasible)" in text and "strength" not in text
+
+
+def test_a_pair_counterfactual_rescores_as_claimed():
+    """rb_equals_ub's cause is shown by a named pair (K = 0 with the bands moving with ES):
+    `scorecard --set` with both changes on the reference gives the same verdict and margin."""
+    import subprocess
+    import sys
+
+    _, report = build(quick=True, samples=1, log=lambda s: None)
+    e = next(e for e in report["findings"] if e["id"] == "rb_equals_ub")
+    cf = e["counterfactual"]
+    assert e["cause_shown"] and len(cf["set"]) == 2 and cf["reading"] == REFERENCE
+    sets = [a for k, v in cf["set"].items() for a in ("--set", f"{k}={v}")]
+    sets += ["--set", "model.moment_arm_source=analytic"]  # the reference's own; the MJCF reading refuses hood_excursion
+    p = subprocess.run([sys.executable, "-m", "mjfinger.scorecard", "--quick", "--samples", "1", "--json", *sets],
+                       capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, p.stderr[-2000:]
+    r = next(x for x in json.loads(p.stdout)["findings"] if x["id"] == "rb_equals_ub")["readings"][REFERENCE]
+    assert r["holds"] and r["margin"] == cf["margin"]
+
+
+def test_the_search_tries_every_change_and_pair(monkeypatch):
+    """_search on three changes: three alone and three pairs (a pair of two values of one
+    key is no pair), each re-scored; it names exactly those under which the finding holds,
+    as evaluate gives them one by one."""
+    from mjfinger.study import grading, scorecard
+    from mjfinger.study.scoring import evaluate
+
+    changes = {"K = 0": {"model.K_N_per_m": "0"}, "K = 5000": {"model.K_N_per_m": "5000"},
+               "pad_normal": {"load.direction": "pad_normal"}}
+    monkeypatch.setattr(grading, "SEARCH_CHANGES", changes)
+    f = next(f for f in FINDINGS if f.key == "rb_equals_ub")
+    found = scorecard._search(f, REFERENCE, {}, {}, lambda s: None)
+    base = scorecard.READINGS[REFERENCE][0]
+    expect = []
+    for combo in (("K = 0",), ("K = 5000",), ("pad_normal",), ("K = 0", "pad_normal"), ("K = 5000", "pad_normal")):
+        v, _ = evaluate({**base, **{k: x for n in combo for k, x in changes[n].items()}})[f.key]
+        if v is not None and v.holds:
+            expect.append(" + ".join(combo))
+    assert found["combinations"] == 6 and found["holds_under"] == expect

@@ -7,11 +7,13 @@ prints nothing.
   (the `estimate` parameters drawn uniformly within their ranges, on the reference
   reading) in which it holds. A pass with p_holds >= ROBUST_P is robust, below it a
   knife edge.
-- Counterfactuals: COUNTERFACTUALS names, for a finding, one change (a `--set` of a
-  parameter or reading) that tests its mechanism; the study re-scores the finding under
-  it, on top of the reading where it fails, and reports whether it then holds and by how
-  much. The mechanism text of a failing finding ends with that result, so the text says
-  only what a run showed.
+- Counterfactuals: COUNTERFACTUALS names, for a finding, the changes (a `--set` of a
+  parameter or reading, or a named pair) that test its mechanism; the study re-scores the
+  finding under each in turn, on top of the reading where it fails, until one makes it
+  hold. Its cause is then *shown* (`cause_shown`); when none does, it stays *suspected*,
+  and the full study searches SEARCH_CHANGES, alone and in pairs, and says what was
+  tried and what, if anything, made it hold. The mechanism text of a failing finding
+  ends with that result, so the text says only what a run showed.
 - Causes: CAUSES groups the findings whose failures one mechanism produces; the study
   reports how many distinct causes the failing findings have.
 - literal_choices: what the literal reading fixes that the paper does not print, each
@@ -32,30 +34,68 @@ from mjfinger.model.finger import Finger
 
 ROBUST_P = 0.8  # a pass that holds in at least this share of the uncertainty samples is robust
 
-COUNTERFACTUALS: dict[str, tuple[dict[str, str], str]] = {
-    # finding: (the change, what it tests)
-    "es_about_8n": ({"model.K_N_per_m": "0"}, "the band elasticity removed (K = 0)"),
-    "es_large_elastic": ({"model.epsilon_reading": "flipped"}, "eps of eq. (13b) with its sign reversed"),
-    "rb_equals_ub": ({"model.K_N_per_m": "0"}, "the band elasticity removed (K = 0)"),
-    "extensors_differ": ({"model.K_N_per_m": "0"}, "the band elasticity removed (K = 0)"),
-    "alpha_ui_minor": ({"model.K_N_per_m": "0"}, "the band elasticity removed (K = 0)"),
-    "extensors_brake": ({"trajectory.move_end_s": "0.14"}, "the pinch in 90 ms (Cole & Abbs) instead of 150 ms"),
-    "fds_silent": ({"load.direction": "pad_normal"}, "the pinch force square to the pulp instead of vertical"),
-    "strong_fds_first": ({"load.direction": "pad_normal"}, "the pinch force square to the pulp instead of vertical"),
-    "strong_fds_intrinsics": ({"load.direction": "pad_normal"}, "the pinch force square to the pulp instead of vertical"),
-    "intrinsics_silent": ({"model.alpha_bounds.UI": "[0.333, 0.333]"}, "alpha_UI fixed at the paper's initial 0.333"),
-    "ui_practically_zero": ({"model.alpha_bounds.UI": "[0.333, 0.333]"}, "alpha_UI fixed at the paper's initial 0.333"),
-    "alpha_ui_free": ({"model.alpha_bounds.UI": "[0.333, 0.333]"}, "alpha_UI fixed at the paper's initial 0.333"),
-    "alpha_ui_falls": ({"load.direction": "pad_normal"}, "the pinch force square to the pulp instead of vertical"),
-    "alpha_le": ({"model.alpha_bounds.LE": "[0.15, 0.5]"}, "alpha_LE held at or above the paper's 0.15"),
-    "alpha_le_steady": ({"model.alpha_bounds.LE": "[0.15, 0.5]"}, "alpha_LE held at or above the paper's 0.15"),
-    "bands_follow_extensor": ({"model.alpha_bounds.LE": "[0.15, 0.5]"}, "alpha_LE held at or above the paper's 0.15"),
-    "alpha_lu": ({"load.direction": "pad_normal"}, "the pinch force square to the pulp instead of vertical"),
-    "mp_pip_similar": ({"model.moment_arm_source": "analytic"}, "the paper's analytic moment arms instead of the routes"),
-    "dip_smallest": ({"model.lu_origin": "fixed"}, "the LU origin fixed to the hand (no -E_FDP in eq. 4i)"),
-    "joint_forces_6_9n": ({"model.lu_origin": "fixed"}, "the LU origin fixed to the hand (no -E_FDP in eq. 4i)"),
-    "disc_ec_large": ({"model.K_N_per_m": "0"}, "the band elasticity removed (K = 0)"),
+K0 = ({"model.K_N_per_m": "0"}, "the band elasticity removed (K = 0)")
+PAD_NORMAL = ({"load.direction": "pad_normal"}, "the pinch force square to the pulp instead of vertical")
+UI_FIXED = ({"model.alpha_bounds.UI": "[0.333, 0.333]"}, "alpha_UI fixed at the paper's initial 0.333")
+LE_015 = ({"model.alpha_bounds.LE": "[0.15, 0.5]"}, "alpha_LE held at or above the paper's 0.15")
+LU_FIXED = ({"model.lu_origin": "fixed"}, "the LU origin fixed to the hand (no -E_FDP in eq. 4i)")
+
+
+def _pair(a: tuple, b: tuple) -> tuple[dict[str, str], str]:
+    """Two changes made together, named as a pair."""
+    return {**a[0], **b[0]}, f"{a[1]}, with {b[1]}"
+
+
+# finding: the changes that test its cause, tried in order until one makes it hold on the
+# reading where it fails: first the single change that states the mechanism, then named
+# pairs where the mechanism needs a second condition to show.
+COUNTERFACTUALS: dict[str, list[tuple[dict[str, str], str]]] = {
+    "es_about_8n": [K0],
+    "es_large_elastic": [({"model.epsilon_reading": "flipped"}, "eps of eq. (13b) with its sign reversed"),
+                         ({"model.epsilon_reading": "flipped", "model.K_N_per_m": "5000"},
+                          "eps of eq. (13b) with its sign reversed, with K at the top of its range (5000 N/m)")],
+    "rb_equals_ub": [K0, _pair(K0, ({"model.hood_excursion": "ideal"}, "the lateral bands moving with ES (no min in 4j-4k)"))],
+    "extensors_differ": [K0],
+    "alpha_ui_minor": [K0],
+    "extensors_brake": [({"trajectory.move_end_s": "0.14"}, "the pinch in 90 ms (Cole & Abbs) instead of 150 ms")],
+    "fds_silent": [PAD_NORMAL],
+    "strong_fds_first": [PAD_NORMAL, _pair(PAD_NORMAL, K0)],
+    "strong_fds_intrinsics": [PAD_NORMAL, _pair(PAD_NORMAL, K0)],
+    "intrinsics_silent": [UI_FIXED, PAD_NORMAL, _pair(PAD_NORMAL, UI_FIXED)],
+    "ui_practically_zero": [UI_FIXED, _pair(PAD_NORMAL, UI_FIXED)],
+    "alpha_ui_free": [UI_FIXED],
+    "alpha_ui_falls": [PAD_NORMAL],
+    "alpha_le": [LE_015, _pair(LE_015, ({"model.hood_excursion": "ideal"}, "the lateral bands moving with ES, where the "
+                                                                           "bound is feasible"))],
+    "alpha_le_steady": [LE_015, _pair(LE_015, ({"model.hood_excursion": "ideal"}, "the lateral bands moving with ES, "
+                                                                                  "where the bound is feasible"))],
+    "bands_follow_extensor": [LE_015, _pair(LE_015, ({"model.hood_excursion": "ideal"}, "the lateral bands moving with "
+                                                                                        "ES, where the bound is feasible"))],
+    "alpha_lu": [PAD_NORMAL, _pair(PAD_NORMAL, K0)],
+    "mp_pip_similar": [({"model.moment_arm_data": "evidence"}, "every moment arm from the best reachable source "
+                                                               "(docs/moment_arms.md) instead of Table 2"), LU_FIXED],
+    "dip_smallest": [LU_FIXED, ({"model.moment_arm_data": "evidence"}, "every moment arm from the best reachable source "
+                                                                       "(docs/moment_arms.md) instead of Table 2")],
+    "joint_forces_6_9n": [LU_FIXED],
+    "disc_ec_large": [K0, ({"load.tangential_N": "-0.5"}, "the disc's tangential load reversed"),
+                      ({"load.tangential_N": "-0.5", "model.K_N_per_m": "5000"},
+                       "the disc's tangential load reversed, with K at the top of its range (5000 N/m)")],
 }
+
+# The one changes a suspected cause is searched over, alone and in pairs (the full study):
+# every named reading's change and the counterfactuals' own, each a single --set.
+SEARCH_CHANGES: dict[str, dict[str, str]] = {
+    "pad_normal": PAD_NORMAL[0], "alpha_UI 0.333": UI_FIXED[0], "alpha_LU 0.67": {"model.alpha_bounds.LU": "[0.67, 0.67]"},
+    "alpha_LE >= 0.15": LE_015[0], "alpha_LE 0.33": {"model.alpha_bounds.LE": "[0.33, 0.33]"}, "K = 0": K0[0],
+    "K = 5000": {"model.K_N_per_m": "5000"}, "eps flipped": {"model.epsilon_reading": "flipped"},
+    "eps initial": {"model.epsilon_reading": "initial"}, "eps band_es": {"model.epsilon_reading": "band_es"},
+    "network": {"model.force_transmission": "network"}, "MJCF arms": {"model.moment_arm_source": "mujoco"},
+    "measured arms": {"model.moment_arm_data": "measured"}, "evidence arms": {"model.moment_arm_data": "evidence"},
+    "LU origin fixed": LU_FIXED[0], "hood ideal": {"model.hood_excursion": "ideal"},
+    "disc tangential reversed": {"load.tangential_N": "-0.5"}, "90 ms pinch": {"trajectory.move_end_s": "0.14"},
+    "F_FDP >= F_LU": {"model.lu_fdp_tension": "true"},
+}
+
 
 CAUSES: list[dict] = [
     {"id": "vertical_load_demand", "findings": ["fds_silent", "strong_fds_first", "strong_fds_intrinsics", "intrinsics_silent",

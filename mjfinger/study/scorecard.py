@@ -15,6 +15,7 @@ in the output is written by hand; `--json` prints the machine-readable form.
 
 from __future__ import annotations
 
+import itertools
 import json
 import sys
 import time
@@ -164,37 +165,67 @@ def margin_figure(results: dict[str, dict], path: Path) -> None:
 FULL_SAMPLES, QUICK_SAMPLES = 64, 20  # uncertainty samples of the full and the quick study
 
 
-def _counterfactual(f, reading: str, extra: dict[str, str], cache: dict, log) -> dict | None:
-    """The finding re-scored under its counterfactual change (grading.COUNTERFACTUALS) on
-    top of the reading where it fails; None when it has none."""
-    if f.key not in grading.COUNTERFACTUALS:
-        return None
-    change, what = grading.COUNTERFACTUALS[f.key]
-    ov = {**READINGS[reading][0], **extra, **change}
+def _rescored(ov: dict[str, str], cache: dict, log, label: str) -> dict:
+    """Every finding under the overrides ov (cached by ov); a change the run refuses is
+    every finding's (None, why)."""
     key = tuple(sorted(ov.items()))
     if key not in cache:
-        log(f"scorecard: counterfactual {change} on '{reading}' ...")
+        log(f"scorecard: {label} ...")
         try:
             cache[key] = evaluate(ov)
         except UserError as exc:  # a change the run refuses: reported as such
             cache[key] = {k.key: (None, str(exc)) for k in FINDINGS}
-    v, _ = cache[key][f.key]
-    return {"set": change, "what": what, "reading": reading, "holds": v is not None and v.holds,
-            "status": "solve failed (infeasible under the change)" if v is None else v.status,
-            "margin": None if v is None else float(v.margin),
-            "margin_text": "" if v is None else NEG_ZERO.sub(r"\1", v.margin_text())}
+    return cache[key]
+
+
+def _counterfactual(f, reading: str, extra: dict[str, str], cache: dict, log) -> tuple[dict | None, list[dict]]:
+    """(the counterfactual, every one tried): the finding re-scored under each of its
+    changes (grading.COUNTERFACTUALS) in turn on top of the reading where it fails, up to
+    the first that makes it hold; the counterfactual is that one, or the first tried when
+    none holds (None when the finding has none)."""
+    tried = []
+    for change, what in grading.COUNTERFACTUALS.get(f.key, []):
+        v, _ = _rescored({**READINGS[reading][0], **extra, **change}, cache, log,
+                         f"counterfactual {change} on '{reading}'")[f.key]
+        tried.append({"set": change, "what": what, "reading": reading, "holds": v is not None and v.holds,
+                      "status": "solve failed (infeasible under the change)" if v is None else v.status,
+                      "margin": None if v is None else float(v.margin),
+                      "margin_text": "" if v is None else NEG_ZERO.sub(r"\1", v.margin_text())})
+        if tried[-1]["holds"]:
+            return tried[-1], tried
+    return (tried[0] if tried else None), tried
+
+
+def _search(f, reading: str, extra: dict[str, str], cache: dict, log) -> dict:
+    """A suspected cause searched: the finding re-scored under each of
+    grading.SEARCH_CHANGES alone and in every pair (those the run refuses skipped) on the
+    reading where it fails; the names of those under which it holds."""
+    names = list(grading.SEARCH_CHANGES)
+    combos = [(n,) for n in names] + list(itertools.combinations(names, 2))
+    holding, refused = [], 0
+    for combo in combos:
+        change = {k: v for n in combo for k, v in grading.SEARCH_CHANGES[n].items()}
+        if len(combo) == 2 and len(change) < sum(len(grading.SEARCH_CHANGES[n]) for n in combo):
+            continue  # two values of one key: not a pair
+        v, why = _rescored({**READINGS[reading][0], **extra, **change}, cache, log, f"search {' + '.join(combo)}")[f.key]
+        refused += v is None and "--set" in why
+        if v is not None and v.holds:
+            holding.append(" + ".join(combo))
+    return {"reading": reading, "changes": len(names), "combinations": len(combos), "refused": refused,
+            "holds_under": holding}
 
 
 def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, figure: Path | None = None,
           overrides: dict[str, str] | None = None, jobs: int = 1,
           log=lambda s: print(s, file=sys.stderr, flush=True)) -> tuple[str, dict]:
-    """(docs/reproduction.md text, the JSON report). quick: the two literal readings and
-    QUICK_SAMPLES uncertainty samples (CI); the full study runs every reading and
-    FULL_SAMPLES. overrides (`--set`): applied on top of every reading and sample. jobs:
+    """(docs/reproduction.md text, the JSON report). quick: the two literal readings, the
+    paper's solver and QUICK_SAMPLES uncertainty samples (CI), no search for suspected
+    causes; the full study runs every reading, FULL_SAMPLES and the search. overrides (`--set`): applied on top of every reading and sample. jobs:
     processes for the readings and samples (the report is the same for any number)."""
     t0 = time.perf_counter()
     extra = dict(overrides or {})
-    names = [REFERENCE, DEFAULT] if quick else list(READINGS)
+    names = [REFERENCE, DEFAULT, "paper_solver"] if quick else list(READINGS)
+    search = not quick  # a suspected cause is searched for in the full study
     n_samples = samples if samples is not None else (QUICK_SAMPLES if quick else FULL_SAMPLES)
     ranges, drawn = sample_settings(n_samples, seed, extra)
     answers = evaluate_all([({**READINGS[n][0], **extra}, n in (REFERENCE, "paper_solver")) for n in names]
@@ -262,8 +293,12 @@ def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, fig
         if fails_in:
             failing.add(f.key)
             entry["cause"] = next((c["id"] for c in grading.CAUSES if f.key in c["findings"]), f.key)
-            entry["counterfactual"] = _counterfactual(f, fails_in[0], extra, cf_cache, log)
+            entry["counterfactual"], tried = _counterfactual(f, fails_in[0], extra, cf_cache, log)
             cf = entry["counterfactual"]
+            entry["cause_shown"] = cf is not None and cf["holds"]
+            entry["counterfactuals_tried"] = tried
+            if not entry["cause_shown"] and search:
+                entry["search"] = _search(f, fails_in[0], extra, cf_cache, log)
             first = entry["readings"][fails_in[0]]
             base = entry["mechanism"] or first.get("pinned") or (
                 "tested on no frame: " + first["margin_text"] if first["status"] == "untestable" else first["margin_text"])
@@ -289,15 +324,19 @@ def build(*, quick: bool = False, samples: int | None = None, seed: int = 0, fig
 
 
 def headline_text(report: dict) -> str:
-    """The graded counts of the two literal readings and the number of distinct causes."""
+    """The graded counts of the two literal readings, and of the failing findings how many
+    have their cause shown (a re-scored counterfactual holds) and how many only suspected."""
     n_f = len(report["findings"])
     parts = []
     for n in (REFERENCE, DEFAULT):
         h = report["headline"][n]
         parts.append(f"under `{n}`: **{h['robust']} robust passes**, {h['knife_edge']} knife-edge passes, "
                      f"{h['untestable']} untestable, {h['fails']} failures")
-    return (f"Of {n_f} findings, " + "; ".join(parts) + f". The failures have **{len(report['causes'])} distinct "
-            "causes** (below).")
+    failing = [e for e in report["findings"] if "cause_shown" in e]
+    shown = [e["id"] for e in failing if e["cause_shown"]]
+    return (f"Of {n_f} findings, " + "; ".join(parts) + f". Of the {len(failing)} findings that fail under either, "
+            f"**{len(shown)} have their cause shown** (a counterfactual, re-scored, makes them hold: {', '.join(shown)}) "
+            f"and {len(failing) - len(shown)} only suspected; they fall into {len(report['causes'])} causes (below).")
 
 
 def _evidence_flips(results: dict) -> list[str]:
@@ -367,7 +406,28 @@ def markdown(report: dict, results: dict, figure: Path | None) -> str:
         fails = [n for n in (REFERENCE, DEFAULT) if not e["readings"][n]["holds"]]
         if fails:
             mech = e["mechanism"] or "the margin above is the whole story: " + e["readings"][fails[0]]["margin_text"]
-            L.append(f"- **{f.key}** (does not hold under {', '.join(fails)}): {mech}")
+            shown = "cause shown" if e.get("cause_shown") else "cause suspected"
+            L.append(f"- **{f.key}** (does not hold under {', '.join(fails)}; {shown}): {mech}")
+    suspected = [e for e in report["findings"] if "cause_shown" in e and not e["cause_shown"]]
+    if suspected:
+        L += ["", "## Suspected causes: what was tried", "",
+              "A cause is shown only where a counterfactual, re-scored, makes its finding hold. For each finding whose "
+              "counterfactuals do not, the changes tried (mjfinger/study/grading.py COUNTERFACTUALS) and, in the full "
+              "study, a search: the finding re-scored under each of the study's single changes and every pair of them "
+              "(grading.SEARCH_CHANGES), with the combinations under which it holds. A combination that holds but "
+              "does not test the stated cause points at another mechanism; it does not show this one.", ""]
+        for e in suspected:
+            tried = "; ".join(f"{t['what']} ({t['status']}{', ' + t['margin_text'] if t['margin_text'] else ''})"
+                              for t in e["counterfactuals_tried"]) or "no counterfactual named"
+            line = f"- **{e['id']}** (cause {e['cause']}): tried {tried}."
+            sr = e.get("search")
+            if sr is not None:
+                hold = sr["holds_under"]
+                line += (f" Search on {sr['reading']}: {sr['combinations']} combinations of {sr['changes']} changes"
+                         + (f" ({sr['refused']} refused by the run)" if sr["refused"] else "") + "; "
+                         + (f"it holds under {len(hold)}: {', '.join(hold[:8])}{' ...' if len(hold) > 8 else ''}."
+                            if hold else "it holds under none."))
+            L.append(line)
     L += ["", f"## Causes: {len(report['causes'])} behind the failing findings", "",
           "The failing findings grouped by what produces them (mjfinger/study/grading.py); a finding alone in its group "
           "has no shared cause identified.", ""]
@@ -469,7 +529,7 @@ def main(argv=None) -> int:
     (--write: the full study only; a --quick or resized study never overwrites the doc);
     --readings: docs/readings.md (mjfinger.study.docgen)."""
     ap = docgen.parser("python -m mjfinger.scorecard", __doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help=f"the two literal readings and {QUICK_SAMPLES} uncertainty samples "
+    ap.add_argument("--quick", action="store_true", help=f"the two literal readings, paper_solver and {QUICK_SAMPLES} uncertainty samples "
                     "(a few minutes); printed, never written over the doc")
     ap.add_argument("--samples", type=plain_int, help=f"uncertainty (and calibration) samples (default {FULL_SAMPLES}; "
                     f"{QUICK_SAMPLES} with --quick)")
