@@ -168,7 +168,7 @@ def test_a_pair_counterfactual_rescores_as_claimed():
 
 
 def test_the_search_tries_every_change_and_pair(monkeypatch):
-    """_search on three changes: three alone and three pairs (a pair of two values of one
+    """_search on three changes: three alone and two pairs (a pair of two values of one
     key is no pair), each re-scored; it names exactly those under which the finding holds,
     as evaluate gives them one by one."""
     from mjfinger.study import grading, scorecard
@@ -185,4 +185,4 @@ def test_the_search_tries_every_change_and_pair(monkeypatch):
         v, _ = evaluate({**base, **{k: x for n in combo for k, x in changes[n].items()}})[f.key]
         if v is not None and v.holds:
             expect.append(" + ".join(combo))
-    assert found["combinations"] == 6 and found["holds_under"] == expect
+    assert found["combinations"] == 5 and found["holds_under"] == expect

@@ -202,16 +202,17 @@ def _search(f, reading: str, extra: dict[str, str], cache: dict, log) -> dict:
     reading where it fails; the names of those under which it holds."""
     names = list(grading.SEARCH_CHANGES)
     combos = [(n,) for n in names] + list(itertools.combinations(names, 2))
-    holding, refused = [], 0
+    holding, refused, tried = [], 0, 0
     for combo in combos:
         change = {k: v for n in combo for k, v in grading.SEARCH_CHANGES[n].items()}
         if len(combo) == 2 and len(change) < sum(len(grading.SEARCH_CHANGES[n]) for n in combo):
             continue  # two values of one key: not a pair
+        tried += 1
         v, why = _rescored({**READINGS[reading][0], **extra, **change}, cache, log, f"search {' + '.join(combo)}")[f.key]
         refused += v is None and "--set" in why
         if v is not None and v.holds:
             holding.append(" + ".join(combo))
-    return {"reading": reading, "changes": len(names), "combinations": len(combos), "refused": refused,
+    return {"reading": reading, "changes": len(names), "combinations": tried, "refused": refused,
             "holds_under": holding}
 
 
