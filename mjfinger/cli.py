@@ -35,7 +35,7 @@ from mjfinger.model.finger import load_model, spatial_key
 from mjfinger.model.routing import ROUTING_FILE, ROUTING_FILES, crossing_names, load_routing
 from mjfinger.output import capability_plots, render
 from mjfinger.output.opensim_export import export_opensim
-from mjfinger.output.results import past_bound_line, replay_report, write_replay, write_results
+from mjfinger.output.results import past_bound_line, replay_report, run_report, write_replay, write_results
 from mjfinger.output.video_overlay import VIDEO_SIZES, VideoStyle, parse_colour_max, parse_video_size
 from mjfinger.study import lesions
 from mjfinger.study.batch import MAX_CASES, run_batch
@@ -221,12 +221,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         bar.close()
     solver = summary["solver"]
     _say(f"wrote {args.out}: frames.csv, summary.json, model.xml, figures" + ("" if args.no_video else f"; {summary.get('video', '')}"))
-    _say(f"solver: {solver['frames']} frames, {solver['failed_frames']} failed, {solver['reserve_frames']} with reserves; "
-         f"torque residual {summary['residuals']['torque_max_Nm']:.2e} N m, constraint residual {summary['residuals']['constraint_max_N']:.2e} N")
-    if lesion := summary.get("lesion"):
-        stuck = lesion["cannot_move_at_first_frame"]
-        _say(f"lesion: {lesion['description']}" + "".join(
-            f"; no muscle left can move {m['joint']} {'+' if m['direction'] > 0 else '-'}" for m in stuck if isinstance(m, dict)))
+    for line in run_report(summary):
+        _say(line)
     if solver["failed_frames"]:
         bad = solver["first_failed_frame"]
         _say(f"error: {solver['failed_frames']} frame(s) could not be solved (first: frame {bad['frame']}, t = {bad['t_s']:.4f} s, "

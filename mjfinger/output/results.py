@@ -21,6 +21,7 @@ from mjfinger.core.errors import UserError
 from mjfinger.core.progress import StageProgress
 from mjfinger.core.status import SOLVED
 from mjfinger.dynamics.capability import CapabilityProblem, cannot_move
+from mjfinger.dynamics.cocontraction import joint_moments_by_side
 from mjfinger.dynamics.compiled import loop_status, rounds_status
 from mjfinger.dynamics.criteria import CRITERIA
 from mjfinger.dynamics.extensor import ExtensorMechanism
@@ -66,6 +67,10 @@ class RunTotals:
         self.u_min, self.u_max = np.full(len(MUSCLES), np.inf), np.full(len(MUSCLES), -np.inf)
         self.u_outside = 0  # frames whose excitation lies outside 0..1
         self.first_failed: dict | None = None  # {frame, t_s, status} of the first unsolved frame
+        self.antagonist_max = np.zeros(len(JOINTS))  # the largest antagonist moment per joint [N m] (co-contraction)
+        self.antagonist_t = np.full(len(JOINTS), np.nan)  # and when [s]
+        self.antagonist_net = np.full(len(JOINTS), np.nan)  # the net tendon moment there [N m]
+        self.antagonist_sum = np.zeros(len(JOINTS))
 
     def add(self, res: RunResult) -> None:
         """Add a chunk's frames: status counts, seconds, residuals, peak and mean forces, activations and excitations."""
@@ -93,6 +98,14 @@ class RunTotals:
         if solved.any():
             self.sum_F += res.F[solved].sum(axis=0)
             self.n_solved += int(solved.sum())
+            flexing, extending = joint_moments_by_side(res.W[solved], res.F[solved])
+            antagonist = np.minimum(flexing, extending)
+            self.antagonist_sum += antagonist.sum(axis=0)
+            k = antagonist.argmax(axis=0)
+            for j in np.nonzero(antagonist[k, range(len(JOINTS))] > self.antagonist_max)[0]:
+                self.antagonist_max[j] = antagonist[k[j], j]
+                self.antagonist_t[j] = float(res.kin.t[solved][k[j]])
+                self.antagonist_net[j] = float(flexing[k[j], j] - extending[k[j], j])
         if res.activation is not None and np.any(np.isfinite(res.activation)):
             self.peak_activation = np.fmax(self.peak_activation, np.nanmax(res.activation, axis=0))
         self.h = res.kin.h
@@ -184,6 +197,7 @@ def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixt
                                                  "normal": fixture.normal.tolist(),
                                                  "stiffness_N_per_m": fixture.stiffness, "damping_Ns_per_m": fixture.damping},
         "passive_moments_max_Nm": tot.passive_max,
+        "co_contraction": co_contraction_block(tot),
         "peak_forces_N": {t: float(tot.peak[i]) for i, t in enumerate(TENDONS)},
         "mean_forces_N": {t: float(tot.sum_F[i] / tot.n_solved) if tot.n_solved else float("nan") for i, t in enumerate(TENDONS)},
         "muscle_max_N": dict(zip(MUSCLES, ExtensorMechanism.from_params(exp.params).max_forces().tolist())),
@@ -192,6 +206,38 @@ def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixt
         "mujoco_version": mujoco.__version__,
         "mjfinger_version": __version__,
     }
+
+
+def co_contraction_block(tot: RunTotals) -> dict:
+    """summary.json "co_contraction": per joint the largest antagonist moment
+    min(flexing, extending) [N m] over the solved frames (mjfinger.dynamics.cocontraction),
+    when, the net tendon moment at that frame, and the mean over the frames."""
+    n = max(tot.n_solved, 1)
+    return {"definition": "antagonist moment min(sum of the flexing W_ij F_i, sum of the extending ones) at each joint",
+            "unit": "N m",
+            "joints": {j: {"antagonist_max_Nm": float(tot.antagonist_max[i]), "t_s": _finite_or_none(tot.antagonist_t[i]),
+                           "net_at_max_Nm": _finite_or_none(tot.antagonist_net[i]),
+                           "antagonist_mean_Nm": float(tot.antagonist_sum[i] / n)} for i, j in enumerate(JOINTS)}}
+
+
+def _finite_or_none(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def run_report(summary: dict) -> list[str]:
+    """The lines `mjfinger run` prints after a run: the solver's counts and residuals, the
+    co-contraction per joint, and a lesion's joint directions no muscle can move."""
+    solver, res = summary["solver"], summary["residuals"]
+    lines = [f"solver: {solver['frames']} frames, {solver['failed_frames']} failed, {solver['reserve_frames']} with "
+             f"reserves; torque residual {res['torque_max_Nm']:.2e} N m, constraint residual {res['constraint_max_N']:.2e} N"]
+    cc = summary["co_contraction"]["joints"]
+    lines.append("co-contraction (largest antagonist moment, net tendon moment there): " + ", ".join(
+        f"{j} {c['antagonist_max_Nm']:.3f} N m (net {c['net_at_max_Nm'] or 0.0:+.3f})" for j, c in cc.items()))
+    if lesion := summary.get("lesion"):
+        stuck = lesion["cannot_move_at_first_frame"]
+        lines.append(f"lesion: {lesion['description']}" + "".join(
+            f"; no muscle left can move {m['joint']} {'+' if m['direction'] > 0 else '-'}" for m in stuck if isinstance(m, dict)))
+    return lines
 
 
 EXCITATION_TOL = 1e-9  # an excitation this far outside 0..1 counts as outside (round-off below it)

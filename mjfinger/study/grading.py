@@ -77,9 +77,9 @@ COUNTERFACTUALS: dict[str, list[tuple[dict[str, str], str]]] = {
     "dip_smallest": [LU_FIXED, ({"model.moment_arm_data": "evidence"}, "every moment arm from the best reachable source "
                                                                        "(docs/moment_arms.md) instead of Table 2")],
     "joint_forces_6_9n": [LU_FIXED],
-    "disc_ec_large": [K0, ({"load.tangential_N": "-0.5"}, "the disc's tangential load reversed"),
-                      ({"load.tangential_N": "-0.5", "model.K_N_per_m": "5000"},
-                       "the disc's tangential load reversed, with K at the top of its range (5000 N/m)")],
+    # (the reversed load with K = 5000 holds too, but so does K = 5000 with the routes or the measured arms: K, not
+    # the disc's load, decides it there, so that pair would not show this cause)
+    "disc_ec_large": [K0, ({"load.tangential_N": "-0.5"}, "the disc's tangential load reversed")],
 }
 
 # The one changes a suspected cause is searched over, alone and in pairs (the full study):

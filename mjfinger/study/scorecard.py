@@ -361,6 +361,33 @@ def _evidence_flips(results: dict) -> list[str]:
     return L
 
 
+def _suspected_lines(report: dict) -> list[str]:
+    """docs/reproduction.md's section on the suspected causes: for each failing finding
+    whose counterfactuals do not make it hold, what was tried and what the search found."""
+    suspected = [e for e in report["findings"] if "cause_shown" in e and not e["cause_shown"]]
+    if not suspected:
+        return []
+    L = ["", "## Suspected causes: what was tried", "",
+         "A cause is shown only where a counterfactual, re-scored, makes its finding hold. For each finding whose "
+         "counterfactuals do not, the changes tried (mjfinger/study/grading.py COUNTERFACTUALS) and, in the full "
+         "study, a search: the finding re-scored under each of the study's single changes and every pair of them "
+         "(grading.SEARCH_CHANGES), with the combinations under which it holds. A combination that holds but "
+         "does not test the stated cause points at another mechanism; it does not show this one.", ""]
+    for e in suspected:
+        tried = "; ".join(f"{t['what']} ({t['status']}{', ' + t['margin_text'] if t['margin_text'] else ''})"
+                          for t in e["counterfactuals_tried"]) or "no counterfactual named"
+        line = f"- **{e['id']}** (cause {e['cause']}): tried {tried}."
+        sr = e.get("search")
+        if sr is not None:
+            hold = sr["holds_under"]
+            line += (f" Search on {sr['reading']}: {sr['combinations']} combinations of {sr['changes']} changes"
+                     + (f" ({sr['refused']} refused by the run)" if sr["refused"] else "") + "; "
+                     + (f"it holds under {len(hold)}: {', '.join(hold[:8])}{' ...' if len(hold) > 8 else ''}."
+                        if hold else "it holds under none."))
+        L.append(line)
+    return L
+
+
 def markdown(report: dict, results: dict, figure: Path | None) -> str:
     """docs/reproduction.md's markdown from the study's report and per-reading results (build); `figure`: the margins
     figure to link, or None."""
@@ -409,26 +436,7 @@ def markdown(report: dict, results: dict, figure: Path | None) -> str:
             mech = e["mechanism"] or "the margin above is the whole story: " + e["readings"][fails[0]]["margin_text"]
             shown = "cause shown" if e.get("cause_shown") else "cause suspected"
             L.append(f"- **{f.key}** (does not hold under {', '.join(fails)}; {shown}): {mech}")
-    suspected = [e for e in report["findings"] if "cause_shown" in e and not e["cause_shown"]]
-    if suspected:
-        L += ["", "## Suspected causes: what was tried", "",
-              "A cause is shown only where a counterfactual, re-scored, makes its finding hold. For each finding whose "
-              "counterfactuals do not, the changes tried (mjfinger/study/grading.py COUNTERFACTUALS) and, in the full "
-              "study, a search: the finding re-scored under each of the study's single changes and every pair of them "
-              "(grading.SEARCH_CHANGES), with the combinations under which it holds. A combination that holds but "
-              "does not test the stated cause points at another mechanism; it does not show this one.", ""]
-        for e in suspected:
-            tried = "; ".join(f"{t['what']} ({t['status']}{', ' + t['margin_text'] if t['margin_text'] else ''})"
-                              for t in e["counterfactuals_tried"]) or "no counterfactual named"
-            line = f"- **{e['id']}** (cause {e['cause']}): tried {tried}."
-            sr = e.get("search")
-            if sr is not None:
-                hold = sr["holds_under"]
-                line += (f" Search on {sr['reading']}: {sr['combinations']} combinations of {sr['changes']} changes"
-                         + (f" ({sr['refused']} refused by the run)" if sr["refused"] else "") + "; "
-                         + (f"it holds under {len(hold)}: {', '.join(hold[:8])}{' ...' if len(hold) > 8 else ''}."
-                            if hold else "it holds under none."))
-            L.append(line)
+    L += _suspected_lines(report)
     L += ["", f"## Causes: {len(report['causes'])} behind the failing findings", "",
           "The failing findings grouped by what produces them (mjfinger/study/grading.py); a finding alone in its group "
           "has no shared cause identified.", ""]
