@@ -206,15 +206,21 @@ def _inputs_figure(plt, t, fr, ph, named):
 
 
 def _excursions_figure(plt, t, fr, ph, named):
-    """excursions (Fig. 5)."""
-    fig, ax = plt.subplots(figsize=(8.5, 4.5))
+    """excursions (Fig. 5), and below them the extensor mechanism's bands and TE against
+    ES: within a few millimetres of ES's, they would be one line on the upper scale."""
+    fig, (ax, rel) = plt.subplots(2, 1, figsize=(8.5, 6.5), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
     _shade(ax, ph)
     for tn in TENDONS:
         ax.plot(t, fr[f"E_{tn}_mm"], TENDON_LINESTYLES[tn], color=_colour(tn), label=tn)
-    ax.set_ylabel("excursion [mm] (+ = shortening)")
-    ax.set_xlabel("time [s]")
+    ax.set_ylabel("excursion [mm]\n(+ = shortening)")
     legend_outside(ax, ph)
     ax.set_title(wrap_title(named("tendon excursions"), fig))
+    _shade(rel, ph)
+    for tn in ("RB", "UB", "TE"):
+        rel.plot(t, fr[f"E_{tn}_mm"] - fr["E_ES_mm"], TENDON_LINESTYLES[tn], color=_colour(tn), label=f"{tn} - ES")
+    rel.set_ylabel("against ES [mm]")
+    rel.set_xlabel("time [s]")
+    legend_outside(rel)
     return fig
 
 

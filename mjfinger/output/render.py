@@ -384,7 +384,7 @@ def _render_here(run_dir: Path, out: Path, summary: dict, *, style: VideoStyle, 
     notes = (main_motion_view(model, q),
              f"moment arms: source = {value('model.moment_arm_source')}, data = {value('model.moment_arm_data')}, "
              f"MP: {first} first",
-             f"thin grey tendon: slack (under {SILENT_N:g} N)")
+             f"thin grey tendon: slack (under {SILENT_N:g} N); each label's dot: where that tendon's own route ends")
     transfer = str(value("model.transfer") or "").strip("? ")
     lost = ", ".join(filter(None, (str(value("model.lost")).strip("? "),
                                    "" if value("model.palsy") in ("none", "?") else f"{value('model.palsy')} palsy")))
