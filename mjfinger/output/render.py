@@ -33,6 +33,8 @@ from mjfinger.model.finger import check_self_contained, load_run_model
 from mjfinger.model.lesions import TRANSFER_RGBA
 from mjfinger.output.plots import PLOT_MAX_POINTS, phases
 from mjfinger.output.video_overlay import (
+    NOTE_RGB,
+    TEXT_RGB,
     LabelLayout,
     VideoStyle,
     bone_segments,
@@ -62,7 +64,6 @@ ARROW_M_PER_N = 0.03  # tip-force arrow length per newton of the largest force, 
 ARROW_RADIUS_M = 0.0018  # drawn radius of the load arrow
 ARROW_RGBA = (0.05, 0.75, 0.15, 1.0)
 ARROW_IN_FRONT_M = 0.03  # the load arrow drawn this much nearer the camera: in front of the plate and the disc
-TEXT_RGB, NOTE_RGB = (20, 20, 20), (60, 60, 60)
 TRIAD_ORIGIN_M = np.array([0.0, 0.0, -0.045])  # below the MP joint (the world origin), clear of the finger
 TRIAD_LENGTH_M = 0.015
 TRIAD_RGBA = ((0.85, 0.15, 0.1, 1.0), (0.1, 0.55, 0.6, 1.0), (0.15, 0.3, 0.9, 1.0))  # y teal: green is the load's
