@@ -43,7 +43,8 @@ def test_every_parameter_declares_where_it_acts():
     """The explicit opt-in: a parameter added to parameters.toml without a scope fails here."""
     undeclared = [k for k in load_defaults().keys() if parameter_scope(k) is None]
     assert not undeclared, undeclared
-    assert all(scope in ("run", "scaled", "compiled", "analytic", "hill", "mot", "springs") for _, scope in PARAMETER_SCOPES)
+    assert all(scope in ("run", "scaled", "compiled", "analytic", "hill", "mot", "springs", "passive")
+               for _, scope in PARAMETER_SCOPES)
 
 
 def _signature(overrides):
@@ -80,7 +81,33 @@ def test_every_parameter_said_to_act_changes_the_pinch():
     assert not silent, f"said to act, but the pinch does not change: {silent}"
 
 
+def test_every_passive_curve_key_changes_a_run_with_the_curves():
+    """Oracle: the run itself, with model.joint.passive = exponential. Each number of the
+    curves moved inside its domain changes the tendon forces, activations or joint moments
+    of the pinch, or for the MP ab/adduction (0 in the pinch: the zone's edge) of the disc."""
+    d = load_defaults()
+    on = {"model.joint.passive": "exponential"}
+    silent = []
+    for k in d.keys():
+        if parameter_scope(k) != "passive":
+            continue
+        target = "disc" if k.endswith(".mp_add") else "pinch"
+        # the pinch holds DIP at 20 deg, past the default zone [15, 15]: its lower edge acts once above 20
+        context, value = ({}, _perturbed(d[k]))
+        if "_upper_deg." in k:  # the zone opened beyond the relaxed posture
+            value = repr(d.value(k) + 5.0)
+        if "_lower_deg." in k:  # the zone moved up, past the trial's first angles (its upper edge first)
+            context = {k.replace("_lower_deg.", "_upper_deg."): repr(d.value(k) + 20.0)}
+            value = repr(d.value(k) + 10.0)
+        ref = run_pipeline(load_experiment(target, {**on, **context}))
+        moved = run_pipeline(load_experiment(target, {**on, **context, k: value}))
+        if np.array_equal(np.nan_to_num(moved.F), np.nan_to_num(ref.F)) and np.array_equal(moved.inverse.tau, ref.inverse.tau):
+            silent.append(k)
+    assert not silent, f"said to act with the curves, but the run does not change: {silent}"
+
+
 @pytest.mark.parametrize("sets,fragment", [
+    (["model.joint.passive_lower_deg.pip=20"], "model.joint.passive = none"),
     (["anatomy.envelope_radius_mm.proximal=12"], "is compiled into models/index_finger.xml"),
     (["anatomy.envelope_radius_mm.distal=8"], "is compiled into models/index_finger.xml"),
     (["model.joint.rest_deg.pip=40"], "stiffness_Nm_per_rad.pip = 0 (no spring, no moment)"),

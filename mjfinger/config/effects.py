@@ -21,6 +21,7 @@ from mjfinger.model.scaling import SEGMENTS as SCALED_SEGMENTS
 # hill      a Hill-muscle constant (model.muscles = hill)
 # mot       read with an OpenSim .mot/.sto trajectory (its coordinates, its ExternalLoads)
 # springs   the rest posture of a joint's passive spring: acts only with that joint's stiffness > 0
+# passive   a number of the nonlinear passive joint curves: acts only with model.joint.passive = exponential
 PARAMETER_SCOPES: tuple[tuple[str, str], ...] = (
     *((f"segment.{s}.length", "scaled") for s in SCALED_SEGMENTS),
     ("segment.", "compiled"),
@@ -34,6 +35,8 @@ PARAMETER_SCOPES: tuple[tuple[str, str], ...] = (
     ("model.muscle.specific_tension_Pa", "run"),  # every muscle's strength (activations, caps, capability)
     ("model.muscle.", "hill"),
     ("model.joint.rest_deg.", "springs"),
+    *((f"model.joint.passive_{g}", "passive") for g in ("lower_deg", "upper_deg", "stiffness_Nm_per_rad",
+                                                        "curvature_per_rad", "knots")),
     ("trajectory.column_map", "mot"),
     ("load.external_loads", "mot"),
     ("load.emg", "run"),
@@ -117,6 +120,9 @@ def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", 
         return "sets the posture a transferred muscle's tension is set at, but model.transfer is empty; drop it"
     if key == "solver.emg_tolerance" and params is not None and not params.value("load.emg"):
         return "bounds the activations to the EMG of load.emg, but load.emg is empty; set --set load.emg=FILE.csv or drop it"
+    if scope == "passive" and params is not None and params.value("model.joint.passive") == "none":
+        return ("shapes the nonlinear passive joint moments, but model.joint.passive = none; add --set "
+                "model.joint.passive=exponential or drop it")
     if scope == "springs" and params is not None:
         joint = key.rsplit(".", 1)[1]
         stiffness = f"model.joint.stiffness_Nm_per_rad.{joint}"

@@ -25,6 +25,7 @@ from mjfinger.model.contact import PlateFixture, set_load_elements, with_load_el
 from mjfinger.model.finger import Finger, check_engine, configure, load_model, model_path, spatial_model
 from mjfinger.model.lesions import lesion_of, transferred_xml
 from mjfinger.model.mjcf_builder import com_position, pad_geometry
+from mjfinger.model.passive import passive_curves, with_passive_tendons
 from mjfinger.model.scaling import check_scalable, scale_to_subject
 
 
@@ -36,16 +37,21 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
     xml = model_path(key).read_text()
     check_scalable(params)  # before any compile: a size the source cannot take is an input error
     lesion = lesion_of(params)
-    if lesion.transfers and source == "mujoco":
-        # the engine check is of the committed routes; the transfers then reroute the donors
+    curves = passive_curves(params)
+    rebuilt = bool(lesion.transfers and source == "mujoco") or bool(curves)
+    if rebuilt:
+        # the engine check is of the committed routes; the transfers then reroute the donors,
+        # and the passive joint curves add their dead-band springs (mjfinger.model.passive)
         check_engine(mujoco.MjModel.from_xml_string(xml), key)
-        xml = transferred_xml(xml, lesion, params.value("model.transfer_route"))
+        if lesion.transfers and source == "mujoco":
+            xml = transferred_xml(xml, lesion, params.value("model.transfer_route"))
+        xml = with_passive_tendons(xml, curves)
 
     def compiled(text: str) -> mujoco.MjModel:
         # the load as MuJoCo elements (inert until the run's load is known: install_load);
         # a subject's size scales the compiled model (mjfinger.model.scaling), no refit
         model = mujoco.MjModel.from_xml_string(with_load_elements(text))
-        if not (lesion.transfers and source == "mujoco"):
+        if not rebuilt:
             check_engine(model, key)
         scale_to_subject(model, params)
         return model
@@ -135,10 +141,12 @@ def static_finger(params: ParameterSet) -> Finger:
     site, scaled to the subject, the palm elevation of params, no gravity, and the same
     body parameters as the run's model (apply_body_parameters)."""
     model = load_model(spatial_model(params))  # (checked against the engine fingerprint)
-    lesion = lesion_of(params)
-    if lesion.transfers:  # the donors rerouted (mjfinger.model.lesions)
-        model = mujoco.MjModel.from_xml_string(transferred_xml(model_path(spatial_model(params)).read_text(), lesion,
-                                                               params.value("model.transfer_route")))
+    lesion, curves = lesion_of(params), passive_curves(params)
+    if lesion.transfers or curves:  # the donors rerouted (mjfinger.model.lesions), the passive curves' springs
+        xml = model_path(spatial_model(params)).read_text()
+        if lesion.transfers:
+            xml = transferred_xml(xml, lesion, params.value("model.transfer_route"))
+        model = mujoco.MjModel.from_xml_string(with_passive_tendons(xml, curves))
     scale_to_subject(model, params)
     configure(model, palm_elevation_deg=palm_elevation_from_horizontal(params), gravity_mps2=0.0)
     apply_body_parameters(model, params)

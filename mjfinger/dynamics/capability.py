@@ -3,7 +3,8 @@
 At a posture q, static (no gravity, no inertia), the tendon tensions F (11) and the
 hood shares P (3) of mjfinger.dynamics.tendon_qp must satisfy
 
-    W(q)^T F = J(q)^T f              (the joint moments hold the fingertip force)
+    W(q)^T F + M_p(q) = J(q)^T f     (the joint moments hold the fingertip force; M_p the
+                                      passive joint moments, 0 in the paper's model)
     eqs. (14a)-(14d) with eps (13b) at q, the alpha bounds (as P = alpha F),
     0 <= F_m <= F_max,m = PCSA_m x specific tension,  bands F >= 0,
 
@@ -136,6 +137,13 @@ class CapabilityProblem:
         self.A_eq[4:, -3:] = -self.J.T
         K = self.mech.K
         self.b_eq[1:4] = [-K * self.eps[0], -K * self.eps[1], K * (self.eps[0] + self.eps[1])]
+        # the passive joint moments (springs, model.joint.passive curves) hold part of the load:
+        # W^T F + M_passive = J^T f, at rest (qvel 0: no damping)
+        d.qvel[:] = 0.0
+        mujoco.mj_fwdVelocity(m, d)
+        mujoco.mj_passive(m, d)
+        self.passive = d.qfrc_passive[self.finger.dofadr].copy()  # (4,) [N m]
+        self.b_eq[4:] = -self.passive
 
     def _build_constant(self) -> None:
         """The parts of the LP that do not change with the posture: eq. (14)'s rows, the
