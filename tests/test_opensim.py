@@ -301,3 +301,53 @@ def test_a_lesioned_run_exports_its_rerouted_path_and_lost_muscle(tmp_path):
     names = sto[k + 1].split("\t")
     rows = np.array([[float(v) for v in line.split("\t")] for line in sto[k + 2:] if line.strip()])
     assert np.max(np.abs(rows[:, names.index("LU")])) < 1e-6
+
+
+def test_the_passive_joint_moments_travel_as_coordinate_forces(tmp_path):
+    """A run with the passive curves (and a linear spring and damping at the MP) exports
+    them as ExpressionBasedCoordinateForces: OpenSim's own evaluation of each, at postures
+    and speeds across the range, is MuJoCo's qfrc_passive (1e-9 N m), and the inverse
+    dynamics agree as for the plain run; the same .osim without them disagrees by the
+    passive moments (the check can fail)."""
+    import mujoco
+
+    from mjfinger.model.finger import Finger, load_run_model
+    from mjfinger.output.opensim_export import export_opensim
+    from mjfinger.output.opensim_tools import agreement
+
+    sets = {"model.joint.passive": "exponential", "model.joint.stiffness_Nm_per_rad.mp_flex": "0.05",
+            "model.joint.damping_Nms_per_rad": "0.002", "load.kind": "none"}
+    run = tmp_path / "passive"
+    write_results(run_pipeline(load_experiment("pinch", sets)), run, video=False, figures=False)
+    out, report = export_opensim(run)
+    assert report["inverse_dynamics_max_difference_relative"] < 1e-6
+    text = (out / "index_finger.osim").read_text()
+    assert text.count("<ExpressionBasedCoordinateForce") == 4
+    model = load_run_model(run)
+    finger = Finger(model)
+    om = osim.Model(str(out / "index_finger.osim"))
+    state = om.initSystem()
+    cs = om.getCoordinateSet()
+    forces = {j: osim.ExpressionBasedCoordinateForce.safeDownCast(om.getForceSet().get(f"passive_{j}")) for j in JOINTS}
+    rng = np.random.default_rng(4)
+    lo, hi = model.jnt_range[[model.joint(j).id for j in JOINTS]].T
+    d = finger.data
+    for q, v in zip(rng.uniform(lo, hi, (30, 4)), rng.normal(0, 2, (30, 4))):
+        for j, qj, vj in zip(JOINTS, q, v):
+            cs.get(j).setValue(state, float(qj), False)
+            cs.get(j).setSpeedValue(state, float(vj))
+        om.realizeVelocity(state)
+        d.qpos[[model.jnt_qposadr[model.joint(j).id] for j in JOINTS]] = q
+        d.qvel[finger.dofadr] = v
+        mujoco.mj_forward(model, d)
+        got = [forces[j].calcExpressionForce(state) for j in JOINTS]
+        np.testing.assert_allclose(got, d.qfrc_passive[finger.dofadr], atol=1e-9)
+    (tmp_path / "bare.osim").write_text(text.split("<ExpressionBasedCoordinateForce")[0] + "</objects></ForceSet></Model>\n"
+                                        "</OpenSimDocument>\n")
+    fr = read_frames(run / "frames.csv")
+    from mjfinger.io.trajectory import Trajectory, euler_consistent_derivatives
+
+    kin = euler_consistent_derivatives(Trajectory(fr["t_s"], np.radians(np.column_stack([fr[f"{j}_deg"] for j in JOINTS]))))
+    pick = np.arange(0, len(kin.q), 40)
+    bare = agreement(osim.Model(str(tmp_path / "bare.osim")), model, kin.q[pick], kin.v[pick], kin.a[pick])
+    assert bare["inverse_dynamics_max_difference_relative"] > 1e-3

@@ -19,7 +19,9 @@ Writes RUN_DIR/opensim/:
   (2 x anatomy.envelope_radius_mm of its segment), its x axis turned toward the centre
   of the arc MuJoCo's path wraps on it over the range of motion (measured from the side
   site, wrap_arc_centres) and wrapping restricted to that quadrant ("+x"), so the path
-  wraps where MuJoCo's does, anywhere in the range.
+  wraps where MuJoCo's does, anywhere in the range. The passive joint moments (joint
+  springs, damping, the model.joint.passive curves' dead-band springs) as one
+  ExpressionBasedCoordinateForce per joint, MuJoCo's qfrc_passive written out.
 - kinematics.mot - the run's joint angles (degrees, inDegrees=yes).
 - tendon_forces.sto - the run's tendon forces [N], one column per actuator.
 - external_loads.xml and external_loads.mot - the fingertip load (an ExternalForce on
@@ -61,6 +63,7 @@ from mjfinger.io.trajectory import Trajectory, euler_consistent_derivatives
 from mjfinger.model.contact import PlateFixture, external_load_in_world
 from mjfinger.model.finger import Finger, load_run_model
 from mjfinger.model.lesions import lesion_of
+from mjfinger.model.passive import BAND_END_RAD, passive_tendon_ids
 from mjfinger.output.opensim_tools import ROM_GRID_POINTS, agreement, path_moment_arms, rom_agreement, run_tools
 
 WRAP_LENGTH_M = 0.1  # MuJoCo wraps around an infinite cylinder; OpenSim's has a length: make it long
@@ -189,8 +192,45 @@ def osim_xml(model: mujoco.MjModel, *, q0: np.ndarray | None = None, optimal_for
             f'<Model name="mjfinger_index_finger"><gravity>{_v(m.opt.gravity)}</gravity>'
             f'<BodySet name="bodyset"><objects>{"".join(bodies)}</objects></BodySet>'
             f'<JointSet name="jointset"><objects>{"".join(joints)}</objects></JointSet>'
-            f'<ForceSet name="forceset"><objects>{"".join(paths)}</objects></ForceSet>'
+            f'<ForceSet name="forceset"><objects>{"".join(paths)}{"".join(passive_forces_xml(m))}</objects></ForceSet>'
             "</Model>\n</OpenSimDocument>\n")
+
+
+def passive_moment_expressions(m: mujoco.MjModel) -> dict[str, str]:
+    """joint -> MuJoCo's passive moment on it as an OpenSim expression in its coordinate q
+    [rad] and speed qdot [rad/s]: the joint spring about its rest angle, the joint damping,
+    and the dead-band fixed tendons on it (mjfinger.model.passive: each pulls the angle
+    back into its band), written with Lepton's step(); joints with none are left out."""
+    out = {}
+    for j in JOINTS:
+        jid = m.joint(j).id
+        terms = []
+        k, rest, b = float(m.jnt_stiffness[jid]), float(m.qpos_spring[m.jnt_qposadr[jid]]), float(m.dof_damping[m.jnt_dofadr[jid]])
+        if k:
+            terms.append(f"-{k!r}*(q-({rest!r}))")
+        if b:
+            terms.append(f"-{b!r}*qdot")
+        for t in passive_tendon_ids(m):
+            w = m.tendon_adr[t]
+            if m.tendon_num[t] != 1 or m.wrap_type[w] != mujoco.mjtWrap.mjWRAP_JOINT or m.wrap_objid[w] != jid:
+                continue
+            kt, (lo, hi), c = float(m.tendon_stiffness[t]), m.tendon_lengthspring[t], float(m.wrap_prm[w])
+            if c != 1.0:
+                raise UserError(f"export opensim: passive tendon {m.tendon(t).name} has coefficient {c}; expected 1")
+            if lo > -BAND_END_RAD:  # below lo the spring pushes the angle up
+                terms.append(f"{kt!r}*({float(lo)!r}-q)*step({float(lo)!r}-q)")
+            if hi < BAND_END_RAD:  # above hi it pulls it down
+                terms.append(f"-{kt!r}*(q-{float(hi)!r})*step(q-{float(hi)!r})")
+        if terms:
+            out[j] = "+".join(terms).replace("+-", "-")
+    return out
+
+
+def passive_forces_xml(m: mujoco.MjModel) -> list[str]:
+    """One ExpressionBasedCoordinateForce per joint with passive moments (passive_moment_expressions)."""
+    return [f'<ExpressionBasedCoordinateForce name="passive_{j}"><coordinate>{j}</coordinate>'
+            f"<expression>{expr}</expression></ExpressionBasedCoordinateForce>"
+            for j, expr in passive_moment_expressions(m).items()]
 
 
 def _display_geometry(m: mujoco.MjModel, b: int, body: str) -> str:
