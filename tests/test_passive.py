@@ -186,3 +186,25 @@ def test_a_summary_of_a_passive_run_says_so(tmp_path):
     s = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert s["parameters"]["model.joint.passive"]["value"] == "exponential"
     assert s["passive_moments_max_Nm"] > 0
+
+
+def test_a_one_sided_band_element_does_not_push():
+    """model.band_elasticity = one_sided: eps replaced by min(eps, 0) (by hand here), and a
+    run where every eps is slack (the flipped reading: the pinch's literal eps are all < 0)
+    is the run without the elasticity (K = 0), force for force (1e-9 N); where every eps is
+    stretched (the literal reading) it is the two-sided run, bitwise."""
+    from mjfinger.dynamics.pipeline import run_pipeline
+    from mjfinger.model.readings import band_epsilons
+
+    E = np.random.default_rng(2).normal(0, 1e-3, (20, 11))
+    np.testing.assert_array_equal(band_epsilons(E, "literal", one_sided=True), np.minimum(band_epsilons(E, "literal"), 0))
+
+    def forces(sets):
+        return run_pipeline(load_experiment("pinch", {"trajectory.duration_s": "0.3", **sets})).F
+
+    literal = forces({})
+    assert np.all(run_pipeline(load_experiment("pinch", {"trajectory.duration_s": "0.3"})).eps < 0)
+    np.testing.assert_array_equal(forces({"model.band_elasticity": "one_sided"}), literal)
+    slack = forces({"model.band_elasticity": "one_sided", "model.epsilon_reading": "flipped"})
+    np.testing.assert_allclose(slack, forces({"model.epsilon_reading": "flipped", "model.K_N_per_m": "0"}), atol=1e-9)
+    assert np.max(np.abs(slack - forces({"model.epsilon_reading": "flipped"}))) > 0.1  # and it did something

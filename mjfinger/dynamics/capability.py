@@ -130,7 +130,8 @@ class CapabilityProblem:
         self.tip_world = d.site_xpos[site].copy()
         E, W = self._arms(self.q[None])
         reading = self.params.value("model.epsilon_reading")
-        self.eps = band_epsilons(E, reading)[0]  # 'initial' at a single posture: 0
+        one_sided = self.params.value("model.band_elasticity") == "one_sided"
+        self.eps = band_epsilons(E, reading, one_sided=one_sided)[0]  # 'initial' at a single posture: 0
         self.W = W[0]
         # the posture's part of the LP: the moment rows W^T F - J^T f = 0, eq. (14)'s eps
         self.A_eq[4:, :N_F] = self.W.T

@@ -200,6 +200,7 @@ class _RunSetup:
         self.capability_problem = CapabilityProblem(params, traj.q[0]) if params.value("output.capability") else None
         self.lu_origin = params.value("model.lu_origin")
         self.reading = params.value("model.epsilon_reading")
+        self.one_sided = params.value("model.band_elasticity") == "one_sided"
         self.xml, self.mjb = self.finger.model_xml, model_binary(self.finger.model)
         self.muscles = self.finger.muscles
         self.eps_first = None  # the run's first-frame band epsilons (the 'initial' reading)
@@ -226,7 +227,7 @@ class _RunSetup:
             E, W = self.arms_of(kc.q)
         if self.eps_first is None:  # 'initial' is relative to the run's first frame, not the chunk's
             self.eps_first = band_epsilons(E[:1], "literal")[0]
-        eps = band_epsilons(E, self.reading, first=self.eps_first)
+        eps = band_epsilons(E, self.reading, first=self.eps_first, one_sided=self.one_sided)
         W_qp, tau_qp = W, inv.tau
         if self.free_columns:  # a study counterfactual: these joints' moment equations left out (the motion free there)
             W_qp, tau_qp = W.copy(), inv.tau.copy()

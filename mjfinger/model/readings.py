@@ -21,7 +21,7 @@ from mjfinger.model.scaling import hand_scale
 T = TENDON_INDEX
 
 
-def band_epsilons(E: np.ndarray, reading: str, first: np.ndarray | None = None) -> np.ndarray:
+def band_epsilons(E: np.ndarray, reading: str, first: np.ndarray | None = None, *, one_sided: bool = False) -> np.ndarray:
     """eps_RB, eps_UB of eq. (13b) [m], shape (T, 2), from excursions E (T, 11).
 
     literal: eps = E_band + E_TE - E_ES from the straight finger, as printed; initial:
@@ -29,7 +29,11 @@ def band_epsilons(E: np.ndarray, reading: str, first: np.ndarray | None = None) 
     there, when E is a later chunk of the trial; default E's first frame, so a single
     posture gives 0); flipped: the literal value negated; band_es: eps = E_band - E_ES
     (the band's travel relative to ES, without adding E_TE, which the band excursions of
-    eqs. 4e-4f already contain). The one definition of the readings (pipeline, capability)."""
+    eqs. 4e-4f already contain). The one definition of the readings (pipeline, capability).
+
+    one_sided (`model.band_elasticity = one_sided`): the elastic element of eq. (14) pulls
+    when stretched and does not push when slack. Its tension on a band is -K eps (eqs.
+    14b-c), so a slack element (eps > 0) gives none: eps is replaced by min(eps, 0)."""
     if reading == "band_es":
         return np.stack([E[:, T["RB"]] - E[:, T["ES"]], E[:, T["UB"]] - E[:, T["ES"]]], axis=1)
     eps = np.stack([E[:, T["RB"]] + E[:, T["TE"]] - E[:, T["ES"]], E[:, T["UB"]] + E[:, T["TE"]] - E[:, T["ES"]]], axis=1)
@@ -37,7 +41,7 @@ def band_epsilons(E: np.ndarray, reading: str, first: np.ndarray | None = None) 
         eps = eps - (eps[0] if first is None else first)
     elif reading == "flipped":
         eps = -eps
-    return eps
+    return np.minimum(eps, 0.0) if one_sided else eps
 
 
 # Joints each element acts on in the 'network' reading (docs/model.md, reading 7): the long
