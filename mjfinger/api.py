@@ -31,6 +31,7 @@ import numpy as np
 from mjfinger import JOINTS, MUSCLES, TENDONS
 from mjfinger.config.effects import capability_reason
 from mjfinger.config.experiment import load_experiment
+from mjfinger.config.presets import apply_preset
 from mjfinger.core.errors import UserError
 from mjfinger.core.params import ParameterSet, load_defaults
 from mjfinger.dynamics import capability as capability_mod
@@ -106,7 +107,7 @@ def _posture(posture_deg, option: str = "posture_deg") -> np.ndarray:
 def capability_params(sets: dict[str, str], source: str | None = None) -> ParameterSet:
     """The parameters of a capability question: the defaults with `sets` ({key: text}),
     each checked, and refused where it would do nothing there (mjfinger.config.effects)."""
-    params = load_defaults().with_overrides(sets)
+    params = apply_preset(load_defaults().with_overrides(sets), set(sets))
     params.check_all("--set")
     if source:
         params = params.with_overrides({"model.moment_arm_source": source}, origin="--source")

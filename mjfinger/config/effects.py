@@ -20,7 +20,8 @@ from mjfinger.model.scaling import SEGMENTS as SCALED_SEGMENTS
 # analytic  acts only through the analytic excursion model (model.moment_arm_source = analytic)
 # hill      a Hill-muscle constant (model.muscles = hill)
 # mot       read with an OpenSim .mot/.sto trajectory (its coordinates, its ExternalLoads)
-# springs   the rest posture of a joint's passive spring: acts only with that joint's stiffness > 0
+# springs   the rest posture of a joint's passive spring: acts only with that joint's stiffness > 0 (or as the
+#           relaxed posture of model.epsilon_reading = relaxed)
 # passive   a number of the nonlinear passive joint curves: acts only with model.joint.passive = exponential
 PARAMETER_SCOPES: tuple[tuple[str, str], ...] = (
     *((f"segment.{s}.length", "scaled") for s in SCALED_SEGMENTS),
@@ -123,7 +124,7 @@ def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", 
     if scope == "passive" and params is not None and params.value("model.joint.passive") == "none":
         return ("shapes the nonlinear passive joint moments, but model.joint.passive = none; add --set "
                 "model.joint.passive=exponential or drop it")
-    if scope == "springs" and params is not None:
+    if scope == "springs" and params is not None and params.value("model.epsilon_reading") != "relaxed":
         joint = key.rsplit(".", 1)[1]
         stiffness = f"model.joint.stiffness_Nm_per_rad.{joint}"
         if stiffness in params and not params.value(stiffness) > 0:

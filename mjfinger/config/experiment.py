@@ -18,6 +18,7 @@ import numpy as np
 
 from mjfinger import TENDONS
 from mjfinger.config.effects import LOAD_KEYS, UNREAD, experiment_key_reason, ineffective_reason, is_experiment_key
+from mjfinger.config.presets import PRESET_KEY, apply_preset
 from mjfinger.core.assets import EXPERIMENTS_DIR
 from mjfinger.core.errors import InputFileError, ParameterError, UserError
 from mjfinger.core.params import STATUSES, Param, ParameterSet, _coerce, load_defaults, read_toml
@@ -229,7 +230,8 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
         inputs: list[Path] = []
         entries = _cached_entries(path.resolve(), inputs)
         params = _apply_entries(defaults, entries, origin)
-        params = params.with_overrides(overrides)
+        params = apply_preset(params.with_overrides(overrides), set(overrides) | set(entries),
+                              "--set" if PRESET_KEY in overrides else origin)
         _check_effective(params, [k for k in entries if k in defaults], origin)
         _check_effective(params, overrides, "--set")
         params.check_all(origin)  # every value in its physical domain, before anything is built
@@ -251,7 +253,7 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
         _check_experiment_keys(entries, defaults, traj, origin)
         name = params.value("experiment.name") if "experiment.name" in params else path.stem
     elif target.endswith((".csv", ".mot", ".sto")):
-        params = defaults.with_overrides(overrides)
+        params = apply_preset(defaults.with_overrides(overrides), set(overrides))
         _check_effective(params, overrides, "--set", "csv" if target.endswith(".csv") else "mot")
         params.check_all(target)
         if target.endswith(".csv"):

@@ -40,7 +40,7 @@ from mjfinger.dynamics.analysis_model import static_finger
 from mjfinger.dynamics.extensor import ALPHAS, N_F, ExtensorMechanism
 from mjfinger.dynamics.qp_problem import frame_bounds, qp_matrices
 from mjfinger.model.finger import MODEL_FILES, spatial_model
-from mjfinger.model.readings import band_epsilons, moment_arm_function
+from mjfinger.model.readings import band_epsilons, moment_arm_function, relaxed_epsilons
 
 T = TENDON_INDEX
 # anatomical directions in the distal phalanx's frame: x along the phalanx (distal),
@@ -131,7 +131,8 @@ class CapabilityProblem:
         E, W = self._arms(self.q[None])
         reading = self.params.value("model.epsilon_reading")
         one_sided = self.params.value("model.band_elasticity") == "one_sided"
-        self.eps = band_epsilons(E, reading, one_sided=one_sided)[0]  # 'initial' at a single posture: 0
+        ref = relaxed_epsilons(self.params, self._arms) if reading == "relaxed" else None
+        self.eps = band_epsilons(E, reading, ref, one_sided=one_sided)[0]  # 'initial' at a single posture: 0
         self.W = W[0]
         # the posture's part of the LP: the moment rows W^T F - J^T f = 0, eq. (14)'s eps
         self.A_eq[4:, :N_F] = self.W.T

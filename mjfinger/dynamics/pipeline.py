@@ -37,7 +37,7 @@ from mjfinger.io.frames import rows_text
 from mjfinger.io.trajectory import Kinematics, Trajectory, euler_consistent_derivatives, tip_force_max
 from mjfinger.model.contact import FingertipLoad, PlateFixture, external_load_in_world
 from mjfinger.model.finger import Finger
-from mjfinger.model.readings import band_epsilons, compose_moment_arms, moment_arm_function
+from mjfinger.model.readings import band_epsilons, compose_moment_arms, moment_arm_function, relaxed_epsilons
 
 
 @dataclasses.dataclass
@@ -203,7 +203,9 @@ class _RunSetup:
         self.one_sided = params.value("model.band_elasticity") == "one_sided"
         self.xml, self.mjb = self.finger.model_xml, model_binary(self.finger.model)
         self.muscles = self.finger.muscles
-        self.eps_first = None  # the run's first-frame band epsilons (the 'initial' reading)
+        self.eps_first = None  # the run's first-frame band epsilons (the 'initial' reading), or the relaxed posture's
+        if self.reading == "relaxed":
+            self.eps_first = relaxed_epsilons(params, self.arms_of)
 
     def solve(self, a: int, b: int, seconds: dict[str, float]):
         """Frames a..b-1: kinematics, inverse dynamics, moment arms, epsilons, tendon forces."""

@@ -21,13 +21,22 @@ from mjfinger.model.scaling import hand_scale
 T = TENDON_INDEX
 
 
+def relaxed_epsilons(params: ParameterSet, arms) -> np.ndarray:
+    """The literal eps (2,) [m] at the relaxed posture model.joint.rest_deg.* (the 'relaxed'
+    reading's reference); arms: q (T, 4) -> (E, W), the run's moment_arm_function."""
+    q = np.radians([[params.value(f"model.joint.rest_deg.{j}") for j in JOINTS]])
+    return band_epsilons(arms(q)[0], "literal")[0]
+
+
 def band_epsilons(E: np.ndarray, reading: str, first: np.ndarray | None = None, *, one_sided: bool = False) -> np.ndarray:
     """eps_RB, eps_UB of eq. (13b) [m], shape (T, 2), from excursions E (T, 11).
 
     literal: eps = E_band + E_TE - E_ES from the straight finger, as printed; initial:
     the same minus its value at the trial's first posture (`first`, the literal eps (2,)
     there, when E is a later chunk of the trial; default E's first frame, so a single
-    posture gives 0); flipped: the literal value negated; band_es: eps = E_band - E_ES
+    posture gives 0); relaxed: minus its value at the relaxed posture model.joint.rest_deg
+    (`first`: the literal eps there, relaxed_epsilons), so the bands are unstretched where
+    the finger rests; flipped: the literal value negated; band_es: eps = E_band - E_ES
     (the band's travel relative to ES, without adding E_TE, which the band excursions of
     eqs. 4e-4f already contain). The one definition of the readings (pipeline, capability).
 
@@ -37,7 +46,7 @@ def band_epsilons(E: np.ndarray, reading: str, first: np.ndarray | None = None, 
     if reading == "band_es":
         return np.stack([E[:, T["RB"]] - E[:, T["ES"]], E[:, T["UB"]] - E[:, T["ES"]]], axis=1)
     eps = np.stack([E[:, T["RB"]] + E[:, T["TE"]] - E[:, T["ES"]], E[:, T["UB"]] + E[:, T["TE"]] - E[:, T["ES"]]], axis=1)
-    if reading == "initial":
+    if reading in ("initial", "relaxed"):
         eps = eps - (eps[0] if first is None else first)
     elif reading == "flipped":
         eps = -eps

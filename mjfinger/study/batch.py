@@ -158,7 +158,7 @@ def plan_cases(sweep: dict, origin: str, info: dict | None = None, *, max_cases:
             ranges = {k: list(params[k].range) for k in params.keys()
                       if params[k].status in ("estimate", "calibrated") and params[k].range is not None
                       and isinstance(params[k].value, float) and not k.startswith("solver.") and params[k].sweep
-                      and ineffective_reason(k, source, params.value("model.muscles")) is None
+                      and ineffective_reason(k, source, params.value("model.muscles"), "mot", params) is None
                       and k not in fixed}  # a key the [set] table fixes is not sampled
         for k, r in ranges.items():
             if not (isinstance(r, list) and len(r) == 2 and all(isinstance(x, (int, float)) for x in r) and r[0] <= r[1]):

@@ -143,7 +143,7 @@ def estimate_ranges() -> dict[str, tuple[float, float]]:
             p = params[k]
             if (p.status == "estimate" and p.range is not None and isinstance(p.value, float)
                     and not k.startswith("solver.") and not k.endswith("dt_s") and p.sweep  # numerics and options: not physiology
-                    and ineffective_reason(k, "analytic", params.value("model.muscles")) is None):
+                    and ineffective_reason(k, "analytic", params.value("model.muscles"), "mot", params) is None):
                 if name == "disc" and k.startswith(PINCH_ONLY):
                     continue
                 if name == "pinch" or k not in out:
