@@ -34,6 +34,8 @@ from mjfinger.model.lesions import lesion_of
 from mjfinger.model.moment_arm_data import pair_sources
 from mjfinger.model.routing import mp_hinge_order
 from mjfinger.output import plots, render
+from mjfinger.output.measured_ranges import MeasuredRanges
+from mjfinger.output.measured_ranges import report_line as measured_line
 from mjfinger.output.plots import write_replay_figure
 
 
@@ -71,6 +73,7 @@ class RunTotals:
         self.antagonist_t = np.full(len(JOINTS), np.nan)  # and when [s]
         self.antagonist_net = np.full(len(JOINTS), np.nan)  # the net tendon moment there [N m]
         self.antagonist_sum = np.zeros(len(JOINTS))
+        self.measured = MeasuredRanges()  # the forces beside the measured ranges, phase by phase
 
     def add(self, res: RunResult) -> None:
         """Add a chunk's frames: status counts, seconds, residuals, peak and mean forces, activations and excitations."""
@@ -95,6 +98,7 @@ class RunTotals:
         if np.any(np.isfinite(res.F)):
             self.peak = np.fmax(self.peak, np.nanmax(res.F, axis=0))
         solved = np.array([s_ in SOLVED for s_ in res.status], dtype=bool)
+        self.measured.add(res.kin.t, res.kin.v, res.F, res.inverse.tip_force, solved)
         if solved.any():
             self.sum_F += res.F[solved].sum(axis=0)
             self.n_solved += int(solved.sum())
@@ -198,6 +202,7 @@ def summary_dict(res: RunResult | RunTotals, exp: Experiment | None = None, fixt
                                                  "stiffness_N_per_m": fixture.stiffness, "damping_Ns_per_m": fixture.damping},
         "passive_moments_max_Nm": tot.passive_max,
         "co_contraction": co_contraction_block(tot),
+        "measured_ranges": tot.measured.report(),
         "peak_forces_N": {t: float(tot.peak[i]) for i, t in enumerate(TENDONS)},
         "mean_forces_N": {t: float(tot.sum_F[i] / tot.n_solved) if tot.n_solved else float("nan") for i, t in enumerate(TENDONS)},
         "muscle_max_N": dict(zip(MUSCLES, ExtensorMechanism.from_params(exp.params).max_forces().tolist())),
@@ -226,13 +231,16 @@ def _finite_or_none(x: float) -> float | None:
 
 def run_report(summary: dict) -> list[str]:
     """The lines `mjfinger run` prints after a run: the solver's counts and residuals, the
-    co-contraction per joint, and a lesion's joint directions no muscle can move."""
+    co-contraction per joint, the forces beside the measured ranges, and a lesion's joint
+    directions no muscle can move."""
     solver, res = summary["solver"], summary["residuals"]
     lines = [f"solver: {solver['frames']} frames, {solver['failed_frames']} failed, {solver['reserve_frames']} with "
              f"reserves; torque residual {res['torque_max_Nm']:.2e} N m, constraint residual {res['constraint_max_N']:.2e} N"]
     cc = summary["co_contraction"]["joints"]
     lines.append("co-contraction (largest antagonist moment, net tendon moment there): " + ", ".join(
         f"{j} {c['antagonist_max_Nm']:.3f} N m (net {c['net_at_max_Nm'] or 0.0:+.3f})" for j, c in cc.items()))
+    if summary.get("measured_ranges"):
+        lines.append(measured_line(summary["measured_ranges"]))
     if lesion := summary.get("lesion"):
         stuck = lesion["cannot_move_at_first_frame"]
         lines.append(f"lesion: {lesion['description']}" + "".join(
