@@ -106,3 +106,23 @@ def test_a_preset_run_replays_renders_and_exports(tmp_path):
     _, report = export_opensim(out)
     assert report["inverse_dynamics_max_difference_relative"] < 1e-6
     assert json.loads((out / "opensim" / "export.json").read_text())["checked"]
+
+
+def test_capability_under_the_preset_counts_the_passive_moments_at_its_own_posture():
+    """The relaxed reading's reference is computed at the relaxed posture; the passive
+    moments the LP holds are still those of the problem's posture (the curves' formula)."""
+    from mjfinger.api import capability_params
+    from mjfinger.dynamics.capability import CapabilityProblem
+    from mjfinger.model.passive import passive_curves
+
+    params = capability_params(PRESET)
+    q = np.radians([45.0, 0.0, 50.0, 20.0])
+    prob = CapabilityProblem(params, q)
+    curves = passive_curves(params)
+    expect = [float(curves[j].model_moment(q[i])) for i, j in enumerate(("mp_flex", "mp_add", "pip", "dip"))]
+    np.testing.assert_allclose(prob.passive, expect, atol=1e-12)
+    assert abs(expect[0]) > 0.01
+    prob.set_posture(np.radians([30.0, 5.0, 60.0, 30.0]))  # a second posture: the reference cached, the moments moved
+    q2 = np.radians([30.0, 5.0, 60.0, 30.0])
+    np.testing.assert_allclose(prob.passive, [float(curves[j].model_moment(q2[i])) for i, j in
+                                              enumerate(("mp_flex", "mp_add", "pip", "dip"))], atol=1e-12)

@@ -125,13 +125,21 @@ class CapabilityProblem:
         if np.linalg.matrix_rank(self.J, tol=1e-9) < 3:
             raise UserError(f"--posture: the fingertip Jacobian is singular at {np.degrees(self.q).round(1).tolist()} deg "
                             "(a straight finger cannot push along its own axis by joint moments alone); flex a joint")
+        # the passive joint moments (springs, model.joint.passive curves) hold part of the load:
+        # W^T F + M_passive = J^T f, at rest (qvel 0: no damping); here, before anything moves the finger
+        d.qvel[:] = 0.0
+        mujoco.mj_fwdVelocity(m, d)
+        mujoco.mj_passive(m, d)
+        self.passive = d.qfrc_passive[self.finger.dofadr].copy()  # (4,) [N m]
         distal = m.body("distal").id
         self.R_distal = d.xmat[distal].reshape(3, 3).copy()  # distal frame -> world
         self.tip_world = d.site_xpos[site].copy()
         E, W = self._arms(self.q[None])
         reading = self.params.value("model.epsilon_reading")
         one_sided = self.params.value("model.band_elasticity") == "one_sided"
-        ref = relaxed_epsilons(self.params, self._arms) if reading == "relaxed" else None
+        if reading == "relaxed" and getattr(self, "_eps_relaxed", None) is None:  # (moves the finger: after the rest)
+            self._eps_relaxed = relaxed_epsilons(self.params, self._arms)
+        ref = self._eps_relaxed if reading == "relaxed" else None
         self.eps = band_epsilons(E, reading, ref, one_sided=one_sided)[0]  # 'initial' at a single posture: 0
         self.W = W[0]
         # the posture's part of the LP: the moment rows W^T F - J^T f = 0, eq. (14)'s eps
@@ -139,12 +147,6 @@ class CapabilityProblem:
         self.A_eq[4:, -3:] = -self.J.T
         K = self.mech.K
         self.b_eq[1:4] = [-K * self.eps[0], -K * self.eps[1], K * (self.eps[0] + self.eps[1])]
-        # the passive joint moments (springs, model.joint.passive curves) hold part of the load:
-        # W^T F + M_passive = J^T f, at rest (qvel 0: no damping)
-        d.qvel[:] = 0.0
-        mujoco.mj_fwdVelocity(m, d)
-        mujoco.mj_passive(m, d)
-        self.passive = d.qfrc_passive[self.finger.dofadr].copy()  # (4,) [N m]
         self.b_eq[4:] = -self.passive
 
     def _build_constant(self) -> None:

@@ -11,6 +11,7 @@ import sys
 import numpy as np
 
 from mjfinger import JOINTS, MUSCLES, TENDON_INDEX
+from mjfinger.config.presets import apply_preset
 from mjfinger.core.params import load_defaults
 from mjfinger.dynamics.capability import CapabilityProblem, report
 from mjfinger.model import moment_arm_data
@@ -24,12 +25,16 @@ def build_report(figure_dir=None) -> str:
     (largest force along each direction, and the support value beside it) and binding muscles."""
     params = load_defaults()
     evidence = moment_arm_data.apply(params.with_overrides({"model.moment_arm_data": "evidence"}, origin="capability doc"))
-    reps, arms, needs = {}, {}, {}
+    preset = {"model.preset": "physiological"}
+    physiological = moment_arm_data.apply(apply_preset(params.with_overrides(preset), set(preset)), set(preset))
+    by_name = {"table2": params, "evidence": evidence, "physiological": physiological}
+    reps, arms, needs, passive = {}, {}, {}, {}
     for label, q in REPORT_POSTURES_DEG.items():
         for source, (p, s) in MODELS.items():
-            prob = CapabilityProblem(evidence if p == "evidence" else params, np.radians(q), source=s)
+            prob = CapabilityProblem(by_name[p], np.radians(q), source=s)
             reps[(label, source)] = report(prob, direction=None)
             arms[(label, source)] = prob.W.copy()
+            passive[(label, source)] = (prob.passive.copy(), np.asarray(prob.eps).copy())
             # the joint moments [N m] one newton along each direction needs: J^T d (4,)
             needs[(label, source)] = {k: prob.J.T @ v for k, v in prob.anatomical_directions().items()}
     first = next(iter(REPORT_POSTURES_DEG))
@@ -51,8 +56,9 @@ def build_report(figure_dir=None) -> str:
          "  force points off d in general, so it is an upper bound on the force along d, not such a force.", "",
          "| muscle | " + " | ".join(MUSCLES) + " |", "|---|" + "---|" * len(MUSCLES),
          "| F_max [N] | " + " | ".join(f"{v:.1f}" for v in reps[(first, 'mujoco')]["muscle_max_N"].values()) + " |", ""]
-    L += ["Three models side by side: Table 2's analytic arms, the MJCF tendons fitted to them (the default), and the",
-          "evidence model (`model.moment_arm_data = evidence`: every tendon x joint pair from a measurement, then MyoHand,",
+    L += ["Four models side by side: Table 2's analytic arms, the MJCF tendons fitted to them (the default), the",
+          "physiological preset (`model.preset = physiological`: the evidence arms with the passive joint curves, bands",
+          "unstretched at the relaxed posture and pulling only; docs/model.md), and the evidence model (`model.moment_arm_data = evidence`: every tendon x joint pair from a measurement, then MyoHand,",
           "then Table 2; docs/moment_arms.md) on its MJCF routes. *At strength*: the muscles at F_max in the force along d.",
           "The evidence model's MP hinges are in MyoHand's order, flexion first (docs/model.md): its ab/adduction axis",
           "turns with the proximal phalanx, where Table 2's models hold it in the metacarpal. In a flexed finger a radial",
@@ -75,6 +81,14 @@ def build_report(figure_dir=None) -> str:
         L += evidence_differences(reps[(label, "mujoco")], reps[(label, "evidence")],
                                   arms[(label, "mujoco")], arms[(label, "evidence")],
                                   needs[(label, "mujoco")], needs[(label, "evidence")]) + [""]
+        (m_p, eps_p), (_, eps_e) = passive[(label, "physiological")], passive[(label, "evidence")]
+        L += [f"The physiological preset against the evidence model (the same arms): its passive joint moments here "
+              f"{', '.join(f'{j} {1e3 * v:+.1f}' for j, v in zip(JOINTS, m_p))} N mm (+ = flexion / adduction), its band "
+              f"eps {1e3 * eps_p[0]:+.2f} / {1e3 * eps_p[1]:+.2f} mm (RB / UB; the evidence model's "
+              f"{1e3 * eps_e[0]:+.2f} / {1e3 * eps_e[1]:+.2f}).", ""]
+        L += evidence_differences(reps[(label, "evidence")], reps[(label, "physiological")],
+                                  arms[(label, "evidence")], arms[(label, "physiological")],
+                                  labels=("evidence", "physiological")) + [""]
     d0 = reps[(first, "mujoco")]["directions"]
     L += [f"![feasible force set, MJCF tendons, {first}](capability.png)", "",
           "## Against measurements", "",
@@ -91,7 +105,8 @@ def build_report(figure_dir=None) -> str:
 
 
 def evidence_differences(table2: dict, evidence: dict, W_table2: np.ndarray, W_evidence: np.ndarray,
-                         need_table2: dict | None = None, need_evidence: dict | None = None) -> list[str]:
+                         need_table2: dict | None = None, need_evidence: dict | None = None, *,
+                         labels: tuple[str, str] = ("Table 2", "evidence")) -> list[str]:
     """Where the evidence model's largest force along a direction differs from Table 2's
     (MJCF both) by more than 10%, with the mechanism in numbers: which muscles reach their
     strength in each, how those muscles' moment arms at the posture differ (W [m] (11, 4),
@@ -117,13 +132,14 @@ def evidence_differences(table2: dict, evidence: dict, W_table2: np.ndarray, W_e
                 ta, tb = 1e3 * need_table2[name][k], 1e3 * need_evidence[name][k]
                 if abs(tb - ta) > max(1.0, 0.1 * abs(ta)):
                     moments.append(f"{j} {ta:+.1f} -> {tb:+.1f}")
-        out.append(f"- **{name}**: {a['max_force_N']:.1f} N (Table 2) -> {b['max_force_N']:.1f} N (evidence); at strength "
+        out.append(f"- **{name}**: {a['max_force_N']:.1f} N ({labels[0]}) -> {b['max_force_N']:.1f} N ({labels[1]}); at strength "
                    f"{', '.join(a['binding']) or 'none'} -> {', '.join(b['binding']) or 'none'}; their arms at the posture "
                    + ("(+ = flexion / adduction): " + "; ".join(changed) if changed else "differ by under 0.5 mm")
                    + ("; the joint moments one newton along it needs (J^T d, N mm per N): " + "; ".join(moments)
                       if moments else "") + ".")
-    return (["Where the evidence model differs by more than 10% (MJCF routes both):", ""] + out) if out else \
-        ["The evidence model's largest force along every direction is within 10% of Table 2's (MJCF routes both)."]
+    return ([f"Where the {labels[1]} model differs from the {labels[0]} by more than 10% (MJCF routes both):", ""] + out) \
+        if out else [f"The {labels[1]} model's largest force along every direction is within 10% of the {labels[0]}'s "
+                     "(MJCF routes both)."]
 
 
 def main(argv=None) -> int:
@@ -137,8 +153,10 @@ def main(argv=None) -> int:
 # docs/capability.md
 # ----------------------------------------------------------------------------
 # column -> (parameters: table2 | evidence, moment-arm source)
-MODELS = {"analytic": ("table2", "analytic"), "mujoco": ("table2", "mujoco"), "evidence": ("evidence", "mujoco")}
-MODEL_LABELS = {"analytic": "Table 2 analytic", "mujoco": "Table 2 MJCF", "evidence": "evidence MJCF"}
+MODELS = {"analytic": ("table2", "analytic"), "mujoco": ("table2", "mujoco"), "evidence": ("evidence", "mujoco"),
+          "physiological": ("physiological", "mujoco")}
+MODEL_LABELS = {"analytic": "Table 2 analytic", "mujoco": "Table 2 MJCF", "evidence": "evidence MJCF",
+                "physiological": "physiological preset"}
 REPORT_POSTURES_DEG = {
     "pinch posture (MP 45, PIP 50, DIP 20)": (45.0, 0.0, 50.0, 20.0),
     "tapping posture (MP 45, PIP 45, DIP 10)": (45.0, 0.0, 45.0, 10.0),
