@@ -43,7 +43,7 @@ def test_every_parameter_declares_where_it_acts():
     """The explicit opt-in: a parameter added to parameters.toml without a scope fails here."""
     undeclared = [k for k in load_defaults().keys() if parameter_scope(k) is None]
     assert not undeclared, undeclared
-    assert all(scope in ("run", "scaled", "compiled", "analytic", "hill", "mot", "springs", "passive")
+    assert all(scope in ("run", "scaled", "compiled", "analytic", "hill", "mot", "springs", "passive", "collateral")
                for _, scope in PARAMETER_SCOPES)
 
 
@@ -79,6 +79,25 @@ def test_every_parameter_said_to_act_changes_the_pinch():
         if sig.shape == ref.shape and np.array_equal(sig, ref):
             silent.append(k)
     assert not silent, f"said to act, but the pinch does not change: {silent}"
+
+
+def test_every_ligament_key_changes_a_run_with_the_ligaments():
+    """Oracle: the run itself, with model.joint.collateral = ligaments (taut once the MP
+    passes 40 deg: the pinch reaches 45). Each number moved inside its domain changes the
+    pinch's joint moments or tendon forces; the lateral offset, which acts only in ab/adduction
+    (the two ligaments mirror each other at none), the disc's."""
+    d = load_defaults()
+    on = {"model.joint.collateral": "ligaments"}
+    silent = []
+    for k in d.keys():
+        if parameter_scope(k) != "collateral":
+            continue
+        target = "disc" if k.endswith("lateral_mm") else "pinch"
+        ref = run_pipeline(load_experiment(target, on))
+        moved = run_pipeline(load_experiment(target, {**on, k: _perturbed(d[k])}))
+        if np.array_equal(np.nan_to_num(moved.F), np.nan_to_num(ref.F)) and np.array_equal(moved.inverse.tau, ref.inverse.tau):
+            silent.append(k)
+    assert not silent, f"said to act with the ligaments, but the run does not change: {silent}"
 
 
 def test_every_passive_curve_key_changes_a_run_with_the_curves():

@@ -351,3 +351,27 @@ def test_the_passive_joint_moments_travel_as_coordinate_forces(tmp_path):
     pick = np.arange(0, len(kin.q), 40)
     bare = agreement(osim.Model(str(tmp_path / "bare.osim")), model, kin.q[pick], kin.v[pick], kin.a[pick])
     assert bare["inverse_dynamics_max_difference_relative"] > 1e-3
+
+
+def test_the_collateral_ligaments_travel_as_path_springs(tmp_path):
+    """A pinch with the MP collateral ligaments (taut once the MP passes 40 deg): the .osim
+    holds one PathSpring per ligament, and OpenSim's inverse dynamics with them agrees with
+    MuJoCo's, in frames where the ligaments pull (so the check is not empty)."""
+    import mujoco
+
+    from mjfinger.model.finger import load_run_model
+    from mjfinger.model.passive import ligament_ids
+    from mjfinger.output.opensim_export import export_opensim
+
+    run = tmp_path / "lig"
+    write_results(run_pipeline(load_experiment("pinch", {"model.joint.collateral": "ligaments", "load.kind": "none"})),
+                  run, video=False, figures=False)
+    out, report = export_opensim(run)
+    assert (out / "index_finger.osim").read_text().count("<PathSpring") == 2
+    assert report["inverse_dynamics_max_difference_relative"] < 1e-6
+    model = load_run_model(run)
+    d = mujoco.MjData(model)
+    d.qpos[[model.jnt_qposadr[model.joint(j).id] for j in JOINTS]] = np.radians([45.0, 0.0, 50.0, 20.0])
+    mujoco.mj_forward(model, d)
+    ids = ligament_ids(model)
+    assert np.all(d.ten_length[ids] > model.tendon_lengthspring[ids, 1])  # taut at the pinch's end posture

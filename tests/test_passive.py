@@ -208,3 +208,78 @@ def test_a_one_sided_band_element_does_not_push():
     slack = forces({"model.band_elasticity": "one_sided", "model.epsilon_reading": "flipped"})
     np.testing.assert_allclose(slack, forces({"model.epsilon_reading": "flipped", "model.K_N_per_m": "0"}), atol=1e-9)
     assert np.max(np.abs(slack - forces({"model.epsilon_reading": "flipped"}))) > 0.1  # and it did something
+
+
+LIG = {"model.joint.collateral": "ligaments"}
+
+
+@pytest.fixture(scope="module")
+def ligament_finger():
+    from mjfinger.model.passive import ligament_ids
+
+    params = load_experiment("pinch", LIG).params
+    finger = build_analysis_finger(params, 1e-3)
+    finger.model.opt.gravity[:] = 0.0
+    return params, finger, ligament_ids(finger.model)
+
+
+def _passive(finger, q):
+    finger.set_posture(q)
+    finger.data.qvel[:] = 0.0
+    mujoco.mj_forward(finger.model, finger.data)
+    return finger.data.qfrc_passive[finger.dofadr].copy()
+
+
+def test_the_collateral_ligaments_stiffen_ab_adduction_as_the_mp_flexes(ligament_finger):
+    """Slack in extension, taut in flexion: the MP ab/adduction stiffness (a central
+    difference of MuJoCo's passive moment, +-2 deg) is 0 up to 30 deg of MP flexion (slack below
+    the taut flexion, 40 deg) and grows from 40 to 50 deg, where it is over 0.1 N m/rad; the
+    ligament lengthens over 0-90 deg."""
+    params, finger, ids = ligament_finger
+    assert len(ids) == 2
+    h = np.radians(2.0)
+
+    def k_add(flex_deg):
+        q = np.radians([flex_deg, 0.0, 0.0, 0.0])
+        return -(_passive(finger, q + [0, h, 0, 0])[1] - _passive(finger, q - [0, h, 0, 0])[1]) / (2 * h)
+
+    k = {f: k_add(f) for f in (0, 10, 20, 30, 40, 50)}
+    assert k[0] == k[10] == k[20] == k[30] == 0.0
+    assert 0.0 < k[40] < k[50] and k[50] > 0.1
+    lengths = []
+    for f in np.arange(0, 91, 10):
+        _passive(finger, np.radians([f, 0, 0, 0]))
+        lengths.append(finger.data.ten_length[ids[0]])
+    assert np.all(np.diff(lengths) > 0)
+
+
+def test_the_ligament_moments_are_the_springs_pull_along_their_own_length(ligament_finger):
+    """At 30 random postures: MuJoCo's passive moments equal -T dL/dq with L the distance
+    between each ligament's two sites (from their world positions), T = k max(L - slack, 0)
+    and dL/dq by central differences (1e-7 N m: the difference's error)."""
+    params, finger, ids = ligament_finger
+    m, d = finger.model, finger.data
+    k = float(params.si("model.joint.ligament.stiffness_N_per_m"))
+    rng = np.random.default_rng(5)
+    sites = [[m.site(f"{m.tendon(t).name}-{e}").id for e in ("origin", "insertion")] for t in ids]
+
+    def lengths(q):
+        finger.set_posture(q)
+        return np.array([np.linalg.norm(d.site_xpos[a] - d.site_xpos[b]) for a, b in sites])
+
+    slack = m.tendon_lengthspring[ids, 1]
+    taut = 0
+    for q in rng.uniform(np.radians([0, -20, 0, 0]), np.radians([90, 20, 100, 90]), (30, 4)):
+        L = lengths(q)
+        T = k * np.maximum(L - slack, 0.0)
+        dL = np.array([(lengths(q + 1e-6 * e) - lengths(q - 1e-6 * e)) / 2e-6 for e in np.eye(4)])  # (4, 2)
+        np.testing.assert_allclose(_passive(finger, q), -dL @ T, atol=1e-7)
+        taut += int(np.any(T > 0))
+    assert taut >= 10  # the check meets taut ligaments
+
+
+def test_a_ligament_key_without_the_ligaments_is_refused(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "mjfinger", "run", "pinch", "--out", str(tmp_path / "o"), "--no-video",
+                        "--set", "model.joint.ligament.stiffness_N_per_m=30000"], capture_output=True, text=True,
+                       timeout=300)
+    assert p.returncode == 2 and "model.joint.collateral = none" in p.stderr.strip().splitlines()[-1], p.stderr

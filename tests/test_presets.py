@@ -115,7 +115,7 @@ def test_capability_under_the_preset_counts_the_passive_moments_at_its_own_postu
     from mjfinger.dynamics.capability import CapabilityProblem
     from mjfinger.model.passive import passive_curves
 
-    params = capability_params(PRESET)
+    params = capability_params({"model.joint.passive": "exponential", "model.epsilon_reading": "relaxed"})
     q = np.radians([45.0, 0.0, 50.0, 20.0])
     prob = CapabilityProblem(params, q)
     curves = passive_curves(params)

@@ -23,6 +23,7 @@ from mjfinger.model.scaling import SEGMENTS as SCALED_SEGMENTS
 # springs   the rest posture of a joint's passive spring: acts only with that joint's stiffness > 0 (or as the
 #           relaxed posture of model.epsilon_reading = relaxed)
 # passive   a number of the nonlinear passive joint curves: acts only with model.joint.passive = exponential
+# collateral a number of the MP collateral ligaments: acts only with model.joint.collateral = ligaments
 PARAMETER_SCOPES: tuple[tuple[str, str], ...] = (
     *((f"segment.{s}.length", "scaled") for s in SCALED_SEGMENTS),
     ("segment.", "compiled"),
@@ -38,6 +39,7 @@ PARAMETER_SCOPES: tuple[tuple[str, str], ...] = (
     ("model.joint.rest_deg.", "springs"),
     *((f"model.joint.passive_{g}", "passive") for g in ("lower_deg", "upper_deg", "stiffness_Nm_per_rad",
                                                         "curvature_per_rad", "knots")),
+    ("model.joint.ligament.", "collateral"),
     ("trajectory.column_map", "mot"),
     ("load.external_loads", "mot"),
     ("load.emg", "run"),
@@ -124,6 +126,9 @@ def ineffective_reason(key: str, moment_arm_source: str, muscles: str = "hill", 
     if scope == "passive" and params is not None and params.value("model.joint.passive") == "none":
         return ("shapes the nonlinear passive joint moments, but model.joint.passive = none; add --set "
                 "model.joint.passive=exponential or drop it")
+    if scope == "collateral" and params is not None and params.value("model.joint.collateral") == "none":
+        return ("shapes the MP collateral ligaments, but model.joint.collateral = none; add --set "
+                "model.joint.collateral=ligaments or drop it")
     if scope == "springs" and params is not None and params.value("model.epsilon_reading") != "relaxed":
         joint = key.rsplit(".", 1)[1]
         stiffness = f"model.joint.stiffness_Nm_per_rad.{joint}"

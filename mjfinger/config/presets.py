@@ -2,8 +2,9 @@
 
 - `paper` (the default): the paper's model as printed; sets nothing.
 - `physiological`: the passive structures a relaxed finger is held by, and the choices
-  the measurements favour. Its first three settings are physical, not fitted: the passive
-  joint curves (model.joint.passive = exponential), a band element that pulls but does
+  the measurements favour. Its first four settings are physical, not fitted: the passive
+  joint curves (model.joint.passive = exponential), the MP collateral ligaments
+  (model.joint.collateral = ligaments), a band element that pulls but does
   not push (model.band_elasticity = one_sided), and bands unstretched where the finger
   rests (model.epsilon_reading = relaxed: eps from the relaxed posture, where the passive
   curves are zero too). The rest (moment-arm data, force
@@ -24,7 +25,8 @@ from mjfinger.core.errors import UserError
 from mjfinger.core.params import ParameterSet
 
 PRESET_KEY = "model.preset"
-PHYSICAL = {"model.joint.passive": "exponential", "model.band_elasticity": "one_sided", "model.epsilon_reading": "relaxed"}
+PHYSICAL = {"model.joint.passive": "exponential", "model.joint.collateral": "ligaments",
+            "model.band_elasticity": "one_sided", "model.epsilon_reading": "relaxed"}
 # the choices the calibration searches (every combination, on top of PHYSICAL)
 CANDIDATE_CHOICES: dict[str, tuple[str, ...]] = {
     "model.moment_arm_data": ("table2", "evidence"),

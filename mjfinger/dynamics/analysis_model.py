@@ -25,7 +25,7 @@ from mjfinger.model.contact import PlateFixture, set_load_elements, with_load_el
 from mjfinger.model.finger import Finger, check_engine, configure, load_model, model_path, spatial_model
 from mjfinger.model.lesions import lesion_of, transferred_xml
 from mjfinger.model.mjcf_builder import com_position, pad_geometry
-from mjfinger.model.passive import passive_curves, with_passive_tendons
+from mjfinger.model.passive import passive_curves, set_ligament_slack, with_collateral_ligaments, with_passive_tendons
 from mjfinger.model.scaling import check_scalable, scale_to_subject
 
 
@@ -38,14 +38,15 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
     check_scalable(params)  # before any compile: a size the source cannot take is an input error
     lesion = lesion_of(params)
     curves = passive_curves(params)
-    rebuilt = bool(lesion.transfers and source == "mujoco") or bool(curves)
+    ligaments = params.value("model.joint.collateral") != "none"
+    rebuilt = bool(lesion.transfers and source == "mujoco") or bool(curves) or ligaments
     if rebuilt:
         # the engine check is of the committed routes; the transfers then reroute the donors,
         # and the passive joint curves add their dead-band springs (mjfinger.model.passive)
         check_engine(mujoco.MjModel.from_xml_string(xml), key)
         if lesion.transfers and source == "mujoco":
             xml = transferred_xml(xml, lesion, params.value("model.transfer_route"))
-        xml = with_passive_tendons(xml, curves)
+        xml = with_collateral_ligaments(with_passive_tendons(xml, curves), params)
 
     def compiled(text: str) -> mujoco.MjModel:
         # the load as MuJoCo elements (inert until the run's load is known: install_load);
@@ -54,6 +55,7 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
         if not rebuilt:
             check_engine(model, key)
         scale_to_subject(model, params)
+        set_ligament_slack(model, params)  # slack lengths of the scaled finger
         return model
 
     arch = None
@@ -142,12 +144,13 @@ def static_finger(params: ParameterSet) -> Finger:
     body parameters as the run's model (apply_body_parameters)."""
     model = load_model(spatial_model(params))  # (checked against the engine fingerprint)
     lesion, curves = lesion_of(params), passive_curves(params)
-    if lesion.transfers or curves:  # the donors rerouted (mjfinger.model.lesions), the passive curves' springs
-        xml = model_path(spatial_model(params)).read_text()
-        if lesion.transfers:
+    if lesion.transfers or curves or params.value("model.joint.collateral") != "none":
+        xml = model_path(spatial_model(params)).read_text()  # the donors rerouted (mjfinger.model.lesions), the
+        if lesion.transfers:  # passive structures added (mjfinger.model.passive)
             xml = transferred_xml(xml, lesion, params.value("model.transfer_route"))
-        model = mujoco.MjModel.from_xml_string(with_passive_tendons(xml, curves))
+        model = mujoco.MjModel.from_xml_string(with_collateral_ligaments(with_passive_tendons(xml, curves), params))
     scale_to_subject(model, params)
+    set_ligament_slack(model, params)
     configure(model, palm_elevation_deg=palm_elevation_from_horizontal(params), gravity_mps2=0.0)
     apply_body_parameters(model, params)
     return Finger(model)

@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import xml.etree.ElementTree as ET
 
+import mujoco
 import numpy as np
 
 from mjfinger import JOINTS
@@ -128,3 +129,64 @@ def with_passive_tendons(xml: str, curves: dict[str, PassiveCurve]) -> str:
 def passive_tendon_ids(model) -> list[int]:
     """The model's passive fixed tendons (with_passive_tendons), by id."""
     return [t for t in range(model.ntendon) if (model.tendon(t).name or "").startswith(TENDON_PREFIX)]
+
+
+# --- the MP collateral ligaments (model.joint.collateral = ligaments) ------------------
+#
+# Each collateral ligament of the MP runs from a tubercle on the side of the metacarpal
+# head, dorsal to the flexion axis, to the palmar side of the proximal phalanx's base.
+# Because its origin lies dorsal to the axis, it lengthens as the MP flexes: slack in
+# extension, taut in flexion, which is why a flexed MP resists ab/adduction and an
+# extended one does not. Each is a passive spatial tendon, a spring that only pulls
+# (springlength [0, slack]: tension k (L - slack) beyond its slack length), the slack
+# length being its length at model.joint.ligament.taut_flexion_deg (no ab/adduction).
+LIGAMENTS = {"RCL": +1.0, "UCL": -1.0}  # radial (+y) and ulnar collateral ligaments
+LIGAMENT_PREFIX = "ligament."
+
+
+def with_collateral_ligaments(xml: str, params: ParameterSet) -> str:
+    """The MJCF text with the MP collateral ligaments (sites on the hand and the proximal
+    phalanx, one spatial tendon each; stiffness model.joint.ligament.stiffness_N_per_m,
+    slack length set by set_ligament_slack once compiled); unchanged with
+    model.joint.collateral = none."""
+    if params.value("model.joint.collateral") == "none":
+        return xml
+    c = lambda k: float(params.si(f"model.joint.ligament.{k}"))
+    root = ET.fromstring(xml)
+    bodies = {b.get("name"): b for b in root.iter("body")}
+    tendon = root.find("tendon")
+    if tendon is None:
+        tendon = ET.SubElement(root, "tendon")
+    for name, side in LIGAMENTS.items():
+        origin = (-c("origin_proximal_mm"), side * c("lateral_mm"), c("origin_dorsal_mm"))
+        insertion = (c("insertion_distal_mm"), side * c("lateral_mm"), -c("insertion_palmar_mm"))
+        for body, site, pos in (("hand", "origin", origin), ("proximal", "insertion", insertion)):
+            ET.SubElement(bodies[body], "site", name=f"{LIGAMENT_PREFIX}{name}-{site}", size="0.0008", group="4",
+                          pos=" ".join(f"{v:.17g}" for v in pos))
+        spatial = ET.SubElement(tendon, "spatial", name=f"{LIGAMENT_PREFIX}{name}", stiffness=f"{c('stiffness_N_per_m'):.17g}",
+                                springlength="0 0", width="0.0004", rgba="0.6 0.6 0.55 0.5")
+        for site in ("origin", "insertion"):
+            ET.SubElement(spatial, "site", site=f"{LIGAMENT_PREFIX}{name}-{site}")
+    return ET.tostring(root, encoding="unicode")
+
+
+def ligament_ids(model) -> list[int]:
+    """The model's collateral ligaments (with_collateral_ligaments), by id."""
+    return [t for t in range(model.ntendon) if (model.tendon(t).name or "").startswith(LIGAMENT_PREFIX)]
+
+
+def set_ligament_slack(model, params: ParameterSet) -> None:
+    """Set each ligament's slack length (springlength [0, slack]) to its length at MP flexion
+    model.joint.collateral.taut_flexion_deg, every other angle 0 (on the compiled model, so
+    a subject's scaling is in it)."""
+    ids = ligament_ids(model)
+    if not ids:
+        return
+    d = mujoco.MjData(model)
+    d.qpos[:] = model.qpos0
+    d.qpos[model.jnt_qposadr[model.joint("mp_flex").id]] = float(params.si("model.joint.ligament.taut_flexion_deg"))
+    mujoco.mj_kinematics(model, d)
+    mujoco.mj_comPos(model, d)
+    mujoco.mj_tendon(model, d)
+    for t in ids:
+        model.tendon_lengthspring[t] = (0.0, float(d.ten_length[t]))

@@ -63,7 +63,7 @@ from mjfinger.io.trajectory import Trajectory, euler_consistent_derivatives
 from mjfinger.model.contact import PlateFixture, external_load_in_world
 from mjfinger.model.finger import Finger, load_run_model
 from mjfinger.model.lesions import lesion_of
-from mjfinger.model.passive import BAND_END_RAD, passive_tendon_ids
+from mjfinger.model.passive import BAND_END_RAD, ligament_ids, passive_tendon_ids
 from mjfinger.output.opensim_tools import ROM_GRID_POINTS, agreement, path_moment_arms, rom_agreement, run_tools
 
 WRAP_LENGTH_M = 0.1  # MuJoCo wraps around an infinite cylinder; OpenSim's has a length: make it long
@@ -227,10 +227,24 @@ def passive_moment_expressions(m: mujoco.MjModel) -> dict[str, str]:
 
 
 def passive_forces_xml(m: mujoco.MjModel) -> list[str]:
-    """One ExpressionBasedCoordinateForce per joint with passive moments (passive_moment_expressions)."""
-    return [f'<ExpressionBasedCoordinateForce name="passive_{j}"><coordinate>{j}</coordinate>'
-            f"<expression>{expr}</expression></ExpressionBasedCoordinateForce>"
-            for j, expr in passive_moment_expressions(m).items()]
+    """One ExpressionBasedCoordinateForce per joint with passive moments (passive_moment_expressions),
+    and one PathSpring per MP collateral ligament (mjfinger.model.passive: a spring that only
+    pulls, beyond its slack length, as OpenSim's PathSpring does)."""
+    out = [f'<ExpressionBasedCoordinateForce name="passive_{j}"><coordinate>{j}</coordinate>'
+           f"<expression>{expr}</expression></ExpressionBasedCoordinateForce>"
+           for j, expr in passive_moment_expressions(m).items()]
+    for t in ligament_ids(m):
+        points = []
+        for w in range(m.tendon_adr[t], m.tendon_adr[t] + m.tendon_num[t]):
+            site = int(m.wrap_objid[w])
+            body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.site_bodyid[site]))
+            points.append(f'<PathPoint name="{m.site(site).name}"><socket_parent_frame>/bodyset/{body}'
+                          f"</socket_parent_frame><location>{_v(m.site_pos[site])}</location></PathPoint>")
+        out.append(f'<PathSpring name="{m.tendon(t).name}"><GeometryPath name="path"><PathPointSet><objects>'
+                   f'{"".join(points)}</objects></PathPointSet></GeometryPath>'
+                   f"<resting_length>{float(m.tendon_lengthspring[t][1])!r}</resting_length>"
+                   f"<stiffness>{float(m.tendon_stiffness[t])!r}</stiffness><dissipation>0</dissipation></PathSpring>")
+    return out
 
 
 def _display_geometry(m: mujoco.MjModel, b: int, body: str) -> str:

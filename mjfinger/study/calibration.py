@@ -100,8 +100,8 @@ def report_lines(cal: Calibration, comps: list[Comparison]) -> list[str]:
          f"**Held out: {cal.held_out_agreeing} of {n} comparisons agree** when each is predicted by the preset chosen "
          f"without it; in sample (the preset chosen on all {n}, `model.preset = physiological`): {cal.in_sample} of {n}.",
          "",
-         f"The preset is the passive joint curves and a one-sided band element (physical, not fitted: "
-         f"{', '.join(f'`{k} = {v}`' for k, v in presets.PHYSICAL.items())}) with the choice among "
+         f"The preset is its physical settings, not fitted ("
+         f"{', '.join(f'`{k} = {v}`' for k, v in presets.PHYSICAL.items())}), with the choice among "
          f"{len(cal.candidates)} candidates ({', '.join(f'{k}: ' + ' / '.join(v) for k, v in presets.CANDIDATE_CHOICES.items())}) "
          f"that agrees with the most measurements, ties broken by the summed |log(model / measured)| "
          f"(mjfinger/study/calibration.py). In sample it chose {fmt(cal.chosen)}. Its estimates (the curves' numbers) "
