@@ -44,6 +44,8 @@ README_LINES = {
         "mjfinger run examples/my_trial.csv --out results/trial --set hand.palm_elevation_deg=40 --no-video",
     "mjfinger run pinch --out results/minmax --no-video --set solver.cost=minmax   # another criterion (docs/interface.md)":
         "mjfinger run pinch --out results/minmax --no-video --set solver.cost=minmax",
+    "mjfinger run pinch --out results/physio --no-video --set model.preset=physiological   # passive structures (docs/model.md)":
+        "mjfinger run pinch --out results/physio --no-video --set model.preset=physiological",
     "mjfinger replay results/pinch": None,
     "mjfinger replay results/pinch --open-loop": None,
     "mjfinger batch uncertainty --out results/unc --jobs 2 && python -m mjfinger.sensitivity results/unc":
