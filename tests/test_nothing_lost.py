@@ -239,3 +239,30 @@ def test_render_force_replaces_a_named_file_and_only_then(tmp_path, run_dir):
     rc, _, err = cli("render", str(run_dir), "--out", str(out))
     assert rc == 2 and "pass --force to replace it" in one_error(err)
     assert cli("render", str(run_dir), "--out", str(out), "--force")[0] == 0
+
+
+def test_a_claimed_folder_makes_no_probe_folder(tmp_path, monkeypatch):
+    """claimed_out_dir writes through its lock and one working folder, and no probe folder
+    (the claim shows the parent can be written); a parent it cannot write in is still one
+    UserError, and nothing is left."""
+    import tempfile
+
+    from mjfinger.core.errors import UserError
+    from mjfinger.io import outdir
+
+    made = []
+    real = tempfile.mkdtemp
+    monkeypatch.setattr(outdir.tempfile, "mkdtemp", lambda *a, **k: made.append(k.get("prefix", "")) or real(*a, **k))
+    with outdir.claimed_out_dir(tmp_path / "case0001", False) as tmp:
+        (tmp / "x.txt").write_text("1")
+    assert made and not any(".probe-" in p for p in made) and all(".incomplete-" in p for p in made)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case0001"]
+
+    def refuse(*a, **k):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(outdir.tempfile, "mkstemp", refuse)  # the lock cannot be made: the parent is not writable
+    with pytest.raises(UserError, match="cannot write there"):
+        with outdir.claimed_out_dir(tmp_path / "case0002", False):
+            pass
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case0001"]

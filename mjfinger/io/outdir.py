@@ -155,10 +155,12 @@ def _protected(out: Path) -> str | None:
 
 
 def check_out_dir(out: Path | str, force: bool, *, inputs: Iterable[Path | str] = (), option: str = "--out",
-                  kind: str = "run") -> Path:
+                  kind: str = "run", probe: bool = True) -> Path:
     """Fail early (before any work) when the folder cannot be used; returns it resolved.
     inputs: files the run reads (experiment, trajectory): `out` may not hold them.
-    kind 'batch': a non-empty folder is resumed, so it must be mjfinger's (no --force)."""
+    kind 'batch': a non-empty folder is resumed, so it must be mjfinger's (no --force).
+    probe: also make and remove a folder beside it to show it can be written there (the
+    claim itself shows it, so claimed_out_dir leaves this out)."""
     given = str(out)
     out = Path(out)
     if out.is_symlink():
@@ -199,7 +201,10 @@ def check_out_dir(out: Path | str, force: bool, *, inputs: Iterable[Path | str] 
             raise UserError(f"{option} {given}: holds {foreign[0]}" + (f" and {len(foreign) - 1} more" if len(foreign) > 1
                             else "") + ", which mjfinger did not write; --force replaces only mjfinger's own results - "
                             "move it away or choose another folder")
-    _check_writable(out, f"{option} {given}")
+    if probe:
+        _check_writable(out, f"{option} {given}")
+    elif out.is_dir() and not os.access(out, os.W_OK | os.X_OK):
+        raise UserError(f"{option} {given}: the folder is read-only; give a folder you can write to")
     return out
 
 
@@ -294,8 +299,9 @@ def _link_lock(staged: Path, lock: Path, out: Path, option: str) -> Path:
 def claimed_out_dir(out: Path | str, force: bool, *, kind: str = "run", inputs: Iterable[Path | str] = (),
                     option: str = "--out") -> Iterator[Path]:
     """Claim `out`, yield a fresh temporary folder beside it to write into, and move that
-    into place when the block ends without an exception (else remove it)."""
-    out = check_out_dir(out, force, inputs=inputs, option=option, kind=kind)
+    into place when the block ends without an exception (else remove it). No probe folder:
+    making the lock and the working folder beside `out` is the test that it can be written."""
+    out = check_out_dir(out, force, inputs=inputs, option=option, kind=kind, probe=False)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         lock = claim_lock(out, option)
@@ -304,7 +310,7 @@ def claimed_out_dir(out: Path | str, force: bool, *, kind: str = "run", inputs: 
     try:
         # checked again now that the folder is ours: a run that finished between the
         # first check and the claim has filled it
-        check_out_dir(out, force, inputs=inputs, option=option, kind=kind)
+        check_out_dir(out, force, inputs=inputs, option=option, kind=kind, probe=False)
         existed = out.exists()
         _clean_stale(out)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.incomplete-{os.getpid()}-", dir=out.parent))
