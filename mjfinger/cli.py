@@ -19,6 +19,7 @@ import numpy as np
 from mjfinger import JOINTS, TENDONS, __version__, api
 from mjfinger.config.experiment import load_experiment
 from mjfinger.core.assets import source_root
+from mjfinger.core.children import clear_interrupt, interrupt_handler
 from mjfinger.core.errors import ArgumentParser, UserError
 from mjfinger.core.params import load_defaults, option_number, parse_sets, plain_count, plain_float, plain_int, plain_seed
 from mjfinger.core.progress import StageProgress, outputs_outlive_their_reader
@@ -551,13 +552,13 @@ def _sigterm_like_ctrl_c() -> None:
 
     def handler(signum, frame):
         signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one must not interrupt the clean-up
-        raise KeyboardInterrupt
+        interrupt_handler(signum, frame)
 
+    clear_interrupt()
     signal.signal(signal.SIGTERM, handler)
     # a command started in the background by a script (`mjfinger batch ... &`) inherits an
-    # ignored SIGINT: `kill -INT` would do nothing. It is the user's stop: restore it
-    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+    # ignored SIGINT: `kill -INT` would do nothing. It is the user's stop: restore it (remembered)
+    signal.signal(signal.SIGINT, interrupt_handler)
 
 
 def _value_options(parser: argparse.ArgumentParser) -> set[str]:

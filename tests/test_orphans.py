@@ -120,3 +120,46 @@ def test_sigint_stops_a_run_started_with_sigint_ignored(tmp_path):
     err = p.communicate(timeout=60)[1]
     assert p.returncode == 130, err
     assert "Traceback" not in err and not (tmp_path / "r").exists()
+
+
+def test_an_interrupt_dropped_in_a_fork_hook_still_ends_the_command():
+    """Python drops an exception raised inside an at-fork hook ("Exception ignored in:
+    _releaseLock"): a Ctrl-C landing while a pool forks its workers was lost and the run
+    went on to the end. The command's handler remembers it, and the loops over the workers'
+    results raise it again (mjfinger.core.children.raise_if_interrupted); and the pools
+    submit with SIGINT and SIGTERM held (submit_held), so that it does not land there."""
+    from mjfinger.core import children
+
+    children.clear_interrupt()
+    try:
+        children.raise_if_interrupted()  # nothing to raise yet
+        try:
+            children.interrupt_handler(signal.SIGINT, None)
+        except KeyboardInterrupt:
+            pass  # dropped, as the fork's hook drops it
+        with pytest.raises(KeyboardInterrupt):
+            children.raise_if_interrupted()
+    finally:
+        children.clear_interrupt()
+
+
+def test_a_submit_holds_the_interrupt_until_it_returns():
+    """submit_held: a SIGINT sent during the submit is held until the submit has returned,
+    then raised in the caller (not inside the submit), and the signal mask is restored."""
+    from mjfinger.core.children import submit_held
+
+    class Pool:
+        def submit(self, fn, *args):
+            os.kill(os.getpid(), signal.SIGINT)  # lands while held
+            return fn(*args)
+
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, set())
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            got = submit_held(Pool(), lambda x: x + 1, 1)
+            assert got == 2  # the submit finished before the interrupt arrived
+            time.sleep(0.05)
+    finally:
+        signal.signal(signal.SIGINT, old)
+    assert signal.pthread_sigmask(signal.SIG_BLOCK, set()) == before

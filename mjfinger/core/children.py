@@ -13,6 +13,7 @@ import ctypes
 import os
 import signal
 import sys
+import threading
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
@@ -31,6 +32,46 @@ def die_with_parent() -> None:
 
 
 def worker_start() -> None:
-    """First thing in a worker process: die with the parent, and leave Ctrl-C to it."""
+    """First thing in a worker process: die with the parent, and leave Ctrl-C to it (a
+    worker forked by submit_held inherits the signals held: SIGTERM is let through again)."""
     die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, HELD_SIGNALS)
+
+
+HELD_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
+def submit_held(pool, fn, *args):
+    """pool.submit(fn, *args) with SIGINT and SIGTERM held while it runs: a submit may fork
+    the pool's workers, and an interrupt landing in the fork's hooks is dropped by Python
+    with a printed traceback ("Exception ignored in: _releaseLock"). Held, the signal
+    arrives once the submit has returned, in plain code, and ends the command as usual."""
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, HELD_SIGNALS)
+    try:
+        return pool.submit(fn, *args)
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+_INTERRUPTED = threading.Event()  # a command's SIGINT or SIGTERM, remembered (interrupt_handler)
+
+
+def interrupt_handler(signum, frame) -> None:
+    """A command's SIGINT and SIGTERM: remembered, then KeyboardInterrupt. Python drops an
+    exception raised inside an at-fork hook ("Exception ignored in: _releaseLock", where a
+    signal can land while a pool forks its workers), so the loops that consume the workers'
+    results call raise_if_interrupted, and the interrupt still ends the command."""
+    _INTERRUPTED.set()
+    raise KeyboardInterrupt
+
+
+def raise_if_interrupted() -> None:
+    """KeyboardInterrupt if the command was interrupted and the exception was dropped."""
+    if _INTERRUPTED.is_set():
+        raise KeyboardInterrupt
+
+
+def clear_interrupt() -> None:
+    """Forget an earlier interrupt (a command starting in the same process)."""
+    _INTERRUPTED.clear()

@@ -22,7 +22,7 @@ import numpy as np
 
 from mjfinger import JOINTS
 from mjfinger.config.experiment import LOAD_DIRECTIONS, Experiment
-from mjfinger.core.children import worker_start
+from mjfinger.core.children import raise_if_interrupted, submit_held, worker_start
 from mjfinger.core.errors import InputFileError, UserError
 from mjfinger.core.params import ParameterSet
 from mjfinger.core.status import SOLVED, FrameStatus
@@ -447,13 +447,13 @@ def _in_order(pool, fn, args: tuple, bounds, workers: int, report, finish) -> It
     todo = iter(bounds)
     try:
         for a, b in itertools.islice(todo, workers + 1):
-            pending.append((b, pool.submit(fn, a, b, *args)))
+            pending.append((b, submit_held(pool, fn, a, b, *args)))
         while pending:
             b, fut = pending.popleft()
             res = fut.result()
             nxt = next(todo, None)
             if nxt is not None:
-                pending.append((nxt[1], pool.submit(fn, *nxt, *args)))
+                pending.append((nxt[1], submit_held(pool, fn, *nxt, *args)))
             report(b)
             yield finish(res)
     finally:
@@ -480,9 +480,11 @@ def _forked_chunks(run: _RunSetup, bounds, workers: int, setup_s: float, report,
     ctx = multiprocessing.get_context("fork")
     try:
         with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_start) as pool:
-            yield from _in_order(pool, _forked_chunk, (setup_s, format_frames), bounds, workers, report,
+            for res in _in_order(pool, _forked_chunk, (setup_s, format_frames), bounds, workers, report,
                                  lambda res: dataclasses.replace(res, experiment=run.exp, model_xml=run.xml,
-                                                                 model_mjb=run.mjb, fixture=run.fixture))
+                                                                 model_mjb=run.mjb, fixture=run.fixture)):
+                raise_if_interrupted()  # an interrupt that landed in the fork's hooks was dropped there
+                yield res
     finally:
         _FORKED.clear()
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from mjfinger import JOINTS, MUSCLES, TENDONS
-from mjfinger.core.children import worker_start
+from mjfinger.core.children import raise_if_interrupted, submit_held, worker_start
 from mjfinger.io.frames import column_block, count_frames, read_frames
 from mjfinger.io.outdir import atomic_path
 from mjfinger.model.mjcf_builder import TENDON_RGBA
@@ -346,7 +346,8 @@ def write_run_figures(frames_csv: Path, out_dir: Path, *, title: str = "", fmt: 
         groups = [names[k::workers] for k in range(workers)]  # round-robin: the heavy figures spread
         with cf.ProcessPoolExecutor(max_workers=workers - 1, mp_context=multiprocessing.get_context("fork"),
                                     initializer=worker_start) as pool:  # (Ctrl-C is the parent's: no worker traceback)
-            futures = [pool.submit(_draw_figures, g) for g in groups[1:]]
+            futures = [submit_held(pool, _draw_figures, g) for g in groups[1:]]
+            raise_if_interrupted()  # an interrupt that landed in the fork's hooks was dropped there
             mine = _draw_figures(groups[0])  # this process draws a share too
             done = {0: mine}
             for k, fut in enumerate(futures, start=1):

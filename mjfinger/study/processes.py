@@ -11,7 +11,7 @@ import os
 import signal
 import sys
 
-from mjfinger.core.children import worker_start
+from mjfinger.core.children import raise_if_interrupted, submit_held, worker_start
 from mjfinger.core.errors import UserError
 
 
@@ -48,8 +48,9 @@ def map_processes(fn, items: list[tuple], jobs: int, on_result) -> None:
     # no more workers than items: each idle one would still be forked and hold memory
     pool = cf.ProcessPoolExecutor(max_workers=max(1, min(jobs, len(items))), mp_context=ctx, initializer=worker_init)
     try:
-        futures = {pool.submit(fn, *item): k for k, item in enumerate(items)}
+        futures = {submit_held(pool, fn, *item): k for k, item in enumerate(items)}
         for fut in cf.as_completed(futures):
+            raise_if_interrupted()  # an interrupt that landed in the fork's hooks was dropped there
             on_result(futures[fut], fut.result())
     except BaseException:
         ignore_interrupts()  # first: a second Ctrl-C must not cut the clean-up short
