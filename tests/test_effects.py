@@ -81,6 +81,13 @@ def test_every_parameter_said_to_act_changes_the_pinch():
     assert not silent, f"said to act, but the pinch does not change: {silent}"
 
 
+def _unchanged(target: str, base: dict, change: dict) -> bool:
+    """Whether `change` on top of `base` leaves the target's tendon forces and joint moments exactly as they were."""
+    ref = run_pipeline(load_experiment(target, base))
+    moved = run_pipeline(load_experiment(target, {**base, **change}))
+    return np.array_equal(np.nan_to_num(moved.F), np.nan_to_num(ref.F)) and np.array_equal(moved.inverse.tau, ref.inverse.tau)
+
+
 def test_every_ligament_key_changes_a_run_with_the_ligaments():
     """Oracle: the run itself, with model.joint.collateral = ligaments (taut once the MP
     passes 40 deg: the pinch reaches 45). Each number moved inside its domain changes the
@@ -92,10 +99,7 @@ def test_every_ligament_key_changes_a_run_with_the_ligaments():
     for k in d.keys():
         if parameter_scope(k) != "collateral":
             continue
-        target = "disc" if k.endswith("lateral_mm") else "pinch"
-        ref = run_pipeline(load_experiment(target, on))
-        moved = run_pipeline(load_experiment(target, {**on, k: _perturbed(d[k])}))
-        if np.array_equal(np.nan_to_num(moved.F), np.nan_to_num(ref.F)) and np.array_equal(moved.inverse.tau, ref.inverse.tau):
+        if _unchanged("disc" if k.endswith("lateral_mm") else "pinch", on, {k: _perturbed(d[k])}):
             silent.append(k)
     assert not silent, f"said to act with the ligaments, but the run does not change: {silent}"
 
@@ -111,16 +115,13 @@ def test_every_passive_curve_key_changes_a_run_with_the_curves():
         if parameter_scope(k) != "passive":
             continue
         target = "disc" if k.endswith(".mp_add") else "pinch"
-        # the pinch holds DIP at 20 deg, past the default zone [15, 15]: its lower edge acts once above 20
         context, value = ({}, _perturbed(d[k]))
         if "_upper_deg." in k:  # the zone opened beyond the relaxed posture
             value = repr(d.value(k) + 5.0)
         if "_lower_deg." in k:  # the zone moved up, past the trial's first angles (its upper edge first)
             context = {k.replace("_lower_deg.", "_upper_deg."): repr(d.value(k) + 20.0)}
             value = repr(d.value(k) + 10.0)
-        ref = run_pipeline(load_experiment(target, {**on, **context}))
-        moved = run_pipeline(load_experiment(target, {**on, **context, k: value}))
-        if np.array_equal(np.nan_to_num(moved.F), np.nan_to_num(ref.F)) and np.array_equal(moved.inverse.tau, ref.inverse.tau):
+        if _unchanged(target, {**on, **context}, {k: value}):
             silent.append(k)
     assert not silent, f"said to act with the curves, but the run does not change: {silent}"
 
