@@ -9,8 +9,12 @@ finger for static questions (capability: no gravity, no integrator). Both go thr
 
 from __future__ import annotations
 
+import collections
+import copy
+import hashlib
 import os
 import tempfile
+import threading
 from pathlib import Path
 
 import mujoco
@@ -43,7 +47,7 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
     if rebuilt:
         # the engine check is of the committed routes; the transfers then reroute the donors,
         # and the passive joint curves add their dead-band springs (mjfinger.model.passive)
-        check_engine(mujoco.MjModel.from_xml_string(xml), key)
+        check_engine(compiled_template(xml), key)
         if lesion.transfers and source == "mujoco":
             xml = transferred_xml(xml, lesion, params.value("model.transfer_route"))
         xml = with_collateral_ligaments(with_passive_tendons(xml, curves), params)
@@ -51,7 +55,8 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
     def compiled(text: str) -> mujoco.MjModel:
         # the load as MuJoCo elements (inert until the run's load is known: install_load);
         # a subject's size scales the compiled model (mjfinger.model.scaling), no refit
-        model = mujoco.MjModel.from_xml_string(with_load_elements(text))
+        text = with_load_elements(text)
+        model = compiled_template(text)
         if not rebuilt:
             check_engine(model, key)
         scale_to_subject(model, params)
@@ -68,28 +73,57 @@ def build_analysis_finger(params: ParameterSet, h: float, source: str = "mujoco"
         xml = with_muscles(xml, arch)
     model = compiled(xml)
     configure(model, palm_elevation_deg=palm_elevation_from_horizontal(params), gravity_mps2=params.si("hand.gravity_mps2"))
-    apply_body_parameters(model, params)
+    data = mujoco.MjData(model)  # one mjData for mj_setConst and the run (its size does not change)
+    apply_body_parameters(model, params, data)
     disable_limits(model)
     # no MuJoCo contacts or constraints take part (the load is an explicit force)
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
     model.opt.timestep = h
     model.opt.integrator = int(mujoco.mjtIntegrator.mjINT_EULER)
-    finger = Finger(model)
+    finger = Finger(model, data)
     finger.muscles = arch
+    finger.source_xml = with_load_elements(xml)  # what the model was compiled from (install_load saves it as text)
     set_load_elements(model, None)  # the pad-centre site on the pad as moved by apply_body_parameters
-    # the exact model simulated is saved by install_load once the load is known:
-    # mj_saveLastXML copies the compiled values (palm elevation, timestep, flags) back into
-    # the last XML parsed, which must be this one (so no MJCF may be parsed in between)
+    # the exact model simulated is saved by install_load once the load is known (mj_saveLastXML
+    # copies the compiled values - palm elevation, timestep, flags - back into source_xml)
     finger.model_xml = None
     return finger
 
 
+TEMPLATES_KEPT = 8  # compiled templates kept per process (a sweep's cases share one or a few texts)
+_TEMPLATES: collections.OrderedDict[str, mujoco.MjModel] = collections.OrderedDict()
+_TEMPLATES_LOCK = threading.Lock()
+
+
+def compiled_template(text: str) -> mujoco.MjModel:
+    """A fresh copy of the MJCF text compiled (mj_copyModel of a model compiled once per
+    process and text): every array the same as from_xml_string's, without the compile (1 ms,
+    the largest part of a lean case's set-up). The caller may change its copy at will."""
+    key = hashlib.sha256(text.encode()).hexdigest()
+    with _TEMPLATES_LOCK:
+        model = _TEMPLATES.get(key)
+        if model is not None:
+            _TEMPLATES.move_to_end(key)
+    if model is None:
+        model = mujoco.MjModel.from_xml_string(text)
+        with _TEMPLATES_LOCK:
+            _TEMPLATES[key] = model
+            while len(_TEMPLATES) > TEMPLATES_KEPT:
+                _TEMPLATES.popitem(last=False)
+    return copy.copy(model)  # (MjModel's copy is mj_copyModel: a deep copy)
+
+
 def install_load(finger: Finger, fixture: PlateFixture | None, *, save_xml: bool = True) -> None:
-    """Give the run model's load elements the run's fixture and save the model text again
-    (call before any other MJCF is parsed: mj_saveLastXML writes the last one parsed);
+    """Give the run model's load elements the run's fixture and save the model text again;
     save_xml=False leaves finger.model_xml '' (a run that writes no model files)."""
     set_load_elements(finger.model, fixture)
-    finger.model_xml = saved_xml(finger.model) if save_xml else ""
+    if save_xml:
+        # mj_saveLastXML writes the last MJCF parsed with this model's values: the model came
+        # from a template, so its text is parsed again here, just before
+        mujoco.MjModel.from_xml_string(finger.source_xml)
+        finger.model_xml = saved_xml(finger.model)
+    else:
+        finger.model_xml = ""
 
 
 def palm_elevation_from_horizontal(params: ParameterSet) -> float:
@@ -100,11 +134,12 @@ def palm_elevation_from_horizontal(params: ParameterSet) -> float:
     return gamma if reference == "horizontal" else 90.0 - gamma
 
 
-def apply_body_parameters(model: mujoco.MjModel, params: ParameterSet) -> None:
+def apply_body_parameters(model: mujoco.MjModel, params: ParameterSet, data: mujoco.MjData | None = None) -> None:
     """Set, in the compiled model, the numbers that are parameters but not routes: the
     fingertip pad (model.pad.*), the segment centres of mass (model.com_fraction.*),
     the joint damping (model.joint.damping_Nms_per_rad) and the passive joint springs
-    (model.joint.stiffness_Nm_per_rad.*, about model.joint.rest_deg.*)."""
+    (model.joint.stiffness_Nm_per_rad.*, about model.joint.rest_deg.*). data: an mjData of
+    the model for mj_setConst (a new one if None)."""
     pad = model.geom("fingertip_pad").id
     tip = model.site("fingertip").id
     model.geom_pos[pad], model.geom_size[pad][0], model.site_pos[tip] = pad_geometry(params)
@@ -116,7 +151,7 @@ def apply_body_parameters(model: mujoco.MjModel, params: ParameterSet) -> None:
         model.dof_damping[model.jnt_dofadr[jid]] = b
         model.jnt_stiffness[jid] = float(params.si(f"model.joint.stiffness_Nm_per_rad.{j}"))
         model.qpos_spring[model.jnt_qposadr[jid]] = float(params.si(f"model.joint.rest_deg.{j}"))
-    mujoco.mj_setConst(model, mujoco.MjData(model))  # derived quantities after the body changes
+    mujoco.mj_setConst(model, mujoco.MjData(model) if data is None else data)  # derived quantities after the body changes
 
 
 def model_binary(model: mujoco.MjModel) -> bytes:

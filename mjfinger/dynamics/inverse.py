@@ -78,13 +78,35 @@ def load_mode(load: FingertipLoad) -> str:
     return "plate" if load.fixture is not None else "prescribed" if load.prescribed is not None else "none"
 
 
+def distinct_states(kin: Kinematics) -> tuple[np.ndarray, np.ndarray] | None:
+    """(first frame of each distinct state (U,), the distinct state of every frame (T,)) where
+    some frames repeat a state (q, v, a) bit for bit, else None. A rest or a hold repeats one
+    state for hundreds of frames (v = a = 0); mj_inverse is a function of the state alone (no
+    contact or limit constraint warm-starts in the analysis models), so a repeated frame's
+    record is a copy of its first one's, bit for bit."""
+    n = len(kin.t)
+    states = np.ascontiguousarray(np.hstack([kin.q, kin.v, kin.a]), dtype=float)
+    rows = states.view(np.dtype((np.void, states.dtype.itemsize * states.shape[1]))).ravel()  # a row's bytes
+    _, first, index = np.unique(rows, return_index=True, return_inverse=True)
+    if len(first) == n:
+        return None
+    return first, index.reshape(n)
+
+
 def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=None, *,
-                  compiled_loop: bool = True) -> MotionRecord:
+                  compiled_loop: bool = True, deduplicate: bool = True) -> MotionRecord:
     """One mj_inverse per frame and what it leaves in mjData (MotionRecord); with a
     reaction_solver (mjfinger.dynamics.reactions.ReactionSolver), the tendon paths and
     segment accelerations the joint reactions need, from the same pass. The frames run
     in C where the compiled loop is available (mjfinger.dynamics.compiled: the same calls,
-    bit-identical arrays), else in Python; compiled_loop=False forces the Python loop."""
+    bit-identical arrays), else in Python; compiled_loop=False forces the Python loop.
+    deduplicate: each distinct state is computed once and copied to the frames that repeat
+    it (distinct_states; the same arrays, bit for bit, as with deduplicate=False)."""
+    if deduplicate and (found := distinct_states(kin)) is not None:
+        first, index = found
+        sub = Kinematics(kin.t[first], kin.q[first], kin.v[first], kin.a[first], kin.h)
+        return _scattered(record_motion(finger, sub, load, reaction_solver, compiled_loop=compiled_loop,
+                                        deduplicate=False), index)
     m, d = finger.model, finger.data
     n = len(kin.t)
     if not (m.nq == m.nv == 4):
@@ -120,6 +142,17 @@ def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=
         _python_loop(finger, q, v, a, out, has_passive, mode, point_id, load.distal_body, reaction_solver, paths)
     return MotionRecord(out["qfrc"], out["passive"], out["len"], out["tenJ"], out["point"], out["jacp"], paths,
                         point_Jr=out["jacr"])
+
+
+def _scattered(rec: MotionRecord, index: np.ndarray) -> MotionRecord:
+    """The record of every frame from that of the distinct states: frame k is state index[k]."""
+    take = lambda x: None if x is None else x[index]
+    paths = rec.paths
+    if paths is not None:
+        paths = dataclasses.replace(paths, obj=paths.obj[index], pts=paths.pts[index], num=paths.num[index],
+                                    acc=paths.acc[index], pulls=take(paths.pulls))
+    return MotionRecord(rec.qfrc_inverse[index], rec.passive[index], rec.ten_length[index], rec.ten_J[index],
+                        rec.point[index], take(rec.point_J), paths, point_Jr=take(rec.point_Jr))
 
 
 def _python_loop(finger, q, v, a, out: dict, has_passive: bool, mode: str, point_id: int, body: int,

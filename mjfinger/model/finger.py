@@ -250,14 +250,14 @@ def model_path(source: str) -> Path:
 class Finger:
     """A compiled finger model with everything looked up by name.
 
-    Attributes: model, data (mujoco), qadr/dofadr (qpos/dof address per joint, in
+    Attributes: model, data (mujoco; `data` an mjData of this model, or a new one), qadr/dofadr (qpos/dof address per joint, in
     ``JOINTS`` order), tendon_ids, actuator_ids (in ``TENDONS`` order), L0: tendon
     lengths of the straight finger [m] (11,), the reference of every excursion.
     """
 
-    def __init__(self, model: mujoco.MjModel):
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData | None = None):
         self.model = model
-        self.data = mujoco.MjData(model)
+        self.data = mujoco.MjData(model) if data is None else data
         m = model
         check_elements(m)
         jid = [m.joint(j).id for j in JOINTS]
@@ -266,6 +266,7 @@ class Finger:
         self.tendon_ids = np.array([m.tendon(t).id for t in TENDONS])
         self.actuator_ids = np.array([m.actuator(t).id for t in TENDONS])
         self.L0 = self.tendon_lengths(np.zeros(4))
+        self.source_xml: str | None = None  # the MJCF text it was compiled from, where kept (the analysis model)
         self.muscles = None  # mjfinger.dynamics.muscles.MuscleArchitecture when the model has Hill muscles (model.muscles = hill)
 
     @classmethod

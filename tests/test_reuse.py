@@ -1,0 +1,98 @@
+"""What a sweep reuses between frames and between cases, each against the full path it
+replaces, with no tolerance where the reuse claims to be exact:
+
+- a repeated state (a rest or a hold: v = a = 0) is recorded once and copied: every
+  array of the motion record equal bit for bit to one mj_inverse per frame;
+- a compiled template copied per case: the model each case simulates equal, byte for
+  byte as MuJoCo's own binary, to one compiled afresh from its XML, whatever case used
+  the template before it."""
+
+import numpy as np
+import pytest
+
+from mjfinger.config.experiment import load_experiment
+from mjfinger.dynamics import analysis_model, pipeline
+from mjfinger.dynamics.analysis_model import build_analysis_finger, install_load, model_binary
+from mjfinger.dynamics.inverse import distinct_states, record_motion
+from mjfinger.dynamics.pipeline import make_load
+from mjfinger.dynamics.reactions import ReactionSolver
+from mjfinger.io.trajectory import Kinematics, euler_consistent_derivatives
+
+RECORD = ("qfrc_inverse", "passive", "ten_length", "ten_J", "point", "point_J", "point_Jr")
+
+
+def _used_path_entries(num: np.ndarray, P: int) -> np.ndarray:
+    """(T, P) bool: of P path points a frame, those MuJoCo wrote at each frame: the tendons'
+    points one after another, ten_wrapnum of each (num (T, ntendon)). Past them mjData keeps
+    what an earlier frame left there, which no computation reads."""
+    return np.arange(P)[None] < num.sum(axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("target,overrides", [
+    ("pinch", {}),  # the plate: the rest before the move and the hold repeat one state each
+    ("disc", {}),  # a prescribed force (the rotational Jacobian too)
+    ("pinch", {"model.joint.passive": "exponential"}),  # passive moments recorded
+])
+def test_a_repeated_state_is_recorded_once_and_copied_bit_for_bit(target, overrides):
+    exp = load_experiment(target, overrides)
+    setup = pipeline._RunSetup(exp)
+    kin = euler_consistent_derivatives(exp.trajectory)
+    found = distinct_states(kin)
+    if target == "pinch":  # the reuse is engaged: most of the pinch's frames repeat a state
+        assert found is not None and len(found[0]) < 0.5 * len(kin.t)
+    once = record_motion(setup.finger, kin, setup.load, ReactionSolver(setup.finger))
+    each = record_motion(setup.finger, kin, setup.load, ReactionSolver(setup.finger), deduplicate=False)
+    for name in RECORD:
+        a, b = getattr(once, name), getattr(each, name)
+        assert (a is None) == (b is None), name
+        if a is not None:
+            assert a.shape == b.shape and np.array_equal(a, b), name
+    for name in ("num", "acc", "pulls"):
+        assert np.array_equal(getattr(once.paths, name), getattr(each.paths, name)), name
+    used = _used_path_entries(each.paths.num, each.paths.obj.shape[1])
+    assert np.array_equal(once.paths.obj[used], each.paths.obj[used])
+    assert np.array_equal(once.paths.pts[used], each.paths.pts[used])
+
+
+def test_distinct_states_tells_every_repeat_and_only_repeats():
+    t = np.arange(6) * 0.01
+    q = np.array([[0, 0, 0, 0], [1, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, -0.0], [0, 0, 0, 1e-300]], float)
+    zero = np.zeros_like(q)
+    first, index = distinct_states(Kinematics(t, q, zero, zero, 0.01))
+    # -0.0 and a subnormal differ in their bits from 0: computed on their own, never merged
+    assert np.array_equal(q[first][index], q) and len(first) == 4
+    assert index[0] == index[2] == index[3] and len({index[0], index[1], index[4], index[5]}) == 4
+    v = zero.copy()
+    v[3, 0] = 1.0  # the same posture at another speed is another state
+    assert len(distinct_states(Kinematics(t, q, v, zero, 0.01))[0]) == 5
+    assert distinct_states(Kinematics(t, np.arange(24.0).reshape(6, 4), zero, zero, 0.01)) is None
+
+
+CASES = [
+    {},
+    {"model.com_fraction.distal": "0.6", "model.pad.radius_mm": "7.5", "hand.length_mm": "200"},  # the body, the size
+    {"model.joint.passive": "exponential", "model.joint.collateral": "ligaments"},  # a rebuilt text
+    {"model.muscles": "hill"},  # muscles compiled in
+    {"model.K_N_per_m": "900", "hand.palm_elevation_deg": "30", "model.joint.damping_Nms_per_rad": "0.02"},
+]
+
+
+def _built(overrides, save_xml: bool):
+    exp = load_experiment("pinch", overrides)
+    finger = build_analysis_finger(exp.params, exp.trajectory.dt)
+    _, fixture = make_load(exp.params, finger, exp.trajectory)
+    install_load(finger, fixture, save_xml=save_xml)
+    return model_binary(finger.model), finger.model_xml
+
+
+def test_a_template_copied_per_case_is_the_model_compiled_afresh():
+    fresh = {}
+    for i, case in enumerate(CASES):
+        analysis_model._TEMPLATES.clear()  # nothing to copy: compiled from the XML
+        fresh[i] = _built(case, save_xml=True)
+    for i, case in list(enumerate(CASES)) * 2:  # each after every other case used (and patched copies of) the templates
+        assert _built(case, save_xml=True) == fresh[i], CASES[i]
+    assert len(analysis_model._TEMPLATES) >= 3  # the cases shared the templates of their texts
+    for i, case in enumerate(CASES):  # and a case that saves no text: the same model
+        binary, text = _built(case, save_xml=False)
+        assert binary == fresh[i][0] and text == ""
