@@ -5,7 +5,10 @@ pass shared) and an uncertainty sweep (every case its own model); the marginal c
 the start-up. Prints cases per second and per core, and the ratio to one
 process in the same run, and saves them as benchmarks/sweep-<date>.json.
 
-    python benchmarks/bench_sweep.py [--cases 200] [--repeat 2]
+    python benchmarks/bench_sweep.py [--cases 200] [--repeat 2] [--in-process-only]
+
+It measures first a lean uncertainty case inside this process (as a batch worker runs it),
+in passes of bare mj_inverse over the same frames timed after each case.
 """
 
 import argparse
@@ -18,6 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 from report import dated_json  # benchmarks/report.py: where each benchmark's JSON goes
 
 
@@ -63,11 +67,9 @@ def time_to_first_case(tmp: Path) -> float:
     return seen
 
 
-def engine_floor(tmp: Path):
-    """A function giving the ms of one pass of a C loop of bare mj_inverse over the pinch's
-    801 frames in this process (bench_peers.compiled_loop), best of 5: the machine's speed
-    at that moment, so that a case's time reads in passes of the engine itself, measured
-    beside it (this machine's speed drifts up to 2x within minutes). None without a compiler."""
+def engine_pass(tmp: Path):
+    """One pass of a C loop of bare mj_inverse over the pinch's 801 frames on its model, in
+    this process (bench_peers.compiled_loop), or None without a compiler."""
     from bench_peers import compiled_loop
 
     from mjfinger.config.experiment import load_experiment
@@ -76,7 +78,15 @@ def engine_floor(tmp: Path):
 
     exp = load_experiment("pinch")
     kin = euler_consistent_derivatives(exp.trajectory)
-    loop = compiled_loop(build_analysis_finger(exp.params, kin.h), kin, tmp)
+    return compiled_loop(build_analysis_finger(exp.params, kin.h), kin, tmp)
+
+
+def engine_floor(tmp: Path):
+    """A function giving the ms of one pass of bare mj_inverse (engine_pass), best of 5: the
+    machine's speed at that moment, so that a case's time reads in passes of the engine
+    itself, measured beside it (this machine's speed drifts up to 2x within minutes). None
+    without a compiler."""
+    loop = engine_pass(tmp)
     if loop is None:
         return None
 
@@ -91,13 +101,59 @@ def engine_floor(tmp: Path):
     return timed
 
 
+def in_process(tmp: Path, cases: int, reactions: bool) -> dict | None:
+    """A lean uncertainty case in this process (mjfinger.study.batch.run_case, as a batch's
+    worker runs it: the model built, the motion, the forces, the findings, summary.json and
+    findings.json written), each case followed by one pass of bare mj_inverse over the same
+    801 frames (engine_pass): the medians of both and their ratio, the passes a case costs.
+    None without a compiler."""
+    import statistics
+    import tomllib
+
+    from mjfinger.study.batch import plan_cases, run_case
+
+    loop = engine_pass(tmp)
+    if loop is None:
+        return None
+    _, plan = plan_cases(tomllib.loads(sweep_file(tmp, "uncertainty", cases + 1, "summary", reactions).read_text()), "bench")
+    run_case("pinch", plan[0], str(tmp / "warm"), False, False, "summary")  # the libraries built, the template compiled
+    case_s, pass_s = [], []
+    for i, overrides in enumerate(plan[1:]):
+        t0 = time.perf_counter()
+        rec = run_case("pinch", overrides, str(tmp / f"in_process_{reactions}_{i}"), False, False, "summary")
+        t1 = time.perf_counter()
+        loop()
+        t2 = time.perf_counter()
+        if rec["status"] != "ok":
+            raise SystemExit(f"bench_sweep: case {i} in process: {rec['status']} {rec['error']}")
+        case_s.append(t1 - t0)
+        pass_s.append(t2 - t1)
+    case_ms, pass_ms = 1e3 * statistics.median(case_s), 1e3 * statistics.median(pass_s)
+    return {"cases": cases, "ms_per_case": case_ms, "cases_per_s_per_core": 1e3 / case_ms, "engine_pass_ms": pass_ms,
+            "engine_passes_per_case": case_ms / pass_ms,
+            "engine_passes_per_case_q1_q3": [float(x) for x in np.quantile(np.array(case_s) / np.array(pass_s), [0.25, 0.75])]}
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--cases", type=int, default=200)
     ap.add_argument("--repeat", type=int, default=2, help="runs of each batch, the best kept (default 2)")
+    ap.add_argument("--in-process-only", action="store_true",
+                    help="only the lean uncertainty case in this process (printed, no JSON written)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
+        inside = {}
+        for reactions in (True, False):
+            row = in_process(tmp, args.cases, reactions)
+            if row is not None:
+                inside[f"uncertainty_reactions_{'on' if reactions else 'off'}"] = row
+                print(f"  in process, a lean uncertainty case, reactions {'on' if reactions else 'off'}: "
+                      f"{row['ms_per_case']:.1f} ms, {row['engine_passes_per_case']:.2f} passes of bare mj_inverse "
+                      f"({row['engine_pass_ms']:.1f} ms each, one after each case; quartiles "
+                      f"{row['engine_passes_per_case_q1_q3'][0]:.2f}-{row['engine_passes_per_case_q1_q3'][1]:.2f})")
+        if args.in_process_only:
+            raise SystemExit(0)
         print(f"mjfinger batch, {args.cases} pinch cases (801 frames each), wall clock including start-up")
         first = time_to_first_case(tmp)
         print(f"  start-up to the first case: {first:.2f} s")
@@ -138,12 +194,14 @@ if __name__ == "__main__":
     out.write_text(json.dumps({"command": command, "cases": args.cases,
                                "repeat": args.repeat,
                                "frames_per_case": 801, "rows": rows, "startup_to_first_case_s": first, "startup_and_one_case_s": startup,
-                               "marginal": marginal,
+                               "marginal": marginal, "in_process": inside,
                                "machine": {"python": platform.python_version(), "cores": os.cpu_count()},
                                "note": "wall clock of `mjfinger batch` as a command, start-up included; 'load' sweeps "
                                        "share one inverse-dynamics pass per worker, 'uncertainty' sweeps give every "
                                        "case its own model; marginal = (N cases - 1 case) / (N - 1), one process; each time the best of "
                                        "`repeat` runs; engine_pass_ms: a C loop of bare mj_inverse over the same 801 "
-                                       "frames, timed in the bench's process just before and after the marginal row"},
+                                       "frames, timed in the bench's process just before and after the marginal row; "
+                                       "in_process: run_case of a lean uncertainty case in the bench's process, each case "
+                                       "followed by one such pass, medians"},
                               indent=1) + "\n")
     print(f"wrote {out}")

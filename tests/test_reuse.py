@@ -3,6 +3,8 @@ replaces, with no tolerance where the reuse claims to be exact:
 
 - a repeated state (a rest or a hold: v = a = 0) is recorded once and copied: every
   array of the motion record equal bit for bit to one mj_inverse per frame;
+- a repeated frame problem is solved once: the active set's certified optimum to round-off,
+  Clarabel's bit for bit;
 - a compiled template copied per case: the model each case simulates equal, byte for
   byte as MuJoCo's own binary, to one compiled afresh from its XML, whatever case used
   the template before it."""
@@ -96,3 +98,41 @@ def test_a_template_copied_per_case_is_the_model_compiled_afresh():
     for i, case in enumerate(CASES):  # and a case that saves no text: the same model
         binary, text = _built(case, save_xml=False)
         assert binary == fresh[i][0] and text == ""
+
+
+@pytest.mark.parametrize("target,overrides", [
+    ("pinch", {}),
+    ("pinch", {"model.K_N_per_m": "84", "load.force_scale": "3"}),
+    ("pinch", {"solver.reserves": "true", "load.force_scale": "20"}),  # reserves where the muscles cannot
+    ("disc", {}),
+])
+def test_a_repeated_problem_gets_the_optimum_of_the_full_path(target, overrides, monkeypatch):
+    """The active set solves each distinct frame problem once. The certified optimum of a
+    frame is one point; reached from another starting set it may differ in round-off, within
+    the solver's own certificate (TrajectoryQP.TOL = 1e-10 N per N of the frame's largest
+    force, at least 1 N): held to 1e-10 N, tighter than that certificate for any frame, with
+    the same status at every frame (measured: at most 2.3e-13 N over 31 cases)."""
+    from mjfinger.dynamics import solvers
+    exp = load_experiment(target, overrides)
+    once = pipeline.run_pipeline(exp, model_text=False)
+    monkeypatch.setattr(solvers, "FRAME_INDEPENDENT", ())  # every frame solved, as before the reuse
+    each = pipeline.run_pipeline(exp, model_text=False)
+    assert [str(s) for s in once.status] == [str(s) for s in each.status]
+    assert np.nanmax(np.abs(once.F - each.F)) <= 1e-10
+    assert np.nanmax(np.abs(once.alpha - each.alpha)) <= 1e-10
+    assert np.nanmax(np.abs(once.reserve - each.reserve)) <= 1e-10
+    if target == "pinch":  # the reuse is engaged
+        found = solvers.distinct_rows(once.W, once.inverse.tau, once.eps)
+        assert found is not None and len(found[0]) < 0.6 * len(once.F)
+
+
+def test_clarabel_gives_a_repeated_problem_the_same_bits(monkeypatch):
+    """Clarabel solves each frame on its own, from nothing: a repeated problem's answer is
+    the same bits."""
+    from mjfinger.dynamics import solvers
+    exp = load_experiment("pinch", {"trajectory.duration_s": "0.25", "solver.cost": "minmax"})
+    once = pipeline.run_pipeline(exp, model_text=False)
+    assert solvers.distinct_rows(once.W, once.inverse.tau, once.eps) is not None  # the reuse is engaged
+    monkeypatch.setattr(solvers, "FRAME_INDEPENDENT", ())
+    each = pipeline.run_pipeline(exp, model_text=False)
+    assert np.array_equal(once.F, each.F) and np.array_equal(once.alpha, each.alpha)

@@ -16,6 +16,7 @@ outside what was measured in a comparable task, not that it is wrong.
 
 from __future__ import annotations
 
+import functools
 import tomllib
 from importlib import resources
 
@@ -27,6 +28,7 @@ MIN_LOAD_N = 0.5  # below this a ratio per newton of tip force is not compared (
 SPEED_TOL_DEG_S, FORCE_TOL_N = 1.0, 1e-3  # the phases of mjfinger.output.plots.phases
 
 
+@functools.cache  # read once per process (every case of a sweep reports the same ranges); callers only read it
 def _measurements() -> dict:
     return tomllib.loads(resources.files("mjfinger.data").joinpath("measurements.toml").read_text())
 
