@@ -297,10 +297,19 @@ def _link_lock(staged: Path, lock: Path, out: Path, option: str) -> Path:
 
 @contextlib.contextmanager
 def claimed_out_dir(out: Path | str, force: bool, *, kind: str = "run", inputs: Iterable[Path | str] = (),
-                    option: str = "--out") -> Iterator[Path]:
+                    option: str = "--out", in_claimed: bool = False) -> Iterator[Path]:
     """Claim `out`, yield a fresh temporary folder beside it to write into, and move that
     into place when the block ends without an exception (else remove it). No probe folder:
-    making the lock and the working folder beside `out` is the test that it can be written."""
+    making the lock and the working folder beside `out` is the test that it can be written.
+
+    in_claimed: `out` lies in a folder this process's command has claimed for itself (a
+    batch's case folder: the batch holds its folder's lock, and each case is run by one
+    worker). A new `out` then needs no claim of its own: the working folder is renamed into
+    place, which fails, leaving `out` as it was, if anything appeared there meanwhile. An `out`
+    that exists (a case run again on resume) goes through the whole claim."""
+    if in_claimed and not os.path.lexists(out):
+        yield from _placed_new(Path(out), kind, option)
+        return
     out = check_out_dir(out, force, inputs=inputs, option=option, kind=kind, probe=False)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -325,6 +334,25 @@ def claimed_out_dir(out: Path | str, force: bool, *, kind: str = "run", inputs: 
             raise
     finally:
         lock.unlink(missing_ok=True)
+
+
+def _placed_new(out: Path, kind: str, option: str) -> Iterator[Path]:
+    """claimed_out_dir's working folder for a new `out` inside a claimed folder (in_claimed)."""
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.incomplete-{os.getpid()}-", dir=out.parent))
+    tmp.chmod(0o755)  # mkdtemp makes 0700; results are for people to read
+    try:
+        yield tmp
+        # the folder is this process's alone until it is renamed: its marker written as it is
+        names = sorted(manifest(tmp))
+        (tmp / MARKER).write_text(json.dumps({"kind": kind, "mjfinger_version": __version__, "files": names}) + "\n")
+        try:
+            os.rename(tmp, out)  # onto nothing, or an empty folder; never onto one with files
+        except OSError as exc:
+            raise UserError(f"{option} {out}: something was written there while this case worked ({exc.strerror}); "
+                            "it was left alone") from None
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
 
 
 def _place(tmp: Path, out: Path, existed: bool, force: bool, option: str, kind: str) -> None:

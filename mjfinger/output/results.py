@@ -277,7 +277,7 @@ def muscles_summary(tot: RunTotals) -> dict | None:
 def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: bool = False, video: bool = True,
                   figures: bool = True, progress: Callable[[str], None] | None = None,
                   inputs: Iterable[Path | str] = (), frames: bool = True, extra_files: dict[str, str] | None = None,
-                  show_progress: bool = False, workers: int = 1) -> dict:
+                  show_progress: bool = False, workers: int = 1, in_claimed: bool = False) -> dict:
     """Write the results folder atomically; returns the summary. `res` is a run or the
     chunks of one (iter_pipeline): chunks are written as they come, so memory stays
     one chunk. Nothing appears at `out` unless everything was written; the folder rules
@@ -286,9 +286,10 @@ def write_results(res: RunResult | Iterable[RunResult], out: Path, *, force: boo
     writes only summary.json (lean sweeps: no frames.csv, models, figures or video);
     extra_files: name -> text written beside them. show_progress: the figures and the video
     report their progress (mjfinger.core.progress) on stderr. workers: processes drawing
-    the figures (plots.write_run_figures)."""
+    the figures (plots.write_run_figures). in_claimed: `out` lies in a folder the command
+    has claimed (a batch's case: mjfinger.io.outdir.claimed_out_dir)."""
     chunks = [res] if isinstance(res, RunResult) else res
-    with claimed_out_dir(out, force, kind="run", inputs=inputs) as tmp:
+    with claimed_out_dir(out, force, kind="run", inputs=inputs, in_claimed=in_claimed) as tmp:
         tot, first, csv_s = RunTotals(), None, 0.0
         with open(tmp / "frames.csv", "w", newline="") if frames else contextlib.nullcontext() as f:
             if frames:

@@ -220,7 +220,8 @@ def run_case(target: str, overrides: dict[str, str], out: str, video: bool, figu
         # a finding not testable in the case (alpha_lu where LU carries no force) has no margin: nan, not -inf
         margins = {k: float(v.margin) if np.isfinite(v.margin) else float("nan") for k, v in verdicts.items()}
         summary = write_results(res, Path(out), force=True, video=video and not lean, figures=figures and not lean,
-                                frames=not lean, extra_files={"findings.json": json.dumps({"holds": findings, "margins": margins}) + "\n"})
+                                frames=not lean, in_claimed=True,  # the batch holds its folder (claimed_batch_dir)
+                                extra_files={"findings.json": json.dumps({"holds": findings, "margins": margins}) + "\n"})
         failed = summary["solver"]["failed_frames"]
         return {"status": "ok" if not failed else f"{failed} failed frames", "peaks": summary["peak_forces_N"],
                 "means": summary["mean_forces_N"], "findings": findings, "margins": margins,
