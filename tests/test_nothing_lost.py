@@ -266,3 +266,27 @@ def test_a_claimed_folder_makes_no_probe_folder(tmp_path, monkeypatch):
         with outdir.claimed_out_dir(tmp_path / "case0002", False):
             pass
     assert sorted(p.name for p in tmp_path.iterdir()) == ["case0001"]
+
+
+def test_a_new_case_in_a_claimed_batch_folder_is_placed_whole_or_not_at_all(tmp_path):
+    """A batch's new case folder (claimed_out_dir in_claimed) appears with its files and its
+    manifest, and no lock; if a folder with files appeared there while the case worked, that
+    folder is left as it was, the case's working folder removed, and one UserError says so."""
+    from mjfinger.core.errors import UserError
+    from mjfinger.io import outdir
+
+    with outdir.claimed_out_dir(tmp_path / "case0000", True, in_claimed=True) as tmp:
+        (tmp / "summary.json").write_text("{}\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case0000"]  # no lock, no working folder left
+    assert json.loads((tmp_path / "case0000" / MARKER).read_text())["files"] == ["summary.json"]
+    with pytest.raises(UserError, match="something was written there while this case worked"):
+        with outdir.claimed_out_dir(tmp_path / "case0001", True, in_claimed=True) as tmp:
+            (tmp / "summary.json").write_text("{}\n")
+            (tmp_path / "case0001").mkdir()
+            (tmp_path / "case0001" / "theirs.txt").write_text("keep")
+    assert (tmp_path / "case0001" / "theirs.txt").read_text() == "keep"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case0000", "case0001"]
+    # an existing case folder (a case run again on resume) goes through the whole claim: replaced
+    with outdir.claimed_out_dir(tmp_path / "case0000", True, in_claimed=True) as tmp:
+        (tmp / "summary.json").write_text('{"again": 1}\n')
+    assert json.loads((tmp_path / "case0000" / "summary.json").read_text()) == {"again": 1}
