@@ -195,7 +195,7 @@ def test_the_c_rounds_factorise_the_sets_as_numpy_inverts_them():
             continue
         Kinv = np.linalg.inv(K)
         KA = Kinv[:, nw:] * active[None, :]
-        U0 = np.column_stack([KA @ qp.h, -KA @ qp._GX0])
+        U0 = np.column_stack([KA @ qp.h, -KA @ qp._GX0 / qp._K])  # the table's U0 is at K = 1 (TrajectoryQP)
         tol = cond * 1e-15
         assert np.abs(table.PQ[row] - Kinv[:nw]).max() <= tol * np.abs(Kinv).max(), key
         assert np.abs(table.U0[row] - U0).max() <= tol * max(1e-12, np.abs(U0).max()), key

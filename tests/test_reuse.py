@@ -136,3 +136,32 @@ def test_clarabel_gives_a_repeated_problem_the_same_bits(monkeypatch):
     monkeypatch.setattr(solvers, "FRAME_INDEPENDENT", ())
     each = pipeline.run_pipeline(exp, model_text=False)
     assert np.array_equal(once.F, each.F) and np.array_equal(once.alpha, each.alpha)
+
+
+def test_the_active_sets_of_another_band_stiffness_are_reused_bit_for_bit():
+    """The factorised active sets do not depend on K (only their constant part U0 does, and
+    it is kept at K = 1): a case with another K finds the sets a first case factorised, and
+    its forces are the same bits as from an empty table."""
+    from mjfinger.dynamics.active_sets import ActiveSetTable
+    from mjfinger.dynamics.tendon_qp import TrajectoryQP
+
+    def problem(K):
+        exp = load_experiment("pinch", {"model.K_N_per_m": K})
+        setup = pipeline._RunSetup(exp)
+        kc, inv, E, W, eps, forces, motion = setup.solve(0, len(exp.trajectory), {})
+        return setup.mech, W, inv.tau, eps
+
+    first, second = problem("300"), problem("4500")
+    ActiveSetTable.clear_shared()
+    cold = TrajectoryQP(second[0]).solve(*second[1:])
+    factorised = len(ActiveSetTable._shared[TrajectoryQP(second[0])._key].index)
+    ActiveSetTable.clear_shared()
+    TrajectoryQP(first[0]).solve(*first[1:])  # the first case fills the table
+    qp = TrajectoryQP(second[0])
+    assert qp._table is ActiveSetTable._shared[TrajectoryQP(first[0])._key]  # one table for both K
+    before = len(qp._table.index)
+    warm = qp.solve(*second[1:])
+    assert len(qp._table.index) - before < factorised  # sets were found, not factorised again
+    for a, b in zip(cold[:2], warm[:2]):
+        assert np.array_equal(a, b)
+    assert [str(s) for s in cold[2]] == [str(s) for s in warm[2]]

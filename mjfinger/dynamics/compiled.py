@@ -515,7 +515,7 @@ def iterate_active_sets(qp, frames: np.ndarray, act: np.ndarray, At: np.ndarray,
     if lib is None or nu > 64 or m > 62:
         return None
     arrays = [np.ascontiguousarray(x, dtype=np.float64) for x in (At, ct, hz, e1, qp.Gz)]
-    consts = [np.ascontiguousarray(x, dtype=np.float64) for x in (qp._base, qp.h, qp._GX0)]
+    consts = [np.ascontiguousarray(x, dtype=np.float64) for x in (qp._base, qp.h, qp._GX0_unit)]  # U0 at K = 1 (TrajectoryQP)
     bits = qp._bits
     n, cap = len(frames), NEW_SETS_PER_CALL
     state = {"frames": np.ascontiguousarray(frames, dtype=np.int64), "act": act.astype(np.int64) @ bits,

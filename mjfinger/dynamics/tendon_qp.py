@@ -308,10 +308,18 @@ class TrajectoryQP:
         self._base = base
         self._bits = 1 << np.arange(m, dtype=np.int64)
         self._GX0 = G @ X0  # hz = h - GX0 eps
+        # X0 is K times X0 at K = 1: a set's U0 is taken at K = 1 (its columns for eps are then
+        # applied to K eps, e1 in solve), so the table holds nothing that depends on K
+        self._K = float(c.K)
+        X0_unit = np.zeros((n, 2))
+        X0_unit[T["RB"]], X0_unit[T["UB"]], X0_unit[T["ES"]] = [-1.0, 0.0], [0.0, -1.0], [1.0, 1.0]
+        X0_unit[T["TE"]] = c.chi_RB * X0_unit[T["RB"]] + c.chi_UB * X0_unit[T["UB"]]
+        self._GX0_unit = G @ X0_unit
         # the factorised active sets depend only on these constant matrices: solvers with
-        # the same ones (a sweep's cases that change the load, a run's chunks) share them
+        # the same ones (a sweep's cases that change the load, the band stiffness K or the
+        # motion, a run's chunks) share them
         self._key = hashlib.sha256(b"".join(np.ascontiguousarray(x).tobytes()
-                                            for x in (base, self.h, self._GX0, np.array([self.DELTA])))).hexdigest()
+                                            for x in (base, self.h, self._GX0_unit, np.array([self.DELTA])))).hexdigest()
         self._table = ActiveSetTable.shared(self._key, nw, m)
         self._delta4 = self.DELTA * np.eye(4)
 
@@ -351,13 +359,13 @@ class TrajectoryQP:
             KA = Kinv[:, :, nw:] * fa[:, None, :]
             U0 = np.zeros((len(first), nw + m, 3))
             U0[:, :, 0] = KA @ self.h
-            U0[:, :, 1:] = -KA @ self._GX0
+            U0[:, :, 1:] = -KA @ self._GX0_unit  # (at K = 1: see __init__)
             table.add(new_keys, Kinv[:, :nw, :], U0)
             return np.array([index[k] for k in keys]), table
 
     def _round(self, At, ct, hz, e1, act):
         """Solve B frames for their active sets: At (B, 4, nw), ct (B, 4), hz (B, m),
-        e1 (B, 3, 1) = (1, eps_RB, eps_UB), act (B, m) -> w (B, nw), ok (B,) whether
+        e1 (B, 3, 1) = (1, K eps_RB, K eps_UB), act (B, m) -> w (B, nw), ok (B,) whether
         the KKT conditions hold, add (B, m) / drop (B, m): the violations (0 where none)."""
         nw = self.nw
         g, table = self._sets(act)
@@ -472,7 +480,7 @@ class TrajectoryQP:
         x0 = eps @ self.X0.T  # (T, n): the bands' elastic part
         ct = tau - np.einsum("tji,tj->ti", W, x0[:, :N_F])
         hz = self.h[None] - x0 @ self.G.T
-        e1 = np.concatenate([np.ones((T_, 1)), eps], axis=1)[..., None]
+        e1 = np.concatenate([np.ones((T_, 1)), self._K * eps], axis=1)[..., None]  # (U0 is at K = 1)
         w = np.full((T_, self.nw), np.nan)
         # 1. the samples, from an empty active set, for at most SAMPLE_ROUNDS rounds
         if initial_active is None:
