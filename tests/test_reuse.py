@@ -49,11 +49,18 @@ def test_a_repeated_state_is_recorded_once_and_copied_bit_for_bit(target, overri
         assert (a is None) == (b is None), name
         if a is not None:
             assert a.shape == b.shape and np.array_equal(a, b), name
+    assert each.paths.index is None and (once.paths.index is not None) == (found is not None)
+    frames = lambda name: once.paths.of_frames(getattr(once.paths, name))  # the paths stay one row per state
     for name in ("num", "acc", "pulls"):
-        assert np.array_equal(getattr(once.paths, name), getattr(each.paths, name)), name
+        assert np.array_equal(frames(name), getattr(each.paths, name)), name
     used = _used_path_entries(each.paths.num, each.paths.obj.shape[1])
-    assert np.array_equal(once.paths.obj[used], each.paths.obj[used])
-    assert np.array_equal(once.paths.pts[used], each.paths.pts[used])
+    assert np.array_equal(frames("obj")[used], each.paths.obj[used])
+    assert np.array_equal(frames("pts")[used], each.paths.pts[used])
+    # and the joint reactions from them, for any forces: the same bits
+    F = np.random.default_rng(0).uniform(0, 20, (len(kin.t), 11))
+    tip = np.random.default_rng(1).normal(0, 2, (len(kin.t), 3))
+    solver = ReactionSolver(setup.finger)
+    assert np.array_equal(solver.reactions_from_record(once.paths, F, tip), solver.reactions_from_record(each.paths, F, tip))
 
 
 def test_distinct_states_tells_every_repeat_and_only_repeats():

@@ -147,10 +147,8 @@ def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=
 def _scattered(rec: MotionRecord, index: np.ndarray) -> MotionRecord:
     """The record of every frame from that of the distinct states: frame k is state index[k]."""
     take = lambda x: None if x is None else x[index]
-    paths = rec.paths
-    if paths is not None:
-        paths = dataclasses.replace(paths, obj=paths.obj[index], pts=paths.pts[index], num=paths.num[index],
-                                    acc=paths.acc[index], pulls=take(paths.pulls))
+    # the paths stay one row per state (most of a record's bytes), with the frames' rows
+    paths = None if rec.paths is None else dataclasses.replace(rec.paths, index=index)
     return MotionRecord(rec.qfrc_inverse[index], rec.passive[index], rec.ten_length[index], rec.ten_J[index],
                         rec.point[index], take(rec.point_J), paths, point_Jr=take(rec.point_Jr))
 

@@ -35,13 +35,19 @@ class PathRecord:
     """What the reactions need of T frames, recorded from MuJoCo: the tendon paths
     (wrap_obj (T, P), wrap_xpos [m] (T, P, 3), points per tendon (T, ntendon), padded to
     the model's capacity) and the accelerations of the distal, middle, proximal and link
-    bodies (T, 4, 6) (angular, linear; they include -g)."""
+    bodies (T, 4, 6) (angular, linear; they include -g). With `index` (T,) the arrays hold
+    U distinct states instead, frame k's at row index[k] (record_motion's distinct_states)."""
 
     obj: np.ndarray
     pts: np.ndarray
     num: np.ndarray
     acc: np.ndarray
     pulls: np.ndarray | None = None  # (T, ntendon, 3, 3) net force per unit tension (ReactionSolver._unit_pulls), once computed
+    index: np.ndarray | None = None  # (T,) the row of each frame, where the rows are distinct states
+
+    def of_frames(self, x: np.ndarray) -> np.ndarray:
+        """An array of this record's rows (obj, pts, num, acc, pulls) as one row per frame."""
+        return x if self.index is None else x[self.index]
 
 
 class ReactionSolver:
@@ -227,17 +233,17 @@ class ReactionSolver:
         """Reactions [N] (T, 3, 3) (DIP, PIP, MP; world frame) from T recorded frames, the
         tendon forces F [N] (T, 11) and the tip force [N] (T, 3); the geometry is done for
         all frames at once. Frames with a non-finite force give NaN."""
-        n = len(F)
         good = np.all(np.isfinite(F), axis=1)
         tension = self._tensions(np.where(good[:, None], F, 0.0), lu_origin)
         if rec.pulls is None:  # once per record: a reused motion record brings its pulls along
-            pulls = np.zeros((n, self.finger.model.ntendon, 3, 3))
-            for s in range(0, n, self.GEOMETRY_BATCH):  # bounded temporaries whatever the chunk
+            rows = len(rec.obj)
+            pulls = np.zeros((rows, self.finger.model.ntendon, 3, 3))
+            for s in range(0, rows, self.GEOMETRY_BATCH):  # bounded temporaries whatever the chunk
                 e = slice(s, s + self.GEOMETRY_BATCH)
                 pulls[e] = self._unit_pulls(rec.obj[e], rec.pts[e], rec.num[e])
             rec.pulls = pulls
-        net = np.einsum("bn,bngc->bgc", tension, rec.pulls)
-        R = self._chain(self._inertial(rec.acc), net, tip_force)
+        net = np.einsum("bn,bngc->bgc", tension, rec.of_frames(rec.pulls))
+        R = self._chain(self._inertial(rec.of_frames(rec.acc)), net, tip_force)
         R[~good] = np.nan
         return R
 
