@@ -117,6 +117,21 @@ def _cached_entries(path: Path, read: list[Path]) -> dict[str, Any]:
     return entries
 
 
+_APPLIED_CACHE: dict[tuple, tuple[ParameterSet, ParameterSet]] = {}  # (file, entries) -> (defaults, parameters)
+
+
+def _applied_entries(defaults: ParameterSet, entries: dict[str, Any], path: Path, origin: str) -> ParameterSet:
+    """_apply_entries, once per process for the same file, entries and defaults (a
+    ParameterSet is immutable: every case of a sweep starts from the same one)."""
+    key = (path, origin, repr(sorted(entries.items())))
+    hit = _APPLIED_CACHE.get(key)
+    if hit is None or hit[0] is not defaults:
+        hit = _APPLIED_CACHE[key] = (defaults, _apply_entries(defaults, entries, origin))
+        while len(_APPLIED_CACHE) > 16:
+            _APPLIED_CACHE.pop(next(iter(_APPLIED_CACHE)))
+    return hit[1]
+
+
 def _apply_entries(defaults: ParameterSet, entries: dict[str, Any], origin: str) -> ParameterSet:
     params = dict((k, defaults[k]) for k in defaults.keys())
     plain = {}
@@ -229,7 +244,7 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
         origin = str(path)
         inputs: list[Path] = []
         entries = _cached_entries(path.resolve(), inputs)
-        params = _apply_entries(defaults, entries, origin)
+        params = _applied_entries(defaults, entries, path.resolve(), origin)
         params = apply_preset(params.with_overrides(overrides), set(overrides) | set(entries),
                               "--set" if PRESET_KEY in overrides else origin)
         _check_effective(params, [k for k in entries if k in defaults], origin)

@@ -127,9 +127,11 @@ class ParameterSet:
     """An immutable mapping of dotted key -> :class:`Param`, with the physical domains
     of the keys experiment files define (`domains`: key -> (lo, hi, unit, why))."""
 
-    def __init__(self, params: Mapping[str, Param], domains: Mapping[str, Domain] | None = None):
+    def __init__(self, params: Mapping[str, Param], domains: Mapping[str, Domain] | None = None,
+                 checked: frozenset[str] = frozenset()):
         self._params = dict(params)
         self._domains = dict(domains or {})
+        self._checked = checked  # keys whose values are known to lie in their domains (check_all need not look again)
 
     @property
     def domains(self) -> dict[str, Domain]:
@@ -160,7 +162,8 @@ class ParameterSet:
         """Every value in its domain, and the cross-conditions: each alpha prior inside
         its bounds."""
         for key in self._params:
-            self.check(key, origin)
+            if key not in self._checked:  # (a sweep's case: only the keys it sets are new)
+                self.check(key, origin)
         for a in ("LU", "UI", "LE"):
             kb, kp = f"model.alpha_bounds.{a}", f"model.alpha_prior.{a}"
             if kb in self and kp in self:
@@ -168,6 +171,7 @@ class ParameterSet:
                 if not lo <= self.value(kp) <= hi:
                     raise ParameterError(f"{origin + ': ' if origin else ''}{kp} = {self.value(kp):g} lies outside "
                                          f"{kb} = [{lo:g}, {hi:g}]")
+        self._checked = frozenset(self._params)
 
     def __contains__(self, key: str) -> bool:
         return key in self._params
@@ -221,7 +225,7 @@ class ParameterSet:
             new[key] = dataclasses.replace(old, value=value, source=f"{origin} (default {old.value!r}: {old.source})",
                                            status=status or old.status)
             self._check_param(new[key], origin)  # in order: the first bad override is the one reported
-        return ParameterSet(new, self._domains)
+        return ParameterSet(new, self._domains, self._checked | frozenset(overrides))
 
 
 MAX_TOML_BYTES = 1_000_000  # an experiment or sweep file is a page of settings, not data
