@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from mjfinger.config.experiment import load_experiment
+from mjfinger.core.repeats import repeat_runs
 from mjfinger.dynamics import analysis_model, pipeline
 from mjfinger.dynamics.analysis_model import build_analysis_finger, install_load, model_binary
 from mjfinger.dynamics.inverse import distinct_states, record_motion
@@ -64,17 +65,22 @@ def test_a_repeated_state_is_recorded_once_and_copied_bit_for_bit(target, overri
 
 
 def test_distinct_states_tells_every_repeat_and_only_repeats():
-    t = np.arange(6) * 0.01
-    q = np.array([[0, 0, 0, 0], [1, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, -0.0], [0, 0, 0, 1e-300]], float)
+    t = np.arange(7) * 0.01
+    q = np.array([[0, 0, 0, 0], [1, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, -0.0], [0, 0, 0, 1e-300],
+                  [0, 0, 0, 1e-300]], float)
     zero = np.zeros_like(q)
     first, index = distinct_states(Kinematics(t, q, zero, zero, 0.01))
-    # -0.0 and a subnormal differ in their bits from 0: computed on their own, never merged
-    assert np.array_equal(q[first][index], q) and len(first) == 4
-    assert index[0] == index[2] == index[3] and len({index[0], index[1], index[4], index[5]}) == 4
+    # a repeat of the frame before is merged; -0.0 and a subnormal differ in their bits from 0:
+    # computed on their own, never merged; a state seen again later (frame 2 as frame 0) is
+    # computed again (only runs are merged)
+    assert np.array_equal(first, [0, 1, 2, 4, 5]) and np.array_equal(index, [0, 1, 2, 2, 3, 4, 4])
+    assert np.array_equal(q[first][index], q)
     v = zero.copy()
     v[3, 0] = 1.0  # the same posture at another speed is another state
-    assert len(distinct_states(Kinematics(t, q, v, zero, 0.01))[0]) == 5
-    assert distinct_states(Kinematics(t, np.arange(24.0).reshape(6, 4), zero, zero, 0.01)) is None
+    assert np.array_equal(distinct_states(Kinematics(t, q, v, zero, 0.01))[0], [0, 1, 2, 3, 4, 5])
+    assert distinct_states(Kinematics(t, np.arange(28.0).reshape(7, 4), zero, zero, 0.01)) is None
+    nan = np.full((3, 2), np.nan)  # the same NaN bits repeat; a NaN is never equal to a number
+    assert np.array_equal(repeat_runs(nan)[1], [0, 0, 0]) and repeat_runs(np.array([[np.nan], [0.0]])) is None
 
 
 CASES = [
@@ -129,7 +135,7 @@ def test_a_repeated_problem_gets_the_optimum_of_the_full_path(target, overrides,
     assert np.nanmax(np.abs(once.alpha - each.alpha)) <= 1e-10
     assert np.nanmax(np.abs(once.reserve - each.reserve)) <= 1e-10
     if target == "pinch":  # the reuse is engaged
-        found = solvers.distinct_rows(once.W, once.inverse.tau, once.eps)
+        found = repeat_runs(once.W, once.inverse.tau, once.eps)
         assert found is not None and len(found[0]) < 0.6 * len(once.F)
 
 
@@ -139,7 +145,7 @@ def test_clarabel_gives_a_repeated_problem_the_same_bits(monkeypatch):
     from mjfinger.dynamics import solvers
     exp = load_experiment("pinch", {"trajectory.duration_s": "0.25", "solver.cost": "minmax"})
     once = pipeline.run_pipeline(exp, model_text=False)
-    assert solvers.distinct_rows(once.W, once.inverse.tau, once.eps) is not None  # the reuse is engaged
+    assert repeat_runs(once.W, once.inverse.tau, once.eps) is not None  # the reuse is engaged
     monkeypatch.setattr(solvers, "FRAME_INDEPENDENT", ())
     each = pipeline.run_pipeline(exp, model_text=False)
     assert np.array_equal(once.F, each.F) and np.array_equal(once.alpha, each.alpha)

@@ -20,6 +20,7 @@ import dataclasses
 import mujoco
 import numpy as np
 
+from mjfinger.core.repeats import repeat_runs
 from mjfinger.dynamics import compiled
 from mjfinger.io.trajectory import Kinematics
 from mjfinger.model.contact import FingertipLoad
@@ -79,18 +80,12 @@ def load_mode(load: FingertipLoad) -> str:
 
 
 def distinct_states(kin: Kinematics) -> tuple[np.ndarray, np.ndarray] | None:
-    """(first frame of each distinct state (U,), the distinct state of every frame (T,)) where
-    some frames repeat a state (q, v, a) bit for bit, else None. A rest or a hold repeats one
-    state for hundreds of frames (v = a = 0); mj_inverse is a function of the state alone (no
+    """(first frame of each state (U,), the state of every frame (T,)) where some frames
+    repeat the state (q, v, a) of the frame before them bit for bit (a rest, a hold: v = a
+    = 0), else None (mjfinger.core.repeats). mj_inverse is a function of the state alone (no
     contact or limit constraint warm-starts in the analysis models), so a repeated frame's
     record is a copy of its first one's, bit for bit."""
-    n = len(kin.t)
-    states = np.ascontiguousarray(np.hstack([kin.q, kin.v, kin.a]), dtype=float)
-    rows = states.view(np.dtype((np.void, states.dtype.itemsize * states.shape[1]))).ravel()  # a row's bytes
-    _, first, index = np.unique(rows, return_index=True, return_inverse=True)
-    if len(first) == n:
-        return None
-    return first, index.reshape(n)
+    return repeat_runs(kin.q, kin.v, kin.a)
 
 
 def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=None, *,

@@ -16,6 +16,7 @@ import numpy as np
 
 from mjfinger.core.errors import UserError
 from mjfinger.core.params import ParameterSet
+from mjfinger.core.repeats import repeat_runs
 from mjfinger.core.status import FrameStatus
 from mjfinger.dynamics.conic import ConicTendonForces
 from mjfinger.dynamics.criteria import CRITERIA, MUSCLE_TENDON_COLUMNS, Cost
@@ -118,24 +119,14 @@ def resolve(params: ParameterSet, *, emg: bool = False) -> Entry:
 FRAME_INDEPENDENT = ("active_set", "clarabel")  # solvers whose answer at a frame is that frame's optimum alone
 
 
-def distinct_rows(*arrays: np.ndarray | None) -> tuple[np.ndarray, np.ndarray] | None:
-    """(first frame of each distinct problem (U,), the distinct problem of every frame (T,))
-    where some frames repeat every input of another bit for bit (arrays: each (T, ...), None
-    left out), else None. A rest or a hold repeats one problem for hundreds of frames."""
-    rows = np.hstack([np.ascontiguousarray(a, dtype=float).reshape(len(a), -1) for a in arrays if a is not None])
-    keys = rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
-    _, first, index = np.unique(keys, return_index=True, return_inverse=True)
-    return None if len(first) == len(rows) else (first, index.reshape(len(rows)))
-
-
 class ForceSolver:
     """A run's tendon-force solve: the table's solver for (solver.method, solver.cost),
     reserves for the frames the muscles cannot do alone (solver.reserves), and, with EMG
     bounds, the frames those bounds make infeasible told apart ('emg_infeasible').
 
     A frame-independent solver (FRAME_INDEPENDENT: the optimum of each frame's own problem,
-    no warm start from the frame before) solves each distinct problem once: a frame that
-    repeats another's inputs bit for bit gets its answer (the active set's certified
+    no warm start from the frame before) solves each problem once: a frame that repeats the
+    inputs of the frame before it bit for bit gets its answer (mjfinger.core.repeats) (the active set's certified
     optimum is the same one from any start, to round-off; Clarabel's is the same bits).
     The solver's counts (osqp_frames, rounds) are then of the distinct problems."""
 
@@ -151,7 +142,7 @@ class ForceSolver:
         (T, 2, 11) or None -> TendonForces. The muscles alone first; reserves only for
         the frames that fail; a frame that still fails with force_bounds is solved
         without them, and is 'emg_infeasible' where that succeeds."""
-        if self.entry.name in FRAME_INDEPENDENT and (found := distinct_rows(W, tau, eps, force_bounds)) is not None:
+        if self.entry.name in FRAME_INDEPENDENT and (found := repeat_runs(W, tau, eps, force_bounds)) is not None:
             first, index = found
             once = self._solve(W[first], tau[first], eps[first], None if force_bounds is None else force_bounds[first])
             return TendonForces(once.F[index], once.alpha[index], once.reserve[index],

@@ -207,8 +207,8 @@ def salib_sample(mode: str, keys: list[str], ranges: dict, n: int, seed: int, or
 
 def run_case(target: str, overrides: dict[str, str], out: str, video: bool, figures: bool = True,
              outputs: str = "full") -> dict:
-    """One case in a worker process: run, write, evaluate findings (verdicts and
-    margins). Never raises. outputs 'summary': summary.json and findings.json only."""
+    """One case in a worker process: run, write, evaluate findings (verdicts and margins). Never raises. outputs
+    'summary': summary.json and findings.json only. `out` lies in the batch's claimed folder (claimed_batch_dir)."""
     t0 = time.perf_counter()
     try:
         exp = load_experiment(target, overrides)
@@ -219,9 +219,8 @@ def run_case(target: str, overrides: dict[str, str], out: str, video: bool, figu
         findings = {k: int(v.holds) for k, v in verdicts.items()}
         # a finding not testable in the case (alpha_lu where LU carries no force) has no margin: nan, not -inf
         margins = {k: float(v.margin) if np.isfinite(v.margin) else float("nan") for k, v in verdicts.items()}
-        summary = write_results(res, Path(out), force=True, video=video and not lean, figures=figures and not lean,
-                                frames=not lean, in_claimed=True,  # the batch holds its folder (claimed_batch_dir)
-                                extra_files={"findings.json": json.dumps({"holds": findings, "margins": margins}) + "\n"})
+        summary = write_results(res, Path(out), force=True, video=video and not lean, figures=figures and not lean, frames=not lean,
+                                in_claimed=True, extra_files={"findings.json": json.dumps({"holds": findings, "margins": margins}) + "\n"})
         failed = summary["solver"]["failed_frames"]
         return {"status": "ok" if not failed else f"{failed} failed frames", "peaks": summary["peak_forces_N"],
                 "means": summary["mean_forces_N"], "findings": findings, "margins": margins,
