@@ -1,6 +1,7 @@
 """The parameters file: provenance on every number, dotted keys, --set overrides."""
 
 import math
+from pathlib import Path
 
 import pytest
 
@@ -97,3 +98,23 @@ def test_every_number_has_a_physical_domain_that_holds_its_value_and_range():
             assert all(dom[0] <= v <= dom[1] for v in numbers), key
             if p.range is not None:
                 assert dom[0] <= p.range[0] <= p.range[1] <= dom[1], f"{key}: range {p.range} outside domain {dom}"
+
+
+def test_what_one_case_checked_is_not_taken_for_another(tmp_path):
+    """A sweep's cases start from one set of the file's parameters, and a key one case
+    checked is not checked again (ParameterSet.learn_checks): a later case's bad value is
+    still refused, and so is a file's bad value however often it is loaded."""
+    from mjfinger.config.experiment import load_experiment
+    from mjfinger.core.errors import UserError
+
+    load_experiment("pinch", {"model.K_N_per_m": "1000"})
+    with pytest.raises(UserError, match="model.K_N_per_m"):
+        load_experiment("pinch", {"model.K_N_per_m": "-5"})
+    load_experiment("pinch", {"model.K_N_per_m": "2000"})
+    bad = tmp_path / "bad.toml"
+    base = Path(__file__).resolve().parents[1] / "experiments" / "pinch.toml"
+    bad.write_text(f'[experiment]\nbase = {{ value = "{base}", unit = "-", status = "estimate", source = "a test" }}\n'
+                   '[model]\ncom_fraction.distal = 7.0\n')
+    for _ in range(2):
+        with pytest.raises(UserError, match="com_fraction.distal"):
+            load_experiment(str(bad))

@@ -8,7 +8,6 @@ reactions), mjfinger.output.results (the results folder).
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import difflib
 from pathlib import Path
@@ -105,14 +104,15 @@ def _file_stamp(path: Path) -> tuple:
 
 def _cached_entries(path: Path, read: list[Path]) -> dict[str, Any]:
     """_experiment_entries, parsed once per process while none of the files it read has
-    changed (a sweep's worker loads the same experiment for every case)."""
+    changed (a sweep's worker loads the same experiment for every case). The dict is the
+    cache's own: read it, never change it."""
     hit = _ENTRIES_CACHE.get(path)
     if hit is not None and hit[0] == tuple(_file_stamp(f) for f in hit[2]):
         read.extend(hit[2])
-        return copy.deepcopy(hit[1])
+        return hit[1]
     files: list[Path] = []
     entries = _experiment_entries(path, read=files)
-    _ENTRIES_CACHE[path] = (tuple(_file_stamp(f) for f in files), copy.deepcopy(entries), list(files))
+    _ENTRIES_CACHE[path] = (tuple(_file_stamp(f) for f in files), entries, list(files))
     read.extend(files)
     return entries
 
@@ -244,12 +244,13 @@ def load_experiment(target: str, overrides: dict[str, str] | None = None) -> Exp
         origin = str(path)
         inputs: list[Path] = []
         entries = _cached_entries(path.resolve(), inputs)
-        params = _applied_entries(defaults, entries, path.resolve(), origin)
-        params = apply_preset(params.with_overrides(overrides), set(overrides) | set(entries),
+        base = _applied_entries(defaults, entries, path.resolve(), origin)
+        params = apply_preset(base.with_overrides(overrides), set(overrides) | set(entries),
                               "--set" if PRESET_KEY in overrides else origin)
         _check_effective(params, [k for k in entries if k in defaults], origin)
         _check_effective(params, overrides, "--set")
         params.check_all(origin)  # every value in its physical domain, before anything is built
+        base.learn_checks(params)  # (the next case from this file checks only what it sets)
         _check_load_choices(params, overrides, origin)
         kind = params.value("trajectory.kind") if "trajectory.kind" in params else None
         if kind in GENERATORS:

@@ -173,6 +173,14 @@ class ParameterSet:
                                          f"{kb} = [{lo:g}, {hi:g}]")
         self._checked = frozenset(self._params)
 
+    def learn_checks(self, other: ParameterSet) -> None:
+        """Mark as checked each key whose Param is the very object `other` has checked under
+        the same domains (a sweep's cases start from one set: what one case checked, the
+        next need not check again)."""
+        if other._domains == self._domains:
+            self._checked = self._checked | frozenset(
+                k for k in other._checked if self._params.get(k) is other._params.get(k))
+
     def __contains__(self, key: str) -> bool:
         return key in self._params
 
