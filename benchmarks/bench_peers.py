@@ -41,10 +41,11 @@ from mjfinger.dynamics.compiled import build_library, loop_status, rounds_status
 from mjfinger.dynamics.conic import plain_static_optimisation
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.inverse import inverse_dynamics, record_motion
-from mjfinger.dynamics.pipeline import make_load, run_pipeline
+from mjfinger.dynamics.pipeline import run_pipeline
 from mjfinger.dynamics.reactions import ReactionSolver
 from mjfinger.dynamics.tendon_qp import TrajectoryQP
 from mjfinger.io.trajectory import euler_consistent_derivatives
+from mjfinger.model.contact import make_load
 from mjfinger.model.readings import band_epsilons, compose_moment_arms
 from mjfinger.output.opensim_export import export_opensim, optimal_forces
 from mjfinger.output.opensim_tools import path_moment_arms

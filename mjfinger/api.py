@@ -35,7 +35,8 @@ from mjfinger.config.presets import apply_preset
 from mjfinger.core.errors import UserError
 from mjfinger.core.params import ParameterSet, load_defaults
 from mjfinger.dynamics import capability as capability_mod
-from mjfinger.dynamics.pipeline import RunResult, run_pipeline
+from mjfinger.dynamics.pipeline import run_pipeline
+from mjfinger.dynamics.run_result import RunResult
 from mjfinger.io.frames import significant
 from mjfinger.model import moment_arm_data
 from mjfinger.model.excursion import ExcursionModel, check_posture

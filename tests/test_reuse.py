@@ -17,9 +17,9 @@ from mjfinger.core.repeats import repeat_runs
 from mjfinger.dynamics import analysis_model, pipeline
 from mjfinger.dynamics.analysis_model import build_analysis_finger, install_load, model_binary
 from mjfinger.dynamics.inverse import distinct_states, record_motion
-from mjfinger.dynamics.pipeline import make_load
 from mjfinger.dynamics.reactions import ReactionSolver
 from mjfinger.io.trajectory import Kinematics, euler_consistent_derivatives
+from mjfinger.model.contact import make_load
 
 RECORD = ("qfrc_inverse", "passive", "ten_length", "ten_J", "point", "point_J", "point_Jr")
 

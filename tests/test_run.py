@@ -164,7 +164,8 @@ def test_chunked_pipeline_equals_one_pass(case):
     """Streaming in chunks of 97 frames (not a divisor of anything) changes nothing: the
     inverse dynamics are the same numbers, the forces the same optimum, eps 'initial'
     still counts from the run's first frame, prescribed forces stay on their frames."""
-    from mjfinger.dynamics.pipeline import iter_pipeline, join_chunks
+    from mjfinger.dynamics.pipeline import iter_pipeline
+    from mjfinger.dynamics.run_result import join_chunks
 
     target, sets = CHUNK_CASES[case]
     exp = load_experiment(target, sets)

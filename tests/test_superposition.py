@@ -10,7 +10,8 @@ import pytest
 from mjfinger.config.experiment import load_experiment
 from mjfinger.dynamics import pipeline
 from mjfinger.dynamics.analysis_model import build_analysis_finger
-from mjfinger.dynamics.pipeline import make_load, run_pipeline
+from mjfinger.dynamics.pipeline import run_pipeline
+from mjfinger.model.contact import make_load
 
 SHORT = {"trajectory.duration_s": "0.25"}  # the pinch's move and the first of its hold
 

@@ -120,9 +120,9 @@ def test_trajectory_qp_equals_osqp_on_every_frame(experiment):
     from mjfinger.config.experiment import load_experiment
     from mjfinger.dynamics.analysis_model import build_analysis_finger
     from mjfinger.dynamics.inverse import inverse_dynamics
-    from mjfinger.dynamics.pipeline import make_load
     from mjfinger.dynamics.tendon_qp import TrajectoryQP
     from mjfinger.io.trajectory import euler_consistent_derivatives
+    from mjfinger.model.contact import make_load
     from mjfinger.model.readings import compose_moment_arms
 
     exp = load_experiment(experiment, {"trajectory.duration_s": "0.3"} if experiment == "pinch" else {})

@@ -62,7 +62,7 @@ TRAJECTORY_KEYS: dict[str, tuple[str, ...]] = {  # trajectory.kind -> the keys i
              *(f"trajectory.{e}_deg.{j}" for e in ("start", "end") for j in ("mp_flex", "mp_add", "pip", "dip"))),
     "csv": ("trajectory.file",),
 }
-LOAD_KEYS: dict[str, tuple[str, ...]] = {  # load.kind -> the keys mjfinger.dynamics.pipeline.make_load reads
+LOAD_KEYS: dict[str, tuple[str, ...]] = {  # load.kind -> the keys mjfinger.model.contact.make_load reads
     "none": (),
     "plate": ("load.stiffness_N_per_m", "load.damping_Ns_per_m", "load.target_force_N", "load.direction"),
     "finger_frame": ("load.tangential_N", "load.normal_N"),

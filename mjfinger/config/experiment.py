@@ -25,6 +25,7 @@ from mjfinger.io.emg import read_emg
 from mjfinger.io.external_loads import read_external_loads
 from mjfinger.io.trajectory import GENERATORS, Trajectory, read_csv, read_mot
 from mjfinger.model import moment_arm_data
+from mjfinger.model.contact import LOAD_DIRECTIONS
 from mjfinger.model.excursion import check_posture, range_of_motion
 
 BUILTIN = {"pinch": "pinch.toml", "pinch-strong": "pinch_strong.toml", "disc": "disc.toml"}
@@ -193,7 +194,6 @@ def _check_effective(params: ParameterSet, keys, origin: str, trajectory: str = 
             raise UserError(f"{origin}: {key} {why}")
 
 
-LOAD_DIRECTIONS = ("vertical", "pad_normal")  # load.direction: the plate's normal (mjfinger.dynamics.pipeline.make_load)
 
 
 def _check_load_choices(params: ParameterSet, overrides, origin: str) -> None:

@@ -1,19 +1,17 @@
 """The pipeline: trajectory -> inverse dynamics -> tendon forces -> joint reactions.
 
 `iter_pipeline` runs an Experiment (mjfinger.config.experiment) in chunks of frames and
-yields one RunResult per chunk; mjfinger.output.results writes them to a results folder.
+yields one RunResult per chunk (mjfinger.dynamics.run_result); mjfinger.output.results
+writes them to a results folder. The fingertip load comes from mjfinger.model.contact,
+the tendon-force solver from the table of mjfinger.dynamics.solvers, and the workers of
+a run with --threads from mjfinger.dynamics.chunk_executors.
 """
 
 from __future__ import annotations
 
 import collections
-import concurrent.futures as cf
 import dataclasses
 import hashlib
-import itertools
-import multiprocessing
-import queue
-import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -21,146 +19,22 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from mjfinger import JOINTS
-from mjfinger.config.experiment import LOAD_DIRECTIONS, Experiment
-from mjfinger.core.children import raise_if_interrupted, submit_held, worker_start
-from mjfinger.core.errors import InputFileError, UserError
-from mjfinger.core.params import ParameterSet
+from mjfinger.config.experiment import Experiment
+from mjfinger.core.errors import UserError
 from mjfinger.core.status import SOLVED, FrameStatus
+from mjfinger.dynamics import chunk_executors
 from mjfinger.dynamics.analysis_model import build_analysis_finger, install_load, model_binary
 from mjfinger.dynamics.capability import CapabilityProblem
 from mjfinger.dynamics.extensor import ALPHAS, ExtensorMechanism
-from mjfinger.dynamics.inverse import InverseResult, MotionRecord, inverse_dynamics, load_mode, record_motion
-from mjfinger.dynamics.muscles import MUSCLE_COLUMNS, MuscleArchitecture
+from mjfinger.dynamics.inverse import MotionRecord, inverse_dynamics, load_mode, record_motion
+from mjfinger.dynamics.muscles import MUSCLE_COLUMNS
 from mjfinger.dynamics.reactions import ReactionSolver
+from mjfinger.dynamics.run_result import RunResult, join_chunks
 from mjfinger.dynamics.solvers import ForceSolver, emg_force_bounds
 from mjfinger.io.frames import rows_text
-from mjfinger.io.trajectory import Kinematics, Trajectory, euler_consistent_derivatives, tip_force_max
-from mjfinger.model.contact import FingertipLoad, PlateFixture, external_load_in_world
-from mjfinger.model.finger import Finger
+from mjfinger.io.trajectory import Kinematics, euler_consistent_derivatives
+from mjfinger.model.contact import make_load
 from mjfinger.model.readings import band_epsilons, compose_moment_arms, moment_arm_function, relaxed_epsilons
-
-
-@dataclasses.dataclass
-class RunResult:
-    """One chunk of a run (iter_pipeline) or the whole of it: kinematics, inverse dynamics, moment arms, tendon forces,
-    alphas, reserves and joint reactions of its T frames."""
-
-    experiment: Experiment
-    kin: Kinematics
-    inverse: InverseResult
-    E: np.ndarray  # excursions [m] (T, 11), of the moment-arm source in use
-    W: np.ndarray  # moment arms used in the solve [m/rad] (T, 11, 4)
-    F: np.ndarray  # tendon forces [N] (T, 11)
-    alpha: np.ndarray  # (T, 3) LU, UI, LE
-    reserve: np.ndarray  # (T, 4) [N m]
-    status: list[str]
-    reactions: np.ndarray  # (T, 3) magnitudes MP, PIP, DIP [N]
-    eps: np.ndarray  # (T, 2) eps_RB, eps_UB [m]
-    residuals: dict[str, float]
-    seconds: dict[str, float]
-    model_xml: str
-    fixture: PlateFixture | None
-    model_mjb: bytes = b""
-    solver_info: dict = dataclasses.field(default_factory=dict)
-    first_frame: int = 0  # index of kin.t[0] in the run (iter_pipeline's chunks)
-    activation: np.ndarray | None = None  # (T, 7), MUSCLES order: F / F_max, or with model.muscles = hill the Hill activation
-    excitation: np.ndarray | None = None  # (T, 7) the excitations that give `activation` (model.muscles = hill)
-    muscles: MuscleArchitecture | None = None  # the Hill muscles of the run's model (model.muscles = hill)
-    capability: np.ndarray | None = None  # (T, 2): largest force along the load [N], the task's share (output.capability)
-    motion_digest: str = ""  # sha256 of what the inverse-dynamics pass depends on (_RunSetup.motion): equal = the same pass
-    frames_text: str | None = None  # the chunk's frames.csv rows, formatted by a chunk worker (iter_pipeline), else None
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[FingertipLoad, PlateFixture | None]:
-    """The fingertip load of the experiment: plate fixture, finger-frame force, CSV force or none."""
-    scale = float(params.value("load.force_scale"))
-    if traj.external is not None:  # an OpenSim ExternalForce: its own point on the distal phalanx
-        force, point = external_load_in_world(finger, traj.q, traj.external)
-        _check_tip_force(np.linalg.norm(force, axis=1).max() * scale, scale, "the ExternalForce")
-        _check_on_distal(finger, traj.q, point)
-        return FingertipLoad(finger, prescribed=force * scale, prescribed_point=point), None
-    if traj.tip_force is not None:
-        _check_tip_force(np.linalg.norm(traj.tip_force, axis=1).max() * scale, scale, "the trajectory's tip_f*_N columns")
-        return FingertipLoad(finger, prescribed=traj.tip_force * scale), None
-    kind = params.value("load.kind") if "load.kind" in params else "none"
-    if kind == "none":
-        return FingertipLoad(finger), None
-    if kind == "plate":
-        # place the plate (normal up, world z) so that the final posture compresses the
-        # pulp by target/k: the static force is then the target (before force_scale)
-        k, b = params.si("load.stiffness_N_per_m"), params.si("load.damping_Ns_per_m")
-        target = params.si("load.target_force_N")
-        if not k > 0:
-            raise UserError(f"load.stiffness_N_per_m = {k:g}: expected a positive pulp stiffness in N/m")
-        if b < 0 or target < 0:
-            raise UserError("load.damping_Ns_per_m and load.target_force_N must be >= 0")
-        _check_tip_force(target * scale, scale, "load.target_force_N")
-        probe = FingertipLoad(finger)
-        if target / k > probe.pad_radius:  # the plate would stand inside the distal phalanx
-            raise UserError(f"load.target_force_N / load.stiffness_N_per_m = {target:g} N / {k:g} N/m: the pulp would be "
-                            f"compressed {1e3 * target / k:.3g} mm, more than the pad's radius ({1e3 * probe.pad_radius:.3g} mm); "
-                            "expected a stiffer pulp or a smaller force")
-        finger.set_posture(traj.q[-1])
-        c = finger.data.geom_xpos[probe.pad_geom].copy()
-        direction = params.value("load.direction") if "load.direction" in params else "vertical"
-        if direction == "vertical":
-            normal = np.array([0.0, 0.0, 1.0])
-        elif direction == "pad_normal":  # plate square to the pulp: force along the distal dorsal axis
-            dist = finger.model.body("distal").id
-            normal = finger.data.xmat[dist].reshape(3, 3)[:, 2].copy()
-        else:
-            raise InputFileError(f"load.direction = {direction!r}; expected one of {', '.join(LOAD_DIRECTIONS)}")
-        # surface point: the pad's lowest point at the final posture, moved into the pad by target/k
-        point = c - (probe.pad_radius - target / k) * normal
-        fixture = PlateFixture(point=point, normal=normal, stiffness=k, damping=b).scaled(scale)
-        return FingertipLoad(finger, fixture=fixture), fixture
-    if kind == "finger_frame":
-        # force fixed in the distal phalanx frame: normal pushes the pad dorsally (+z),
-        # tangential opposes the pad's ulnar travel (+y, radial)
-        local = np.array([0.0, params.si("load.tangential_N"), params.si("load.normal_N")]) * scale
-        _check_tip_force(float(np.linalg.norm(local)), scale, "load.normal_N and load.tangential_N")
-        dist = finger.model.body("distal").id
-        forces = np.zeros((len(traj.t), 3))
-        for i, q in enumerate(traj.q):
-            finger.set_posture(q)
-            forces[i] = finger.data.xmat[dist].reshape(3, 3) @ local
-        return FingertipLoad(finger, prescribed=forces), None
-    raise InputFileError(f"load.kind = {kind!r}; expected none, plate or finger_frame")
-
-
-def _check_tip_force(largest_N: float, scale: float, what: str) -> None:
-    """The fingertip force a run applies, after load.force_scale, within the domain of a
-    human fingertip force (load.target_force_N's): the scale must not carry it past."""
-    f_max = tip_force_max()
-    if not largest_N <= f_max:
-        raise UserError(f"load.force_scale = {scale:g}: {what} scaled reach {largest_N:.4g} N at the fingertip; expected at "
-                        f"most {f_max:g} N (the domain of load.target_force_N, parameters.toml)")
-
-
-def _check_on_distal(finger: Finger, q: np.ndarray, point: np.ndarray) -> None:
-    """An ExternalForce's point (T, 3) [m] on the distal phalanx: within the phalanx's
-    length (its origin to the fingertip) of the fingertip at every frame."""
-    tip = finger.model.site("fingertip").id
-    length = float(np.linalg.norm(finger.model.site_pos[tip]))  # the fingertip site in the distal frame
-    for k, qk in enumerate(q):
-        finger.set_posture(qk)
-        d = float(np.linalg.norm(point[k] - finger.data.site_xpos[tip]))
-        if not d <= length:
-            raise UserError(f"the ExternalForce's point at frame {k} lies {1e3 * d:.4g} mm from the fingertip; expected a point "
-                            f"on the distal phalanx, within its length ({1e3 * length:.3g} mm) of the tip")
-
 
 CHUNK_FRAMES = 4096  # frames per pass through the pipeline: memory is one chunk, not the run
 MOTION_CACHE_BYTES = 64 * 2**20  # load-free inverse-dynamics records kept for reuse in one process (_RunSetup.motion)
@@ -362,9 +236,10 @@ def _chunk(run: _RunSetup, a: int, b: int, setup_s: float) -> RunResult:
         t3 = time.perf_counter()
         capability = np.column_stack(run.capability_problem.along_trajectory(kc.q, inv.tip_force))
         seconds["capability"] = time.perf_counter() - t3
-    return RunResult(run.exp, kc, inv, E, W, F, alpha, reserve, status, reactions, eps, residuals, seconds, run.xml,
-                     run.fixture, run.mjb, forces.info, first_frame=a, activation=activation, capability=capability,
-                     excitation=excitation, muscles=run.muscles, motion_digest=motion.digest)
+    return RunResult(experiment=run.exp, kin=kc, inverse=inv, E=E, W=W, F=F, alpha=alpha, reserve=reserve, status=status,
+                     reactions=reactions, eps=eps, residuals=residuals, seconds=seconds, model_xml=run.xml,
+                     fixture=run.fixture, model_mjb=run.mjb, solver_info=forces.info, first_frame=a, activation=activation,
+                     capability=capability, excitation=excitation, muscles=run.muscles, motion_digest=motion.digest)
 
 
 def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
@@ -378,12 +253,10 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
     worker, whatever the number of frames; write_results streams the chunks to disk.
     tick(done, total) is called after each chunk (a progress bar's update).
 
-    threads > 1: the chunks are computed by that many workers and yielded in order. On
-    Linux they are processes forked from this one once the run is set up (each inherits
-    the model, its data and the solvers): the per-frame and per-round Python of the
-    pipeline holds the GIL, so threads run it no faster than one (benchmarks/bench_threads.py).
-    format_frames: the workers also format each chunk's frames.csv rows (frames_text),
-    half the time of a long run. Elsewhere (no fork) a thread pool. A chunk's numbers do
+    threads > 1: the chunks are computed by that many workers and yielded in order
+    (mjfinger.dynamics.chunk_executors: processes forked once the run is set up, or a
+    thread pool where there is no fork). format_frames: the workers also format each
+    chunk's frames.csv rows (frames_text), half the time of a long run. A chunk's numbers do
     not depend on which worker computed it or on the chunks before it (the run's
     first-frame band epsilons are computed first), so the frames are the same, byte for
     byte, as with one worker.
@@ -419,74 +292,22 @@ def iter_pipeline(exp: Experiment, *, chunk_frames: int = CHUNK_FRAMES,
             yield res
         return
     run.first_frame_epsilons()
-    if "fork" in multiprocessing.get_all_start_methods() and sys.platform.startswith("linux"):
-        yield from _forked_chunks(run, bounds, threads, setup_s, report, format_frames)
+    if chunk_executors.can_fork():
+        def work(a: int, b: int) -> RunResult:
+            # one chunk in a forked worker, sent back without what the parent holds already
+            # (the experiment, the model, the fixture) and, if asked, with its frames.csv rows
+            res = _chunk(run, a, b, setup_s)
+            text = rows_text(res) if format_frames else None
+            return dataclasses.replace(res, experiment=None, model_xml="", model_mjb=b"", fixture=None, frames_text=text)
+
+        yield from chunk_executors.on_forked_processes(
+            work, bounds, threads, report,
+            lambda res: dataclasses.replace(res, experiment=run.exp, model_xml=run.xml, model_mjb=run.mjb, fixture=run.fixture))
         return
     runs = [run] + [_RunSetup(exp, free_dofs, model_text) for _ in range(threads - 1)]
     for other in runs[1:]:
         other.eps_first = run.eps_first
-    free: queue.SimpleQueue[_RunSetup] = queue.SimpleQueue()
-    for r in runs:
-        free.put(r)
-
-    def on_a_free_setup(a: int, b: int) -> RunResult:
-        r = free.get()
-        try:
-            return _chunk(r, a, b, setup_s)
-        finally:
-            free.put(r)
-
-    with cf.ThreadPoolExecutor(max_workers=threads, thread_name_prefix="mjfinger-chunk") as pool:
-        yield from _in_order(pool, on_a_free_setup, (), bounds, threads, report, lambda res: res)
-
-
-def _in_order(pool, fn, args: tuple, bounds, workers: int, report, finish) -> Iterator[RunResult]:
-    """fn(a, b, *args) of every chunk on the pool, a chunk ahead of the workers (none
-    waits), yielded in order as finish(result); pending chunks cancelled if the caller stops."""
-    pending: collections.deque = collections.deque()
-    todo = iter(bounds)
-    try:
-        for a, b in itertools.islice(todo, workers + 1):
-            pending.append((b, submit_held(pool, fn, a, b, *args)))
-        while pending:
-            b, fut = pending.popleft()
-            res = fut.result()
-            nxt = next(todo, None)
-            if nxt is not None:
-                pending.append((nxt[1], submit_held(pool, fn, *nxt, *args)))
-            report(b)
-            yield finish(res)
-    finally:
-        for _, fut in pending:
-            fut.cancel()
-
-
-_FORKED: dict[str, _RunSetup] = {}  # the run a forked chunk worker inherits (_forked_chunks)
-
-
-
-
-def _forked_chunk(a: int, b: int, setup_s: float, format_frames: bool) -> RunResult:
-    """One chunk in a forked worker, sent back without what the parent holds already
-    (the experiment, the model, the fixture) and, if asked, with its frames.csv rows."""
-    res = _chunk(_FORKED["run"], a, b, setup_s)
-    text = rows_text(res) if format_frames else None
-    return dataclasses.replace(res, experiment=None, model_xml="", model_mjb=b"", fixture=None, frames_text=text)
-
-
-def _forked_chunks(run: _RunSetup, bounds, workers: int, setup_s: float, report, format_frames: bool) -> Iterator[RunResult]:
-    """The chunks on `workers` processes forked from this one after the set-up."""
-    _FORKED["run"] = run
-    ctx = multiprocessing.get_context("fork")
-    try:
-        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_start) as pool:
-            for res in _in_order(pool, _forked_chunk, (setup_s, format_frames), bounds, workers, report,
-                                 lambda res: dataclasses.replace(res, experiment=run.exp, model_xml=run.xml,
-                                                                 model_mjb=run.mjb, fixture=run.fixture)):
-                raise_if_interrupted()  # an interrupt that landed in the fork's hooks was dropped there
-                yield res
-    finally:
-        _FORKED.clear()
+    yield from chunk_executors.on_threads(runs, lambda r, a, b: _chunk(r, a, b, setup_s), bounds, report)
 
 
 def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = None,
@@ -496,37 +317,3 @@ def run_pipeline(exp: Experiment, *, progress: Callable[[str], None] | None = No
     run's arrays. `mjfinger run` streams the chunks to disk instead."""
     return join_chunks(list(iter_pipeline(exp, chunk_frames=chunk_frames, progress=progress, threads=threads,
                                           free_dofs=free_dofs, model_text=model_text)))
-
-
-def combined_digest(digests: list[str]) -> str:
-    """One digest for a run's chunks (its own digest for a one-chunk run)."""
-    return digests[0] if len(digests) == 1 else hashlib.sha256("|".join(digests).encode()).hexdigest()
-
-
-def join_chunks(chunks: list[RunResult]) -> RunResult:
-    """One RunResult from consecutive chunks of iter_pipeline."""
-    c0 = chunks[0]
-    if len(chunks) == 1:
-        res = c0
-    else:
-        cat = lambda get: np.concatenate([get(c) for c in chunks])
-        kin = Kinematics(cat(lambda c: c.kin.t), cat(lambda c: c.kin.q), cat(lambda c: c.kin.v), cat(lambda c: c.kin.a), c0.kin.h)
-        fields = {f.name: cat(lambda c, f=f: getattr(c.inverse, f.name)) for f in dataclasses.fields(InverseResult)}
-        seconds: dict[str, float] = {}
-        info: dict[str, int] = {}
-        for c in chunks:
-            for k, v in c.seconds.items():
-                seconds[k] = seconds.get(k, 0.0) + v
-            for k, v in c.solver_info.items():
-                info[k] = info.get(k, 0) + v if k != "active_sets" else v
-        res = RunResult(c0.experiment, kin, InverseResult(**fields), cat(lambda c: c.E), cat(lambda c: c.W),
-                        cat(lambda c: c.F), cat(lambda c: c.alpha), cat(lambda c: c.reserve),
-                        [s for c in chunks for s in c.status], cat(lambda c: c.reactions), cat(lambda c: c.eps),
-                        {k: max(c.residuals[k] for c in chunks) for k in c0.residuals}, seconds, c0.model_xml,
-                        c0.fixture, c0.model_mjb, info, activation=cat(lambda c: c.activation),
-                        capability=None if c0.capability is None else cat(lambda c: c.capability),
-                        excitation=None if c0.excitation is None else cat(lambda c: c.excitation), muscles=c0.muscles,
-                        motion_digest=combined_digest([c.motion_digest for c in chunks]))
-    res.residuals = dict(res.residuals)
-    res.residuals["torque_max_relative"] = res.residuals["torque_max_Nm"] / max(res.residuals["tau_max_Nm"], 1e-12)
-    return res

@@ -24,8 +24,12 @@ import dataclasses
 import mujoco
 import numpy as np
 
-from mjfinger.core.errors import UserError
-from mjfinger.model.finger import has_element
+from mjfinger.core.errors import InputFileError, UserError
+from mjfinger.core.params import ParameterSet
+from mjfinger.io.trajectory import Trajectory, tip_force_max
+from mjfinger.model.finger import Finger, has_element
+
+LOAD_DIRECTIONS = ("vertical", "pad_normal")  # load.direction: the plate's normal (make_load)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -233,3 +237,84 @@ def silence_load_elements(model: mujoco.MjModel) -> None:
     """Make the plate actuator exert nothing (a replay that applies the load itself)."""
     if has_element(model, "actuator", "plate"):
         model.actuator_biasprm[model.actuator("plate").id, :3] = 0.0
+
+
+def make_load(params: ParameterSet, finger: Finger, traj: Trajectory) -> tuple[FingertipLoad, PlateFixture | None]:
+    """The fingertip load of an experiment's parameters and trajectory: the plate fixture (load.kind =
+    plate), a force fixed in the distal phalanx (finger_frame), the trajectory's tip_f*_N
+    columns or an OpenSim ExternalForce, or none; each scaled by load.force_scale."""
+    scale = float(params.value("load.force_scale"))
+    if traj.external is not None:  # an OpenSim ExternalForce: its own point on the distal phalanx
+        force, point = external_load_in_world(finger, traj.q, traj.external)
+        _check_tip_force(np.linalg.norm(force, axis=1).max() * scale, scale, "the ExternalForce")
+        _check_on_distal(finger, traj.q, point)
+        return FingertipLoad(finger, prescribed=force * scale, prescribed_point=point), None
+    if traj.tip_force is not None:
+        _check_tip_force(np.linalg.norm(traj.tip_force, axis=1).max() * scale, scale, "the trajectory's tip_f*_N columns")
+        return FingertipLoad(finger, prescribed=traj.tip_force * scale), None
+    kind = params.value("load.kind") if "load.kind" in params else "none"
+    if kind == "none":
+        return FingertipLoad(finger), None
+    if kind == "plate":
+        # place the plate (normal up, world z) so that the final posture compresses the
+        # pulp by target/k: the static force is then the target (before force_scale)
+        k, b = params.si("load.stiffness_N_per_m"), params.si("load.damping_Ns_per_m")
+        target = params.si("load.target_force_N")
+        if not k > 0:
+            raise UserError(f"load.stiffness_N_per_m = {k:g}: expected a positive pulp stiffness in N/m")
+        if b < 0 or target < 0:
+            raise UserError("load.damping_Ns_per_m and load.target_force_N must be >= 0")
+        _check_tip_force(target * scale, scale, "load.target_force_N")
+        probe = FingertipLoad(finger)
+        if target / k > probe.pad_radius:  # the plate would stand inside the distal phalanx
+            raise UserError(f"load.target_force_N / load.stiffness_N_per_m = {target:g} N / {k:g} N/m: the pulp would be "
+                            f"compressed {1e3 * target / k:.3g} mm, more than the pad's radius ({1e3 * probe.pad_radius:.3g} mm); "
+                            "expected a stiffer pulp or a smaller force")
+        finger.set_posture(traj.q[-1])
+        c = finger.data.geom_xpos[probe.pad_geom].copy()
+        direction = params.value("load.direction") if "load.direction" in params else "vertical"
+        if direction == "vertical":
+            normal = np.array([0.0, 0.0, 1.0])
+        elif direction == "pad_normal":  # plate square to the pulp: force along the distal dorsal axis
+            dist = finger.model.body("distal").id
+            normal = finger.data.xmat[dist].reshape(3, 3)[:, 2].copy()
+        else:
+            raise InputFileError(f"load.direction = {direction!r}; expected one of {', '.join(LOAD_DIRECTIONS)}")
+        # surface point: the pad's lowest point at the final posture, moved into the pad by target/k
+        point = c - (probe.pad_radius - target / k) * normal
+        fixture = PlateFixture(point=point, normal=normal, stiffness=k, damping=b).scaled(scale)
+        return FingertipLoad(finger, fixture=fixture), fixture
+    if kind == "finger_frame":
+        # force fixed in the distal phalanx frame: normal pushes the pad dorsally (+z),
+        # tangential opposes the pad's ulnar travel (+y, radial)
+        local = np.array([0.0, params.si("load.tangential_N"), params.si("load.normal_N")]) * scale
+        _check_tip_force(float(np.linalg.norm(local)), scale, "load.normal_N and load.tangential_N")
+        dist = finger.model.body("distal").id
+        forces = np.zeros((len(traj.t), 3))
+        for i, q in enumerate(traj.q):
+            finger.set_posture(q)
+            forces[i] = finger.data.xmat[dist].reshape(3, 3) @ local
+        return FingertipLoad(finger, prescribed=forces), None
+    raise InputFileError(f"load.kind = {kind!r}; expected none, plate or finger_frame")
+
+
+def _check_tip_force(largest_N: float, scale: float, what: str) -> None:
+    """The fingertip force a run applies, after load.force_scale, within the domain of a
+    human fingertip force (load.target_force_N's): the scale must not carry it past."""
+    f_max = tip_force_max()
+    if not largest_N <= f_max:
+        raise UserError(f"load.force_scale = {scale:g}: {what} scaled reach {largest_N:.4g} N at the fingertip; expected at "
+                        f"most {f_max:g} N (the domain of load.target_force_N, parameters.toml)")
+
+
+def _check_on_distal(finger: Finger, q: np.ndarray, point: np.ndarray) -> None:
+    """An ExternalForce's point (T, 3) [m] on the distal phalanx: within the phalanx's
+    length (its origin to the fingertip) of the fingertip at every frame."""
+    tip = finger.model.site("fingertip").id
+    length = float(np.linalg.norm(finger.model.site_pos[tip]))  # the fingertip site in the distal frame
+    for k, qk in enumerate(q):
+        finger.set_posture(qk)
+        d = float(np.linalg.norm(point[k] - finger.data.site_xpos[tip]))
+        if not d <= length:
+            raise UserError(f"the ExternalForce's point at frame {k} lies {1e3 * d:.4g} mm from the fingertip; expected a point "
+                            f"on the distal phalanx, within its length ({1e3 * length:.3g} mm) of the tip")

@@ -25,7 +25,7 @@ from mjfinger.dynamics.cocontraction import joint_moments_by_side
 from mjfinger.dynamics.compiled import loop_status, rounds_status
 from mjfinger.dynamics.criteria import CRITERIA
 from mjfinger.dynamics.extensor import ExtensorMechanism
-from mjfinger.dynamics.pipeline import RunResult, combined_digest
+from mjfinger.dynamics.run_result import RunResult, combined_digest
 from mjfinger.dynamics.solvers import resolve
 from mjfinger.io import frames as frames_mod
 from mjfinger.io.outdir import claimed_out_dir, read_json, write_file_atomic

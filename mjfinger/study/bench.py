@@ -39,7 +39,7 @@ from mjfinger.dynamics.criteria import CRITERIA, Cost
 from mjfinger.dynamics.extensor import ExtensorMechanism
 from mjfinger.dynamics.inverse import inverse_dynamics
 from mjfinger.dynamics.paper_slsqp import PaperSLSQP
-from mjfinger.dynamics.pipeline import make_load, run_pipeline
+from mjfinger.dynamics.pipeline import run_pipeline
 from mjfinger.dynamics.reactions import ReactionSolver
 from mjfinger.dynamics.replay import replay
 from mjfinger.dynamics.solvers import TABLE
@@ -47,6 +47,7 @@ from mjfinger.dynamics.tendon_qp import TendonForceQP, TrajectoryQP
 from mjfinger.dynamics.tracking import tracking_replay
 from mjfinger.dynamics.tracking_loop import loop_status as tracking_loop_status
 from mjfinger.io.trajectory import euler_consistent_derivatives
+from mjfinger.model.contact import make_load
 from mjfinger.model.finger import load_run_model
 from mjfinger.model.readings import band_epsilons, compose_moment_arms
 from mjfinger.output.results import write_results
