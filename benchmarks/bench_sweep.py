@@ -117,7 +117,7 @@ def in_process(tmp: Path, cases: int, reactions: bool) -> dict | None:
         return None
     _, plan = plan_cases(tomllib.loads(sweep_file(tmp, "uncertainty", cases + 1, "summary", reactions).read_text()), "bench")
     run_case("pinch", plan[0], str(tmp / "warm"), False, False, "summary")  # the libraries built, the template compiled
-    case_s, pass_s = [], []
+    case_s, pass_s, engine_s = [], [], []
     for i, overrides in enumerate(plan[1:]):
         t0 = time.perf_counter()
         rec = run_case("pinch", overrides, str(tmp / f"in_process_{reactions}_{i}"), False, False, "summary")
@@ -128,10 +128,41 @@ def in_process(tmp: Path, cases: int, reactions: bool) -> dict | None:
             raise SystemExit(f"bench_sweep: case {i} in process: {rec['status']} {rec['error']}")
         case_s.append(t1 - t0)
         pass_s.append(t2 - t1)
+        if i < 20:
+            engine_s.append(engine_part(overrides))
     case_ms, pass_ms = 1e3 * statistics.median(case_s), 1e3 * statistics.median(pass_s)
-    return {"cases": cases, "ms_per_case": case_ms, "cases_per_s_per_core": 1e3 / case_ms, "engine_pass_ms": pass_ms,
+    engine_ms = 1e3 * statistics.median(engine_s)
+    return {"cases": cases, "ms_per_case": case_ms, "mean_ms_per_case": 1e3 * statistics.fmean(case_s),
+            "cases_per_s_per_core": 1e3 / case_ms, "engine_pass_ms": pass_ms,
             "engine_passes_per_case": case_ms / pass_ms,
-            "engine_passes_per_case_q1_q3": [float(x) for x in np.quantile(np.array(case_s) / np.array(pass_s), [0.25, 0.75])]}
+            "engine_passes_per_case_mean": statistics.fmean(case_s) / statistics.fmean(pass_s),
+            "engine_passes_per_case_q1_q3": [float(x) for x in np.quantile(np.array(case_s) / np.array(pass_s), [0.25, 0.75])],
+            "engine_part_ms": engine_ms, "engine_part_passes": engine_ms / pass_ms}
+
+
+def engine_part(overrides: dict) -> float:
+    """Seconds of the part of a case only the engine and the solver can do, on an already
+    built case (its model, load and solver set up, untimed): the motion recorded at its
+    distinct states (with the reactions' paths if the case has them) and the first solve of
+    its tendon forces on its distinct frame problems - the floor under a case's time."""
+    from mjfinger.config.experiment import load_experiment
+    from mjfinger.dynamics.active_sets import ActiveSetTable
+    from mjfinger.dynamics.inverse import record_motion
+    from mjfinger.dynamics.pipeline import _RunSetup
+    from mjfinger.dynamics.solvers import ForceSolver
+
+    exp = load_experiment("pinch", overrides)
+    run = _RunSetup(exp, (), False)
+    kin, inv, _, W, eps, _, _ = run.solve(0, len(exp.trajectory), {})  # the frame problems (untimed)
+    paths = run.reaction_solver if run.with_reactions else None
+    t0 = time.perf_counter()
+    record_motion(run.finger, kin, run.load, paths)
+    t1 = time.perf_counter()
+    ActiveSetTable.clear_shared()  # a first solve: every active set factorised
+    solver = ForceSolver(exp.params, run.mech.in_roles())
+    t2 = time.perf_counter()
+    solver.solve_frames(W, inv.tau, eps)
+    return (t1 - t0) + (time.perf_counter() - t2)
 
 
 if __name__ == "__main__":
@@ -151,7 +182,9 @@ if __name__ == "__main__":
                 print(f"  in process, a lean uncertainty case, reactions {'on' if reactions else 'off'}: "
                       f"{row['ms_per_case']:.1f} ms, {row['engine_passes_per_case']:.2f} passes of bare mj_inverse "
                       f"({row['engine_pass_ms']:.1f} ms each, one after each case; quartiles "
-                      f"{row['engine_passes_per_case_q1_q3'][0]:.2f}-{row['engine_passes_per_case_q1_q3'][1]:.2f})")
+                      f"{row['engine_passes_per_case_q1_q3'][0]:.2f}-{row['engine_passes_per_case_q1_q3'][1]:.2f}; mean "
+                      f"{row['engine_passes_per_case_mean']:.2f}); of which the engine's part (the motion at the distinct "
+                      f"states, the first solve) {row['engine_part_passes']:.2f}")
         if args.in_process_only:
             raise SystemExit(0)
         print(f"mjfinger batch, {args.cases} pinch cases (801 frames each), wall clock including start-up")

@@ -94,6 +94,12 @@ def tables() -> str:
             L += [f"| {k.replace('_', ' ')} | {v['ms_per_case']:.0f} | {v['cases_per_s_per_core']:.1f} |"
                   + (f" {v['engine_passes_per_case']:.1f} ({v['engine_pass_ms']:.1f} ms a pass) |" if passes else "")
                   for k, v in s["marginal"].items()]
+            if s.get("in_process"):
+                L += ["", "| a lean uncertainty case in a worker's process (run_case) | ms a case | in passes of bare "
+                      "mj_inverse, one timed after each case (median; quartiles) |", "|---|---|---|"]
+                L += [f"| {k.replace('_', ' ')} | {v['ms_per_case']:.1f} | {v['engine_passes_per_case']:.2f} "
+                      f"({v['engine_passes_per_case_q1_q3'][0]:.2f}-{v['engine_passes_per_case_q1_q3'][1]:.2f}; "
+                      f"{v['engine_pass_ms']:.1f} ms a pass) |" for k, v in s["in_process"].items()]
             first = (f"Start-up to the first case: {s['startup_to_first_case_s']:.2f} s; "
                      if "startup_to_first_case_s" in s else "")
             L += ["", first + f"start-up, one lean case, cases.csv and sweep.png: {s['startup_and_one_case_s']:.2f} s."]
@@ -176,6 +182,12 @@ def tables() -> str:
 TARGETS = {  # the speed targets the project set itself: (what, the figure, at least / at most, value)
     "uncertainty_reactions_on": ("a lean uncertainty case (801 frames), reactions on", "cases/s per core", ">=", 20.0),
     "uncertainty_reactions_off": ("a lean uncertainty case (801 frames), reactions off", "cases/s per core", ">=", 40.0),
+    "passes_reactions_on": ("a lean uncertainty case through `mjfinger batch` (the marginal case), reactions on",
+                            "passes of bare mj_inverse", "<=", 1.5),
+    "passes_reactions_off": ("the same, reactions off", "passes of bare mj_inverse", "<=", 1.0),
+    "in_process_reactions_on": ("a lean uncertainty case in a worker's process, reactions on", "passes of bare mj_inverse",
+                                "<=", 1.5),
+    "in_process_reactions_off": ("the same, reactions off", "passes of bare mj_inverse", "<=", 1.0),
     "startup": ("`mjfinger batch` from launch to its first case", "s", "<=", 3.0),
     "pipeline_vs_floor": ("the pipeline, a run's first solve", "of a C loop of bare mj_inverse", ">=", 0.5),
     "pipeline_2_cores": ("a 100,001-frame trial's pipeline, 2 workers", "x 1 worker", ">=", 1.7),
@@ -193,12 +205,18 @@ def targets() -> list[str]:
     got = {"uncertainty_reactions_on": (s["marginal"]["uncertainty_reactions_on"]["cases_per_s_per_core"], "sweep"),
            "uncertainty_reactions_off": (s["marginal"]["uncertainty_reactions_off"]["cases_per_s_per_core"], "sweep"),
            "startup": (s["startup_to_first_case_s"], "sweep"),
+           **{f"passes_reactions_{x}": (s["marginal"][f"uncertainty_reactions_{x}"].get("engine_passes_per_case"), "sweep")
+              for x in ("on", "off")},
+           **{f"in_process_reactions_{x}": (s.get("in_process", {}).get(f"uncertainty_reactions_{x}", {}).get(
+               "engine_passes_per_case"), "sweep") for x in ("on", "off")},
            "pipeline_vs_floor": (p["ratio_pipeline_vs_compiled_loop"], "peers"),
            "pipeline_2_cores": (t["pipeline_speedup_2_threads"], "threads"),
            "command_2_cores": (t["command_speedup_2_threads"], "threads")}
     L = ["### Speed targets", "", "| what | target | measured | from | met |", "|---|---|---|---|---|"]
     for key, (what, unit, op, value) in TARGETS.items():
         x, src = got[key]
+        if x is None:  # a figure the newest JSON of its kind does not hold (an older benchmark)
+            continue
         met = x >= value if op == ">=" else x <= value
         L.append(f"| {what} | {'at least' if op == '>=' else 'at most'} {value:g} {unit} | {x:.2f} | "
                  f"{names[src]} | {'yes' if met else '**no**'} |")

@@ -64,6 +64,7 @@ class MotionRecord:
     paths: object | None = None
     point_Jr: np.ndarray | None = None  # the distal phalanx's rotational Jacobian (T, 3, nv), with a prescribed load
     digest: str = ""  # what the record depends on (mjfinger.dynamics.pipeline._RunSetup.motion); "" if not computed
+    cached_bytes: int = 0  # nbytes() when the record was kept for reuse (_RunSetup.motion)
 
     def nbytes(self) -> int:
         """Memory held by the record's arrays [bytes], the reactions' path record included."""

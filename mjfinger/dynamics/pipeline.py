@@ -142,14 +142,15 @@ class _RunSetup:
                 return hit, True
         motion = record_motion(self.finger, kc, self.load, paths)
         motion.digest = key
-        if motion.nbytes() <= MOTION_RECORD_MAX_BYTES:
+        motion.cached_bytes = motion.nbytes()  # (counted once: a cached record is read only)
+        if motion.cached_bytes <= MOTION_RECORD_MAX_BYTES:
             for x in (motion.qfrc_inverse, motion.passive, motion.ten_length, motion.ten_J, motion.point, motion.point_J,
                       motion.point_Jr):
                 if x is not None:
                     x.setflags(write=False)  # shared between runs: read only
             with _MOTION_LOCK:
                 _MOTION_CACHE[key] = motion
-                while sum(m.nbytes() for m in _MOTION_CACHE.values()) > MOTION_CACHE_BYTES:
+                while sum(m.cached_bytes for m in _MOTION_CACHE.values()) > MOTION_CACHE_BYTES:
                     _MOTION_CACHE.popitem(last=False)
         return motion, False
 
