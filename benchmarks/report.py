@@ -168,6 +168,10 @@ def tables() -> str:
                       + ", ".join(f"{k.replace('_', ' ')} {one[k]:.2f} / {two[k]:.2f}" for k in one if k in two) + ".")
         L[-1] += (f" Bare mj_inverse calls on two threads: {r['gil_probe_speedup_2_threads']:.2f}x one thread (the "
                   "bindings release the GIL during the call).")
+        if r["pipeline_s"]["1"] < 1.0:  # the held trial is a few hundred distinct states (mjfinger.core.repeats)
+            L[-1] += (f" The held trial's frames repeat a few hundred states, each computed once, so its whole pipeline "
+                      f"takes {r['pipeline_s']['1']:.2f} s on one worker: forking a second costs more than it can take "
+                      "over, and what two workers share is frames.csv's formatting and the figures.")
         L += [""]
     p = newest("memory")
     if p is not None:
@@ -218,7 +222,8 @@ def targets() -> list[str]:
         if x is None:  # a figure the newest JSON of its kind does not hold (an older benchmark)
             continue
         met = x >= value if op == ">=" else x <= value
-        L.append(f"| {what} | {'at least' if op == '>=' else 'at most'} {value:g} {unit} | {x:.2f} | "
+        shown = f"{value:.1f}" if unit.startswith("passes") else f"{value:g}"
+        L.append(f"| {what} | {'at least' if op == '>=' else 'at most'} {shown} {unit} | {x:.2f} | "
                  f"{names[src]} | {'yes' if met else '**no**'} |")
     n = p["frames"]
     ms = {"bare mj_inverse in C": n / p["compiled_mj_inverse_frames_per_s"],
@@ -228,12 +233,23 @@ def targets() -> list[str]:
     without = n / p["id_stage_frames_per_s"] + ms["the tendon forces, first solve"]
     um = s["marginal"].get("uncertainty_reactions_on", {})
     if "engine_passes_per_case" in um:
-        L += ["", f"In the sweep's run a pass of bare mj_inverse over the {n} frames took "
+        L += ["", f"In the sweep's run a pass of bare mj_inverse over the {s.get('frames_per_case', n)} frames took "
               f"{um['engine_pass_ms']:.1f} ms (timed beside the marginal row), against "
-              f"{1e3 * ms['bare mj_inverse in C']:.1f} ms in the peers' run: a lean uncertainty case "
+              f"{1e3 * ms['bare mj_inverse in C'] * s.get('frames_per_case', n) / n:.1f} ms for as many frames in the "
+              "peers' run: a lean uncertainty case "
               f"cost {um['engine_passes_per_case']:.1f} such passes with the reactions and "
               f"{s['marginal']['uncertainty_reactions_off']['engine_passes_per_case']:.1f} without (a figure that "
               "moves less with the machine's speed than the milliseconds)."]
+    inside = s.get("in_process", {})
+    if all("engine_part_passes" in inside.get(f"uncertainty_reactions_{x}", {}) for x in ("on", "off")):
+        on, off = inside["uncertainty_reactions_on"], inside["uncertainty_reactions_off"]
+        L += ["", f"In a worker's process a lean uncertainty case costs {on['engine_passes_per_case']:.2f} passes with "
+              f"the reactions and {off['engine_passes_per_case']:.2f} without (medians; a pass timed after each case). "
+              f"Of that, the engine's own part - the motion at the case's distinct states and the first solve of its "
+              f"distinct frame problems - is {on['engine_part_passes']:.2f} and {off['engine_part_passes']:.2f} passes: "
+              f"the rest ({on['engine_passes_per_case'] - on['engine_part_passes']:.2f} and "
+              f"{off['engine_passes_per_case'] - off['engine_part_passes']:.2f}) is the case's Python - its parameters, "
+              "its model and solvers set up, the findings, summary.json."]
     goals = " and ".join(f"{TARGETS[k][3]:g}" for k in ("uncertainty_reactions_on", "uncertainty_reactions_off"))
     L += ["", f"What the engine alone costs an {n}-frame case ({names['peers']}, the same run): "
           + "; ".join(f"{k} {v * 1e3:.1f} ms" for k, v in ms.items())
@@ -294,7 +310,12 @@ def readme_paragraph() -> str:
         "only in the load share one inverse-dynamics pass (summary.json `inverse_dynamics`), "
         f"{mu['load_reactions_on']['ms_per_case']:.0f} ms a lean case with joint reactions; an uncertainty sweep, "
         f"every case its own model, takes {mu['uncertainty_reactions_on']['ms_per_case']:.0f} ms a case with "
-        f"reactions and {mu['uncertainty_reactions_off']['ms_per_case']:.0f} ms without; a batch starts its first "
+        f"reactions and {mu['uncertainty_reactions_off']['ms_per_case']:.0f} ms without"
+        + (f" ({mu['uncertainty_reactions_on']['engine_passes_per_case']:.1f} and "
+           f"{mu['uncertainty_reactions_off']['engine_passes_per_case']:.1f} passes of bare mj_inverse over the same "
+           "frames, timed beside them; a rest or a hold is computed once, bit for bit)"
+           if "engine_passes_per_case" in mu["uncertainty_reactions_on"] else "")
+        + f"; a batch starts its first "
         f"case {s['startup_to_first_case_s']:.1f} s after it is launched. `mjfinger run` uses the cores: a long "
         "trial's chunks are computed and formatted by worker processes, and the figures drawn by as many "
         "(`--threads N`; frames.csv and the figures byte for byte the same for any N): "

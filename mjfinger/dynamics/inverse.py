@@ -96,8 +96,8 @@ def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=
     segment accelerations the joint reactions need, from the same pass. The frames run
     in C where the compiled loop is available (mjfinger.dynamics.compiled: the same calls,
     bit-identical arrays), else in Python; compiled_loop=False forces the Python loop.
-    deduplicate: each distinct state is computed once and copied to the frames that repeat
-    it (distinct_states; the same arrays, bit for bit, as with deduplicate=False)."""
+    deduplicate: a run of frames that repeat one state is computed once and copied
+    (distinct_states; the same arrays, bit for bit, as with deduplicate=False)."""
     if deduplicate and (found := distinct_states(kin)) is not None:
         first, index = found
         sub = Kinematics(kin.t[first], kin.q[first], kin.v[first], kin.a[first], kin.h)
@@ -141,7 +141,7 @@ def record_motion(finger, kin: Kinematics, load: FingertipLoad, reaction_solver=
 
 
 def _scattered(rec: MotionRecord, index: np.ndarray) -> MotionRecord:
-    """The record of every frame from that of the distinct states: frame k is state index[k]."""
+    """The record of every frame from that of the states computed: frame k is state index[k]."""
     take = lambda x: None if x is None else x[index]
     # the paths stay one row per state (most of a record's bytes), with the frames' rows
     paths = None if rec.paths is None else dataclasses.replace(rec.paths, index=index)

@@ -125,10 +125,11 @@ class ForceSolver:
     bounds, the frames those bounds make infeasible told apart ('emg_infeasible').
 
     A frame-independent solver (FRAME_INDEPENDENT: the optimum of each frame's own problem,
-    no warm start from the frame before) solves each problem once: a frame that repeats the
-    inputs of the frame before it bit for bit gets its answer (mjfinger.core.repeats) (the active set's certified
-    optimum is the same one from any start, to round-off; Clarabel's is the same bits).
-    The solver's counts (osqp_frames, rounds) are then of the distinct problems."""
+    no warm start from the frame before) solves a run of frames that repeat one problem bit
+    for bit once (mjfinger.core.repeats), and each frame of the run gets that answer: the
+    active set's certified optimum is the same one from any start, to round-off, and
+    Clarabel's the same bits. The solver's counts (osqp_frames, rounds) are then of the
+    problems solved."""
 
     def __init__(self, params: ParameterSet, mech: ExtensorMechanism, *, emg: bool = False):
         self.entry = entry = resolve(params, emg=emg)
