@@ -117,7 +117,7 @@ def in_process(tmp: Path, cases: int, reactions: bool) -> dict | None:
         return None
     _, plan = plan_cases(tomllib.loads(sweep_file(tmp, "uncertainty", cases + 1, "summary", reactions).read_text()), "bench")
     run_case("pinch", plan[0], str(tmp / "warm"), False, False, "summary")  # the libraries built, the template compiled
-    case_s, pass_s, engine_s = [], [], []
+    case_s, pass_s, engine_s, stage_s = [], [], [], []
     for i, overrides in enumerate(plan[1:]):
         t0 = time.perf_counter()
         rec = run_case("pinch", overrides, str(tmp / f"in_process_{reactions}_{i}"), False, False, "summary")
@@ -130,14 +130,51 @@ def in_process(tmp: Path, cases: int, reactions: bool) -> dict | None:
         pass_s.append(t2 - t1)
         if i < 20:
             engine_s.append(engine_part(overrides))
+            stage_s.append(case_stages(overrides, tmp / f"stages_{reactions}_{i}"))
     case_ms, pass_ms = 1e3 * statistics.median(case_s), 1e3 * statistics.median(pass_s)
     engine_ms = 1e3 * statistics.median(engine_s)
+    stages_ms = {k: 1e3 * statistics.median(st[k] for st in stage_s) for k in stage_s[0]}
     return {"cases": cases, "ms_per_case": case_ms, "mean_ms_per_case": 1e3 * statistics.fmean(case_s),
             "cases_per_s_per_core": 1e3 / case_ms, "engine_pass_ms": pass_ms,
             "engine_passes_per_case": case_ms / pass_ms,
             "engine_passes_per_case_mean": statistics.fmean(case_s) / statistics.fmean(pass_s),
             "engine_passes_per_case_q1_q3": [float(x) for x in np.quantile(np.array(case_s) / np.array(pass_s), [0.25, 0.75])],
-            "engine_part_ms": engine_ms, "engine_part_passes": engine_ms / pass_ms}
+            "engine_part_ms": engine_ms, "engine_part_passes": engine_ms / pass_ms, "stages_ms": stages_ms,
+            "stage_cases": len(stage_s)}
+
+
+def case_stages(overrides: dict, out: Path) -> dict[str, float]:
+    """Seconds of each stage of one lean case, run as run_case runs it but stage by stage:
+    its parameters, its set-up (model, load, solvers), the motion (inverse dynamics and
+    moment arms), the tendon forces, the rest of the chunk (reactions, muscle states,
+    checks), the findings, and summary.json with findings.json written."""
+    import json as json_
+
+    from mjfinger.config.experiment import load_experiment
+    from mjfinger.dynamics import pipeline
+    from mjfinger.dynamics.run_result import join_chunks
+    from mjfinger.output.results import write_results
+    from mjfinger.study.findings import FINDINGS, study_columns
+
+    pipeline._MOTION_CACHE.clear()  # (this very case ran just before: its motion must not be served)
+    t = [time.perf_counter()]
+    mark = lambda: t.append(time.perf_counter())
+    exp = load_experiment("pinch", overrides)
+    mark()
+    run = pipeline._RunSetup(exp, (), False)
+    mark()
+    res = join_chunks([pipeline._chunk(run, 0, len(exp.trajectory), 0.0)])
+    seconds = res.seconds
+    mark()
+    fr = study_columns(res)
+    verdicts = {f.key: f.check(fr) for f in FINDINGS if f.experiment == exp.name}
+    mark()
+    write_results(res, out, force=True, video=False, figures=False, frames=False, in_claimed=True,
+                  extra_files={"findings.json": json_.dumps({k: int(v.holds) for k, v in verdicts.items()}) + "\n"})
+    mark()
+    motion, forces = seconds.get("inverse_dynamics", 0.0), seconds.get("tendon_forces", 0.0)
+    return {"parameters": t[1] - t[0], "set_up": t[2] - t[1], "motion_and_moment_arms": motion, "tendon_forces": forces,
+            "rest_of_the_chunk": t[3] - t[2] - motion - forces, "findings": t[4] - t[3], "summary_written": t[5] - t[4]}
 
 
 def engine_part(overrides: dict) -> float:
@@ -185,6 +222,8 @@ if __name__ == "__main__":
                       f"{row['engine_passes_per_case_q1_q3'][0]:.2f}-{row['engine_passes_per_case_q1_q3'][1]:.2f}; mean "
                       f"{row['engine_passes_per_case_mean']:.2f}); of which the engine's part (the motion at the distinct "
                       f"states, the first solve) {row['engine_part_passes']:.2f}")
+                print(f"    stages (ms, medians of {row['stage_cases']} cases): " + ", ".join(f"{k.replace('_', ' ')} {v:.2f}"
+                                                                     for k, v in row["stages_ms"].items()))
         if args.in_process_only:
             raise SystemExit(0)
         print(f"mjfinger batch, {args.cases} pinch cases (801 frames each), wall clock including start-up")

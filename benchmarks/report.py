@@ -250,6 +250,9 @@ def targets() -> list[str]:
               f"the rest ({on['engine_passes_per_case'] - on['engine_part_passes']:.2f} and "
               f"{off['engine_passes_per_case'] - off['engine_part_passes']:.2f}) is the case's Python - its parameters, "
               "its model and solvers set up, the findings, summary.json."]
+        if "stages_ms" in off:
+            L[-1] += (f" Stage by stage (ms, medians of {off.get('stage_cases', 20)} cases, reactions on / off): " + ", ".join(
+                f"{k.replace('_', ' ')} {on['stages_ms'][k]:.2f} / {v:.2f}" for k, v in off["stages_ms"].items()) + ".")
     goals = " and ".join(f"{TARGETS[k][3]:g}" for k in ("uncertainty_reactions_on", "uncertainty_reactions_off"))
     L += ["", f"What the engine alone costs an {n}-frame case ({names['peers']}, the same run): "
           + "; ".join(f"{k} {v * 1e3:.1f} ms" for k, v in ms.items())
