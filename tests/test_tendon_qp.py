@@ -357,3 +357,38 @@ def test_the_papers_sequential_local_solve_against_the_global_optimum():
     assert ok.mean() > 0.9
     assert np.all(Jl[ok] >= Jg[ok] * (1 - 1e-7) - 1e-12)  # a local optimum is never below the global one
     assert local.residuals["torque_max_Nm"] < 1e-8 and local.residuals["constraint_max_N"] < 1e-6
+
+
+CYCLING_CASE = {  # an uncertainty sample (seed 1) in which the rounds' single changes cycle on 35 consecutive frames
+    "load.damping_Ns_per_m": "1.6130473655064028", "load.stiffness_N_per_m": "1588.0998152208435",
+    "model.K_N_per_m": "638.103432480348", "model.com_fraction.distal": "0.4222506865946273",
+    "model.com_fraction.middle": "0.45620515900997094", "model.com_fraction.proximal": "0.4387769115655954",
+    "model.pad.palmar_offset_mm": "4.083312411180681", "model.pad.position_fraction": "0.7512841473193785",
+    "model.pad.radius_mm": "6.222533369573988", "trajectory.dt_s": "0.0007992706279942034",
+    "trajectory.end_deg.mp_flex": "47.0364689551713", "trajectory.end_deg.pip": "45.752312043919915",
+    "trajectory.move_end_s": "0.22610365147187855", "trajectory.mp_add_deg": "-14.974648436578363"}
+
+
+@pytest.mark.parametrize("compiled_rounds", [True, False])
+def test_a_run_of_frames_the_rounds_cannot_certify_starts_from_osqps_set(compiled_rounds):
+    """Where the rounds cycle on a run of frames, the first goes to OSQP and the rest start
+    from the active set OSQP found: certified there (the KKT check of any frame), at the
+    optimum OSQP finds on every frame (its tolerance, 1e-6 N), and not OSQP's work."""
+    from mjfinger.dynamics import pipeline
+    from mjfinger.dynamics.tendon_qp import TrajectoryQP
+
+    exp = load_experiment("pinch", CYCLING_CASE)
+    setup = pipeline._RunSetup(exp)
+    kc, inv, E, W, eps, forces, motion = setup.solve(0, len(exp.trajectory), {})
+    mech = setup.mech.in_roles()
+    qp = TrajectoryQP(mech)
+    qp.compiled_rounds = compiled_rounds
+    F, alpha, status, info = qp.solve(W, inv.tau, eps)
+    assert info["osqp_set_frames"] >= 20 and info["osqp_frames"] <= 2, info
+    assert status == ["ok"] * len(W)
+    osqp = TendonForceQP(mech)
+    ref = np.array([osqp.solve(W[k], inv.tau[k], *eps[k]).F for k in range(len(W))])
+    assert np.abs(F - ref).max() <= 1e-6
+    strict = TrajectoryQP(mech)  # without OSQP those frames fail: the rounds alone cycle there
+    strict.compiled_rounds = compiled_rounds
+    assert sum(s != "ok" for s in strict.solve(W, inv.tau, eps, fallback=False)[2]) >= 20

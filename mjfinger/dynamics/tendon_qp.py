@@ -441,6 +441,32 @@ class TrajectoryQP:
             todo = tb
         return act, frames[todo], rounds
 
+    def _past_the_rounds(self, left, W, tau, eps, rows, w, x, x0, status, fallback: bool):
+        """The frames the rounds did not certify (left, in order): each first from the active
+        set OSQP found at the last such frame before it (a run of them usually shares its
+        optimum's set, where the rounds' single changes can cycle), then, if that is not
+        certified either, by OSQP. A frame certified so is exact like any other. Writes x
+        and status in place; returns (the frames left to OSQP or failed, the frames
+        certified from an OSQP frame's set)."""
+        At, ct, hz, e1 = rows
+        hint, osqp_frames, rescued = None, [], 0
+        for k in left.tolist():
+            if hint is not None:
+                _, still, _ = self._iterate(np.array([k]), hint[None], At, ct, hz, e1, w, multi_rounds=0,
+                                            max_rounds=self.MAX_ROUNDS)
+                if not len(still):
+                    x[k] = w[k] @ self.Z.T + x0[k]
+                    rescued += 1
+                    continue
+            osqp_frames.append(k)
+            if fallback:
+                x[k], status[k] = self._osqp_frame(W, tau, eps, k)
+                if np.all(np.isfinite(x[k])):
+                    hint = self.active_set_of(x[k], tol=1e-6 * max(1.0, float(np.abs(x[k]).max())))
+            else:
+                x[k], status[k] = np.nan, FrameStatus.FAILED
+        return np.array(osqp_frames, dtype=int), rescued
+
     def _osqp_frame(self, W, tau, eps, k):
         """Frame k by OSQP: (x (n,) or NaN, status word)."""
         if self._osqp is None:  # this solver has already tried: no certification round trip
@@ -506,11 +532,7 @@ class TrajectoryQP:
                                     max_rounds=self.MAX_ROUNDS, alt=alt)
         status = [FrameStatus.OK] * T_
         x = w @ self.Z.T + x0
-        for k in left.tolist():  # not converged: OSQP
-            if fallback:
-                x[k], status[k] = self._osqp_frame(W, tau, eps, k)
-            else:
-                x[k], status[k] = np.nan, FrameStatus.FAILED
+        left, rescued = self._past_the_rounds(left, W, tau, eps, (At, ct, hz, e1), w, x, x0, status, fallback)
         # polish: a certified frame meets its active bounds to round-off (DELTA, TOL);
         # put those forces exactly on the bound, and the alphas within theirs
         F = x[:, :N_F]
@@ -524,7 +546,8 @@ class TrajectoryQP:
         alpha = alphas_of(F, x[:, N_F : N_F + 3], self.mech)
         lo, hi = (np.array([self.mech.alpha_bounds[a][i] for a in ALPHAS]) for i in (0, 1))
         alpha[certified] = np.clip(alpha[certified], lo, hi)  # P / F round-off at a bound
-        info = {"osqp_frames": len(left) if fallback else 0, "rounds": rounds + r2, "active_sets": len(self._set_index)}
+        info = {"osqp_frames": len(left) if fallback else 0, "rounds": rounds + r2, "active_sets": len(self._set_index),
+                "osqp_set_frames": rescued}
         if self.reserves:
             reserve = x[:, N_F + 3 :].copy()
             for k in np.nonzero(certified & (np.abs(reserve).max(axis=1) > 1e-6))[0].tolist():
