@@ -7,7 +7,9 @@ replaces, with no tolerance where the reuse claims to be exact:
   Clarabel's bit for bit;
 - a compiled template copied per case: the model each case simulates equal, byte for
   byte as MuJoCo's own binary, to one compiled afresh from its XML, whatever case used
-  the template before it."""
+  the template before it;
+- the factorised active sets of one band stiffness reused at another: the same bits as
+  from an empty table."""
 
 import numpy as np
 import pytest

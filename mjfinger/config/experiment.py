@@ -194,8 +194,6 @@ def _check_effective(params: ParameterSet, keys, origin: str, trajectory: str = 
             raise UserError(f"{origin}: {key} {why}")
 
 
-
-
 def _check_load_choices(params: ParameterSet, overrides, origin: str) -> None:
     """load.kind and load.direction are words from a list: a wrong one is named before
     any other key is judged by it (a 'laser' kind made load.direction look misplaced)."""

@@ -338,7 +338,10 @@ def claimed_out_dir(out: Path | str, force: bool, *, kind: str = "run", inputs: 
 
 def _placed_new(out: Path, kind: str, option: str) -> Iterator[Path]:
     """claimed_out_dir's working folder for a new `out` inside a claimed folder (in_claimed)."""
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.incomplete-{os.getpid()}-", dir=out.parent))
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.incomplete-{os.getpid()}-", dir=out.parent))
+    except OSError as exc:  # the claimed folder gone or made read-only meanwhile
+        raise UserError(f"{option} {out}: cannot write there ({exc.strerror})") from None
     tmp.chmod(0o755)  # mkdtemp makes 0700; results are for people to read
     try:
         yield tmp
