@@ -199,3 +199,17 @@ def test_capability_refuses_the_criterion(capsys, tmp_path):
     """capability's linear programmes have no criterion: solver.cost does nothing there."""
     _refused(capsys, tmp_path, ["capability", "--posture", "45,0,45,10", "--set", "solver.cost=minmax"],
              "does not act in `mjfinger capability`")
+
+
+@pytest.mark.parametrize("name", [n for n, c in CRITERIA.items() if c.tie_break])
+def test_a_frame_that_asks_nothing_has_every_muscle_silent(name):
+    """Without gravity and band strain (K = 0) the pinch's rest frames ask no moment: F = 0
+    is the only optimum of every criterion. A criterion that breaks its ties by eq. (17)
+    must not call them infeasible (its stage-one optimum, 0 to round-off, may come out
+    a hair below 0, and a tie-break bound built from it would exclude F = 0)."""
+    exp = load_experiment("pinch", {"hand.gravity_mps2": "0", "model.K_N_per_m": "0", "solver.cost": name})
+    res = run_pipeline(exp, model_text=False)
+    rest = np.all(res.inverse.tau == 0.0, axis=1)
+    assert rest.sum() >= 50  # the rest before the move
+    assert all(str(s) == "ok" for s in res.status), {str(s) for s in res.status}
+    assert np.abs(res.F[rest]).max() <= 1e-9

@@ -34,6 +34,7 @@ FORCE_FLOOR_N = 1e-3  # [N] the force scale of a frame with (nearly) no moment
 MOMENT_TOL = 1e-7  # [N m] per N likewise: a frame missing its moment equations by more is 'inaccurate'
 CERTIFY_RESIDUAL = 1e-8  # Clarabel's relative primal and dual residuals that certify a point it stopped short at
 CERTIFY_GAP = 1e-6  # ... and its duality gap, relative to the objective (of order one): the cost within 1e-6 of the optimum
+ZERO_OPTIMUM = 1e-10  # a max or linear criterion's optimum at or below this is 0 to the solve's round-off
 _STATUS = {"Solved": FrameStatus.OK, "AlmostSolved": FrameStatus.INACCURATE, "PrimalInfeasible": FrameStatus.INFEASIBLE,
            "AlmostPrimalInfeasible": FrameStatus.INFEASIBLE}
 
@@ -207,7 +208,9 @@ class ConicTendonForces:
                 self._objective_scale = 1.0 / max(self._last_objective, 1e-300)
                 x, st, value = self._stage_one(*rows)
             self._objective_scale = 1.0
-            if x is not None and self.tie_qm is not None:
+            # (a zero optimum - no muscle need act - is the only optimum: no tie to break, and the
+            # tie-break's bound, value plus a relative tolerance, would fall below 0 with round-off)
+            if x is not None and self.tie_qm is not None and value > ZERO_OPTIMUM:
                 x2, st2 = self._tie_break(x, value, *rows)
                 x, st = x2, (st if st2 == FrameStatus.OK else st2)  # the worse of the two solves
             status[k] = st
