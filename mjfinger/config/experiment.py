@@ -118,19 +118,19 @@ def _cached_entries(path: Path, read: list[Path]) -> dict[str, Any]:
     return entries
 
 
-_APPLIED_CACHE: dict[tuple, tuple[ParameterSet, ParameterSet]] = {}  # (file, entries) -> (defaults, parameters)
+_APPLIED_CACHE: dict[tuple[Path, str], tuple[ParameterSet, dict, ParameterSet]] = {}  # -> (defaults, entries, parameters)
 
 
 def _applied_entries(defaults: ParameterSet, entries: dict[str, Any], path: Path, origin: str) -> ParameterSet:
-    """_apply_entries, once per process for the same file, entries and defaults (a
+    """_apply_entries, once per process for the same defaults and the same entries of a
+    file (_cached_entries' own dict, so the same object while the file is unchanged; a
     ParameterSet is immutable: every case of a sweep starts from the same one)."""
-    key = (path, origin, repr(sorted(entries.items())))
-    hit = _APPLIED_CACHE.get(key)
-    if hit is None or hit[0] is not defaults:
-        hit = _APPLIED_CACHE[key] = (defaults, _apply_entries(defaults, entries, origin))
+    hit = _APPLIED_CACHE.get((path, origin))
+    if hit is None or hit[0] is not defaults or hit[1] is not entries:
+        hit = _APPLIED_CACHE[(path, origin)] = (defaults, entries, _apply_entries(defaults, entries, origin))
         while len(_APPLIED_CACHE) > 16:
             _APPLIED_CACHE.pop(next(iter(_APPLIED_CACHE)))
-    return hit[1]
+    return hit[2]
 
 
 def _apply_entries(defaults: ParameterSet, entries: dict[str, Any], origin: str) -> ParameterSet:

@@ -290,11 +290,13 @@ class TrajectoryQP:
         for k_, v_ in {"LU": 1, "EC": 1, "EI": 1, "UI": 1, "P_LU": -1, "P_LE": -2, "P_UI": -1}.items():
             Z[T["ES"], wi[k_]] = v_
         Z[T["TE"]] = c.chi_RB * Z[T["RB"]] + c.chi_UB * Z[T["UB"]]
-        X0 = np.zeros((n, 2))
-        X0[T["RB"]] = [-c.K, 0.0]
-        X0[T["UB"]] = [0.0, -c.K]
-        X0[T["ES"]] = [c.K, c.K]
-        X0[T["TE"]] = c.chi_RB * X0[T["RB"]] + c.chi_UB * X0[T["UB"]]
+        # the bands' elastic part is K times its part at K = 1: a set's U0 is taken at K = 1 (its
+        # columns for eps then applied to K eps, e1 in solve), so the table holds nothing that depends on K
+        self._K = float(c.K)
+        X0_unit = np.zeros((n, 2))
+        X0_unit[T["RB"]], X0_unit[T["UB"]], X0_unit[T["ES"]] = [-1.0, 0.0], [0.0, -1.0], [1.0, 1.0]
+        X0_unit[T["TE"]] = c.chi_RB * X0_unit[T["RB"]] + c.chi_UB * X0_unit[T["UB"]]
+        X0 = self._K * X0_unit
         # x = Z w + X0 eps satisfies eq. (14) for every w: check against the OSQP rows
         assert np.allclose(A[4:8] @ Z, 0.0) and np.allclose(A[4:8] @ X0, [[0, 0], [-c.K, 0], [0, -c.K], [c.K, c.K]])
         self.Z, self.X0, self.G, self.h = Z, X0, G, h
@@ -308,12 +310,6 @@ class TrajectoryQP:
         self._base = base
         self._bits = 1 << np.arange(m, dtype=np.int64)
         self._GX0 = G @ X0  # hz = h - GX0 eps
-        # X0 is K times X0 at K = 1: a set's U0 is taken at K = 1 (its columns for eps are then
-        # applied to K eps, e1 in solve), so the table holds nothing that depends on K
-        self._K = float(c.K)
-        X0_unit = np.zeros((n, 2))
-        X0_unit[T["RB"]], X0_unit[T["UB"]], X0_unit[T["ES"]] = [-1.0, 0.0], [0.0, -1.0], [1.0, 1.0]
-        X0_unit[T["TE"]] = c.chi_RB * X0_unit[T["RB"]] + c.chi_UB * X0_unit[T["UB"]]
         self._GX0_unit = G @ X0_unit
         # the factorised active sets depend only on these constant matrices: solvers with
         # the same ones (a sweep's cases that change the load, the band stiffness K or the

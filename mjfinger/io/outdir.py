@@ -86,11 +86,15 @@ def manifest(folder: Path) -> list[str]:
     return out
 
 
+def marker_text(kind: str, files: Iterable[str]) -> str:
+    """The marker's content: what kind of folder, by which mjfinger, and its manifest."""
+    return json.dumps({"kind": kind, "mjfinger_version": __version__, "files": sorted(set(files))}) + "\n"
+
+
 def write_marker(folder: Path, kind: str, files: Iterable[str] | None = None) -> None:
     """The marker with its manifest: `files`, or every file now in `folder`."""
-    names = sorted(set(manifest(folder) if files is None else files))
-    write_file_atomic(Path(folder) / MARKER, json.dumps({"kind": kind, "mjfinger_version": __version__, "files": names})
-                      + "\n", _record=False)
+    write_file_atomic(Path(folder) / MARKER, marker_text(kind, manifest(folder) if files is None else files),
+                      _record=False)
 
 
 def _manifest_holder(path: Path) -> tuple[Path, dict] | None:
@@ -325,7 +329,7 @@ def claimed_out_dir(out: Path | str, force: bool, *, kind: str = "run", inputs: 
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.incomplete-{os.getpid()}-", dir=out.parent))
         tmp.chmod(0o755)  # mkdtemp makes 0700; results are for people to read
         try:
-            (tmp / MARKER).write_text(json.dumps({"kind": kind, "mjfinger_version": __version__, "files": []}) + "\n")
+            (tmp / MARKER).write_text(marker_text(kind, []))
             yield tmp
             write_marker(tmp, kind)  # the manifest: everything the block wrote
             _place(tmp, out, existed, force, option, kind)
@@ -346,8 +350,7 @@ def _placed_new(out: Path, kind: str, option: str) -> Iterator[Path]:
     try:
         yield tmp
         # the folder is this process's alone until it is renamed: its marker written as it is
-        names = sorted(manifest(tmp))
-        (tmp / MARKER).write_text(json.dumps({"kind": kind, "mjfinger_version": __version__, "files": names}) + "\n")
+        (tmp / MARKER).write_text(marker_text(kind, manifest(tmp)))
         try:
             os.rename(tmp, out)  # onto nothing, or an empty folder; never onto one with files
         except OSError as exc:
